@@ -1,0 +1,96 @@
+"""The ``mapcal`` command: argument parsing, exit codes and printing.
+
+Each sub-command lives in its own module of this package and exposes
+``register(subparsers)``, which adds its parser and sets ``func`` to a
+``run(args) -> int`` function. :func:`main` is the only place that turns a
+:class:`~mapcal.errors.MapcalError` into ``error: ...`` and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import re
+import sys
+from collections.abc import Sequence
+
+from mapcal import __version__
+from mapcal.errors import MapcalError
+
+#: Sub-command modules, in the order ``mapcal --help`` lists them.
+COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "synth", "info")
+
+_NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
+
+
+def join_negative_values(argv: Sequence[str]) -> list[str]:
+    """Attach values that start with a minus sign to the option before them.
+
+    argparse takes ``--from -1.5,2.0`` for two options; joining gives
+    ``--from=-1.5,2.0``, which it parses as intended. Only long options
+    without an ``=`` are joined, and only when the next token looks like a
+    negative number (``-1``, ``-1.5,2``, ``-.5``).
+    """
+    out: list[str] = []
+    i = 0
+    args = list(argv)
+    while i < len(args):
+        tok = args[i]
+        if (
+            tok.startswith("--")
+            and "=" not in tok
+            and tok != "--"
+            and i + 1 < len(args)
+            and _NEGATIVE_VALUE.match(args[i + 1])
+        ):
+            out.append(f"{tok}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with every available sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="mapcal",
+        description=(
+            "Calibrate a floor plan against a SLAM occupancy map with VLP landmarks, "
+            "route to named places and export maps for ROS / Nav2."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"mapcal {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"mapcal.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"mapcal.cli.{name}":
+                continue  # sub-command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
+    args_in = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
+    args = parser.parse_args(join_negative_values(args_in))
+    try:
+        return int(args.func(args) or 0)
+    except MapcalError as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""The ``MapcalError`` family.
+
+Every error a user can cause (bad file, bad field, impossible request) is a
+subclass of :class:`MapcalError`. The command line catches this family once,
+prints ``error: <message>`` and exits with status 2; any other exception is a
+bug and exits with status 1.
+
+Messages name the input (file, field, option), the offending value and what
+would fix it, e.g. ``map.yaml: field 'resolution' must be a finite number > 0,
+got -0.05``.
+"""
+
+
+class MapcalError(Exception):
+    """Base class of every error mapcal reports to the user."""
+
+
+class InputError(MapcalError):
+    """An input file, field or option value is missing, malformed or out of range."""
+
+
+class SizeLimitError(InputError):
+    """An input is larger than the configured limit (decompression-bomb guard)."""
+
+
+class ParamsError(InputError):
+    """A parameter file or parameter value is invalid (unknown key, bad value)."""
+
+
+class OutputError(MapcalError):
+    """An output location cannot be used (exists and is not empty, not writable)."""
+
+
+class CalibrationError(MapcalError):
+    """Calibration cannot be computed from the given key points."""
+
+
+class AssociationError(CalibrationError):
+    """VLP observations and SLAM poses could not be paired by time."""
+
+
+class DegenerateGeometryError(CalibrationError):
+    """Key points are coincident, collinear or do not span an axis for the chosen model."""
+
+
+class PlanningError(MapcalError):
+    """A route cannot be planned (start/goal invalid, goal unreachable)."""
+
+
+class QueryError(MapcalError):
+    """A place query names no label, or several labels equally well."""
+
+
+class DependencyError(MapcalError):
+    """An optional dependency (e.g. OMPL) needed for the request is not installed."""

@@ -1,0 +1,1 @@
+"""Navigation on occupancy maps: costmap inflation, global planners, DWA, simulation."""

@@ -1,0 +1,1 @@
+"""Semantic labels: loading, transforming through a calibration, queries and export."""
