@@ -1,0 +1,619 @@
+"""Occupancy maps in ROS map_server format: the value type, reading, writing, pixel <-> map.
+
+Conventions (the only home of these formulas in mapcal):
+
+- Pixel coordinates (u, v): u to the right, v down, origin at the centre of
+  the top-left pixel.
+- Map frame (x, y): metres, x right, y up. ``origin = (x0, y0, yaw)`` is the
+  pose of the lower-left corner of the lower-left pixel. The pixel (u, v) of
+  an image with h rows has its centre at ``x = x0 + (u + 0.5) res``,
+  ``y = y0 + (h - v - 0.5) res``. Like costmap_2d and navfn we store the yaw
+  and ignore it in conversions (almost nothing in the ROS navigation stack
+  uses it; see ros-planning/navigation#166).
+- OccupancyGrid cells (r, c): nav_msgs order, row 0 = the bottom image row;
+  the centre of cell (r, c) is ``x = x0 + (c + 0.5) res``, ``y = y0 + (r + 0.5) res``.
+
+Reading follows Nav2's current ``map_io`` (main / jazzy) by default and ROS 1
+map_server's ``image_loader.cpp`` with ``dialect="ros1"``; the two differ only
+in threshold inclusiveness, the scale-mode formula, raw mode and alpha handling
+(see :func:`occupancy_from_image`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mapcal.atomic import atomic_write_bytes
+from mapcal.errors import InputError, OutputError
+from mapcal.imageio import load_yaml_mapping, read_image, to_8bit
+
+MODES = ("trinary", "scale", "raw")
+DIALECTS = ("nav2", "ros1")
+
+#: Gray values map_saver writes.
+FREE_GRAY, OCCUPIED_GRAY, UNKNOWN_GRAY = 254, 0, 205
+#: Thresholds map_saver writes (never 0.25: it reloads 205 as free).
+SAVER_OCCUPIED_THRESH, SAVER_FREE_THRESH = 0.65, 0.196
+
+REQUIRED_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
+
+
+# --------------------------------------------------------------------------- conversions
+def pixel_to_map(uv: np.ndarray, resolution: float, origin: tuple[float, float, float] | np.ndarray,
+                 height: int) -> np.ndarray:
+    """Map-frame position (m) of pixel coordinates.
+
+    Parameters
+    ----------
+    uv : array_like of shape (N, 2) or (2,)
+        Pixel coordinates (u right, v down, origin at the top-left pixel's centre).
+    resolution : float
+        Metres per pixel.
+    origin : sequence of 3 floats
+        (x0, y0, yaw) of the lower-left corner of the lower-left pixel; yaw ignored.
+    height : int
+        Number of image rows.
+
+    Returns
+    -------
+    ndarray of the shape of ``uv``
+        (x, y) in metres.
+
+    Examples
+    --------
+    >>> pixel_to_map([0, 9], 0.1, (2.0, 3.0, 0.0), 10)
+    array([2.05, 3.05])
+    """
+    uv = np.asarray(uv, dtype=float)
+    x = origin[0] + (uv[..., 0] + 0.5) * resolution
+    y = origin[1] + (height - uv[..., 1] - 0.5) * resolution
+    return np.stack([x, y], axis=-1)
+
+
+def map_to_pixel(xy: np.ndarray, resolution: float, origin: tuple[float, float, float] | np.ndarray,
+                 height: int) -> np.ndarray:
+    """Pixel coordinates (float) of map-frame positions; the inverse of :func:`pixel_to_map`.
+
+    Parameters
+    ----------
+    xy : array_like of shape (N, 2) or (2,)
+        Positions in metres, map frame.
+
+    Returns
+    -------
+    ndarray of the shape of ``xy``
+        (u, v); round with ``np.floor(uv + 0.5)`` for the pixel index.
+    """
+    xy = np.asarray(xy, dtype=float)
+    u = (xy[..., 0] - origin[0]) / resolution - 0.5
+    v = height - (xy[..., 1] - origin[1]) / resolution - 0.5
+    return np.stack([u, v], axis=-1)
+
+
+def cell_to_map(rc: np.ndarray, resolution: float,
+                origin: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    """Map-frame centre (m) of OccupancyGrid cells (row from the bottom, column).
+
+    Parameters
+    ----------
+    rc : array_like of shape (N, 2) or (2,)
+        (row, col) indices, row 0 = bottom row (nav_msgs order).
+
+    Returns
+    -------
+    ndarray
+        (x, y) of the cell centres in metres.
+    """
+    rc = np.asarray(rc, dtype=float)
+    x = origin[0] + (rc[..., 1] + 0.5) * resolution
+    y = origin[1] + (rc[..., 0] + 0.5) * resolution
+    return np.stack([x, y], axis=-1)
+
+
+def map_to_cell(xy: np.ndarray, resolution: float,
+                origin: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    """OccupancyGrid cell (row from the bottom, col) containing map-frame positions.
+
+    As costmap_2d's ``worldToMap``: ``floor((x - x0) / res)``. Indices may be
+    outside the grid; callers check bounds.
+
+    Returns
+    -------
+    ndarray of int64
+        (row, col).
+    """
+    xy = np.asarray(xy, dtype=float)
+    col = np.floor((xy[..., 0] - origin[0]) / resolution)
+    row = np.floor((xy[..., 1] - origin[1]) / resolution)
+    return np.stack([row, col], axis=-1).astype(np.int64)
+
+
+# --------------------------------------------------------------------------- occupancy rules
+def occupancy_from_image(pixels: np.ndarray, *, mode: str = "trinary", negate: bool = False,
+                         occupied_thresh: float = 0.65, free_thresh: float = 0.196,
+                         dialect: str = "nav2") -> np.ndarray:
+    """OccupancyGrid values of a map image, as map_server computes them.
+
+    Parameters
+    ----------
+    pixels : ndarray of shape (H, W) or (H, W, C), uint8
+        The image as stored, channels R, G, B(, A) (C = 2 is gray + alpha).
+    mode : {"trinary", "scale", "raw"}
+    negate : bool
+        Swap black and white before thresholding.
+    occupied_thresh, free_thresh : float
+        Occupancy probability thresholds in [0, 1].
+    dialect : {"nav2", "ros1"}
+        ``"nav2"``: Nav2 main/jazzy ``map_io``: channel average as gray,
+        inclusive thresholds (``>= occ``, ``<= free``; free wins), float32
+        arithmetic, scale ``round(100 (p - free) / (occ - free))``, alpha < 255
+        unknown in trinary and scale, raw = gray if <= 100 else -1.
+        ``"ros1"``: ROS 1 ``image_loader.cpp``: strict thresholds, scale
+        ``int(1 + 98 ratio)``, raw = gray wrapped to int8, and its alpha quirks
+        (trinary averages alpha in as a colour; scale takes the last channel,
+        the blue byte of an RGB image, as alpha and makes 0 unknown).
+
+    Returns
+    -------
+    ndarray of shape (H, W), int8
+        0..100 or -1, in IMAGE row order (row 0 = top); flip for nav_msgs order.
+    """
+    if mode not in MODES:
+        raise InputError(f"unknown map mode {mode!r}; use one of {', '.join(MODES)}")
+    if dialect not in DIALECTS:
+        raise InputError(f"unknown map dialect {dialect!r}; use one of {', '.join(DIALECTS)}")
+    px = to_8bit(np.asarray(pixels))
+    if dialect == "ros1":
+        return _occupancy_ros1(px, mode, negate, occupied_thresh, free_thresh)
+    return _occupancy_nav2(px, mode, negate, occupied_thresh, free_thresh)
+
+
+def _split_alpha(px: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    if px.ndim == 2:
+        return px[:, :, None], None
+    if px.shape[2] in (2, 4):
+        return px[:, :, :-1], px[:, :, -1]
+    return px, None
+
+
+def _occupancy_nav2(px: np.ndarray, mode: str, negate: bool, occ_th: float,
+                    free_th: float) -> np.ndarray:
+    color, alpha = _split_alpha(px)
+    n = color.shape[2]
+    gray = ((color.astype(np.uint16).sum(axis=2) * 2 + n) // (2 * n)).astype(np.uint8)
+    if mode == "raw":
+        out = np.where(gray <= 100, gray, -1).astype(np.int8)
+        return out
+    norm = gray.astype(np.float32) / np.float32(255.0)
+    if not negate:
+        norm = np.float32(1.0) - norm
+    occ_f, free_f = np.float32(occ_th), np.float32(free_th)
+    occupied = norm >= occ_f
+    free = norm <= free_f
+    out = np.full(gray.shape, -1, dtype=np.int8)
+    out[occupied] = 100
+    out[free] = 0
+    if mode == "scale":
+        mid = ~occupied & ~free
+        ratio = (norm[mid] - free_f) / (occ_f - free_f)
+        out[mid] = np.floor(ratio * np.float32(100.0) + np.float32(0.5)).astype(np.int8)
+    if alpha is not None:
+        out[alpha < 255] = -1
+    return out
+
+
+def _occupancy_ros1(px: np.ndarray, mode: str, negate: bool, occ_th: float,
+                    free_th: float) -> np.ndarray:
+    chans = px[:, :, None] if px.ndim == 2 else px
+    n_channels = chans.shape[2]
+    # image_loader.cpp: the alpha test reads the LAST byte whenever there is more than one
+    # channel (for RGB that is blue); trinary mode averages every byte, alpha included.
+    has_alpha_mask = n_channels in (2, 4)
+    avg_channels = n_channels if (mode == "trinary" or not has_alpha_mask) else n_channels - 1
+    color_avg = chans[:, :, :avg_channels].astype(np.float64).sum(axis=2) / avg_channels
+    alpha = np.ones(color_avg.shape) if n_channels == 1 else chans[:, :, -1].astype(np.float64)
+    if negate:
+        color_avg = 255.0 - color_avg
+    if mode == "raw":
+        return color_avg.astype(np.uint8).view(np.int8)
+    occ = (255.0 - color_avg) / 255.0
+    out = np.full(color_avg.shape, -1, dtype=np.int8)
+    occupied = occ > occ_th
+    free = (occ < free_th) & ~occupied
+    out[occupied] = 100
+    out[free] = 0
+    if mode == "scale":
+        mid = ~occupied & ~free & (alpha >= 1.0)
+        ratio = (occ[mid] - free_th) / (occ_th - free_th)
+        out[mid] = (1.0 + 98.0 * ratio).astype(np.uint8).astype(np.int8)
+    return out
+
+
+# --------------------------------------------------------------------------- the value type
+@dataclass(frozen=True, eq=False)
+class OccupancyMap:
+    """A map_server map: image, metadata and where it came from.
+
+    Attributes
+    ----------
+    image : ndarray of shape (H, W), uint8
+        Gray values in image row order (row 0 = top); colour images hold the
+        channel average.
+    resolution : float
+        Metres per pixel.
+    origin : tuple of 3 floats
+        (x0, y0, yaw): pose of the lower-left corner of the lower-left pixel,
+        metres and radians. The yaw is stored, not applied (as in ROS).
+    negate, occupied_thresh, free_thresh, mode
+        As in the map_server YAML.
+    alpha : ndarray of shape (H, W), uint8, or None
+        Alpha channel (255 opaque), when the image had one.
+    path : Path or None
+        The YAML file the map was read from.
+    image_path : Path or None
+        The image file the map was read from.
+    dialect : {"nav2", "ros1"}
+        Loader rules :meth:`to_occupancy_grid` applies by default.
+    pixels : ndarray or None
+        The image as stored (channels R, G, B, A), kept for exact dialect rules
+        on colour images; None for gray images.
+    """
+
+    image: np.ndarray
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    negate: bool = False
+    occupied_thresh: float = SAVER_OCCUPIED_THRESH
+    free_thresh: float = SAVER_FREE_THRESH
+    mode: str = "trinary"
+    alpha: np.ndarray | None = None
+    path: Path | None = None
+    image_path: Path | None = None
+    dialect: str = "nav2"
+    pixels: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        img = np.asarray(self.image)
+        if img.ndim != 2 or img.dtype != np.uint8 or img.size == 0:
+            raise InputError("OccupancyMap.image must be a non-empty 2-D uint8 array, got "
+                             f"{img.dtype} of shape {img.shape}")
+        _check_resolution(self.resolution, "OccupancyMap")
+        _check_thresholds(self.occupied_thresh, self.free_thresh, "OccupancyMap")
+        if self.mode not in MODES:
+            raise InputError(f"OccupancyMap: unknown mode {self.mode!r}; use one of {', '.join(MODES)}")
+        if self.dialect not in DIALECTS:
+            raise InputError(f"OccupancyMap: unknown dialect {self.dialect!r}; use nav2 or ros1")
+        img.setflags(write=False)
+        object.__setattr__(self, "image", img)
+        object.__setattr__(self, "origin", tuple(float(o) for o in self.origin))
+
+    @property
+    def height(self) -> int:
+        """Number of image rows."""
+        return int(self.image.shape[0])
+
+    @property
+    def width(self) -> int:
+        """Number of image columns."""
+        return int(self.image.shape[1])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(height, width) in pixels."""
+        return (self.height, self.width)
+
+    def to_occupancy_grid(self, dialect: str | None = None) -> np.ndarray:
+        """OccupancyGrid values in nav_msgs order.
+
+        Parameters
+        ----------
+        dialect : {"nav2", "ros1"}, optional
+            Loader rules (default: the map's own :attr:`dialect`).
+
+        Returns
+        -------
+        ndarray of shape (H, W), int8
+            0..100 or -1 unknown; row 0 = the BOTTOM image row.
+        """
+        if self.pixels is not None:
+            px = self.pixels
+        elif self.alpha is not None:
+            px = np.dstack([self.image, self.alpha])
+        else:
+            px = self.image
+        values = occupancy_from_image(
+            px, mode=self.mode, negate=self.negate, occupied_thresh=self.occupied_thresh,
+            free_thresh=self.free_thresh, dialect=dialect or self.dialect)
+        return np.ascontiguousarray(values[::-1])
+
+    @classmethod
+    def from_occupancy_grid(cls, grid: np.ndarray, resolution: float,
+                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> "OccupancyMap":
+        """Build a trinary map from OccupancyGrid values, as map_saver renders them.
+
+        Parameters
+        ----------
+        grid : ndarray of shape (H, W)
+            Values 0..100 or -1 (any other negative is unknown), row 0 = bottom.
+        resolution : float
+            Metres per cell.
+        origin : (x0, y0, yaw)
+            Map-frame pose of the grid's lower-left corner.
+
+        Returns
+        -------
+        OccupancyMap
+            Gray 254 where ``0 <= v <= 25``, 0 where ``v >= 65``, 205 elsewhere
+            (map_saver's rendering); thresholds 0.65 / 0.196, trinary, so that
+            reloading gives 0 / 100 / -1.
+        """
+        return cls(image=grid_to_gray(grid)[::-1].copy(), resolution=float(resolution),
+                   origin=tuple(origin))
+
+    def pixel_to_map(self, uv: np.ndarray) -> np.ndarray:
+        """Map-frame (x, y) in metres of pixel coordinates (u, v); see :func:`pixel_to_map`."""
+        return pixel_to_map(uv, self.resolution, self.origin, self.height)
+
+    def map_to_pixel(self, xy: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (u, v) of map-frame positions (m); see :func:`map_to_pixel`."""
+        return map_to_pixel(xy, self.resolution, self.origin, self.height)
+
+    def cell_to_map(self, rc: np.ndarray) -> np.ndarray:
+        """Map-frame centres of OccupancyGrid cells (row from bottom, col); see :func:`cell_to_map`."""
+        return cell_to_map(rc, self.resolution, self.origin)
+
+    def map_to_cell(self, xy: np.ndarray) -> np.ndarray:
+        """OccupancyGrid cells (row from bottom, col) holding map positions; see :func:`map_to_cell`."""
+        return map_to_cell(xy, self.resolution, self.origin)
+
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the map in metres (for plotting)."""
+        x0, y0 = self.origin[0], self.origin[1]
+        return (x0, x0 + self.width * self.resolution, y0, y0 + self.height * self.resolution)
+
+
+def grid_to_gray(grid: np.ndarray, occupied: int = 65, free: int = 25) -> np.ndarray:
+    """map_saver's rendering of OccupancyGrid values: 254 free, 0 occupied, 205 otherwise.
+
+    ``0 <= v <= free`` -> 254, ``v >= occupied`` -> 0, anything else (unknown,
+    in between) -> 205, with map_saver's default thresholds (``--occ 65
+    --free 25``). The array keeps its row order.
+    """
+    g = np.asarray(grid).astype(np.int16)
+    out = np.full(g.shape, UNKNOWN_GRAY, dtype=np.uint8)
+    out[(g >= 0) & (g <= free)] = FREE_GRAY
+    out[g >= occupied] = OCCUPIED_GRAY
+    return out
+
+
+# --------------------------------------------------------------------------- YAML checks
+def _check_resolution(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where}: field 'resolution' must be a number (metres per pixel), "
+                         f"got {value!r}")
+    res = float(value)
+    if not math.isfinite(res) or res <= 0:
+        raise InputError(f"{where}: field 'resolution' must be a finite number > 0 (metres per "
+                         f"pixel), got {value!r}")
+    return res
+
+
+def _check_thresholds(occ: Any, free: Any, where: str) -> tuple[float, float]:
+    vals = []
+    for name, v in (("occupied_thresh", occ), ("free_thresh", free)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise InputError(f"{where}: field '{name}' must be a number in [0, 1], got {v!r}")
+        if not 0.0 <= float(v) <= 1.0:
+            raise InputError(f"{where}: field '{name}' must be in [0, 1], got {v!r}")
+        vals.append(float(v))
+    if vals[1] >= vals[0]:
+        raise InputError(f"{where}: free_thresh ({vals[1]}) must be below occupied_thresh "
+                         f"({vals[0]}); map_saver writes 0.196 and 0.65")
+    return vals[0], vals[1]
+
+
+def _check_origin(value: Any, where: str) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise InputError(f"{where}: field 'origin' must be a list of 3 numbers [x, y, yaw], "
+                         f"got {value!r}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise InputError(f"{where}: field 'origin' must hold 3 finite numbers [x, y, yaw], "
+                             f"got {value!r}")
+        out.append(float(v))
+    return out[0], out[1], out[2]
+
+
+def _check_negate(value: Any, where: str) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int):
+        return value != 0
+    if isinstance(value, str) and value.strip().lower() in ("true", "false", "0", "1"):
+        return value.strip().lower() in ("true", "1")
+    raise InputError(f"{where}: field 'negate' must be 0 or 1 (or true/false), got {value!r}")
+
+
+def _check_mode(value: Any, where: str) -> str:
+    if value is None:
+        return "trinary"
+    if not isinstance(value, str) or value.strip().lower() not in MODES:
+        raise InputError(f"{where}: field 'mode' must be one of {', '.join(MODES)}, got {value!r}")
+    return value.strip().lower()
+
+
+def parse_map_yaml(data: dict[str, Any], yaml_path: Path) -> dict[str, Any]:
+    """Validate a map_server YAML mapping and return its typed fields.
+
+    Returns a dict with ``image_path`` (resolved against the YAML's folder),
+    ``resolution``, ``origin``, ``negate``, ``occupied_thresh``,
+    ``free_thresh`` and ``mode``. Raises :class:`InputError` naming the field.
+    """
+    where = str(yaml_path)
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if missing:
+        raise InputError(f"{where}: missing required field(s) {', '.join(missing)}; a map_server "
+                         "YAML needs image, resolution, origin, negate, occupied_thresh, free_thresh")
+    image = data["image"]
+    if not isinstance(image, str) or not image.strip():
+        raise InputError(f"{where}: field 'image' must be a non-empty file name, got {image!r}")
+    image_path = Path(image)
+    if not image_path.is_absolute():
+        image_path = yaml_path.parent / image_path
+    occ, free = _check_thresholds(data["occupied_thresh"], data["free_thresh"], where)
+    return {
+        "image_path": image_path,
+        "resolution": _check_resolution(data["resolution"], where),
+        "origin": _check_origin(data["origin"], where),
+        "negate": _check_negate(data["negate"], where),
+        "occupied_thresh": occ,
+        "free_thresh": free,
+        "mode": _check_mode(data.get("mode"), where),
+    }
+
+
+# --------------------------------------------------------------------------- load / save
+def load_map(yaml_path: str | os.PathLike[str], *, dialect: str = "nav2",
+             max_pixels: int | None = None) -> OccupancyMap:
+    """Read a ROS map_server map (YAML + PGM/PNG/BMP/JPEG image).
+
+    Parameters
+    ----------
+    yaml_path : path-like
+        The map YAML; a leading ``~/`` is expanded. ``image`` is relative to it.
+    dialect : {"nav2", "ros1"}
+        Loader rules used by :meth:`OccupancyMap.to_occupancy_grid`.
+    max_pixels : int, optional
+        Refuse larger images before decoding (default 400 M, or
+        ``$MAPCAL_MAX_PIXELS``). YAML files above 1 MiB are refused before parsing.
+
+    Returns
+    -------
+    OccupancyMap
+
+    Raises
+    ------
+    InputError
+        Any missing, malformed or out-of-range field, or an image that is
+        missing, unreadable, corrupt or zero-sized.
+    SizeLimitError
+        YAML or image above its limit.
+
+    Notes
+    -----
+    Colour images: the gray value is the rounded channel mean (ROS 1 averages
+    the channels too; Nav2's GraphicsMagick uses a luminance weighting on
+    colour input, which agrees on gray-coloured maps). 16-bit images are
+    converted to 8 bits by rounding v / 257.
+    """
+    if dialect not in DIALECTS:
+        raise InputError(f"unknown map dialect {dialect!r}; use one of {', '.join(DIALECTS)}")
+    p = Path(os.fspath(yaml_path))
+    if str(p).startswith("~/"):
+        p = p.expanduser()
+    fields = parse_map_yaml(load_yaml_mapping(p, what="map YAML"), p)
+    raw = to_8bit(read_image(fields["image_path"], what="map image", max_pixels=max_pixels))
+    color, alpha = _split_alpha(raw)
+    n = color.shape[2]
+    if n == 1:
+        gray = np.ascontiguousarray(color[:, :, 0])
+    else:
+        gray = ((color.astype(np.uint16).sum(axis=2) * 2 + n) // (2 * n)).astype(np.uint8)
+    return OccupancyMap(
+        image=gray, resolution=fields["resolution"], origin=fields["origin"],
+        negate=fields["negate"], occupied_thresh=fields["occupied_thresh"],
+        free_thresh=fields["free_thresh"], mode=fields["mode"],
+        alpha=None if alpha is None else np.ascontiguousarray(alpha),
+        path=p, image_path=fields["image_path"], dialect=dialect,
+        pixels=None if raw.ndim == 2 else raw,
+    )
+
+
+def encode_pgm(gray: np.ndarray, resolution: float) -> bytes:
+    """P5 PGM bytes with map_saver's header comment (``# CREATOR: map_saver.cpp R m/pix``)."""
+    g = np.ascontiguousarray(gray, dtype=np.uint8)
+    h, w = g.shape
+    header = f"P5\n# CREATOR: map_saver.cpp {resolution:.3f} m/pix\n{w} {h}\n255\n"
+    return header.encode("ascii") + g.tobytes()
+
+
+def map_yaml_text(image_name: str, resolution: float, origin: tuple[float, float, float],
+                  mode: str | None = "trinary") -> str:
+    """The YAML map_saver writes beside its PGM (thresholds 0.65 / 0.196, negate 0)."""
+    lines = [f"image: {image_name}"]
+    if mode is not None:
+        lines.append(f"mode: {mode}")
+    lines += [
+        f"resolution: {resolution!r}",
+        f"origin: [{origin[0]!r}, {origin[1]!r}, {origin[2]!r}]",
+        "negate: 0",
+        f"occupied_thresh: {SAVER_OCCUPIED_THRESH}",
+        f"free_thresh: {SAVER_FREE_THRESH}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def save_map(occ_map: OccupancyMap, yaml_path: str | os.PathLike[str], *,
+             mode_key: bool = True) -> Path:
+    """Write a map as ROS map_saver does: trinary PGM (254 / 0 / 205) and its YAML.
+
+    The PGM is named after the YAML (``map.yaml`` -> ``map.pgm``) and written
+    beside it; the YAML's ``image`` is that bare file name (relative), with
+    ``occupied_thresh: 0.65``, ``free_thresh: 0.196``, ``negate: 0`` and the
+    map's origin. Both files are written atomically.
+
+    Parameters
+    ----------
+    occ_map : OccupancyMap
+        The map; its OccupancyGrid values (own dialect) decide the gray values.
+    yaml_path : path-like
+        Where the YAML goes; its folder must exist.
+    mode_key : bool
+        Write ``mode: trinary`` (Nav2's saver does, ROS 1's does not; both
+        loaders read it).
+
+    Returns
+    -------
+    Path
+        The YAML path.
+
+    Raises
+    ------
+    OutputError
+        The target is the map's own input file, or cannot be written.
+    """
+    y = Path(yaml_path)
+    if y.suffix.lower() not in (".yaml", ".yml"):
+        raise OutputError(f"{y}: map file name must end in .yaml")
+    pgm = y.with_suffix(".pgm")
+    for target in (y, pgm):
+        for src in (occ_map.path, occ_map.image_path):
+            if src is not None and Path(src).exists() and target.exists() \
+                    and os.path.samefile(src, target):
+                raise OutputError(f"{target}: refusing to overwrite an input map file; "
+                                  "choose another output path")
+    if not y.parent.is_dir():
+        raise OutputError(f"{y.parent}: folder does not exist")
+    gray = grid_to_gray(occ_map.to_occupancy_grid())[::-1]
+    atomic_write_bytes(pgm, encode_pgm(gray, occ_map.resolution))
+    text = map_yaml_text(pgm.name, occ_map.resolution, occ_map.origin,
+                         "trinary" if mode_key else None)
+    atomic_write_bytes(y, text.encode("utf-8"))
+    return y
+
+
+def occupancy_counts(grid: np.ndarray) -> dict[str, int]:
+    """Counts of free (0), occupied (100), unknown (-1) and other OccupancyGrid values."""
+    g = np.asarray(grid)
+    free = int(np.count_nonzero(g == 0))
+    occ = int(np.count_nonzero(g == 100))
+    unknown = int(np.count_nonzero(g == -1))
+    return {"free": free, "occupied": occ, "unknown": unknown,
+            "other": int(g.size) - free - occ - unknown}

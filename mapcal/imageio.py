@@ -1,0 +1,255 @@
+"""Size-limited reading of YAML files and 8-bit map images.
+
+Both guards run before any parsing or decoding: a YAML file above
+:data:`MAX_YAML_BYTES` and an image whose header announces more than
+``max_pixels`` pixels are refused with a :class:`~mapcal.errors.SizeLimitError`
+(decompression-bomb guard). YAML is parsed with ``yaml.safe_load`` only.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import yaml
+
+from mapcal.errors import InputError, SizeLimitError
+
+#: Largest YAML file read, in bytes (1 MiB): map and layout files are a few hundred bytes.
+MAX_YAML_BYTES = 1 << 20
+
+#: Default largest image, in pixels (400 megapixels); ``MAPCAL_MAX_PIXELS`` overrides it.
+DEFAULT_MAX_PIXELS = 400_000_000
+
+
+def default_max_pixels() -> int:
+    """The pixel limit in force: ``$MAPCAL_MAX_PIXELS`` if set to a positive integer, else 400 M."""
+    raw = os.environ.get("MAPCAL_MAX_PIXELS", "")
+    try:
+        value = int(raw)
+    except ValueError:
+        return DEFAULT_MAX_PIXELS
+    return value if value > 0 else DEFAULT_MAX_PIXELS
+
+
+def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
+                      max_bytes: int = MAX_YAML_BYTES) -> dict[str, Any]:
+    """Read a YAML file whose top level is a mapping.
+
+    Parameters
+    ----------
+    path : path-like
+        The file. A leading ``~/`` is expanded (as Nav2's map_server does).
+    what : str
+        What the file is, for messages ("map YAML", "layout").
+    max_bytes : int
+        Files larger than this are refused before parsing.
+
+    Returns
+    -------
+    dict
+        The mapping, keys as written.
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable, empty, not YAML, or not a mapping.
+    SizeLimitError
+        Larger than ``max_bytes``.
+    """
+    p = Path(os.fspath(path))
+    if str(p).startswith("~/"):
+        p = p.expanduser()
+    if not p.exists():
+        raise InputError(f"{p}: {what} not found; check the path")
+    if not p.is_file():
+        raise InputError(f"{p}: {what} is not a file")
+    size = p.stat().st_size
+    if size > max_bytes:
+        raise SizeLimitError(
+            f"{p}: {what} is {size} bytes, above the {max_bytes}-byte limit; is this the right file?"
+        )
+    try:
+        text = p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: {what} is not UTF-8 text (byte {exc.start})") from exc
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read {what} ({exc.strerror})") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{p}: {what} is not valid YAML{where}") from exc
+    except (RecursionError, ValueError, OverflowError) as exc:
+        raise InputError(f"{p}: {what} cannot be parsed as YAML ({type(exc).__name__})") from exc
+    if data is None:
+        raise InputError(f"{p}: {what} is empty; it must be a YAML mapping of keys to values")
+    if not isinstance(data, dict):
+        raise InputError(
+            f"{p}: {what} must be a YAML mapping of keys to values, got a {type(data).__name__}"
+        )
+    return data
+
+
+def image_size_from_header(path: str | os.PathLike[str]) -> tuple[int, int] | None:
+    """Read (width, height) from a PNG, PGM/PPM, BMP or JPEG header without decoding.
+
+    Returns None for other formats or headers it cannot parse (the caller then
+    lets the decoder decide).
+    """
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(64 * 1024)
+    except OSError:
+        return None
+    if head.startswith(b"\x89PNG\r\n\x1a\n") and len(head) >= 24:
+        w, h = struct.unpack(">II", head[16:24])
+        return int(w), int(h)
+    if head[:2] == b"BM" and len(head) >= 26:
+        w, h = struct.unpack("<ii", head[18:26])
+        return abs(int(w)), abs(int(h))
+    if head[:1] == b"P" and head[1:2] in (b"1", b"2", b"3", b"4", b"5", b"6"):
+        return _pnm_size(head)
+    if head[:2] == b"\xff\xd8":
+        return _jpeg_size(head)
+    return None
+
+
+def _pnm_size(head: bytes) -> tuple[int, int] | None:
+    tokens: list[bytes] = []
+    for line in head[2:].split(b"\n"):
+        line = line.split(b"#", 1)[0]
+        tokens.extend(line.split())
+        if len(tokens) >= 2:
+            break
+    try:
+        return int(tokens[0]), int(tokens[1])
+    except (IndexError, ValueError):
+        return None
+
+
+def _jpeg_size(head: bytes) -> tuple[int, int] | None:
+    i = 2
+    while i + 9 < len(head):
+        if head[i] != 0xFF:
+            return None
+        marker = head[i + 1]
+        if marker in (0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF):
+            h, w = struct.unpack(">HH", head[i + 5:i + 9])
+            return int(w), int(h)
+        (length,) = struct.unpack(">H", head[i + 2:i + 4])
+        i += 2 + length
+    return None
+
+
+def read_image(path: str | os.PathLike[str], *, what: str = "image",
+               max_pixels: int | None = None) -> np.ndarray:
+    """Decode an image file as it is stored: uint8 or uint16, 1–4 channels, RGB(A) order.
+
+    Parameters
+    ----------
+    path : path-like
+        PGM, PNG, BMP, JPEG or any format OpenCV reads.
+    what : str
+        What the image is, for messages.
+    max_pixels : int, optional
+        Refuse images whose header announces more pixels (default
+        :func:`default_max_pixels`).
+
+    Returns
+    -------
+    ndarray of shape (H, W) or (H, W, C)
+        Channels in R, G, B(, A) order (OpenCV's BGR is swapped back).
+
+    Raises
+    ------
+    InputError
+        Missing, unreadable, corrupt, zero-sized or of an unsupported depth.
+    SizeLimitError
+        Above ``max_pixels``.
+    """
+    limit = default_max_pixels() if max_pixels is None else int(max_pixels)
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"{p}: {what} not found; check the path (relative paths are "
+                         "relative to the YAML file)")
+    if not p.is_file():
+        raise InputError(f"{p}: {what} is not a file")
+    if p.stat().st_size == 0:
+        raise InputError(f"{p}: {what} is empty (0 bytes)")
+    size = image_size_from_header(p)
+    if size is not None:
+        w, h = size
+        if w <= 0 or h <= 0:
+            raise InputError(f"{p}: {what} has zero size ({w}x{h} pixels)")
+        if w * h > limit:
+            raise SizeLimitError(
+                f"{p}: {what} is {w}x{h} = {w * h} pixels, above the limit of {limit}; "
+                "set MAPCAL_MAX_PIXELS (or --max-pixels) to allow it"
+            )
+    try:
+        img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+    except cv2.error as exc:
+        raise InputError(f"{p}: {what} cannot be decoded ({exc.msg.strip() or 'corrupt'})") from exc
+    if img is None:
+        raise InputError(f"{p}: {what} cannot be decoded (corrupt or unsupported format)")
+    if img.size == 0:
+        raise InputError(f"{p}: {what} has zero size")
+    if img.shape[0] * img.shape[1] > limit:
+        raise SizeLimitError(f"{p}: {what} is {img.shape[1]}x{img.shape[0]} pixels, above the "
+                             f"limit of {limit}; set MAPCAL_MAX_PIXELS to allow it")
+    if img.dtype not in (np.uint8, np.uint16):
+        raise InputError(f"{p}: {what} has {img.dtype} samples; only 8- and 16-bit images are "
+                         "supported")
+    if img.ndim == 3:
+        if img.shape[2] == 3:
+            img = img[:, :, ::-1]
+        elif img.shape[2] == 4:
+            img = img[:, :, [2, 1, 0, 3]]
+        img = np.ascontiguousarray(img)
+    return img
+
+
+def to_8bit(img: np.ndarray) -> np.ndarray:
+    """Convert a uint16 image to uint8 by rounding v / 257 (exact for 8-bit data stored as 16).
+
+    uint8 input is returned unchanged.
+    """
+    if img.dtype == np.uint8:
+        return img
+    return ((img.astype(np.uint32) + 128) // 257).astype(np.uint8)
+
+
+def read_gray_image(path: str | os.PathLike[str], *, what: str = "image",
+                    max_pixels: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Read an image as 8-bit gray (channel average) plus its alpha channel, if any.
+
+    Colour pixels become the rounded mean of R, G and B; 16-bit samples are
+    scaled to 8 bits (:func:`to_8bit`).
+
+    Returns
+    -------
+    gray : ndarray of shape (H, W), uint8
+        Image row order (row 0 = top).
+    alpha : ndarray of shape (H, W), uint8, or None
+        255 = opaque; None when the image has no alpha channel.
+    """
+    img = to_8bit(read_image(path, what=what, max_pixels=max_pixels))
+    if img.ndim == 2:
+        return img, None
+    channels = img.shape[2]
+    if channels in (2, 4):
+        color, alpha = img[:, :, :channels - 1], np.ascontiguousarray(img[:, :, channels - 1])
+    else:
+        color, alpha = img, None
+    if color.shape[2] == 1:
+        gray = np.ascontiguousarray(color[:, :, 0])
+    else:
+        gray = ((color.astype(np.uint16).sum(axis=2) * 2 + color.shape[2])
+                // (2 * color.shape[2])).astype(np.uint8)
+    return gray, alpha
