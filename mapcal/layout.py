@@ -1,0 +1,304 @@
+"""The floor plan (``layout.yaml``, DESIGN §4.2): image, VLP landmark marks and labels.
+
+The floor plan is an ordinary 8-bit image in which dark pixels are obstacles
+(``occupied_thresh`` / ``free_thresh`` as in map_server). Landmarks are the VLP
+lights marked on it, with their world coordinates when the LED-ID database
+gives them; labels are the semantic places ("D49 — Johnny's cubicle").
+
+Identifiers are normalised to strings (:func:`normalise_id`) so that the
+YAML integer ``1`` and the CSV text ``"1"`` name the same landmark.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mapcal.errors import InputError
+from mapcal.imageio import load_yaml_mapping, read_gray_image
+
+#: Keys a layout file may carry (anything else is refused, naming the key).
+LAYOUT_KEYS = ("image", "nominal_resolution", "occupied_thresh", "free_thresh", "landmarks", "labels")
+
+
+@dataclass(frozen=True)
+class Landmark:
+    """A VLP light marked on the floor plan.
+
+    Attributes
+    ----------
+    id : str
+        LED ID as decoded, normalised to text.
+    pixel : tuple of 2 floats
+        (u, v) of the mark on the floor-plan image, pixels (u right, v down).
+    world : tuple of 3 floats or None
+        LED world coordinates (x, y, z) in metres from the ID database; z is
+        0.0 when the file gives only (x, y). None when unknown.
+    """
+
+    id: str
+    pixel: tuple[float, float]
+    world: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class LayoutLabel:
+    """A named place on the floor plan.
+
+    Attributes
+    ----------
+    id : str
+        Short identifier ("D49").
+    name : str
+        Human name ("Johnny's cubicle"); the id when the file gives none.
+    pixel : tuple of 2 floats
+        (u, v) on the floor-plan image, pixels.
+    yaw_deg : float or None
+        Heading to arrive with, degrees in the image: 0 = +u, counter-clockwise
+        positive as seen on screen. None = any heading.
+    aliases : tuple of str
+        Other names the place answers to.
+    """
+
+    id: str
+    name: str
+    pixel: tuple[float, float]
+    yaw_deg: float | None = None
+    aliases: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """A floor plan read from ``layout.yaml``.
+
+    Attributes
+    ----------
+    image : ndarray of shape (H, W), uint8
+        Gray floor plan, row 0 = top (transparent pixels composited over white).
+    path : Path
+        The layout YAML it was read from.
+    nominal_resolution : float or None
+        Metres per pixel as drawn (not trusted; reports only).
+    occupied_thresh, free_thresh : float
+        map_server thresholds for classing the image's pixels.
+    landmarks : tuple of Landmark
+    labels : tuple of LayoutLabel
+    """
+
+    image: np.ndarray
+    path: Path
+    nominal_resolution: float | None
+    occupied_thresh: float
+    free_thresh: float
+    landmarks: tuple[Landmark, ...]
+    labels: tuple[LayoutLabel, ...]
+
+    @property
+    def height(self) -> int:
+        """Number of image rows."""
+        return int(self.image.shape[0])
+
+    @property
+    def width(self) -> int:
+        """Number of image columns."""
+        return int(self.image.shape[1])
+
+    def landmark(self, landmark_id: Any) -> Landmark | None:
+        """The landmark with this id (any spelling :func:`normalise_id` accepts), or None."""
+        key = normalise_id(landmark_id)
+        return next((lm for lm in self.landmarks if lm.id == key), None)
+
+
+def normalise_id(value: Any, where: str = "id") -> str:
+    """Text form of a landmark or label id: ``1``, ``1.0`` and ``" 1 "`` all give ``"1"``.
+
+    Raises
+    ------
+    InputError
+        Booleans, empty text, non-finite or fractional numbers, containers.
+    """
+    if isinstance(value, bool) or value is None:
+        raise InputError(f"{where}: must be an integer or text, got {value!r}")
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        if not math.isfinite(value) or value != int(value):
+            raise InputError(f"{where}: numeric id must be a whole number, got {value!r}")
+        return str(int(value))
+    if isinstance(value, str):
+        text = value.strip()
+        if not text:
+            raise InputError(f"{where}: id is empty; give the LED or label id")
+        try:
+            num = float(text)
+        except ValueError:
+            return text
+        if math.isfinite(num) and num == int(num) and text.lstrip("+-").replace(".", "", 1).isdigit():
+            return str(int(num))
+        return text
+    raise InputError(f"{where}: must be an integer or text, got a {type(value).__name__}")
+
+
+def _finite_vector(value: Any, lengths: Sequence[int], where: str) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or len(value) not in lengths:
+        want = " or ".join(f"[{', '.join('n' * k)}]" for k in lengths)
+        raise InputError(f"{where}: must be a list {want} of numbers, got {value!r}")
+    out: list[float] = []
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, (int, float)):
+            raise InputError(f"{where}: must contain numbers, got {item!r}")
+        if not math.isfinite(float(item)):
+            raise InputError(f"{where}: must contain finite numbers, got {item!r}")
+        out.append(float(item))
+    return tuple(out)
+
+
+def _optional_fraction(data: dict[str, Any], key: str, default: float, where: str) -> float:
+    value = data.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= float(value) <= 1.0:
+        raise InputError(f"{where}: field '{key}' must be a number in [0, 1], got {value!r}")
+    return float(value)
+
+
+def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
+    if items is None:
+        items = []
+    if not isinstance(items, list):
+        raise InputError(f"{where}: field 'landmarks' must be a list, got {type(items).__name__}")
+    out: list[Landmark] = []
+    seen: set[str] = set()
+    for k, item in enumerate(items):
+        at = f"{where}: landmarks[{k}]"
+        if not isinstance(item, dict):
+            raise InputError(f"{at}: must be a mapping with 'id' and 'pixel', got {item!r}")
+        unknown = sorted(set(item) - {"id", "pixel", "world"})
+        if unknown:
+            raise InputError(f"{at}: unknown key(s) {', '.join(map(str, unknown))}; "
+                             "allowed: id, pixel, world")
+        if "id" not in item or "pixel" not in item:
+            raise InputError(f"{at}: needs both 'id' and 'pixel' [u, v]")
+        lid = normalise_id(item["id"], f"{at}.id")
+        if lid in seen:
+            raise InputError(f"{at}: landmark id {lid!r} appears twice; ids must be unique")
+        seen.add(lid)
+        u, v = _finite_vector(item["pixel"], (2,), f"{at}.pixel")
+        world = None
+        if item.get("world") is not None:
+            w = _finite_vector(item["world"], (2, 3), f"{at}.world")
+            world = (w[0], w[1], w[2] if len(w) == 3 else 0.0)
+        out.append(Landmark(id=lid, pixel=(u, v), world=world))
+    return tuple(out)
+
+
+def _parse_labels(items: Any, where: str) -> tuple[LayoutLabel, ...]:
+    if items is None:
+        items = []
+    if not isinstance(items, list):
+        raise InputError(f"{where}: field 'labels' must be a list, got {type(items).__name__}")
+    out: list[LayoutLabel] = []
+    seen: set[str] = set()
+    for k, item in enumerate(items):
+        at = f"{where}: labels[{k}]"
+        if not isinstance(item, dict):
+            raise InputError(f"{at}: must be a mapping with 'id' and 'pixel', got {item!r}")
+        unknown = sorted(set(item) - {"id", "name", "pixel", "yaw_deg", "aliases"})
+        if unknown:
+            raise InputError(f"{at}: unknown key(s) {', '.join(map(str, unknown))}; "
+                             "allowed: id, name, pixel, yaw_deg, aliases")
+        if "id" not in item or "pixel" not in item:
+            raise InputError(f"{at}: needs both 'id' and 'pixel' [u, v]")
+        lid = normalise_id(item["id"], f"{at}.id")
+        if lid in seen:
+            raise InputError(f"{at}: label id {lid!r} appears twice; ids must be unique")
+        seen.add(lid)
+        name = item.get("name", lid)
+        if not isinstance(name, (str, int, float)) or isinstance(name, bool):
+            raise InputError(f"{at}.name: must be text, got {name!r}")
+        u, v = _finite_vector(item["pixel"], (2,), f"{at}.pixel")
+        yaw = item.get("yaw_deg")
+        if yaw is not None:
+            if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) or not math.isfinite(yaw):
+                raise InputError(f"{at}.yaw_deg: must be a finite number of degrees, got {yaw!r}")
+            yaw = float(yaw)
+        aliases = item.get("aliases") or []
+        if isinstance(aliases, str):
+            aliases = [aliases]
+        if not isinstance(aliases, list) or not all(isinstance(a, (str, int)) and
+                                                     not isinstance(a, bool) for a in aliases):
+            raise InputError(f"{at}.aliases: must be a list of names, got {aliases!r}")
+        out.append(LayoutLabel(id=lid, name=str(name), pixel=(u, v), yaw_deg=yaw,
+                               aliases=tuple(str(a) for a in aliases)))
+    return tuple(out)
+
+
+def _composite_over_white(gray: np.ndarray, alpha: np.ndarray | None) -> np.ndarray:
+    if alpha is None:
+        return gray
+    a = alpha.astype(np.float32) / 255.0
+    return np.rint(gray.astype(np.float32) * a + 255.0 * (1.0 - a)).astype(np.uint8)
+
+
+def load_layout(path: str | os.PathLike[str], *, max_pixels: int | None = None) -> Layout:
+    """Read a floor plan described by ``layout.yaml`` (DESIGN §4.2).
+
+    Parameters
+    ----------
+    path : path-like
+        The layout YAML; ``image`` is relative to its folder.
+    max_pixels : int, optional
+        Refuse larger images before decoding (default: :mod:`mapcal.imageio`'s limit).
+
+    Returns
+    -------
+    Layout
+
+    Raises
+    ------
+    InputError
+        A missing or malformed field, duplicate ids, an image that cannot be read.
+    SizeLimitError
+        YAML or image above its limit.
+
+    Examples
+    --------
+    >>> load_layout("missing.yaml")
+    Traceback (most recent call last):
+    ...
+    mapcal.errors.InputError: missing.yaml: layout not found; check the path
+    """
+    p = Path(os.fspath(path))
+    data = load_yaml_mapping(p, what="layout")
+    where = str(p)
+    unknown = sorted(str(k) for k in set(data) - set(LAYOUT_KEYS))
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(LAYOUT_KEYS)}")
+    image_name = data.get("image")
+    if not isinstance(image_name, str) or not image_name.strip():
+        raise InputError(f"{where}: field 'image' must name the floor-plan image file, got {image_name!r}")
+    image_path = Path(image_name).expanduser()
+    if not image_path.is_absolute():
+        image_path = p.parent / image_path
+    nominal = data.get("nominal_resolution")
+    if nominal is not None:
+        if isinstance(nominal, bool) or not isinstance(nominal, (int, float)) \
+                or not math.isfinite(nominal) or nominal <= 0:
+            raise InputError(f"{where}: field 'nominal_resolution' must be a number > 0 (m/px), "
+                             f"got {nominal!r}")
+        nominal = float(nominal)
+    occ = _optional_fraction(data, "occupied_thresh", 0.65, where)
+    free = _optional_fraction(data, "free_thresh", 0.196, where)
+    if free >= occ:
+        raise InputError(f"{where}: free_thresh {free} must be below occupied_thresh {occ}")
+    landmarks = _parse_landmarks(data.get("landmarks"), where)
+    labels = _parse_labels(data.get("labels"), where)
+    gray, alpha = read_gray_image(image_path, what="layout image", max_pixels=max_pixels)
+    img = _composite_over_white(gray, alpha)
+    img.setflags(write=False)
+    return Layout(image=img, path=p, nominal_resolution=nominal, occupied_thresh=occ,
+                  free_thresh=free, landmarks=landmarks, labels=labels)
