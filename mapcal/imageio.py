@@ -107,7 +107,7 @@ def image_size_from_header(path: str | os.PathLike[str]) -> tuple[int, int] | No
             head = fh.read(64 * 1024)
     except OSError:
         return None
-    if head.startswith(b"\x89PNG\r\n\x1a\n") and len(head) >= 24:
+    if head.startswith(b"\x89PNG\r\n\x1a\n") and head[12:16] == b"IHDR" and len(head) >= 24:
         w, h = struct.unpack(">II", head[16:24])
         return int(w), int(h)
     if head[:2] == b"BM" and len(head) >= 26:
