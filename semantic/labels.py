@@ -1,0 +1,431 @@
+"""Semantic labels: named places in the map frame.
+
+A :class:`Label` is a named pose ("D49 — Johnny's cubicle") in the map frame
+(metres, x right, y up; yaw in radians, counter-clockwise from +x, or ``None``
+when the place has no preferred heading). Labels come from a floor plan
+(``layout.yaml``, pixels) through the calibration's ``layout_to_map``
+transform (:func:`labels_to_map`), or from a ``labels.yaml`` file in the map
+frame (:func:`load_labels`, DESIGN §4.7)::
+
+    frame: map
+    labels:
+      - {id: D49, name: "Johnny's cubicle", pose: [x, y, yaw], aliases: [johnny]}
+
+``pose`` may have two elements (no heading). :func:`snap_to_free` moves labels
+that were drawn on furniture (a desk in a cubicle) to the nearest free,
+reachable cell of the calibrated map, with the robot's clearance.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import yaml
+from scipy import ndimage
+
+from mapcal.atomic import atomic_write_bytes
+from mapcal.errors import InputError, PlanningError
+from mapcal.gridmap import OccupancyMap, load_yaml_mapping
+
+__all__ = [
+    "Label",
+    "LayoutLabelLike",
+    "labels_from_mapping",
+    "labels_to_map",
+    "load_labels",
+    "save_labels",
+    "snap_to_free",
+]
+
+
+@dataclass(frozen=True)
+class Label:
+    """A named place in the map frame.
+
+    Attributes
+    ----------
+    id : str
+        Unique short identifier as written on the floor plan (``"D49"``).
+    name : str
+        Human name (``"Johnny's cubicle"``); the id when the plan gives none.
+    x, y : float
+        Position in the map frame, metres.
+    yaw : float or None
+        Heading to arrive with, radians, counter-clockwise from the map's +x
+        axis, in (-pi, pi]; ``None`` when any heading will do.
+    aliases : tuple of str
+        Other names a person may use ("johnny").
+    """
+
+    id: str
+    name: str
+    x: float
+    y: float
+    yaw: float | None = None
+    aliases: tuple[str, ...] = ()
+
+    @property
+    def pose(self) -> tuple[float, float, float | None]:
+        """``(x, y, yaw)`` in the map frame (metres, radians or ``None``)."""
+        return (self.x, self.y, self.yaw)
+
+    def describe(self) -> str:
+        """``"D49 (Johnny's cubicle)"``, or just the id when the name is the id."""
+        return self.id if self.name == self.id else f"{self.id} ({self.name})"
+
+
+class LayoutLabelLike(Protocol):
+    """What :func:`labels_to_map` needs of a floor-plan label (``mapcal.layout.LayoutLabel``)."""
+
+    id: Any
+    name: Any
+    pixel: Any
+    yaw_deg: Any
+    aliases: Any
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def _finite(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{where} must be a number, got {value!r}")
+    out = float(value)
+    if not math.isfinite(out):
+        raise InputError(f"{where} must be a finite number, got {value!r}")
+    return out
+
+
+def _text(value: Any, where: str) -> str:
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise InputError(f"{where} must be a string (or an integer id), got {value!r}")
+    out = str(value).strip()
+    if not out:
+        raise InputError(f"{where} must not be empty")
+    return out
+
+
+def _aliases(value: Any, where: str) -> tuple[str, ...]:
+    if value is None:
+        return ()
+    if isinstance(value, (str, int)) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, list):
+        raise InputError(f"{where} must be a list of strings, got {value!r}")
+    return tuple(_text(a, f"{where}[{i}]") for i, a in enumerate(value))
+
+
+def _wrap(angle: float) -> float:
+    """Wrap an angle in radians to (-pi, pi]; angles already there are returned unchanged."""
+    if -math.pi < angle <= math.pi:
+        return angle
+    out = math.atan2(math.sin(angle), math.cos(angle))
+    return math.pi if out == -math.pi else out
+
+
+def _label_from_entry(entry: Any, where: str) -> Label:
+    if not isinstance(entry, Mapping):
+        raise InputError(f"{where} must be a mapping with id, pose (and name, aliases), got {entry!r}")
+    unknown = set(entry) - {"id", "name", "pose", "aliases"}
+    if unknown:
+        raise InputError(
+            f"{where}: unknown key(s) {sorted(map(str, unknown))}; allowed: id, name, pose, aliases"
+        )
+    if "id" not in entry:
+        raise InputError(f"{where}: missing 'id'")
+    label_id = _text(entry["id"], f"{where}.id")
+    name = _text(entry["name"], f"{where}.name") if entry.get("name") is not None else label_id
+    pose = entry.get("pose")
+    if not isinstance(pose, list) or len(pose) not in (2, 3):
+        raise InputError(f"{where}.pose must be [x, y] or [x, y, yaw] (metres, radians), got {pose!r}")
+    x = _finite(pose[0], f"{where}.pose[0] (x)")
+    y = _finite(pose[1], f"{where}.pose[1] (y)")
+    yaw = None
+    if len(pose) == 3 and pose[2] is not None:
+        yaw = _wrap(_finite(pose[2], f"{where}.pose[2] (yaw, radians)"))
+    aliases = _aliases(entry.get("aliases"), f"{where}.aliases")
+    return Label(id=label_id, name=name, x=x, y=y, yaw=yaw, aliases=aliases)
+
+
+def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
+    """Build labels from a parsed ``labels.yaml`` document (DESIGN §4.7).
+
+    Parameters
+    ----------
+    doc : mapping
+        ``{"frame": "map", "labels": [{id, name, pose, aliases}, ...]}``.
+    source : str
+        Name used in error messages (usually the file name).
+
+    Returns
+    -------
+    list of Label
+        In file order.
+
+    Raises
+    ------
+    InputError
+        A field is missing or malformed, the frame is not ``map``, or two
+        labels share an id.
+    """
+    if not isinstance(doc, Mapping):
+        raise InputError(f"{source}: expected a mapping with 'frame: map' and 'labels: [...]'")
+    frame = doc.get("frame", "map")
+    if frame != "map":
+        raise InputError(
+            f"{source}: field 'frame' must be 'map' (labels are poses in the map frame), got {frame!r}"
+        )
+    entries = doc.get("labels")
+    if not isinstance(entries, list):
+        raise InputError(f"{source}: field 'labels' must be a list, got {entries!r}")
+    labels = [_label_from_entry(e, f"{source}: labels[{i}]") for i, e in enumerate(entries)]
+    seen: dict[str, int] = {}
+    for i, lab in enumerate(labels):
+        if lab.id in seen:
+            raise InputError(
+                f"{source}: labels[{i}].id {lab.id!r} repeats labels[{seen[lab.id]}]; ids must be unique"
+            )
+        seen[lab.id] = i
+    return labels
+
+
+def load_labels(path: str | os.PathLike[str]) -> list[Label]:
+    """Read a ``labels.yaml`` file (DESIGN §4.7) into labels in the map frame.
+
+    Parameters
+    ----------
+    path : path-like
+        The YAML file; size-limited and parsed with ``yaml.safe_load``.
+
+    Returns
+    -------
+    list of Label
+        In file order; positions in metres, yaw in radians (or ``None``).
+
+    Raises
+    ------
+    MapcalError
+        The file cannot be read, is too large, is not YAML, or its content is
+        malformed (:class:`~mapcal.errors.InputError`).
+    """
+    doc = load_yaml_mapping(path, what="labels file")
+    return labels_from_mapping(doc, source=str(path))
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def labels_to_document(labels: Iterable[Label]) -> dict[str, Any]:
+    """The ``labels.yaml`` document for ``labels`` (plain dicts and lists, DESIGN §4.7)."""
+    out = []
+    for lab in labels:
+        pose = [lab.x, lab.y] if lab.yaw is None else [lab.x, lab.y, lab.yaw]
+        entry: dict[str, Any] = {"id": lab.id, "name": lab.name, "pose": pose}
+        if lab.aliases:
+            entry["aliases"] = list(lab.aliases)
+        out.append(entry)
+    return {"frame": "map", "labels": out}
+
+
+def save_labels(labels: Iterable[Label], path: str | os.PathLike[str]) -> Path:
+    """Write ``labels`` to ``path`` as ``labels.yaml`` (DESIGN §4.7), atomically.
+
+    Floats are written with full precision, so :func:`load_labels` gives the
+    same labels back. Returns the path written.
+    """
+    text = yaml.safe_dump(
+        labels_to_document(labels), sort_keys=False, default_flow_style=None, allow_unicode=True
+    )
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+# --------------------------------------------------------------------------- transform
+
+
+def _affine_2x3(layout_to_map: Any) -> np.ndarray:
+    mat = np.asarray(layout_to_map, dtype=float)
+    if mat.shape not in ((3, 3), (2, 3)) or not np.all(np.isfinite(mat)):
+        raise InputError(
+            f"layout_to_map must be a finite 3x3 (or 2x3) affine matrix, got shape {mat.shape}"
+        )
+    if mat.shape == (3, 3) and not np.allclose(mat[2], [0.0, 0.0, 1.0]):
+        raise InputError(f"layout_to_map must be affine (last row [0, 0, 1]), got {mat[2].tolist()}")
+    if abs(np.linalg.det(mat[:2, :2])) < 1e-15:
+        raise InputError("layout_to_map is singular (its 2x2 linear part has determinant 0)")
+    return mat[:2]
+
+
+def labels_to_map(layout_labels: Iterable[LayoutLabelLike], layout_to_map: Any) -> list[Label]:
+    """Carry floor-plan labels into the map frame.
+
+    Parameters
+    ----------
+    layout_labels : iterable of LayoutLabel
+        Objects with ``id``, ``name`` (may be ``None``), ``pixel`` = (u, v) in
+        layout pixels (u right, v down), ``yaw_deg`` (heading drawn on the plan,
+        degrees, 0 = +u, counter-clockwise positive *as seen on screen*, i.e.
+        towards -v; or ``None``) and ``aliases``.
+    layout_to_map : array_like of shape (3, 3)
+        Homogeneous affine transform, layout pixel (u, v, 1) -> map (x, y, 1) in
+        metres (``calibration.yaml: layout_to_map``).
+
+    Returns
+    -------
+    list of Label
+        Positions ``A @ (u, v, 1)``; headings turned by the transform's linear
+        part: the screen direction (cos t, -sin t) in pixels is mapped and its
+        map-frame angle taken, so headings rotate with the transform and follow
+        a per-axis scale. ``yaw_deg`` ``None`` stays ``None``.
+
+    Examples
+    --------
+    A plan at 0.05 m/px whose top-left pixel is at y = 10 m (v down, y up):
+
+    >>> class L:  # stand-in for mapcal.layout.LayoutLabel
+    ...     id, name, pixel, yaw_deg, aliases = "D49", None, (20.0, 40.0), 90.0, ()
+    >>> (lab,) = labels_to_map([L()], [[0.05, 0, 0], [0, -0.05, 10.0], [0, 0, 1]])
+    >>> round(lab.x, 6), round(lab.y, 6), round(lab.yaw, 6)
+    (1.0, 8.0, 1.570796)
+    """
+    mat = _affine_2x3(layout_to_map)
+    linear = mat[:, :2]
+    out: list[Label] = []
+    for i, src in enumerate(layout_labels):
+        where = f"layout label {i}"
+        label_id = _text(src.id, f"{where}.id")
+        where = f"layout label {label_id!r}"
+        pixel = np.asarray(src.pixel, dtype=float)
+        if pixel.shape != (2,) or not np.all(np.isfinite(pixel)):
+            raise InputError(f"{where}.pixel must be [u, v] finite numbers, got {src.pixel!r}")
+        x, y = mat @ np.array([pixel[0], pixel[1], 1.0])
+        yaw = None
+        if src.yaw_deg is not None:
+            t = math.radians(_finite(src.yaw_deg, f"{where}.yaw_deg"))
+            dx, dy = linear @ np.array([math.cos(t), -math.sin(t)])
+            yaw = _wrap(math.atan2(dy, dx))
+        name = _text(src.name, f"{where}.name") if src.name not in (None, "") else label_id
+        aliases = _aliases(list(src.aliases) if src.aliases else None, f"{where}.aliases")
+        out.append(Label(label_id, name, float(x), float(y), yaw, aliases))
+    return out
+
+
+# --------------------------------------------------------------------------- snapping
+
+
+def _free_and_obstacle(occ_map: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:
+    """Boolean (free, obstacle) masks in OccupancyGrid order (row 0 = bottom).
+
+    Free: occupancy exactly 0 (known free). Obstacle: any occupancy evidence
+    (> 0). Unknown (-1) is neither: not a target, not a wall.
+    """
+    grid = occ_map.to_occupancy_grid()
+    return grid == 0, grid > 0
+
+
+def snap_to_free(
+    labels: Sequence[Label], occ_map: OccupancyMap, clearance_m: float
+) -> tuple[list[Label], list[str]]:
+    """Move labels that sit in or too near an obstacle to the nearest free cell.
+
+    A cell is *acceptable* when it is known free and the Euclidean distance
+    from its centre to the nearest obstacle cell centre exceeds
+    ``clearance_m`` (e.g. the robot radius: the costmap's inscribed zone is
+    then avoided). Acceptable cells are grouped into 8-connected regions; the
+    largest region is where the robot can drive. A label on an acceptable cell
+    stays where it is (a note warns when that cell is outside the largest
+    region); any other label moves to the nearest acceptable cell of the
+    largest region (straight-line distance in metres), keeping its heading.
+    Labels outside the map are moved the same way.
+
+    Parameters
+    ----------
+    labels : sequence of Label
+        Labels in the map frame (metres).
+    occ_map : OccupancyMap
+        The calibrated map.
+    clearance_m : float
+        Minimum distance to an obstacle, metres (>= 0).
+
+    Returns
+    -------
+    labels : list of Label
+        New labels, same order; unmoved labels are returned as they are.
+    notes : list of str
+        One line per moved or suspicious label, saying how far it moved.
+
+    Raises
+    ------
+    InputError
+        ``clearance_m`` is negative or not finite.
+    PlanningError
+        The map has no free cell with that clearance.
+    """
+    if not (isinstance(clearance_m, (int, float)) and math.isfinite(clearance_m) and clearance_m >= 0):
+        raise InputError(f"clearance must be a finite distance >= 0 m, got {clearance_m!r}")
+    if not labels:
+        return [], []
+    free, obstacle = _free_and_obstacle(occ_map)
+    res = float(occ_map.resolution)
+    if obstacle.any():
+        dist = ndimage.distance_transform_edt(~obstacle, sampling=res)
+    else:
+        dist = np.full(free.shape, np.inf)
+    ok = free & (dist > clearance_m)
+    if not ok.any():
+        raise PlanningError(
+            f"{occ_map.path or 'map'}: no free cell is farther than {clearance_m:.3f} m from an "
+            "obstacle; check the map or lower the clearance (robot radius)"
+        )
+    regions, count = ndimage.label(ok, structure=np.ones((3, 3), dtype=bool))
+    sizes = np.bincount(regions.ravel(), minlength=count + 1)
+    sizes[0] = 0
+    main = int(np.argmax(sizes))
+    target = regions == main
+    # nearest main-region cell for every cell (indices of the zero = target cells)
+    _, (near_r, near_c) = ndimage.distance_transform_edt(~target, return_indices=True)
+
+    xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float)
+    rc = occ_map.map_to_cell(xy)
+    h, w = ok.shape
+    inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+    r = np.clip(rc[:, 0], 0, h - 1)
+    c = np.clip(rc[:, 1], 0, w - 1)
+    stays = inside & ok[r, c]
+    goal_rc = np.stack([near_r[r, c], near_c[r, c]], axis=1)
+    new_xy = occ_map.cell_to_map(goal_rc)
+
+    out: list[Label] = []
+    notes: list[str] = []
+    for i, lab in enumerate(labels):
+        if stays[i]:
+            out.append(lab)
+            if regions[r[i], c[i]] != main:
+                notes.append(
+                    f"{lab.describe()} at ({lab.x:.3f}, {lab.y:.3f}) is in a free area not connected "
+                    "to the main free region; it may be unreachable"
+                )
+            continue
+        nx, ny = (float(v) for v in new_xy[i])
+        moved = math.hypot(nx - lab.x, ny - lab.y)
+        if not inside[i]:
+            why = "outside the map"
+        elif obstacle[r[i], c[i]]:
+            why = "in an obstacle"
+        elif not free[r[i], c[i]]:
+            why = "in unknown space"
+        elif regions[r[i], c[i]] == 0:
+            why = f"closer than {clearance_m:.3f} m to an obstacle"
+        else:  # pragma: no cover - stays[i] covers acceptable cells
+            why = "not acceptable"
+        notes.append(
+            f"{lab.describe()}: moved {moved:.3f} m from ({lab.x:.3f}, {lab.y:.3f}) ({why}) to "
+            f"({nx:.3f}, {ny:.3f}), the nearest reachable free cell with {clearance_m:.3f} m clearance"
+        )
+        out.append(Label(lab.id, lab.name, nx, ny, lab.yaw, lab.aliases))
+    return out, notes

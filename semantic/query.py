@@ -1,0 +1,274 @@
+"""Place queries: "go to D49", "johnny", "from B01 to D50".
+
+Matching is insensitive to case, spacing, Unicode form (NFKC + casefold),
+typographic quotes and dashes. A text is compared against each label's id,
+name and aliases at three levels, the first level with a match wins:
+
+1. *exact*: the normalised text equals the normalised id, name or alias
+   (an id match beats a name/alias match of another label);
+2. *compact*: equal after dropping everything but letters and digits
+   (``"d 49"``, ``"D-49"``, ``"johnnys cubicle"``);
+3. *words*: every word of the text starts a word of the name/alias/id
+   (``"johnny"`` finds "Johnny's cubicle", ``"frederick cub"`` too).
+
+Several labels at the winning level raise :class:`~mapcal.errors.QueryError`
+listing them; no match raises it with the closest suggestions (difflib).
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import unicodedata
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from mapcal.errors import QueryError
+from semantic.labels import Label
+
+__all__ = ["RouteQuery", "normalise", "parse_route_query", "resolve_label"]
+
+#: Typographic characters people paste from documents, mapped to ASCII.
+_TRANSLATE = str.maketrans(
+    {
+        "\u2018": "'", "\u2019": "'", "\u201a": "'", "\u201b": "'", "\u2032": "'", "\u02bc": "'",
+        "\u00b4": "'", "`": "'", "\u201c": '"', "\u201d": '"', "\u201e": '"', "\u2033": '"',
+        "\u2010": "-", "\u2011": "-", "\u2012": "-", "\u2013": "-", "\u2014": "-", "\u2212": "-",
+        "\u2192": "->", "\u27f6": "->", "\u21d2": "->", "\u00a0": " ", "\u200b": "",
+        "\u200c": "", "\u200d": "", "\ufeff": "",
+    }
+)
+
+_LEAD = re.compile(
+    r"^(?:(?:please|pls|hey|robot|ok|okay)[\s,]+)*"
+    r"(?:(?:go|goto|drive|move|head|navigate|travel|walk|run|get|come|route|plan|path|bring|take)"
+    r"(?:\s+(?:me|us|it|the\s+robot|yourself))?(?:\s+|$))?"
+    r"(?:(?:to|towards|toward|over\s+to)(?:\s+|$))?"
+    r"(?:the(?:\s+|$))?"
+)
+_TRAIL = re.compile(r"(?:[\s,]+(?:please|pls|thanks|thank\s+you|now))*[\s.!?,;:]*$")
+_FROM = re.compile(r"^(?:.*?\s)?from\s+")
+_TO_SEP = re.compile(r"\s+(?:to|towards|till|until)\s+|\s*(?:-->|->|=>|>)\s*")
+_ARROW_SEP = re.compile(r"\s*(?:-->|->|=>|>)\s*")
+_FROM_SEP = re.compile(r"\s+from\s+")
+_WORD = re.compile(r"[^\W_]+")
+
+#: Words that never identify a place on their own (ignored in word matching).
+_FILLER = frozenset({"to", "the", "a", "an", "of", "at", "in", "on", "me", "go", "from", "and", "s"})
+
+#: Longest query text accepted (characters); longer input is not a place name.
+MAX_QUERY_CHARS = 500
+
+
+@dataclass(frozen=True)
+class RouteQuery:
+    """A parsed route request: go to ``goal``, from ``start`` (``None``: the robot's pose)."""
+
+    start: Label | None
+    goal: Label
+
+
+def normalise(text: str) -> str:
+    """Normalise for matching: NFKC, typographic quotes/dashes to ASCII, casefold, single spaces."""
+    if not isinstance(text, str):
+        raise QueryError(f"query must be text, got {type(text).__name__}")
+    out = unicodedata.normalize("NFKC", text).translate(_TRANSLATE)
+    out = "".join(ch if unicodedata.category(ch)[0] != "C" else " " for ch in out)
+    return " ".join(out.casefold().split())
+
+
+def _compact(text: str) -> str:
+    return "".join(_WORD.findall(text))
+
+
+def _words(text: str) -> list[str]:
+    # "johnny's" -> "johnny", "s" dropped: possessive endings are not words people type
+    return [w for w in _WORD.findall(re.sub(r"'s\b", "", text))]
+
+
+def _keys(label: Label) -> tuple[str, list[str]]:
+    """(normalised id, normalised name and aliases)."""
+    return normalise(label.id), [normalise(label.name), *(normalise(a) for a in label.aliases)]
+
+
+def _all_keys(label: Label) -> set[str]:
+    lid, names = _keys(label)
+    return {lid, *names}
+
+
+def _candidates(text: str, labels: Sequence[Label]) -> list[Label]:
+    """Labels matching normalised ``text`` at the first level that has any."""
+    if not text:
+        return []
+    keyed = [(lab, *_keys(lab)) for lab in labels]
+    by_id = [lab for lab, lid, _ in keyed if lid == text]
+    if by_id:
+        return by_id
+    exact = [lab for lab, _, names in keyed if text in names]
+    if exact:
+        return exact
+    compact = _compact(text)
+    if compact:
+        hits = [lab for lab, lid, names in keyed if compact in {_compact(k) for k in (lid, *names)}]
+        if hits:
+            return hits
+    words = [w for w in _words(text) if w not in _FILLER]
+    if not words:
+        return []
+    hits = []
+    for lab, lid, names in keyed:
+        for key in (lid, *names):
+            kw = _words(key)
+            if all(any(k.startswith(w) for k in kw) for w in words):
+                hits.append(lab)
+                break
+    return hits
+
+
+def _suggest(text: str, labels: Sequence[Label], n: int = 3) -> list[Label]:
+    keys: dict[str, Label] = {}
+    for lab in labels:
+        lid, names = _keys(lab)
+        for k in (lid, *names):
+            keys.setdefault(k, lab)
+    out: list[Label] = []
+    for k in difflib.get_close_matches(text, list(keys), n=2 * n, cutoff=0.5):
+        if keys[k] not in out:
+            out.append(keys[k])
+    return out[:n]
+
+
+def resolve_label(text: str, labels: Sequence[Label]) -> Label:
+    """Find the one label ``text`` names (by id, name or alias).
+
+    Parameters
+    ----------
+    text : str
+        What a person typed: ``"D49"``, ``" d49 "``, ``"Johnny’s cubicle"``, ``"johnny"``.
+    labels : sequence of Label
+        The known places.
+
+    Returns
+    -------
+    Label
+
+    Raises
+    ------
+    QueryError
+        No label matches (the message suggests the closest ones), or several
+        match equally well (the message lists them).
+
+    Examples
+    --------
+    >>> labs = [Label("D49", "Johnny's cubicle", 1.0, 2.0, None, ("johnny",)),
+    ...         Label("D50", "Frederick's cubicle", 3.0, 2.0)]
+    >>> resolve_label("JOHNNY", labs).id
+    'D49'
+    >>> resolve_label("cubicle", labs)
+    Traceback (most recent call last):
+    ...
+    mapcal.errors.QueryError: 'cubicle' is ambiguous: it matches D49 (Johnny's cubicle), D50 (Frederick's cubicle); use the id
+    """
+    norm = normalise(text)
+    if len(norm) > MAX_QUERY_CHARS:
+        raise QueryError(f"place name is {len(norm)} characters long; the limit is {MAX_QUERY_CHARS}")
+    if not norm:
+        raise QueryError("empty place name; give a label id, name or alias (e.g. 'D49')")
+    hits = _candidates(norm, labels)
+    if len(hits) == 1:
+        return hits[0]
+    shown = text.strip()
+    if hits:
+        listed = ", ".join(lab.describe() for lab in hits[:8])
+        more = f" and {len(hits) - 8} more" if len(hits) > 8 else ""
+        raise QueryError(f"{shown!r} is ambiguous: it matches {listed}{more}; use the id")
+    if not labels:
+        raise QueryError(f"no label matches {shown!r}: the labels file has no labels")
+    close = _suggest(norm, labels)
+    if close:
+        hint = "did you mean " + " or ".join(lab.describe() for lab in close) + "?"
+    else:
+        known = ", ".join(lab.id for lab in labels[:10])
+        hint = f"known labels: {known}{' ...' if len(labels) > 10 else ''}"
+    raise QueryError(f"no label matches {shown!r}; {hint}")
+
+
+def _strip_phrase(text: str) -> str:
+    text = _TRAIL.sub("", text)
+    stripped = _LEAD.sub("", text, count=1)
+    return stripped.strip()
+
+
+def _splits(text: str, sep: re.Pattern[str]) -> list[tuple[str, str]]:
+    """Every way to cut ``text`` at one match of ``sep``: (before, after)."""
+    return [(text[: m.start()], text[m.end():]) for m in sep.finditer(text)
+            if text[: m.start()].strip() and text[m.end():].strip()]
+
+
+def _interpretations(norm: str) -> list[tuple[str | None, str]]:
+    """Candidate (start text, goal text) readings of a normalised query, best first.
+
+    "from A to B" (every "to"/arrow after the first "from", so names may contain
+    "to"), "A -> B", "B from A", then the whole text as a goal.
+    """
+    out: list[tuple[str | None, str]] = []
+    body = _TRAIL.sub("", norm)
+    m = _FROM.match(body)
+    if m:
+        out += _splits(body[m.end():], _TO_SEP)
+    lead_stripped = _LEAD.sub("", body, count=1)
+    out += _splits(lead_stripped, _ARROW_SEP)
+    out += [(a, b) for b, a in _splits(body, _FROM_SEP)]
+    cleaned = [(_strip_phrase(a), _strip_phrase(b)) for a, b in out]
+    return [*cleaned, (None, _strip_phrase(norm))]
+
+
+def parse_route_query(text: str, labels: Sequence[Label]) -> RouteQuery:
+    """Parse a route request into start and goal labels.
+
+    Understands a bare place (``"D49"``, ``"johnny"``), polite and imperative
+    forms (``"go to D49"``, ``"take me to Johnny's cubicle, please"``), and a
+    start and goal (``"from B01 to D50"``, ``"route B01 -> D50"``,
+    ``"go to D50 from B01"``). A text that names one label exactly is always
+    that label, even if it contains "to" or "from".
+
+    Parameters
+    ----------
+    text : str
+        The request.
+    labels : sequence of Label
+        The known places.
+
+    Returns
+    -------
+    RouteQuery
+        ``start`` is ``None`` when the request names only a goal.
+
+    Raises
+    ------
+    QueryError
+        Empty request, unknown or ambiguous place (with suggestions or the
+        candidates), or start and goal are the same label.
+    """
+    norm = normalise(text)
+    if not norm:
+        raise QueryError("empty query; say where to go, e.g. 'go to D49' or 'from B01 to D50'")
+    if len(norm) > MAX_QUERY_CHARS:
+        raise QueryError(f"query is {len(norm)} characters long; the limit is {MAX_QUERY_CHARS}")
+    whole = _TRAIL.sub("", norm)
+    exact = [lab for lab in labels if whole in _all_keys(lab)]
+    if len(exact) == 1:
+        return RouteQuery(None, exact[0])
+    first_error: QueryError | None = None
+    for start_text, goal_text in _interpretations(norm):
+        try:
+            goal = resolve_label(goal_text, labels)
+            start = resolve_label(start_text, labels) if start_text is not None else None
+        except QueryError as exc:
+            first_error = first_error or exc
+            continue
+        if start is not None and start.id == goal.id:
+            raise QueryError(f"{text.strip()!r}: start and goal are both {goal.describe()}")
+        return RouteQuery(start, goal)
+    assert first_error is not None
+    raise first_error

@@ -1,0 +1,218 @@
+"""Labels: labels.yaml round trip, layout -> map transform, snapping off furniture."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mapcal.errors import InputError, MapcalError, PlanningError
+from mapcal.gridmap import OccupancyMap
+from semantic.labels import Label, labels_to_map, load_labels, save_labels, snap_to_free
+
+
+@dataclass(frozen=True)
+class LayoutLabel:
+    """Stand-in with the fields of mapcal.layout.LayoutLabel."""
+
+    id: str
+    name: str | None
+    pixel: tuple[float, float]
+    yaw_deg: float | None = None
+    aliases: tuple[str, ...] = ()
+
+
+# ------------------------------------------------------------------ labels.yaml
+
+
+def test_round_trip_keeps_every_field(tmp_path: Path, office_labels: list[Label]) -> None:
+    path = save_labels(office_labels, tmp_path / "labels.yaml")
+    assert load_labels(path) == office_labels
+    text = path.read_text(encoding="utf-8")
+    assert text.startswith("frame: map\n")
+
+
+_names = st.text(st.characters(blacklist_categories=("Cs", "Cc")), min_size=1, max_size=12).filter(
+    lambda s: s.strip() == s and s != "")
+_floats = st.floats(-1e6, 1e6, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(_names, _names, _floats, _floats,
+                          st.one_of(st.none(), st.floats(-3.14159, 3.14159)),
+                          st.lists(_names, max_size=3)),
+                min_size=0, max_size=5, unique_by=lambda t: t[0]))
+def test_round_trip_property(tmp_path_factory: pytest.TempPathFactory, rows: list) -> None:
+    labels = [Label(i, n, x, y, yaw, tuple(a)) for i, n, x, y, yaw, a in rows]
+    path = save_labels(labels, tmp_path_factory.mktemp("rt") / "labels.yaml")
+    assert load_labels(path) == labels
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("frame: odom\nlabels: []\n", "'frame' must be 'map'"),
+        ("frame: map\nlabels: {a: 1}\n", "'labels' must be a list"),
+        ("labels:\n  - {name: x, pose: [0, 0]}\n", "missing 'id'"),
+        ("labels:\n  - {id: A, pose: [0]}\n", "labels[0].pose"),
+        ("labels:\n  - {id: A, pose: [0, .nan]}\n", "pose[1]"),
+        ("labels:\n  - {id: A, pose: [0, 0, yes]}\n", "pose[2]"),
+        ("labels:\n  - {id: A, pose: [0, 0], colour: red}\n", "unknown key"),
+        ("labels:\n  - {id: A, pose: [0, 0]}\n  - {id: A, pose: [1, 1]}\n", "repeats"),
+        ("labels:\n  - {id: A, pose: [0, 0], aliases: [[x]]}\n", "aliases[0]"),
+        ("- just a list\n", "labels"),
+        (": : :\n", "labels"),
+    ],
+)
+def test_bad_labels_file_names_the_field(tmp_path: Path, text: str, needle: str) -> None:
+    p = tmp_path / "labels.yaml"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(MapcalError) as err:
+        load_labels(p)
+    assert needle in str(err.value)
+
+
+def test_missing_labels_file(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="not found"):
+        load_labels(tmp_path / "nope.yaml")
+
+
+def test_yaw_is_wrapped_and_two_element_pose_has_no_yaw(tmp_path: Path) -> None:
+    p = tmp_path / "labels.yaml"
+    p.write_text("frame: map\nlabels:\n  - {id: 7, pose: [1, 2, 7.0]}\n  - {id: B, pose: [3, 4]}\n")
+    a, b = load_labels(p)
+    assert a.id == "7" and a.name == "7"
+    assert a.yaw == pytest.approx(7.0 - 2 * math.pi)
+    assert b.yaw is None
+
+
+# ------------------------------------------------------------------ layout -> map
+
+
+def _affine(theta: float, sx: float, sy: float, tx: float, ty: float) -> np.ndarray:
+    """Map = R(theta) @ diag(sx, -sy) @ (u, v) + t: v points down on the plan, y up in the map."""
+    c, s = math.cos(theta), math.sin(theta)
+    lin = np.array([[c, -s], [s, c]]) @ np.diag([sx, -sy])
+    return np.block([[lin, np.array([[tx], [ty]])], [np.zeros((1, 2)), np.ones((1, 1))]])
+
+
+@pytest.mark.parametrize(
+    ("theta", "sx", "sy", "yaw_deg", "expected_yaw"),
+    [
+        (0.0, 0.05, 0.05, 90.0, math.pi / 2),            # "up" on screen is +y
+        (0.0, 0.05, 0.05, 0.0, 0.0),                     # +u is +x
+        (0.0, 0.05, 0.05, -90.0, -math.pi / 2),          # "down" on screen is -y
+        (math.pi / 2, 0.05, 0.05, 90.0, math.pi),        # plan turned 90 deg: up -> -x
+        (math.pi / 2, 0.05, 0.05, 0.0, math.pi / 2),     # +u -> +y
+        (0.0, 0.10, 0.05, 45.0, math.atan2(0.05, 0.10)),  # per-axis scale bends the diagonal
+        (math.pi / 2, 0.10, 0.05, 45.0, math.atan2(0.05, 0.10) + math.pi / 2),
+    ],
+)
+def test_heading_turns_with_the_transform(theta: float, sx: float, sy: float,
+                                         yaw_deg: float, expected_yaw: float) -> None:
+    mat = _affine(theta, sx, sy, 2.0, -1.0)
+    (lab,) = labels_to_map([LayoutLabel("D49", "Johnny", (100.0, 40.0), yaw_deg)], mat)
+    assert math.cos(lab.yaw - expected_yaw) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_positions_through_a_known_transform() -> None:
+    # 90 deg rotation, 0.1 m/px along u, 0.05 m/px along v, translation (2, -1):
+    # (u, v) -> R90 @ (0.1 u, -0.05 v) + t = (0.05 v + 2, 0.1 u - 1)
+    mat = _affine(math.pi / 2, 0.10, 0.05, 2.0, -1.0)
+    src = [LayoutLabel("A", None, (10.0, 20.0), None, ("a",)), LayoutLabel("B", "Bee", (0.0, 0.0))]
+    a, b = labels_to_map(src, mat)
+    assert (a.x, a.y) == pytest.approx((0.05 * 20 + 2.0, 0.1 * 10 - 1.0))
+    assert (b.x, b.y) == pytest.approx((2.0, -1.0))
+    assert a.yaw is None and a.name == "A" and a.aliases == ("a",) and b.name == "Bee"
+
+
+@pytest.mark.parametrize("bad", [np.eye(2), np.zeros((3, 3)), [[1, 0, 0], [0, 1, 0], [1, 0, 1]],
+                                 [[np.nan, 0, 0], [0, 1, 0], [0, 0, 1]]])
+def test_bad_transform_is_an_input_error(bad: object) -> None:
+    with pytest.raises(InputError, match="layout_to_map"):
+        labels_to_map([LayoutLabel("A", None, (1.0, 1.0))], bad)
+
+
+def test_bad_layout_label_pixel() -> None:
+    with pytest.raises(InputError, match="'A'.pixel"):
+        labels_to_map([LayoutLabel("A", None, (1.0, float("inf")))], np.eye(3))
+
+
+# ------------------------------------------------------------------ snapping
+
+
+def _reference_acceptable(occ_map: OccupancyMap, clearance: float) -> np.ndarray:
+    """Free cells farther than ``clearance`` from any obstacle, via cv2 (independent of scipy)."""
+    grid = occ_map.to_occupancy_grid()
+    not_obstacle = (grid <= 0).astype(np.uint8)
+    dist = cv2.distanceTransform(not_obstacle, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * occ_map.resolution
+    return (grid == 0) & (dist > clearance + 1e-6)
+
+
+def test_label_on_desk_moves_to_nearest_reachable_free_cell(office_map: OccupancyMap,
+                                                            office_labels: list[Label]) -> None:
+    clearance = 0.105
+    moved, notes = snap_to_free(office_labels, office_map, clearance)
+    assert moved[1:] == office_labels[1:]           # labels already in free space stay put
+    d49 = moved[0]
+    assert (d49.id, d49.name, d49.yaw, d49.aliases) == ("D49", "Johnny's cubicle",
+                                                       office_labels[0].yaw, ("johnny",))
+    ok = _reference_acceptable(office_map, clearance)
+    r, c = office_map.map_to_cell(np.array([[d49.x, d49.y]]))[0]
+    assert ok[r, c]
+    # nearest acceptable cell in room 1 (the desk is in room 1; the corridor is farther)
+    rr, cc = np.nonzero(ok)
+    centres = office_map.cell_to_map(np.stack([rr, cc], axis=1))
+    best = np.min(np.hypot(centres[:, 0] - office_labels[0].x, centres[:, 1] - office_labels[0].y))
+    got = math.hypot(d49.x - office_labels[0].x, d49.y - office_labels[0].y)
+    assert got == pytest.approx(best, abs=1e-9)
+    assert len(notes) == 1 and notes[0].startswith("D49 (Johnny's cubicle): moved")
+    assert "in an obstacle" in notes[0]
+
+
+def test_snap_prefers_the_reachable_region(office_map: OccupancyMap) -> None:
+    # on the store room's wall: the closed room's inside is nearer (3 cells with clearance)
+    # than the room outside (4 cells), but unreachable
+    lab = Label("S1", "Store", 7.58, 4.0)   # col 171.6 -> just left of the store wall at col 180
+    on_wall = Label("S2", "Store wall", -1.0 + 181 * 0.05, -0.5 + 100.5 * 0.05)
+    moved, notes = snap_to_free([lab, on_wall], office_map, 0.105)
+    assert moved[0] == lab
+    assert len(notes) == 1 and notes[0].startswith("S2 (Store wall): moved")
+    r, c = office_map.map_to_cell(np.array([[moved[1].x, moved[1].y]]))[0]
+    assert c < 180   # outside the closed store room (its inside starts at col 182)
+
+
+def test_label_in_closed_pocket_is_reported_not_moved(office_map: OccupancyMap) -> None:
+    inside = Label("S3", "In the store", -1.0 + 189 * 0.05, -0.5 + 104 * 0.05)
+    moved, notes = snap_to_free([inside], office_map, 0.105)
+    assert moved == [inside]
+    assert len(notes) == 1 and "not connected" in notes[0]
+
+
+def test_label_outside_map_and_near_wall(office_map: OccupancyMap) -> None:
+    far = Label("X", "Outside", -5.0, 1.0)
+    close = Label("W", "Near wall", 0.0, -0.5 + 2 * 0.05 + 0.5 * 0.05)  # first free row above the wall
+    moved, notes = snap_to_free([far, close], office_map, 0.105)
+    ok = _reference_acceptable(office_map, 0.105)
+    for lab in moved:
+        r, c = office_map.map_to_cell(np.array([[lab.x, lab.y]]))[0]
+        assert ok[r, c]
+    assert "outside the map" in notes[0] and "closer than 0.105 m" in notes[1]
+
+
+def test_snap_does_not_mutate_and_checks_clearance(office_map: OccupancyMap,
+                                                   office_labels: list[Label]) -> None:
+    before = office_map.image.copy()
+    snap_to_free(office_labels, office_map, 0.2)
+    assert np.array_equal(before, office_map.image)
+    with pytest.raises(InputError, match="clearance"):
+        snap_to_free(office_labels, office_map, -1.0)
+    with pytest.raises(PlanningError, match="no free cell"):
+        snap_to_free(office_labels, office_map, 5.0)
+    assert snap_to_free([], office_map, 0.1) == ([], [])

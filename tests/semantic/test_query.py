@@ -1,0 +1,153 @@
+"""Place queries: every form, ambiguity, suggestions, unicode and whitespace oddities."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mapcal.errors import QueryError
+from semantic.labels import Label
+from semantic.query import RouteQuery, normalise, parse_route_query, resolve_label
+
+LABELS = [
+    Label("D49", "Johnny's cubicle", 1.0, 2.0, None, ("johnny",)),
+    Label("D50", "Frederick's cubicle", 3.0, 2.0, 0.0, ("fred",)),
+    Label("B01", "Test bench", 0.0, 0.0),
+    Label("K1", "Kitchen to the left", 5.0, 5.0),       # a name containing "to"
+    Label("L2", "Lab", 6.0, 1.0, None, ("d49x",)),
+]
+BY_ID = {lab.id: lab for lab in LABELS}
+
+
+@pytest.mark.parametrize(
+    ("text", "start", "goal"),
+    [
+        ("go to D49", None, "D49"),
+        ("D49", None, "D49"),
+        ("d49", None, "D49"),
+        ("take me to Johnny's cubicle", None, "D49"),
+        ("johnny", None, "D49"),
+        ("from B01 to D50", "B01", "D50"),
+        ("route B01 -> D50", "B01", "D50"),
+        ("B01->D50", "B01", "D50"),
+        ("route from b01 -> d50", "B01", "D50"),
+        ("go to D50 from B01", "B01", "D50"),
+        ("Please take me to Johnny's cubicle, please.", None, "D49"),
+        ("navigate to the test bench!", None, "B01"),
+        ("Go To   FRED", None, "D50"),
+        ("Kitchen to the left", None, "K1"),           # whole text names a label: not a route
+        ("from kitchen to the left to lab", "K1", "L2"),
+        ("frederick", None, "D50"),                    # word prefix of the name
+        ("johnnys cubicle", None, "D49"),              # compact form
+        ("D-49", None, "D49"),
+        ("d 49", None, "D49"),
+        ("d49x", None, "L2"),                          # alias, not a prefix match of D49
+    ],
+)
+def test_query_forms(text: str, start: str | None, goal: str) -> None:
+    q = parse_route_query(text, LABELS)
+    assert isinstance(q, RouteQuery)
+    assert (q.start.id if q.start else None, q.goal.id) == (start, goal)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "Johnny\u2019s cubicle",              # right single quotation mark
+        "JOHNNY\u02bcS CUBICLE",              # modifier letter apostrophe
+        "\uff24\uff14\uff19",                 # fullwidth D49 (NFKC)
+        "\u00a0d49\u200b\t",                  # no-break space, zero-width space, tab
+        "  johnny\n",
+        "Johnny's\u3000cubicle",               # ideographic space
+        "JOHNNY'S  CUBICLE",
+        "johnnyʼs cubicle",
+        "D\u200d49",                           # zero-width joiner inside the id
+    ],
+)
+def test_unicode_and_whitespace(text: str) -> None:
+    assert resolve_label(text, LABELS).id == "D49"
+
+
+def test_id_beats_alias_of_another_label() -> None:
+    labels = [Label("A1", "Alpha", 0.0, 0.0), Label("B2", "Beta", 1.0, 1.0, None, ("a1",))]
+    assert resolve_label("a1", labels).id == "A1"
+
+
+def test_ambiguous_lists_the_candidates() -> None:
+    with pytest.raises(QueryError) as err:
+        parse_route_query("go to cubicle", LABELS)
+    msg = str(err.value)
+    assert "ambiguous" in msg and "D49 (Johnny's cubicle)" in msg and "D50 (Frederick's cubicle)" in msg
+
+
+def test_same_name_twice_is_ambiguous() -> None:
+    labels = [Label("A", "Printer", 0.0, 0.0), Label("B", "printer", 1.0, 0.0)]
+    with pytest.raises(QueryError, match="ambiguous.*A \\(Printer\\).*B \\(printer\\)"):
+        resolve_label("PRINTER", labels)
+
+
+@pytest.mark.parametrize(
+    ("text", "suggested"),
+    [("go to D94", "D49"), ("johny", "D49"), ("freddrick's cubicle", "D50"), ("test bnch", "B01"),
+     ("from B01 to D5O", "D50")],
+)
+def test_unknown_suggests_closest(text: str, suggested: str) -> None:
+    with pytest.raises(QueryError) as err:
+        parse_route_query(text, LABELS)
+    msg = str(err.value)
+    assert msg.startswith("no label matches") and "did you mean" in msg and suggested in msg
+
+
+def test_unknown_without_close_match_lists_known() -> None:
+    with pytest.raises(QueryError, match="known labels: D49, D50, B01, K1, L2"):
+        resolve_label("xyzzy quux", LABELS)
+
+
+@pytest.mark.parametrize("text", ["", "   ", "\u200b", "go to", "from B01 to B01", "x" * 600])
+def test_empty_same_and_oversized(text: str) -> None:
+    with pytest.raises(QueryError):
+        parse_route_query(text, LABELS)
+
+
+def test_no_labels() -> None:
+    with pytest.raises(QueryError, match="no labels"):
+        resolve_label("D49", [])
+
+
+def test_normalise() -> None:
+    assert normalise("  \uff2a\uff4f\uff48\uff4e\uff4e\uff59\u2019s\u00a0 Cubicle ") == "johnny's cubicle"
+    assert normalise("\u00df") == "ss"                 # casefold, not lower
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=80))
+def test_any_text_raises_only_query_error(text: str) -> None:
+    try:
+        q = parse_route_query(text, LABELS)
+    except QueryError:
+        return
+    assert q.goal in LABELS and (q.start is None or q.start in LABELS)
+
+
+_words = st.sampled_from(["go to", "take me to", "from", "to", "->", "please", "D49", "d50",
+                          "johnny", "fred", "B01", "the", "cubicle", ",", ".", "  ", "\u2019", "\u2192"])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_words, max_size=8).map(" ".join))
+def test_query_like_text_raises_only_query_error(text: str) -> None:
+    try:
+        parse_route_query(text, LABELS)
+    except QueryError:
+        pass
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(LABELS), st.lists(st.sampled_from([" ", "\t", "\u00a0", "\u3000"]), max_size=3),
+       st.lists(st.booleans(), min_size=3, max_size=3))
+def test_id_with_any_case_and_padding_resolves(lab: Label, pad: list[str], upper: list[bool]) -> None:
+    ident = "".join(ch.upper() if u else ch.lower() for ch, u in zip(lab.id, upper * 3))
+    text = "".join(pad) + ident + "".join(reversed(pad))
+    assert resolve_label(text, LABELS) is lab
+    assert parse_route_query("go to " + text, LABELS).goal is lab
