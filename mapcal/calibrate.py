@@ -1,0 +1,488 @@
+"""Calibration pipeline: floor plan + SLAM sensor map + VLP/SLAM streams -> one :class:`Calibration`.
+
+Steps (DESIGN §4.5-4.6, §6.1-6.2):
+
+1. associate VLP observations with interpolated SLAM poses; group them into
+   one key point per landmark (landmark ids the floor plan lacks are ignored
+   and counted);
+2. key points on both maps: on the floor plan the landmark's mark plus the
+   robot's offset from the light at the plan's local scale; on the sensor
+   map the SLAM position through the map's origin and resolution;
+3. choose the model (``auto``: axis-scale when at least 3 well-spread
+   landmarks show a significant difference between the plan's axis scales);
+4. estimate layout pixels -> sensor pixels with ``thesis``, ``lsq`` or
+   ``ransac``; leave-one-out residuals;
+5. frames: the map frame is the landmarks' world frame when they carry world
+   coordinates (``slam_to_map`` = the rigid fit of SLAM to VLP positions),
+   else the SLAM frame turned so the plan's u axis is +x;
+6. maps (optional): the floor plan and the sensor map warped onto one grid in
+   the map frame at the output resolution (image axes = map axes, yaw 0).
+
+The library never prints: ``progress`` (a callable taking a step name) is
+called before each step so a caller can report slow ones.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mapcal import gridmap
+from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
+from mapcal.gridmap import OccupancyMap
+from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associate,
+                              group_keypoints, layout_keypoints)
+from mapcal.layout import Layout
+from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
+                              ThesisTransform, apply, compose, leave_one_out, ransac, rotation,
+                              se2_from_matrix, se2_matrix)
+
+METHODS = ("thesis", "lsq", "ransac")
+MODEL_CHOICES = ("auto", "similarity", "axis-scale")
+WARPS = ("thesis", "fast")
+
+#: Largest calibrated grid, in cells (guards against a tiny --resolution).
+MAX_OUTPUT_CELLS = 100_000_000
+
+
+@dataclass(frozen=True)
+class CalibrationOptions:
+    """Settings of :func:`calibrate` (the ``mapcal calibrate`` options).
+
+    Attributes
+    ----------
+    method : {"thesis", "lsq", "ransac"}
+    model : {"auto", "similarity", "axis-scale"}
+    warp : {"thesis", "fast"}
+        Map warping (``fast`` = cv2.warpAffine).
+    max_dt : float
+        Association window on each side, seconds.
+    time_offset : float
+        VLP clock minus SLAM clock, seconds (subtracted from VLP times).
+    resolution : float or None
+        Output m/px; None = the sensor map's.
+    ransac_threshold_m : float
+        RANSAC inlier distance, metres.
+    make_maps : bool
+        Warp the maps (False: transforms and key points only, e.g. for benchmarks).
+    """
+
+    method: str = "lsq"
+    model: str = "auto"
+    warp: str = "thesis"
+    max_dt: float = 0.1
+    time_offset: float = 0.0
+    resolution: float | None = None
+    ransac_threshold_m: float = 0.25
+    make_maps: bool = True
+
+    def __post_init__(self) -> None:
+        for name, value, allowed in (("--method", self.method, METHODS),
+                                     ("--model", self.model, MODEL_CHOICES),
+                                     ("--warp", self.warp, WARPS)):
+            if value not in allowed:
+                raise InputError(f"{name} {value!r} is not one of {', '.join(allowed)}")
+        if self.resolution is not None and not (math.isfinite(self.resolution) and self.resolution > 0):
+            raise InputError(f"--resolution must be a number of metres per pixel > 0, got {self.resolution}")
+        if not (math.isfinite(self.ransac_threshold_m) and self.ransac_threshold_m > 0):
+            raise InputError(f"RANSAC threshold must be > 0 m, got {self.ransac_threshold_m}")
+
+
+@dataclass(frozen=True)
+class CalibratedKeyPoint:
+    """A key point on both maps with its fit residuals.
+
+    Attributes
+    ----------
+    landmark : str
+    layout_px : tuple of 2 floats
+        Floor-plan pixels (u, v).
+    slam_xy : tuple of 2 floats
+        SLAM frame, metres.
+    sensor_px : tuple of 2 floats
+        Sensor-map pixels (u, v).
+    map_xy : tuple of 2 floats
+        ``layout_to_map(layout_px)``, map frame, metres.
+    n : int
+        Paired observations.
+    spread_m : float
+        Median distance of the SLAM positions from their centre, metres.
+    residual_m : float
+        Distance between the mapped layout key point and the sensor key point, metres.
+    loo_residual_m : float or None
+        The same with this landmark left out of the fit; None when the rest
+        cannot determine the model.
+    inlier : bool
+        Used by the final fit (False only for RANSAC outliers).
+    """
+
+    landmark: str
+    layout_px: tuple[float, float]
+    slam_xy: tuple[float, float]
+    sensor_px: tuple[float, float]
+    map_xy: tuple[float, float]
+    n: int
+    spread_m: float
+    residual_m: float
+    loo_residual_m: float | None
+    inlier: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """Result of :func:`calibrate`.
+
+    Attributes
+    ----------
+    method, model : str
+        What was used (``model`` is never ``auto``).
+    model_reason : str
+        Why this model (one sentence, for the report).
+    resolution : float
+        m/px of the calibrated map.
+    layout_to_map : ndarray of shape (3, 3)
+        Layout pixel (u, v, 1) -> map (x, y, 1), metres.
+    layout_to_sensor_px : ndarray of shape (3, 3)
+        Layout pixel -> sensor-map pixel (the fitted transform).
+    slam_to_map : tuple of 3 floats
+        SE(2) (x, y, yaw) taking SLAM-frame poses to the map frame.
+    world_to_map : tuple of 3 floats or None
+        SE(2) world -> map; identity when landmarks carry world coordinates, else None.
+    sensor_rotation_deg : float
+        Rotation applied to the sensor map to match the plan's orientation
+        (thesis α_l − α_s), degrees, clockwise as seen on screen.
+    layout_scale : tuple of 2 floats
+        Layout px -> calibrated px along the plan's u and v.
+    keypoints : tuple of CalibratedKeyPoint
+    rms_residual_m : float
+    n_observations, unpaired_observations, ignored_observations : int
+        VLP rows read, rows without a SLAM pose, rows naming a landmark the plan lacks.
+    warnings : tuple of str
+    notes : tuple of str
+        Facts worth reporting that are not problems (sorting, duplicates, choices).
+    calibrated_map : OccupancyMap or None
+        The floor plan in the map frame (0 / 254 / 205), when maps were made.
+    aligned_sensor : ndarray of shape (H, W), uint8, or None
+        The sensor map on the same grid.
+    """
+
+    method: str
+    model: str
+    model_reason: str
+    resolution: float
+    layout_to_map: np.ndarray
+    layout_to_sensor_px: np.ndarray
+    slam_to_map: tuple[float, float, float]
+    world_to_map: tuple[float, float, float] | None
+    sensor_rotation_deg: float
+    layout_scale: tuple[float, float]
+    keypoints: tuple[CalibratedKeyPoint, ...]
+    rms_residual_m: float
+    n_observations: int
+    unpaired_observations: int
+    ignored_observations: int
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    calibrated_map: OccupancyMap | None = field(default=None, repr=False)
+    aligned_sensor: np.ndarray | None = field(default=None, repr=False)
+
+    def slam_to_map_matrix(self) -> np.ndarray:
+        """3×3 matrix of :attr:`slam_to_map`."""
+        return se2_matrix(*self.slam_to_map)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def affine_of(func: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """3×3 matrix of an affine point function, found by probing (0,0), (1,0), (0,1).
+
+    Keeps pixel <-> map formulas in one home (:mod:`mapcal.gridmap`) while
+    letting them be composed as matrices.
+    """
+    p = np.asarray(func(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])), dtype=float)
+    out = np.eye(3)
+    out[:2, 0], out[:2, 1], out[:2, 2] = p[1] - p[0], p[2] - p[0], p[0]
+    return out
+
+
+def _sensor_pixel_to_slam(sensor: OccupancyMap) -> np.ndarray:
+    return affine_of(sensor.pixel_to_map)
+
+
+def choose_model(layout_px: np.ndarray, sensor_px: np.ndarray, names: Sequence[str],
+                 noise_floor_px: float) -> tuple[str, str]:
+    """``--model auto``: axis-scale when ≥ 3 well-spread landmarks show unequal axis scales.
+
+    Well spread: the axis-scale fit is not degenerate, the landmarks' extent
+    along each plan axis is at least 20 % of the other and they are not close
+    to collinear. Significant: the fitted scale ratio differs from 1 by more
+    than 3 standard errors (noise from the fit residuals, at least
+    ``noise_floor_px``) and by more than 0.5 %.
+
+    Returns
+    -------
+    model : {"similarity", "axis-scale"}
+    reason : str
+    """
+    n = len(layout_px)
+    if n < 3:
+        return "similarity", (f"{n} landmarks: axis-scale needs at least 3 well-spread ones")
+    try:
+        axis = AxisScaleTransform.from_estimate(layout_px, sensor_px, names=names)
+    except DegenerateGeometryError as exc:
+        return "similarity", f"axis-scale is not determined by these landmarks ({exc})"
+    a = np.asarray(layout_px, dtype=float)
+    ca = a - a.mean(axis=0)
+    ext = np.sqrt(np.mean(ca**2, axis=0))
+    evals = np.linalg.eigvalsh(ca.T @ ca / n)
+    if ext.min() < 0.2 * ext.max() or evals[0] < (0.2**2) * evals[1]:
+        return "similarity", ("landmarks are not well spread over both plan axes "
+                              f"(extent u {ext[0]:.0f} px, v {ext[1]:.0f} px)")
+    sx, sy = axis.scales
+    dof = 2 * n - 5
+    rss = float(np.sum(axis.residuals(a, sensor_px) ** 2))
+    sigma = max(math.sqrt(rss / dof) if dof > 0 else 0.0, noise_floor_px)
+    se = math.sqrt((sigma**2 / (n * ext[0] ** 2)) / sx**2 + (sigma**2 / (n * ext[1] ** 2)) / sy**2)
+    ratio = sx / sy - 1.0
+    if abs(ratio) > max(3.0 * se, 0.005):
+        return "axis-scale", (f"{n} well-spread landmarks; plan axis scales differ by "
+                              f"{100 * ratio:+.1f} % (standard error {100 * se:.1f} %)")
+    return "similarity", (f"plan axis scales agree within noise ({100 * ratio:+.1f} %, standard "
+                          f"error {100 * se:.1f} %): a per-axis scale would fit noise")
+
+
+def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: list[str],
+              threshold_px: float, warnings: list[str]) -> tuple[AffineTransform, np.ndarray, dict]:
+    """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs."""
+    inliers = np.ones(len(src), dtype=bool)
+    if method == "thesis":
+        kwargs = {"isotropic": model == "similarity"}
+        return ThesisTransform.from_estimate(src, dst, names=names, **kwargs), inliers, kwargs
+    cls = MODELS[model]
+    if method == "ransac":
+        if len(src) >= 4 and len(src) > cls.min_samples:
+            fit, inliers = ransac((src, dst), cls, cls.min_samples, threshold_px,
+                                  max_trials=2000, rng=0, names=names)
+            out = [names[k] for k in np.flatnonzero(~inliers)]
+            if out:
+                warnings.append(f"RANSAC rejected landmark(s) {', '.join(out)} as outliers")
+            return fit, inliers, {}
+        warnings.append(f"--method ransac needs at least 4 landmarks, got {len(src)}: "
+                        "used least squares")
+    return cls.from_estimate(src, dst, names=names), inliers, {}
+
+
+def _output_grid(layout: Layout, layout_to_map: np.ndarray,
+                 resolution: float) -> tuple[tuple[float, float, float], int, int]:
+    """Origin and size of the calibrated grid covering the whole floor plan."""
+    h, w = layout.height, layout.width
+    corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
+    xy = apply(layout_to_map, corners)
+    x0 = math.floor(xy[:, 0].min() / resolution) * resolution
+    y0 = math.floor(xy[:, 1].min() / resolution) * resolution
+    width = int(math.ceil((xy[:, 0].max() - x0) / resolution - 1e-9))
+    height = int(math.ceil((xy[:, 1].max() - y0) / resolution - 1e-9))
+    if width * height > MAX_OUTPUT_CELLS:
+        raise SizeLimitError(
+            f"--resolution {resolution:g} m/px gives a {width} x {height} calibrated map, above "
+            f"the {MAX_OUTPUT_CELLS}-cell limit; choose a coarser --resolution")
+    return (x0, y0, 0.0), max(width, 1), max(height, 1)
+
+
+def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
+               slam_to_map: np.ndarray, resolution: float, warp: str) -> tuple[OccupancyMap, np.ndarray]:
+    from mapcal.warp import warp_map   # the warp engine (thesis forward map or cv2)
+
+    origin, width, height = _output_grid(layout, layout_to_map, resolution)
+    map_to_out = affine_of(lambda xy: gridmap.map_to_pixel(xy, resolution, origin, height))
+    m_layout = compose(map_to_out, layout_to_map)
+    m_sensor = compose(map_to_out, slam_to_map, _sensor_pixel_to_slam(sensor))
+    plan = warp_map(layout.image, m_layout, (height, width), method=warp,
+                    occupied_thresh=layout.occupied_thresh, free_thresh=layout.free_thresh)
+    aligned = warp_map(sensor.image, m_sensor, (height, width), method=warp,
+                       occupied_thresh=sensor.occupied_thresh, free_thresh=sensor.free_thresh,
+                       negate=sensor.negate)
+    return OccupancyMap(image=plan, resolution=resolution, origin=origin), aligned
+
+
+# --------------------------------------------------------------------------- pipeline
+
+
+def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: SlamTrajectory,
+              options: CalibrationOptions | None = None,
+              progress: Callable[[str], None] | None = None) -> Calibration:
+    """Calibrate ``layout`` against ``sensor`` from VLP and SLAM streams.
+
+    Parameters
+    ----------
+    layout : Layout
+        Floor plan with landmark marks (and world coordinates) and labels.
+    sensor : OccupancyMap
+        The SLAM map; its frame is the SLAM poses' frame.
+    vlp : VlpObservations
+        World-frame robot positions while seeing landmarks.
+    slam : SlamTrajectory
+        SLAM-frame robot poses.
+    options : CalibrationOptions, optional
+    progress : callable, optional
+        Called with a step name before each step.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    AssociationError
+        No VLP observation pairs with a SLAM pose.
+    DegenerateGeometryError
+        Fewer than 2 landmarks remain, coincident marks, or geometry the chosen model cannot fit.
+    CalibrationError
+        Other impossibilities (e.g. no RANSAC consensus).
+    """
+    opt = options or CalibrationOptions()
+    step = progress or (lambda _name: None)
+    warnings: list[str] = []
+    notes: list[str] = []
+    marks = {lm.id: lm for lm in layout.landmarks}
+
+    step("associating VLP observations with SLAM poses")
+    known = np.isin(vlp.landmark_id, list(marks))
+    ignored = int(np.count_nonzero(~known))
+    if ignored:
+        missing = sorted(set(vlp.landmark_id[~known].tolist()))
+        warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
+                        f"that {layout.path.name} does not mark: ignored")
+    if not known.any():
+        raise CalibrationError(
+            f"no VLP landmark id ({', '.join(sorted(set(vlp.landmark_id.tolist())))}) is marked in "
+            f"{layout.path} (it has {', '.join(marks) or 'none'}); check the ids")
+    for what, stream in (("VLP", vlp), ("SLAM", slam)):
+        if stream.n_reordered:
+            notes.append(f"{stream.n_reordered} {what} sample(s) were out of time order: sorted")
+        if stream.n_duplicates:
+            notes.append(f"{stream.n_duplicates} {what} sample(s) repeated a timestamp: dropped "
+                         "(first kept)")
+    assoc = associate(vlp.t[known], slam.t, slam.pose, opt.max_dt, opt.time_offset)
+    if assoc.n_unpaired:
+        warnings.append(f"{assoc.n_unpaired} of {int(known.sum())} VLP observations have no SLAM "
+                        f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
+    kps = group_keypoints(vlp.landmark_id[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
+    names = [kp.landmark for kp in kps]
+    if len(kps) < 2:
+        raise DegenerateGeometryError(
+            f"calibration needs at least 2 landmarks with paired observations, got {len(kps)} "
+            f"({', '.join(names) or 'none'}); record the robot under more landmarks")
+    _check_marks_apart([marks[n].pixel for n in names], names)
+
+    step("estimating the transform")
+    slam_xy = np.array([kp.slam_xy for kp in kps])
+    sensor_px = sensor.map_to_pixel(slam_xy)
+    mark_px = np.array([marks[n].pixel for n in names])
+    has_world = all(marks[n].world is not None for n in names)
+    if not has_world:
+        warnings.append("not every landmark has world coordinates: the map frame is the SLAM frame "
+                        "turned to the plan, and layout key points assume the robot was under the light")
+    model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
+        choose_model(mark_px, sensor_px, names, 0.02 / sensor.resolution)
+    p_sensor = _sensor_pixel_to_slam(sensor)
+    world_to_slam = _world_to_slam(kps, marks) if has_world else None
+    offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
+               if has_world else np.zeros_like(mark_px))
+    world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
+    for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
+        layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
+        fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
+                                             opt.ransac_threshold_m / sensor.resolution, warnings)
+        layout_to_slam = compose(p_sensor, fit.params)
+        if world_to_slam is None:
+            break
+        slam_to_map = np.linalg.inv(world_to_slam)
+        world_to_layout = np.linalg.inv(compose(slam_to_map, layout_to_slam)[:2, :2])
+    if world_to_slam is not None:
+        slam_to_map = np.linalg.inv(world_to_slam)
+        world_to_map: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
+    else:
+        u_dir = layout_to_slam[:2, 0]
+        slam_to_map = rotation(-math.atan2(u_dir[1], u_dir[0]))
+        world_to_map = None
+    layout_to_map = compose(slam_to_map, layout_to_slam)
+    notes.append(f"model {model}: {reason}")
+
+    step("computing residuals")
+    res_m = fit.residuals(layout_px, sensor_px) * sensor.resolution
+    loo_cls = ThesisTransform if opt.method == "thesis" else MODELS[model]
+    loo = leave_one_out(loo_cls, layout_px, sensor_px, **loo_kwargs)
+    map_xy = apply(layout_to_map, layout_px)
+    big = [f"{n} ({r:.2f} m)" for n, r in zip(names, res_m, strict=True) if r > 0.2]
+    if big:
+        warnings.append(f"landmark residual(s) above 0.2 m: {', '.join(big)}; check those marks")
+    calibrated = tuple(
+        CalibratedKeyPoint(
+            landmark=kp.landmark, layout_px=_pair(layout_px[k]), slam_xy=kp.slam_xy,
+            sensor_px=_pair(sensor_px[k]), map_xy=_pair(map_xy[k]), n=kp.n, spread_m=kp.spread_m,
+            residual_m=float(res_m[k]),
+            loo_residual_m=None if loo[k] is None else float(loo[k]) * sensor.resolution,
+            inlier=bool(inliers[k]))
+        for k, kp in enumerate(kps))
+    resolution = opt.resolution or sensor.resolution
+    scales = getattr(fit, "scales", None) or (fit.scale, fit.scale)  # type: ignore[attr-defined]
+    layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
+    sensor_rotation = -fit.rotation  # type: ignore[attr-defined]
+
+    plan_map, aligned = None, None
+    if opt.make_maps:
+        step(f"warping the maps ({opt.warp})")
+        plan_map, aligned = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp)
+    return Calibration(
+        method=opt.method, model=model, model_reason=reason, resolution=resolution,
+        layout_to_map=_frozen(layout_to_map), layout_to_sensor_px=_frozen(fit.params),
+        slam_to_map=se2_from_matrix(slam_to_map), world_to_map=world_to_map,
+        sensor_rotation_deg=math.degrees(math.remainder(sensor_rotation, 2 * math.pi)),
+        layout_scale=(float(layout_scale[0]), float(layout_scale[1])), keypoints=calibrated,
+        rms_residual_m=float(np.sqrt(np.mean(res_m[inliers] ** 2))),
+        n_observations=len(vlp), unpaired_observations=assoc.n_unpaired,
+        ignored_observations=ignored, warnings=tuple(dict.fromkeys(warnings)), notes=tuple(notes),
+        calibrated_map=plan_map, aligned_sensor=aligned)
+
+
+def _pair(v: np.ndarray) -> tuple[float, float]:
+    return float(v[0]), float(v[1])
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def _check_marks_apart(pixels: Sequence[tuple[float, float]], names: Sequence[str]) -> None:
+    p = np.asarray(pixels, dtype=float)
+    d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+    i, j = np.triu_indices(len(p), k=1)
+    close = d[i, j] < 1.0
+    if close.any():
+        k = int(np.argmax(close))
+        raise DegenerateGeometryError(
+            f"landmarks {names[i[k]]} and {names[j[k]]} are marked on the same floor-plan pixel "
+            f"({p[i[k]].tolist()} and {p[j[k]].tolist()}); fix their 'pixel' in the layout")
+
+
+def _world_to_slam(kps: Sequence[KeyPoint], marks: dict) -> np.ndarray:
+    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3."""
+    world = np.array([kp.vlp_xy for kp in kps])
+    slam = np.array([kp.slam_xy for kp in kps])
+    return SimilarityTransform.from_estimate(world, slam, names=[kp.landmark for kp in kps],
+                                             estimate_scale=False).params
+
+
+def _initial_world_to_layout(mark_px: np.ndarray, marks: dict, names: Sequence[str]) -> np.ndarray:
+    """World metres -> layout pixels (2×2) from the marks and their world coordinates."""
+    flip = np.diag([1.0, -1.0])
+    world = np.array([marks[n].world[:2] for n in names])
+    fit = SimilarityTransform.from_estimate(mark_px @ flip, world, names=list(names))
+    return np.linalg.inv(fit.params[:2, :2] @ flip)
