@@ -1,0 +1,277 @@
+"""Exports: map_saver files, named poses, the Nav2 route graph, and `mapcal export`."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from mapcal.cli import main
+from mapcal.gridmap import OccupancyMap, load_map
+from semantic.export import poses_document, route_graph_geojson, waypoints_document
+from semantic.labels import Label, load_labels, snap_to_free
+from semantic.route_graph import build_route_graph
+
+SAVER_KEYS_ROS1 = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh"}
+
+
+def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _saver_rule(grid: np.ndarray) -> np.ndarray:
+    """What map_saver makes of OccupancyGrid values: 0 free (0..25), 100 occupied (>= 65), else -1."""
+    g = grid.astype(int)
+    return np.where((g >= 0) & (g <= 25), 0, np.where(g >= 65, 100, -1))
+
+
+# ------------------------------------------------------------------ map files
+
+
+@pytest.mark.parametrize("fmt", ["ros1", "nav2"])
+def test_map_files_follow_map_saver(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                   office_files: dict[str, Path], office_map: OccupancyMap,
+                                   fmt: str) -> None:
+    out = tmp_path / "out"
+    rc, stdout, err = _run(capsys, "export", str(office_files["map"]), "--format", fmt,
+                           "--out", str(out), "--labels", str(office_files["labels"]))
+    assert rc == 0, err
+    expected = {"map.yaml", "map.pgm", "poses.yaml"} | ({"waypoints.yaml"} if fmt == "nav2" else set())
+    assert {p.name for p in out.iterdir()} == expected
+    assert {Path(line).name for line in stdout.split()} == expected
+    doc = yaml.safe_load((out / "map.yaml").read_text())
+    keys = SAVER_KEYS_ROS1 | ({"mode"} if fmt == "nav2" else set())
+    assert set(doc) == keys
+    assert doc["occupied_thresh"] == 0.65 and doc["free_thresh"] == 0.196 and doc["negate"] == 0
+    assert doc["image"] == "map.pgm" and doc.get("mode", "trinary") == "trinary"
+    assert doc["resolution"] == 0.05 and doc["origin"] == [-1.0, -0.5, 0.0]
+    raw = (out / "map.pgm").read_bytes()
+    assert raw.startswith(b"P5\n# CREATOR: map_saver.cpp 0.050 m/pix\n200 120\n255\n")
+    pixels = cv2.imread(str(out / "map.pgm"), cv2.IMREAD_UNCHANGED)
+    assert set(np.unique(pixels)) <= {0, 205, 254}
+    for dialect in ("nav2", "ros1"):
+        back = load_map(out / "map.yaml", dialect=dialect)
+        assert np.array_equal(back.to_occupancy_grid(), office_map.to_occupancy_grid())
+    assert "D49 (Johnny's cubicle): moved" in err
+
+
+def test_real_map_saver_file_is_reproduced(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                           shared_dir: Path) -> None:
+    src = shared_dir / "data" / "ros_maps" / "turtlebot3_navigation2_map" / "map.yaml"
+    out = tmp_path / "tb3"
+    rc, _, err = _run(capsys, "export", str(src), "--format", "ros1", "--out", str(out))
+    assert rc == 0, err
+    original = cv2.imread(str(src.with_suffix(".pgm")), cv2.IMREAD_UNCHANGED)
+    exported = cv2.imread(str(out / "map.pgm"), cv2.IMREAD_UNCHANGED)
+    assert np.array_equal(original, exported)            # a map_saver map comes back pixel for pixel
+    theirs = yaml.safe_load(src.read_text())
+    ours = yaml.safe_load((out / "map.yaml").read_text())
+    assert set(ours) == set(theirs)
+    for key in ("resolution", "negate", "occupied_thresh", "free_thresh"):
+        assert float(ours[key]) == pytest.approx(float(theirs[key]))
+    assert ours["origin"] == pytest.approx(theirs["origin"])
+
+
+def test_scale_mode_map_is_written_trinary(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                          shared_dir: Path) -> None:
+    src_dir = shared_dir / "data" / "ros_maps" / "nav2_map_server_test"
+    doc = yaml.safe_load((src_dir / "testmap.yaml").read_text())
+    doc.update(mode="scale", image=str(src_dir / doc["image"]))
+    src = tmp_path / "scale.yaml"
+    src.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "out"
+    rc, _, err = _run(capsys, "export", str(src), "--format", "nav2", "--out", str(out))
+    assert rc == 0, err
+    before = load_map(src).to_occupancy_grid()
+    after = load_map(out / "map.yaml").to_occupancy_grid()
+    assert np.array_equal(after, _saver_rule(before))
+
+
+# ------------------------------------------------------------------ poses
+
+
+def test_poses_and_waypoints_documents(office_labels: list[Label]) -> None:
+    poses = poses_document(office_labels)
+    assert poses["frame_id"] == "map" and list(poses["poses"]) == ["D49", "D50", "B01", "C00"]
+    for lab in office_labels:
+        p = poses["poses"][lab.id]
+        assert p["pose"][:2] == pytest.approx([lab.x, lab.y], abs=1e-6)
+        assert p["has_heading"] is (lab.yaw is not None)
+        q = p["orientation"]
+        assert math.hypot(q["z"], q["w"]) == pytest.approx(1.0) and q["x"] == q["y"] == 0.0
+        assert 2 * math.atan2(q["z"], q["w"]) == pytest.approx(lab.yaw or 0.0, abs=1e-8)
+    assert poses["poses"]["D49"]["aliases"] == ["johnny"] and "aliases" not in poses["poses"]["C00"]
+    way = waypoints_document(office_labels)["waypoints"]
+    assert list(way) == ["waypoint0", "waypoint1", "waypoint2", "waypoint3"]
+    w, x, y, z = way["waypoint0"]["orientation"]
+    assert (w, z) == pytest.approx((math.cos(math.pi / 4), math.sin(math.pi / 4)))
+    assert way["waypoint0"]["pose"] == pytest.approx([office_labels[0].x, office_labels[0].y, 0.0])
+
+
+def test_poses_file_loads_with_safe_load(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                         office_files: dict[str, Path], office_map: OccupancyMap) -> None:
+    out = tmp_path / "out"
+    assert _run(capsys, "export", str(office_files["map"]), "--format", "ros1", "--out", str(out),
+                "--labels", str(office_files["labels"]))[0] == 0
+    doc = yaml.safe_load((out / "poses.yaml").read_text(encoding="utf-8"))
+    snapped, _ = snap_to_free(load_labels(office_files["labels"]), office_map, 0.105)
+    got = {k: v["pose"][:2] for k, v in doc["poses"].items()}
+    assert got == {lab.id: pytest.approx([lab.x, lab.y], abs=1e-6) for lab in snapped}
+
+
+# ------------------------------------------------------------------ route graph
+
+
+def _sample(shared_dir: Path) -> dict:
+    return json.loads((shared_dir / "data" / "formats" / "nav2_route" / "sample_graph.geojson").read_text())
+
+
+def _obstacle_distance(occ_map: OccupancyMap) -> np.ndarray:
+    """Metres from each cell centre to the nearest occupied cell centre (cv2, OccupancyGrid order)."""
+    grid = occ_map.to_occupancy_grid()
+    return cv2.distanceTransform((grid < 100).astype(np.uint8), cv2.DIST_L2,
+                                 cv2.DIST_MASK_PRECISE) * occ_map.resolution
+
+
+def _segment_clearance(occ_map: OccupancyMap, dist: np.ndarray, a: list[float], b: list[float]) -> float:
+    t = np.linspace(0.0, 1.0, 400)[:, None]
+    pts = np.asarray(a) + (np.asarray(b) - np.asarray(a)) * t
+    rc = occ_map.map_to_cell(pts)
+    grid = occ_map.to_occupancy_grid()
+    assert np.all(grid[rc[:, 0], rc[:, 1]] >= 0), "edge crosses unknown space"
+    return float(dist[rc[:, 0], rc[:, 1]].min())
+
+
+def test_geojson_has_the_nav2_sample_structure(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                               shared_dir: Path, office_files: dict[str, Path],
+                                               office_map: OccupancyMap) -> None:
+    out = tmp_path / "out"
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "geojson",
+                      "--out", str(out), "--labels", str(office_files["labels"]))
+    assert rc == 0, err
+    ours = json.loads((out / "route_graph.geojson").read_text(encoding="utf-8"))
+    sample = _sample(shared_dir)
+    assert set(ours) == set(sample) and ours["type"] == sample["type"] == "FeatureCollection"
+    assert ours["crs"] == sample["crs"] and ours["name"] == sample["name"]
+
+    def kinds(doc: dict) -> set[tuple]:
+        return {(f["type"], f["geometry"]["type"], "startid" in f["properties"]) for f in doc["features"]}
+
+    assert kinds(ours) == kinds(sample) == {("Feature", "Point", False), ("Feature", "MultiLineString", True)}
+    nodes = {f["properties"]["id"]: f for f in ours["features"] if f["geometry"]["type"] == "Point"}
+    edges = [f for f in ours["features"] if f["geometry"]["type"] == "MultiLineString"]
+    ids = [f["properties"]["id"] for f in ours["features"]]
+    assert len(ids) == len(set(ids)) and all(isinstance(i, int) and 0 <= i <= 65535 for i in ids)
+    assert all(f["properties"]["frame"] == "map" for f in nodes.values())
+    label_nodes = {f["properties"]["metadata"]["label_id"]: f for f in nodes.values()
+                   if f["properties"]["metadata"]["kind"] == "label"}
+    assert set(label_nodes) == {"D49", "D50", "B01", "C00"}
+    assert label_nodes["D49"]["properties"]["metadata"]["name"] == "Johnny's cubicle"
+    pairs = {(e["properties"]["startid"], e["properties"]["endid"]) for e in edges}
+    dist = _obstacle_distance(office_map)
+    for e in edges:
+        s, t = e["properties"]["startid"], e["properties"]["endid"]
+        assert (t, s) in pairs                                  # both directions
+        (line,) = e["geometry"]["coordinates"]
+        assert line == [nodes[s]["geometry"]["coordinates"], nodes[t]["geometry"]["coordinates"]]
+        assert _segment_clearance(office_map, dist, *line) > 0.105   # robot radius
+    n = max(nodes) + 1
+    adj = csr_matrix((np.ones(len(pairs)), tuple(np.array(sorted(pairs)).T)), shape=(n, n))
+    assert connected_components(adj, directed=True, connection="strong")[0] == 1
+
+
+def test_straight_only_leaves_rooms_apart(office_map: OccupancyMap, office_labels: list[Label]) -> None:
+    labels, _ = snap_to_free(office_labels, office_map, 0.105)
+    graph, notes = build_route_graph(office_map, labels, planned=False)
+    assert len(graph.nodes) == len(labels)
+    assert all(e.kind == "straight" for e in graph.edges)
+    graph, notes = build_route_graph(office_map, labels, planned=True)
+    assert any(e.kind == "planned" for e in graph.edges)
+    assert not any("unconnected" in n for n in notes)
+
+
+def test_pruning_keeps_the_graph_sparse(office_map: OccupancyMap) -> None:
+    # three labels on one line along the corridor: A-C is redundant through B
+    labs = [Label("A", "A", 0.5, 1.0), Label("B", "B", 3.0, 1.0), Label("C", "C", 5.5, 1.0)]
+    graph, notes = build_route_graph(office_map, labs)
+    links = {(e.start, e.end) for e in graph.edges}
+    assert links == {(0, 1), (1, 0), (1, 2), (2, 1)} and notes == []
+    assert route_graph_geojson(graph, generated="x")["date_generated"] == "x"
+
+
+def test_unreachable_groups_are_reported(office_map: OccupancyMap) -> None:
+    inside_store = Label("S", "Store", -1.0 + 189 * 0.05, -0.5 + 104 * 0.05)
+    labs = [Label("A", "A", 0.5, 1.0), inside_store]
+    graph, notes = build_route_graph(office_map, labs)
+    assert graph.edges == ()
+    assert any("2 unconnected groups" in n for n in notes)
+
+
+def test_label_in_collision_has_no_edges(office_map: OccupancyMap) -> None:
+    labs = [Label("A", "A", 0.5, 1.0), Label("B", "B", 3.0, 1.0), Label("W", "Wall", 3.0, 2.05)]
+    graph, notes = build_route_graph(office_map, labs)
+    assert all(2 not in (e.start, e.end) for e in graph.edges)
+    assert any(n.startswith("W (Wall)") and "collision" in n for n in notes)
+
+
+# ------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize(
+    ("case", "needle"),
+    [
+        ("missing map", "not found"),
+        ("bad labels", "labels[0]"),
+        ("geojson without labels", "--labels"),
+        ("negative radius", "robot_radius"),
+        ("out holds input", "holds the input"),
+        ("out not empty", "not empty"),
+    ],
+)
+def test_bad_input_exit_2_one_line_nothing_written(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                   office_files: dict[str, Path], case: str,
+                                                   needle: str) -> None:
+    out = tmp_path / "out"
+    args = ["export", str(office_files["map"]), "--format", "nav2", "--out", str(out)]
+    if case == "missing map":
+        args[1] = str(tmp_path / "nope.yaml")
+    elif case == "bad labels":
+        bad = tmp_path / "bad.yaml"
+        bad.write_text("frame: map\nlabels:\n  - {id: A, pose: [1]}\n")
+        args += ["--labels", str(bad)]
+    elif case == "geojson without labels":
+        args[3] = "geojson"
+    elif case == "negative radius":
+        args += ["--robot-radius", "-0.1"]
+    elif case == "out holds input":
+        out = office_files["dir"]
+        args[5] = str(out)
+        args.append("--force")
+    elif case == "out not empty":
+        out.mkdir()
+        (out / "keep.txt").write_text("mine")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    rc, stdout, err = _run(capsys, *args)
+    assert rc == 2 and stdout == ""
+    assert err.count("\n") == 1 and err.startswith("error: ") and needle in err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before     # nothing written, inputs intact
+
+
+def test_force_replaces_an_existing_export(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                           office_files: dict[str, Path]) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "old.txt").write_text("old")
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "ros1", "--out", str(out),
+                      "--force")
+    assert rc == 0, err
+    assert {p.name for p in out.iterdir()} == {"map.yaml", "map.pgm"}
