@@ -246,7 +246,7 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     ids = np.array([normalise_id(v, f"{p}: {what} line {ln}, column 'landmark_id'")
                     for v, ln in zip(cols["landmark_id"], lines, strict=True)], dtype=object)
     order = np.argsort(t, kind="stable")
-    n_reordered = int(np.count_nonzero(order != np.arange(len(t))))
+    n_reordered = _count_out_of_order(t)
     t, xy, ids = t[order], xy[order], ids[order]
     keys = np.array([f"{a!r}|{b}" for a, b in zip(t.tolist(), ids.tolist(), strict=True)])
     _, first = np.unique(keys, return_index=True)
@@ -294,7 +294,7 @@ def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
     else:
         t, pose = _parse_tum(p, text)
     order = np.argsort(t, kind="stable")
-    n_reordered = int(np.count_nonzero(order != np.arange(len(t))))
+    n_reordered = _count_out_of_order(t)
     t, pose = t[order], pose[order]
     keep = np.concatenate([[True], np.diff(t) > 0])
     return SlamTrajectory(t=_frozen(t[keep]), pose=_frozen(pose[keep]), path=p,
@@ -324,6 +324,11 @@ def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"{p}: TUM line {line}: quaternion (qx, qy, qz, qw) has zero length")
     yaw = yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)
     return t, np.stack([tx, ty, yaw], axis=1)
+
+
+def _count_out_of_order(t: np.ndarray) -> int:
+    """Samples earlier than some sample before them in the file."""
+    return int(np.count_nonzero(t[1:] < np.maximum.accumulate(t)[:-1])) if t.size > 1 else 0
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -403,12 +408,17 @@ def associate(vlp_t: np.ndarray, slam_t: np.ndarray, slam_pose: np.ndarray, max_
     yaw = (p0[:, 2] + w[:, 0] * dyaw + math.pi) % (2 * math.pi) - math.pi
     out = np.column_stack([xy, yaw])
     if tq.size and not paired.any():
+        ranges = (f"VLP times {tq.min() + time_offset:.3f}...{tq.max() + time_offset:.3f} s, "
+                  f"SLAM times {ts.min():.3f}...{ts.max():.3f} s")
+        overlap = tq.max() >= ts.min() and tq.min() <= ts.max()
+        gap = float(np.median(np.diff(ts))) if ts.size > 1 else float("inf")
+        hint = (f"the streams overlap in time but SLAM samples are {gap:.3g} s apart (median): "
+                "raise --max-dt" if overlap else
+                "the usual cause is a clock offset: set --time-offset to the VLP clock minus the "
+                f"SLAM clock (the starts differ by {tq.min() + time_offset - ts.min():.3f} s)")
         raise AssociationError(
             f"no VLP observation lies within --max-dt {max_dt:g} s of SLAM poses on both sides "
-            f"(time offset {time_offset:g} s): VLP times {tq.min() + time_offset:.3f}..."
-            f"{tq.max() + time_offset:.3f} s, SLAM times {ts.min():.3f}...{ts.max():.3f} s; "
-            "the usual cause is a clock offset: set --time-offset to the VLP clock minus the SLAM "
-            f"clock (the starts differ by {tq.min() + time_offset - ts.min():.3f} s), or raise --max-dt")
+            f"(time offset {time_offset:g} s): {ranges}; {hint}")
     out.setflags(write=False)
     paired.setflags(write=False)
     return Association(pose=out, paired=paired)

@@ -1,0 +1,41 @@
+"""``mapcal demo [--out DIR]``: the whole job on the embedded scenario (``maps/demo/``).
+
+Calibrates the demo floor plan against its SLAM map and says where every
+output went.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from mapcal.cli.calibrate import (Progress, add_calibration_arguments, calibrate_to_folder,
+                                  options_from_args, print_summary)
+from mapcal.demo_data import demo_scenario_dir
+
+DEFAULT_OUT = "mapcal-demo"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``demo`` sub-command."""
+    p = subparsers.add_parser(
+        "demo", help="calibrate the embedded demo scenario and show where the outputs went",
+        description="Run mapcal on the embedded demo scenario (maps/demo/): calibrate its floor "
+                    "plan against its SLAM map from the recorded VLP and SLAM streams.")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                   help=f"output folder (default ./{DEFAULT_OUT}; must be empty or new)")
+    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    add_calibration_arguments(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo."""
+    src = demo_scenario_dir()
+    out = Path(args.out)
+    print(f"demo scenario: {src}")
+    cal, notes = calibrate_to_folder(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
+                                     src / "slam.tum", out, options_from_args(args),
+                                     force=args.force, progress=Progress())
+    print_summary(cal, out, notes)
+    return 0
