@@ -1,0 +1,258 @@
+"""Costmap with costmap_2d semantics: static layer plus inflation layer.
+
+Cost values are those of ``costmap_2d/cost_values.h``: free 0, inscribed 253,
+lethal 254, no information 255. The inflation decay lives only in
+:func:`compute_cost` (costmap_2d's ``computeCost``); every other use calls it.
+
+Distances are exact Euclidean distances in cells from each cell centre to
+the nearest lethal cell centre (``scipy.ndimage.distance_transform_edt``), as
+the current Nav2 inflation layer computes them; ROS 1's wavefront is an
+approximation of the same quantity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from mapcal.errors import ParamsError
+
+#: costmap_2d cost values (cost_values.h).
+FREE_SPACE = 0
+INSCRIBED_INFLATED_OBSTACLE = 253
+LETHAL_OBSTACLE = 254
+NO_INFORMATION = 255
+
+
+@dataclass(frozen=True)
+class InflationParams:
+    """Static and inflation layer parameters, ROS names and defaults.
+
+    Attributes
+    ----------
+    robot_radius : float
+        Metres; radius of the circular footprint (TurtleBot3 Burger 0.105).
+    footprint_padding : float
+        Metres added to the footprint (costmap_2d default 0.01); the inscribed
+        radius is ``robot_radius + footprint_padding``.
+    inflation_radius : float
+        Metres; cells farther than this from a lethal cell get no inflation cost (0.55).
+    cost_scaling_factor : float
+        1/m; decay rate of the exponential (10.0).
+    track_unknown_space : bool
+        Static layer: unknown (-1) cells become NO_INFORMATION (True) or free (False).
+    lethal_cost_threshold : int
+        Static layer: OccupancyGrid values at or above it are lethal (100).
+    inflate_unknown : bool
+        Inflation layer: whether unknown cells take inflation costs (False).
+    """
+
+    robot_radius: float = 0.105
+    footprint_padding: float = 0.01
+    inflation_radius: float = 0.55
+    cost_scaling_factor: float = 10.0
+    track_unknown_space: bool = True
+    lethal_cost_threshold: int = 100
+    inflate_unknown: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("robot_radius", "footprint_padding", "inflation_radius",
+                     "cost_scaling_factor"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) \
+                    or not math.isfinite(value) or value < 0:
+                raise ParamsError(f"costmap parameter {name!r} must be a finite number >= 0, "
+                                  f"got {value!r}")
+        if not 1 <= int(self.lethal_cost_threshold) <= 100:
+            raise ParamsError("costmap parameter 'lethal_cost_threshold' must be in 1..100, "
+                              f"got {self.lethal_cost_threshold!r}")
+
+    @property
+    def inscribed_radius(self) -> float:
+        """Metres: ``robot_radius + footprint_padding``."""
+        return float(self.robot_radius + self.footprint_padding)
+
+
+@dataclass(frozen=True)
+class Costmap:
+    """A costmap in OccupancyGrid order (row 0 = bottom).
+
+    Attributes
+    ----------
+    costs : ndarray of shape (H, W), uint8
+        costmap_2d values 0..255.
+    distance : ndarray of shape (H, W), float32
+        Distance in cells from each cell centre to the nearest lethal cell
+        centre (inf when the map has no lethal cell).
+    resolution : float
+        Metres per cell.
+    origin : tuple of 3 floats
+        Map-frame pose (x0, y0, yaw) of the lower-left corner of cell (0, 0).
+    params : InflationParams
+        The parameters the costmap was built with.
+    """
+
+    costs: np.ndarray
+    distance: np.ndarray
+    resolution: float
+    origin: tuple[float, float, float]
+    params: InflationParams
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return (int(self.costs.shape[0]), int(self.costs.shape[1]))
+
+
+def compute_cost(distance_cells: np.ndarray, resolution: float,
+                 params: InflationParams) -> np.ndarray:
+    """costmap_2d's ``computeCost``: the inflation cost at a distance from a lethal cell.
+
+    Parameters
+    ----------
+    distance_cells : array_like
+        Distance from the lethal cell, in cells.
+    resolution : float
+        Metres per cell.
+    params : InflationParams
+        ``inscribed_radius`` and ``cost_scaling_factor``.
+
+    Returns
+    -------
+    ndarray of uint8
+        254 at distance 0, 253 where ``d * resolution <= inscribed_radius``,
+        ``(uchar)(252 * exp(-k * (d * resolution - inscribed_radius)))`` beyond.
+        The inflation radius cut-off is applied by :func:`inflate`.
+    """
+    d = np.asarray(distance_cells, dtype=float)
+    metres = d * resolution
+    r = params.inscribed_radius
+    factor = np.exp(-params.cost_scaling_factor * (metres - r))
+    decay = np.floor(252.0 * factor)
+    cost = np.where(metres <= r, INSCRIBED_INFLATED_OBSTACLE, decay)
+    cost = np.where(d == 0, LETHAL_OBSTACLE, cost)
+    return cost.astype(np.uint8)
+
+
+def static_layer(grid: np.ndarray, params: InflationParams) -> np.ndarray:
+    """Static layer costs from OccupancyGrid values (costmap_2d ``interpretValue``, trinary).
+
+    Parameters
+    ----------
+    grid : ndarray of shape (H, W), int8
+        0..100 or -1 unknown, row 0 = bottom.
+    params : InflationParams
+        ``track_unknown_space`` and ``lethal_cost_threshold``.
+
+    Returns
+    -------
+    ndarray of shape (H, W), uint8
+        254 lethal, 255 unknown (or 0 without ``track_unknown_space``), 0 free.
+    """
+    g = np.asarray(grid).astype(np.int16)
+    unknown = g < 0
+    out = np.zeros(g.shape, dtype=np.uint8)
+    out[g >= params.lethal_cost_threshold] = LETHAL_OBSTACLE
+    if params.track_unknown_space:
+        out[unknown] = NO_INFORMATION
+    return out
+
+
+def lethal_distance_sq(lethal: np.ndarray) -> np.ndarray:
+    """Squared Euclidean distance in cells from every cell centre to the nearest lethal cell.
+
+    Parameters
+    ----------
+    lethal : ndarray of shape (H, W), bool
+        Lethal cells.
+
+    Returns
+    -------
+    ndarray of shape (H, W), int64
+        ``dr**2 + dc**2`` to the nearest lethal cell centre (exact up to
+        ~3000 cells; the float32 distance of ``cv2.distanceTransform`` is
+        squared and rounded); ``np.iinfo(np.int64).max`` everywhere when there
+        is no lethal cell.
+    """
+    if not lethal.any():
+        return np.full(lethal.shape, np.iinfo(np.int64).max, dtype=np.int64)
+    free = np.ascontiguousarray((~lethal).astype(np.uint8))
+    d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
+    np.multiply(d, d, out=d)
+    return np.rint(d, out=d).astype(np.int64)
+
+
+def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> Costmap:
+    """Add the inflation layer to static costs.
+
+    Parameters
+    ----------
+    static : ndarray of shape (H, W), uint8
+        Static layer costs (254 lethal, 255 unknown, 0 free), row 0 = bottom.
+    resolution : float
+        Metres per cell.
+    params : InflationParams
+        Inflation parameters.
+
+    Returns
+    -------
+    Costmap
+        With origin (0, 0, 0); :func:`build_costmap` sets the map's origin.
+
+    Notes
+    -----
+    Cells within ``ceil(inflation_radius / resolution)`` cells of a lethal
+    cell take ``max(old, compute_cost(d))``; an unknown cell keeps 255 unless
+    the cost is inscribed or lethal, or ``inflate_unknown`` is set and the cost
+    is positive (costmap_2d's inflation update rule). Costs come from a lookup
+    table over the integer squared distance, filled by :func:`compute_cost`.
+    """
+    lethal = static == LETHAL_OBSTACLE
+    d2 = lethal_distance_sq(lethal)
+    cell_radius = math.ceil(params.inflation_radius / resolution)
+    r2 = cell_radius * cell_radius
+    lut = np.zeros(r2 + 2, dtype=np.uint8)
+    lut[: r2 + 1] = compute_cost(np.sqrt(np.arange(r2 + 1)), resolution, params)
+    cost = lut[np.minimum(d2, r2 + 1)]
+    unknown = static == NO_INFORMATION
+    merged = np.maximum(static, cost)
+    if unknown.any():
+        if params.inflate_unknown:
+            keep_unknown = unknown & (cost == 0)
+        else:
+            keep_unknown = unknown & (cost < INSCRIBED_INFLATED_OBSTACLE)
+        merged[keep_unknown] = NO_INFORMATION
+        cost_unknown = unknown & ~keep_unknown
+        merged[cost_unknown] = cost[cost_unknown]
+    distance = np.sqrt(d2.astype(np.float32)) if lethal.any() \
+        else np.full(static.shape, np.inf, dtype=np.float32)
+    return Costmap(costs=merged, distance=distance,
+                   resolution=float(resolution), origin=(0.0, 0.0, 0.0), params=params)
+
+
+def build_costmap(grid: np.ndarray, resolution: float, origin: tuple[float, float, float],
+                  params: InflationParams | None = None) -> Costmap:
+    """Static + inflation costmap of an OccupancyGrid.
+
+    Parameters
+    ----------
+    grid : ndarray of shape (H, W), int8
+        OccupancyGrid values, row 0 = bottom (``OccupancyMap.to_occupancy_grid()``).
+    resolution : float
+        Metres per cell.
+    origin : (x0, y0, yaw)
+        Map-frame pose of the lower-left corner.
+    params : InflationParams, optional
+        Defaults: TurtleBot3 Burger radius, ROS inflation defaults.
+
+    Returns
+    -------
+    Costmap
+    """
+    p = params or InflationParams()
+    cm = inflate(static_layer(grid, p), resolution, p)
+    return Costmap(costs=cm.costs, distance=cm.distance, resolution=cm.resolution,
+                   origin=tuple(float(o) for o in origin), params=p)

@@ -1,0 +1,323 @@
+"""Dynamic Window Approach local planner (dwa_local_planner semantics, vectorised).
+
+One control step (:func:`dwa_step`) reads like dwa_local_planner's
+``findBestPath``: the dynamic window around the current velocity
+(:func:`dynamic_window`), a grid of (v, w) samples (:func:`sample_velocities`),
+forward simulation of every sample at once (:func:`rollout`) and the scores
+(:func:`score`), lowest total cost wins. Scores follow ROS noetic
+(``dwa_planner.cpp``): distances in metres times ``path_distance_bias`` /
+``goal_distance_bias`` (noetic's ``resolution * bias`` per cell) for the
+trajectory end (path / goal) and for a point ``forward_point_distance`` ahead
+of it (alignment / goal front), plus ``occdist_scale`` times the highest
+costmap cost along the trajectory. Trajectories through lethal, inscribed,
+off-map (or unknown, unless allowed) cells are rejected. Obstacle costs are
+looked up in the costmap, never computed from obstacle points.
+
+Frames: poses are (x, y, yaw) in the map frame (m, rad); velocities are
+(v m/s, w rad/s) in the robot frame; the costmap is in OccupancyGrid order.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mapcal.errors import ParamsError
+from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
+
+
+@dataclass(frozen=True)
+class DWAParams:
+    """DWAPlannerROS parameters (ROS names; TurtleBot3 Burger limits, noetic scoring defaults).
+
+    Attributes
+    ----------
+    max_vel_x, min_vel_x : float
+        Forward velocity limits, m/s (0.22, 0.0).
+    max_vel_theta : float
+        Absolute rotation limit, rad/s (2.84).
+    min_vel_trans, min_vel_theta : float
+        Samples slower than both are dropped (0.1 m/s, 0.4 rad/s, as ROS).
+    acc_lim_x, acc_lim_theta : float
+        Accelerations, m/s^2 and rad/s^2 (2.5, 3.2).
+    vx_samples, vth_samples : int
+        Samples per axis of the window (20, 40 as TurtleBot3's DWA config).
+    sim_time : float
+        Forward simulation horizon, s (1.7).
+    sim_granularity, angular_sim_granularity : float
+        Step between trajectory points, m and rad (0.025, 0.1).
+    path_distance_bias, goal_distance_bias, occdist_scale : float
+        Score weights (0.6, 0.8, 0.01; noetic).
+    forward_point_distance : float
+        Metres ahead of the trajectory end scored for alignment (0.325).
+    oscillation_reset_dist, oscillation_reset_angle : float
+        Motion that clears an oscillation lock, m and rad (0.05, 0.2).
+    xy_goal_tolerance, yaw_goal_tolerance : float
+        Goal tolerances, m and rad (0.1, 0.1).
+    trans_stopped_vel, theta_stopped_vel : float
+        Below these the robot counts as stopped (0.1, 0.1).
+    controller_frequency : float
+        Hz; the control period ``1 / controller_frequency`` is DWA's sim_period (20).
+    local_costmap_width : float
+        Metres; the local costmap window (local_costmap ``width``) in which the
+        local plan and local goal are taken (3.0).
+    """
+
+    max_vel_x: float = 0.22
+    min_vel_x: float = 0.0
+    max_vel_theta: float = 2.84
+    min_vel_trans: float = 0.1
+    min_vel_theta: float = 0.4
+    acc_lim_x: float = 2.5
+    acc_lim_theta: float = 3.2
+    vx_samples: int = 20
+    vth_samples: int = 40
+    sim_time: float = 1.7
+    sim_granularity: float = 0.025
+    angular_sim_granularity: float = 0.1
+    path_distance_bias: float = 0.6
+    goal_distance_bias: float = 0.8
+    occdist_scale: float = 0.01
+    forward_point_distance: float = 0.325
+    oscillation_reset_dist: float = 0.05
+    oscillation_reset_angle: float = 0.2
+    xy_goal_tolerance: float = 0.1
+    yaw_goal_tolerance: float = 0.1
+    trans_stopped_vel: float = 0.1
+    theta_stopped_vel: float = 0.1
+    controller_frequency: float = 20.0
+    local_costmap_width: float = 3.0
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if name.endswith("_samples"):
+                if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                    raise ParamsError(f"DWA parameter {name!r} must be an integer >= 1, got {value!r}")
+                continue
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+                raise ParamsError(f"DWA parameter {name!r} must be a finite number, got {value!r}")
+            if name != "min_vel_x" and value < 0:
+                raise ParamsError(f"DWA parameter {name!r} must be >= 0, got {value!r}")
+        positive = ("max_vel_x", "max_vel_theta", "sim_time", "sim_granularity",
+                    "angular_sim_granularity", "controller_frequency", "acc_lim_x", "acc_lim_theta")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ParamsError(f"DWA parameter {name!r} must be > 0, got {getattr(self, name)!r}")
+        if self.min_vel_x > self.max_vel_x:
+            raise ParamsError(f"DWA parameter 'min_vel_x' ({self.min_vel_x}) must not exceed "
+                              f"'max_vel_x' ({self.max_vel_x})")
+
+    @property
+    def sim_period(self) -> float:
+        """Control period in seconds (``1 / controller_frequency``)."""
+        return 1.0 / self.controller_frequency
+
+
+@dataclass(frozen=True)
+class LocalGrid:
+    """What the local planner looks up: the costmap and its geometry.
+
+    Attributes
+    ----------
+    costs : ndarray of shape (H, W), uint8
+        costmap_2d costs, OccupancyGrid order.
+    resolution : float
+        Metres per cell.
+    origin : (x0, y0, yaw)
+        Map-frame pose of the lower-left corner.
+    allow_unknown : bool
+        Whether unknown (255) cells are legal.
+    """
+
+    costs: np.ndarray
+    resolution: float
+    origin: tuple[float, float, float]
+    allow_unknown: bool = False
+
+
+@dataclass(frozen=True)
+class DWAResult:
+    """The chosen command of one control step.
+
+    Attributes
+    ----------
+    v, w : float
+        Commanded velocities, m/s and rad/s (0, 0 when nothing is valid).
+    cost : float
+        Total score of the chosen trajectory (inf when nothing is valid).
+    n_valid : int
+        Number of legal samples.
+    trajectory : ndarray of shape (T, 3)
+        Poses of the chosen trajectory (map frame).
+    """
+
+    v: float
+    w: float
+    cost: float
+    n_valid: int
+    trajectory: np.ndarray
+
+
+def dynamic_window(velocity: tuple[float, float], params: DWAParams) -> tuple[float, float, float, float]:
+    """Velocities reachable within one control period: (v_lo, v_hi, w_lo, w_hi)."""
+    v, w = velocity
+    dt = params.sim_period
+    v_lo = max(params.min_vel_x, v - params.acc_lim_x * dt)
+    v_hi = min(params.max_vel_x, v + params.acc_lim_x * dt)
+    w_lo = max(-params.max_vel_theta, w - params.acc_lim_theta * dt)
+    w_hi = min(params.max_vel_theta, w + params.acc_lim_theta * dt)
+    return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
+
+
+def _axis(lo: float, hi: float, n: int) -> np.ndarray:
+    """``n`` evenly spaced values from lo to hi, with 0 included when the range spans it."""
+    vals = np.linspace(lo, hi, n) if n > 1 else np.array([0.5 * (lo + hi)])
+    if lo < 0.0 < hi:
+        vals[np.argmin(np.abs(vals))] = 0.0
+    return np.unique(vals)
+
+
+def sample_velocities(window: tuple[float, float, float, float], params: DWAParams) -> np.ndarray:
+    """Grid of (v, w) samples in the window, shape (S, 2); too-slow samples dropped as ROS does."""
+    v_lo, v_hi, w_lo, w_hi = window
+    vv, ww = np.meshgrid(_axis(v_lo, v_hi, params.vx_samples),
+                         _axis(w_lo, w_hi, params.vth_samples), indexing="ij")
+    samples = np.column_stack([vv.ravel(), ww.ravel()])
+    eps = 1e-6
+    slow = (np.abs(samples[:, 0]) + eps < params.min_vel_trans) & \
+           (np.abs(samples[:, 1]) + eps < params.min_vel_theta)
+    return samples[~slow]
+
+
+def rollout_steps(samples: np.ndarray, params: DWAParams) -> int:
+    """Number of trajectory points: the finest of ROS's per-sample counts over all samples."""
+    if len(samples) == 0:
+        return 1
+    n_lin = np.max(np.abs(samples[:, 0])) * params.sim_time / params.sim_granularity
+    n_ang = np.max(np.abs(samples[:, 1])) * params.sim_time / params.angular_sim_granularity
+    return max(1, int(math.ceil(max(n_lin, n_ang))))
+
+
+def rollout(pose: np.ndarray, samples: np.ndarray, sim_time: float, n_steps: int) -> np.ndarray:
+    """Forward-simulate constant (v, w) arcs from a pose, all samples at once.
+
+    Parameters
+    ----------
+    pose : ndarray of shape (3,)
+        (x, y, yaw), map frame.
+    samples : ndarray of shape (S, 2)
+        (v, w) in m/s and rad/s.
+    sim_time : float
+        Horizon, s.
+    n_steps : int
+        Points per trajectory (at t = sim_time * k / n_steps, k = 1..n_steps).
+
+    Returns
+    -------
+    ndarray of shape (S, n_steps, 3)
+        Exact arc poses.
+    """
+    t = sim_time * np.arange(1, n_steps + 1) / n_steps
+    v = samples[:, 0:1]
+    w = samples[:, 1:2]
+    x0, y0, th0 = float(pose[0]), float(pose[1]), float(pose[2])
+    th = th0 + w * t
+    straight = np.abs(w) < 1e-9
+    w_safe = np.where(straight, 1.0, w)
+    x = np.where(straight, x0 + v * t * math.cos(th0), x0 + v / w_safe * (np.sin(th) - math.sin(th0)))
+    y = np.where(straight, y0 + v * t * math.sin(th0), y0 - v / w_safe * (np.cos(th) - math.cos(th0)))
+    return np.stack([x, y, np.broadcast_to(th, x.shape)], axis=-1)
+
+
+def _point_segment_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Distance (m) from each of (P, 2) points to the nearest path point of (K, 2)."""
+    d = points[:, None, :] - path[None, :, :]
+    return np.sqrt(np.min(np.einsum("pkj,pkj->pk", d, d), axis=1))
+
+
+def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal: np.ndarray,
+          params: DWAParams, use_alignment: bool = True) -> np.ndarray:
+    """Total cost of every trajectory (inf = rejected), dwa_local_planner's critics.
+
+    Parameters
+    ----------
+    trajs : ndarray of shape (S, T, 3)
+        From :func:`rollout`.
+    grid : LocalGrid
+        Costmap for the obstacle critic.
+    local_path : ndarray of shape (K, 2)
+        Global plan points inside the local window (m).
+    local_goal : ndarray of shape (2,)
+        The last of them (m).
+    params : DWAParams
+    use_alignment : bool
+        Score the forward point too (off near the goal, as ROS).
+
+    Returns
+    -------
+    ndarray of shape (S,)
+    """
+    h, w = grid.costs.shape
+    col = np.floor((trajs[..., 0] - grid.origin[0]) / grid.resolution).astype(np.int64)
+    row = np.floor((trajs[..., 1] - grid.origin[1]) / grid.resolution).astype(np.int64)
+    inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
+    cost = grid.costs[np.clip(row, 0, h - 1), np.clip(col, 0, w - 1)]
+    illegal = ~inside | ((cost >= INSCRIBED_INFLATED_OBSTACLE) & (cost != NO_INFORMATION))
+    if not grid.allow_unknown:
+        illegal |= cost == NO_INFORMATION
+    occ = np.where(cost == NO_INFORMATION, INSCRIBED_INFLATED_OBSTACLE - 1, cost).max(axis=1)
+    end = trajs[:, -1, :]
+    fwd = end[:, :2] + params.forward_point_distance * np.column_stack(
+        [np.cos(end[:, 2]), np.sin(end[:, 2])])
+    path_d = _point_segment_distance(end[:, :2], local_path)
+    goal_d = np.hypot(end[:, 0] - local_goal[0], end[:, 1] - local_goal[1])
+    total = params.path_distance_bias * path_d + params.goal_distance_bias * goal_d \
+        + params.occdist_scale * occ
+    if use_alignment:
+        total = total + params.path_distance_bias * _point_segment_distance(fwd, local_path) \
+            + params.goal_distance_bias * np.hypot(fwd[:, 0] - local_goal[0], fwd[:, 1] - local_goal[1])
+    return np.where(illegal.any(axis=1), np.inf, total)
+
+
+def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
+             local_path: np.ndarray, params: DWAParams, *, use_alignment: bool = True,
+             rotation_lock: int = 0) -> DWAResult:
+    """One DWA control step: the best (v, w) for the next control period.
+
+    Parameters
+    ----------
+    pose : array_like of shape (3,)
+        Robot pose (x, y, yaw), map frame (m, rad).
+    velocity : (v, w)
+        Current velocities (m/s, rad/s).
+    grid : LocalGrid
+        Costmap to score against.
+    local_path : ndarray of shape (K, 2)
+        Plan points within the local window; the last is the local goal.
+    params : DWAParams
+    use_alignment : bool
+        Include the forward-point critics.
+    rotation_lock : {-1, 0, 1}
+        Oscillation critic: when nonzero, in-place rotations of the opposite
+        sign are rejected.
+
+    Returns
+    -------
+    DWAResult
+    """
+    pose = np.asarray(pose, dtype=float)
+    samples = sample_velocities(dynamic_window(velocity, params), params)
+    trajs = rollout(pose, samples, params.sim_time, rollout_steps(samples, params))
+    local_path = np.asarray(local_path, dtype=float).reshape(-1, 2)
+    total = score(trajs, grid, local_path, local_path[-1], params, use_alignment)
+    if rotation_lock:
+        in_place = np.abs(samples[:, 0]) < params.trans_stopped_vel
+        total = np.where(in_place & (np.sign(samples[:, 1]) == -rotation_lock), np.inf, total)
+    n_valid = int(np.isfinite(total).sum())
+    if n_valid == 0:
+        return DWAResult(0.0, 0.0, math.inf, 0, pose[None, :].copy())
+    best = int(np.argmin(total))
+    return DWAResult(float(samples[best, 0]), float(samples[best, 1]), float(total[best]),
+                     n_valid, trajs[best])

@@ -1,0 +1,314 @@
+"""Route planning entry point: map + start + goal -> costmap, global plan, optional simulation.
+
+:func:`plan_route` is what the command line (``mapcal route``, ``mapcal
+navigate``, ``mapcal demo``) calls. Start and goal are map-frame positions
+(metres) with an optional heading (radians). A start or goal in an
+impassable cell moves to the nearest passable cell within the planner's
+``tolerance`` (reported in ``notes``); farther, or outside the map, is a
+:class:`~mapcal.errors.PlanningError`. An unreachable goal gives
+``reachable=False`` with the reason in ``notes`` (enclosed, or blocked only
+by the inscribed inflation - then a smaller robot radius would help).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import cv2
+import numpy as np
+
+from mapcal.errors import PlanningError
+from mapcal.gridmap import OccupancyMap
+from nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
+from nav.dijkstra import astar, build_graph, descend, navfn_potential, traversal_costs
+from nav.field_cache import FieldCache, map_digest, params_digest
+from nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
+from nav.ros_params import NavParams
+from nav.sim import SimulationResult, simulate as run_simulation
+
+__all__ = ["PLANNERS", "RouteResult", "SimulationResult", "plan_route"]
+
+#: Planner names accepted by :func:`plan_route` and ``mapcal route --planner``.
+PLANNERS = ("dijkstra", "astar", "rrtstar", "prm", "rrtconnect", "informedrrtstar")
+
+
+class StartOutsideMap(PlanningError):
+    """The start lies outside the map."""
+
+
+class GoalOutsideMap(PlanningError):
+    """The goal lies outside the map."""
+
+
+class PoseOccupied(PlanningError):
+    """The start or goal is in an obstacle with no passable cell within the tolerance."""
+
+
+@dataclass(frozen=True)
+class RouteResult:
+    """A planned (and optionally simulated) route.
+
+    Attributes
+    ----------
+    start, goal : (x, y, yaw)
+        Requested poses in the map frame (m, rad); yaw is NaN when not given.
+    planner : str
+    reachable : bool
+    length_m : float
+        Length of the waypoint polyline, m (0 when unreachable).
+    cost : float
+        Path cost in Dijkstra units (cells x traversal cost); inf when unreachable.
+    plan_ms : float
+        Wall time of costmap + planning + extraction, ms.
+    waypoints : ndarray of shape (N, 3)
+        (x, y, yaw) in the map frame; yaw is the direction of travel, the last
+        one the goal heading when given.
+    simulation : SimulationResult or None
+    notes : tuple of str
+        What was adjusted or why the goal is unreachable.
+    """
+
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    planner: str
+    reachable: bool
+    length_m: float
+    cost: float
+    plan_ms: float
+    waypoints: np.ndarray
+    simulation: SimulationResult | None
+    notes: tuple[str, ...] = ()
+    goal_id: str | None = None
+
+    def to_json_dict(self, start_info: dict[str, Any] | None = None,
+                     goal_info: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The ``mapcal route --json`` object (DESIGN section 5).
+
+        Parameters
+        ----------
+        start_info, goal_info : dict, optional
+            Extra entries (e.g. ``{"id": "D49"}``) merged into ``start`` / ``goal``.
+        """
+        def pose(p: tuple[float, float, float], extra: dict[str, Any] | None,
+                 ident: str | None) -> dict[str, Any]:
+            out: dict[str, Any] = {"id": ident, "x": float(p[0]), "y": float(p[1]),
+                                   "yaw": None if math.isnan(p[2]) else float(p[2])}
+            out.update(extra or {})
+            return out
+
+        def num(v: float) -> float | None:
+            return float(v) if math.isfinite(v) else None
+
+        data: dict[str, Any] = {
+            "start": pose(self.start, start_info, None),
+            "goal": pose(self.goal, goal_info, self.goal_id),
+            "planner": self.planner,
+            "reachable": bool(self.reachable),
+            "length_m": num(self.length_m),
+            "cost": num(self.cost),
+            "plan_ms": num(self.plan_ms),
+            "waypoints": [[float(a) for a in row] for row in np.asarray(self.waypoints)],
+        }
+        if self.simulation is not None:
+            s = self.simulation
+            data["simulation"] = {"arrived": bool(s.arrived), "final_error_m": num(s.final_error_m),
+                                  "final_yaw_error": num(s.final_yaw_error), "time_s": num(s.time_s),
+                                  "min_clearance_m": num(s.min_clearance_m),
+                                  "collisions": int(s.collisions)}
+        return data
+
+
+def _pose(value: Sequence[float], what: str) -> tuple[float, float, float]:
+    vals = [float(v) for v in value]
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
+        raise PlanningError(f"{what} must be (x, y) or (x, y, yaw) with finite numbers, got {value!r}")
+    return (vals[0], vals[1], vals[2] if len(vals) == 3 else math.nan)
+
+
+def _costmap(occ_map: OccupancyMap, params: NavParams,
+             cache: FieldCache | None) -> tuple[Costmap, str]:
+    grid = occ_map.to_occupancy_grid()
+    digest = map_digest(grid, occ_map.resolution, occ_map.origin)
+    key = f"{digest[:32]}-{params_digest(params.costmap)}"
+    if cache is not None:
+        costs = cache.load("costs", key, grid.shape)
+        dist = cache.load("dist", key, grid.shape)
+        if costs is not None and dist is not None:
+            return Costmap(costs=costs, distance=dist, resolution=float(occ_map.resolution),
+                           origin=tuple(occ_map.origin), params=params.costmap), key
+    cm = build_costmap(grid, occ_map.resolution, occ_map.origin, params.costmap)
+    if cache is not None:
+        cache.save("costs", key, cm.costs)
+        cache.save("dist", key, cm.distance)
+    return cm, key
+
+
+def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray,
+           tolerance: float, notes: list[str]) -> tuple[int, int]:
+    """Cell of a start/goal position, snapped to the nearest passable cell within tolerance."""
+    h, w = cm.shape
+    x0, y0 = cm.origin[0], cm.origin[1]
+    col = math.floor((xy[0] - x0) / cm.resolution)
+    row = math.floor((xy[1] - y0) / cm.resolution)
+    if not (0 <= row < h and 0 <= col < w):
+        err = StartOutsideMap if what == "start" else GoalOutsideMap
+        raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map (x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
+                  f"y {y0:.3f}..{y0 + h * cm.resolution:.3f} m); give a position on the map")
+    if passable[row, col]:
+        return row, col
+    k = int(math.ceil(tolerance / cm.resolution))
+    r0, c0 = max(0, row - k), max(0, col - k)
+    rows, cols = np.nonzero(passable[r0:row + k + 1, c0:col + k + 1])
+    centre = np.array([(xy[1] - y0) / cm.resolution - 0.5, (xy[0] - x0) / cm.resolution - 0.5])
+    what_is = {LETHAL_OBSTACLE: "an obstacle", NO_INFORMATION: "unknown space"}.get(
+        int(cm.costs[row, col]), "the inflated zone around an obstacle (closer than the robot radius)")
+    if len(rows):
+        d = np.hypot(rows + r0 - centre[0], cols + c0 - centre[1]) * cm.resolution
+        i = int(np.argmin(d))
+        if d[i] <= tolerance:
+            notes.append(f"{what} snapped {d[i]:.2f} m to the nearest free cell (it was in {what_is})")
+            return int(rows[i] + r0), int(cols[i] + c0)
+    raise PoseOccupied(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is in {what_is} and no free cell is within "
+                       f"the tolerance {tolerance:g} m; choose another {what} or raise 'tolerance' "
+                       "in --params")
+
+
+def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int]) -> str:
+    """Explain why no path connects s and g: enclosed, or blocked only by inflation."""
+    free = cm.costs != LETHAL_OBSTACLE
+    if not params.planner.allow_unknown:
+        free &= cm.costs != NO_INFORMATION
+    _, labels = cv2.connectedComponents(free.astype(np.uint8), connectivity=8)
+    if labels[s] == labels[g]:
+        return (f"goal unreachable: blocked by inflation - every connection is narrower than the "
+                f"robot (inscribed radius {params.costmap.inscribed_radius:.3f} m); try a smaller "
+                "robot_radius or footprint_padding in --params")
+    if not params.planner.allow_unknown:
+        everything = (cm.costs != LETHAL_OBSTACLE).astype(np.uint8)
+        _, lab2 = cv2.connectedComponents(everything, connectivity=8)
+        if lab2[s] == lab2[g]:
+            return ("goal unreachable: the only connections cross unknown space; "
+                    "set allow_unknown: true in --params to plan through it")
+    return "goal unreachable: it is enclosed - no obstacle-free connection joins start and goal"
+
+
+def _dijkstra(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int], cache: FieldCache | None,
+              key: str) -> tuple[float, np.ndarray]:
+    pot = cache.load("potential", f"{key}-{g[0]}_{g[1]}", trav.shape) if cache is not None else None
+    if pot is None:
+        pot = navfn_potential(trav, g)
+        if cache is not None:
+            cache.save("potential", f"{key}-{g[0]}_{g[1]}", pot)
+    if not math.isfinite(float(pot[s])):
+        return math.inf, np.empty((0, 2), dtype=np.int64)
+    return float(pot[s]), descend(pot, trav, s)
+
+
+def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[float], *,
+               params: NavParams | None = None, planner: str = "dijkstra", simulate: bool = False,
+               cache_dir: Path | None = None, goal_id: str | None = None,
+               rng_seed: int = 0, time_budget: float = 1.0) -> RouteResult:
+    """Plan a route on a map, optionally driving it with the simulated DWA robot.
+
+    Parameters
+    ----------
+    occ_map : OccupancyMap
+        The map (its OccupancyGrid is used, row 0 = bottom).
+    start, goal : (x, y) or (x, y, yaw)
+        Map-frame positions (m) and optional headings (rad); without a goal
+        yaw there is no heading constraint at the goal.
+    params : NavParams, optional
+        Costmap, planner and DWA parameters (TurtleBot3 Burger / ROS defaults).
+    planner : str
+        One of :data:`PLANNERS`.
+    simulate : bool
+        Drive the plan with DWA and report the run.
+    cache_dir : Path, optional
+        Cache folder for costmaps and goal potential fields (Dijkstra).
+    goal_id : str, optional
+        Label id of the goal, carried into the JSON.
+    rng_seed : int
+        Seed of the sampling planners.
+    time_budget : float
+        Seconds for the OMPL planners.
+
+    Returns
+    -------
+    RouteResult
+
+    Raises
+    ------
+    PlanningError
+        Unknown planner; start or goal outside the map, or occupied beyond the tolerance.
+    """
+    if planner not in PLANNERS:
+        raise PlanningError(f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
+    p = params or NavParams()
+    s_pose, g_pose = _pose(start, "start"), _pose(goal, "goal")
+    cache = FieldCache(Path(cache_dir)) if cache_dir is not None else None
+    t0 = time.perf_counter()
+    cm, key = _costmap(occ_map, p, cache)
+    trav = traversal_costs(cm.costs, p.planner)
+    passable = np.isfinite(trav)
+    notes: list[str] = []
+    s = _place(s_pose[:2], "start", cm, passable, p.planner.tolerance, notes)
+    g = _place(g_pose[:2], "goal", cm, passable, p.planner.tolerance, notes)
+    xy: np.ndarray | None = None
+    if planner == "dijkstra":
+        key = f"{key}-{params_digest(p.planner)}"
+        cost, cells = _dijkstra(trav, s, g, cache, key)
+    elif planner == "astar":
+        cost, cells = astar(trav, s, g, p.planner.neutral_cost)
+    else:
+        from nav.ompl_planner import plan_ompl
+        cost, cells = _reachability(trav, s, g)
+        if math.isfinite(cost):
+            sxy, gxy = cells_to_xy(np.array([s, g]), cm.resolution, cm.origin)
+            res = plan_ompl(passable, cm.resolution, cm.origin, tuple(sxy), tuple(gxy), planner,
+                            time_budget=time_budget, seed=rng_seed)
+            xy = res.xy
+            cost = polyline_cost(xy, trav, cm.resolution, cm.origin)
+    if not math.isfinite(cost):
+        notes.append(_unreachable_reason(cm, p, s, g))
+        ms = (time.perf_counter() - t0) * 1e3
+        return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
+                           length_m=0.0, cost=math.inf, plan_ms=ms,
+                           waypoints=np.empty((0, 3)), simulation=None, notes=tuple(notes),
+                           goal_id=goal_id)
+    if xy is None:
+        xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
+                         cm.resolution, cm.origin)
+    xy = _attach_ends(xy, s_pose, g_pose, s, g, cm)
+    goal_yaw = None if math.isnan(g_pose[2]) else g_pose[2]
+    waypoints = with_headings(xy, goal_yaw)
+    ms = (time.perf_counter() - t0) * 1e3
+    sim = None
+    if simulate:
+        start_yaw = waypoints[0, 2] if math.isnan(s_pose[2]) else s_pose[2]
+        sim = run_simulation(waypoints, (xy[0, 0], xy[0, 1], start_yaw), tuple(xy[-1]), goal_yaw,
+                             cm, p.dwa, allow_unknown=p.planner.allow_unknown)
+    return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=True,
+                       length_m=path_length(xy), cost=float(cost), plan_ms=ms, waypoints=waypoints,
+                       simulation=sim, notes=tuple(notes), goal_id=goal_id)
+
+
+def _reachability(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> tuple[float, np.ndarray]:
+    """0 when s and g are 8-connected through passable cells, inf otherwise."""
+    _, labels = cv2.connectedComponents(np.isfinite(trav).astype(np.uint8), connectivity=8)
+    return (0.0 if labels[s] == labels[g] else math.inf), np.empty((0, 2), dtype=np.int64)
+
+
+def _attach_ends(xy: np.ndarray, s_pose: tuple[float, float, float], g_pose: tuple[float, float, float],
+                 s: tuple[int, int], g: tuple[int, int], cm: Costmap) -> np.ndarray:
+    """Use the exact start/goal positions when they lie in the planned end cells."""
+    out = np.array(xy, dtype=float, copy=True)
+    for idx, pose, cell in ((0, s_pose, s), (-1, g_pose, g)):
+        col = math.floor((pose[0] - cm.origin[0]) / cm.resolution)
+        row = math.floor((pose[1] - cm.origin[1]) / cm.resolution)
+        if (row, col) == tuple(cell):
+            out[idx] = pose[:2]
+    return out

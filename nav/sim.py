@@ -1,0 +1,217 @@
+"""Differential-drive robot driving a global plan with the DWA planner.
+
+At every control period (``1 / controller_frequency``) the robot takes the
+plan points inside the local window ahead of its progress point, asks
+:func:`nav.dwa.dwa_step` for a command and executes it exactly (constant-arc
+motion). Within ``xy_goal_tolerance`` of the goal it stops and rotates in
+place to the goal heading (as ROS's LatchedStopRotateController). Collisions
+are checked against the map's occupied cells after every step.
+
+Clearance and collision use costmap_2d's obstacle model: an occupied cell is
+an obstacle point at its centre, and the robot (a disc of ``robot_radius``)
+collides when its centre is closer than ``robot_radius`` to one of them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from nav.costmap import LETHAL_OBSTACLE, Costmap
+from nav.dwa import DWAParams, LocalGrid, dwa_step
+from nav.path import densify
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of a simulated run.
+
+    Attributes
+    ----------
+    arrived : bool
+        Within both goal tolerances and stopped before the time limit.
+    final_error_m : float
+        Distance from the final position to the goal, m.
+    final_yaw_error : float
+        Absolute heading error at the end, rad (0 when the goal has no heading).
+    time_s : float
+        Simulated time, s.
+    min_clearance_m : float
+        Smallest distance from the robot's edge to an occupied cell centre, m
+        (negative = overlap; capped at the local window size).
+    collisions : int
+        Number of times the robot entered a collision.
+    trajectory : ndarray of shape (N, 3)
+        (x, y, yaw) at every control step, map frame.
+    reason : str
+        Why the run ended ("arrived", "timeout", "stuck: ...").
+    """
+
+    arrived: bool
+    final_error_m: float
+    final_yaw_error: float
+    time_s: float
+    min_clearance_m: float
+    collisions: int
+    trajectory: np.ndarray
+    reason: str = ""
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def clearance(xy: np.ndarray, costmap: Costmap, reach: float) -> float:
+    """Distance (m) from a position to the nearest occupied cell centre within ``reach`` metres.
+
+    Returns ``reach`` when no occupied cell is that close.
+    """
+    res = costmap.resolution
+    h, w = costmap.shape
+    c = (xy[0] - costmap.origin[0]) / res
+    r = (xy[1] - costmap.origin[1]) / res
+    k = int(math.ceil(reach / res)) + 1
+    r0, r1 = max(0, int(r) - k), min(h, int(r) + k + 1)
+    c0, c1 = max(0, int(c) - k), min(w, int(c) + k + 1)
+    if r0 >= r1 or c0 >= c1:
+        return reach
+    rows, cols = np.nonzero(costmap.costs[r0:r1, c0:c1] == LETHAL_OBSTACLE)
+    if len(rows) == 0:
+        return reach
+    d = np.hypot((rows + r0 + 0.5) - r, (cols + c0 + 0.5) - c) * res
+    return float(min(reach, d.min()))
+
+
+def _advance(pose: np.ndarray, v: float, w: float, dt: float) -> np.ndarray:
+    """Exact constant-arc motion of a differential-drive robot over dt seconds."""
+    x, y, th = pose
+    if abs(w) < 1e-9:
+        return np.array([x + v * dt * math.cos(th), y + v * dt * math.sin(th), th])
+    th1 = th + w * dt
+    return np.array([x + v / w * (math.sin(th1) - math.sin(th)),
+                     y - v / w * (math.cos(th1) - math.cos(th)), wrap_angle(th1)])
+
+
+def _local_path(plan: np.ndarray, progress: int, pose: np.ndarray,
+                half_width: float) -> tuple[np.ndarray, int]:
+    """Plan points from the progress point while inside the local window; new progress index."""
+    look = plan[progress:progress + 400]
+    d = np.hypot(look[:, 0] - pose[0], look[:, 1] - pose[1])
+    progress = progress + int(np.argmin(d))
+    ahead = plan[progress:progress + int(4 * half_width / 0.01) + 2]
+    inside = (np.abs(ahead[:, 0] - pose[0]) <= half_width) & (np.abs(ahead[:, 1] - pose[1]) <= half_width)
+    stop = int(np.argmin(inside)) if not inside.all() else len(ahead)
+    return ahead[:max(1, stop)], progress
+
+
+def _stop_rotate(vel: tuple[float, float], yaw_err: float | None,
+                 params: DWAParams) -> tuple[float, float, bool]:
+    """LatchedStopRotate: slow down, then turn in place to the goal heading. Returns (v, w, done)."""
+    dt = params.sim_period
+    v, w = vel
+    if abs(v) > 1e-3:
+        return math.copysign(max(0.0, abs(v) - params.acc_lim_x * dt), v), \
+            math.copysign(max(0.0, abs(w) - params.acc_lim_theta * dt), w), False
+    if yaw_err is None or abs(yaw_err) <= params.yaw_goal_tolerance:
+        done = abs(w) <= params.theta_stopped_vel
+        return 0.0, math.copysign(max(0.0, abs(w) - params.acc_lim_theta * dt), w), done
+    target = min(params.max_vel_theta, max(params.min_vel_theta, abs(yaw_err)))
+    target = min(target, math.sqrt(2.0 * params.acc_lim_theta * abs(yaw_err)),
+                 abs(w) + params.acc_lim_theta * dt)
+    return 0.0, math.copysign(target, yaw_err), False
+
+
+def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple[float, float],
+             goal_yaw: float | None, costmap: Costmap, params: DWAParams | None = None, *,
+             allow_unknown: bool = False, max_time: float | None = None) -> SimulationResult:
+    """Drive a differential-drive robot along a global plan with DWA until the goal.
+
+    Parameters
+    ----------
+    plan : ndarray of shape (K, 2) or (K, 3)
+        Global plan in the map frame (m); densified to 1/4 cell internally.
+    start : (x, y, yaw)
+        Initial pose, map frame (m, rad).
+    goal_xy : (x, y)
+        Goal position, m.
+    goal_yaw : float or None
+        Goal heading (rad); None = any heading.
+    costmap : Costmap
+        The inflated costmap (the same the plan was made on).
+    params : DWAParams, optional
+    allow_unknown : bool
+        Whether the local planner may drive through unknown cells.
+    max_time : float, optional
+        Time limit, s (default ``30 + 3 * plan length / max_vel_x``).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    p = params or DWAParams()
+    dt = p.sim_period
+    path = densify(np.asarray(plan, dtype=float)[:, :2], costmap.resolution / 4.0)
+    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
+    limit = max_time if max_time is not None else 30.0 + 3.0 * length / p.max_vel_x
+    grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown)
+    radius = costmap.params.robot_radius
+    reach = radius + 0.5
+    goal = np.asarray(goal_xy, dtype=float)
+    pose = np.asarray(start, dtype=float).copy()
+    vel = (0.0, 0.0)
+    progress, lock, lock_pose, last_rot = 0, 0, pose.copy(), 0
+    traj = [pose.copy()]
+    min_clear, collisions, in_collision, stuck = reach - radius, 0, False, 0.0
+    latched, reason, t = False, "timeout", 0.0
+    while t < limit:
+        dist_goal = float(np.hypot(*(goal - pose[:2])))
+        if dist_goal <= p.xy_goal_tolerance:
+            latched = True
+        if latched:
+            yaw_err = None if goal_yaw is None else wrap_angle(goal_yaw - pose[2])
+            v, w, done = _stop_rotate(vel, yaw_err, p)
+            if done:
+                reason = "arrived"
+                break
+        else:
+            local, progress = _local_path(path, progress, pose, 0.5 * p.local_costmap_width)
+            res = dwa_step(pose, vel, grid, local, p, rotation_lock=lock,
+                           use_alignment=dist_goal > p.forward_point_distance)
+            v, w = res.v, res.w
+            if res.n_valid == 0:  # recovery: turn in place towards the local goal
+                stuck += dt
+                heading = math.atan2(local[-1, 1] - pose[1], local[-1, 0] - pose[0])
+                w = math.copysign(min(p.max_vel_theta, abs(vel[1]) + p.acc_lim_theta * dt),
+                                  wrap_angle(heading - pose[2]) or 1.0)
+                v = 0.0
+                if stuck > 10.0:
+                    reason = "stuck: no valid DWA trajectory for 10 s"
+                    break
+            else:
+                stuck = 0.0
+            rot = int(np.sign(w)) if abs(v) < p.trans_stopped_vel and abs(w) > 1e-6 else 0
+            if rot and last_rot and rot != last_rot:
+                lock, lock_pose = rot, pose.copy()
+            if rot:
+                last_rot = rot
+            if lock and (np.hypot(*(pose[:2] - lock_pose[:2])) > p.oscillation_reset_dist
+                         or abs(wrap_angle(pose[2] - lock_pose[2])) > p.oscillation_reset_angle):
+                lock = 0
+        pose = _advance(pose, v, w, dt)
+        vel = (v, w)
+        t += dt
+        traj.append(pose.copy())
+        clear = clearance(pose[:2], costmap, reach) - radius
+        min_clear = min(min_clear, clear)
+        if clear < 0 and not in_collision:
+            collisions += 1
+        in_collision = clear < 0
+    final_err = float(np.hypot(*(goal - pose[:2])))
+    yaw_error = 0.0 if goal_yaw is None else abs(wrap_angle(goal_yaw - pose[2]))
+    arrived = reason == "arrived"
+    return SimulationResult(arrived=arrived, final_error_m=final_err, final_yaw_error=yaw_error,
+                            time_s=round(t, 6), min_clearance_m=float(min_clear),
+                            collisions=collisions, trajectory=np.asarray(traj), reason=reason)
