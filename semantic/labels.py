@@ -376,7 +376,7 @@ def snap_to_free(
         dist = ndimage.distance_transform_edt(~obstacle, sampling=res)
     else:
         dist = np.full(free.shape, np.inf)
-    ok = free & (dist > clearance_m)
+    ok = free & (dist > clearance_m + 1e-9)   # a cell exactly at the clearance is inscribed
     if not ok.any():
         raise PlanningError(
             f"{occ_map.path or 'map'}: no free cell is farther than {clearance_m:.3f} m from an "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -27,7 +28,8 @@ Export a map (and its labels) for ROS navigation stacks.
 Maps are written trinary (free 254, occupied 0, unknown 205) with
 occupied_thresh 0.65 and free_thresh 0.196 - never 0.25, which would read the
 unknown gray 205 back as free. Labels in or too near an obstacle are moved to
-the nearest reachable free cell (robot radius clearance) unless --no-snap;
+the nearest reachable free cell outside the costmap's inscribed radius
+(robot_radius + footprint_padding) unless --no-snap;
 each move is reported on stderr.
 """
 
@@ -44,11 +46,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--dialect", choices=("nav2", "ros1"), default="nav2",
                    help="rules for reading MAP.yaml (default nav2: inclusive thresholds)")
-    p.add_argument("--robot-radius", type=float, default=InflationParams().robot_radius,
-                   metavar="M", help="robot_radius in metres for snapping and edge checks "
-                   "(default %(default)s, TurtleBot3 Burger)")
-    p.add_argument("--inflation-radius", type=float, default=InflationParams().inflation_radius,
-                   metavar="M", help="costmap inflation_radius in metres (default %(default)s)")
+    p.add_argument("--params", metavar="ros_params.yaml",
+                   help="ROS costmap parameter file (robot_radius, inflation_radius, "
+                   "cost_scaling_factor, ...) for snapping and edge checks")
+    p.add_argument("--robot-radius", type=float, metavar="M",
+                   help="robot_radius in metres, overrides --params "
+                   f"(default {InflationParams().robot_radius}, TurtleBot3 Burger)")
+    p.add_argument("--inflation-radius", type=float, metavar="M",
+                   help=f"costmap inflation_radius in metres (default {InflationParams().inflation_radius})")
     p.add_argument("--no-snap", action="store_true",
                    help="keep label positions as given, even in obstacles")
     p.add_argument("--straight-only", action="store_true",
@@ -64,6 +69,18 @@ def _inside(path: Path, folder: Path) -> bool:
     return True
 
 
+def _inflation_params(args: argparse.Namespace) -> InflationParams:
+    """Costmap parameters: ``--params`` file, then the explicit options."""
+    base = InflationParams()
+    if args.params:
+        from nav.ros_params import load_nav_params
+
+        base = load_nav_params(args.params).costmap
+    changes = {k: v for k, v in (("robot_radius", args.robot_radius),
+                                 ("inflation_radius", args.inflation_radius)) if v is not None}
+    return dataclasses.replace(base, **changes)
+
+
 def run(args: argparse.Namespace) -> int:
     """Load the inputs, write the export atomically, print what was written."""
     out = Path(args.out)
@@ -74,12 +91,12 @@ def run(args: argparse.Namespace) -> int:
             raise OutputError(f"--out {out}: holds the input {src}; choose another output folder")
     if args.format == "geojson" and not args.labels:
         raise InputError("--format geojson: the route graph's nodes are labels; pass --labels labels.yaml")
-    params = InflationParams(robot_radius=args.robot_radius, inflation_radius=args.inflation_radius)
+    params = _inflation_params(args)
     occ_map = load_map(args.map, dialect=args.dialect)
     labels = load_labels(args.labels) if args.labels else []
     notes: list[str] = []
     if labels and not args.no_snap:
-        labels, notes = snap_to_free(labels, occ_map, params.robot_radius)
+        labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
     written: list[Path] = []
     with atomic_output_dir(out, args.force) as tmp:
         if args.format in ("ros1", "nav2"):

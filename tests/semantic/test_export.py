@@ -15,6 +15,7 @@ from scipy.sparse.csgraph import connected_components
 
 from mapcal.cli import main
 from mapcal.gridmap import OccupancyMap, load_map
+from nav.costmap import InflationParams
 from semantic.export import poses_document, route_graph_geojson, waypoints_document
 from semantic.labels import Label, load_labels, snap_to_free
 from semantic.route_graph import build_route_graph
@@ -123,7 +124,8 @@ def test_poses_file_loads_with_safe_load(tmp_path: Path, capsys: pytest.CaptureF
     assert _run(capsys, "export", str(office_files["map"]), "--format", "ros1", "--out", str(out),
                 "--labels", str(office_files["labels"]))[0] == 0
     doc = yaml.safe_load((out / "poses.yaml").read_text(encoding="utf-8"))
-    snapped, _ = snap_to_free(load_labels(office_files["labels"]), office_map, 0.105)
+    snapped, _ = snap_to_free(load_labels(office_files["labels"]), office_map,
+                              InflationParams().inscribed_radius)
     got = {k: v["pose"][:2] for k, v in doc["poses"].items()}
     assert got == {lab.id: pytest.approx([lab.x, lab.y], abs=1e-6) for lab in snapped}
 
@@ -221,6 +223,28 @@ def test_label_in_collision_has_no_edges(office_map: OccupancyMap) -> None:
     graph, notes = build_route_graph(office_map, labs)
     assert all(2 not in (e.start, e.end) for e in graph.edges)
     assert any(n.startswith("W (Wall)") and "collision" in n for n in notes)
+
+
+def test_params_file_sets_the_robot_size(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                         office_files: dict[str, Path], office_map: OccupancyMap) -> None:
+    params = tmp_path / "nav2_params.yaml"
+    params.write_text("global_costmap:\n  global_costmap:\n    ros__parameters:\n"
+                      "      robot_radius: 0.2\n      footprint_padding: 0.0\n"
+                      "      inflation_layer:\n        inflation_radius: 0.6\n")
+    out = tmp_path / "out"
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "geojson", "--out", str(out),
+                      "--labels", str(office_files["labels"]), "--params", str(params))
+    assert rc == 0, err
+    assert "with 0.200 m clearance" in err
+    doc = json.loads((out / "route_graph.geojson").read_text())
+    nodes = {f["properties"]["id"]: f["geometry"]["coordinates"] for f in doc["features"]
+             if f["geometry"]["type"] == "Point"}
+    dist = _obstacle_distance(office_map)
+    edges = [f for f in doc["features"] if f["geometry"]["type"] == "MultiLineString"]
+    assert edges
+    for e in edges:
+        a, b = nodes[e["properties"]["startid"]], nodes[e["properties"]["endid"]]
+        assert _segment_clearance(office_map, dist, a, b) > 0.2
 
 
 # ------------------------------------------------------------------ bad input

@@ -216,3 +216,24 @@ def test_snap_does_not_mutate_and_checks_clearance(office_map: OccupancyMap,
     with pytest.raises(PlanningError, match="no free cell"):
         snap_to_free(office_labels, office_map, 5.0)
     assert snap_to_free([], office_map, 0.1) == ([], [])
+
+
+_yaml_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-5, 5) | st.floats(allow_nan=True) | st.text(max_size=5),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
+        st.sampled_from(["id", "name", "pose", "aliases", "frame", "labels", "x"]), inner, max_size=4),
+    max_leaves=12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(_yaml_values, st.fixed_dictionaries({"frame": st.just("map"),
+                                                      "labels": st.lists(_yaml_values, max_size=3)})))
+def test_any_document_gives_labels_or_input_error(doc: object) -> None:
+    from semantic.labels import labels_from_mapping
+
+    try:
+        labels = labels_from_mapping(doc, "fuzz.yaml")
+    except InputError as exc:
+        assert str(exc).startswith("fuzz.yaml")
+        return
+    assert all(math.isfinite(lab.x) and math.isfinite(lab.y) for lab in labels)
