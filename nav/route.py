@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -70,6 +70,10 @@ class RouteResult:
     simulation : SimulationResult or None
     notes : tuple of str
         What was adjusted or why the goal is unreachable.
+    goal_id : str or None
+        Label id of the goal, when it came from a label.
+    costmap : Costmap or None
+        The costmap planned on (for plots).
     """
 
     start: tuple[float, float, float]
@@ -83,6 +87,7 @@ class RouteResult:
     simulation: SimulationResult | None
     notes: tuple[str, ...] = ()
     goal_id: str | None = None
+    costmap: Costmap | None = field(default=None, repr=False, compare=False)
 
     def to_json_dict(self, start_info: dict[str, Any] | None = None,
                      goal_info: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -122,11 +127,18 @@ class RouteResult:
         return data
 
 
-def _pose(value: Sequence[float], what: str) -> tuple[float, float, float]:
-    vals = [float(v) for v in value]
-    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
+def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
+    """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw."""
+    vals = list(value)
+    if len(vals) == 3 and vals[2] is None:
+        vals = vals[:2]
+    try:
+        nums = [float(v) for v in vals]  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        nums = []
+    if len(nums) not in (2, 3) or not all(math.isfinite(v) for v in nums):
         raise PlanningError(f"{what} must be (x, y) or (x, y, yaw) with finite numbers, got {value!r}")
-    return (vals[0], vals[1], vals[2] if len(vals) == 3 else math.nan)
+    return (nums[0], nums[1], nums[2] if len(nums) == 3 else math.nan)
 
 
 def _costmap(occ_map: OccupancyMap, params: NavParams,
@@ -278,7 +290,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
                            length_m=0.0, cost=math.inf, plan_ms=ms,
                            waypoints=np.empty((0, 3)), simulation=None, notes=tuple(notes),
-                           goal_id=goal_id)
+                           goal_id=goal_id, costmap=cm)
     if xy is None:
         xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
                          cm.resolution, cm.origin)
@@ -293,7 +305,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
                              cm, p.dwa, allow_unknown=p.planner.allow_unknown)
     return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=True,
                        length_m=path_length(xy), cost=float(cost), plan_ms=ms, waypoints=waypoints,
-                       simulation=sim, notes=tuple(notes), goal_id=goal_id)
+                       simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm)
 
 
 def _reachability(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> tuple[float, np.ndarray]:
