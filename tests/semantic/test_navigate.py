@@ -1,0 +1,105 @@
+"""`mapcal navigate`: a scripted session through a real pipe, the robot visiting labels in turn."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mapcal.cli.navigate import parse_pose
+from mapcal.errors import InputError
+from mapcal.gridmap import load_map
+from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
+
+
+def _navigate(files: dict[str, Path], stdin: str, *extra: str) -> subprocess.CompletedProcess[str]:
+    cmd = [sys.executable, "-m", "mapcal", "navigate", "--map", str(files["map"]),
+           "--labels", str(files["labels"]), *extra]
+    return subprocess.run(cmd, input=stdin, capture_output=True, text=True, timeout=300)
+
+
+def _results(stdout: str) -> list[str]:
+    """Result lines: everything after the menu's 'robot at' line that is not part of a menu."""
+    lines = stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("robot at")) + 1
+    return [line for line in lines[start:] if not line.startswith(("  ", "labels (", "robot at"))]
+
+
+def test_scripted_session_visits_three_labels_in_turn(office_files: dict[str, Path]) -> None:
+    script = "2\ngo to the test bench\n\nnowhere in particular\n99\nTake me to Johnny\u2019s cubicle, please\nq\nD50\n"
+    proc = _navigate(office_files, script, "--from", "0,1,0", "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert "goal>" not in proc.stderr                   # no prompt when stdin is a pipe
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 2
+    assert "no label matches 'nowhere in particular'" in errors[0] and "no label number 99" in errors[1]
+    docs = [json.loads(line) for line in _results(proc.stdout)]
+    assert [d["goal_label"]["id"] for d in docs] == ["D50", "B01", "D49"]   # 'q' ended the session
+    occ_map = load_map(office_files["map"])
+    costs = build_costmap(occ_map.to_occupancy_grid(), occ_map.resolution, occ_map.origin).costs
+    pose = (0.0, 1.0)
+    for d in docs:
+        assert d["reachable"] is True
+        assert (d["start"]["x"], d["start"]["y"]) == pytest.approx(pose)       # from the last goal
+        way = np.asarray(d["waypoints"])
+        assert way[0, :2] == pytest.approx(pose, abs=0.08)
+        assert way[-1, :2] == pytest.approx((d["goal"]["x"], d["goal"]["y"]), abs=0.08)
+        assert d["length_m"] >= math.dist(pose, (d["goal"]["x"], d["goal"]["y"])) - 1e-9
+        rc = occ_map.map_to_cell(way[:, :2])
+        assert np.all(costs[rc[:, 0], rc[:, 1]] < INSCRIBED_INFLATED_OBSTACLE)
+        pose = (d["goal"]["x"], d["goal"]["y"])
+        assert d["robot"][:2] == pytest.approx(pose)
+    # D49 was drawn on the desk: it was moved off it first, and the robot went to the moved pose
+    assert "D49 (Johnny's cubicle): moved" in proc.stderr
+    assert docs[2]["goal"]["y"] < 4.275
+
+
+def test_text_session_prints_menu_and_one_line_per_goal(office_files: dict[str, Path]) -> None:
+    proc = _navigate(office_files, "1\nfrom C00 to D50\nlist\nfred\n", "--from", "C00")
+    assert proc.returncode == 0, proc.stderr
+    menu = proc.stdout.splitlines()[:6]
+    assert menu[1].split()[:2] == ["1", "D49"] and menu[4].split()[:2] == ["4", "C00"]
+    assert menu[5] == "robot at (0.000, 1.000, yaw 0.000)"
+    results = _results(proc.stdout)
+    assert len(results) == 3
+    assert results[0].startswith("D49 (Johnny's cubicle): path ")
+    assert results[1].startswith("C00 (Corridor start) -> D50 (Frederick's cubicle): path ")
+    assert results[2].startswith("D50 (Frederick's cubicle): path 0.00 m")   # already there
+    assert proc.stdout.count("labels (type a number") == 2                   # 'list' showed it again
+
+
+def test_simulated_hop(office_files: dict[str, Path]) -> None:
+    proc = _navigate(office_files, "C00\n", "--from", "1.6,1.0,3.14159", "--simulate", "--json")
+    assert proc.returncode == 0, proc.stderr
+    (doc,) = [json.loads(line) for line in _results(proc.stdout)]
+    sim = doc["simulation"]
+    assert sim["arrived"] is True and sim["collisions"] == 0
+    assert sim["final_error_m"] < 0.25
+    assert doc["robot"][:2] == pytest.approx([0.0, 1.0], abs=0.25)           # where the robot stopped
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [(["--from", "nowhere"], "no label matches 'nowhere'"),
+     (["--from", "1,2,3,4"], "X,Y or X,Y,YAW"),
+     (["--from", "-9,1"], "outside the map")],
+)
+def test_bad_start_exit_2(office_files: dict[str, Path], args: list[str], needle: str) -> None:
+    proc = _navigate(office_files, "D49\n", *args)
+    assert proc.returncode == 2
+    err = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(err) == 1 and needle in err[0] and proc.stdout == ""
+
+
+def test_parse_pose() -> None:
+    assert parse_pose("1,2") == (1.0, 2.0, None)
+    assert parse_pose(" -1.5, 2 ,0.5") == (-1.5, 2.0, 0.5)
+    assert parse_pose("D49") is None
+    for bad in ("1", "1,2,3,4", "nan,1", "1,inf"):
+        with pytest.raises(InputError):
+            parse_pose(bad)
