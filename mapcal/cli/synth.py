@@ -1,0 +1,87 @@
+"""``mapcal synth --seed N --out DIR``: a synthetic scenario with ground truth (DESIGN 6.4)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.synth import SynthParams, generate, write_scenario
+from mapcal.synth.params import LAYOUT_KINDS
+
+_DEFAULTS = SynthParams()
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``synth`` sub-command."""
+    p = subparsers.add_parser(
+        "synth", help="generate a synthetic office scenario with ground truth",
+        description="Generate an office floor from a seed and write what a real user has -- a "
+                    "floor plan (layout.yaml + floor.png), a SLAM sensor map (sensor_map.yaml + "
+                    ".pgm, map_saver format), VLP observations (vlp.csv) and SLAM poses "
+                    "(slam.tum) -- plus ground_truth.yaml (world_to_slam, time_offset = VLP clock "
+                    "minus SLAM clock, labels and corners in world, SLAM and layout pixels). "
+                    "The same seed and options always give the same files.")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty "
+                   "or absent unless --force)")
+    p.add_argument("--landmarks", type=int, default=_DEFAULTS.landmarks, metavar="N",
+                   help=f"number of VLP lights (default {_DEFAULTS.landmarks})")
+    p.add_argument("--layout-kind", choices=LAYOUT_KINDS, default=_DEFAULTS.layout_kind,
+                   help="blueprint: accurate plan (scale error < 1%%); floormap: rough plan "
+                        "(per-axis scale error 3-15%%, moved/missing furniture, blur) "
+                        f"(default {_DEFAULTS.layout_kind})")
+    p.add_argument("--resolution", type=float, default=_DEFAULTS.resolution, metavar="M",
+                   help=f"sensor map resolution, m/cell (default {_DEFAULTS.resolution})")
+    p.add_argument("--plan-resolution", type=float, default=_DEFAULTS.plan_resolution,
+                   metavar="M", help="nominal floor-plan resolution, m/px "
+                                     f"(default {_DEFAULTS.plan_resolution})")
+    p.add_argument("--width", type=float, default=_DEFAULTS.width, metavar="M",
+                   help=f"building width (x), metres, 8..200 (default {_DEFAULTS.width:g})")
+    p.add_argument("--height", type=float, default=_DEFAULTS.height, metavar="M",
+                   help=f"building height (y), metres, 6..200 (default {_DEFAULTS.height:g})")
+    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--json", action="store_true", help="print one JSON summary object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate the options, generate the scenario and write it atomically."""
+    params = SynthParams(seed=args.seed, width=args.width, height=args.height,
+                         landmarks=args.landmarks, layout_kind=args.layout_kind,
+                         resolution=args.resolution, plan_resolution=args.plan_resolution)
+    check_output_dir(args.out, args.force)
+    scenario = generate(params)
+    with atomic_output_dir(args.out, force=args.force) as tmp:
+        files = write_scenario(scenario, tmp)
+    tour = scenario.truth["tour"]
+    summary = {
+        "out": str(args.out),
+        "files": [f.name for f in files],
+        "seed": params.seed,
+        "layout_kind": params.layout_kind,
+        "landmarks": params.landmarks,
+        "labels": len(scenario.truth["labels"]),
+        "corners": len(scenario.truth["corners"]),
+        "sensor_map_size": [scenario.sensor_map.width, scenario.sensor_map.height],
+        "tour_length_m": tour["length_m"],
+        "tour_duration_s": tour["duration_s"],
+        "vlp_observations": tour["vlp_observations"],
+        "world_to_slam": scenario.truth["world_to_slam"],
+        "time_offset": scenario.truth["time_offset"],
+    }
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    w2s = summary["world_to_slam"]
+    print(f"scenario:    seed {params.seed}, {params.width:g} x {params.height:g} m, "
+          f"{params.layout_kind}, {params.landmarks} landmarks -> {args.out}")
+    print(f"files:       {', '.join(summary['files'])}")
+    print(f"sensor map:  {summary['sensor_map_size'][0]} x {summary['sensor_map_size'][1]} cells "
+          f"at {params.resolution:g} m")
+    print(f"tour:        {tour['length_m']:.1f} m in {tour['duration_s']:.0f} s, "
+          f"{tour['vlp_observations']} VLP observations, {tour['slam_poses']} SLAM poses")
+    print(f"truth:       world_to_slam x {w2s['x']:.3f} y {w2s['y']:.3f} yaw {w2s['yaw']:.4f} rad, "
+          f"time_offset {summary['time_offset']:+.3f} s, {summary['labels']} labels, "
+          f"{summary['corners']} corners")
+    return 0

@@ -1,0 +1,236 @@
+"""A 360 degree lidar ray-cast against the truth raster, and log-odds occupancy mapping.
+
+Ray casting marches every beam of every scan at once (sphere tracing on the
+clearance map: each step advances by the distance to the nearest obstacle).
+Mapping accumulates, for all beams at once, the cells each beam passes
+(misses) and ends in (hits) with ``np.bincount`` and combines them as log
+odds, as an occupancy-grid mapper (gmapping) does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+L_OCC = 0.85    # log odds added by a hit (p = 0.70)
+L_FREE = -0.4   # log odds added by a pass-through (p = 0.40)
+L_CLAMP = 6.0
+
+
+@dataclass(frozen=True)
+class Scans:
+    """Lidar scans.
+
+    Attributes
+    ----------
+    angles : ndarray of shape (B,)
+        Beam angles in the robot frame, radians.
+    ranges : ndarray of shape (N, B)
+        Measured ranges, metres; ``inf`` where the beam returned nothing.
+    """
+
+    angles: np.ndarray
+    ranges: np.ndarray
+
+
+def cast_rays(clear: np.ndarray, resolution: float, poses: np.ndarray, angles: np.ndarray,
+              range_max: float, max_iter: int = 600) -> np.ndarray:
+    """True ranges of beams from ``poses`` against the obstacles of a clearance map.
+
+    Parameters
+    ----------
+    clear : ndarray of shape (H, W)
+        Distance (m) from each cell centre to the nearest obstacle cell, 0 on
+        obstacles; OccupancyGrid order (row 0 = bottom, origin at (0, 0)).
+    resolution : float
+        Cell size, metres.
+    poses : ndarray of shape (N, 3)
+        Sensor poses (x, y, yaw), world frame, metres / radians.
+    angles : ndarray of shape (B,)
+        Beam angles relative to the sensor heading, radians.
+    range_max : float
+        Beams without an obstacle within this distance return ``inf``.
+    max_iter : int
+        Cap on marching steps (grazing beams advance slowly).
+
+    Returns
+    -------
+    ndarray of shape (N, B)
+        Range to the first obstacle cell along each beam, metres, or ``inf``.
+    """
+    h, w = clear.shape
+    theta = (poses[:, 2:3] + angles[None, :]).ravel()
+    ox = np.repeat(poses[:, 0], len(angles))
+    oy = np.repeat(poses[:, 1], len(angles))
+    dx, dy = np.cos(theta), np.sin(theta)
+    r = np.zeros(theta.shape)
+    out = np.full(theta.shape, np.inf)
+    active = np.arange(theta.size)
+    fine = 0.3 * resolution
+    for _ in range(max_iter):
+        if active.size == 0:
+            break
+        ra = r[active]
+        c = np.floor((ox[active] + ra * dx[active]) / resolution).astype(np.int64)
+        rr = np.floor((oy[active] + ra * dy[active]) / resolution).astype(np.int64)
+        inside = (c >= 0) & (c < w) & (rr >= 0) & (rr < h)
+        d = np.zeros(active.shape, dtype=np.float32)
+        d[inside] = clear[rr[inside], c[inside]]
+        hit = inside & (d <= 0.0)
+        out[active[hit]] = ra[hit]
+        step = np.where(d > resolution, d - 0.5 * resolution, fine)
+        r[active] = ra + step
+        go = inside & ~hit & (r[active] <= range_max)
+        active = active[go]
+    out[out > range_max] = np.inf
+    return out.reshape(len(poses), len(angles))
+
+
+def noisy_ranges(true_ranges: np.ndarray, rng: np.random.Generator, *, sigma: float,
+                 range_min: float, range_max: float, dropout: float = 0.01,
+                 spurious: float = 0.003) -> np.ndarray:
+    """Measured ranges: Gaussian noise, dropped beams and short spurious returns (people, legs).
+
+    Parameters
+    ----------
+    true_ranges : ndarray of shape (N, B)
+        Metres, ``inf`` = nothing in range.
+    rng : numpy.random.Generator
+    sigma : float
+        Range noise, metres.
+    range_min, range_max : float
+        Readings outside become ``inf`` (no return).
+    dropout, spurious : float
+        Probability per beam of no return / of a return at a random shorter range.
+
+    Returns
+    -------
+    ndarray of shape (N, B)
+        Metres; ``inf`` = nothing within ``range_max``; ``nan`` = invalid
+        reading (dropped or below ``range_min``), ignored by the mapper.
+    """
+    r = true_ranges + rng.normal(0.0, sigma, true_ranges.shape)
+    u = rng.random(true_ranges.shape)
+    short = rng.uniform(range_min, np.minimum(true_ranges, range_max))
+    r = np.where(u < spurious, short, r)
+    r = np.where((u >= spurious) & (u < spurious + dropout), np.nan, r)
+    r = np.where(r > range_max, np.inf, r)
+    return np.where(r < range_min, np.nan, r)
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """An OccupancyGrid's geometry: ``origin`` (x0, y0) of the lower-left corner, size, metres."""
+
+    x0: float
+    y0: float
+    resolution: float
+    rows: int
+    cols: int
+
+
+def grid_for(points: np.ndarray, resolution: float, margin: float = 0.5) -> GridSpec:
+    """A grid aligned to multiples of ``resolution`` covering ``points`` (N, 2) plus ``margin`` m."""
+    lo = np.floor((points.min(axis=0) - margin) / resolution) * resolution
+    hi = np.ceil((points.max(axis=0) + margin) / resolution) * resolution
+    cols, rows = np.round((hi - lo) / resolution).astype(int)
+    return GridSpec(float(lo[0]), float(lo[1]), resolution, int(rows), int(cols))
+
+
+def beam_endpoints(poses: np.ndarray, scans: Scans, max_urange: float) -> tuple[np.ndarray, ...]:
+    """Beam start points, end points (m) and a hit flag, in the frame of ``poses``.
+
+    Beams that returned nothing (``inf``) or beyond ``max_urange`` clear space
+    up to ``max_urange`` without a hit (gmapping's ``maxUrange``); invalid
+    readings (``nan``) are skipped.
+
+    Returns
+    -------
+    start : ndarray (M, 2); end : ndarray (M, 2); hit : ndarray of bool (M,)
+    """
+    theta = (poses[:, 2:3] + scans.angles[None, :]).ravel()
+    rng_ = scans.ranges.ravel()
+    valid = ~np.isnan(rng_)
+    hit = valid & (rng_ <= max_urange)
+    length = np.where(hit, rng_, max_urange)[valid]
+    theta = theta[valid]
+    start = np.repeat(poses[:, :2], len(scans.angles), axis=0)[valid]
+    end = start + length[:, None] * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    return start, end, hit[valid]
+
+
+def log_odds(start: np.ndarray, end: np.ndarray, hit: np.ndarray, spec: GridSpec,
+             chunk: int = 2_000_000) -> tuple[np.ndarray, np.ndarray]:
+    """Hit and pass-through counts of every cell, accumulated over all beams.
+
+    Each beam samples its cells every ``resolution`` metres from the start to
+    half a cell before its end point (misses); a hit beam also counts its end
+    cell (hit). Beams are processed in chunks of about ``chunk`` samples.
+
+    Parameters
+    ----------
+    start, end : ndarray of shape (M, 2)
+        Beam start / end points in the grid's frame, metres.
+    hit : ndarray of bool, shape (M,)
+    spec : GridSpec
+
+    Returns
+    -------
+    hits, misses : ndarray of int64, shape (rows, cols)
+        OccupancyGrid order (row 0 = bottom).
+    """
+    res = spec.resolution
+    size = spec.rows * spec.cols
+    hits = np.zeros(size, dtype=np.int64)
+    misses = np.zeros(size, dtype=np.int64)
+    vec = end - start
+    length = np.linalg.norm(vec, axis=1)
+    unit = vec / np.maximum(length, 1e-12)[:, None]
+    n = np.floor(np.maximum(length - 0.5 * res, 0.0) / res).astype(np.int64)
+    bounds = np.searchsorted(np.cumsum(n), np.arange(chunk, n.sum() + chunk, chunk))
+    lo = 0
+    for hi in np.unique(np.concatenate([bounds, [len(n)]])):
+        if hi <= lo:
+            continue
+        nn = n[lo:hi]
+        total = int(nn.sum())
+        if total:
+            beam = np.repeat(np.arange(lo, hi), nn)
+            k = np.arange(total) - np.repeat(np.cumsum(nn) - nn, nn)
+            s = (k + 0.5) * res
+            px = start[beam, 0] + s * unit[beam, 0]
+            py = start[beam, 1] + s * unit[beam, 1]
+            misses += _bincount_cells(px, py, spec)
+        lo = hi
+    he = end[hit]
+    hits += _bincount_cells(he[:, 0], he[:, 1], spec)
+    return hits.reshape(spec.rows, spec.cols), misses.reshape(spec.rows, spec.cols)
+
+
+def _bincount_cells(x: np.ndarray, y: np.ndarray, spec: GridSpec) -> np.ndarray:
+    """Counts of points (m) per grid cell, flattened; points outside are ignored."""
+    c = np.floor((x - spec.x0) / spec.resolution).astype(np.int64)
+    r = np.floor((y - spec.y0) / spec.resolution).astype(np.int64)
+    ok = (c >= 0) & (c < spec.cols) & (r >= 0) & (r < spec.rows)
+    return np.bincount(r[ok] * spec.cols + c[ok], minlength=spec.rows * spec.cols)
+
+
+def occupancy_grid(hits: np.ndarray, misses: np.ndarray) -> np.ndarray:
+    """OccupancyGrid values from counts: ``100 * p`` with log odds ``hits*L_OCC + misses*L_FREE``.
+
+    Returns
+    -------
+    ndarray of int8, same shape
+        0..100, or -1 where no beam touched the cell.
+    """
+    lo = np.clip(hits * L_OCC + misses * L_FREE, -L_CLAMP, L_CLAMP)
+    p = 1.0 / (1.0 + np.exp(-lo))
+    grid = np.round(100.0 * p).astype(np.int8)
+    return np.where((hits + misses) > 0, grid, np.int8(-1)).astype(np.int8)
+
+
+def beam_angles(count: int) -> np.ndarray:
+    """Beam angles of a 360 degree scan with ``count`` beams, radians, from 0."""
+    return np.arange(count) * (2.0 * math.pi / count)
