@@ -387,13 +387,14 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     if not has_world:
         warnings.append("not every landmark has world coordinates: the map frame is the SLAM frame "
                         "turned to the plan, and layout key points assume the robot was under the light")
-    model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
-        choose_model(mark_px, sensor_px, names, 0.02 / sensor.resolution)
     p_sensor = _sensor_pixel_to_slam(sensor)
     world_to_slam = _world_to_slam(kps, marks) if has_world else None
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
+    model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
+        choose_model(layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
+                     0.02 / sensor.resolution)
     for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
         layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
         fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
