@@ -19,7 +19,10 @@ are radians, counter-clockwise as seen on screen.
 The thesis rule, made precise
 -----------------------------
 For an output pixel t, its *claimers* are the source pixels s with
-``floor(A s + 1/2) = t`` (per axis, float64 arithmetic), ``A`` the matrix.
+``floor(A s + 1/2) = t`` (per axis, float64 arithmetic), ``A`` the matrix;
+coordinates within ``TIE_TOLERANCE`` (1e-9 px) below a rounding tie count as
+the tie (round half up), so that float noise such as ``cos(pi / 2) = 6e-17``
+cannot split a lattice-preserving warp.
 
 1. No claimer: if the inverse-mapped centre ``A^-1 t`` lies inside the source
    image's extent ``[-1/2, w - 1/2] x [-1/2, h - 1/2]`` (a hole left by
@@ -51,6 +54,8 @@ vectorised chunks that enumerate each pixel's few candidate claimers.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Literal
 
@@ -63,6 +68,8 @@ from mapcal.gridmap import FREE_GRAY, OCCUPIED_GRAY, UNKNOWN_GRAY, occupancy_fro
 WarpMethod = Literal["thesis", "fast"]
 METHODS: tuple[str, ...] = ("thesis", "fast")
 
+#: Forward coordinates this close below a rounding tie (pixels) round up.
+TIE_TOLERANCE = 1e-9
 #: Largest output image (pixels) warp_map will allocate.
 MAX_OUTPUT_PIXELS = 400_000_000
 #: cv2.warpAffine addresses source pixels with 16-bit coordinates.
@@ -70,8 +77,9 @@ _CV2_MAX_SIDE = 32_000
 #: Largest candidate-claimer window side (source pixels) of the thesis warp;
 #: it bounds the downscaling factor to about 1/16.
 _MAX_CANDIDATE_SIDE = 33
-#: Output pixels solved per vectorised chunk (bounds temporary memory).
-_CHUNK = 1 << 18
+#: Output pixels per band of the exact solver (bounds temporary memory: a band
+#: holds at most this many pixels to solve, a few per cent in practice).
+_BAND_PIXELS = 1 << 20
 
 # Internal class codes (small integers, usable as bit positions).
 _FREE, _OCC, _UNK, _OUT = 0, 1, 2, 3
@@ -200,10 +208,12 @@ def enlarged_canvas(shape: tuple[int, int], matrix: np.ndarray, margin: int = 0
     Returns
     -------
     matrix_out : ndarray of shape (3, 3), float64
-        ``T @ matrix`` with T an integer translation (so the sub-pixel grid of
-        ``matrix`` is kept): the source extent's four corners ``(-1/2, -1/2)``,
-        ``(W - 1/2, -1/2)``, ``(-1/2, H - 1/2)``, ``(W - 1/2, H - 1/2)`` map
-        inside ``[margin - 1/2, W' - margin - 1/2] x [margin - 1/2, H' - margin - 1/2]``.
+        ``T @ matrix`` with T a translation that puts the low edges of the
+        bounding box of the warped source extent (the outer edges of the four
+        corner pixels, ``(-1/2, -1/2)`` ... ``(W - 1/2, H - 1/2)``) exactly on
+        the low edges of output pixel ``(margin, margin)``; so a warp that maps
+        the pixel lattice onto itself (quarter turns about the centre, integer
+        shifts) keeps pixel centres on pixel centres.
     out_shape : (int, int)
         Canvas shape (H', W') in pixels.
 
@@ -226,8 +236,8 @@ def enlarged_canvas(shape: tuple[int, int], matrix: np.ndarray, margin: int = 0
     mapped = corners @ mat[:2].T
     low, high = mapped.min(axis=0), mapped.max(axis=0)
     eps = 1e-9 * (1.0 + np.abs(mapped).max())
-    shift = np.ceil(-low - 0.5 - eps) + margin
-    size = np.ceil(high + shift + 0.5 - eps) + margin
+    shift = -0.5 - low + margin
+    size = np.maximum(np.ceil(high - low - eps), 1.0) + 2 * margin
     out_w, out_h = int(size[0]), int(size[1])
     if out_w * out_h > MAX_OUTPUT_PIXELS:
         raise SizeLimitError(f"warp: the warped canvas would be {out_h} x {out_w} pixels, over "
@@ -367,8 +377,9 @@ def _warp_fast(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
 class _Source:
     """Padded source arrays and the matrices the exact solver needs."""
 
-    gray: np.ndarray       # (h + 2P, w + 2P) uint8, edge-replicated, flattened
-    code: np.ndarray       # same shape, class codes, _OUT outside the image, flattened
+    value: np.ndarray      # (h + 2P) * (w + 2P) uint16, flattened: gray, _OUTSIDE_VALUE outside
+    code: np.ndarray       # (h + 2P, w + 2P) uint8 class codes, _OUT outside the image
+    value_code: np.ndarray  # (257,) uint8 class code of each value
     pad: int               # P
     padded_width: int      # w + 2P
     height: int            # h
@@ -380,16 +391,33 @@ class _Source:
     gray_lut: np.ndarray   # (256,) uint8 output gray of each source gray
 
 
+#: Value of the padding around the source in _Source.value (not a gray).
+_OUTSIDE_VALUE = 256
+
+
 def _warp_thesis(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
                  lut: np.ndarray) -> np.ndarray:
     """The thesis forward mapping (module docstring), via a flagged nearest gather."""
     ctx = _prepare_source(src, mat, lut)
     out = _uniform_gather(ctx, out_shape)
-    flat = out.reshape(-1)
-    todo = np.flatnonzero(flat == _FLAG)
-    for start in range(0, todo.size, _CHUNK):
-        chunk = todo[start:start + _CHUNK]
-        flat[chunk] = _solve_exact(ctx, chunk, out_shape)
+    height, width = out_shape
+    rows = max(1, _BAND_PIXELS // width)
+    bands = [(r, min(r + rows, height)) for r in range(0, height, rows)]
+
+    def solve_band(band: tuple[int, int]) -> None:
+        # rows [r0, r1) of ``out``: disjoint between tasks, so threads may share it
+        flat = out[band[0]:band[1]].reshape(-1)
+        todo = np.flatnonzero(flat == _FLAG)
+        if todo.size:
+            flat[todo] = _solve_exact(ctx, todo + band[0] * width, out_shape)
+
+    workers = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1, len(bands)))
+    if workers == 1:
+        for band in bands:
+            solve_band(band)
+    else:   # numpy releases the GIL in its loops; use the threads cv2 would use
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(solve_band, bands))
     return out
 
 
@@ -417,11 +445,13 @@ def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Sourc
     # pixels flagged up to R outside the image, up to about 4 R + 2 out
     reach = max(-kx[0], -ky[0]) + 1
     pad = 4 * reach + 2
-    code = cv2.LUT(src, lut)
-    code_pad = cv2.copyMakeBorder(code, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=_OUT)
-    gray_pad = cv2.copyMakeBorder(src, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
-    return _Source(gray=gray_pad.reshape(-1), code=code_pad.reshape(-1), pad=pad,
-                   padded_width=gray_pad.shape[1], height=src.shape[0], width=src.shape[1],
+    code = cv2.copyMakeBorder(cv2.LUT(src, lut), pad, pad, pad, pad, cv2.BORDER_CONSTANT,
+                              value=_OUT)
+    value = cv2.copyMakeBorder(src.astype(np.uint16), pad, pad, pad, pad,
+                               cv2.BORDER_CONSTANT, value=_OUTSIDE_VALUE)
+    value_code = np.append(lut, np.uint8(_OUT))
+    return _Source(value=value.reshape(-1), code=code, value_code=value_code, pad=pad,
+                   padded_width=value.shape[1], height=src.shape[0], width=src.shape[1],
                    forward=mat, inverse=inverse, kx=kx, ky=ky, gray_lut=_CODE_TO_GRAY[lut])
 
 
@@ -434,14 +464,14 @@ def _uniform_gather(ctx: _Source, out_shape: tuple[int, int]) -> np.ndarray:
     one class (the outside of the image counting as a class).
     """
     height, width = out_shape
-    side = ctx.padded_width
-    code = ctx.code.reshape(-1, side)
+    code = ctx.code
     rx = max(-ctx.kx[0], ctx.kx[1] - 1) + 1
     ry = max(-ctx.ky[0], ctx.ky[1] - 1) + 1
     kernel = np.ones((2 * ry + 1, 2 * rx + 1), np.uint8)
     mixed = cv2.compare(cv2.dilate(code, kernel), cv2.erode(code, kernel), cv2.CMP_NE)
-    flags = cv2.LUT(code, _CODE_TO_GRAY)
-    flags[mixed != 0] = _FLAG
+    # class gray where the window holds one class, _FLAG (1) where mixed (255)
+    flags = cv2.max(cv2.min(cv2.LUT(code, _CODE_TO_GRAY), cv2.bitwise_not(mixed)),
+                    cv2.min(mixed, _FLAG))
     inverse = ctx.inverse[:2].copy()
     inverse[:, 2] += ctx.pad
     return cv2.warpAffine(flags, inverse, (width, height),
@@ -456,7 +486,7 @@ def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray
     Returns
     -------
     count : (N,) int32, number of claiming source pixels
-    gray_sum : (N,) int64, sum of their source gray values
+    gray_sum : (N,) int32, sum of their source gray values
     classes : (N,) uint8, bit mask of their class codes (bit 0 free, 1 occupied, 2 unknown)
     pu, pv : (N,) float64, the inverse-mapped centres ``A^-1 t`` (source pixels)
     """
@@ -465,24 +495,24 @@ def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
     base_u, base_v = np.floor(pu), np.floor(pv)
     # forward position of the base candidate relative to t, shifted by 1/2: the
-    # candidate claims t iff both lie in [0, 1) (floor(x + 1/2) == t)
-    du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5) - tu
-    dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5) - tv
+    # candidate claims t iff both lie in [0, 1) (floor(x + 1/2 + tol) == t)
+    du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + TIE_TOLERANCE) - tu
+    dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + TIE_TOLERANCE) - tv
     base = (base_v.astype(np.int64) + ctx.pad) * ctx.padded_width \
         + (base_u.astype(np.int64) + ctx.pad)
     count = np.zeros(tu.shape, np.int32)
-    gray_sum = np.zeros(tu.shape, np.int64)
+    gray_sum = np.zeros(tu.shape, np.int32)
     classes = np.zeros(tu.shape, np.uint8)
     for ky in range(ctx.ky[0], ctx.ky[1] + 1):
         for kx in range(ctx.kx[0], ctx.kx[1] + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
-            idx = base + (ky * ctx.padded_width + kx)
-            code = ctx.code[idx]
-            claim = (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) & (code != _OUT)
+            value = ctx.value.take(base + (ky * ctx.padded_width + kx))
+            claim = (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) \
+                & (value != _OUTSIDE_VALUE)
             count += claim
-            gray_sum += ctx.gray[idx] * claim
-            classes |= claim.astype(np.uint8) << code
+            gray_sum += value * claim
+            classes |= claim.astype(np.uint8) << ctx.value_code.take(value)
     return count, gray_sum, classes, pu, pv
 
 
@@ -492,33 +522,38 @@ def _solve_exact(ctx: _Source, flat_index: np.ndarray, out_shape: tuple[int, int
     tv_i, tu_i = np.divmod(flat_index, width)
     tu, tv = tu_i.astype(np.float64), tv_i.astype(np.float64)
     count, _, classes, pu, pv = _claims(ctx, tu, tv)
-    result = np.full(flat_index.shape, UNKNOWN_GRAY, np.uint8)
-    # rule 2: claimers of one class
-    single = np.array([UNKNOWN_GRAY, FREE_GRAY, OCCUPIED_GRAY, 0, UNKNOWN_GRAY, 0, 0, 0],
-                      np.uint8)
-    one = (classes == 1) | (classes == 2) | (classes == 4)
-    result[one] = single[classes[one]]
+    # rule 2 (claimers of one class) by a table on the class bit mask; 0 (no
+    # claimer) stays unknown unless a hole, _FLAG marks a conflict
+    result = _CLASS_MASK_GRAY.take(classes)
     # rule 1: holes inside the footprint, bilinear
-    hole = (count == 0) & (pu >= -0.5) & (pu <= ctx.width - 0.5) \
-        & (pv >= -0.5) & (pv <= ctx.height - 0.5)
-    if hole.any():
-        result[hole] = ctx.gray_lut[_bilinear_gray(ctx, pu[hole], pv[hole])]
+    hole = np.flatnonzero((count == 0) & (pu >= -0.5) & (pu <= ctx.width - 0.5)
+                          & (pv >= -0.5) & (pv <= ctx.height - 0.5))
+    if hole.size:
+        result[hole] = ctx.gray_lut.take(_bilinear_gray(ctx, pu.take(hole), pv.take(hole)))
     # rule 3: conflicts, 3x3-block mean of the claimers' grays
-    conflict = (count > 0) & ~one
-    if conflict.any():
-        result[conflict] = ctx.gray_lut[_block_mean_gray(ctx, tu[conflict], tv[conflict],
-                                                         out_shape)]
+    conflict = np.flatnonzero(result == _FLAG)
+    if conflict.size:
+        result[conflict] = ctx.gray_lut.take(
+            _block_mean_gray(ctx, tu.take(conflict), tv.take(conflict), out_shape))
     return result
+
+
+#: Output gray by class bit mask (bit 0 free, 1 occupied, 2 unknown): one class
+#: gives its gray, none gives unknown, several give _FLAG (a conflict).
+_CLASS_MASK_GRAY = np.array([UNKNOWN_GRAY, FREE_GRAY, OCCUPIED_GRAY, _FLAG, UNKNOWN_GRAY,
+                             _FLAG, _FLAG, _FLAG], np.uint8)
 
 
 def _bilinear_gray(ctx: _Source, pu: np.ndarray, pv: np.ndarray) -> np.ndarray:
     """Bilinear gray (eq. 5-18, 5-19) at source points, edges replicated; uint8 rounded."""
     u0, v0 = np.floor(pu), np.floor(pv)
     wu, wv = pu - u0, pv - v0
-    idx = (v0.astype(np.int64) + ctx.pad) * ctx.padded_width + (u0.astype(np.int64) + ctx.pad)
-    g = ctx.gray
-    top = (1.0 - wu) * g[idx] + wu * g[idx + 1]
-    bottom = (1.0 - wu) * g[idx + ctx.padded_width] + wu * g[idx + ctx.padded_width + 1]
+    u0i, v0i = u0.astype(np.int64), v0.astype(np.int64)
+    cols = [np.clip(u0i + d, 0, ctx.width - 1) + ctx.pad for d in (0, 1)]
+    rows = [(np.clip(v0i + d, 0, ctx.height - 1) + ctx.pad) * ctx.padded_width for d in (0, 1)]
+    g = ctx.value
+    top = (1.0 - wu) * g.take(rows[0] + cols[0]) + wu * g.take(rows[0] + cols[1])
+    bottom = (1.0 - wu) * g.take(rows[1] + cols[0]) + wu * g.take(rows[1] + cols[1])
     value = (1.0 - wv) * top + wv * bottom
     return np.clip(np.floor(value + 0.5), 0, 255).astype(np.uint8)
 
