@@ -255,6 +255,20 @@ def choose_model(layout_px: np.ndarray, sensor_px: np.ndarray, names: Sequence[s
                           f"error {100 * se:.1f} %): a per-axis scale would fit noise")
 
 
+def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.ndarray,
+                names: list[str], resolution: float) -> tuple[str, str]:
+    """``--model auto``; with RANSAC judged on the axis-scale consensus so outliers do not decide."""
+    use = np.ones(len(names), dtype=bool)
+    if opt.method == "ransac" and len(names) >= 4:
+        try:
+            _, use = ransac((layout_px, sensor_px), AxisScaleTransform, 3,
+                            opt.ransac_threshold_m / resolution, max_trials=2000, rng=0, names=names)
+        except CalibrationError:
+            use = np.ones(len(names), dtype=bool)
+    return choose_model(layout_px[use], sensor_px[use], [n for n, u in zip(names, use, strict=True) if u],
+                        0.02 / resolution)
+
+
 def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: list[str],
               threshold_px: float, warnings: list[str]) -> tuple[AffineTransform, np.ndarray, dict]:
     """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs."""
@@ -393,8 +407,8 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
     model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
-        choose_model(layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
-                     0.02 / sensor.resolution)
+        _auto_model(opt, layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
+                    sensor.resolution)
     for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
         layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
         fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
@@ -418,6 +432,13 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     res_m = fit.residuals(layout_px, sensor_px) * sensor.resolution
     loo_cls = ThesisTransform if opt.method == "thesis" else MODELS[model]
     loo = leave_one_out(loo_cls, layout_px, sensor_px, **loo_kwargs)
+    if model == "axis-scale" and any(v is None for v in loo):
+        simple = leave_one_out(ThesisTransform if opt.method == "thesis" else SimilarityTransform,
+                               layout_px, sensor_px, **({"isotropic": True} if opt.method == "thesis"
+                                                        else {}))
+        loo = tuple(s if v is None else v for v, s in zip(loo, simple, strict=True))
+        notes.append("leave-one-out residuals use the similarity model where the other landmarks "
+                     "cannot determine an axis-scale fit")
     map_xy = apply(layout_to_map, layout_px)
     big = [f"{n} ({r:.2f} m)" for n, r in zip(names, res_m, strict=True) if r > 0.2]
     if big:

@@ -1,0 +1,169 @@
+"""Calibration pipeline on small synthetic key-point scenarios with exact ground truth."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mapcal.calibrate import CalibrationOptions, affine_of, calibrate, choose_model
+from mapcal.errors import CalibrationError, DegenerateGeometryError
+from mapcal.gridmap import OccupancyMap
+from mapcal.keypoints import SlamTrajectory, VlpObservations
+from mapcal.layout import Landmark, Layout
+from mapcal.transform import apply, se2_matrix
+
+PLAN_H = 600
+WORLD_TO_SLAM = (3.0, -2.0, 2.5)
+LIGHTS = np.array([[2.0, 2.0], [17.0, 3.0], [4.0, 13.0], [16.0, 12.5], [10.0, 7.0], [6.0, 8.0]])
+
+
+def world_to_layout(xy: np.ndarray, sx: float, sy: float) -> np.ndarray:
+    """The plan as drawn: sx, sy metres per pixel along u and v (v down)."""
+    xy = np.asarray(xy, dtype=float)
+    return np.column_stack([xy[:, 0] / sx + 10.0, PLAN_H - 10.0 - xy[:, 1] / sy])
+
+
+def scenario(n=3, sx=0.03, sy=0.033, noise=0.02, seed=0, with_world=True, moved_mark=None,
+             lights=LIGHTS):
+    """Layout, sensor map, VLP and SLAM streams of a robot circling under each light."""
+    rng = np.random.default_rng(seed)
+    world = lights[:n]
+    marks = world_to_layout(world, sx, sy)
+    if moved_mark is not None:
+        marks[moved_mark] += [60.0, -40.0]
+    lms = tuple(Landmark(str(i + 1), (float(marks[i, 0]), float(marks[i, 1])),
+                         (float(world[i, 0]), float(world[i, 1]), 2.7) if with_world else None)
+                for i in range(n))
+    layout = Layout(image=np.full((PLAN_H, 800), 254, np.uint8), path=Path("mem/layout.yaml"),
+                    nominal_resolution=0.03, occupied_thresh=0.65, free_thresh=0.196,
+                    landmarks=lms, labels=())
+    sensor = OccupancyMap(image=np.full((500, 500), 205, np.uint8), resolution=0.05,
+                          origin=(-12.0, -12.0, 0.0))
+    w2s = se2_matrix(*WORLD_TO_SLAM)
+    block = 10.0
+    ts = np.arange(0.0, block * n, 0.02)
+    robot = lambda t: world[np.minimum((t // block).astype(int), n - 1)] + \
+        0.2 * np.column_stack([np.cos(t), np.sin(t)])
+    slam = SlamTrajectory(t=ts, pose=np.column_stack([apply(w2s, robot(ts)), ts * 0.1]))
+    tv = np.arange(0.01, block * n - 0.05, 0.1)
+    ids = np.array([str(k + 1) for k in np.minimum((tv // block).astype(int), n - 1)])
+    vlp = VlpObservations(t=tv, landmark_id=ids, xy=robot(tv) + rng.normal(0, noise, (tv.size, 2)))
+    return layout, sensor, vlp, slam
+
+
+def world_error(cal, sx=0.03, sy=0.033):
+    pts = np.random.default_rng(1).uniform([0, 0], [20, 15], (200, 2))
+    return np.hypot(*(apply(cal.layout_to_map, world_to_layout(pts, sx, sy)) - pts).T)
+
+
+OPTS = dict(make_maps=False)
+
+
+@pytest.mark.parametrize("method", ["thesis", "lsq", "ransac"])
+def test_composed_transforms_map_layout_keypoints_onto_sensor_keypoints(method):
+    layout, sensor, vlp, slam = scenario(n=5, noise=0.01)
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(method=method, **OPTS))
+    s2m = cal.slam_to_map_matrix()
+    for kp in cal.keypoints:
+        via_layout = apply(cal.layout_to_map, np.array([kp.layout_px]))[0]
+        via_slam = apply(s2m, np.array([kp.slam_xy]))[0]
+        tol = 0.03 if method != "thesis" else 0.4       # the thesis' angle step is biased on stretched plans
+        assert np.hypot(*(via_layout - via_slam)) < tol
+        px = cal.layout_to_sensor_px @ [*kp.layout_px, 1.0]
+        assert np.hypot(*(px[:2] - kp.sensor_px)) * sensor.resolution == pytest.approx(kp.residual_m)
+
+
+def test_axis_scale_plan_lands_in_the_world_frame():
+    layout, sensor, vlp, slam = scenario(n=3)
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert cal.model == "axis-scale" and "differ by" in cal.model_reason
+    assert np.median(world_error(cal)) < 0.02 and world_error(cal).max() < 0.06
+    chain = cal.slam_to_map_matrix() @ se2_matrix(*WORLD_TO_SLAM)
+    assert np.allclose(chain, np.eye(3), atol=0.01)
+    assert cal.world_to_map == (0.0, 0.0, 0.0)
+    assert cal.layout_scale == pytest.approx((0.03 / 0.05, 0.033 / 0.05), rel=0.01)
+    sim = calibrate(layout, sensor, vlp, slam, CalibrationOptions(model="similarity", **OPTS))
+    assert np.median(world_error(sim)) > 5 * np.median(world_error(cal))
+
+
+def test_auto_keeps_similarity_on_unstretched_plans_and_thesis_agrees_with_lsq():
+    layout, sensor, vlp, slam = scenario(n=4, sx=0.03, sy=0.03, noise=0.02)
+    lsq = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    thesis = calibrate(layout, sensor, vlp, slam, CalibrationOptions(method="thesis", **OPTS))
+    assert lsq.model == thesis.model == "similarity"
+    truth_deg = math.degrees(WORLD_TO_SLAM[2])           # sensor map turned back onto the plan
+    assert lsq.sensor_rotation_deg == pytest.approx(truth_deg, abs=0.2)
+    assert thesis.sensor_rotation_deg == pytest.approx(truth_deg, abs=0.3)
+    assert np.median(world_error(lsq, 0.03, 0.03)) < 0.02
+
+
+def test_without_world_coordinates_the_map_frame_follows_the_plan():
+    layout, sensor, vlp, slam = scenario(n=3, with_world=False)
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert cal.world_to_map is None and any("world coordinates" in w for w in cal.warnings)
+    lin = cal.layout_to_map[:2, :2]
+    assert abs(lin[1, 0]) < 1e-9 and lin[0, 0] > 0 and lin[1, 1] < 0     # u -> +x, v -> -y
+
+
+def test_ransac_rejects_a_misplaced_mark():
+    layout, sensor, vlp, slam = scenario(n=6, moved_mark=4)
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(method="ransac", **OPTS))
+    assert [kp.inlier for kp in cal.keypoints] == [True] * 4 + [False, True]
+    assert np.median(world_error(cal)) < 0.03
+    lsq = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert lsq.keypoints[4].residual_m > 0.5
+    assert any("5" in w and "residual" in w for w in lsq.warnings)
+
+
+def test_unknown_landmark_ids_are_ignored_and_counted():
+    layout, sensor, vlp, slam = scenario(n=3)
+    ids = vlp.landmark_id.astype("<U8")
+    ids[:5] = "99"
+    cal = calibrate(layout, sensor, VlpObservations(t=vlp.t, landmark_id=ids, xy=vlp.xy), slam,
+                    CalibrationOptions(**OPTS))
+    assert cal.ignored_observations == 5 and any("99" in w for w in cal.warnings)
+    ids[ids != "1"] = "99"
+    with pytest.raises(DegenerateGeometryError, match="at least 2 landmarks"):
+        calibrate(layout, sensor, VlpObservations(t=vlp.t, landmark_id=ids, xy=vlp.xy), slam)
+    with pytest.raises(CalibrationError, match="no VLP landmark id"):
+        calibrate(layout, sensor, VlpObservations(t=vlp.t, landmark_id=np.full(ids.size, "42"),
+                                                  xy=vlp.xy), slam)
+
+
+def test_coincident_and_collinear_landmarks():
+    layout, sensor, vlp, slam = scenario(n=3)
+    same = Layout(**{**layout.__dict__, "landmarks": (
+        layout.landmarks[0], Landmark("2", layout.landmarks[0].pixel, layout.landmarks[1].world),
+        layout.landmarks[2])})
+    with pytest.raises(DegenerateGeometryError, match="landmarks 1 and 2"):
+        calibrate(same, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    line = np.array([[2.0, 2.0], [10.0, 6.0], [18.0, 10.0]])
+    layout, sensor, vlp, slam = scenario(n=3, lights=line)
+    with pytest.raises(DegenerateGeometryError, match="collinear"):
+        calibrate(layout, sensor, vlp, slam, CalibrationOptions(model="axis-scale", **OPTS))
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert cal.model == "similarity"
+
+
+def test_choose_model_needs_three_spread_points():
+    pts = np.array([[0.0, 0.0], [100.0, 0.0]])
+    assert choose_model(pts, pts, ["1", "2"], 0.4)[0] == "similarity"
+
+
+def test_inputs_unchanged_and_progress_reported():
+    layout, sensor, vlp, slam = scenario(n=3)
+    before = (vlp.xy.copy(), slam.pose.copy())
+    steps: list[str] = []
+    calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS), progress=steps.append)
+    assert np.array_equal(before[0], vlp.xy) and np.array_equal(before[1], slam.pose)
+    assert steps[0].startswith("associating") and len(steps) >= 3
+
+
+def test_affine_of_matches_gridmap_conversion():
+    sensor = OccupancyMap(image=np.zeros((40, 30), np.uint8), resolution=0.05, origin=(-1.0, 2.0, 0.0))
+    m = affine_of(sensor.pixel_to_map)
+    uv = np.array([[0.0, 0.0], [29.0, 39.0], [3.5, 7.25]])
+    assert np.allclose(apply(m, uv), sensor.pixel_to_map(uv))
