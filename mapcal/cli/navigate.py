@@ -15,7 +15,7 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -155,11 +155,9 @@ class Session:
                      f"{sim.collisions} collisions")
         return text + f"; robot at {_fmt_pose(self.pose)}"
 
-    def run(self, lines: Iterable[str], prompt: Callable[[], None] | None = None) -> int:
+    def run(self, lines: Iterable[str]) -> int:
         """Serve every line until EOF or a quit word; returns the exit status (0)."""
         self.menu()
-        if prompt:
-            prompt()
         for raw in lines:
             line = " ".join(raw.split())
             if line.casefold() in QUIT:
@@ -171,8 +169,6 @@ class Session:
                     self.serve(line)
                 except MapcalError as exc:
                     print(f"error: {' '.join(str(exc).split())}", file=self.err, flush=True)
-            if prompt:
-                prompt()
         return 0
 
 
@@ -243,9 +239,20 @@ def run(args: argparse.Namespace) -> int:
                          f"(x {x_min:.3f}..{x_max:.3f}, y {y_min:.3f}..{y_max:.3f} m); "
                          "give a start on the map")
     session = Session(labels, pose, plan, sys.stdout, sys.stderr, args.simulate, args.json)
-    interactive = sys.stdin.isatty()
+    if sys.stdin.isatty():
+        return session.run(_terminal_lines())
+    return session.run(sys.stdin)
 
-    def prompt() -> None:
-        print("goal> ", end="", file=sys.stderr, flush=True)
 
-    return session.run(sys.stdin, prompt if interactive else None)
+def _terminal_lines() -> Iterator[str]:
+    """Lines typed at a terminal, with a prompt and (where available) readline editing."""
+    try:
+        import readline  # noqa: F401  (line editing and history for input())
+    except ImportError:  # pragma: no cover - Windows
+        pass
+    while True:
+        try:
+            yield input("goal> ")
+        except EOFError:
+            print(file=sys.stdout)
+            return

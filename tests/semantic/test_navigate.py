@@ -103,3 +103,21 @@ def test_parse_pose() -> None:
     for bad in ("1", "1,2,3,4", "nan,1", "1,inf"):
         with pytest.raises(InputError):
             parse_pose(bad)
+
+
+def test_terminal_session_prompts(office_files: dict[str, Path]) -> None:
+    pty = pytest.importorskip("pty")
+    import os
+
+    master, slave = pty.openpty()
+    try:
+        os.write(master, b"fred\nq\n")
+        cmd = [sys.executable, "-m", "mapcal", "navigate", "--map", str(office_files["map"]),
+               "--labels", str(office_files["labels"]), "--from", "C00"]
+        proc = subprocess.run(cmd, stdin=slave, capture_output=True, text=True, timeout=300)
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("goal> ") == 2                # before "fred" and before "q"
+    assert "D50 (Frederick's cubicle): path " in proc.stdout
