@@ -1,0 +1,95 @@
+"""DWA: vectorised scoring equals a per-sample loop; window and rollout invariants."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mapcal.errors import ParamsError
+from nav.costmap import build_costmap
+from nav.dwa import DWAParams, LocalGrid, dwa_step, dynamic_window, rollout, rollout_steps, sample_velocities
+
+
+def loop_scores(pose, samples, grid, path, params, n_steps):
+    """One sample at a time, one point at a time: the same critics, written out."""
+    out = []
+    h, w = grid.costs.shape
+    for v, wz in samples:
+        x, y, th = pose
+        worst, legal = 0, True
+        for k in range(1, n_steps + 1):
+            t = params.sim_time * k / n_steps
+            if abs(wz) < 1e-9:
+                px, py = x + v * t * math.cos(th), y + v * t * math.sin(th)
+            else:
+                px = x + v / wz * (math.sin(th + wz * t) - math.sin(th))
+                py = y - v / wz * (math.cos(th + wz * t) - math.cos(th))
+            c = math.floor((px - grid.origin[0]) / grid.resolution)
+            r = math.floor((py - grid.origin[1]) / grid.resolution)
+            if not (0 <= r < h and 0 <= c < w) or grid.costs[r, c] >= 253:
+                legal = False
+                break
+            worst = max(worst, int(grid.costs[r, c]))
+        if not legal:
+            out.append(math.inf)
+            continue
+        end_th = th + wz * params.sim_time
+        fx = px + params.forward_point_distance * math.cos(end_th)
+        fy = py + params.forward_point_distance * math.sin(end_th)
+        pd = min(math.hypot(px - a, py - b) for a, b in path)
+        pf = min(math.hypot(fx - a, fy - b) for a, b in path)
+        gd = math.hypot(px - path[-1][0], py - path[-1][1])
+        gf = math.hypot(fx - path[-1][0], fy - path[-1][1])
+        out.append(params.path_distance_bias * (pd + pf) + params.goal_distance_bias * (gd + gf)
+                   + params.occdist_scale * worst)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_vectorised_dwa_matches_loop(seed):
+    rng = np.random.default_rng(seed)
+    grid = np.where(rng.random((60, 60)) < 0.01, 100, 0).astype(np.int8)
+    cm = build_costmap(grid, 0.05, (0.0, 0.0, 0.0))
+    free = np.argwhere(cm.costs < 200)
+    r, c = free[rng.integers(len(free))]
+    pose = np.array([(c + 0.5) * 0.05, (r + 0.5) * 0.05, rng.uniform(-math.pi, math.pi)])
+    path = pose[:2] + np.linspace(0, 1.2, 25)[:, None] * np.array([math.cos(0.3 * seed), math.sin(0.3 * seed)])
+    p = DWAParams(vx_samples=6, vth_samples=9)
+    vel = (rng.uniform(0, 0.22), rng.uniform(-1, 1))
+    lg = LocalGrid(cm.costs, 0.05, cm.origin)
+    res = dwa_step(pose, vel, lg, path, p)
+    samples = sample_velocities(dynamic_window(vel, p), p)
+    ref = loop_scores(pose, samples, lg, path, p, rollout_steps(samples, p))
+    if np.isfinite(ref).any():
+        best = int(np.argmin(ref))
+        assert (res.v, res.w) == pytest.approx(tuple(samples[best]))
+        assert res.cost == pytest.approx(ref[best], rel=1e-9)
+        assert res.n_valid == int(np.isfinite(ref).sum())
+    else:
+        assert res.n_valid == 0 and (res.v, res.w) == (0.0, 0.0)
+
+
+def test_window_respects_limits_and_acceleration():
+    p = DWAParams()
+    lo_v, hi_v, lo_w, hi_w = dynamic_window((0.2, 2.8), p)
+    assert lo_v == pytest.approx(0.2 - 2.5 / 20) and hi_v == pytest.approx(0.22)
+    assert hi_w == pytest.approx(2.84) and lo_w == pytest.approx(2.8 - 3.2 / 20)
+    s = sample_velocities((lo_v, hi_v, lo_w, hi_w), p)
+    assert (s[:, 0] >= lo_v - 1e-12).all() and (s[:, 1] <= hi_w + 1e-12).all()
+
+
+def test_rollout_is_exact_arc():
+    traj = rollout(np.array([1.0, 2.0, 0.0]), np.array([[0.2, 0.5], [0.2, 0.0]]), 2.0, 40)
+    # circle of radius v / w = 0.4 around (1, 2.4)
+    d = np.hypot(traj[0, :, 0] - 1.0, traj[0, :, 1] - 2.4)
+    np.testing.assert_allclose(d, 0.4, atol=1e-12)
+    np.testing.assert_allclose(traj[1, -1], [1.4, 2.0, 0.0], atol=1e-12)
+
+
+def test_bad_dwa_params():
+    with pytest.raises(ParamsError, match="vx_samples"):
+        DWAParams(vx_samples=0)
+    with pytest.raises(ParamsError, match="max_vel_x"):
+        DWAParams(max_vel_x=-1.0)

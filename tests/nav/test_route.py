@@ -1,0 +1,109 @@
+"""plan_route: reachability, snapping, errors, cache reuse and invalidation, JSON."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mapcal.errors import PlanningError
+from mapcal.gridmap import OccupancyMap
+from nav.costmap import build_costmap
+from nav.dijkstra import NavfnParams
+from nav.ros_params import NavParams
+from nav.route import GoalOutsideMap, PoseOccupied, plan_route
+from tests.nav.conftest import office_grid
+
+JSON_KEYS = {"start", "goal", "planner", "reachable", "length_m", "cost", "plan_ms", "waypoints"}
+
+
+def test_route_through_the_door(office_map):
+    r = plan_route(office_map, (0.0, -1.0), (3.5, -1.0, 1.5708))
+    assert r.reachable and r.planner == "dijkstra" and not r.notes
+    wp = r.waypoints
+    assert wp.shape[1] == 3
+    np.testing.assert_allclose(wp[0, :2], [0.0, -1.0])
+    np.testing.assert_allclose(wp[-1], [3.5, -1.0, 1.5708])
+    # the path crosses the wall at x = 2.025 only through the door (y in -0.5..0.25)
+    cross = np.argmin(np.abs(wp[:, 0] - 2.025))
+    assert -0.5 <= wp[cross, 1] <= 0.25
+    assert r.length_m >= math.hypot(3.5, 0) and r.cost > 0
+    cm = build_costmap(office_map.to_occupancy_grid(), 0.05, office_map.origin)
+    rc = office_map.map_to_cell(wp[:, :2])
+    assert (cm.costs[rc[:, 0], rc[:, 1]] < 253).all()
+
+
+def test_astar_same_cost_as_dijkstra(office_map):
+    a = plan_route(office_map, (0.0, -1.0), (3.5, 1.0), planner="astar")
+    d = plan_route(office_map, (0.0, -1.0), (3.5, 1.0), planner="dijkstra")
+    assert a.cost == pytest.approx(d.cost, rel=1e-9)
+
+
+def test_enclosed_goal_is_unreachable_with_reason(office_map):
+    r = plan_route(office_map, (0.0, -1.0), (-0.1, 1.1))
+    assert not r.reachable and "enclosed" in r.notes[-1]
+    assert r.to_json_dict()["cost"] is None
+
+
+def test_goal_behind_narrow_gap_is_blocked_by_inflation(office_map):
+    r = plan_route(office_map, (0.0, -1.0), (4.3, 1.3))
+    assert not r.reachable and "inflation" in r.notes[-1] and "robot_radius" in r.notes[-1]
+    small = NavParams(costmap=NavParams().costmap.__class__(robot_radius=0.05, footprint_padding=0.0))
+    assert plan_route(office_map, (0.0, -1.0), (4.3, 1.3), params=small).reachable
+
+
+def test_goal_in_wall_is_snapped_and_reported(office_map):
+    wall_x = -1.0 + 60.5 * 0.05  # the middle wall
+    r = plan_route(office_map, (0.0, -1.0), (wall_x, 1.0))
+    assert r.reachable and "goal snapped" in r.notes[0]
+
+
+def test_goal_in_wall_without_tolerance_is_an_error(office_map):
+    wall_x = -1.0 + 60.5 * 0.05
+    p = NavParams(planner=NavfnParams(tolerance=0.0))
+    with pytest.raises(PoseOccupied, match="tolerance"):
+        plan_route(office_map, (0.0, -1.0), (wall_x, 1.0), params=p)
+
+
+@pytest.mark.parametrize("goal", [(10.0, 0.0), (0.0, -2.5), (math.nan, 0.0)])
+def test_goal_outside_map(office_map, goal):
+    with pytest.raises(PlanningError):
+        plan_route(office_map, (0.0, -1.0), goal)
+    if math.isfinite(goal[0]):
+        with pytest.raises(GoalOutsideMap, match="outside the map"):
+            plan_route(office_map, (0.0, -1.0), goal)
+
+
+def test_unknown_planner(office_map):
+    with pytest.raises(PlanningError, match="unknown planner 'bogus'"):
+        plan_route(office_map, (0.0, -1.0), (3.5, -1.0), planner="bogus")
+
+
+def test_cache_reuses_field_and_invalidates_on_map_change(office_map, tmp_path):
+    cache = tmp_path / "cache"
+    first = plan_route(office_map, (0.0, -1.0), (3.5, -1.0), cache_dir=cache)
+    files = set(cache.iterdir())
+    assert any(f.name.startswith("potential-") for f in files)
+    again = plan_route(office_map, (0.5, 1.0), (3.5, -1.0), cache_dir=cache)
+    assert set(cache.iterdir()) == files  # same goal, same map: nothing new
+    fresh = plan_route(office_map, (0.5, 1.0), (3.5, -1.0))
+    assert again.cost == pytest.approx(fresh.cost, rel=1e-12)
+    np.testing.assert_allclose(again.waypoints, fresh.waypoints)
+    grid = office_grid()
+    grid[10:20, 80] = 100  # the map changes
+    changed = OccupancyMap.from_occupancy_grid(grid, 0.05, office_map.origin)
+    plan_route(changed, (0.0, -1.0), (3.5, -1.0), cache_dir=cache)
+    assert len(set(cache.iterdir())) > len(files)
+    assert first.cost > 0
+
+
+def test_json_dict_keys(office_map):
+    r = plan_route(office_map, (0.0, -1.0), (3.5, -1.0, 0.5), goal_id="D49", simulate=True)
+    d = r.to_json_dict({"id": "B01"})
+    assert set(d) == JSON_KEYS | {"simulation"}
+    assert d["goal"] == {"id": "D49", "x": 3.5, "y": -1.0, "yaw": 0.5}
+    assert d["start"]["id"] == "B01" and d["start"]["yaw"] is None
+    assert set(d["simulation"]) == {"arrived", "final_error_m", "final_yaw_error", "time_s",
+                                    "min_clearance_m", "collisions"}
+    assert d["simulation"]["arrived"] and d["simulation"]["collisions"] == 0
