@@ -1,0 +1,136 @@
+"""Held-out accuracy on real floor plans and sensor maps: the Halmstad Robot Maps correspondences.
+
+Data: ``../shared/data/alignment/halmstad-robot-maps/`` (GPL-3.0, read in place,
+never copied; see its SOURCE.md). Each of the 36 sensor->layout pairs has 20-60
+hand-labelled corresponding key points (wall corners), about 10 px of
+annotation noise and a few wrong labels. No metres-per-pixel is stated, so
+errors are in sensor-map pixels and relative to the spread of the key points.
+
+For every pair and landmark count k, ``--draws`` random subsets of k
+correspondences play the landmarks (layout pixel -> sensor pixel, as
+``mapcal calibrate`` fits them); all other correspondences are held out and
+scored by their distance from the fitted transform. Methods: thesis, lsq,
+ransac (inlier threshold 40 px; falls back to lsq below 4 landmarks, as the
+pipeline does); models: similarity, axis-scale and auto (mapcal's choice rule,
+:func:`mapcal.calibrate.choose_model`, with ``--noise-px`` as the known key
+point noise floor; the default 10 px is the annotation noise SOURCE.md measures, as
+the pipeline uses the VLP noise level, 2 cm). With a floor below the real noise
+(e.g. ``--noise-px 5``) auto sometimes fits noise with 3 landmarks (about 4 %
+worse than similarity at k = 3 in our runs).
+
+Run::
+
+    python benchmarks/halmstad.py                 # all pairs, k = 2 3 5 8, 20 draws
+    python benchmarks/halmstad.py --draws 5       # quicker
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from mapcal.calibrate import choose_model
+from mapcal.errors import CalibrationError
+from mapcal.transform import (AxisScaleTransform, SimilarityTransform, ThesisTransform, ransac)
+
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "alignment" / "halmstad-robot-maps"
+CLASSES = {"similarity": SimilarityTransform, "axis-scale": AxisScaleTransform}
+RANSAC_PX = 40.0
+
+
+def fit(method: str, model: str, src: np.ndarray, dst: np.ndarray, noise_px: float):
+    """Fit layout px -> sensor px like the pipeline; returns (transform, model used)."""
+    if model == "auto":
+        model = choose_model(src, dst, [str(i) for i in range(len(src))], noise_px)[0]
+    if method == "thesis":
+        return ThesisTransform.from_estimate(src, dst, isotropic=model == "similarity"), model
+    cls = CLASSES[model]
+    if method == "ransac" and len(src) >= 4 and len(src) > cls.min_samples:
+        return ransac((src, dst), cls, cls.min_samples, RANSAC_PX, max_trials=2000, rng=0)[0], model
+    return cls.from_estimate(src, dst), model
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", type=Path, default=DATA)
+    ap.add_argument("--landmarks", type=int, nargs="+", default=[2, 3, 5, 8])
+    ap.add_argument("--draws", type=int, default=20, help="random landmark subsets per pair and k")
+    ap.add_argument("--noise-px", type=float, default=10.0,
+                    help="known key-point noise floor for --model auto, px (default 10: the "
+                         "annotation noise SOURCE.md measures, 6-20 px RMS, median 10.4)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    src_json = args.data / "derived" / "sensor_to_layout_correspondences.json"
+    if not src_json.is_file():
+        print(f"error: {src_json} not found (the shared Halmstad data must sit beside the repo)",
+              file=sys.stderr)
+        return 2
+    pairs = json.loads(src_json.read_text())["pairs"]
+    rng = np.random.default_rng(args.seed)
+    methods = ("thesis", "lsq", "ransac")
+    models = ("similarity", "axis-scale", "auto")
+    err_px: dict[tuple, list[np.ndarray]] = defaultdict(list)
+    err_rel: dict[tuple, list[np.ndarray]] = defaultdict(list)
+    failed: Counter = Counter()
+    chosen: dict[tuple, Counter] = defaultdict(Counter)
+    start = time.perf_counter()
+    for name, pair in pairs.items():
+        layout = np.asarray(pair["layout_col_row"], dtype=float)
+        sensor = np.asarray(pair["sensor_col_row"], dtype=float)
+        spread = float(np.sqrt(np.mean(np.sum((sensor - sensor.mean(axis=0)) ** 2, axis=1))))
+        for k in args.landmarks:
+            if k >= len(layout) - 2:
+                continue
+            for _ in range(args.draws):
+                pick = rng.choice(len(layout), size=k, replace=False)
+                held = np.setdiff1d(np.arange(len(layout)), pick)
+                for method in methods:
+                    for model in models:
+                        key = (k, method, model)
+                        try:
+                            t, used = fit(method, model, layout[pick], sensor[pick], args.noise_px)
+                        except CalibrationError:
+                            failed[key] += 1
+                            continue
+                        e = t.residuals(layout[held], sensor[held])
+                        err_px[key].append(e)
+                        err_rel[key].append(e / spread)
+                        chosen[key][used] += 1
+    ref = [p["similarity_fit_rms_px"] for p in pairs.values()]
+    print(f"\nHalmstad Robot Maps: {len(pairs)} sensor->layout pairs, {args.draws} random landmark "
+          f"subsets per pair and k; held-out correspondences scored (sensor px; relative = px / RMS "
+          f"spread of the pair's key points). Reference: similarity fit on all points leaves "
+          f"{np.median(ref):.1f} px RMS (median over pairs) - the annotation noise.\n")
+    print("| k | method | model | used | median px | 95th px | median rel | 95th rel | failed |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for k in args.landmarks:
+        for method in methods:
+            for model in models:
+                key = (k, method, model)
+                if not err_px[key]:
+                    print(f"| {k} | {method} | {model} | — | — | — | — | — | {failed[key]} |")
+                    continue
+                px, rel = np.concatenate(err_px[key]), np.concatenate(err_rel[key])
+                used = ", ".join(f"{m} {c}" for m, c in sorted(chosen[key].items()))
+                print(f"| {k} | {method} | {model} | {used} | {np.median(px):.1f} | "
+                      f"{np.percentile(px, 95):.1f} | {100 * np.median(rel):.1f} % | "
+                      f"{100 * np.percentile(rel, 95):.1f} % | {failed[key]} |")
+    print("\nauto vs similarity (lsq), median held-out px:")
+    for k in args.landmarks:
+        a, s = err_px[(k, "lsq", "auto")], err_px[(k, "lsq", "similarity")]
+        if a and s:
+            ma, ms = np.median(np.concatenate(a)), np.median(np.concatenate(s))
+            print(f"  k={k}: auto {ma:.1f} px, similarity {ms:.1f} px -> "
+                  f"{'no worse' if ma <= ms * 1.02 else 'WORSE'}")
+    print(f"\ntime {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
