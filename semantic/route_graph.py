@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import connected_components, dijkstra
 
 from mapcal.gridmap import OccupancyMap
 from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, Costmap, InflationParams, build_costmap
@@ -173,6 +173,112 @@ class _Groups:
         return len({self.root(a) for a in range(len(self.of))})
 
 
+class _Connector:
+    """Planned label-to-label connections on one costmap, potentials cached per source label.
+
+    Plans go through known space only (``allow_unknown`` False). A computed
+    potential also tells which labels are reachable at all, so pairs across
+    unreachable groups are skipped without planning.
+    """
+
+    def __init__(self, costmap: Costmap, xy: np.ndarray, placeable: np.ndarray) -> None:
+        self.costmap = costmap
+        self.xy = xy
+        self.placeable = placeable
+        self.trav = traversal_costs(costmap.costs, NavfnParams(allow_unknown=False))
+        self.graph = build_graph(self.trav)
+        res, (x0, y0) = costmap.resolution, costmap.origin[:2]
+        self.rc = np.stack([np.floor((xy[:, 1] - y0) / res), np.floor((xy[:, 0] - x0) / res)],
+                           axis=1).astype(np.int64)
+        self.potentials: dict[int, np.ndarray] = {}
+        self.reach_class: dict[int, int] = {}
+
+    def _potential(self, a: int) -> np.ndarray:
+        if a not in self.potentials:
+            pot = navfn_potential(self.trav, (int(self.rc[a, 0]), int(self.rc[a, 1])), self.graph)
+            self.potentials[a] = pot
+            cls = self.reach_class.get(a, len(self.potentials))
+            finite = np.isfinite(pot[self.rc[:, 0], self.rc[:, 1]]) & self.placeable
+            for k in np.flatnonzero(finite):
+                self.reach_class.setdefault(int(k), cls)
+        return self.potentials[a]
+
+    def known_apart(self, a: int, b: int) -> bool:
+        """True when a computed potential showed that a and b cannot reach each other."""
+        for p, q in ((a, b), (b, a)):
+            if p in self.reach_class and self.reach_class.get(q) != self.reach_class[p]:
+                return True
+        return False
+
+    def corners(self, a: int, b: int) -> np.ndarray | None:
+        """Simplified planned path from label a to label b (map frame, (K, 2)), None if unreachable."""
+        if not (self.placeable[a] and self.placeable[b]) or self.known_apart(a, b):
+            return None
+        src, dst = (b, a) if b in self.potentials and a not in self.potentials else (a, b)
+        pot = self._potential(src)
+        if not math.isfinite(pot[self.rc[dst, 0], self.rc[dst, 1]]):
+            return None
+        cells = descend(pot, self.trav, (int(self.rc[dst, 0]), int(self.rc[dst, 1])))
+        res, (x0, y0) = self.costmap.resolution, self.costmap.origin[:2]
+        centres = np.stack([x0 + (cells[:, 1] + 0.5) * res, y0 + (cells[:, 0] + 0.5) * res], axis=1)
+        path = np.vstack([self.xy[dst], centres[1:-1], self.xy[src]])
+        out = _simplify(self.costmap, path)
+        return out if src == b else out[::-1]
+
+
+def _add_chain(conn: _Connector, corners: np.ndarray, a: int, b: int, nodes: list[GraphNode],
+               links: list[tuple[int, int, str]], merge_m: float) -> None:
+    """Add the planned connection a -> corners -> b with straight links.
+
+    An inner corner reuses an existing via node within ``merge_m`` when both
+    straight pieces to and from that node are free; otherwise it becomes a new
+    via node. Links already present are not added twice.
+    """
+    chain = [a]
+    for k in range(1, len(corners) - 1):
+        prev = np.array([nodes[chain[-1]].x, nodes[chain[-1]].y])
+        nxt = corners[k + 1]
+        vias = [nd for nd in nodes if nd.label is None and nd.id != chain[-1]]
+        chosen = None
+        if vias:
+            vxy = np.array([[nd.x, nd.y] for nd in vias])
+            d = np.hypot(*(vxy - corners[k]).T)
+            for idx in np.argsort(d)[: 4]:
+                if d[idx] > merge_m:
+                    break
+                both = segments_free(conn.costmap, np.array([prev, vxy[idx]]), np.array([vxy[idx], nxt]))
+                if both.all():
+                    chosen = vias[idx].id
+                    break
+        if chosen is None:
+            nodes.append(GraphNode(len(nodes), float(corners[k][0]), float(corners[k][1]), None))
+            chosen = len(nodes) - 1
+        chain.append(chosen)
+    chain.append(b)
+    have = {(min(s, e), max(s, e)) for s, e, _ in links}
+    for s, e in zip(chain[:-1], chain[1:]):
+        key = (min(s, e), max(s, e))
+        if s != e and key not in have:
+            links.append((s, e, "planned"))
+            have.add(key)
+
+
+def _graph_distances(nodes: list[GraphNode], links: list[tuple[int, int, str]], source: int) -> np.ndarray:
+    """Shortest distances (m) over the current links from node ``source`` to every node."""
+    n = len(nodes)
+    if not links:
+        out = np.full(n, np.inf)
+        out[source] = 0.0
+        return out
+    a = np.array([link[0] for link in links])
+    b = np.array([link[1] for link in links])
+    xy = np.array([[nd.x, nd.y] for nd in nodes])
+    w = np.maximum(np.hypot(*(xy[a] - xy[b]).T), 1e-9)
+    mat = csr_matrix((np.concatenate([w, w]), (np.concatenate([a, b]), np.concatenate([b, a]))),
+                     shape=(n, n))
+    return dijkstra(mat, directed=True, indices=source)
+
+
 def build_route_graph(
     occ_map: OccupancyMap,
     labels: Sequence[Label],
@@ -180,6 +286,9 @@ def build_route_graph(
     inflation: InflationParams | None = None,
     detour: float = 0.05,
     planned: bool = True,
+    shortcut_ratio: float = 1.3,
+    neighbours: int = 4,
+    merge_m: float = 0.5,
 ) -> tuple[RouteGraph, list[str]]:
     """Build the route graph of ``labels`` on ``occ_map``.
 
@@ -189,14 +298,25 @@ def build_route_graph(
         The (calibrated) map.
     labels : sequence of Label
         Places in the map frame (metres); they should be in free space
-        (:func:`semantic.labels.snap_to_free` with the robot radius).
+        (:func:`semantic.labels.snap_to_free` with the inscribed radius).
     inflation : InflationParams, optional
         Costmap parameters (robot radius, inflation); ROS defaults otherwise.
     detour : float
-        Pruning tolerance, a fraction of the direct distance (>= 0).
+        Pruning tolerance of straight edges, a fraction of the direct distance (>= 0).
     planned : bool
-        Join groups of labels that straight edges leave apart with planned
-        connections (extra via nodes); otherwise leave them apart.
+        Add planned connections (extra via nodes): first to join groups of
+        labels that straight edges leave apart (nearest pairs first), then
+        *shortcuts*: a label and one of its ``neighbours`` nearest labels get
+        a direct planned connection when the graph's route between them is
+        longer than ``shortcut_ratio`` times the planned path.
+    shortcut_ratio : float
+        See ``planned`` (> 1).
+    neighbours : int
+        See ``planned`` (>= 0).
+    merge_m : float
+        A planned corner reuses an existing via node this close (metres) when
+        the straight pieces through it stay free, so that connections share
+        corridor corners instead of stacking near-duplicate nodes.
 
     Returns
     -------
@@ -220,14 +340,16 @@ def build_route_graph(
     adj = _prune(_straight_pairs(costmap, xy), dist, detour) if n else np.zeros((0, 0), bool)
 
     nodes = [GraphNode(i, float(x), float(y), lab) for i, (lab, (x, y)) in enumerate(zip(labels, xy))]
-    links: list[tuple[int, int, str]] = [(int(i), int(j), "straight") for i, j in zip(*np.nonzero(np.triu(adj)))]
-
+    links: list[tuple[int, int, str]] = [(int(i), int(j), "straight")
+                                         for i, j in zip(*np.nonzero(np.triu(adj)))]
     if planned and n > 1:
+        conn = _Connector(costmap, xy, placeable)
         _, comp = connected_components(csr_matrix(adj), directed=False)
         groups = _Groups(comp)
-        links += _plan_connections(costmap, labels, xy, dist, groups, placeable, nodes, notes)
+        _join_groups(conn, dist, groups, nodes, links, merge_m)
+        _add_shortcuts(conn, dist, nodes, links, shortcut_ratio, neighbours, merge_m)
         if groups.count() > 1:
-            parts = {}
+            parts: dict[int, list[str]] = {}
             for a in range(n):
                 parts.setdefault(groups.root(a), []).append(labels[a].id)
             listing = "; ".join(", ".join(v) for v in parts.values())
@@ -244,47 +366,39 @@ def build_route_graph(
     return RouteGraph(tuple(nodes), tuple(edges)), notes
 
 
-def _plan_connections(costmap: Costmap, labels: Sequence[Label], xy: np.ndarray, dist: np.ndarray,
-                      groups: _Groups, placeable: np.ndarray, nodes: list[GraphNode],
-                      notes: list[str]) -> list[tuple[int, int, str]]:
-    """Join label groups with planned, simplified connections (appends via nodes to ``nodes``)."""
-    trav = traversal_costs(costmap.costs, NavfnParams(allow_unknown=False))
-    graph = build_graph(trav)
-    res, (x0, y0) = costmap.resolution, costmap.origin[:2]
-    rc = np.stack([np.floor((xy[:, 1] - y0) / res), np.floor((xy[:, 0] - x0) / res)], axis=1).astype(int)
-    reach_class: dict[int, int] = {}      # label -> reachability class (from a computed potential)
-    potentials: dict[int, np.ndarray] = {}
-    links: list[tuple[int, int, str]] = []
-    i, j = np.triu_indices(len(labels), k=1)
+def _join_groups(conn: _Connector, dist: np.ndarray, groups: _Groups, nodes: list[GraphNode],
+                 links: list[tuple[int, int, str]], merge_m: float) -> None:
+    """Kruskal-style: nearest label pairs of different groups first, until one group remains."""
+    i, j = np.triu_indices(len(dist), k=1)
     order = np.argsort(dist[i, j], kind="stable")
-    for a, b in zip(i[order], j[order]):
-        a, b = int(a), int(b)
+    for a, b in zip(i[order].tolist(), j[order].tolist()):
         if groups.count() == 1:
             break
-        if groups.root(a) == groups.root(b) or not (placeable[a] and placeable[b]):
+        if groups.root(a) == groups.root(b):
             continue
-        if a in reach_class and reach_class.get(b) != reach_class[a]:
-            continue  # b was shown unreachable from a's class
-        if b in reach_class and reach_class.get(a) != reach_class[b]:
+        corners = conn.corners(a, b)
+        if corners is not None:
+            _add_chain(conn, corners, a, b, nodes, links, merge_m)
+            groups.join(a, b)
+
+
+def _add_shortcuts(conn: _Connector, dist: np.ndarray, nodes: list[GraphNode],
+                   links: list[tuple[int, int, str]], ratio: float, neighbours: int,
+                   merge_m: float) -> None:
+    """Direct planned connections to near labels the graph only reaches by a long detour."""
+    n = len(dist)
+    for a in range(n):
+        if not conn.placeable[a]:
             continue
-        if a not in potentials:
-            pot = navfn_potential(trav, (int(rc[a, 0]), int(rc[a, 1])), graph)
-            potentials[a] = pot
-            cls = reach_class.get(a, len(potentials))
-            for k in range(len(labels)):
-                if placeable[k] and math.isfinite(pot[rc[k, 0], rc[k, 1]]):
-                    reach_class.setdefault(k, cls)
-            if reach_class.get(b) != reach_class.get(a):
+        near = [int(b) for b in np.argsort(dist[a], kind="stable") if b != a][:neighbours]
+        graph_d = _graph_distances(nodes, links, a)
+        for b in near:
+            if graph_d[b] <= ratio * dist[a, b]:
+                continue  # the planned path is at least the straight distance: no gain possible
+            corners = conn.corners(a, b)
+            if corners is None:
                 continue
-        cells = descend(potentials[a], trav, (int(rc[b, 0]), int(rc[b, 1])))
-        centres = np.stack([x0 + (cells[:, 1] + 0.5) * res, y0 + (cells[:, 0] + 0.5) * res], axis=1)
-        path = np.vstack([xy[b], centres[1:-1], xy[a]]) if len(centres) > 2 else np.vstack([xy[b], xy[a]])
-        corners = _simplify(costmap, path)
-        chain = [b]
-        for cx, cy in corners[1:-1]:
-            nodes.append(GraphNode(len(nodes), float(cx), float(cy), None))
-            chain.append(len(nodes) - 1)
-        chain.append(a)
-        links += [(s, e, "planned") for s, e in zip(chain[:-1], chain[1:])]
-        groups.join(a, b)
-    return links
+            length = float(np.sum(np.hypot(*np.diff(corners, axis=0).T)))
+            if graph_d[b] > ratio * length:
+                _add_chain(conn, corners, a, b, nodes, links, merge_m)
+                graph_d = _graph_distances(nodes, links, a)
