@@ -299,3 +299,28 @@ def test_force_replaces_an_existing_export(tmp_path: Path, capsys: pytest.Captur
                       "--force")
     assert rc == 0, err
     assert {p.name for p in out.iterdir()} == {"map.yaml", "map.pgm"}
+
+
+def test_graph_routes_are_not_long_detours(office_map: OccupancyMap, office_labels: list[Label]) -> None:
+    from scipy.sparse.csgraph import dijkstra
+
+    from nav.route import plan_route
+
+    labels, _ = snap_to_free(office_labels, office_map, InflationParams().inscribed_radius)
+    graph, notes = build_route_graph(office_map, labels)
+    assert notes == []
+    n = len(graph.nodes)
+    xy = np.array([[nd.x, nd.y] for nd in graph.nodes])
+    s = np.array([e.start for e in graph.edges])
+    t = np.array([e.end for e in graph.edges])
+    mat = csr_matrix((np.hypot(*(xy[s] - xy[t]).T), (s, t)), shape=(n, n))
+    over_graph = dijkstra(mat, directed=True, indices=range(len(labels)))
+    for a in range(len(labels)):
+        for b in range(len(labels)):
+            if a == b:
+                continue
+            planned = plan_route(office_map, (labels[a].x, labels[a].y), (labels[b].x, labels[b].y))
+            assert planned.reachable
+            # every label pair: graph route within 1.3x (shortcut ratio) of the planner's path, + slack
+            # for the planner's smoothing and the graph's straight pieces
+            assert over_graph[a, b] <= 1.3 * planned.length_m + 0.5
