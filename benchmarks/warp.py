@@ -6,13 +6,14 @@ of 23 degrees and a scale of 1.37 onto the enlarged canvas, and reports
 
 - the time of ``warp_map(method="thesis")``, ``warp_map(method="fast")`` and
   the reference ``cv2.warpAffine(INTER_LINEAR)`` (same canvas, default cv2
-  threads), best of ``--repeat`` runs, and the ratios to the reference;
+  threads), best of ``--repeat`` runs taken round-robin in one process, and
+  the ratios to the reference;
 - the peak memory of each, as the resident-set high-water mark of a fresh
   subprocess per case minus the same process's high-water mark just before
   the warp (tracemalloc does not see cv2's allocations);
-- the agreement: % of known cells (known in either result) classed the same
-  as the reference, ``classify(cv2.warpAffine(gray, INTER_LINEAR,
-  borderValue=205))``.
+- the agreement with the reference ``classify(cv2.warpAffine(gray,
+  INTER_LINEAR, borderValue=205))``: same class among cells known in both,
+  among cells the reference knows, and the overlap of the known sets.
 
 Run: ``python benchmarks/warp.py`` (sizes 1000 2000 4000) or
 ``python benchmarks/warp.py --sizes 500 1000`` for a quick run.
@@ -21,7 +22,6 @@ Run: ``python benchmarks/warp.py`` (sizes 1000 2000 4000) or
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import subprocess
 import sys
@@ -104,62 +104,81 @@ def _reset_peak() -> None:
         pass
 
 
-def run_one(size: int, which: str, repeat: int) -> dict[str, float]:
-    """Time one implementation on one size in this process (called in a subprocess)."""
+def _implementations(size: int) -> tuple[np.ndarray, dict[str, object]]:
     from mapcal.warp import warp_map
 
     gray = office_map(size)
     mat, out_shape = case_matrix(size)
     inverse = np.linalg.inv(mat)[:2]
 
-    def call() -> np.ndarray:
-        if which == "cv2":
-            return cv2.warpAffine(gray, inverse, (out_shape[1], out_shape[0]),
-                                  flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                                  borderMode=cv2.BORDER_CONSTANT, borderValue=205)
-        return warp_map(gray, mat, out_shape, method=which)
+    def reference() -> np.ndarray:
+        return cv2.warpAffine(gray, inverse, (out_shape[1], out_shape[0]),
+                              flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                              borderMode=cv2.BORDER_CONSTANT, borderValue=205)
 
+    return gray, {
+        "cv2": reference,
+        "thesis": lambda: warp_map(gray, mat, out_shape, method="thesis"),
+        "fast": lambda: warp_map(gray, mat, out_shape, method="fast"),
+    }
+
+
+def peak_memory(size: int, which: str) -> float:
+    """Peak RSS growth (MiB) of one call (run in a fresh subprocess)."""
+    _, impl = _implementations(size)
     _reset_peak()
     before = _peak_rss_mib()
-    out = call()
+    out = impl[which]()
     peak = _peak_rss_mib() - before
     del out
-    times = []
+    return peak
+
+
+def timings(size: int, repeat: int) -> dict[str, float]:
+    """Best-of-``repeat`` wall time (ms) of each implementation, interleaved round-robin
+    so that load from other processes hits all of them alike."""
+    _, impl = _implementations(size)
+    best = {name: math.inf for name in impl}
+    for name, call in impl.items():   # warm-up
+        call()
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = call()
-        times.append(time.perf_counter() - t0)
-        del out
-    return {"time_ms": 1e3 * min(times), "peak_mib": peak}
+        for name, call in impl.items():
+            t0 = time.perf_counter()
+            out = call()
+            best[name] = min(best[name], time.perf_counter() - t0)
+            del out
+    return {name: 1e3 * t for name, t in best.items()}
 
 
 def agreement(size: int) -> dict[str, float]:
-    """% of known cells classed as the cv2 reference, for thesis and fast."""
-    from mapcal.warp import classify, warp_map
+    """Agreement of thesis and fast with the cv2 reference, re-thresholded.
 
-    gray = office_map(size)
-    mat, out_shape = case_matrix(size)
-    inverse = np.linalg.inv(mat)[:2]
-    ref = cv2.warpAffine(gray, inverse, (out_shape[1], out_shape[0]),
-                         flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                         borderMode=cv2.BORDER_CONSTANT, borderValue=205)
-    ref_cls = classify(ref, 0.65, 0.196)
+    ``both``: % of cells known in both results with the same class;
+    ``ref``: % of the cells the reference knows that get the same class;
+    ``overlap``: % of cells known in either result that are known in both.
+    """
+    from mapcal.warp import classify
+
+    _, impl = _implementations(size)
+    ref = classify(impl["cv2"](), 0.65, 0.196)
     result = {}
     for method in ("thesis", "fast"):
-        got = classify(warp_map(gray, mat, out_shape, method=method), 0.65, 0.196)
-        known = (got != -1) | (ref_cls != -1)
-        result[method] = 100.0 * float(np.mean(got[known] == ref_cls[known]))
-        result[f"{method}_known"] = int(np.count_nonzero(got != -1))
-    result["source_known"] = int(np.count_nonzero(classify(gray, 0.65, 0.196) != -1))
+        got = classify(impl[method](), 0.65, 0.196)
+        both = (got != -1) & (ref != -1)
+        either = (got != -1) | (ref != -1)
+        known_ref = ref != -1
+        result[f"{method}_both"] = 100.0 * float(np.mean(got[both] == ref[both]))
+        result[f"{method}_ref"] = 100.0 * float(np.mean(got[known_ref] == ref[known_ref]))
+        result[f"{method}_overlap"] = 100.0 * np.count_nonzero(both) / np.count_nonzero(either)
     return result
 
 
-def _subprocess(size: int, which: str, repeat: int) -> dict[str, float]:
-    code = (f"import json, sys; sys.path.insert(0, {sys.path[0]!r}); import warp as b; "
-            f"print(json.dumps(b.run_one({size}, {which!r}, {repeat})))")
+def _subprocess(size: int, which: str) -> float:
+    code = (f"import sys; sys.path.insert(0, {sys.path[0]!r}); import warp as b; "
+            f"print(b.peak_memory({size}, {which!r}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return float(proc.stdout.strip().splitlines()[-1])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -170,21 +189,28 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     print(f"warp benchmark: office map N x N, rotation {ANGLE_DEG} deg, scale {SCALE}, "
           f"cv2 {cv2.__version__}, cv2 threads {cv2.getNumThreads()}")
-    header = (f"{'N':>5} {'canvas':>11} {'cv2 ms':>8} {'thesis ms':>10} {'ratio':>6} "
-              f"{'fast ms':>8} {'ratio':>6} {'cv2 MiB':>8} {'thesis MiB':>10} {'fast MiB':>9} "
-              f"{'agree thesis %':>14} {'agree fast %':>12}")
+    header = (f"{'N':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
+              f"{'fast ms':>7} {'ratio':>6} {'cv2 MiB':>7} {'thesis MiB':>10} {'fast MiB':>8}"
+              f" | agreement with cv2 %: {'thesis both/ref/overlap':>23} "
+              f"{'fast both/ref/overlap':>21}")
     print(header)
     for size in args.sizes:
-        res = {w: _subprocess(size, w, args.repeat) for w in ("cv2", "thesis", "fast")}
+        mem = {w: _subprocess(size, w) for w in ("cv2", "thesis", "fast")}
+        ms = timings(size, args.repeat)
         agree = agreement(size)
         _, out_shape = case_matrix(size)
-        ref = res["cv2"]["time_ms"]
-        print(f"{size:>5} {out_shape[0]:>5}x{out_shape[1]:<5} {ref:>8.1f} "
-              f"{res['thesis']['time_ms']:>10.1f} {res['thesis']['time_ms'] / ref:>6.2f} "
-              f"{res['fast']['time_ms']:>8.1f} {res['fast']['time_ms'] / ref:>6.2f} "
-              f"{res['cv2']['peak_mib']:>8.0f} {res['thesis']['peak_mib']:>10.0f} "
-              f"{res['fast']['peak_mib']:>9.0f} {agree['thesis']:>14.3f} {agree['fast']:>12.3f}",
-              flush=True)
+        ref = ms["cv2"]
+        t_agree = "/".join(f"{agree['thesis_' + k]:.2f}" for k in ("both", "ref", "overlap"))
+        f_agree = "/".join(f"{agree['fast_' + k]:.2f}" for k in ("both", "ref", "overlap"))
+        print(f"{size:>5} {out_shape[0]:>5}x{out_shape[1]:<5} {ref:>7.1f} "
+              f"{ms['thesis']:>9.1f} {ms['thesis'] / ref:>6.2f} "
+              f"{ms['fast']:>7.1f} {ms['fast'] / ref:>6.2f} "
+              f"{mem['cv2']:>7.0f} {mem['thesis']:>10.0f} {mem['fast']:>8.0f}"
+              f" | {'':>20} {t_agree:>23} {f_agree:>21}", flush=True)
+    print("ratio = time / cv2.warpAffine(INTER_LINEAR) on the same canvas; MiB = peak RSS "
+          "growth of one call in a fresh process; agreement 'both' = same class among cells "
+          "known in both, 'ref' = among cells cv2 knows, 'overlap' = cells known in both / "
+          "known in either")
     return 0
 
 

@@ -377,9 +377,9 @@ def _warp_fast(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
 class _Source:
     """Padded source arrays and the matrices the exact solver needs."""
 
-    value: np.ndarray      # (h + 2P) * (w + 2P) uint16, flattened: gray, _OUTSIDE_VALUE outside
+    gray: np.ndarray       # (h + 2P) * (w + 2P) uint8, flattened, edges replicated
+    bits: np.ndarray       # same, class bit (1 << code) of each pixel, 0 outside the image
     code: np.ndarray       # (h + 2P, w + 2P) uint8 class codes, _OUT outside the image
-    value_code: np.ndarray  # (257,) uint8 class code of each value
     pad: int               # P
     padded_width: int      # w + 2P
     height: int            # h
@@ -389,10 +389,6 @@ class _Source:
     kx: tuple[int, int]    # candidate offsets from floor(A^-1 t), inclusive range, u
     ky: tuple[int, int]    # same, v
     gray_lut: np.ndarray   # (256,) uint8 output gray of each source gray
-
-
-#: Value of the padding around the source in _Source.value (not a gray).
-_OUTSIDE_VALUE = 256
 
 
 def _warp_thesis(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
@@ -447,11 +443,12 @@ def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Sourc
     pad = 4 * reach + 2
     code = cv2.copyMakeBorder(cv2.LUT(src, lut), pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                               value=_OUT)
-    value = cv2.copyMakeBorder(src.astype(np.uint16), pad, pad, pad, pad,
-                               cv2.BORDER_CONSTANT, value=_OUTSIDE_VALUE)
-    value_code = np.append(lut, np.uint8(_OUT))
-    return _Source(value=value.reshape(-1), code=code, value_code=value_code, pad=pad,
-                   padded_width=value.shape[1], height=src.shape[0], width=src.shape[1],
+    gray = cv2.copyMakeBorder(src, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
+    bit_of_code = np.zeros(256, np.uint8)
+    bit_of_code[[_FREE, _OCC, _UNK]] = 1 << _FREE, 1 << _OCC, 1 << _UNK
+    bits = cv2.LUT(code, bit_of_code)
+    return _Source(gray=gray.reshape(-1), bits=bits.reshape(-1), code=code, pad=pad,
+                   padded_width=gray.shape[1], height=src.shape[0], width=src.shape[1],
                    forward=mat, inverse=inverse, kx=kx, ky=ky, gray_lut=_CODE_TO_GRAY[lut])
 
 
@@ -479,15 +476,16 @@ def _uniform_gather(ctx: _Source, out_shape: tuple[int, int]) -> np.ndarray:
                           borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
 
 
-def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray, *, sums: bool = False
+            ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray, np.ndarray]:
     """Claimers of output pixels (tu, tv) (float64 arrays of shape (N,)).
 
     Returns
     -------
-    count : (N,) int32, number of claiming source pixels
-    gray_sum : (N,) int32, sum of their source gray values
-    classes : (N,) uint8, bit mask of their class codes (bit 0 free, 1 occupied, 2 unknown)
+    classes : (N,) uint8, bit mask of the claimers' class codes (bit 0 free,
+        1 occupied, 2 unknown); 0 when nothing claims the pixel
+    count : (N,) int32 or None, number of claiming source pixels (if ``sums``)
+    gray_sum : (N,) int32 or None, sum of their source gray values (if ``sums``)
     pu, pv : (N,) float64, the inverse-mapped centres ``A^-1 t`` (source pixels)
     """
     inv, fwd = ctx.inverse, ctx.forward
@@ -500,20 +498,22 @@ def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray
     dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + TIE_TOLERANCE) - tv
     base = (base_v.astype(np.int64) + ctx.pad) * ctx.padded_width \
         + (base_u.astype(np.int64) + ctx.pad)
-    count = np.zeros(tu.shape, np.int32)
-    gray_sum = np.zeros(tu.shape, np.int32)
     classes = np.zeros(tu.shape, np.uint8)
+    count = np.zeros(tu.shape, np.int32) if sums else None
+    gray_sum = np.zeros(tu.shape, np.int32) if sums else None
     for ky in range(ctx.ky[0], ctx.ky[1] + 1):
         for kx in range(ctx.kx[0], ctx.kx[1] + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
-            value = ctx.value.take(base + (ky * ctx.padded_width + kx))
-            claim = (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) \
-                & (value != _OUTSIDE_VALUE)
-            count += claim
-            gray_sum += value * claim
-            classes |= claim.astype(np.uint8) << ctx.value_code.take(value)
-    return count, gray_sum, classes, pu, pv
+            idx = base + (ky * ctx.padded_width + kx)
+            bit = ctx.bits.take(idx)          # 0 outside the image: no claim
+            claim = (np.floor(du) == 0.0) & (np.floor(dv) == 0.0)
+            np.bitwise_or(classes, bit, out=classes, where=claim)
+            if count is not None and gray_sum is not None:
+                claim &= bit != 0
+                count += claim
+                gray_sum += ctx.gray.take(idx) * claim
+    return classes, count, gray_sum, pu, pv
 
 
 def _solve_exact(ctx: _Source, flat_index: np.ndarray, out_shape: tuple[int, int]) -> np.ndarray:
@@ -521,12 +521,12 @@ def _solve_exact(ctx: _Source, flat_index: np.ndarray, out_shape: tuple[int, int
     height, width = out_shape
     tv_i, tu_i = np.divmod(flat_index, width)
     tu, tv = tu_i.astype(np.float64), tv_i.astype(np.float64)
-    count, _, classes, pu, pv = _claims(ctx, tu, tv)
+    classes, _, _, pu, pv = _claims(ctx, tu, tv)
     # rule 2 (claimers of one class) by a table on the class bit mask; 0 (no
     # claimer) stays unknown unless a hole, _FLAG marks a conflict
     result = _CLASS_MASK_GRAY.take(classes)
     # rule 1: holes inside the footprint, bilinear
-    hole = np.flatnonzero((count == 0) & (pu >= -0.5) & (pu <= ctx.width - 0.5)
+    hole = np.flatnonzero((classes == 0) & (pu >= -0.5) & (pu <= ctx.width - 0.5)
                           & (pv >= -0.5) & (pv <= ctx.height - 0.5))
     if hole.size:
         result[hole] = ctx.gray_lut.take(_bilinear_gray(ctx, pu.take(hole), pv.take(hole)))
@@ -548,12 +548,11 @@ def _bilinear_gray(ctx: _Source, pu: np.ndarray, pv: np.ndarray) -> np.ndarray:
     """Bilinear gray (eq. 5-18, 5-19) at source points, edges replicated; uint8 rounded."""
     u0, v0 = np.floor(pu), np.floor(pv)
     wu, wv = pu - u0, pv - v0
-    u0i, v0i = u0.astype(np.int64), v0.astype(np.int64)
-    cols = [np.clip(u0i + d, 0, ctx.width - 1) + ctx.pad for d in (0, 1)]
-    rows = [(np.clip(v0i + d, 0, ctx.height - 1) + ctx.pad) * ctx.padded_width for d in (0, 1)]
-    g = ctx.value
-    top = (1.0 - wu) * g.take(rows[0] + cols[0]) + wu * g.take(rows[0] + cols[1])
-    bottom = (1.0 - wu) * g.take(rows[1] + cols[0]) + wu * g.take(rows[1] + cols[1])
+    # the padding replicates the edge pixels, so no clipping is needed
+    idx = (v0.astype(np.int64) + ctx.pad) * ctx.padded_width + (u0.astype(np.int64) + ctx.pad)
+    g, below = ctx.gray, ctx.padded_width
+    top = (1.0 - wu) * g.take(idx) + wu * g.take(idx + 1)
+    bottom = (1.0 - wu) * g.take(idx + below) + wu * g.take(idx + below + 1)
     value = (1.0 - wv) * top + wv * bottom
     return np.clip(np.floor(value + 0.5), 0, 255).astype(np.uint8)
 
@@ -568,7 +567,7 @@ def _block_mean_gray(ctx: _Source, tu: np.ndarray, tv: np.ndarray,
         for du in (-1.0, 0.0, 1.0):
             nu, nv = tu + du, tv + dv
             inside = (nu >= 0) & (nu < width) & (nv >= 0) & (nv < height)
-            count, gray_sum, _, _, _ = _claims(ctx, nu, nv)
+            _, count, gray_sum, _, _ = _claims(ctx, nu, nv, sums=True)
             total += np.where(inside, gray_sum, 0)
             number += np.where(inside, count, 0)
     # number > 0: the centre pixel itself has at least two claimers

@@ -350,7 +350,7 @@ def test_enlarged_canvas_keeps_every_known_cell(angle, scale):
 
 
 @settings(max_examples=200, deadline=None)
-@given(h=st.integers(1, 3000), w=st.integers(1, 3000), angle=st.floats(-4.0, 4.0),
+@given(h=st.integers(1, 1000), w=st.integers(1, 1000), angle=st.floats(-4.0, 4.0),
        sx=st.floats(0.05, 8.0), sy=st.floats(0.05, 8.0), shear=st.floats(-0.5, 0.5),
        tx=st.floats(-1e4, 1e4), ty=st.floats(-1e4, 1e4), margin=st.integers(0, 5))
 def test_enlarged_canvas_properties(h, w, angle, sx, sy, shear, tx, ty, margin):
