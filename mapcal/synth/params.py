@@ -72,7 +72,7 @@ class SynthParams:
         _positive("--width", self.width, minimum=8.0, maximum=200.0)
         _positive("--height", self.height, minimum=6.0, maximum=200.0)
         _positive("--resolution", self.resolution, maximum=0.5)
-        _positive("plan_resolution", self.plan_resolution, maximum=0.5)
+        _positive("--plan-resolution", self.plan_resolution, maximum=0.5)
         _positive("truth_resolution", self.truth_resolution, maximum=0.05)
         if not isinstance(self.landmarks, int) or not 1 <= self.landmarks <= 50:
             raise InputError(f"--landmarks must be an integer from 1 to 50, got {self.landmarks!r}")

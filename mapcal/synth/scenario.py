@@ -128,7 +128,7 @@ def generate(params: SynthParams) -> Scenario:
     vlp = vlp_observations(traj, lights, rngs[5], rate=params.vlp_rate, sigma=params.vlp_sigma,
                            view_radius=params.view_radius, t0=SLAM_T0, time_offset=time_offset)
     plan = render_plan(world, params.layout_kind, params.plan_resolution, lights, rngs[6])
-    corners, kinds = union_corners(world, rasterize(world, tr, include_chairs=False), tr,
+    corners, kinds = union_corners(world, rasterize(world, tr, include_unplanned=False), tr,
                                    set(plan.changed), start_xy, seen)
     layout = _layout(world, plan, lights, params.light_height)
     drift_err = np.linalg.norm(drift[:, :2], axis=1)

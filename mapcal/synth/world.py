@@ -19,8 +19,8 @@ DESK_DEPTH = 0.65  # [m]
 DOOR_WIDTH = 0.9   # [m]
 OPENING_WIDTH = 1.4  # [m] openings between corridor and open office
 
-#: Box kinds; the floor plan draws all but chairs.
-KINDS = ("wall", "partition", "pillar", "desk", "table", "bench", "cabinet", "chair")
+#: Box kinds; the floor plan draws all but chairs and clutter (bins, plants, boxes).
+KINDS = ("wall", "partition", "pillar", "desk", "table", "bench", "cabinet", "chair", "clutter")
 
 
 @dataclass(frozen=True)
@@ -46,8 +46,8 @@ class Box:
 
     @property
     def on_plan(self) -> bool:
-        """Whether a person drawing the floor plan draws this box (chairs are not drawn)."""
-        return self.kind != "chair"
+        """Whether a person drawing the floor plan draws this box (not chairs and clutter)."""
+        return self.kind not in ("chair", "clutter")
 
     @property
     def furniture(self) -> bool:
@@ -145,7 +145,9 @@ def build_world(rng: np.random.Generator, width: float, height: float) -> World:
         spots.append((float(x), y_corr))
     _open_office(rng, width, t, y_ow0, boxes, places, coverage, spots)
 
-    world = World(width, height, tuple(_dedupe(boxes)), tuple(places),
+    boxes = _dedupe(boxes)
+    boxes += _clutter(rng, width, height, boxes, places)
+    world = World(width, height, tuple(boxes), tuple(places),
                   np.asarray(coverage, dtype=float), np.asarray(spots, dtype=float))
     return mirror_world(world, bool(rng.random() < 0.5), bool(rng.random() < 0.5))
 
@@ -324,6 +326,50 @@ def _cubicle(rng: np.random.Generator, x0: float, x1: float, yb: float, facing: 
                         (x0 + p / 2, min(back, y_open), x1 - p / 2, max(back, y_open)), aliases))
 
 
+def _clutter(rng: np.random.Generator, width: float, height: float, boxes: list[Box],
+             places: list[Place]) -> list[Box]:
+    """Small objects against the outer walls (bins, plants, boxes) that no floor plan shows.
+
+    Candidates keep 0.5 m from every other obstacle except the wall they stand
+    against, and 1.2 m from every labelled place, so doors, openings and
+    aisles stay passable.
+    """
+    t = OUTER_WALL
+    n = int(rng.integers(4, 9)) * max(1, int(round(width * height / 300.0)))
+    out: list[Box] = []
+    others = [b for b in boxes if b.kind != "wall" or not _is_outer(b, width, height)]
+    for _ in range(6 * n):
+        if len(out) >= n:
+            break
+        s = float(rng.uniform(0.2, 0.45))
+        side = int(rng.integers(4))
+        if side in (0, 1):
+            x = float(rng.uniform(t + 0.5, width - t - 0.5 - s))
+            y = t if side == 0 else height - t - s
+        else:
+            y = float(rng.uniform(t + 0.5, height - t - 0.5 - s))
+            x = t if side == 2 else width - t - s
+        cand = Box(x, y, x + s, y + s, "clutter")
+        if any(_gap(cand, b) < 0.5 for b in others + out):
+            continue
+        if any(math.hypot(p.xy[0] - (x + s / 2), p.xy[1] - (y + s / 2)) < 1.2 for p in places):
+            continue
+        out.append(cand)
+    return out
+
+
+def _is_outer(b: Box, width: float, height: float) -> bool:
+    """True for the four outer walls."""
+    return (b.x1 - b.x0 >= width - 1e-9) or (b.y1 - b.y0 >= height - 1e-9)
+
+
+def _gap(a: Box, b: Box) -> float:
+    """Distance between two boxes, metres (0 when they touch or overlap)."""
+    dx = max(b.x0 - a.x1, a.x0 - b.x1, 0.0)
+    dy = max(b.y0 - a.y1, a.y0 - b.y1, 0.0)
+    return math.hypot(dx, dy)
+
+
 def _dedupe(boxes: list[Box]) -> list[Box]:
     """Drop repeated boxes (shared partitions), keeping the first; order is preserved."""
     seen: set[tuple[float, ...]] = set()
@@ -379,7 +425,7 @@ def mirror_world(world: World, flip_x: bool, flip_y: bool) -> World:
 
 
 # --------------------------------------------------------------------------- raster
-def rasterize(world: World, resolution: float, *, include_chairs: bool = True) -> np.ndarray:
+def rasterize(world: World, resolution: float, *, include_unplanned: bool = True) -> np.ndarray:
     """Occupied cells of the world at ``resolution``.
 
     Parameters
@@ -387,8 +433,8 @@ def rasterize(world: World, resolution: float, *, include_chairs: bool = True) -
     world : World
     resolution : float
         Cell size, metres.
-    include_chairs : bool
-        Rasterise chairs too (the lidar sees them; the plan does not).
+    include_unplanned : bool
+        Rasterise chairs and clutter too (the lidar sees them; the plan does not).
 
     Returns
     -------
@@ -400,7 +446,7 @@ def rasterize(world: World, resolution: float, *, include_chairs: bool = True) -
     cols = int(math.ceil(world.width / resolution - 1e-9))
     occ = np.zeros((rows, cols), dtype=bool)
     for b in world.boxes:
-        if b.kind == "chair" and not include_chairs:
+        if not (b.on_plan or include_unplanned):
             continue
         c0, c1 = (int(math.ceil(v / resolution - 0.5)) for v in (b.x0, b.x1))
         r0, r1 = (int(math.ceil(v / resolution - 0.5)) for v in (b.y0, b.y1))
