@@ -16,7 +16,9 @@ Steps (DESIGN §4.5-4.6, §6.1-6.2):
    coordinates (``slam_to_map`` = the rigid fit of SLAM to VLP positions),
    else the SLAM frame turned so the plan's u axis is +x;
 6. maps (optional): the floor plan and the sensor map warped onto one grid in
-   the map frame at the output resolution (image axes = map axes, yaw 0).
+   the map frame at the output resolution (image axes = map axes, yaw 0). The
+   grid is enlarged to hold the whole plan and every known sensor cell (the
+   thesis' crop lost cells turned to negative coordinates).
 
 The library never prints: ``progress`` (a callable taking a step name) is
 called before each step so a caller can report slow ones.
@@ -290,12 +292,28 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
     return cls.from_estimate(src, dst, names=names), inliers, {}
 
 
-def _output_grid(layout: Layout, layout_to_map: np.ndarray,
+def _image_corners(width: int, height: int) -> np.ndarray:
+    """Outer corners of a width × height image, pixel coordinates."""
+    return np.array([[-0.5, -0.5], [width - 0.5, -0.5], [-0.5, height - 0.5],
+                     [width - 0.5, height - 0.5]])
+
+
+def _known_box(sensor: OccupancyMap) -> np.ndarray | None:
+    """Corners (pixels) of the bounding box of the sensor map's known cells, or None."""
+    from mapcal.warp import classify
+
+    known = classify(sensor.image, sensor.occupied_thresh, sensor.free_thresh, sensor.negate) != -1
+    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
+    if rows.size == 0:
+        return None
+    return np.array([[cols[0] - 0.5, rows[0] - 0.5], [cols[-1] + 0.5, rows[0] - 0.5],
+                     [cols[0] - 0.5, rows[-1] + 0.5], [cols[-1] + 0.5, rows[-1] + 0.5]])
+
+
+def _output_grid(corners_xy: np.ndarray,
                  resolution: float) -> tuple[tuple[float, float, float], int, int]:
-    """Origin and size of the calibrated grid covering the whole floor plan."""
-    h, w = layout.height, layout.width
-    corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
-    xy = apply(layout_to_map, corners)
+    """Origin and size of the calibrated grid covering ``corners_xy`` (map frame, metres)."""
+    xy = np.asarray(corners_xy, dtype=float)
     x0 = math.floor(xy[:, 0].min() / resolution) * resolution
     y0 = math.floor(xy[:, 1].min() / resolution) * resolution
     width = int(math.ceil((xy[:, 0].max() - x0) / resolution - 1e-9))
@@ -311,10 +329,15 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
                slam_to_map: np.ndarray, resolution: float, warp: str) -> tuple[OccupancyMap, np.ndarray]:
     from mapcal.warp import warp_map   # the warp engine (thesis forward map or cv2)
 
-    origin, width, height = _output_grid(layout, layout_to_map, resolution)
+    sensor_to_map = compose(slam_to_map, _sensor_pixel_to_slam(sensor))
+    corners = [apply(layout_to_map, _image_corners(layout.width, layout.height))]
+    known = _known_box(sensor)       # the grid holds the whole plan and every known sensor cell
+    if known is not None:
+        corners.append(apply(sensor_to_map, known))
+    origin, width, height = _output_grid(np.concatenate(corners), resolution)
     map_to_out = affine_of(lambda xy: gridmap.map_to_pixel(xy, resolution, origin, height))
     m_layout = compose(map_to_out, layout_to_map)
-    m_sensor = compose(map_to_out, slam_to_map, _sensor_pixel_to_slam(sensor))
+    m_sensor = compose(map_to_out, sensor_to_map)
     plan = warp_map(layout.image, m_layout, (height, width), method=warp,
                     occupied_thresh=layout.occupied_thresh, free_thresh=layout.free_thresh)
     aligned = warp_map(sensor.image, m_sensor, (height, width), method=warp,
@@ -402,7 +425,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         warnings.append("not every landmark has world coordinates: the map frame is the SLAM frame "
                         "turned to the plan, and layout key points assume the robot was under the light")
     p_sensor = _sensor_pixel_to_slam(sensor)
-    world_to_slam = _world_to_slam(kps, marks) if has_world else None
+    world_to_slam = _world_to_slam(kps) if has_world else None
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
@@ -494,7 +517,7 @@ def _check_marks_apart(pixels: Sequence[tuple[float, float]], names: Sequence[st
             f"({p[i[k]].tolist()} and {p[j[k]].tolist()}); fix their 'pixel' in the layout")
 
 
-def _world_to_slam(kps: Sequence[KeyPoint], marks: dict) -> np.ndarray:
+def _world_to_slam(kps: Sequence[KeyPoint]) -> np.ndarray:
     """Rigid fit of VLP (world) key points onto SLAM key points, 3×3."""
     world = np.array([kp.vlp_xy for kp in kps])
     slam = np.array([kp.slam_xy for kp in kps])

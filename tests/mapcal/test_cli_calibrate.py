@@ -70,6 +70,9 @@ def test_end_to_end_label_errors_from_the_written_files(scenario_dir, tmp_path, 
     assert plan.resolution == sensor.resolution and plan.origin[2] == 0.0
     aligned = np.asarray(__import__("cv2").imread(str(out / "aligned_sensor_map.pgm"), 0))
     assert aligned.shape == plan.image.shape
+    known_in = np.count_nonzero(sensor.to_occupancy_grid() != -1)
+    known_out = np.count_nonzero(aligned != 205)
+    assert 0.9 < known_out / known_in < 1.1                 # no known sensor cell is lost
     both = (plan.image < 100) & (aligned < 100)            # walls agree where both see them
     assert both.sum() > 0.3 * min((plan.image < 100).sum(), (aligned < 100).sum())
 
