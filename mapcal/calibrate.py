@@ -429,6 +429,10 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
+    far = [f"{n} ({d:.1f} m)" for n, d in zip(names, np.hypot(*offsets.T), strict=True) if d > 1.5]
+    if far:
+        warnings.append(f"the robot's VLP positions are far from the light's world position for "
+                        f"landmark(s) {', '.join(far)}; check their 'world' coordinates")
     model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
         _auto_model(opt, layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
                     sensor.resolution)
