@@ -17,6 +17,7 @@ import numpy as np
 L_OCC = 0.85    # log odds added by a hit (p = 0.70)
 L_FREE = -0.4   # log odds added by a pass-through (p = 0.40)
 L_CLAMP = 6.0
+SAMPLE_STEP = 0.75  # beam sampling step, cells
 
 
 @dataclass(frozen=True)
@@ -165,9 +166,11 @@ def log_odds(start: np.ndarray, end: np.ndarray, hit: np.ndarray, spec: GridSpec
              chunk: int = 2_000_000) -> tuple[np.ndarray, np.ndarray]:
     """Hit and pass-through counts of every cell, accumulated over all beams.
 
-    Each beam samples its cells every ``resolution`` metres from the start to
-    half a cell before its end point (misses); a hit beam also counts its end
-    cell (hit). Beams are processed in chunks of about ``chunk`` samples.
+    Each beam is sampled every SAMPLE_STEP cells from its start to its end point; the
+    cells it passes count one miss each (consecutive samples in the same cell
+    count once, as a line-drawing mapper would); a hit beam counts its end
+    cell as a hit instead. Beams are processed in chunks of about ``chunk``
+    samples, all beams of a chunk at once.
 
     Parameters
     ----------
@@ -181,40 +184,40 @@ def log_odds(start: np.ndarray, end: np.ndarray, hit: np.ndarray, spec: GridSpec
     hits, misses : ndarray of int64, shape (rows, cols)
         OccupancyGrid order (row 0 = bottom).
     """
-    res = spec.resolution
+    step = SAMPLE_STEP * spec.resolution
     size = spec.rows * spec.cols
-    hits = np.zeros(size, dtype=np.int64)
     misses = np.zeros(size, dtype=np.int64)
     vec = end - start
     length = np.linalg.norm(vec, axis=1)
     unit = vec / np.maximum(length, 1e-12)[:, None]
-    n = np.floor(np.maximum(length - 0.5 * res, 0.0) / res).astype(np.int64)
+    end_cell = _cells(end[:, 0], end[:, 1], spec)
+    n = np.floor(length / step).astype(np.int64) + 1
     bounds = np.searchsorted(np.cumsum(n), np.arange(chunk, n.sum() + chunk, chunk))
     lo = 0
     for hi in np.unique(np.concatenate([bounds, [len(n)]])):
         if hi <= lo:
             continue
         nn = n[lo:hi]
-        total = int(nn.sum())
-        if total:
-            beam = np.repeat(np.arange(lo, hi), nn)
-            k = np.arange(total) - np.repeat(np.cumsum(nn) - nn, nn)
-            s = (k + 0.5) * res
-            px = start[beam, 0] + s * unit[beam, 0]
-            py = start[beam, 1] + s * unit[beam, 1]
-            misses += _bincount_cells(px, py, spec)
+        beam = np.repeat(np.arange(lo, hi), nn)
+        k = np.arange(int(nn.sum())) - np.repeat(np.cumsum(nn) - nn, nn)
+        s = np.minimum(k * step, length[beam])
+        cell = _cells(start[beam, 0] + s * unit[beam, 0], start[beam, 1] + s * unit[beam, 1], spec)
+        new = np.ones(cell.shape, dtype=bool)
+        new[1:] = (cell[1:] != cell[:-1]) | (beam[1:] != beam[:-1])
+        keep = new & (cell >= 0) & ~(hit[beam] & (cell == end_cell[beam]))
+        misses += np.bincount(cell[keep], minlength=size)
         lo = hi
-    he = end[hit]
-    hits += _bincount_cells(he[:, 0], he[:, 1], spec)
+    he = end_cell[hit]
+    hits = np.bincount(he[he >= 0], minlength=size)
     return hits.reshape(spec.rows, spec.cols), misses.reshape(spec.rows, spec.cols)
 
 
-def _bincount_cells(x: np.ndarray, y: np.ndarray, spec: GridSpec) -> np.ndarray:
-    """Counts of points (m) per grid cell, flattened; points outside are ignored."""
+def _cells(x: np.ndarray, y: np.ndarray, spec: GridSpec) -> np.ndarray:
+    """Flat cell index of points (m), or -1 outside the grid."""
     c = np.floor((x - spec.x0) / spec.resolution).astype(np.int64)
     r = np.floor((y - spec.y0) / spec.resolution).astype(np.int64)
     ok = (c >= 0) & (c < spec.cols) & (r >= 0) & (r < spec.rows)
-    return np.bincount(r[ok] * spec.cols + c[ok], minlength=spec.rows * spec.cols)
+    return np.where(ok, r * spec.cols + c, -1)
 
 
 def occupancy_grid(hits: np.ndarray, misses: np.ndarray) -> np.ndarray:
