@@ -135,19 +135,24 @@ def peak_memory(size: int, which: str) -> float:
 
 
 def timings(size: int, repeat: int) -> dict[str, float]:
-    """Best-of-``repeat`` wall time (ms) of each implementation, interleaved round-robin
-    so that load from other processes hits all of them alike."""
+    """Best-of-``repeat`` wall time and process CPU time (ms, all threads) of each
+    implementation, interleaved round-robin so that load from other processes hits
+    all of them alike (keys ``name`` and ``name_cpu``)."""
     _, impl = _implementations(size)
     best = {name: math.inf for name in impl}
+    cpu = {name: math.inf for name in impl}
     for name, call in impl.items():   # warm-up
         call()
     for _ in range(repeat):
         for name, call in impl.items():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             out = call()
             best[name] = min(best[name], time.perf_counter() - t0)
+            cpu[name] = min(cpu[name], time.process_time() - c0)
             del out
-    return {name: 1e3 * t for name, t in best.items()}
+    result = {name: 1e3 * t for name, t in best.items()}
+    result.update({f"{name}_cpu": 1e3 * t for name, t in cpu.items()})
+    return result
 
 
 def agreement(size: int) -> dict[str, float]:
@@ -190,27 +195,29 @@ def main(argv: list[str] | None = None) -> int:
     print(f"warp benchmark: office map N x N, rotation {ANGLE_DEG} deg, scale {SCALE}, "
           f"cv2 {cv2.__version__}, cv2 threads {cv2.getNumThreads()}")
     header = (f"{'N':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
-              f"{'fast ms':>7} {'ratio':>6} {'cv2 MiB':>7} {'thesis MiB':>10} {'fast MiB':>8}"
-              f" | agreement with cv2 %: {'thesis both/ref/overlap':>23} "
-              f"{'fast both/ref/overlap':>21}")
+              f"{'fast ms':>7} {'ratio':>6} {'cpu ratio t/f':>13} {'cv2 MiB':>7} "
+              f"{'thesis MiB':>10} {'fast MiB':>8} {'thesis both/ref/overlap %':>25} "
+              f"{'fast both/ref/overlap %':>23}")
     print(header)
     for size in args.sizes:
         mem = {w: _subprocess(size, w) for w in ("cv2", "thesis", "fast")}
         ms = timings(size, args.repeat)
         agree = agreement(size)
         _, out_shape = case_matrix(size)
-        ref = ms["cv2"]
+        ref, ref_cpu = ms["cv2"], ms["cv2_cpu"]
+        cpu = f"{ms['thesis_cpu'] / ref_cpu:.2f}/{ms['fast_cpu'] / ref_cpu:.2f}"
         t_agree = "/".join(f"{agree['thesis_' + k]:.2f}" for k in ("both", "ref", "overlap"))
         f_agree = "/".join(f"{agree['fast_' + k]:.2f}" for k in ("both", "ref", "overlap"))
         print(f"{size:>5} {out_shape[0]:>5}x{out_shape[1]:<5} {ref:>7.1f} "
               f"{ms['thesis']:>9.1f} {ms['thesis'] / ref:>6.2f} "
-              f"{ms['fast']:>7.1f} {ms['fast'] / ref:>6.2f} "
-              f"{mem['cv2']:>7.0f} {mem['thesis']:>10.0f} {mem['fast']:>8.0f}"
-              f" | {'':>20} {t_agree:>23} {f_agree:>21}", flush=True)
-    print("ratio = time / cv2.warpAffine(INTER_LINEAR) on the same canvas; MiB = peak RSS "
-          "growth of one call in a fresh process; agreement 'both' = same class among cells "
-          "known in both, 'ref' = among cells cv2 knows, 'overlap' = cells known in both / "
-          "known in either")
+              f"{ms['fast']:>7.1f} {ms['fast'] / ref:>6.2f} {cpu:>13} "
+              f"{mem['cv2']:>7.0f} {mem['thesis']:>10.0f} {mem['fast']:>8.0f} "
+              f"{t_agree:>25} {f_agree:>23}", flush=True)
+    print("ratio = wall time / cv2.warpAffine(INTER_LINEAR) on the same canvas (best of "
+          f"{args.repeat}); cpu ratio = the same for process CPU time (thesis/fast);\n"
+          "MiB = peak RSS growth of one call in a fresh process; agreement with cv2 re-thresholded:"
+          " 'both' = same class among cells known in both, 'ref' = among cells cv2 knows,\n"
+          "'overlap' = cells known in both / known in either")
     return 0
 
 
