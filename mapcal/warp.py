@@ -314,7 +314,9 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     -------
     ndarray of shape out_shape, uint8
         Trinary map image in map_saver gray values: 0 occupied, 254 free,
-        205 unknown; output pixels no source pixel reaches are 205.
+        205 unknown (to be read with ``negate: 0`` and map_saver's thresholds
+        0.65 / 0.196, whatever the source's); output pixels no source pixel
+        reaches are 205.
 
     Raises
     ------

@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 
 from mapcal.errors import InputError, MapcalError, SizeLimitError
 from mapcal.gridmap import load_map
-from mapcal.warp import (MAX_OUTPUT_PIXELS, TIE_TOLERANCE, classify, enlarged_canvas, rotation_about_centre,
-                         warp_map)
+from mapcal.warp import (MAX_OUTPUT_PIXELS, TIE_TOLERANCE, classify, enlarged_canvas,
+                         rotation_about_centre, warp_map)
 
 GRAY_OF_CLASS = {1: 0, 0: 254, -1: 205}
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
