@@ -401,13 +401,16 @@ def _warp_thesis(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
                  lut: np.ndarray) -> np.ndarray:
     """The thesis forward mapping (module docstring), via a flagged nearest gather."""
     ctx = _prepare_source(src, mat, lut)
-    out = _uniform_gather(ctx, out_shape)
+    flags = _flag_image(ctx)
     height, width = out_shape
+    out = np.empty(out_shape, np.uint8)
     rows = max(1, _BAND_PIXELS // width)
     bands = [(r, min(r + rows, height)) for r in range(0, height, rows)]
 
     def solve_band(band: tuple[int, int]) -> None:
-        # rows [r0, r1) of ``out``: disjoint between tasks, so threads may share it
+        # rows [r0, r1) of ``out``: disjoint between tasks, so threads may share it;
+        # cv2 (gather) and numpy (solve) release the GIL, so bands overlap
+        _gather_band(ctx, flags, out, band)
         flat = out[band[0]:band[1]].reshape(-1)
         todo = np.flatnonzero(flat == _FLAG)
         if todo.size:
@@ -458,28 +461,34 @@ def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Sourc
                    forward=mat, inverse=inverse, kx=kx, ky=ky, gray_lut=_CODE_TO_GRAY[lut])
 
 
-def _uniform_gather(ctx: _Source, out_shape: tuple[int, int]) -> np.ndarray:
-    """Nearest-neighbour gather of each source pixel's class, or _FLAG where mixed.
+def _flag_image(ctx: _Source) -> np.ndarray:
+    """Padded source image of class grays, or _FLAG where the class is not uniform.
 
     A source pixel gets _FLAG when the window around it that can hold the
     claimers and bilinear neighbours of any output pixel gathering it (cv2's
     nearest pixel is within one pixel of ``floor(A^-1 t)``) holds more than
     one class (the outside of the image counting as a class).
     """
-    height, width = out_shape
     code = ctx.code
     rx = max(-ctx.kx[0], ctx.kx[1] - 1) + 1
     ry = max(-ctx.ky[0], ctx.ky[1] - 1) + 1
     kernel = np.ones((2 * ry + 1, 2 * rx + 1), np.uint8)
     mixed = cv2.compare(cv2.dilate(code, kernel), cv2.erode(code, kernel), cv2.CMP_NE)
     # class gray where the window holds one class, _FLAG (1) where mixed (255)
-    flags = cv2.max(cv2.min(cv2.LUT(code, _CODE_TO_GRAY), cv2.bitwise_not(mixed)),
-                    cv2.min(mixed, _FLAG))
+    return cv2.max(cv2.min(cv2.LUT(code, _CODE_TO_GRAY), cv2.bitwise_not(mixed)),
+                   cv2.min(mixed, _FLAG))
+
+
+def _gather_band(ctx: _Source, flags: np.ndarray, out: np.ndarray, band: tuple[int, int]
+                 ) -> None:
+    """Nearest-neighbour gather of ``flags`` into rows ``band`` of ``out`` (in place)."""
+    row0, row1 = band
     inverse = ctx.inverse[:2].copy()
-    inverse[:, 2] += ctx.pad
-    return cv2.warpAffine(flags, inverse, (width, height),
-                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-                          borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    inverse[:, 2] += ctx.pad + inverse[:, 1] * row0   # output row r of the band is row0 + r
+    dst = out[row0:row1]
+    cv2.warpAffine(flags, inverse, (out.shape[1], row1 - row0), dst=dst,
+                   flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                   borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
 
 
 def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray, *, sums: bool = False
