@@ -226,10 +226,14 @@ def test_thesis_equals_literal_scatter_implementation(angle, sx, sy, negate):
     assert np.array_equal(got, literal_thesis(gray, mat, out_shape, negate=negate))
 
 
+# matrix entries on a 1e-4 grid: forward coordinates then never fall within float noise
+# of TIE_TOLERANCE below a tie, where two correct float evaluations may round apart
+ENTRY = st.floats(-2.5, 2.5).map(lambda x: round(x, 4))
+
+
 @settings(max_examples=30, deadline=None)
-@given(h=st.integers(1, 25), w=st.integers(1, 25), a=st.floats(-2.5, 2.5), b=st.floats(-2.5, 2.5),
-       c=st.floats(-2.5, 2.5), d=st.floats(-2.5, 2.5), margin=st.integers(0, 2),
-       seed=st.integers(0, 2**31))
+@given(h=st.integers(1, 25), w=st.integers(1, 25), a=ENTRY, b=ENTRY, c=ENTRY, d=ENTRY,
+       margin=st.integers(0, 2), seed=st.integers(0, 2**31))
 def test_thesis_equals_literal_scatter_on_random_affine_maps(h, w, a, b, c, d, margin, seed):
     lin = np.array([[a, b], [c, d]])
     if abs(np.linalg.det(lin)) < 0.1 or np.abs(np.linalg.inv(lin)).sum(axis=1).max() > 12:
