@@ -448,3 +448,22 @@ def test_size_limits_and_extreme_downscale_are_user_errors():
     with pytest.raises(InputError, match="margin"):
         enlarged_canvas((5, 6), np.eye(3), margin=-1)
     assert issubclass(SizeLimitError, MapcalError)
+
+
+# --------------------------------------------------------------------------- bands and threads
+@pytest.mark.parametrize("threads", [1, 2])
+def test_banded_and_threaded_solver_equals_literal(monkeypatch, threads):
+    # tiny bands: conflicts and holes on band edges, blocks spanning two bands
+    import mapcal.warp as warp_module
+
+    monkeypatch.setattr(warp_module, "_BAND_PIXELS", 97)
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(threads)
+    try:
+        for angle, scale in ((31, 0.6), (-100, 1.37), (45, 1.0)):
+            gray = office(90, seed=3)
+            mat, out_shape = scaled_rotation(gray.shape, angle, scale)
+            assert np.array_equal(warp_map(gray, mat, out_shape),
+                                  literal_thesis(gray, mat, out_shape))
+    finally:
+        cv2.setNumThreads(before)
