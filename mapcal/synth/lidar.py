@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 L_OCC = 0.85    # log odds added by a hit (p = 0.70)
-L_FREE = -0.4   # log odds added by a pass-through (p = 0.40)
+L_FREE = -0.25  # log odds added by a pass-through (p = 0.44)
 L_CLAMP = 6.0
 SAMPLE_STEP = 0.75  # beam sampling step, cells
 
@@ -91,20 +91,27 @@ def cast_rays(clear: np.ndarray, resolution: float, poses: np.ndarray, angles: n
 
 def noisy_ranges(true_ranges: np.ndarray, rng: np.random.Generator, *, sigma: float,
                  range_min: float, range_max: float, dropout: float = 0.01,
-                 spurious: float = 0.003) -> np.ndarray:
-    """Measured ranges: Gaussian noise, dropped beams and short spurious returns (people, legs).
+                 spurious: float = 0.003, far_dropout: float = 0.3,
+                 mixed: float = 0.3) -> np.ndarray:
+    """Measured ranges with the artefacts of a low-cost lidar (TurtleBot3 LDS-01).
+
+    Gaussian noise; dropped beams (``dropout``, growing linearly to
+    ``far_dropout`` between 70 % and 100 % of ``range_max``: weak far
+    returns); short spurious returns (people, chair legs); and mixed pixels:
+    at a depth edge between neighbouring beams (> 0.3 m) a beam returns, with
+    probability ``mixed``, a range between the two surfaces.
 
     Parameters
     ----------
     true_ranges : ndarray of shape (N, B)
-        Metres, ``inf`` = nothing in range.
+        Metres, ``inf`` = nothing in range; beams ordered by angle (wrapping).
     rng : numpy.random.Generator
     sigma : float
         Range noise, metres.
     range_min, range_max : float
-        Readings outside become ``inf`` (no return).
-    dropout, spurious : float
-        Probability per beam of no return / of a return at a random shorter range.
+        Sensor limits, metres.
+    dropout, spurious, far_dropout, mixed : float
+        Probabilities per beam.
 
     Returns
     -------
@@ -113,10 +120,17 @@ def noisy_ranges(true_ranges: np.ndarray, rng: np.random.Generator, *, sigma: fl
         reading (dropped or below ``range_min``), ignored by the mapper.
     """
     r = true_ranges + rng.normal(0.0, sigma, true_ranges.shape)
+    here = np.nan_to_num(true_ranges, posinf=range_max)
+    nxt = np.roll(here, -1, axis=1)
+    edge = np.isfinite(true_ranges) & (np.abs(nxt - here) > 0.3)
+    between = here + rng.random(here.shape) * (nxt - here)
+    r = np.where(edge & (rng.random(here.shape) < mixed), between, r)
     u = rng.random(true_ranges.shape)
     short = rng.uniform(range_min, np.minimum(true_ranges, range_max))
     r = np.where(u < spurious, short, r)
-    r = np.where((u >= spurious) & (u < spurious + dropout), np.nan, r)
+    frac = np.clip((np.nan_to_num(true_ranges, posinf=0.0) / range_max - 0.7) / 0.3, 0.0, 1.0)
+    p_drop = dropout + (far_dropout - dropout) * frac
+    r = np.where((u >= spurious) & (u < spurious + p_drop), np.nan, r)
     r = np.where(r > range_max, np.inf, r)
     return np.where(r < range_min, np.nan, r)
 

@@ -56,11 +56,23 @@ def test_noisy_ranges_drop_and_limit():
     true = np.full((200, 360), 2.0)
     true[:, :10] = np.inf
     r = lidar.noisy_ranges(true, rng, sigma=0.01, range_min=0.12, range_max=3.5,
-                           dropout=0.05, spurious=0.0)
+                           dropout=0.05, spurious=0.0, mixed=0.0)
     assert 0.04 < np.isnan(r).mean() < 0.06
     assert np.all(np.isinf(r[:, :10]) | np.isnan(r[:, :10]))
     finite = r[np.isfinite(r)]
     assert abs(finite.std() - 0.01) < 0.001 and abs(finite.mean() - 2.0) < 0.001
+
+
+def test_noisy_ranges_mixed_pixels_and_weak_far_returns():
+    rng = np.random.default_rng(2)
+    true = np.where(np.arange(360) < 180, 1.0, 2.0)[None, :].repeat(500, axis=0)
+    true[:, 300:] = 3.4                                     # far wall: weak returns
+    r = lidar.noisy_ranges(true, rng, sigma=0.0, range_min=0.12, range_max=3.5, dropout=0.0,
+                           spurious=0.0, far_dropout=0.3, mixed=1.0)
+    edge = r[:, 179]                                       # beam at the 1 m -> 2 m depth edge
+    assert np.all((edge >= 1.0) & (edge <= 2.0)) and edge.std() > 0.2
+    np.testing.assert_array_equal(r[:, 10:170], 1.0)
+    assert 0.2 < np.isnan(r[:, 301:359]).mean() < 0.35
 
 
 def test_log_odds_counts_each_cell_of_a_beam_once():
