@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
@@ -39,7 +40,12 @@ class DWAParams:
     max_vel_theta : float
         Absolute rotation limit, rad/s (2.84).
     min_vel_trans, min_vel_theta : float
-        Samples slower than both are dropped (0.1 m/s, 0.4 rad/s, as ROS).
+        Samples slower than both are dropped, as in ROS (0.0 m/s, 0.4 rad/s: ROS's
+        0.1 m/s minimum, with the near-goal speed limit, leaves only arcs that
+        cannot reach a goal 0.1-0.2 m ahead - the "DWA stalls at the goal"
+        problem - so forward speed has no minimum here; standing still is
+        never a sample). ``min_vel_theta`` is also the slowest in-place turn
+        at the goal.
     acc_lim_x, acc_lim_theta : float
         Accelerations, m/s^2 and rad/s^2 (2.5, 3.2).
     vx_samples, vth_samples : int
@@ -63,12 +69,17 @@ class DWAParams:
     local_costmap_width : float
         Metres; the local costmap window (local_costmap ``width``) in which the
         local plan and local goal are taken (3.0).
+    angular_dist_threshold, forward_sampling_distance, rotate_to_heading_angular_vel : float
+        Nav2 RotationShimController in front of DWA (0.785 rad, 0.5 m, 1.8 rad/s):
+        when the plan point ``forward_sampling_distance`` ahead is more than
+        ``angular_dist_threshold`` off the robot's heading, the robot first turns
+        in place towards it; 0 disables the shim.
     """
 
     max_vel_x: float = 0.22
     min_vel_x: float = 0.0
     max_vel_theta: float = 2.84
-    min_vel_trans: float = 0.1
+    min_vel_trans: float = 0.0
     min_vel_theta: float = 0.4
     acc_lim_x: float = 2.5
     acc_lim_theta: float = 3.2
@@ -89,6 +100,9 @@ class DWAParams:
     theta_stopped_vel: float = 0.1
     controller_frequency: float = 20.0
     local_costmap_width: float = 3.0
+    angular_dist_threshold: float = 0.785
+    forward_sampling_distance: float = 0.5
+    rotate_to_heading_angular_vel: float = 1.8
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
@@ -108,6 +122,20 @@ class DWAParams:
         if self.min_vel_x > self.max_vel_x:
             raise ParamsError(f"DWA parameter 'min_vel_x' ({self.min_vel_x}) must not exceed "
                               f"'max_vel_x' ({self.max_vel_x})")
+
+    @classmethod
+    def turtlebot3_burger(cls) -> "DWAParams":
+        """The weights TurtleBot3 Burger's ROS DWA configuration ships with.
+
+        ``path_distance_bias`` 32, ``goal_distance_bias`` 20, ``occdist_scale``
+        0.02 (turtlebot3_navigation ``dwa_local_planner_params_burger.yaml``),
+        with the limits above. Under noetic's scaling these weigh progress
+        along the plan far above obstacle cost; with the bare noetic defaults
+        (0.6 / 0.8 / 0.01) one metre of progress is worth only 80 cost units,
+        so a robot whose way passes within ~0.2 m of an obstacle often prefers
+        to stand still (``benchmarks/nav_success.py --dwa noetic`` shows it).
+        """
+        return cls(path_distance_bias=32.0, goal_distance_bias=20.0, occdist_scale=0.02)
 
     @property
     def sim_period(self) -> float:
@@ -129,12 +157,26 @@ class LocalGrid:
         Map-frame pose of the lower-left corner.
     allow_unknown : bool
         Whether unknown (255) cells are legal.
+    path_xy : ndarray of shape (K, 2), optional
+        The global plan (m), densified.
+    path_index : ndarray of shape (H, W), int32, optional
+        Index of the plan point nearest to each cell (:func:`path_fields`); with
+        it the path critics measure the distance to that point instead of
+        searching the local plan points.
+    path_s : ndarray of shape (K,), optional
+        Arc length (m) of the plan at each point. With ``path_index`` the goal
+        critics measure distance *along the plan* to the local goal (plus the
+        distance to the plan), which, like ROS's obstacle-aware wavefront,
+        never pulls the robot through an obstacle towards a goal behind it.
     """
 
     costs: np.ndarray
     resolution: float
     origin: tuple[float, float, float]
     allow_unknown: bool = False
+    path_xy: np.ndarray | None = None
+    path_index: np.ndarray | None = None
+    path_s: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -160,12 +202,57 @@ class DWAResult:
     trajectory: np.ndarray
 
 
-def dynamic_window(velocity: tuple[float, float], params: DWAParams) -> tuple[float, float, float, float]:
-    """Velocities reachable within one control period: (v_lo, v_hi, w_lo, w_hi)."""
+def path_fields(shape: tuple[int, int], path_xy: np.ndarray, resolution: float,
+                origin: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest plan point of every cell and the plan's arc length, for the DWA critics.
+
+    Parameters
+    ----------
+    shape : (H, W)
+        Costmap shape (OccupancyGrid order).
+    path_xy : ndarray of shape (K, 2)
+        Plan points (m), dense enough to touch every cell it crosses.
+    resolution : float
+    origin : (x0, y0, yaw)
+
+    Returns
+    -------
+    index : ndarray of shape (H, W), int32
+        Index into ``path_xy`` of the plan point in the plan cell nearest to
+        each cell centre (cv2 distance transform with labels, 5x5 mask).
+    s : ndarray of shape (K,)
+        Cumulative arc length of the plan, m.
+    """
+    h, w = shape
+    col = np.floor((path_xy[:, 0] - origin[0]) / resolution).astype(np.int64)
+    row = np.floor((path_xy[:, 1] - origin[1]) / resolution).astype(np.int64)
+    ok = (row >= 0) & (row < h) & (col >= 0) & (col < w)
+    mask = np.ones(shape, dtype=np.uint8)
+    mask[row[ok], col[ok]] = 0
+    _, labels = cv2.distanceTransformWithLabels(mask, cv2.DIST_L2, 5,
+                                                   labelType=cv2.DIST_LABEL_PIXEL)
+    cell_index = np.zeros(shape, dtype=np.int32)
+    cell_index[row[ok], col[ok]] = np.flatnonzero(ok).astype(np.int32)  # last visit wins
+    zero = mask == 0
+    label_to_index = np.zeros(int(labels.max()) + 1, dtype=np.int32)
+    label_to_index[labels[zero]] = cell_index[zero]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path_xy, axis=0).T))])
+    return label_to_index[labels], s
+
+
+def dynamic_window(velocity: tuple[float, float], params: DWAParams,
+                   goal_distance: float = math.inf) -> tuple[float, float, float, float]:
+    """Velocities reachable within one control period: (v_lo, v_hi, w_lo, w_hi).
+
+    As ROS's trajectory generator, the forward limit is lowered to
+    ``goal_distance / sim_time`` (not below ``min_vel_x``) so that trajectories
+    near the local goal end there instead of overshooting it.
+    """
     v, w = velocity
     dt = params.sim_period
+    v_max = max(min(params.max_vel_x, goal_distance / params.sim_time), params.min_vel_x)
     v_lo = max(params.min_vel_x, v - params.acc_lim_x * dt)
-    v_hi = min(params.max_vel_x, v + params.acc_lim_x * dt)
+    v_hi = min(v_max, v + params.acc_lim_x * dt)
     w_lo = max(-params.max_vel_theta, w - params.acc_lim_theta * dt)
     w_hi = min(params.max_vel_theta, w + params.acc_lim_theta * dt)
     return v_lo, max(v_lo, v_hi), w_lo, max(w_lo, w_hi)
@@ -186,8 +273,9 @@ def sample_velocities(window: tuple[float, float, float, float], params: DWAPara
                          _axis(w_lo, w_hi, params.vth_samples), indexing="ij")
     samples = np.column_stack([vv.ravel(), ww.ravel()])
     eps = 1e-6
-    slow = (np.abs(samples[:, 0]) + eps < params.min_vel_trans) & \
-           (np.abs(samples[:, 1]) + eps < params.min_vel_theta)
+    slow = ((np.abs(samples[:, 0]) + eps < params.min_vel_trans) &
+            (np.abs(samples[:, 1]) + eps < params.min_vel_theta)) | \
+        ((np.abs(samples[:, 0]) < eps) & (np.abs(samples[:, 1]) < eps))
     return samples[~slow]
 
 
@@ -238,7 +326,7 @@ def _point_segment_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
 
 
 def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal: np.ndarray,
-          params: DWAParams, use_alignment: bool = True) -> np.ndarray:
+          params: DWAParams, use_alignment: bool = True, goal_index: int | None = None) -> np.ndarray:
     """Total cost of every trajectory (inf = rejected), dwa_local_planner's critics.
 
     Parameters
@@ -253,7 +341,12 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
         The last of them (m).
     params : DWAParams
     use_alignment : bool
-        Score the forward point too (off near the goal, as ROS).
+        Score the forward point's distance to the plan (ROS turns this off
+        within ``forward_point_distance`` of the goal); the forward point's
+        goal distance (goal front) is always scored.
+    goal_index : int, optional
+        Index of the local goal in the plan; with the grid's path fields the
+        goal critics measure along the plan.
 
     Returns
     -------
@@ -271,19 +364,70 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     end = trajs[:, -1, :]
     fwd = end[:, :2] + params.forward_point_distance * np.column_stack(
         [np.cos(end[:, 2]), np.sin(end[:, 2])])
-    path_d = _point_segment_distance(end[:, :2], local_path)
-    goal_d = np.hypot(end[:, 0] - local_goal[0], end[:, 1] - local_goal[1])
-    total = params.path_distance_bias * path_d + params.goal_distance_bias * goal_d \
+    path_e = _path_distance(end[:, :2], grid, local_path)
+    total = params.path_distance_bias * path_e \
+        + params.goal_distance_bias * _goal_distance(end[:, :2], path_e, grid, local_goal, goal_index) \
         + params.occdist_scale * occ
+    path_f = _path_distance(fwd, grid, local_path)
+    front_xy, front_index = _goal_front(grid, local_path, goal_index, params.forward_point_distance)
+    total = total + params.goal_distance_bias * _goal_distance(fwd, path_f, grid, front_xy, front_index)
     if use_alignment:
-        total = total + params.path_distance_bias * _point_segment_distance(fwd, local_path) \
-            + params.goal_distance_bias * np.hypot(fwd[:, 0] - local_goal[0], fwd[:, 1] - local_goal[1])
+        total = total + params.path_distance_bias * path_f
     return np.where(illegal.any(axis=1), np.inf, total)
+
+
+def _goal_front(grid: LocalGrid, local_path: np.ndarray, goal_index: int | None,
+                distance: float) -> tuple[np.ndarray, int | None]:
+    """ROS's goal-front target: the local goal pushed ``distance`` further along the plan.
+
+    Returns the target point and its plan index (None when it lies beyond the
+    plan's end, on the extension of the last segment; then distances to it are straight).
+    """
+    if goal_index is not None and grid.path_s is not None and grid.path_xy is not None:
+        s_target = grid.path_s[goal_index] + distance
+        if s_target <= grid.path_s[-1]:
+            k = int(np.searchsorted(grid.path_s, s_target))
+            return grid.path_xy[k], k
+        end, extra = grid.path_xy[-1], s_target - grid.path_s[-1]
+        ref = grid.path_xy[:-1][np.hypot(*(grid.path_xy[:-1] - end).T) > 1e-9]
+    else:
+        end, extra = local_path[-1], distance
+        ref = local_path[:-1][np.hypot(*(local_path[:-1] - end).T) > 1e-9]
+    if len(ref) == 0:
+        return end, None
+    d = end - ref[-1]
+    return end + extra * d / np.hypot(*d), None
+
+
+def _cells(points: np.ndarray, grid: LocalGrid) -> tuple[np.ndarray, np.ndarray]:
+    h, w = grid.costs.shape
+    col = np.clip(np.floor((points[:, 0] - grid.origin[0]) / grid.resolution).astype(np.int64), 0, w - 1)
+    row = np.clip(np.floor((points[:, 1] - grid.origin[1]) / grid.resolution).astype(np.int64), 0, h - 1)
+    return row, col
+
+
+def _goal_distance(points: np.ndarray, path_d: np.ndarray, grid: LocalGrid,
+                   local_goal: np.ndarray, goal_index: int | None) -> np.ndarray:
+    """Distance (m) to the local goal: along the plan when the fields exist, else straight."""
+    if goal_index is None or grid.path_index is None or grid.path_s is None:
+        return np.hypot(points[:, 0] - local_goal[0], points[:, 1] - local_goal[1])
+    row, col = _cells(points, grid)
+    s_here = grid.path_s[grid.path_index[row, col]]
+    return np.abs(grid.path_s[goal_index] - s_here) + path_d
+
+
+def _path_distance(points: np.ndarray, grid: LocalGrid, local_path: np.ndarray) -> np.ndarray:
+    """Distance (m) of points to the plan: to the field's nearest plan point, else searched."""
+    if grid.path_index is None or grid.path_xy is None:
+        return _point_segment_distance(points, local_path)
+    row, col = _cells(points, grid)
+    near = grid.path_xy[grid.path_index[row, col]]
+    return np.hypot(points[:, 0] - near[:, 0], points[:, 1] - near[:, 1])
 
 
 def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
              local_path: np.ndarray, params: DWAParams, *, use_alignment: bool = True,
-             rotation_lock: int = 0) -> DWAResult:
+             rotation_lock: int = 0, goal_index: int | None = None) -> DWAResult:
     """One DWA control step: the best (v, w) for the next control period.
 
     Parameters
@@ -298,20 +442,23 @@ def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
         Plan points within the local window; the last is the local goal.
     params : DWAParams
     use_alignment : bool
-        Include the forward-point critics.
+        Include the alignment critic (forward point to plan).
     rotation_lock : {-1, 0, 1}
         Oscillation critic: when nonzero, in-place rotations of the opposite
         sign are rejected.
+    goal_index : int, optional
+        Plan index of the local goal (for the along-plan goal critics).
 
     Returns
     -------
     DWAResult
     """
     pose = np.asarray(pose, dtype=float)
-    samples = sample_velocities(dynamic_window(velocity, params), params)
-    trajs = rollout(pose, samples, params.sim_time, rollout_steps(samples, params))
     local_path = np.asarray(local_path, dtype=float).reshape(-1, 2)
-    total = score(trajs, grid, local_path, local_path[-1], params, use_alignment)
+    to_goal = float(np.hypot(*(local_path[-1] - pose[:2])))
+    samples = sample_velocities(dynamic_window(velocity, params, to_goal), params)
+    trajs = rollout(pose, samples, params.sim_time, rollout_steps(samples, params))
+    total = score(trajs, grid, local_path, local_path[-1], params, use_alignment, goal_index)
     if rotation_lock:
         in_place = np.abs(samples[:, 0]) < params.trans_stopped_vel
         total = np.where(in_place & (np.sign(samples[:, 1]) == -rotation_lock), np.inf, total)

@@ -38,13 +38,17 @@ class NavParams:
     Attributes
     ----------
     costmap : InflationParams
+        Defaults: TurtleBot3 Burger radius, costmap_2d inflation defaults.
     planner : NavfnParams
+        Defaults: navfn.
     dwa : DWAParams
+        Defaults: :meth:`DWAParams.turtlebot3_burger` (the robot's own DWA
+        weights); a parameter file overrides them key by key.
     """
 
     costmap: InflationParams = field(default_factory=InflationParams)
     planner: NavfnParams = field(default_factory=NavfnParams)
-    dwa: DWAParams = field(default_factory=DWAParams)
+    dwa: DWAParams = field(default_factory=DWAParams.turtlebot3_burger)
 
 
 _COMPONENTS = {"costmap": InflationParams, "planner": NavfnParams, "dwa": DWAParams}
@@ -176,8 +180,9 @@ def nav_params_from_mapping(data: dict[str, Any], where: str = "params") -> NavP
     """
     out: dict[str, dict[str, Any]] = {c: {} for c in _COMPONENTS}
     _walk(data, (), where, out, _field_types())
+    base = NavParams()
     try:
-        parts = {c: cls(**out[c]) for c, cls in _COMPONENTS.items()}
+        parts = {c: dataclasses.replace(getattr(base, c), **out[c]) for c in _COMPONENTS}
     except ParamsError as exc:
         raise _bad(where, str(exc)) from None
     return NavParams(**parts)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.costmap import LETHAL_OBSTACLE, Costmap
-from nav.dwa import DWAParams, LocalGrid, dwa_step
+from nav.dwa import DWAParams, LocalGrid, dwa_step, path_fields
 from nav.path import densify
 
 
@@ -97,7 +97,10 @@ def _advance(pose: np.ndarray, v: float, w: float, dt: float) -> np.ndarray:
 
 def _local_path(plan: np.ndarray, progress: int, pose: np.ndarray,
                 half_width: float) -> tuple[np.ndarray, int]:
-    """Plan points from the progress point while inside the local window; new progress index."""
+    """Plan points from the progress point while inside the local window; new progress index.
+
+    The local goal (last returned point) has plan index ``progress + len(points) - 1``.
+    """
     look = plan[progress:progress + 400]
     d = np.hypot(look[:, 0] - pose[0], look[:, 1] - pose[1])
     progress = progress + int(np.argmin(d))
@@ -122,6 +125,23 @@ def _stop_rotate(vel: tuple[float, float], yaw_err: float | None,
     target = min(target, math.sqrt(2.0 * params.acc_lim_theta * abs(yaw_err)),
                  abs(w) + params.acc_lim_theta * dt)
     return 0.0, math.copysign(target, yaw_err), False
+
+
+def _shim_heading(path: np.ndarray, path_s: np.ndarray, progress: int, pose: np.ndarray,
+                  params: DWAParams) -> float:
+    """Heading error (rad) to the plan point ``forward_sampling_distance`` ahead of the progress point."""
+    target = int(np.searchsorted(path_s, path_s[progress] + params.forward_sampling_distance))
+    tx, ty = path[min(target, len(path) - 1)]
+    return wrap_angle(math.atan2(ty - pose[1], tx - pose[0]) - pose[2])
+
+
+def _turn(err: float, w_now: float, w_max: float, params: DWAParams) -> float:
+    """In-place turn rate towards a heading error within acceleration limits (stops on target)."""
+    dt = params.sim_period
+    target = min(w_max, max(params.min_vel_theta, abs(err)), math.sqrt(2.0 * params.acc_lim_theta * abs(err)))
+    current = w_now if math.copysign(1.0, w_now) == math.copysign(1.0, err) else -abs(w_now)
+    rate = min(target, abs(current) + params.acc_lim_theta * dt) if current >= 0 or err >= 0 else target
+    return math.copysign(min(target, max(0.0, rate)), err)
 
 
 def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple[float, float],
@@ -156,16 +176,19 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     path = densify(np.asarray(plan, dtype=float)[:, :2], costmap.resolution / 4.0)
     length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
     limit = max_time if max_time is not None else 30.0 + 3.0 * length / p.max_vel_x
-    grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown)
+    pindex, ps = path_fields(costmap.shape, path, costmap.resolution, costmap.origin)
+    grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown,
+                     path_xy=path, path_index=pindex, path_s=ps)
     radius = costmap.params.robot_radius
     reach = radius + 0.5
     goal = np.asarray(goal_xy, dtype=float)
     pose = np.asarray(start, dtype=float).copy()
     vel = (0.0, 0.0)
     progress, lock, lock_pose, last_rot = 0, 0, pose.copy(), 0
+    shim = p.angular_dist_threshold > 0
     traj = [pose.copy()]
     min_clear, collisions, in_collision, stuck = reach - radius, 0, False, 0.0
-    latched, reason, t = False, "timeout", 0.0
+    latched, reason, t, rotating = False, "timeout", 0.0, False
     while t < limit:
         dist_goal = float(np.hypot(*(goal - pose[:2])))
         if dist_goal <= p.xy_goal_tolerance:
@@ -178,8 +201,26 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
                 break
         else:
             local, progress = _local_path(path, progress, pose, 0.5 * p.local_costmap_width)
+            err = _shim_heading(path, ps, progress, pose, p) if shim else 0.0
+            if shim and abs(err) > p.angular_dist_threshold:
+                rotating = True
+            elif abs(err) < 0.5 * p.yaw_goal_tolerance + 0.05:
+                rotating = False
+            if shim and rotating and abs(vel[0]) < 1e-3:
+                v, w = 0.0, _turn(err, vel[1], p.rotate_to_heading_angular_vel, p)
+                pose = _advance(pose, v, w, dt)
+                vel, t = (v, w), t + dt
+                traj.append(pose.copy())
+                continue
+            if shim and rotating:  # brake before turning in place
+                v = max(0.0, vel[0] - p.acc_lim_x * dt)
+                pose = _advance(pose, v, 0.0, dt)
+                vel, t = (v, 0.0), t + dt
+                traj.append(pose.copy())
+                continue
             res = dwa_step(pose, vel, grid, local, p, rotation_lock=lock,
-                           use_alignment=dist_goal > p.forward_point_distance)
+                           use_alignment=dist_goal > p.forward_point_distance,
+                           goal_index=progress + len(local) - 1)
             v, w = res.v, res.w
             if res.n_valid == 0:  # recovery: turn in place towards the local goal
                 stuck += dt

@@ -41,7 +41,11 @@ def loop_scores(pose, samples, grid, path, params, n_steps):
         pd = min(math.hypot(px - a, py - b) for a, b in path)
         pf = min(math.hypot(fx - a, fy - b) for a, b in path)
         gd = math.hypot(px - path[-1][0], py - path[-1][1])
-        gf = math.hypot(fx - path[-1][0], fy - path[-1][1])
+        ux, uy = path[-1][0] - path[-2][0], path[-1][1] - path[-2][1]
+        n = math.hypot(ux, uy)
+        tx = path[-1][0] + params.forward_point_distance * ux / n
+        ty = path[-1][1] + params.forward_point_distance * uy / n
+        gf = math.hypot(fx - tx, fy - ty)  # goal front: the goal pushed forward along the path
         out.append(params.path_distance_bias * (pd + pf) + params.goal_distance_bias * (gd + gf)
                    + params.occdist_scale * worst)
     return np.array(out)

@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mapcal.errors import ParamsError
+from nav.dwa import DWAParams
 from nav.ros_params import NavParams, load_nav_params, nav_params_from_mapping
 
 ROS1 = """
@@ -82,7 +83,10 @@ def test_defaults_are_turtlebot3_burger():
     p = NavParams()
     assert p.costmap.robot_radius == 0.105 and p.dwa.max_vel_x == 0.22 and p.dwa.max_vel_theta == 2.84
     assert p.costmap.inflation_radius == 0.55 and p.costmap.cost_scaling_factor == 10.0
-    assert (p.dwa.path_distance_bias, p.dwa.goal_distance_bias, p.dwa.occdist_scale) == (0.6, 0.8, 0.01)
+    assert (p.dwa.path_distance_bias, p.dwa.goal_distance_bias, p.dwa.occdist_scale) == (32.0, 20.0, 0.02)
+    ros = DWAParams()  # the bare dataclass keeps dwa_local_planner's noetic defaults
+    assert (ros.path_distance_bias, ros.goal_distance_bias, ros.occdist_scale) == (0.6, 0.8, 0.01)
+    assert ros.sim_time == 1.7 and ros.forward_point_distance == 0.325
 
 
 @pytest.mark.parametrize("text,match", [
