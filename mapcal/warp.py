@@ -380,6 +380,21 @@ def _warp_fast(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
 
 # --------------------------------------------------------------------------- thesis path
 @dataclass(frozen=True)
+class _Axis:
+    """Candidate claimers of an output pixel t along one source axis.
+
+    The candidates are ``floor(p + offset) + k`` for ``k`` in ``[low, high]``,
+    ``p`` the coordinate of ``A^-1 t``; ``window`` is the range of offsets from
+    cv2's nearest source pixel that holds them and both bilinear neighbours.
+    """
+
+    offset: float                 # 0 (from floor(p)) or 1/2 (from round(p))
+    low: int
+    high: int
+    window: tuple[int, int]
+
+
+@dataclass(frozen=True)
 class _Source:
     """Padded source arrays and the matrices the exact solver needs."""
 
@@ -392,8 +407,8 @@ class _Source:
     width: int             # w
     forward: np.ndarray    # (3, 3) matrix
     inverse: np.ndarray    # (3, 3) inverse
-    kx: tuple[int, int]    # candidate offsets from floor(A^-1 t), inclusive range, u
-    ky: tuple[int, int]    # same, v
+    axis_u: _Axis          # candidate claimers along u
+    axis_v: _Axis          # along v
     gray_lut: np.ndarray   # (256,) uint8 output gray of each source gray
 
 
@@ -426,29 +441,35 @@ def _warp_thesis(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
     return out
 
 
-def _candidate_range(inverse: np.ndarray, row: int) -> tuple[int, int]:
-    """Offsets k (from floor(A^-1 t)) of source pixels that can claim t, on one axis.
+def _candidate_range(inverse: np.ndarray, row: int) -> _Axis:
+    """The candidate claimers of an output pixel along one axis (see :class:`_Axis`).
 
     Claimers lie in ``A^-1 (t + [-1/2, 1/2)^2)``, within ``r = (|m0| + |m1|) / 2``
-    of ``A^-1 t`` on this axis, so ``k`` is in ``[-floor(r), ceil(r)]``.
+    of ``p`` on this axis: offsets ``[-floor(r), ceil(r)]`` from ``floor(p)``, or
+    ``[-floor(r + 1/2), floor(r + 1/2)]`` from ``round(p)``; the shorter is used
+    (one candidate when ``r < 1/2``, e.g. upscaling by more than 1.42). cv2's
+    nearest source pixel is ``floor(p)`` or ``floor(p) + 1``, which bounds the window.
     """
     radius = 0.5 * (abs(inverse[row, 0]) + abs(inverse[row, 1]))
-    return -math.floor(radius), math.ceil(radius)
+    low, high = -math.floor(radius), math.ceil(radius)
+    half = math.floor(radius + 0.5)
+    if 2 * half + 1 < high - low + 1:
+        return _Axis(0.5, -half, half, (min(-half - 1, -1), max(half + 1, 1)))
+    return _Axis(0.0, low, high, (min(low - 1, -1), max(high, 1)))
 
 
 def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Source:
     inverse = np.linalg.inv(mat)
-    kx, ky = _candidate_range(inverse, 0), _candidate_range(inverse, 1)
-    side = max(kx[1] - kx[0] + 1, ky[1] - ky[0] + 1)
+    axis_u, axis_v = _candidate_range(inverse, 0), _candidate_range(inverse, 1)
+    side = max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1)
     if side > _MAX_CANDIDATE_SIDE:
         scale = float(np.sqrt(abs(np.linalg.det(mat[:2, :2]))))
         raise InputError(f"warp: the thesis warp supports downscaling to about 1/16, got a "
                          f"scale of {scale:.3g}; use --warp fast (method='fast') for this map")
-    # the window around the nearest source pixel that holds every candidate
-    # claimer and both bilinear neighbours of every output pixel
-    # (R = reach); the exact solver reads candidates of the 3x3 neighbours of
-    # pixels flagged up to R outside the image, up to about 4 R + 2 out
-    reach = max(-kx[0], -ky[0]) + 1
+    # R = reach of the windows around the nearest source pixel; the exact solver
+    # reads candidates of the 3x3 neighbours of pixels flagged up to R outside
+    # the image, up to 4 R + 2 out
+    reach = max(-axis_u.window[0], axis_u.window[1], -axis_v.window[0], axis_v.window[1])
     pad = 4 * reach + 2
     code = cv2.copyMakeBorder(cv2.LUT(src, lut), pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                               value=_OUT)
@@ -458,22 +479,24 @@ def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Sourc
     bits = cv2.LUT(code, bit_of_code)
     return _Source(gray=gray.reshape(-1), bits=bits.reshape(-1), code=code, pad=pad,
                    padded_width=gray.shape[1], height=src.shape[0], width=src.shape[1],
-                   forward=mat, inverse=inverse, kx=kx, ky=ky, gray_lut=_CODE_TO_GRAY[lut])
+                   forward=mat, inverse=inverse, axis_u=axis_u, axis_v=axis_v,
+                   gray_lut=_CODE_TO_GRAY[lut])
 
 
 def _flag_image(ctx: _Source) -> np.ndarray:
     """Padded source image of class grays, or _FLAG where the class is not uniform.
 
     A source pixel gets _FLAG when the window around it that can hold the
-    claimers and bilinear neighbours of any output pixel gathering it (cv2's
-    nearest pixel is within one pixel of ``floor(A^-1 t)``) holds more than
-    one class (the outside of the image counting as a class).
+    claimers and bilinear neighbours of any output pixel gathering it
+    (:class:`_Axis` ``window``) holds more than one class (the outside of the
+    image counting as a class).
     """
     code = ctx.code
-    rx = max(-ctx.kx[0], ctx.kx[1] - 1) + 1
-    ry = max(-ctx.ky[0], ctx.ky[1] - 1) + 1
-    kernel = np.ones((2 * ry + 1, 2 * rx + 1), np.uint8)
-    mixed = cv2.compare(cv2.dilate(code, kernel), cv2.erode(code, kernel), cv2.CMP_NE)
+    (u0, u1), (v0, v1) = ctx.axis_u.window, ctx.axis_v.window
+    kernel = np.ones((v1 - v0 + 1, u1 - u0 + 1), np.uint8)
+    anchor = (-u0, -v0)
+    mixed = cv2.compare(cv2.dilate(code, kernel, anchor=anchor),
+                        cv2.erode(code, kernel, anchor=anchor), cv2.CMP_NE)
     # class gray where the window holds one class, _FLAG (1) where mixed (255)
     return cv2.max(cv2.min(cv2.LUT(code, _CODE_TO_GRAY), cv2.bitwise_not(mixed)),
                    cv2.min(mixed, _FLAG))
@@ -506,7 +529,8 @@ def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray, *, sums: bool = False
     inv, fwd = ctx.inverse, ctx.forward
     pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
-    base_u, base_v = np.floor(pu), np.floor(pv)
+    au, av = ctx.axis_u, ctx.axis_v
+    base_u, base_v = np.floor(pu + au.offset), np.floor(pv + av.offset)
     # forward position of the base candidate relative to t, shifted by 1/2: the
     # candidate claims t iff both lie in [0, 1) (floor(x + 1/2 + tol) == t)
     du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + TIE_TOLERANCE) - tu
@@ -516,8 +540,8 @@ def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray, *, sums: bool = False
     classes = np.zeros(tu.shape, np.uint8)
     count = np.zeros(tu.shape, np.int32) if sums else None
     gray_sum = np.zeros(tu.shape, np.int32) if sums else None
-    for ky in range(ctx.ky[0], ctx.ky[1] + 1):
-        for kx in range(ctx.kx[0], ctx.kx[1] + 1):
+    for ky in range(av.low, av.high + 1):
+        for kx in range(au.low, au.high + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
             idx = base + (ky * ctx.padded_width + kx)
