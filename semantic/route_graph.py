@@ -7,39 +7,54 @@ collision-free on the inflated costmap (every sample along it, 1/8 cell
 apart, has a cost below ``INSCRIBED_INFLATED_OBSTACLE``; unknown cells are
 not crossed). Building it:
 
-1. *Straight edges*: every pair of labels whose segment is free.
+1. *Straight edges*: label pairs (all pairs for up to 64 labels, else each
+   label's 12 nearest) whose segment is free.
 2. *Pruning*: an edge i–j is dropped when some label k has free edges i–k and
    k–j with ``d(i,k) + d(k,j) <= (1 + detour) * d(i,j)`` — going through k is
    almost as short, so the graph stays sparse while shortest routes over it
    stay within ``detour`` of those over the full visibility graph.
-3. *Planned connections*: labels that no straight edge connects (rooms behind
-   doors) are joined by a global plan (navfn-style Dijkstra on the same
-   costmap, through known space only) between the nearest pair of labels of two
-   unconnected groups; the plan is cut into the fewest straight free pieces
-   (greedy farthest-visible), whose corners become extra ``via`` nodes.
+3. *Planned connections*: one multi-source Dijkstra from all labels at once
+   (navfn-style traversal costs on the same costmap, known space only) grows
+   a shortest-path tree from every label over its region of nearest cells.
+   Two labels whose regions touch are geodesic neighbours, joined by the
+   cheapest path through their common border (a geodesic Delaunay graph:
+   connected wherever the free space is). The union of these paths is a
+   roadmap whose branches follow the trees cell for cell, so paths to
+   different neighbours share their trunk and part at *junctions*; routes
+   through the graph pass junctions instead of detouring via other labels.
+   Each roadmap branch between labels and junctions is cut into the fewest
+   straight free pieces (greedy farthest-visible); junctions and corners
+   become ``via`` nodes.
 
 Every edge is listed in both directions (Nav2 edges are directed).
 """
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 from mapcal.gridmap import OccupancyMap
 from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, Costmap, InflationParams, build_costmap
-from nav.dijkstra import NavfnParams, build_graph, descend, navfn_potential, traversal_costs
+from nav.dijkstra import NavfnParams, build_graph, traversal_costs
 from semantic.labels import Label
 
 __all__ = ["GraphEdge", "GraphNode", "RouteGraph", "build_route_graph", "segments_free"]
 
 #: Samples per cell along a checked segment.
 SAMPLES_PER_CELL = 8
+#: Up to this many labels every pair is tried for a straight edge; beyond, each label's nearest.
+ALL_PAIRS_UP_TO = 64
+STRAIGHT_NEIGHBOURS = 12
+#: Samples checked at once by :func:`segments_free` (bounds memory).
+CHUNK_SAMPLES = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -97,16 +112,25 @@ def segments_free(costmap: Costmap, starts: np.ndarray, ends: np.ndarray,
     """
     p = np.asarray(starts, dtype=float).reshape(-1, 2)
     q = np.asarray(ends, dtype=float).reshape(-1, 2)
+    out = np.zeros(len(p), dtype=bool)
     if len(p) == 0:
-        return np.zeros(0, dtype=bool)
-    res = costmap.resolution
-    length = np.hypot(*(q - p).T)
-    counts = np.ceil(length / res * SAMPLES_PER_CELL).astype(np.int64) + 1
+        return out
+    counts = np.ceil(np.hypot(*(q - p).T) / costmap.resolution * SAMPLES_PER_CELL).astype(np.int64) + 1
+    chunk = np.cumsum(counts) // CHUNK_SAMPLES
+    for c in np.unique(chunk):
+        sel = np.flatnonzero(chunk == c)
+        out[sel] = _segments_free_chunk(costmap, p[sel], q[sel], counts[sel], max_cost)
+    return out
+
+
+def _segments_free_chunk(costmap: Costmap, p: np.ndarray, q: np.ndarray, counts: np.ndarray,
+                         max_cost: int) -> np.ndarray:
     seg = np.repeat(np.arange(len(p)), counts)
     first = np.cumsum(counts) - counts
     k = np.arange(int(counts.sum())) - np.repeat(first, counts)
     t = k / np.maximum(np.repeat(counts, counts) - 1, 1)
     pts = p[seg] + (q[seg] - p[seg]) * t[:, None]
+    res = costmap.resolution
     x0, y0 = costmap.origin[0], costmap.origin[1]
     col = np.floor((pts[:, 0] - x0) / res).astype(np.int64)
     row = np.floor((pts[:, 1] - y0) / res).astype(np.int64)
@@ -118,26 +142,38 @@ def segments_free(costmap: Costmap, starts: np.ndarray, ends: np.ndarray,
     return bad == 0
 
 
-def _straight_pairs(costmap: Costmap, xy: np.ndarray) -> np.ndarray:
-    """(N, N) bool: label pairs joined by a free straight segment (diagonal False)."""
+def _candidate_pairs(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) with i < j: all pairs for few labels, else each label's nearest neighbours."""
     n = len(xy)
-    i, j = np.triu_indices(n, k=1)
+    if n <= ALL_PAIRS_UP_TO:
+        return np.triu_indices(n, k=1)
+    _, nb = cKDTree(xy).query(xy, k=min(n, STRAIGHT_NEIGHBOURS + 1))
+    i = np.repeat(np.arange(n), nb.shape[1])
+    j = nb.ravel()
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    keep = lo != hi
+    pairs = np.unique(np.stack([lo[keep], hi[keep]], axis=1), axis=0)
+    return pairs[:, 0], pairs[:, 1]
+
+
+def _straight_links(costmap: Costmap, xy: np.ndarray, detour: float) -> list[tuple[int, int]]:
+    """Free straight label pairs, minus those a third label bridges within (1 + detour)."""
+    i, j = _candidate_pairs(xy)
     free = segments_free(costmap, xy[i], xy[j])
-    out = np.zeros((n, n), dtype=bool)
-    out[i[free], j[free]] = True
-    return out | out.T
-
-
-def _prune(adj: np.ndarray, dist: np.ndarray, detour: float) -> np.ndarray:
-    """Drop edges i-j that a third node k bridges within (1 + detour) of d(i, j)."""
-    n = len(adj)
-    if n < 3:
-        return adj
-    via = np.where(adj, dist, np.inf)
-    # best two-hop length i -> k -> j over k, for all (i, j) at once
-    two_hop = np.min(via[:, :, None] + via[None, :, :], axis=1)
-    redundant = adj & (two_hop <= (1.0 + detour) * dist)
-    return adj & ~redundant
+    i, j = i[free], j[free]
+    if len(i) == 0:
+        return []
+    n = len(xy)
+    d = np.hypot(*(xy[i] - xy[j]).T)
+    via = csr_matrix((np.concatenate([d, d]) + 1e-12, (np.concatenate([i, j]), np.concatenate([j, i]))),
+                     shape=(n, n)).toarray()
+    via[via == 0] = np.inf
+    keep = np.ones(len(i), dtype=bool)
+    for start in range(0, len(i), 4096):       # chunks of edges x all middle labels
+        sl = slice(start, start + 4096)
+        two_hop = np.min(via[i[sl]] + via[j[sl]], axis=1)
+        keep[sl] = two_hop > (1.0 + detour) * d[sl]
+    return list(zip(i[keep].tolist(), j[keep].tolist()))
 
 
 def _simplify(costmap: Costmap, path_xy: np.ndarray, window: int = 400) -> np.ndarray:
@@ -153,130 +189,112 @@ def _simplify(costmap: Costmap, path_xy: np.ndarray, window: int = 400) -> np.nd
     return path_xy[keep]
 
 
-class _Groups:
-    """Union-find over label indices."""
+@dataclass(frozen=True)
+class _Neighbour:
+    """Two labels whose geodesic regions touch, and the cheapest path between them."""
 
-    def __init__(self, labels_of: np.ndarray) -> None:
-        self.parent = list(range(int(labels_of.max()) + 1 if len(labels_of) else 0))
-        self.of = [int(c) for c in labels_of]
-
-    def root(self, a: int) -> int:
-        g = self.of[a]
-        while self.parent[g] != g:
-            g = self.parent[g]
-        return g
-
-    def join(self, a: int, b: int) -> None:
-        self.parent[self.root(a)] = self.root(b)
-
-    def count(self) -> int:
-        return len({self.root(a) for a in range(len(self.of))})
+    a: int
+    b: int
+    cost: float             # traversal-cost units
+    cells: np.ndarray       # (K, 2) grid cells (row from bottom, col) from label a to label b
 
 
-class _Connector:
-    """Planned label-to-label connections on one costmap, potentials cached per source label.
+def _geodesic_neighbours(costmap: Costmap, rc: np.ndarray, usable: np.ndarray) -> list[_Neighbour]:
+    """Label pairs whose nearest-label regions touch (one multi-source Dijkstra), cheapest first.
 
-    Plans go through known space only (``allow_unknown`` False). A computed
-    potential also tells which labels are reachable at all, so pairs across
-    unreachable groups are skipped without planning.
+    Uses the planner's grid graph (:func:`nav.dijkstra.build_graph`): node
+    ``GridGraph.node((r, c))`` of the padded grid, CSR weights, inf = no edge.
     """
-
-    def __init__(self, costmap: Costmap, xy: np.ndarray, placeable: np.ndarray) -> None:
-        self.costmap = costmap
-        self.xy = xy
-        self.placeable = placeable
-        self.trav = traversal_costs(costmap.costs, NavfnParams(allow_unknown=False))
-        self.graph = build_graph(self.trav)
-        res, (x0, y0) = costmap.resolution, costmap.origin[:2]
-        self.rc = np.stack([np.floor((xy[:, 1] - y0) / res), np.floor((xy[:, 0] - x0) / res)],
-                           axis=1).astype(np.int64)
-        self.potentials: dict[int, np.ndarray] = {}
-        self.reach_class: dict[int, int] = {}
-
-    def _potential(self, a: int) -> np.ndarray:
-        if a not in self.potentials:
-            pot = navfn_potential(self.trav, (int(self.rc[a, 0]), int(self.rc[a, 1])), self.graph)
-            self.potentials[a] = pot
-            cls = self.reach_class.get(a, len(self.potentials))
-            finite = np.isfinite(pot[self.rc[:, 0], self.rc[:, 1]]) & self.placeable
-            for k in np.flatnonzero(finite):
-                self.reach_class.setdefault(int(k), cls)
-        return self.potentials[a]
-
-    def known_apart(self, a: int, b: int) -> bool:
-        """True when a computed potential showed that a and b cannot reach each other."""
-        for p, q in ((a, b), (b, a)):
-            if p in self.reach_class and self.reach_class.get(q) != self.reach_class[p]:
-                return True
-        return False
-
-    def corners(self, a: int, b: int) -> np.ndarray | None:
-        """Simplified planned path from label a to label b (map frame, (K, 2)), None if unreachable."""
-        if not (self.placeable[a] and self.placeable[b]) or self.known_apart(a, b):
-            return None
-        src, dst = (b, a) if b in self.potentials and a not in self.potentials else (a, b)
-        pot = self._potential(src)
-        if not math.isfinite(pot[self.rc[dst, 0], self.rc[dst, 1]]):
-            return None
-        cells = descend(pot, self.trav, (int(self.rc[dst, 0]), int(self.rc[dst, 1])))
-        res, (x0, y0) = self.costmap.resolution, self.costmap.origin[:2]
-        centres = np.stack([x0 + (cells[:, 1] + 0.5) * res, y0 + (cells[:, 0] + 0.5) * res], axis=1)
-        path = np.vstack([self.xy[dst], centres[1:-1], self.xy[src]])
-        out = _simplify(self.costmap, path)
-        return out if src == b else out[::-1]
+    trav = traversal_costs(costmap.costs, NavfnParams(allow_unknown=False))
+    graph = build_graph(trav)
+    h, w = costmap.shape
+    inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+    ok = usable & inside
+    ok[ok] = np.isfinite(trav[rc[ok, 0], rc[ok, 1]])
+    node = np.array([graph.node((int(r), int(c))) if o else -1 for (r, c), o in zip(rc, ok)], dtype=np.int64)
+    src_nodes, first = np.unique(node[ok], return_index=True)
+    if len(src_nodes) < 2:
+        return []
+    label_of_src = np.flatnonzero(ok)[first]           # one label per source cell
+    dist, pred, src = dijkstra(graph.matrix, directed=True, indices=src_nodes,
+                               return_predecessors=True, min_only=True)
+    label_of_node = np.full(len(dist), -1, dtype=np.int64)
+    reached = src >= 0
+    label_of_node[reached] = label_of_src[np.searchsorted(src_nodes, src[reached])]
+    best: dict[int, tuple[float, int, int]] = {}
+    mat = graph.matrix
+    for start in range(0, mat.shape[0], 1 << 20):       # node chunks bound the memory
+        stop = min(start + (1 << 20), mat.shape[0])
+        lo, hi = mat.indptr[start], mat.indptr[stop]
+        u = np.repeat(np.arange(start, stop), np.diff(mat.indptr[start:stop + 1]))
+        v = mat.indices[lo:hi].astype(np.int64)
+        wgt = mat.data[lo:hi]
+        la, lb = label_of_node[u], label_of_node[v]
+        border = (la >= 0) & (lb >= 0) & (la < lb) & np.isfinite(wgt)
+        if not border.any():
+            continue
+        u, v, la, lb = u[border], v[border], la[border], lb[border]
+        total = dist[u] + wgt[border] + dist[v]
+        key = la * len(rc) + lb
+        order = np.lexsort((total, key))
+        keys, firsts = np.unique(key[order], return_index=True)
+        for k, e in zip(keys.tolist(), order[firsts].tolist()):
+            if k not in best or total[e] < best[k][0]:
+                best[k] = (float(total[e]), int(u[e]), int(v[e]))
+    out = []
+    for k, (total, u0, v0) in sorted(best.items(), key=lambda kv: kv[1][0]):
+        nodes = np.concatenate([_walk(pred, u0)[::-1], _walk(pred, v0)])
+        r, c = nodes // (w + 2) - 1, nodes % (w + 2) - 1
+        out.append(_Neighbour(k // len(rc), k % len(rc), total, np.stack([r, c], axis=1)))
+    return out
 
 
-def _add_chain(conn: _Connector, corners: np.ndarray, a: int, b: int, nodes: list[GraphNode],
-               links: list[tuple[int, int, str]], merge_m: float) -> None:
-    """Add the planned connection a -> corners -> b with straight links.
+def _walk(pred: np.ndarray, start: int) -> np.ndarray:
+    """Node chain from ``start`` back to its Dijkstra source (scipy predecessors, -9999 at sources)."""
+    chain = [start]
+    nxt = int(pred[start])
+    while nxt >= 0:
+        chain.append(nxt)
+        nxt = int(pred[nxt])
+    return np.asarray(chain, dtype=np.int64)
 
-    An inner corner reuses an existing via node within ``merge_m`` when both
-    straight pieces to and from that node are free; otherwise it becomes a new
-    via node. Links already present are not added twice.
+
+def _roadmap(neighbours: list[_Neighbour], label_cells: dict[int, tuple[int, int]]
+             ) -> list[tuple[int | tuple[int, int], int | tuple[int, int], np.ndarray]]:
+    """Union of the neighbour paths as chains between key cells.
+
+    The paths run down shortest-path trees (one per label), so paths that
+    share a label share its tree's trunk cell for cell; where they part is a
+    junction. Key cells are label cells and cells whose number of union
+    neighbours is not 2 (junctions, ends). Returns chains
+    ``(start, end, cells)``, where start/end is a label index or a junction
+    cell (row, col) and ``cells`` the (K, 2) cells from start to end.
     """
-    chain = [a]
-    for k in range(1, len(corners) - 1):
-        prev = np.array([nodes[chain[-1]].x, nodes[chain[-1]].y])
-        nxt = corners[k + 1]
-        vias = [nd for nd in nodes if nd.label is None and nd.id != chain[-1]]
-        chosen = None
-        if vias:
-            vxy = np.array([[nd.x, nd.y] for nd in vias])
-            d = np.hypot(*(vxy - corners[k]).T)
-            for idx in np.argsort(d)[: 4]:
-                if d[idx] > merge_m:
-                    break
-                both = segments_free(conn.costmap, np.array([prev, vxy[idx]]), np.array([vxy[idx], nxt]))
-                if both.all():
-                    chosen = vias[idx].id
-                    break
-        if chosen is None:
-            nodes.append(GraphNode(len(nodes), float(corners[k][0]), float(corners[k][1]), None))
-            chosen = len(nodes) - 1
-        chain.append(chosen)
-    chain.append(b)
-    have = {(min(s, e), max(s, e)) for s, e, _ in links}
-    for s, e in zip(chain[:-1], chain[1:]):
-        key = (min(s, e), max(s, e))
-        if s != e and key not in have:
-            links.append((s, e, "planned"))
-            have.add(key)
-
-
-def _graph_distances(nodes: list[GraphNode], links: list[tuple[int, int, str]], source: int) -> np.ndarray:
-    """Shortest distances (m) over the current links from node ``source`` to every node."""
-    n = len(nodes)
-    if not links:
-        out = np.full(n, np.inf)
-        out[source] = 0.0
-        return out
-    a = np.array([link[0] for link in links])
-    b = np.array([link[1] for link in links])
-    xy = np.array([[nd.x, nd.y] for nd in nodes])
-    w = np.maximum(np.hypot(*(xy[a] - xy[b]).T), 1e-9)
-    mat = csr_matrix((np.concatenate([w, w]), (np.concatenate([a, b]), np.concatenate([b, a]))),
-                     shape=(n, n))
-    return dijkstra(mat, directed=True, indices=source)
+    pairs = []
+    for nb in neighbours:
+        c = [tuple(map(int, rc)) for rc in nb.cells]
+        pairs += [(p, q) if p < q else (q, p) for p, q in zip(c[:-1], c[1:]) if p != q]
+    adjacency: dict[tuple[int, int], set[tuple[int, int]]] = {}
+    for p, q in set(pairs):
+        adjacency.setdefault(p, set()).add(q)
+        adjacency.setdefault(q, set()).add(p)
+    label_at = {cell: lab for lab, cell in label_cells.items()}
+    key = {cell for cell, nb in adjacency.items() if len(nb) != 2} | (set(label_at) & set(adjacency))
+    chains = []
+    seen: set[tuple[tuple[int, int], tuple[int, int]]] = set()
+    for start in sorted(key):
+        for first in sorted(adjacency[start]):
+            if (start, first) in seen:
+                continue
+            walk = [start, first]
+            while walk[-1] not in key:
+                nxt = next(c for c in adjacency[walk[-1]] if c != walk[-2])
+                walk.append(nxt)
+            seen.add((start, first))
+            seen.add((walk[-1], walk[-2]))
+            ends = [label_at.get(walk[0], walk[0]), label_at.get(walk[-1], walk[-1])]
+            chains.append((ends[0], ends[1], np.array(walk, dtype=np.int64)))
+    return chains
 
 
 def build_route_graph(
@@ -286,9 +304,6 @@ def build_route_graph(
     inflation: InflationParams | None = None,
     detour: float = 0.05,
     planned: bool = True,
-    shortcut_ratio: float = 1.3,
-    neighbours: int = 4,
-    merge_m: float = 0.5,
 ) -> tuple[RouteGraph, list[str]]:
     """Build the route graph of ``labels`` on ``occ_map``.
 
@@ -304,19 +319,8 @@ def build_route_graph(
     detour : float
         Pruning tolerance of straight edges, a fraction of the direct distance (>= 0).
     planned : bool
-        Add planned connections (extra via nodes): first to join groups of
-        labels that straight edges leave apart (nearest pairs first), then
-        *shortcuts*: a label and one of its ``neighbours`` nearest labels get
-        a direct planned connection when the graph's route between them is
-        longer than ``shortcut_ratio`` times the planned path.
-    shortcut_ratio : float
-        See ``planned`` (> 1).
-    neighbours : int
-        See ``planned`` (>= 0).
-    merge_m : float
-        A planned corner reuses an existing via node this close (metres) when
-        the straight pieces through it stay free, so that connections share
-        corridor corners instead of stacking near-duplicate nodes.
+        Add planned connections between geodesic neighbours (module docstring);
+        without them labels that no straight edge joins stay apart.
 
     Returns
     -------
@@ -331,31 +335,18 @@ def build_route_graph(
     n = len(labels)
     xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float).reshape(-1, 2)
     notes: list[str] = []
-    placeable = segments_free(costmap, xy, xy)
-    for lab, ok in zip(labels, placeable):
+    usable = segments_free(costmap, xy, xy)
+    for lab, ok in zip(labels, usable):
         if not ok:
             notes.append(f"{lab.describe()} at ({lab.x:.3f}, {lab.y:.3f}) is in collision on the "
                          "inflated costmap (or outside the map, or in unknown space): no edges")
-    dist = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
-    adj = _prune(_straight_pairs(costmap, xy), dist, detour) if n else np.zeros((0, 0), bool)
-
     nodes = [GraphNode(i, float(x), float(y), lab) for i, (lab, (x, y)) in enumerate(zip(labels, xy))]
-    links: list[tuple[int, int, str]] = [(int(i), int(j), "straight")
-                                         for i, j in zip(*np.nonzero(np.triu(adj)))]
+    links: list[tuple[int, int, str]] = [(a, b, "straight") for a, b in _straight_links(costmap, xy, detour)]
     if planned and n > 1:
-        conn = _Connector(costmap, xy, placeable)
-        _, comp = connected_components(csr_matrix(adj), directed=False)
-        groups = _Groups(comp)
-        _join_groups(conn, dist, groups, nodes, links, merge_m)
-        _add_shortcuts(conn, dist, nodes, links, shortcut_ratio, neighbours, merge_m)
-        if groups.count() > 1:
-            parts: dict[int, list[str]] = {}
-            for a in range(n):
-                parts.setdefault(groups.root(a), []).append(labels[a].id)
-            listing = "; ".join(", ".join(v) for v in parts.values())
-            notes.append(f"route graph has {len(parts)} unconnected groups (no path between them on "
-                         f"the costmap): {listing}")
-
+        links += _planned_links(costmap, xy, usable, nodes, links)
+    nodes, links = _prune_detours(nodes, links, detour)
+    if n > 1:
+        notes += _unconnected(labels, nodes, links)
     edges: list[GraphEdge] = []
     next_id = len(nodes)
     for a, b, kind in links:
@@ -366,39 +357,112 @@ def build_route_graph(
     return RouteGraph(tuple(nodes), tuple(edges)), notes
 
 
-def _join_groups(conn: _Connector, dist: np.ndarray, groups: _Groups, nodes: list[GraphNode],
-                 links: list[tuple[int, int, str]], merge_m: float) -> None:
-    """Kruskal-style: nearest label pairs of different groups first, until one group remains."""
-    i, j = np.triu_indices(len(dist), k=1)
-    order = np.argsort(dist[i, j], kind="stable")
-    for a, b in zip(i[order].tolist(), j[order].tolist()):
-        if groups.count() == 1:
-            break
-        if groups.root(a) == groups.root(b):
-            continue
-        corners = conn.corners(a, b)
-        if corners is not None:
-            _add_chain(conn, corners, a, b, nodes, links, merge_m)
-            groups.join(a, b)
+def _planned_links(costmap: Costmap, xy: np.ndarray, usable: np.ndarray, nodes: list[GraphNode],
+                   links: list[tuple[int, int, str]]) -> list[tuple[int, int, str]]:
+    """Straight pieces along the geodesic roadmap; appends via nodes (junctions, corners) to ``nodes``."""
+    res, (x0, y0) = costmap.resolution, costmap.origin[:2]
+    rc = np.stack([np.floor((xy[:, 1] - y0) / res), np.floor((xy[:, 0] - x0) / res)], axis=1).astype(np.int64)
+    neighbours = _geodesic_neighbours(costmap, rc, usable)
+    if not neighbours:
+        return []
+    label_cells: dict[int, tuple[int, int]] = {}
+    for nb in neighbours:
+        for lab, cell in ((nb.a, nb.cells[0]), (nb.b, nb.cells[-1])):
+            label_cells.setdefault(lab, (int(cell[0]), int(cell[1])))
+    junction: dict[tuple[int, int], int] = {}
+
+    def node_of(end: int | tuple[int, int]) -> int:
+        if isinstance(end, int):
+            return end
+        if end not in junction:
+            cx, cy = x0 + (end[1] + 0.5) * res, y0 + (end[0] + 0.5) * res
+            nodes.append(GraphNode(len(nodes), float(cx), float(cy), None))
+            junction[end] = len(nodes) - 1
+        return junction[end]
+
+    have = {(min(a, b), max(a, b)) for a, b, _ in links}
+    out: list[tuple[int, int, str]] = []
+    for start, end, cells in _roadmap(neighbours, label_cells):
+        s_id, e_id = node_of(start), node_of(end)
+        pts = np.stack([x0 + (cells[:, 1] + 0.5) * res, y0 + (cells[:, 0] + 0.5) * res], axis=1)
+        pts[0] = (nodes[s_id].x, nodes[s_id].y)
+        pts[-1] = (nodes[e_id].x, nodes[e_id].y)
+        corners = _simplify(costmap, pts)
+        chain = [s_id]
+        for cx, cy in corners[1:-1]:
+            nodes.append(GraphNode(len(nodes), float(cx), float(cy), None))
+            chain.append(len(nodes) - 1)
+        chain.append(e_id)
+        for a, b in zip(chain[:-1], chain[1:]):
+            if a != b and (min(a, b), max(a, b)) not in have:
+                out.append((a, b, "planned"))
+                have.add((min(a, b), max(a, b)))
+    return out
 
 
-def _add_shortcuts(conn: _Connector, dist: np.ndarray, nodes: list[GraphNode],
-                   links: list[tuple[int, int, str]], ratio: float, neighbours: int,
-                   merge_m: float) -> None:
-    """Direct planned connections to near labels the graph only reaches by a long detour."""
-    n = len(dist)
-    for a in range(n):
-        if not conn.placeable[a]:
+def _bounded_distance(adj: dict[int, dict[int, float]], a: int, b: int, limit: float) -> float:
+    """Shortest distance from a to b over ``adj`` (heapq Dijkstra), inf beyond ``limit``."""
+    best = {a: 0.0}
+    heap = [(0.0, a)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u == b:
+            return d
+        if d > best.get(u, math.inf):
             continue
-        near = [int(b) for b in np.argsort(dist[a], kind="stable") if b != a][:neighbours]
-        graph_d = _graph_distances(nodes, links, a)
-        for b in near:
-            if graph_d[b] <= ratio * dist[a, b]:
-                continue  # the planned path is at least the straight distance: no gain possible
-            corners = conn.corners(a, b)
-            if corners is None:
-                continue
-            length = float(np.sum(np.hypot(*np.diff(corners, axis=0).T)))
-            if graph_d[b] > ratio * length:
-                _add_chain(conn, corners, a, b, nodes, links, merge_m)
-                graph_d = _graph_distances(nodes, links, a)
+        for v, w in adj[u].items():
+            nd = d + w
+            if nd <= limit and nd < best.get(v, math.inf):
+                best[v] = nd
+                heapq.heappush(heap, (nd, v))
+    return math.inf
+
+
+def _prune_detours(nodes: list[GraphNode], links: list[tuple[int, int, str]], detour: float
+                   ) -> tuple[list[GraphNode], list[tuple[int, int, str]]]:
+    """Drop links the rest of the graph replaces within (1 + detour), longest first; drop idle vias.
+
+    Label nodes keep their ids (0..N-1); via nodes are renumbered after them.
+    """
+    xy = {nd.id: (nd.x, nd.y) for nd in nodes}
+    length = {(a, b): math.dist(xy[a], xy[b]) for a, b, _ in links}
+    adj: dict[int, dict[int, float]] = {nd.id: {} for nd in nodes}
+    for (a, b), d in length.items():
+        adj[a][b] = adj[b][a] = d
+    kept = []
+    for a, b, kind in sorted(links, key=lambda link: -length[(link[0], link[1])]):
+        d = length[(a, b)]
+        del adj[a][b], adj[b][a]
+        if _bounded_distance(adj, a, b, (1.0 + detour) * d + 1e-9) <= (1.0 + detour) * d + 1e-9:
+            continue
+        adj[a][b] = adj[b][a] = d
+        kept.append((a, b, kind))
+    used = {a for a, _, _ in kept} | {b for _, b, _ in kept}
+    renum: dict[int, int] = {}
+    out_nodes: list[GraphNode] = []
+    for nd in nodes:
+        if nd.label is not None or nd.id in used:
+            renum[nd.id] = len(out_nodes)
+            out_nodes.append(GraphNode(len(out_nodes), nd.x, nd.y, nd.label))
+    order = {link: i for i, link in enumerate(links)}
+    kept.sort(key=lambda link: order[link])
+    return out_nodes, [(renum[a], renum[b], kind) for a, b, kind in kept]
+
+
+def _unconnected(labels: Sequence[Label], nodes: list[GraphNode],
+                 links: list[tuple[int, int, str]]) -> list[str]:
+    """A note listing the label groups when the graph is not connected."""
+    n = len(nodes)
+    a = np.array([link[0] for link in links], dtype=np.int64)
+    b = np.array([link[1] for link in links], dtype=np.int64)
+    mat = csr_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    count, comp = connected_components(mat, directed=False)
+    groups: dict[int, list[str]] = {}
+    for i, lab in enumerate(labels):
+        groups.setdefault(int(comp[i]), []).append(lab.id)
+    if len(groups) < 2:
+        return []
+    shown = sorted(groups.values(), key=len, reverse=True)
+    listing = "; ".join(", ".join(g[:10]) + (" ..." if len(g) > 10 else "") for g in shown[:10])
+    return [f"route graph has {len(groups)} unconnected groups (no path between them on the "
+            f"costmap): {listing}"]
