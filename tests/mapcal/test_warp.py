@@ -216,7 +216,8 @@ def test_conflict_neighbourhood_is_clipped_to_the_output():
 
 @pytest.mark.parametrize("angle,sx,sy", [(23, 1.37, 1.37), (45, 1.0, 1.0), (-170, 0.6, 0.6),
                                          (90.5, 0.35, 0.5), (179.9, 2.5, 1.1), (-45, 1.2, 1.2),
-                                         (10, 0.8, 1.6), (-120, 1.0, 0.7)])
+                                         (10, 0.8, 1.6), (-120, 1.0, 0.7), (23, 0.5, 0.5),
+                                         (23, 0.3, 0.3)])
 @pytest.mark.parametrize("negate", [False, True])
 def test_thesis_equals_literal_scatter_implementation(angle, sx, sy, negate):
     rng = np.random.default_rng(int(angle * 10) % 1000)
