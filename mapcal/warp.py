@@ -509,9 +509,11 @@ def _gather_band(ctx: _Source, flags: np.ndarray, out: np.ndarray, band: tuple[i
     inverse = ctx.inverse[:2].copy()
     inverse[:, 2] += ctx.pad + inverse[:, 1] * row0   # output row r of the band is row0 + r
     dst = out[row0:row1]
-    cv2.warpAffine(flags, inverse, (out.shape[1], row1 - row0), dst=dst,
-                   flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-                   borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    got = cv2.warpAffine(flags, inverse, (out.shape[1], row1 - row0), dst=dst,
+                         flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    if not np.shares_memory(got, dst):   # cv2 allocated its own output
+        dst[...] = got
 
 
 def _claims(ctx: _Source, tu: np.ndarray, tv: np.ndarray, *, sums: bool = False
