@@ -15,6 +15,7 @@ import numpy as np
 from mapcal.errors import InputError, MapcalError
 from mapcal.gridmap import load_map
 from mapcal.imageio import load_yaml_mapping, read_gray_image
+from mapcal.keypoints import read_slam_poses
 
 
 def render_preview(scenario_dir: str | Path, out_png: str | Path, dpi: int = 110) -> Path:
@@ -42,7 +43,7 @@ def render_preview(scenario_dir: str | Path, out_png: str | Path, dpi: int = 110
     layout = load_yaml_mapping(d / "layout.yaml", what="layout file")
     plan, _ = read_gray_image(d / str(layout.get("image", "")), what="floor plan")
     smap = load_map(d / "sensor_map.yaml")
-    slam = np.loadtxt(d / "slam.tum", comments="#", ndmin=2) if (d / "slam.tum").exists() else None
+    slam = read_slam_poses(d / "slam.tum").pose if (d / "slam.tum").exists() else None
     truth = (load_yaml_mapping(d / "ground_truth.yaml", what="ground truth", max_bytes=50_000_000)
              if (d / "ground_truth.yaml").exists() else {})
 
@@ -68,7 +69,7 @@ def render_preview(scenario_dir: str | Path, out_png: str | Path, dpi: int = 110
     ext = (x0, x0 + smap.width * smap.resolution, y0, y0 + smap.height * smap.resolution)
     ax1.imshow(smap.image, cmap="gray", vmin=0, vmax=255, extent=ext, interpolation="nearest")
     if slam is not None and len(slam):
-        ax1.plot(slam[:, 1], slam[:, 2], "-", color="tab:red", lw=0.6, alpha=0.7,
+        ax1.plot(slam[:, 0], slam[:, 1], "-", color="tab:red", lw=0.6, alpha=0.7,
                  label="SLAM trajectory")
     for lid, lm in (truth.get("landmarks") or {}).items():
         ax1.plot(*lm["slam"], "o", ms=9, mfc="none", mec="tab:orange", mew=2)

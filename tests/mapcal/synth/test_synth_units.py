@@ -167,6 +167,22 @@ def test_floor_plan_projection_and_marks():
     assert len(plan.moves) == 3
 
 
+def test_drawn_walls_sit_where_world_to_layout_puts_them():
+    """Pixel convention check: dark wall pixels span the projected wall faces (to 1 px)."""
+    world = _room(6.0, 4.0, 0.3)
+    plan = render_plan(world, "blueprint", 0.02, np.zeros((0, 2)), np.random.default_rng(0))
+    row = int(round(plan.to_pixel(np.array([[3.0, 2.0]]))[0, 1]))
+    dark = np.flatnonzero(plan.image[row] < 128)
+    (u_out, _), (u_in, _) = plan.to_pixel(np.array([[0.0, 2.0], [0.3, 2.0]]))
+    left = dark[dark < plan.image.shape[1] / 2]
+    assert abs(left.min() - u_out) <= 1.0 and abs(left.max() - u_in) <= 1.0
+    col = int(round(plan.to_pixel(np.array([[3.0, 2.0]]))[0, 0]))
+    dark_v = np.flatnonzero(plan.image[:, col] < 128)
+    (_, v_top), (_, v_in) = plan.to_pixel(np.array([[3.0, 4.0], [3.0, 3.7]]))
+    top = dark_v[dark_v < plan.image.shape[0] / 2]
+    assert abs(top.min() - v_top) <= 1.0 and abs(top.max() - v_in) <= 1.0
+
+
 @pytest.mark.parametrize("kwargs", [dict(width=-1.0), dict(height=0.0), dict(landmarks=0),
                                     dict(resolution=0.0), dict(resolution=float("inf")),
                                     dict(layout_kind="sketch"), dict(seed=-3),
