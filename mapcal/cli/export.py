@@ -25,6 +25,17 @@ Export a map (and its labels) for ROS navigation stacks.
            collision-free straight edges (checked on the inflated costmap) and
            planned connections through via nodes (needs --labels)
 
+poses.yaml holds one named pose per label, keyed by label id, in the map frame:
+  frame_id: map
+  poses:
+    D49: {name: ..., aliases: [...], pose: [x, y, theta], has_heading: true,
+          position: {x, y, z}, orientation: {x, y, z, w}}
+(pose as in a nav2_docking dock database, position/orientation as a
+geometry_msgs/Pose; has_heading false: the label has no heading, theta 0).
+waypoints.yaml is the Nav2 RViz panel's waypoint file (orientation [w, x, y, z]).
+Route graph nodes carry metadata {kind: label, label_id, name, aliases, yaw} or
+{kind: via}; edges {length_m, kind: straight | planned}, both directions.
+
 Maps are written trinary (free 254, occupied 0, unknown 205) with
 occupied_thresh 0.65 and free_thresh 0.196 - never 0.25, which would read the
 unknown gray 205 back as free. Labels in or too near an obstacle are moved to
