@@ -81,11 +81,12 @@ def office_map(size: int, seed: int = 0) -> np.ndarray:
     return img
 
 
-def case_matrix(size: int) -> tuple[np.ndarray, tuple[int, int]]:
+def case_matrix(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
+                ) -> tuple[np.ndarray, tuple[int, int]]:
     from mapcal.warp import enlarged_canvas, rotation_about_centre
 
-    rot = rotation_about_centre((size, size), math.radians(ANGLE_DEG))
-    return enlarged_canvas((size, size), np.diag([SCALE, SCALE, 1.0]) @ rot)
+    rot = rotation_about_centre((size, size), math.radians(angle_deg))
+    return enlarged_canvas((size, size), np.diag([scale, scale, 1.0]) @ rot)
 
 
 def _peak_rss_mib() -> float:
@@ -104,11 +105,12 @@ def _reset_peak() -> None:
         pass
 
 
-def _implementations(size: int) -> tuple[np.ndarray, dict[str, object]]:
+def _implementations(size: int, angle_deg: float, scale: float
+                     ) -> tuple[np.ndarray, dict[str, object]]:
     from mapcal.warp import warp_map
 
     gray = office_map(size)
-    mat, out_shape = case_matrix(size)
+    mat, out_shape = case_matrix(size, angle_deg, scale)
     inverse = np.linalg.inv(mat)[:2]
 
     def reference() -> np.ndarray:
@@ -123,9 +125,10 @@ def _implementations(size: int) -> tuple[np.ndarray, dict[str, object]]:
     }
 
 
-def peak_memory(size: int, which: str) -> float:
+def peak_memory(size: int, which: str, angle_deg: float = ANGLE_DEG, scale: float = SCALE
+                ) -> float:
     """Peak RSS growth (MiB) of one call (run in a fresh subprocess)."""
-    _, impl = _implementations(size)
+    _, impl = _implementations(size, angle_deg, scale)
     _reset_peak()
     before = _peak_rss_mib()
     out = impl[which]()
@@ -134,11 +137,12 @@ def peak_memory(size: int, which: str) -> float:
     return peak
 
 
-def timings(size: int, repeat: int) -> dict[str, float]:
+def timings(size: int, repeat: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
+            ) -> dict[str, float]:
     """Best-of-``repeat`` wall time and process CPU time (ms, all threads) of each
     implementation, interleaved round-robin so that load from other processes hits
     all of them alike (keys ``name`` and ``name_cpu``)."""
-    _, impl = _implementations(size)
+    _, impl = _implementations(size, angle_deg, scale)
     best = {name: math.inf for name in impl}
     cpu = {name: math.inf for name in impl}
     for name, call in impl.items():   # warm-up
@@ -155,7 +159,8 @@ def timings(size: int, repeat: int) -> dict[str, float]:
     return result
 
 
-def agreement(size: int) -> dict[str, float]:
+def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
+              ) -> dict[str, float]:
     """Agreement of thesis and fast with the cv2 reference, re-thresholded.
 
     ``both``: % of cells known in both results with the same class;
@@ -164,7 +169,7 @@ def agreement(size: int) -> dict[str, float]:
     """
     from mapcal.warp import classify
 
-    _, impl = _implementations(size)
+    _, impl = _implementations(size, angle_deg, scale)
     ref = classify(impl["cv2"](), 0.65, 0.196)
     result = {}
     for method in ("thesis", "fast"):
@@ -178,9 +183,9 @@ def agreement(size: int) -> dict[str, float]:
     return result
 
 
-def _subprocess(size: int, which: str) -> float:
+def _subprocess(size: int, which: str, angle_deg: float, scale: float) -> float:
     code = (f"import sys; sys.path.insert(0, {sys.path[0]!r}); import warp as b; "
-            f"print(b.peak_memory({size}, {which!r}))")
+            f"print(b.peak_memory({size}, {which!r}, {angle_deg!r}, {scale!r}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     return float(proc.stdout.strip().splitlines()[-1])
@@ -191,8 +196,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000],
                         help="map side lengths in pixels (default 1000 2000 4000)")
     parser.add_argument("--repeat", type=int, default=5, help="timed runs per case (best kept)")
+    parser.add_argument("--angle", type=float, default=ANGLE_DEG, help="rotation, degrees (23)")
+    parser.add_argument("--scale", type=float, default=SCALE, help="scale factor (1.37)")
     args = parser.parse_args(argv)
-    print(f"warp benchmark: office map N x N, rotation {ANGLE_DEG} deg, scale {SCALE}, "
+    print(f"warp benchmark: office map N x N, rotation {args.angle} deg, scale {args.scale}, "
           f"cv2 {cv2.__version__}, cv2 threads {cv2.getNumThreads()}")
     header = (f"{'N':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
               f"{'fast ms':>7} {'ratio':>6} {'cpu ratio t/f':>13} {'cv2 MiB':>7} "
@@ -200,10 +207,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{'fast both/ref/overlap %':>23}")
     print(header)
     for size in args.sizes:
-        mem = {w: _subprocess(size, w) for w in ("cv2", "thesis", "fast")}
-        ms = timings(size, args.repeat)
-        agree = agreement(size)
-        _, out_shape = case_matrix(size)
+        mem = {w: _subprocess(size, w, args.angle, args.scale) for w in ("cv2", "thesis", "fast")}
+        ms = timings(size, args.repeat, args.angle, args.scale)
+        agree = agreement(size, args.angle, args.scale)
+        _, out_shape = case_matrix(size, args.angle, args.scale)
         ref, ref_cpu = ms["cv2"], ms["cv2_cpu"]
         cpu = f"{ms['thesis_cpu'] / ref_cpu:.2f}/{ms['fast_cpu'] / ref_cpu:.2f}"
         t_agree = "/".join(f"{agree['thesis_' + k]:.2f}" for k in ("both", "ref", "overlap"))
