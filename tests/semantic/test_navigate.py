@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import subprocess
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mapcal.cli import main
 from mapcal.cli.navigate import parse_pose
 from mapcal.errors import InputError
 from mapcal.gridmap import load_map
@@ -89,11 +91,15 @@ def test_simulated_hop(office_files: dict[str, Path]) -> None:
      (["--from", "1,2,3,4"], "X,Y or X,Y,YAW"),
      (["--from", "-9,1"], "outside the map")],
 )
-def test_bad_start_exit_2(office_files: dict[str, Path], args: list[str], needle: str) -> None:
-    proc = _navigate(office_files, "D49\n", *args)
-    assert proc.returncode == 2
-    err = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
-    assert len(err) == 1 and needle in err[0] and proc.stdout == ""
+def test_bad_start_exit_2(office_files: dict[str, Path], args: list[str], needle: str,
+                          monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(sys, "stdin", io.StringIO("D49\n"))
+    rc = main(["navigate", "--map", str(office_files["map"]), "--labels", str(office_files["labels"]),
+               *args])
+    out, err = capsys.readouterr()
+    assert rc == 2
+    lines = [line for line in err.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and needle in lines[0] and out == ""
 
 
 def test_parse_pose() -> None:
