@@ -187,10 +187,9 @@ def plan_route(occ: np.ndarray, truth_res: float, start: np.ndarray, lights: np.
     pts = np.concatenate([start[None, :], lights[1:], coverage])
     prc = np.clip(np.floor(pts[:, ::-1] / GRID).astype(int), 0, [h - 1, w - 1])
     nodes = ir[prc[:, 0], prc[:, 1]] * w + ic[prc[:, 0], prc[:, 1]]
-    nodes, first = np.unique(nodes, return_index=True)
-    order_in = np.argsort(first)
-    nodes = nodes[order_in]
-    is_light = np.sort(first)[...] < len(lights)
+    nodes, first = np.unique(nodes, return_index=True)   # drop points sharing a cell
+    nodes = nodes[np.argsort(first)]
+    is_light = np.sort(first) < len(lights)                 # start and lights 2..N come first
     dist, pred = csgraph.dijkstra(graph, directed=False, indices=nodes, return_predecessors=True)
     dmat = dist[:, nodes]
     visit = [0]
