@@ -186,8 +186,14 @@ def route_graph_geojson(graph: RouteGraph, *, generated: str | None = None) -> d
     Raises
     ------
     InputError
-        More ids than a Nav2 request can address (``uint16``).
+        No node or no edge (Nav2's ``GeoJsonGraphFileLoader`` refuses such a
+        graph), or more ids than a Nav2 request can address (``uint16``).
     """
+    if not graph.nodes or not graph.edges:
+        raise InputError(
+            f"route graph has {len(graph.nodes)} node(s) and {len(graph.edges)} edge(s): Nav2's "
+            "GeoJsonGraphFileLoader refuses a graph without nodes or edges; give at least two "
+            "labels that the robot can travel between")
     last = len(graph.nodes) + len(graph.edges) - 1
     if last > MAX_ROUTE_ID:
         raise InputError(f"route graph needs ids up to {last}, more than Nav2's uint16 ids allow "

@@ -14,6 +14,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from mapcal.cli import main
+from mapcal.errors import InputError
 from mapcal.gridmap import OccupancyMap, load_map
 from nav.costmap import InflationParams
 from semantic.export import poses_document, route_graph_geojson, waypoints_document
@@ -186,6 +187,13 @@ def test_geojson_has_the_nav2_sample_structure(tmp_path: Path, capsys: pytest.Ca
         (line,) = e["geometry"]["coordinates"]
         assert line == [nodes[s]["geometry"]["coordinates"], nodes[t]["geometry"]["coordinates"]]
         assert _segment_clearance(office_map, dist, *line) > 0.105   # robot radius
+    # what Nav2's GeoJsonGraphFileLoader accepts as metadata: primitives, arrays of primitives, objects
+    def loadable(meta: dict) -> bool:
+        prim = (str, int, float, bool)
+        return all(isinstance(v, prim) or (isinstance(v, list) and all(isinstance(x, prim) for x in v))
+                   or (isinstance(v, dict) and loadable(v)) for v in meta.values())
+
+    assert all(loadable(f["properties"]["metadata"]) for f in ours["features"])
     n = max(nodes) + 1
     adj = csr_matrix((np.ones(len(pairs)), tuple(np.array(sorted(pairs)).T)), shape=(n, n))
     assert connected_components(adj, directed=True, connection="strong")[0] == 1
@@ -216,6 +224,8 @@ def test_unreachable_groups_are_reported(office_map: OccupancyMap) -> None:
     graph, notes = build_route_graph(office_map, labs)
     assert graph.edges == ()
     assert any("2 unconnected groups" in n for n in notes)
+    with pytest.raises(InputError, match="refuses a graph without nodes or edges"):
+        route_graph_geojson(graph)       # Nav2's loader would reject the file
 
 
 def test_label_in_collision_has_no_edges(office_map: OccupancyMap) -> None:
