@@ -150,13 +150,14 @@ def test_identity_reproduces_classes(method):
 
 @pytest.mark.parametrize("method", ["thesis", "fast"])
 @pytest.mark.parametrize("shift", [(3, 5), (-4, 2), (0, -7)])
-def test_integer_translation_is_exact(method, shift):
+@pytest.mark.parametrize("negate", [False, True])
+def test_integer_translation_is_exact(method, shift, negate):
     gray = np.random.default_rng(1).choice(GRAYS, (20, 25))
     tx, ty = shift
     mat = np.array([[1.0, 0, tx], [0, 1.0, ty], [0, 0, 1]])
-    out = warp_map(gray, mat, (30, 35), method=method)
-    expect = np.full((30, 35), 205, np.uint8)
-    src = class_gray(gray)
+    out = warp_map(gray, mat, (30, 35), method=method, negate=negate)
+    expect = np.full((30, 35), 205, np.uint8)   # outside: unknown, whatever negate says
+    src = class_gray(gray, negate=negate)
     rows = slice(max(ty, 0), min(20 + ty, 30))
     cols = slice(max(tx, 0), min(25 + tx, 35))
     expect[rows, cols] = src[rows.start - ty:rows.stop - ty, cols.start - tx:cols.stop - tx]
@@ -164,7 +165,7 @@ def test_integer_translation_is_exact(method, shift):
     # the enlarged canvas of a pure shift is the source grid itself
     mat2, shape2 = enlarged_canvas(gray.shape, mat)
     assert shape2 == gray.shape
-    assert np.array_equal(warp_map(gray, mat2, shape2, method=method), src)
+    assert np.array_equal(warp_map(gray, mat2, shape2, method=method, negate=negate), src)
 
 
 @pytest.mark.parametrize("method", ["thesis", "fast"])
