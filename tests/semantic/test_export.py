@@ -334,3 +334,15 @@ def test_graph_routes_are_not_long_detours(office_map: OccupancyMap, office_labe
             # every label pair: graph route within 1.3x (shortcut ratio) of the planner's path, + slack
             # for the planner's smoothing and the graph's straight pieces
             assert over_graph[a, b] <= 1.3 * planned.length_m + 0.5
+
+
+def test_snapped_labels_are_free_on_the_costmap(office_map: OccupancyMap, office_labels: list[Label]) -> None:
+    from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
+
+    for params in (InflationParams(), InflationParams(robot_radius=0.3), InflationParams(robot_radius=0.2,
+                                                                                           footprint_padding=0.0)):
+        labels, _ = snap_to_free(office_labels, office_map, params.inscribed_radius)
+        costs = build_costmap(office_map.to_occupancy_grid(), office_map.resolution, office_map.origin,
+                              params).costs
+        rc = office_map.map_to_cell(np.array([[lab.x, lab.y] for lab in labels]))
+        assert np.all(costs[rc[:, 0], rc[:, 1]] < INSCRIBED_INFLATED_OBSTACLE)
