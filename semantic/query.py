@@ -259,16 +259,24 @@ def parse_route_query(text: str, labels: Sequence[Label]) -> RouteQuery:
     exact = [lab for lab in labels if whole in _all_keys(lab)]
     if len(exact) == 1:
         return RouteQuery(None, exact[0])
-    first_error: QueryError | None = None
+    errors: list[QueryError] = []
+    no_goal = QueryError(f"{text.strip()!r} names a start but no goal; say e.g. 'from B01 to D50'")
+    says_from = "from" in _words(whole)
     for start_text, goal_text in _interpretations(norm):
+        if start_text is not None and not goal_text:
+            errors.append(no_goal)
+            continue
         try:
             goal = resolve_label(goal_text, labels)
             start = resolve_label(start_text, labels) if start_text is not None else None
         except QueryError as exc:
-            first_error = first_error or exc
+            errors.append(exc)
             continue
         if start is not None and start.id == goal.id:
-            raise QueryError(f"{text.strip()!r}: start and goal are both {goal.describe()}")
+            errors.append(QueryError(f"{text.strip()!r}: start and goal are both {goal.describe()}"))
+            continue
+        if start is None and says_from and not any("from" in _words(k) for k in _all_keys(goal)):
+            errors.append(no_goal)     # "from B01" alone: a start, not a goal
+            continue
         return RouteQuery(start, goal)
-    assert first_error is not None
-    raise first_error
+    raise errors[0]

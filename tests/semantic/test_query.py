@@ -151,3 +151,13 @@ def test_id_with_any_case_and_padding_resolves(lab: Label, pad: list[str], upper
     text = "".join(pad) + ident + "".join(reversed(pad))
     assert resolve_label(text, LABELS) is lab
     assert parse_route_query("go to " + text, LABELS).goal is lab
+
+
+def test_start_without_goal_and_names_with_from() -> None:
+    labels = [*LABELS, Label("W1", "Away from window", 2.0, 2.0)]
+    for text in ("from B01", "go from B01", "from the test bench"):
+        with pytest.raises(QueryError, match="names a start but no goal"):
+            parse_route_query(text, labels)
+    assert parse_route_query("go to away from window", labels) == RouteQuery(None, labels[-1])
+    q = parse_route_query("from away from window to d49", labels)
+    assert (q.start.id, q.goal.id) == ("W1", "D49")
