@@ -25,6 +25,9 @@ not crossed). Building it:
    Each roadmap branch between labels and junctions is cut into the fewest
    straight free pieces (greedy farthest-visible); junctions and corners
    become ``via`` nodes.
+4. *Detour pruning*: longest first, a link is dropped when the rest of the
+   graph joins its ends within ``(1 + detour)`` of its length; via nodes
+   left without links are dropped.
 
 Every edge is listed in both directions (Nav2 edges are directed).
 """
