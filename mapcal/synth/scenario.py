@@ -2,7 +2,8 @@
 
 :func:`generate` computes everything in memory; :func:`write_scenario` writes the
 files a real user would have (``layout.yaml`` + ``floor.png``, ``sensor_map.yaml``
-+ ``.pgm``, ``vlp.csv``, ``slam.tum``) and ``ground_truth.yaml``.
++ ``.pgm``, ``vlp.csv``, ``slam.tum``, and the wheel odometry ``odom.tum``) and
+``ground_truth.yaml``.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from mapcal.synth import lidar
 from mapcal.synth.floorplan import FloorPlan, render_plan
 from mapcal.synth.params import SynthParams
 from mapcal.synth.streams import (SE2, VlpObservations, smooth_drift, vlp_observations,
-                                  world_to_slam_from_start, write_tum, write_vlp_csv)
+                                  wheel_odometry, world_to_slam_from_start, write_tum,
+                                  write_vlp_csv)
 from mapcal.synth.tour import Trajectory, choose_lights, clearance_map, drive, plan_route
 from mapcal.synth.truth import ground_truth, union_corners
 from mapcal.synth.world import World, build_world, rasterize
@@ -33,7 +35,8 @@ from mapcal.synth.world import World, build_world, rasterize
 SLAM_T0 = 1_700_000_000.0
 #: Files of a scenario folder.
 FILES = ("layout.yaml", "floor.png", "sensor_map.yaml", "sensor_map.pgm", "vlp.csv", "slam.tum",
-         "ground_truth.yaml")
+         "odom.tum", "ground_truth.yaml")
+ODOM_RATE = 10.0  # [Hz] wheel odometry stream
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,10 @@ class Scenario:
         SLAM stream stamps, SLAM clock, seconds.
     slam_pose : ndarray of shape (N, 3)
         SLAM estimate (x, y, yaw), SLAM frame.
+    odom_t : ndarray of shape (K,)
+        Wheel odometry stamps, SLAM clock, seconds.
+    odom_pose : ndarray of shape (K, 3)
+        Wheel odometry (x, y, yaw), odom frame (origin = start pose), with growing drift.
     vlp : VlpObservations
     world_to_slam : SE2
     layout : dict
@@ -71,6 +78,8 @@ class Scenario:
     truth_traj: Trajectory
     slam_t: np.ndarray
     slam_pose: np.ndarray
+    odom_t: np.ndarray
+    odom_pose: np.ndarray
     vlp: VlpObservations
     world_to_slam: SE2
     layout: dict[str, Any]
@@ -107,6 +116,14 @@ def generate(params: SynthParams) -> Scenario:
     jitter = rngs[3].normal(0.0, 1.0, drift.shape) * np.array([0.008, 0.008, math.radians(0.15)])
     slam_pose = w2s.apply_pose(traj.at(slam_t)) + drift + jitter
 
+    # wheel odometry: unbounded drift (wheel-radius, track and gyro-bias errors)
+    odom_t = np.arange(0.0, traj.duration, 1.0 / ODOM_RATE)
+    odom_err = {"scale_error": float(rngs[7].uniform(-0.015, 0.015)),
+                "yaw_scale_error": float(rngs[7].uniform(-0.01, 0.01)),
+                "yaw_bias": float(rngs[7].uniform(-5e-5, 5e-5))}
+    odom_pose = wheel_odometry(traj.at(odom_t), rngs[7], dt=1.0 / ODOM_RATE, **odom_err)
+    odom_drift = np.linalg.norm(odom_pose[:, :2] - w2s.apply_pose(traj.at(odom_t))[:, :2], axis=1)
+
     # lidar at the scan instants, mapped from the SLAM estimate
     scan_t = np.arange(0.0, traj.duration, 1.0 / params.scan_rate)
     scan_truth = traj.at(scan_t)
@@ -141,14 +158,18 @@ def generate(params: SynthParams) -> Scenario:
                  "vlp_observations": int(len(vlp.t))},
         "slam_drift_max_m": round(float(drift_err.max()), 4),
         "slam_drift_max_yaw": round(float(np.abs(drift[:, 2]).max()), 6),
+        "odometry": {"frame": "odom = the start pose (= SLAM frame at t0)", "rate_hz": ODOM_RATE,
+                     **{k: round(v, 9) for k, v in odom_err.items()},
+                     "drift_max_m": round(float(odom_drift.max()), 4),
+                     "drift_end_m": round(float(odom_drift[-1]), 4)},
         "generator": f"mapcal.synth {__version__}",
         "params": params.as_dict(),
     }
     truth = ground_truth(world=world, plan=plan, world_to_slam=w2s, time_offset=time_offset,
                          lights=lights, light_height=params.light_height, corners=corners,
                          corner_kinds=kinds, start_pose=start_pose, extra=extra)
-    return Scenario(params, world, lights, plan, sensor, traj, SLAM_T0 + slam_t, slam_pose, vlp,
-                    w2s, layout, truth)
+    return Scenario(params, world, lights, plan, sensor, traj, SLAM_T0 + slam_t, slam_pose,
+                    SLAM_T0 + odom_t, odom_pose, vlp, w2s, layout, truth)
 
 
 def _seen_cells(poses: np.ndarray, angles: np.ndarray, ranges: np.ndarray,
@@ -213,6 +234,9 @@ def write_scenario(sc: Scenario, folder: str | Path) -> list[Path]:
     save_map(sc.sensor_map, out / "sensor_map.yaml")
     atomic_write_bytes(out / "vlp.csv", write_vlp_csv(sc.vlp))
     atomic_write_bytes(out / "slam.tum", write_tum(sc.slam_t, sc.slam_pose))
+    atomic_write_bytes(out / "odom.tum", write_tum(
+        sc.odom_t, sc.odom_pose, "wheel odometry of the robot in the odom frame (start pose = "
+                                 "origin), drifting without bound"))
     atomic_write_bytes(out / "ground_truth.yaml", _yaml(sc.truth, (
         "# Ground truth of a mapcal synthetic scenario (DESIGN.md 6.4).\n"
         "# world_to_slam: SE(2) {x, y, yaw} taking world-frame poses to SLAM-frame poses:\n"

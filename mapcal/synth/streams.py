@@ -69,6 +69,33 @@ def smooth_drift(t: np.ndarray, rng: np.random.Generator, amplitude: float,
     return out
 
 
+def wheel_odometry(truth_pose: np.ndarray, rng: np.random.Generator, *, scale_error: float,
+                   yaw_scale_error: float, yaw_bias: float, dt: float) -> np.ndarray:
+    """Integrated wheel odometry (N, 3) in the odom frame (the start pose is the origin).
+
+    Each step's travelled distance and turn are taken from the truth, scaled by
+    ``1 + scale_error`` / ``1 + yaw_scale_error`` (wheel radius and track
+    errors), with a gyro-like ``yaw_bias`` (rad/s) and small white noise, then
+    integrated with the midpoint rule: the drift grows without bound, as real
+    odometry's does.
+
+    Parameters
+    ----------
+    truth_pose : ndarray of shape (N, 3)
+        True poses at a fixed step ``dt`` (s), world frame, yaw unwrapped.
+    """
+    d = np.diff(truth_pose, axis=0)
+    heading = truth_pose[:-1, 2]
+    ds = d[:, 0] * np.cos(heading) + d[:, 1] * np.sin(heading)        # signed forward motion
+    ds = ds * (1 + scale_error) + rng.normal(0.0, 0.0005, len(ds))
+    dth = d[:, 2] * (1 + yaw_scale_error) + yaw_bias * dt + rng.normal(0.0, 0.0005, len(ds))
+    th = np.concatenate([[0.0], np.cumsum(dth)])
+    mid = th[:-1] + dth / 2
+    x = np.concatenate([[0.0], np.cumsum(ds * np.cos(mid))])
+    y = np.concatenate([[0.0], np.cumsum(ds * np.sin(mid))])
+    return np.column_stack([x, y, th])
+
+
 @dataclass(frozen=True)
 class VlpObservations:
     """VLP fixes: VLP-clock stamps (s), light id, world position (m)."""
@@ -107,11 +134,12 @@ def write_vlp_csv(obs: VlpObservations) -> bytes:
     return ("\n".join(lines) + "\n").encode("ascii")
 
 
-def write_tum(t: np.ndarray, pose: np.ndarray) -> bytes:
+def write_tum(t: np.ndarray, pose: np.ndarray,
+              comment: str = "SLAM poses of the robot in the SLAM map frame") -> bytes:
     """TUM trajectory text: ``t tx ty tz qx qy qz qw`` (planar: tz = qx = qy = 0)."""
     yaw = np.arctan2(np.sin(pose[:, 2]), np.cos(pose[:, 2]))
     qz, qw = np.sin(yaw / 2), np.cos(yaw / 2)
-    lines = ["# SLAM poses of the robot in the SLAM map frame: t tx ty tz qx qy qz qw"]
+    lines = [f"# {comment}: t tx ty tz qx qy qz qw"]
     lines += [f"{a:.6f} {x:.5f} {y:.5f} 0 0 0 {z:.7f} {w:.7f}"
               for a, x, y, z, w in zip(t, pose[:, 0], pose[:, 1], qz, qw)]
     return ("\n".join(lines) + "\n").encode("ascii")

@@ -161,3 +161,19 @@ def test_sensor_map_is_a_map_saver_map(scenario: Path):
     gray = cv2.imread(str(scenario / "sensor_map.pgm"), cv2.IMREAD_UNCHANGED)
     assert set(np.unique(gray)) <= {0, 205, 254}
     assert np.mean(gray == 254) > 0.2 and np.mean(gray == 0) > 0.01
+
+
+def test_odometry_drifts_more_than_slam(scenario: Path):
+    """Against the VLP fixes (truth + 3 cm noise), wheel odometry is worse than the SLAM estimate."""
+    gt, _ = _load(scenario)
+    vlp = np.loadtxt(scenario / "vlp.csv", delimiter=",", skiprows=1)
+    fix = _se2(gt["world_to_slam"], vlp[:, 2:4])             # odom frame = SLAM frame at t0
+    t = vlp[:, 0] - gt["time_offset"]
+    err = {}
+    for name in ("slam.tum", "odom.tum"):
+        tum = np.loadtxt(scenario / name, comments="#")
+        np.testing.assert_allclose(tum[0, 1:3], 0.0, atol=0.02)
+        xy = np.stack([np.interp(t, tum[:, 0], tum[:, i]) for i in (1, 2)], axis=1)
+        err[name] = np.linalg.norm(fix - xy, axis=1)
+    late = t >= np.quantile(t, 2 / 3)                        # odometry drift grows with time
+    assert np.median(err["odom.tum"][late]) > 2 * np.median(err["slam.tum"][late])
