@@ -346,3 +346,37 @@ def test_snapped_labels_are_free_on_the_costmap(office_map: OccupancyMap, office
                               params).costs
         rc = office_map.map_to_cell(np.array([[lab.x, lab.y] for lab in labels]))
         assert np.all(costs[rc[:, 0], rc[:, 1]] < INSCRIBED_INFLATED_OBSTACLE)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_maps_edges_free_and_connectivity_matches_reachability(seed: int) -> None:
+    from scipy.sparse.csgraph import connected_components as components
+
+    from nav.route import plan_route
+
+    rng = np.random.default_rng(seed)
+    grid = np.zeros((90, 90), dtype=np.int8)
+    grid[[0, -1], :] = 100
+    grid[:, [0, -1]] = 100
+    for _ in range(9):                                   # random walls and blocks
+        r, c = rng.integers(2, 80, size=2)
+        h, w = (rng.integers(1, 4), rng.integers(10, 60)) if rng.random() < 0.5 else \
+            (rng.integers(10, 60), rng.integers(1, 4))
+        grid[r:r + h, c:c + w] = 100
+    occ_map = OccupancyMap.from_occupancy_grid(grid, 0.05, (0.0, 0.0, 0.0))
+    raw = [Label(f"L{i}", f"place {i}", *rng.uniform(0.2, 4.3, size=2)) for i in range(6)]
+    labels, _ = snap_to_free(raw, occ_map, InflationParams().inscribed_radius)
+    graph, _ = build_route_graph(occ_map, labels)
+    dist = _obstacle_distance(occ_map)
+    xy = {nd.id: (nd.x, nd.y) for nd in graph.nodes}
+    for e in graph.edges:
+        assert _segment_clearance(occ_map, dist, xy[e.start], xy[e.end]) > InflationParams().robot_radius
+    n = len(graph.nodes)
+    pairs = np.array([[e.start, e.end] for e in graph.edges]).reshape(-1, 2)
+    _, comp = components(csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
+                         directed=False)
+    for a in range(len(labels)):
+        for b in range(a + 1, len(labels)):
+            reach = plan_route(occ_map, labels[a].pose[:2], labels[b].pose[:2],
+                               params=None).reachable
+            assert (comp[a] == comp[b]) == reach, (labels[a].id, labels[b].id)
