@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import math
 import sys
 import time
@@ -82,7 +83,7 @@ def run_map(name: str, path: Path, n: int, min_d: float, max_d: float, seed: int
     rng = np.random.default_rng(seed)
     pairs = draw_pairs(occ_map, n, min_d, max_d, rng)
     reasons: collections.Counter[str] = collections.Counter()
-    ok, t_sim, t_wall, errs = 0, 0.0, 0.0, []
+    ok, t_sim, t_wall, errs, details = 0, 0.0, 0.0, [], []
     for start, goal in pairs:
         t0 = time.perf_counter()
         r = plan_route(occ_map, start, goal, simulate=True, params=params)
@@ -98,9 +99,10 @@ def run_map(name: str, path: Path, n: int, min_d: float, max_d: float, seed: int
         elif s.collisions:
             reasons[f"collision ({s.reason})"] += 1
         else:
-            reasons[s.reason] += 1
+            reasons[s.reason.split(":")[0]] += 1
+            details.append(f"  {name}: {start[0]:.2f},{start[1]:.2f} -> {goal[0]:.2f},{goal[1]:.2f}: {s.reason}")
     return {"map": name, "runs": len(pairs), "ok": ok, "reasons": dict(reasons),
-            "sim_s": t_sim, "wall_s": t_wall, "mean_err": float(np.mean(errs)) if errs else math.nan}
+            "sim_s": t_sim, "wall_s": t_wall, "mean_err": float(np.mean(errs)) if errs else math.nan, "details": details}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -111,13 +113,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--min-dist", type=float, default=1.0, help="min start-goal distance, m")
     ap.add_argument("--max-dist", type=float, default=8.0, help="max start-goal distance, m")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--allow-unknown", choices=("true", "false"), default=None,
+                    help="override the planner's allow_unknown")
     ap.add_argument("--dwa", choices=("turtlebot3", "noetic"), default="turtlebot3",
                     help="DWA weights: TurtleBot3 Burger's (default) or dwa_local_planner's noetic defaults")
     args = ap.parse_args(argv)
     data = find_shared()
     params = NavParams() if args.dwa == "turtlebot3" else NavParams(dwa=DWAParams())
+    if args.allow_unknown is not None:
+        params = dataclasses.replace(params, planner=dataclasses.replace(
+            params.planner, allow_unknown=args.allow_unknown == "true"))
     print(f"DWA weights: {args.dwa} (path {params.dwa.path_distance_bias}, goal "
-          f"{params.dwa.goal_distance_bias}, occdist {params.dwa.occdist_scale})")
+          f"{params.dwa.goal_distance_bias}, occdist {params.dwa.occdist_scale}); "
+          f"planner allow_unknown: {params.planner.allow_unknown}")
     print(f"{'map':30s} {'runs':>5s} {'arrived':>8s} {'rate':>7s} {'mean err':>9s} "
           f"{'sim s':>8s} {'wall s':>7s}  failures")
     total_ok = total = 0
@@ -135,6 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         rate = res["ok"] / res["runs"] if res["runs"] else math.nan
         print(f"{name:30s} {res['runs']:5d} {res['ok']:8d} {rate:7.1%} {res['mean_err']:9.3f} "
               f"{res['sim_s']:8.0f} {res['wall_s']:7.1f}  {res['reasons'] or '-'}", flush=True)
+        for line in res["details"]:
+            print(line, flush=True)
     if total:
         print(f"{'all':30s} {total:5d} {total_ok:8d} {total_ok / total:7.1%}")
     return 0

@@ -1,9 +1,10 @@
 """Sampling-based global planners from OMPL on the costmap's validity.
 
-The robot is a point in R^2 (map frame, metres) whose state is valid when its
-costmap cell is passable for the Dijkstra planner (not lethal or inscribed;
-unknown only with ``allow_unknown``) - the same validity as
-:mod:`nav.dijkstra`. The objective is path length; the solution is
+The robot is a point in R^2 (map frame, metres) on the validity of
+:mod:`nav.dijkstra` (cells not lethal or inscribed; unknown only with
+``allow_unknown``), kept one cell away from impassable cells so that OMPL's
+discrete motion checks (every half cell) imply that the whole segment stays
+in passable cells. The objective is path length; the solution is
 simplified (shortcutting + smoothing) and interpolated. ``ompl`` is imported
 only here; without it the planners raise :class:`~mapcal.errors.DependencyError`.
 
@@ -17,6 +18,7 @@ import gc
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from mapcal.errors import DependencyError, PlanningError
@@ -99,7 +101,7 @@ def plan_ompl(passable: np.ndarray, resolution: float, origin: tuple[float, floa
                            OMPL_PLANNERS[planner], time_budget, seed)
     finally:
         gc.collect()
-    if xy is None:
+    if xy is None or not exact:
         raise PlanningError(
             f"--planner {planner}: no path found within the {time_budget:g} s time budget; "
             "try --planner dijkstra (complete) or a larger budget")
@@ -117,8 +119,17 @@ def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,  #
             pass
     h, w = passable.shape
     x0, y0 = float(origin[0]), float(origin[1])
-    mask = np.ascontiguousarray(passable, dtype=np.uint8).tobytes()
     inv = 1.0 / resolution
+    # A state is valid when its cell and its 8 neighbours are passable (the start and goal
+    # cells excepted); with motion checks at most half a cell apart, every point of a
+    # checked segment then lies in a passable cell.
+    safe = cv2.erode(np.ascontiguousarray(passable, dtype=np.uint8), np.ones((3, 3), np.uint8),
+                     borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    for x, y in (start_xy, goal_xy):
+        r, c = int(math.floor((y - y0) * inv)), int(math.floor((x - x0) * inv))
+        if 0 <= r < h and 0 <= c < w and passable[r, c]:
+            safe[r, c] = 1
+    mask = safe.tobytes()
 
     def valid(state) -> bool:  # noqa: ANN001 - OMPL state
         c = int(math.floor((state[0] - x0) * inv))
@@ -135,12 +146,11 @@ def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,  #
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
-    extent = max(w, h) * resolution
-    si.setStateValidityCheckingResolution(min(0.5, 0.5 * resolution / extent))
+    si.setStateValidityCheckingResolution(min(0.5, 0.5 * resolution / space.getMaximumExtent()))
     start, goal = space.allocState(), space.allocState()
     start[0], start[1] = float(start_xy[0]), float(start_xy[1])
     goal[0], goal[1] = float(goal_xy[0]), float(goal_xy[1])
-    ss.setStartAndGoalStates(start, goal, 0.5 * resolution)
+    ss.setStartAndGoalStates(start, goal, 1e-9)
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     ss.setPlanner(getattr(og, name)(si))
     solved = ss.solve(float(time_budget))

@@ -104,12 +104,12 @@ def densify(xy: np.ndarray, spacing: float) -> np.ndarray:
 
 def polyline_cost(xy: np.ndarray, trav: np.ndarray, resolution: float,
                   origin: tuple[float, float, float]) -> float:
-    """Traversal cost of a polyline in Dijkstra's units (cells x cost), sampled at 1/4 cell.
+    """Traversal cost of a polyline in Dijkstra's units (cells x cost), sampled at 1/10 cell.
 
     Each sub-segment costs its length in cells times the mean traversal cost
     of the cells holding its ends (inf if it touches an impassable cell).
     """
-    pts = densify(xy, resolution / 4.0)
+    pts = densify(xy, resolution / 10.0)
     rc = map_to_cell(pts, resolution, origin)
     h, w = trav.shape
     inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)

@@ -279,11 +279,17 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
         from nav.ompl_planner import plan_ompl
         cost, cells = _reachability(trav, s, g)
         if math.isfinite(cost):
-            sxy, gxy = cells_to_xy(np.array([s, g]), cm.resolution, cm.origin)
+            ends = _attach_ends(cells_to_xy(np.array([s, g]), cm.resolution, cm.origin),
+                                s_pose, g_pose, s, g, cm)
+            sxy, gxy = ends[0], ends[1]
             res = plan_ompl(passable, cm.resolution, cm.origin, tuple(sxy), tuple(gxy), planner,
                             time_budget=time_budget, seed=rng_seed)
             xy = res.xy
             cost = polyline_cost(xy, trav, cm.resolution, cm.origin)
+            if not math.isfinite(cost):
+                raise PlanningError(
+                    f"--planner {planner}: the OMPL path clips an impassable cell between its "
+                    "validity checks; try again with another --seed or use --planner dijkstra")
     if not math.isfinite(cost):
         notes.append(_unreachable_reason(cm, p, s, g))
         ms = (time.perf_counter() - t0) * 1e3

@@ -251,6 +251,12 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
             collisions += 1
         in_collision = clear < 0
     final_err = float(np.hypot(*(goal - pose[:2])))
+    if reason == "timeout":
+        cell = np.floor((pose[:2] - np.asarray(costmap.origin[:2])) / costmap.resolution).astype(int)
+        here = int(costmap.costs[min(max(cell[1], 0), costmap.shape[0] - 1),
+                                 min(max(cell[0], 0), costmap.shape[1] - 1)])
+        reason = (f"timeout after {t:.0f} s: stalled at ({pose[0]:.2f}, {pose[1]:.2f}), "
+                  f"{final_err:.2f} m from the goal, costmap cost {here} there")
     yaw_error = 0.0 if goal_yaw is None else abs(wrap_angle(goal_yaw - pose[2]))
     arrived = reason == "arrived"
     return SimulationResult(arrived=arrived, final_error_m=final_err, final_yaw_error=yaw_error,
