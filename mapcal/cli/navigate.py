@@ -12,9 +12,11 @@ shown only when stdin is a terminal.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
+import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -187,23 +189,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="ROS costmap / planner / DWAPlannerROS parameter file")
     p.add_argument("--planner", default="dijkstra",
                    help="global planner: dijkstra (default), astar, or an OMPL planner")
-    p.add_argument("--cache", metavar="DIR", help="cache potential fields per goal label here")
+    p.add_argument("--cache", metavar="DIR",
+                   help="keep the costmap and each goal's potential field here, across sessions "
+                   "(default: a temporary folder for this session, removed at the end)")
     p.add_argument("--json", action="store_true", help="print one JSON object per goal (JSON lines)")
     p.add_argument("--no-snap", action="store_true",
                    help="use label positions as given, even in obstacles")
     p.set_defaults(func=run)
 
 
-def _make_planner(occ_map: OccupancyMap, args: argparse.Namespace) -> Planner:
+def _make_planner(occ_map: OccupancyMap, args: argparse.Namespace, params: Any, cache: Path) -> Planner:
     from nav.route import plan_route  # the navigation package's route entry point
-
-    params = None
-    if args.params:
-        from nav.ros_params import load_nav_params
-
-        params = load_nav_params(args.params)
-
-    cache = Path(args.cache) if args.cache else None
 
     def plan(start: Pose, goal: Label) -> Any:
         return plan_route(occ_map, _seq(start), _seq(goal.pose), params=params,
@@ -219,13 +215,23 @@ def run(args: argparse.Namespace) -> int:
     labels = load_labels(args.labels)
     if not labels:
         raise InputError(f"--labels {args.labels}: has no labels to navigate to")
-    plan = _make_planner(occ_map, args)
-    if not args.no_snap:
-        radius = InflationParams().inscribed_radius
-        if args.params:
-            from nav.ros_params import load_nav_params
+    params = None
+    if args.params:
+        from nav.ros_params import load_nav_params
 
-            radius = load_nav_params(args.params).costmap.inscribed_radius
+        params = load_nav_params(args.params)
+    with contextlib.ExitStack() as stack:
+        cache = Path(args.cache) if args.cache else Path(stack.enter_context(
+            tempfile.TemporaryDirectory(prefix="mapcal-navigate-")))
+        plan = _make_planner(occ_map, args, params, cache)
+        radius = (params.costmap if params is not None else InflationParams()).inscribed_radius
+        return _session(occ_map, labels, plan, radius, args)
+
+
+def _session(occ_map: OccupancyMap, labels: list[Label], plan: Planner, radius: float,
+             args: argparse.Namespace) -> int:
+    """Snap labels (clearance ``radius``, metres), place the robot, serve stdin."""
+    if not args.no_snap:
         labels, notes = snap_to_free(labels, occ_map, radius)
         for note in notes:
             print(f"note: {note}", file=sys.stderr)

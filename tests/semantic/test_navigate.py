@@ -127,3 +127,18 @@ def test_terminal_session_prompts(office_files: dict[str, Path]) -> None:
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.count("goal> ") == 2                # before "fred" and before "q"
     assert "D50 (Frederick's cubicle): path " in proc.stdout
+
+
+def test_params_and_cache(office_files: dict[str, Path], tmp_path: Path) -> None:
+    params = tmp_path / "params.yaml"
+    params.write_text("robot_radius: 0.2\nfootprint_padding: 0.0\n")
+    cache = tmp_path / "cache"
+    proc = _navigate(office_files, "D50\nD49\nD50\n", "--from", "C00", "--params", str(params),
+                     "--cache", str(cache), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert "with 0.200 m clearance" in proc.stderr              # labels snapped for the bigger robot
+    docs = [json.loads(line) for line in _results(proc.stdout)]
+    assert [d["reachable"] for d in docs] == [True, True, True]
+    assert docs[0]["waypoints"] != docs[2]["waypoints"]          # different starts ...
+    assert docs[2]["goal"] == docs[0]["goal"]                   # ... same goal, served from the cache
+    assert any(cache.iterdir())
