@@ -211,6 +211,10 @@ def _make_planner(occ_map: OccupancyMap, args: argparse.Namespace, params: Any, 
 
 def run(args: argparse.Namespace) -> int:
     """Load map and labels, place the robot, then serve stdin line by line."""
+    from nav.route import PLANNERS
+
+    if args.planner not in PLANNERS:
+        raise InputError(f"--planner {args.planner!r} is not a planner; use one of {', '.join(PLANNERS)}")
     occ_map = load_map(args.map)
     labels = load_labels(args.labels)
     if not labels:

@@ -89,7 +89,8 @@ def test_simulated_hop(office_files: dict[str, Path]) -> None:
     ("args", "needle"),
     [(["--from", "nowhere"], "no label matches 'nowhere'"),
      (["--from", "1,2,3,4"], "X,Y or X,Y,YAW"),
-     (["--from", "-9,1"], "outside the map")],
+     (["--from", "-9,1"], "outside the map"),
+     (["--from", "C00", "--planner", "bogus"], "--planner 'bogus'")],
 )
 def test_bad_start_exit_2(office_files: dict[str, Path], args: list[str], needle: str,
                           monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
