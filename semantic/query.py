@@ -6,8 +6,8 @@ name and aliases at three levels, the first level with a match wins:
 
 1. *exact*: the normalised text equals the normalised id, name or alias
    (an id match beats a name/alias match of another label);
-2. *compact*: equal after dropping everything but letters and digits
-   (``"d 49"``, ``"D-49"``, ``"johnnys cubicle"``);
+2. *compact*: equal after dropping accents and everything but letters and
+   digits (``"d 49"``, ``"D-49"``, ``"johnnys cubicle"``, ``"cafe"`` for "Café");
 3. *words*: every word of the text starts a word of the name/alias/id
    (``"johnny"`` finds "Johnny's cubicle", ``"frederick cub"`` too).
 
@@ -77,13 +77,18 @@ def normalise(text: str) -> str:
     return " ".join(out.casefold().split())
 
 
+def _fold(text: str) -> str:
+    """Drop accents (NFKD, no combining marks): "café" -> "cafe"."""
+    return "".join(ch for ch in unicodedata.normalize("NFKD", text) if not unicodedata.combining(ch))
+
+
 def _compact(text: str) -> str:
-    return "".join(_WORD.findall(text))
+    return "".join(_WORD.findall(_fold(text)))
 
 
 def _words(text: str) -> list[str]:
     # "johnny's" -> "johnny", "s" dropped: possessive endings are not words people type
-    return [w for w in _WORD.findall(re.sub(r"'s\b", "", text))]
+    return [w for w in _WORD.findall(re.sub(r"'s\b", "", _fold(text)))]
 
 
 def _keys(label: Label) -> tuple[str, list[str]]:

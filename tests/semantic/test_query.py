@@ -161,3 +161,11 @@ def test_start_without_goal_and_names_with_from() -> None:
     assert parse_route_query("go to away from window", labels) == RouteQuery(None, labels[-1])
     q = parse_route_query("from away from window to d49", labels)
     assert (q.start.id, q.goal.id) == ("W1", "D49")
+
+
+def test_accents_fold_at_the_compact_level() -> None:
+    labels = [*LABELS, Label("C1", "Café Møller", 0.0, 0.0), Label("C2", "Salle réunion", 1.0, 0.0)]
+    assert resolve_label("cafe møller", labels).id == "C1"      # ø is a letter of its own, é folds
+    assert resolve_label("CAFÉ", labels).id == "C1"
+    assert resolve_label("salle reunion", labels).id == "C2"
+    assert resolve_label("Salle re\u0301union", labels).id == "C2"          # combining accent (NFD input)
