@@ -310,13 +310,15 @@ def rollout(pose: np.ndarray, samples: np.ndarray, sim_time: float, n_steps: int
     t = sim_time * np.arange(1, n_steps + 1) / n_steps
     v = samples[:, 0:1]
     w = samples[:, 1:2]
-    x0, y0, th0 = float(pose[0]), float(pose[1]), float(pose[2])
-    th = th0 + w * t
-    straight = np.abs(w) < 1e-9
-    w_safe = np.where(straight, 1.0, w)
-    x = np.where(straight, x0 + v * t * math.cos(th0), x0 + v / w_safe * (np.sin(th) - math.sin(th0)))
-    y = np.where(straight, y0 + v * t * math.sin(th0), y0 - v / w_safe * (np.cos(th) - math.cos(th0)))
-    return np.stack([x, y, np.broadcast_to(th, x.shape)], axis=-1)
+    half = w * (0.5 * t)  # half the heading change at time t
+    out = np.empty((len(samples), n_steps, 3))
+    # chord of the arc: length v t sinc(w t / 2), direction th0 + w t / 2 (exact; w = 0 included)
+    chord = v * t * np.sinc(half / np.pi)
+    mid = half + float(pose[2])
+    out[..., 0] = float(pose[0]) + chord * np.cos(mid)
+    out[..., 1] = float(pose[1]) + chord * np.sin(mid)
+    out[..., 2] = mid + half
+    return out
 
 
 def _point_segment_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
