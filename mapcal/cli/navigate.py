@@ -89,7 +89,6 @@ class Session:
     plan: Planner
     out: TextIO
     err: TextIO
-    simulate: bool = False
     as_json: bool = False
 
     def menu(self) -> None:
@@ -121,7 +120,7 @@ class Session:
         result = self.plan(start, goal)
         self.pose = self._next_pose(result, goal, start)
         if self.as_json:
-            doc = result.to_json_dict() if hasattr(result, "to_json_dict") else {}
+            doc = result.to_json_dict()
             doc["goal_label"] = {"id": goal.id, "name": goal.name}
             if start_label is not None:
                 doc["start_label"] = {"id": start_label.id, "name": start_label.name}
@@ -248,7 +247,7 @@ def _session(occ_map: OccupancyMap, labels: list[Label], plan: Planner, radius: 
         raise InputError(f"--from {args.start}: {_fmt_pose(pose)} is outside the map "
                          f"(x {x_min:.3f}..{x_max:.3f}, y {y_min:.3f}..{y_max:.3f} m); "
                          "give a start on the map")
-    session = Session(labels, pose, plan, sys.stdout, sys.stderr, args.simulate, args.json)
+    session = Session(labels, pose, plan, sys.stdout, sys.stderr, args.json)
     if sys.stdin.isatty():
         return session.run(_terminal_lines())
     return session.run(sys.stdin)

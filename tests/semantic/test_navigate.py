@@ -143,3 +143,17 @@ def test_params_and_cache(office_files: dict[str, Path], tmp_path: Path) -> None
     assert docs[0]["waypoints"] != docs[2]["waypoints"]          # different starts ...
     assert docs[2]["goal"] == docs[0]["goal"]                   # ... same goal, served from the cache
     assert any(cache.iterdir())
+
+
+def test_unreachable_goal_keeps_the_robot(office_files: dict[str, Path], tmp_path: Path) -> None:
+    from semantic.labels import Label, load_labels, save_labels
+
+    labels = load_labels(office_files["labels"])
+    store = Label("S3", "In the store", -1.0 + 189 * 0.05, -0.5 + 104 * 0.05)    # closed room
+    path = save_labels([*labels, store], tmp_path / "labels.yaml")
+    files = {"map": office_files["map"], "labels": path}
+    proc = _navigate(files, "S3\nD50\n", "--from", "0,1")
+    assert proc.returncode == 0, proc.stderr
+    first, second = _results(proc.stdout)
+    assert first.startswith("S3 (In the store): unreachable from (0.000, 1.000)") and "robot stays" in first
+    assert second.startswith("D50 (Frederick's cubicle): path ")
