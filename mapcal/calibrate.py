@@ -70,6 +70,10 @@ class CalibrationOptions:
         RANSAC inlier distance, metres.
     make_maps : bool
         Warp the maps (False: transforms and key points only, e.g. for benchmarks).
+    map_aspect : bool
+        With exactly 2 landmarks and ``--model auto`` (lsq / ransac), search the
+        plan's aspect ratio that best lays its walls onto the sensor map's
+        (:func:`map_aspect_fit`); 2 key points alone cannot give two axis scales.
     """
 
     method: str = "lsq"
@@ -80,6 +84,7 @@ class CalibrationOptions:
     resolution: float | None = None
     ransac_threshold_m: float = 0.25
     make_maps: bool = True
+    map_aspect: bool = True
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("--method", self.method, METHODS),
@@ -271,6 +276,73 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
                         0.02 / resolution)
 
 
+def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: np.ndarray,
+                   max_stretch: float = 0.25) -> tuple[AxisScaleTransform, float, float] | None:
+    """Two key points plus the maps' walls: the plan aspect ratio that lays walls onto walls.
+
+    Every ratio r = s_v / s_u gives one transform through both key points
+    (``Similarity ∘ diag(1, r)``). Each is scored by the truncated chamfer
+    distance of the plan's occupied pixels to the sensor map's occupied
+    cells (truncated at 0.3 m, so text, furniture and unexplored areas weigh
+    alike for every r); the best ratio is kept when it lowers the score by at
+    least 10 % against r = 1 and is not at the search bound.
+
+    Parameters
+    ----------
+    layout, sensor
+        The maps (layout pixels -> sensor pixels is fitted).
+    src, dst : ndarray of shape (2, 2)
+        Key points, layout pixels and sensor pixels.
+    max_stretch : float
+        Search r in [1 / (1 + max_stretch), 1 + max_stretch].
+
+    Returns
+    -------
+    (transform, r, relative score) or None
+        None when the maps carry too few walls or no ratio is clearly better.
+    """
+    import cv2
+
+    from mapcal.warp import classify
+
+    occ_s = classify(sensor.image, sensor.occupied_thresh, sensor.free_thresh, sensor.negate) == 1
+    occ_l = classify(layout.image, layout.occupied_thresh, layout.free_thresh) == 1
+    if occ_s.sum() < 50 or occ_l.sum() < 50:
+        return None
+    dist = cv2.distanceTransform(np.where(occ_s, 0, 255).astype(np.uint8), cv2.DIST_L2, 5)
+    tau = max(3.0, 0.3 / sensor.resolution)
+    v, u = np.nonzero(occ_l)
+    step = max(1, u.size // 40_000)
+    pts = np.column_stack([u[::step], v[::step]]).astype(float)
+
+    def candidate(r: float) -> np.ndarray:
+        pre = np.diag([1.0, r])
+        sim = SimilarityTransform.from_estimate(src @ pre.T, dst)
+        return sim.params @ np.diag([1.0, r, 1.0])
+
+    def score(matrix: np.ndarray) -> float:
+        q = np.rint(apply(matrix, pts)).astype(np.int64)
+        inside = (q[:, 0] >= 0) & (q[:, 0] < dist.shape[1]) & (q[:, 1] >= 0) & (q[:, 1] < dist.shape[0])
+        d = np.full(len(q), tau)
+        d[inside] = np.minimum(dist[q[inside, 1], q[inside, 0]], tau)
+        return float(d.mean())
+
+    lo, hi = -math.log1p(max_stretch), math.log1p(max_stretch)
+    grid = np.exp(np.linspace(lo, hi, 61))
+    costs = np.array([score(candidate(r)) for r in grid])   # 61 candidates, each vectorised
+    k = int(np.argmin(costs))
+    if k in (0, len(grid) - 1):
+        return None
+    fine = np.exp(np.linspace(math.log(grid[k - 1]), math.log(grid[k + 1]), 21))
+    fine_costs = np.array([score(candidate(r)) for r in fine])
+    best = float(fine[int(np.argmin(fine_costs))])
+    base = score(candidate(1.0))
+    rel = float(fine_costs.min() / base) if base > 0 else 1.0
+    if rel > 0.9:
+        return None
+    return AxisScaleTransform(candidate(best)), best, rel
+
+
 def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: list[str],
               threshold_px: float, warnings: list[str]) -> tuple[AffineTransform, np.ndarray, dict]:
     """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs."""
@@ -436,10 +508,18 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
         _auto_model(opt, layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
                     sensor.resolution)
+    aspect_model = None
     for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
         layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
         fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
                                              opt.ransac_threshold_m / sensor.resolution, warnings)
+        if len(names) == 2 and opt.model == "auto" and opt.method != "thesis" and opt.map_aspect:
+            aspect = map_aspect_fit(layout, sensor, layout_px, sensor_px)
+            if aspect is not None:
+                fit, aspect_model = aspect[0], "axis-scale"
+                reason = (f"2 landmarks fix all but the plan's aspect ratio; the walls of both maps "
+                          f"fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
+                          f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
         layout_to_slam = compose(p_sensor, fit.params)
         if world_to_slam is None:
             break
@@ -453,6 +533,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         slam_to_map = rotation(-math.atan2(u_dir[1], u_dir[0]))
         world_to_map = None
     layout_to_map = compose(slam_to_map, layout_to_slam)
+    model = aspect_model or model
     notes.append(f"model {model}: {reason}")
 
     step("computing residuals")

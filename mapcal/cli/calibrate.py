@@ -58,6 +58,9 @@ def add_calibration_arguments(p: argparse.ArgumentParser) -> None:
                    help=TIME_OFFSET_HELP)
     p.add_argument("--resolution", type=_float("--resolution"), default=None, metavar="M",
                    help="metres per pixel of the calibrated map (default: the sensor map's)")
+    p.add_argument("--no-map-aspect", dest="map_aspect", action="store_false",
+                   help="with 2 landmarks and --model auto, keep a similarity instead of fitting "
+                        "the plan's aspect ratio to the sensor map's walls")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -99,7 +102,7 @@ def options_from_args(args: argparse.Namespace) -> CalibrationOptions:
     """CalibrationOptions from parsed arguments (validated there)."""
     return CalibrationOptions(method=args.method, model=args.model, warp=args.warp,
                               max_dt=args.max_dt, time_offset=args.time_offset,
-                              resolution=args.resolution)
+                              resolution=args.resolution, map_aspect=args.map_aspect)
 
 
 def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,

@@ -41,6 +41,22 @@ def test_three_landmarks_meet_the_accuracy_target(tmp_path, seed, kind):
         assert np.median(err) <= np.median(thesis_err) + 1e-3
 
 
+def test_two_landmarks_on_a_stretched_plan_use_the_walls_for_the_aspect_ratio(tmp_path):
+    write_scenario(generate(SynthParams(seed=4, landmarks=2, layout_kind="floormap")), tmp_path)
+    cal, err, _ = _errors(tmp_path, "lsq")
+    assert cal.model == "axis-scale" and "aspect ratio" in cal.model_reason
+    assert np.median(err) <= 0.10
+    truth = load_yaml_mapping(tmp_path / "ground_truth.yaml")
+    plain = calibrate(load_layout(tmp_path / "layout.yaml"), load_map(tmp_path / "sensor_map.yaml"),
+                      read_vlp_csv(tmp_path / "vlp.csv"), read_slam_poses(tmp_path / "slam.tum"),
+                      CalibrationOptions(make_maps=False, map_aspect=False,
+                                         time_offset=float(truth["time_offset"])))
+    assert plain.model == "similarity"
+    px = np.array([p["layout_px"] for p in truth["corners"]], dtype=float)
+    world = np.array([p["world"] for p in truth["corners"]], dtype=float)
+    assert np.median(np.hypot(*(apply(plain.layout_to_map, px) - world).T)) > 2 * np.median(err)
+
+
 @pytest.fixture(scope="module")
 def halmstad(shared_dir):
     path = shared_dir / "data" / "alignment" / "halmstad-robot-maps" / "derived" / \
