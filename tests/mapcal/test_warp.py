@@ -456,9 +456,10 @@ def test_size_limits_and_extreme_downscale_are_user_errors():
 @pytest.mark.parametrize("threads", [1, 2])
 def test_banded_and_threaded_solver_equals_literal(monkeypatch, threads):
     # tiny bands: conflicts and holes on band edges, blocks spanning two bands
+    import mapcal.warp.thesis
     import mapcal.warp as warp_module
 
-    monkeypatch.setattr(warp_module, "_BAND_PIXELS", 97)
+    monkeypatch.setattr(warp_module.thesis, "_BAND_PIXELS", 97)
     before = cv2.getNumThreads()
     cv2.setNumThreads(threads)
     try:
