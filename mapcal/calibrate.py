@@ -508,11 +508,12 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
         _auto_model(opt, layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
                     sensor.resolution)
-    aspect_model = None
+    chosen_reason = reason
     for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
         layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
         fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
                                              opt.ransac_threshold_m / sensor.resolution, warnings)
+        aspect_model, reason = None, chosen_reason
         if len(names) == 2 and opt.model == "auto" and opt.method != "thesis" and opt.map_aspect:
             aspect = map_aspect_fit(layout, sensor, layout_px, sensor_px)
             if aspect is not None:
