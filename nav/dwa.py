@@ -355,14 +355,14 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     ndarray of shape (S,)
     """
     h, w = grid.costs.shape
-    col = np.floor((trajs[..., 0] - grid.origin[0]) / grid.resolution).astype(np.int64)
-    row = np.floor((trajs[..., 1] - grid.origin[1]) / grid.resolution).astype(np.int64)
-    inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
-    cost = grid.costs[np.clip(row, 0, h - 1), np.clip(col, 0, w - 1)]
-    illegal = ~inside | ((cost >= INSCRIBED_INFLATED_OBSTACLE) & (cost != NO_INFORMATION))
-    if not grid.allow_unknown:
-        illegal |= cost == NO_INFORMATION
-    occ = np.where(cost == NO_INFORMATION, INSCRIBED_INFLATED_OBSTACLE - 1, cost).max(axis=1)
+    inv = 1.0 / grid.resolution
+    col = np.floor((trajs[..., 0] - grid.origin[0]) * inv).astype(np.int64)
+    row = np.floor((trajs[..., 1] - grid.origin[1]) * inv).astype(np.int64)
+    inside = (row.astype(np.uint64) < h) & (col.astype(np.uint64) < w)  # negatives wrap to huge
+    flat = np.where(inside, row * w + col, 0)
+    point_cost = _obstacle_lut(grid.allow_unknown)[grid.costs.reshape(-1)[flat]]
+    point_cost[~inside] = np.inf
+    occ = point_cost.max(axis=1)  # inf when any point is illegal
     end = trajs[:, -1, :]
     fwd = end[:, :2] + params.forward_point_distance * np.column_stack(
         [np.cos(end[:, 2]), np.sin(end[:, 2])])
@@ -375,7 +375,20 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     total = total + params.goal_distance_bias * _goal_distance(fwd, path_f, grid, front_xy, front_index)
     if use_alignment:
         total = total + params.path_distance_bias * path_f
-    return np.where(illegal.any(axis=1), np.inf, total)
+    return np.where(np.isinf(occ), np.inf, total)  # also when occdist_scale is 0
+
+
+def _obstacle_lut(allow_unknown: bool) -> np.ndarray:
+    """Obstacle critic value per costmap cost: the cost itself, inf where illegal.
+
+    Inscribed and lethal cells are illegal; unknown cells are illegal unless
+    allowed, and then count as 252 (the highest legal cost).
+    """
+    lut = np.arange(256, dtype=np.float64)
+    lut[INSCRIBED_INFLATED_OBSTACLE:] = np.inf
+    if allow_unknown:
+        lut[NO_INFORMATION] = INSCRIBED_INFLATED_OBSTACLE - 1
+    return lut
 
 
 def _goal_front(grid: LocalGrid, local_path: np.ndarray, goal_index: int | None,
