@@ -191,9 +191,9 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     out_shape : (int, int)
         Output shape (H, W) in pixels.
     method : {"thesis", "fast"}
-        ``"thesis"``: the thesis forward mapping with the rule in this
-        module's docstring (rounding, duplicate merging, 8-neighbourhood
-        averaging of class conflicts, bilinear hole filling).
+        ``"thesis"``: the thesis forward mapping with the rule documented
+        in :mod:`mapcal.warp.thesis` (rounding, duplicate merging,
+        8-neighbourhood averaging of class conflicts, bilinear hole filling).
         ``"fast"``: ``cv2.warpAffine`` bilinear on the gray image (outside
         the source reads as an unknown gray), then :func:`classify`.
     occupied_thresh, free_thresh : float
