@@ -370,16 +370,24 @@ def _image_corners(width: int, height: int) -> np.ndarray:
                      [width - 0.5, height - 0.5]])
 
 
-def _known_box(sensor: OccupancyMap) -> np.ndarray | None:
-    """Corners (pixels) of the bounding box of the sensor map's known cells, or None."""
+def _known_outline(sensor: OccupancyMap) -> np.ndarray | None:
+    """Pixel corners of the first and last known cell of every row of the sensor map, or None.
+
+    Any affine image of the known cells has its extreme points among these
+    (a linear function is extreme at a row's ends), so their bounding box in
+    the map frame is exact, not the box of a rotated box.
+    """
     from mapcal.warp import classify
 
     known = classify(sensor.image, sensor.occupied_thresh, sensor.free_thresh, sensor.negate) != -1
-    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
+    rows = np.flatnonzero(known.any(axis=1))
     if rows.size == 0:
         return None
-    return np.array([[cols[0] - 0.5, rows[0] - 0.5], [cols[-1] + 0.5, rows[0] - 0.5],
-                     [cols[0] - 0.5, rows[-1] + 0.5], [cols[-1] + 0.5, rows[-1] + 0.5]])
+    first = np.argmax(known[rows], axis=1)
+    last = known.shape[1] - 1 - np.argmax(known[rows, ::-1], axis=1)
+    ends = np.concatenate([np.column_stack([first, rows]), np.column_stack([last, rows])]).astype(float)
+    offsets = np.array([[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]])
+    return (ends[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
 
 
 def _output_grid(corners_xy: np.ndarray,
@@ -403,7 +411,7 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
 
     sensor_to_map = compose(slam_to_map, _sensor_pixel_to_slam(sensor))
     corners = [apply(layout_to_map, _image_corners(layout.width, layout.height))]
-    known = _known_box(sensor)       # the grid holds the whole plan and every known sensor cell
+    known = _known_outline(sensor)   # the grid holds the whole plan and every known sensor cell
     if known is not None:
         corners.append(apply(sensor_to_map, known))
     origin, width, height = _output_grid(np.concatenate(corners), resolution)
