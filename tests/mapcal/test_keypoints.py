@@ -174,3 +174,24 @@ def test_layout_keypoint_is_mark_plus_offset_at_local_scale():
     world_to_layout = np.array([[20.0, 0.0], [0.0, -25.0]])       # 0.05 m/px in u, 0.04 in v, v down
     out = layout_keypoints(np.array([[100.0, 200.0]]), np.array([[0.1, 0.2]]), world_to_layout)
     assert np.allclose(out, [[102.0, 195.0]])
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), offset=st.floats(-50, 50))
+def test_association_matches_numpy_interp(seed, offset):
+    rng = np.random.default_rng(seed)
+    slam_t = np.cumsum(rng.uniform(0.01, 0.2, 50))
+    pose = np.column_stack([rng.normal(size=50), rng.normal(size=50), rng.uniform(-np.pi, np.pi, 50)])
+    vlp_t = rng.uniform(slam_t[0], slam_t[-1], 30) + offset
+    a = associate(vlp_t, slam_t, pose, max_dt=1.0, time_offset=offset)
+    assert a.paired.all()
+    assert np.allclose(a.pose[:, 0], np.interp(vlp_t - offset, slam_t, pose[:, 0]), atol=1e-6)
+    assert np.allclose(a.pose[:, 1], np.interp(vlp_t - offset, slam_t, pose[:, 1]), atol=1e-6)
+    lo = np.searchsorted(slam_t, vlp_t - offset) - 1
+    gaps = np.maximum(vlp_t - offset - slam_t[lo], slam_t[lo + 1] - (vlp_t - offset))
+    if (gaps <= 0.05 + 1e-9).any():
+        tight = associate(vlp_t, slam_t, pose, max_dt=0.05, time_offset=offset)
+        assert np.array_equal(tight.paired, gaps <= 0.05 + 1e-9)
+    else:
+        with pytest.raises(AssociationError):
+            associate(vlp_t, slam_t, pose, max_dt=0.05, time_offset=offset)
