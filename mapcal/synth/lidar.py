@@ -248,6 +248,84 @@ def occupancy_grid(hits: np.ndarray, misses: np.ndarray) -> np.ndarray:
     return np.where((hits + misses) > 0, grid, np.int8(-1)).astype(np.int8)
 
 
+def simulate_scans(clear: np.ndarray, resolution: float, poses: np.ndarray, angles: np.ndarray,
+                   rng: np.random.Generator, *, range_min: float, range_max: float,
+                   sigma: float, chunk: int = 1500) -> tuple[np.ndarray, np.ndarray]:
+    """True and measured ranges of scans from true ``poses``, ``chunk`` scans at a time.
+
+    Parameters
+    ----------
+    clear : ndarray of shape (H, W)
+        Truth clearance map (m), row 0 = bottom, origin (0, 0).
+    resolution : float
+        Its cell size, metres.
+    poses : ndarray of shape (N, 3)
+        True sensor poses, world frame.
+    angles : ndarray of shape (B,)
+        Beam angles, radians.
+    rng : numpy.random.Generator
+    range_min, range_max, sigma : float
+        Lidar limits and noise, metres (see :func:`noisy_ranges`).
+
+    Returns
+    -------
+    true, measured : ndarray of float32, shape (N, B)
+        Metres; ``inf`` no return, ``nan`` invalid (measured only).
+    """
+    true = np.empty((len(poses), len(angles)), dtype=np.float32)
+    meas = np.empty_like(true)
+    for i in range(0, len(poses), chunk):
+        r = cast_rays(clear, resolution, poses[i:i + chunk], angles, range_max)
+        true[i:i + chunk] = r
+        meas[i:i + chunk] = noisy_ranges(r, rng, sigma=sigma, range_min=range_min,
+                                         range_max=range_max)
+    return true, meas
+
+
+def map_scans(poses: np.ndarray, scans: Scans, max_urange: float, resolution: float,
+              chunk: int = 1500) -> tuple[np.ndarray, np.ndarray, GridSpec]:
+    """Log-odds counts of all scans mapped from ``poses``, on a grid fitted to what they saw.
+
+    Two passes over chunks of ``chunk`` scans (bounded memory): the extent of
+    all beam end points, then :func:`log_odds` accumulation.
+
+    Parameters
+    ----------
+    poses : ndarray of shape (N, 3)
+        Poses the mapper believes (SLAM estimate), SLAM frame.
+    scans : Scans
+        Measured ranges (N, B).
+    max_urange : float
+        Readings beyond it only clear space (gmapping ``maxUrange``), metres.
+    resolution : float
+        Grid cell size, metres.
+
+    Returns
+    -------
+    hits, misses : ndarray of int64, shape (rows, cols)
+        Row 0 = bottom.
+    spec : GridSpec
+    """
+    lo = np.full(2, np.inf)
+    hi = np.full(2, -np.inf)
+    for i in range(0, len(poses), chunk):
+        part = Scans(scans.angles, scans.ranges[i:i + chunk].astype(float))
+        _, end, _ = beam_endpoints(poses[i:i + chunk], part, max_urange)
+        pts = np.concatenate([poses[i:i + chunk, :2], end])
+        lo = np.minimum(lo, pts.min(axis=0))
+        hi = np.maximum(hi, pts.max(axis=0))
+    spec = grid_for(np.stack([lo, hi]), resolution)
+    hits = np.zeros((spec.rows, spec.cols), dtype=np.int64)
+    misses = np.zeros_like(hits)
+    for i in range(0, len(poses), chunk):
+        part = Scans(scans.angles, scans.ranges[i:i + chunk].astype(float))
+        start, end, hit = beam_endpoints(poses[i:i + chunk], part, max_urange)
+        h, m = log_odds(start, end, hit, spec)
+        hits += h
+        misses += m
+    return hits, misses, spec
+
+
 def beam_angles(count: int) -> np.ndarray:
     """Beam angles of a 360 degree scan with ``count`` beams, radians, from 0."""
     return np.arange(count) * (2.0 * math.pi / count)

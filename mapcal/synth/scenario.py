@@ -128,14 +128,13 @@ def generate(params: SynthParams) -> Scenario:
     scan_t = np.arange(0.0, traj.duration, 1.0 / params.scan_rate)
     scan_truth = traj.at(scan_t)
     angles = lidar.beam_angles(params.lidar_beams)
-    true_r = lidar.cast_rays(clear, tr, scan_truth, angles, params.range_max)
-    meas = lidar.noisy_ranges(true_r, rngs[4], sigma=params.range_sigma,
-                              range_min=params.range_min, range_max=params.range_max)
+    true_r, meas = lidar.simulate_scans(clear, tr, scan_truth, angles, rngs[4],
+                                        range_min=params.range_min, range_max=params.range_max,
+                                        sigma=params.range_sigma)
     scan_est = np.column_stack([np.interp(scan_t, slam_t, slam_pose[:, i]) for i in range(3)])
     max_urange = params.range_max - 0.5  # gmapping maxUrange: longer readings only clear
-    start, end, hit = lidar.beam_endpoints(scan_est, lidar.Scans(angles, meas), max_urange)
-    spec = lidar.grid_for(np.concatenate([start, end]), params.resolution)
-    hits, misses = lidar.log_odds(start, end, hit, spec)
+    hits, misses, spec = lidar.map_scans(scan_est, lidar.Scans(angles, meas), max_urange,
+                                         params.resolution)
     sensor = OccupancyMap.from_occupancy_grid(lidar.occupancy_grid(hits, misses),
                                               params.resolution, (spec.x0, spec.y0, 0.0))
     seen = _seen_cells(scan_truth, angles, np.where(true_r <= max_urange, true_r, np.inf),
@@ -173,16 +172,20 @@ def generate(params: SynthParams) -> Scenario:
 
 
 def _seen_cells(poses: np.ndarray, angles: np.ndarray, ranges: np.ndarray,
-                shape: tuple[int, int], res: float) -> np.ndarray:
+                shape: tuple[int, int], res: float, chunk: int = 1500) -> np.ndarray:
     """Number of true lidar returns in each truth cell (row 0 = bottom)."""
-    theta = np.broadcast_to(poses[:, 2:3] + angles[None, :], ranges.shape)
-    ok = np.isfinite(ranges)
-    origin = np.broadcast_to(poses[:, None, :2], ranges.shape + (2,))[ok]
-    x = origin[:, 0] + ranges[ok] * np.cos(theta[ok])
-    y = origin[:, 1] + ranges[ok] * np.sin(theta[ok])
-    r = np.clip(np.floor(y / res).astype(int), 0, shape[0] - 1)
-    c = np.clip(np.floor(x / res).astype(int), 0, shape[1] - 1)
-    return np.bincount(r * shape[1] + c, minlength=shape[0] * shape[1]).reshape(shape)
+    counts = np.zeros(shape[0] * shape[1], dtype=np.int64)
+    for i in range(0, len(poses), chunk):
+        p, r_ = poses[i:i + chunk], ranges[i:i + chunk].astype(float)
+        theta = np.broadcast_to(p[:, 2:3] + angles[None, :], r_.shape)
+        ok = np.isfinite(r_)
+        origin = np.broadcast_to(p[:, None, :2], r_.shape + (2,))[ok]
+        x = origin[:, 0] + r_[ok] * np.cos(theta[ok])
+        y = origin[:, 1] + r_[ok] * np.sin(theta[ok])
+        r = np.clip(np.floor(y / res).astype(int), 0, shape[0] - 1)
+        c = np.clip(np.floor(x / res).astype(int), 0, shape[1] - 1)
+        counts += np.bincount(r * shape[1] + c, minlength=counts.size)
+    return counts.reshape(shape)
 
 
 def _layout(world: World, plan: FloorPlan, lights: np.ndarray, z: float) -> dict[str, Any]:

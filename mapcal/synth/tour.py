@@ -23,6 +23,7 @@ ROBOT_CLEAR = 0.25  # [m] minimum clearance of the route (radius 0.105 + margin)
 V_MAX = 0.2         # [m/s] cruise speed (TurtleBot3 Burger max 0.22)
 W_MAX = 1.0         # [rad/s] turn rate used while mapping (max 2.84)
 DWELL = 3.0         # [s] pause under each light
+LEG_LIMIT = 15.0    # [m, clearance-weighted] first search radius for the next route point
 
 
 @dataclass(frozen=True)
@@ -190,26 +191,28 @@ def plan_route(occ: np.ndarray, truth_res: float, start: np.ndarray, lights: np.
     nodes, first = np.unique(nodes, return_index=True)   # drop points sharing a cell
     nodes = nodes[np.argsort(first)]
     is_light = np.sort(first) < len(lights)                 # start and lights 2..N come first
-    dist, pred = csgraph.dijkstra(graph, directed=False, indices=nodes, return_predecessors=True)
-    dmat = dist[:, nodes]
-    visit = [0]
-    left = set(range(1, len(nodes)))
-    while left:
-        cur = visit[-1]
-        nxt = min(left, key=lambda j: (dmat[cur, j], j))
-        if not np.isfinite(dmat[cur, nxt]):
-            break
-        visit.append(nxt)
-        left.remove(nxt)
     cells: list[int] = [int(nodes[0])]
     dwell_at: list[int] = [0]
-    for a, b in zip(visit[:-1], visit[1:]):
-        seg = [int(nodes[b])]
-        while seg[-1] != nodes[a]:
-            seg.append(int(pred[a, seg[-1]]))
+    cur = 0
+    left = np.arange(1, len(nodes))
+    while left.size:                 # greedy nearest next, one Dijkstra (O(cells) memory) per leg
+        for limit in (LEG_LIMIT, np.inf):   # most legs are short: search nearby first
+            dist, pred = csgraph.dijkstra(graph, directed=False, indices=int(nodes[cur]),
+                                          return_predecessors=True, limit=limit)
+            d = dist[nodes[left]]
+            if np.isfinite(d.min()):
+                break
+        if not np.isfinite(d.min()):
+            break
+        nxt = int(left[int(np.argmin(d))])
+        seg = [int(nodes[nxt])]
+        while seg[-1] != nodes[cur]:
+            seg.append(int(pred[seg[-1]]))
         cells += seg[::-1][1:]
-        if is_light[b]:
+        if is_light[nxt]:
             dwell_at.append(len(cells) - 1)
+        left = left[left != nxt]
+        cur = nxt
     cells_arr = np.asarray(cells)
     xy = (np.stack([cells_arr % w, cells_arr // w], axis=1) + 0.5) * GRID
     dwell = np.zeros(len(xy), dtype=bool)

@@ -13,6 +13,7 @@ from mapcal.synth.streams import SE2
 from mapcal.synth.world import World
 
 MIN_RETURNS = 5  # lidar returns near a corner for it to count as observed
+MAX_CORNERS = 2000  # keeps ground_truth.yaml well under mapcal's 1 MiB YAML limit
 
 
 def union_corners(world: World, solid: np.ndarray, truth_res: float, exclude: set[int],
@@ -41,7 +42,8 @@ def union_corners(world: World, solid: np.ndarray, truth_res: float, exclude: se
     Returns
     -------
     corners : ndarray of shape (K, 2)
-        World positions, metres (unique, in box order).
+        World positions, metres (unique, in box order; at most MAX_CORNERS,
+        evenly thinned beyond).
     kinds : list of str
         Kind of the box each corner came from.
     """
@@ -71,8 +73,10 @@ def union_corners(world: World, solid: np.ndarray, truth_res: float, exclude: se
     seen_wide = cv2.boxFilter(seen.astype(np.float32), -1, (7, 7), normalize=False) >= MIN_RETURNS
     r = np.clip(np.floor(xy[:, 1] / truth_res).astype(int), 0, h - 1)
     c = np.clip(np.floor(xy[:, 0] / truth_res).astype(int), 0, w - 1)
-    keep = ((occ_n == 1) | (occ_n == 3)) & faces & seen_wide[r, c]
-    return xy[keep], [k for k, ok in zip(kinds, keep) if ok]
+    keep = np.flatnonzero(((occ_n == 1) | (occ_n == 3)) & faces & seen_wide[r, c])
+    if len(keep) > MAX_CORNERS:      # evenly thinned, deterministic
+        keep = keep[np.linspace(0, len(keep) - 1, MAX_CORNERS).round().astype(int)]
+    return xy[keep], [kinds[i] for i in keep]
 
 
 def _r(v: Any, nd: int = 6) -> Any:
