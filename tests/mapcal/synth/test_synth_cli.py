@@ -137,3 +137,18 @@ def test_different_seeds_give_different_buildings(tmp_path):
     corners_a = {tuple(c["world"]) for c in gt_a["corners"]}
     corners_b = {tuple(c["world"]) for c in gt_b["corners"]}
     assert len(corners_a & corners_b) < 0.5 * min(len(corners_a), len(corners_b))
+
+
+def test_preview_renders_both_maps(scenario: Path, tmp_path):
+    from mapcal.synth.preview import main as preview_main
+
+    out = tmp_path / "preview.png"
+    assert preview_main([str(scenario), str(out)]) == 0
+    img = cv2.imread(str(out), cv2.IMREAD_COLOR)
+    h, w = img.shape[:2]
+    assert w > 1.8 * h                                        # two panels side by side
+    left, right = img[:, : w // 2], img[:, w // 2:]
+    for panel in (left, right):                               # each shows dark walls and white floor
+        gray = cv2.cvtColor(panel, cv2.COLOR_BGR2GRAY)
+        assert np.mean(gray < 60) > 0.003 and np.mean(gray > 240) > 0.2
+    assert preview_main([str(tmp_path / "missing"), str(out)]) == 2
