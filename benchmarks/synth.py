@@ -132,11 +132,12 @@ def main() -> int:
     h2, m2 = reference_counts(start, end, hit, spec)
     t_ref = time.perf_counter() - t0
     c1, c2 = classes(lidar.occupancy_grid(h1, m1)), classes(lidar.occupancy_grid(h2, m2))
-    known = (h2 + m2) >= 3
+    known = (h2 + m2) >= 10
     print(f"log-odds mapping, {len(start)} beams: bincount {t_ours / len(start) * 1e6:.2f} us/beam, "
           f"per-beam skimage.draw.line loop {t_ref / len(start) * 1e6:.2f} us/beam, ratio "
           f"{t_ref / t_ours:.1f}x; same class on {np.mean(c1[known] == c2[known]):.1%} of "
-          "cells the reference touched >= 3 times")
+          f"cells the reference touched >= 10 times; pass-throughs {m1.sum() / m2.sum():.2f}x "
+          "the reference's (a beam also counts the cells it clips diagonally)")
     return 0
 
 
