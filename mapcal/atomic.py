@@ -16,6 +16,17 @@ from pathlib import Path
 from mapcal.errors import OutputError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _publish(path: Path, mode: int) -> None:
+    """Give a temporary file or folder the permissions an ordinary create would (mode & ~umask)."""
+    os.chmod(path, mode & ~_umask())
+
+
 def check_output_dir(out_dir: str | os.PathLike[str], force: bool = False) -> Path:
     """Check that ``out_dir`` can receive outputs and return it as a Path.
 
@@ -38,7 +49,7 @@ def atomic_output_dir(out_dir: str | os.PathLike[str], force: bool = False) -> I
     """Yield a temporary folder that replaces ``out_dir`` when the block succeeds.
 
     The temporary folder is created beside ``out_dir`` (same file system, so
-    the final move is a rename). On an exception it is removed and
+    the final move is a rename) with the permissions a plain ``mkdir`` would give. On an exception it is removed and
     ``out_dir`` is left as it was. With ``force`` an existing ``out_dir`` is
     replaced; without it, a non-empty ``out_dir`` raises :class:`OutputError`
     before anything is written.
@@ -48,6 +59,7 @@ def atomic_output_dir(out_dir: str | os.PathLike[str], force: bool = False) -> I
     try:
         parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+        _publish(tmp, 0o777)  # mkdtemp makes it private (0700); outputs are for sharing
     except OSError as exc:
         raise OutputError(f"--out {out}: cannot create a folder there ({exc.strerror})") from exc
     try:
@@ -74,6 +86,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        _publish(Path(tmp_name), 0o666)  # mkstemp makes it private (0600)
         os.replace(tmp_name, target)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -54,10 +54,6 @@ def run(args: argparse.Namespace) -> int:
     scenario = generate(params)
     with atomic_output_dir(args.out, force=args.force) as tmp:
         files = write_scenario(scenario, tmp)
-        # temporary folders and files are private (0700 / 0600); a scenario is for sharing
-        tmp.chmod(0o755)
-        for f in files:
-            f.chmod(0o644)
     tour = scenario.truth["tour"]
     summary = {
         "out": str(args.out),
