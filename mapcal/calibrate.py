@@ -277,7 +277,7 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
 
 
 def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: np.ndarray,
-                   max_stretch: float = 0.25) -> tuple[AxisScaleTransform, float, float] | None:
+                   max_stretch: float = 0.5) -> tuple[AxisScaleTransform, float, float] | None:
     """Two key points plus the maps' walls: the plan aspect ratio that lays walls onto walls.
 
     Every ratio r = s_v / s_u gives one transform through both key points
@@ -328,8 +328,8 @@ def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: n
         return float(d.mean())
 
     lo, hi = -math.log1p(max_stretch), math.log1p(max_stretch)
-    grid = np.exp(np.linspace(lo, hi, 61))
-    costs = np.array([score(candidate(r)) for r in grid])   # 61 candidates, each vectorised
+    grid = np.exp(np.linspace(lo, hi, 81))
+    costs = np.array([score(candidate(r)) for r in grid])   # 81 candidates, each vectorised
     k = int(np.argmin(costs))
     if k in (0, len(grid) - 1):
         return None
