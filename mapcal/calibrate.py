@@ -506,6 +506,14 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
                         "turned to the plan, and layout key points assume the robot was under the light")
     p_sensor = _sensor_pixel_to_slam(sensor)
     world_to_slam = _world_to_slam(kps) if has_world else None
+    if world_to_slam is not None:
+        paired = assoc.paired
+        gap = np.hypot(*(apply(world_to_slam, vlp.xy[known][paired]) - assoc.pose[paired, :2]).T)
+        if float(np.median(gap)) > 0.15:
+            warnings.append(
+                f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
+                f"rigid fit: the streams are probably not in step - check --time-offset "
+                f"({opt.time_offset:g} s now) and the landmark world coordinates")
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)

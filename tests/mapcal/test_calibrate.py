@@ -167,3 +167,12 @@ def test_affine_of_matches_gridmap_conversion():
     m = affine_of(sensor.pixel_to_map)
     uv = np.array([[0.0, 0.0], [29.0, 39.0], [3.5, 7.25]])
     assert np.allclose(apply(m, uv), sensor.pixel_to_map(uv))
+
+
+def test_streams_out_of_step_are_flagged():
+    layout, sensor, vlp, slam = scenario(n=3)
+    shifted = VlpObservations(t=vlp.t + 3.0, landmark_id=vlp.landmark_id, xy=vlp.xy)
+    cal = calibrate(layout, sensor, shifted, slam, CalibrationOptions(**OPTS))
+    assert any("not in step" in w and "--time-offset" in w for w in cal.warnings)
+    good = calibrate(layout, sensor, shifted, slam, CalibrationOptions(time_offset=3.0, **OPTS))
+    assert not any("not in step" in w for w in good.warnings)
