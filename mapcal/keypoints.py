@@ -243,13 +243,16 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     cols, lines = _csv_rows(p, _read_text(p, what), what, ("t", "landmark_id", "x", "y"), ("z", "yaw"))
     t = _numeric_column(cols["t"], lines, "t", p, what)
     xy = np.stack([_numeric_column(cols[c], lines, c, p, what) for c in ("x", "y")], axis=1)
-    ids = np.array([normalise_id(v, f"{p}: {what} line {ln}, column 'landmark_id'")
-                    for v, ln in zip(cols["landmark_id"], lines, strict=True)], dtype=object)
+    raw = np.array(cols["landmark_id"], dtype=str)
+    uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
+    names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
+             for v, k in zip(uniq.tolist(), where, strict=True)]       # once per distinct id
+    ids = np.array(names, dtype=object)[inverse.reshape(-1)]
     order = np.argsort(t, kind="stable")
     n_reordered = _count_out_of_order(t)
     t, xy, ids = t[order], xy[order], ids[order]
-    keys = np.array([f"{a!r}|{b}" for a, b in zip(t.tolist(), ids.tolist(), strict=True)])
-    _, first = np.unique(keys, return_index=True)
+    _, id_codes = np.unique(ids.astype(str), return_inverse=True)
+    _, first = np.unique(np.column_stack([t, id_codes.astype(float)]), axis=0, return_index=True)
     keep = np.zeros(len(t), dtype=bool)
     keep[first] = True
     return VlpObservations(t=_frozen(t[keep]), landmark_id=_frozen(ids[keep].astype(str)),
