@@ -38,11 +38,15 @@ COST_NEUTRAL = 50.0
 #: costs over 50..251 so that paths keep to the middle of corridors.
 COST_FACTOR = 0.8
 
-#: 8-neighbourhood as (d_row, d_col, step length in cells); sides first.
+#: 8-neighbourhood as (d_row, d_col, step length in cells); sides first. The first of each
+#: opposite pair forms :data:`HALF_NEIGHBOURS`, enough to store a symmetric graph.
 NEIGHBOURS: tuple[tuple[int, int, float], ...] = (
     (0, 1, 1.0), (1, 0, 1.0), (0, -1, 1.0), (-1, 0, 1.0),
     (1, 1, math.sqrt(2.0)), (1, -1, math.sqrt(2.0)),
     (-1, 1, math.sqrt(2.0)), (-1, -1, math.sqrt(2.0)),
+)
+HALF_NEIGHBOURS: tuple[tuple[int, int, float], ...] = (
+    (0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2.0)), (1, -1, math.sqrt(2.0)),
 )
 
 
@@ -118,18 +122,24 @@ class GridGraph:
     The grid is padded by one impassable cell on every side; node
     ``(r + 1) * (W + 2) + (c + 1)`` is cell (r, c). Every node has 8 entries
     (fixed stride, so the CSR needs no compaction); non-edges carry weight inf,
-    which Dijkstra never relaxes through.
+    which Dijkstra never relaxes through. An undirected graph stores each
+    edge once (4 entries per node, :data:`HALF_NEIGHBOURS`) and is searched
+    with ``directed=False``, which SciPy runs on the matrix and its transpose:
+    half the construction work of the 8-entry directed form.
 
     Attributes
     ----------
     matrix : scipy.sparse.csr_matrix of shape (N, N)
-        Edge costs (symmetric), N = (H + 2) * (W + 2).
+        Edge costs, N = (H + 2) * (W + 2).
     shape : (H, W)
         The unpadded grid.
+    undirected : bool
+        True when ``matrix`` holds each edge once.
     """
 
     matrix: csr_matrix
     shape: tuple[int, int]
+    undirected: bool = False
 
     def node(self, rc: tuple[int, int]) -> int:
         """Node index of cell (row, col)."""
@@ -141,29 +151,33 @@ class GridGraph:
         return values.reshape(h + 2, w + 2)[1:-1, 1:-1]
 
 
-def build_graph(trav: np.ndarray) -> GridGraph:
+def build_graph(trav: np.ndarray, undirected: bool = True) -> GridGraph:
     """8-connected CSR graph over finite traversal costs, built without Python loops over cells.
 
     Parameters
     ----------
     trav : ndarray of shape (H, W), float64
         Traversal costs from :func:`traversal_costs` (inf = impassable).
+    undirected : bool
+        Store each edge once (default; for the potential field) or in both
+        directions (needed by :func:`astar`'s reduced, asymmetric costs).
 
     Returns
     -------
     GridGraph
     """
+    offsets = HALF_NEIGHBOURS if undirected else NEIGHBOURS
     h, w = trav.shape
     tp = np.pad(np.asarray(trav, dtype=np.float64), 1, constant_values=np.inf)
     hp, wp = tp.shape
-    n, k = hp * wp, len(NEIGHBOURS)
+    n, k = hp * wp, len(offsets)
     finite = np.isfinite(tp)
     data = np.empty((hp, wp, k), dtype=np.float64)
     data[[0, -1], :, :] = np.inf
     data[:, [0, -1], :] = np.inf
     targets = np.empty((hp, wp, k), dtype=np.int32)
     flat = np.arange(n, dtype=np.int32).reshape(hp, wp)
-    for j, (dr, dc, step) in enumerate(NEIGHBOURS):
+    for j, (dr, dc, step) in enumerate(offsets):
         out = data[1:-1, 1:-1, j]
         np.add(trav, tp[1 + dr:hp - 1 + dr, 1 + dc:wp - 1 + dc], out=out)
         out *= 0.5 * step
@@ -175,7 +189,7 @@ def build_graph(trav: np.ndarray) -> GridGraph:
         edge[...] = np.clip(edge, 0, n - 1)
     indptr = np.arange(0, n * k + 1, k, dtype=np.int32 if n * k < 2**31 else np.int64)
     matrix = csr_matrix((data.reshape(-1), targets.reshape(-1), indptr), shape=(n, n))
-    return GridGraph(matrix=matrix, shape=(h, w))
+    return GridGraph(matrix=matrix, shape=(h, w), undirected=undirected)
 
 
 def navfn_potential(trav: np.ndarray, goal_rc: tuple[int, int],
@@ -200,7 +214,7 @@ def navfn_potential(trav: np.ndarray, goal_rc: tuple[int, int],
     if not math.isfinite(float(trav[goal_rc])):
         raise ValueError(f"goal cell {goal_rc} is impassable")
     g = graph if graph is not None else build_graph(trav)
-    dist = dijkstra(g.matrix, directed=True, indices=g.node(goal_rc))
+    dist = dijkstra(g.matrix, directed=not g.undirected, indices=g.node(goal_rc))
     return np.ascontiguousarray(g.unpad(dist))
 
 
@@ -281,31 +295,10 @@ def path_cost(trav: np.ndarray, cells: np.ndarray) -> float:
     return float(np.sum(step * 0.5 * (t[:-1] + t[1:])))
 
 
-def astar(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
-          neutral_cost: float, graph: GridGraph | None = None) -> tuple[float, np.ndarray]:
-    """A* from start to goal with the heuristic ``neutral_cost * euclidean distance``.
-
-    Parameters
-    ----------
-    trav : ndarray of shape (H, W)
-        Traversal costs; every passable cell costs at least ``neutral_cost``.
-    start_rc, goal_rc : (row, col)
-        Passable cells, rows from the bottom.
-    neutral_cost : float
-        Lower bound of the traversal cost per cell step (makes h consistent).
-    graph : GridGraph, optional
-        A graph already built from ``trav``.
-
-    Returns
-    -------
-    cost : float
-        Least path cost (traversal-cost units), inf when unreachable.
-    cells : ndarray of shape (K, 2)
-        (row, col) cells from start to goal (empty when unreachable).
-    """
-    if not (math.isfinite(float(trav[start_rc])) and math.isfinite(float(trav[goal_rc]))):
-        raise ValueError("start or goal cell is impassable")
-    g = graph if graph is not None else build_graph(trav)
+def _astar_full(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
+                neutral_cost: float) -> tuple[float, np.ndarray]:
+    """A* over the whole grid as Dijkstra on reduced costs, bounded and re-run with a doubled bound."""
+    g = build_graph(trav, undirected=False)
     s, t = g.node(start_rc), g.node(goal_rc)
     h, w = g.shape
     rr, cc = np.divmod(np.arange((h + 2) * (w + 2)), w + 2)
@@ -314,9 +307,9 @@ def astar(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
     rows = np.repeat(np.arange(m.shape[0]), np.diff(m.indptr))
     reduced = csr_matrix((np.maximum(m.data - hval[rows] + hval[m.indices], 1e-9),
                           m.indices, m.indptr), shape=m.shape)
-    limit = max(1.0, 0.25 * float(hval[s]))
     finite = reduced.data[np.isfinite(reduced.data)]
     total = float(finite.sum()) + 1.0
+    limit = max(1.0, 0.25 * float(hval[s]))
     while True:
         dist, pred = dijkstra(reduced, directed=True, indices=s, return_predecessors=True,
                               limit=limit)
@@ -331,3 +324,79 @@ def astar(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
     r, c = np.divmod(np.asarray(chain[::-1], dtype=np.int64), w + 2)
     cells = np.stack([r - 1, c - 1], axis=1)
     return path_cost(trav, cells), cells
+
+
+def astar(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
+          neutral_cost: float, margin: int | None = None) -> tuple[float, np.ndarray]:
+    """Exact single-query A* with the heuristic ``neutral_cost * euclidean distance``.
+
+    The search runs in a window around start and goal (margin cells on every
+    side). Its result is accepted only when no path leaving the window can be
+    cheaper: any such path passes a cell b outside, so it costs at least
+    ``neutral_cost * (|s - b| + |b - g|)``, minimal on the ring just outside
+    the window. Otherwise the margin doubles (up to the whole grid).
+
+    Parameters
+    ----------
+    trav : ndarray of shape (H, W)
+        Traversal costs; every passable cell costs at least ``neutral_cost``.
+    start_rc, goal_rc : (row, col)
+        Passable cells, rows from the bottom.
+    neutral_cost : float
+        Lower bound of the traversal cost per cell step (makes h consistent).
+    margin : int, optional
+        First window margin in cells (default: a quarter of the start-goal
+        distance, at least 16).
+
+    Returns
+    -------
+    cost : float
+        Least path cost (traversal-cost units), inf when unreachable.
+    cells : ndarray of shape (K, 2)
+        (row, col) cells from start to goal (empty when unreachable).
+    """
+    if not (math.isfinite(float(trav[start_rc])) and math.isfinite(float(trav[goal_rc]))):
+        raise ValueError("start or goal cell is impassable")
+    h, w = trav.shape
+    (sr, sc), (gr, gc) = start_rc, goal_rc
+    k = margin if margin is not None else max(16, int(0.25 * math.hypot(sr - gr, sc - gc)))
+    while True:
+        r0, r1 = max(0, min(sr, gr) - k), min(h, max(sr, gr) + k + 1)
+        c0, c1 = max(0, min(sc, gc) - k), min(w, max(sc, gc) + k + 1)
+        whole = r0 == 0 and c0 == 0 and r1 == h and c1 == w
+        cost, cells = _astar_full(trav[r0:r1, c0:c1], (sr - r0, sc - c0), (gr - r0, gc - c0),
+                                  neutral_cost)
+        if whole:
+            break
+        if math.isfinite(cost) and cost <= _outside_bound(trav.shape, (r0, r1, c0, c1),
+                                                          start_rc, goal_rc, neutral_cost):
+            break
+        k = 2 * k + 1
+    if not math.isfinite(cost):
+        return cost, cells
+    return cost, cells + np.array([r0, c0])
+
+
+def _outside_bound(shape: tuple[int, int], box: tuple[int, int, int, int], s: tuple[int, int],
+                   g: tuple[int, int], neutral_cost: float) -> float:
+    """Lower bound of any path from s to g through a cell outside ``box`` (rows r0..r1-1, cols c0..c1-1)."""
+    h, w = shape
+    r0, r1, c0, c1 = box
+    rows, cols = [], []
+    if r0 > 0:
+        rows.append(np.full(c1 - c0, r0 - 1))
+        cols.append(np.arange(c0, c1))
+    if r1 < h:
+        rows.append(np.full(c1 - c0, r1))
+        cols.append(np.arange(c0, c1))
+    if c0 > 0:
+        rows.append(np.arange(r0, r1))
+        cols.append(np.full(r1 - r0, c0 - 1))
+    if c1 < w:
+        rows.append(np.arange(r0, r1))
+        cols.append(np.full(r1 - r0, c1))
+    if not rows:
+        return math.inf
+    rr, cc = np.concatenate(rows), np.concatenate(cols)
+    d = np.hypot(rr - s[0], cc - s[1]) + np.hypot(rr - g[0], cc - g[1])
+    return float(neutral_cost * d.min())

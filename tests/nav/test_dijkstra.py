@@ -98,3 +98,24 @@ def test_no_corner_cutting_between_diagonal_obstacles():
     trav = np.array([[50, inf], [inf, 50]])
     pot = navfn_potential(trav, (0, 0))
     assert math.isinf(pot[1, 1])
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), margin=st.integers(0, 6))
+def test_windowed_astar_is_exact_when_the_path_must_leave_the_window(seed, margin):
+    rng = np.random.default_rng(seed)
+    grid = np.zeros((30, 40), np.int8)
+    grid[5:25, 20] = 100  # a wall between start and goal: the way round leaves a tight window
+    grid[rng.random(grid.shape) < 0.05] = 100
+    cm = build_costmap(grid, 0.05, (0, 0, 0))
+    trav = traversal_costs(cm.costs, NavfnParams())
+    s, g = (15, 10), (15, 30)
+    if not (np.isfinite(trav[s]) and np.isfinite(trav[g])):
+        return
+    pot = navfn_potential(trav, g)
+    cost, cells = astar(trav, s, g, NavfnParams().neutral_cost, margin=margin)
+    if math.isfinite(pot[s]):
+        assert cost == pytest.approx(pot[s], rel=1e-9)
+        assert path_cost(trav, cells) == pytest.approx(cost, rel=1e-12)
+    else:
+        assert math.isinf(cost)
