@@ -37,7 +37,7 @@ def register(subparsers: Any) -> None:
     from nav.route import PLANNERS
 
     p = subparsers.add_parser("route", help="plan a route to a label or position (Dijkstra + DWA)",
-                              description=DESCRIPTION,
+                              description=DESCRIPTION, epilog=_params_epilog(),
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("query", nargs="?", metavar="QUERY",
                    help='place query, e.g. "go to D49", "johnny", "from B01 to D50" (needs --labels)')
@@ -45,8 +45,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame")
     p.add_argument("--to", metavar="X,Y[,YAW]", help="goal position instead of a QUERY")
     p.add_argument("--from", dest="start", metavar="X,Y[,YAW]|LABEL", help="start pose or label")
-    p.add_argument("--planner", default="dijkstra", choices=PLANNERS,
-                   help="global planner (default dijkstra)")
+    p.add_argument("--planner", default="dijkstra", metavar="NAME",
+                   help=f"global planner: {', '.join(PLANNERS)} (default dijkstra)")
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap / global_planner / DWAPlannerROS parameter YAML")
     p.add_argument("--simulate", action="store_true", help="drive the plan with DWA in simulation")
@@ -58,6 +58,23 @@ def register(subparsers: Any) -> None:
                    help="planning time for the OMPL planners, seconds (default 1.0)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the OMPL planners")
     p.set_defaults(func=run)
+
+
+def _params_epilog() -> str:
+    """The ROS parameter names --params reads, with their defaults."""
+    import dataclasses
+    import textwrap
+
+    from nav.ros_params import NavParams
+
+    base = NavParams()
+    parts = []
+    for title, comp in (("costmap (costmap_2d, inflation layer)", base.costmap),
+                        ("global planner (navfn / global_planner)", base.planner),
+                        ("local planner (DWAPlannerROS)", base.dwa)):
+        names = ", ".join(f"{f.name}={getattr(comp, f.name)}" for f in dataclasses.fields(comp))
+        parts.append(textwrap.fill(f"{title}: {names}", width=88, subsequent_indent="  "))
+    return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
 
 
 def parse_xy(text: str, option: str) -> tuple[float, float, float | None] | None:
@@ -144,8 +161,10 @@ def _summary(result: Any, start_info: dict, goal_info: dict) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Resolve start and goal, plan, print, write outputs."""
     from mapcal.gridmap import load_map
-    from nav.route import plan_route
+    from nav.route import PLANNERS, plan_route
 
+    if args.planner not in PLANNERS:
+        raise PlanningError(f"--planner {args.planner!r}: unknown planner; use one of {', '.join(PLANNERS)}")
     if args.out:
         check_output_dir(args.out, args.force)
     if not (args.time_budget > 0 and math.isfinite(args.time_budget)):

@@ -91,8 +91,6 @@ def test_unknown_label_and_unknown_planner(capsys, office_files):
     code, _, err = run(capsys, "route", "go to the kitchen", "--map", office_files / "map.yaml",
                        "--labels", office_files / "labels.yaml", "--from", "0,-1")
     assert code == 2 and err.startswith("error: ") and err.count("\n") == 1
-    with pytest.raises(SystemExit) as exc:
-        main(["route", "--map", str(office_files / "map.yaml"), "--from", "0,-1", "--to", "1,1",
-              "--planner", "bogus"])
-    assert exc.value.code == 2
-    assert "bogus" in capsys.readouterr().err
+    code, _, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", "1,1", "--planner", "bogus")
+    assert code == 2 and err.count("\n") == 1 and "unknown planner" in err and "dijkstra" in err
