@@ -35,8 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mapcal.calibrate import choose_model
+from mapcal.calibrate import aspect_undetermined, choose_model, map_aspect_fit
 from mapcal.errors import CalibrationError
+from mapcal.gridmap import OccupancyMap
+from mapcal.imageio import read_gray_image
+from mapcal.layout import Layout
 from mapcal.transform import (AxisScaleTransform, SimilarityTransform, ThesisTransform, ransac)
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "alignment" / "halmstad-robot-maps"
@@ -56,6 +59,50 @@ def fit(method: str, model: str, src: np.ndarray, dst: np.ndarray, noise_px: flo
     return cls.from_estimate(src, dst), model
 
 
+def load_maps(root: Path, pair: dict) -> tuple[Layout, OccupancyMap]:
+    """The pair's layout (composited over white) and sensor map as mapcal values."""
+    gray, alpha = read_gray_image(root / pair["layout_image"])
+    if alpha is not None:
+        a = alpha.astype(np.float32) / 255.0
+        gray = np.rint(gray * a + 255.0 * (1.0 - a)).astype(np.uint8)
+    layout = Layout(image=gray, path=root / pair["layout_image"], nominal_resolution=None,
+                    occupied_thresh=0.65, free_thresh=0.196, landmarks=(), labels=())
+    sensor_gray, _ = read_gray_image(root / pair["sensor_image"])
+    # no m/px is known; 0.05 only sets the 0.3 m wall-distance cap to 6 px
+    return layout, OccupancyMap(image=sensor_gray, resolution=0.05)
+
+
+def aspect_rows(root: Path, pairs: dict, ks: list[int], draws: int, rng: np.random.Generator) -> None:
+    """Held-out error of lsq with the map-content aspect search (``--model auto`` with
+    landmarks that cannot fix two scales) against plain similarity, same subsets."""
+    print("\nMap-content aspect search (lsq, auto; layout walls onto sensor walls), same subsets "
+          "for both columns:\n")
+    print("| k | subsets | aspect used | similarity median px | with aspect median px | 95th px sim / aspect |")
+    print("|---|---|---|---|---|---|")
+    for k in ks:
+        e_sim, e_asp, used, total = [], [], 0, 0
+        for pair in pairs.values():
+            layout_img, sensor_map = load_maps(root, pair)
+            lay = np.asarray(pair["layout_col_row"], dtype=float)
+            sen = np.asarray(pair["sensor_col_row"], dtype=float)
+            for _ in range(draws):
+                pick = rng.choice(len(lay), size=k, replace=False)
+                held = np.setdiff1d(np.arange(len(lay)), pick)
+                names = [str(i) for i in pick]
+                sim = SimilarityTransform.from_estimate(lay[pick], sen[pick])
+                best = sim
+                if aspect_undetermined(lay[pick], sen[pick], names) is not None:
+                    found = map_aspect_fit(layout_img, sensor_map, lay[pick], sen[pick])
+                    if found is not None:
+                        best, used = found[0], used + 1
+                total += 1
+                e_sim.append(sim.residuals(lay[held], sen[held]))
+                e_asp.append(best.residuals(lay[held], sen[held]))
+        a, b = np.concatenate(e_sim), np.concatenate(e_asp)
+        print(f"| {k} | {total} | {used} | {np.median(a):.1f} | {np.median(b):.1f} | "
+              f"{np.percentile(a, 95):.1f} / {np.percentile(b, 95):.1f} |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=DATA)
@@ -65,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="known key-point noise floor for --model auto, px (default 10: the "
                          "annotation noise SOURCE.md measures, 6-20 px RMS, median 10.4)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--aspect-draws", type=int, default=3,
+                    help="subsets per pair for the map-content aspect rows (0 = skip; slower)")
     args = ap.parse_args(argv)
     src_json = args.data / "derived" / "sensor_to_layout_correspondences.json"
     if not src_json.is_file():
@@ -128,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
             ma, ms = np.median(np.concatenate(a)), np.median(np.concatenate(s))
             print(f"  k={k}: auto {ma:.1f} px, similarity {ms:.1f} px -> "
                   f"{'no worse' if ma <= ms * 1.02 else 'WORSE'}")
+    if args.aspect_draws > 0:
+        aspect_rows(args.data, pairs, [k for k in args.landmarks if k <= 3], args.aspect_draws, rng)
     print(f"\ntime {time.perf_counter() - start:.1f} s")
     return 0
 

@@ -71,9 +71,10 @@ class CalibrationOptions:
     make_maps : bool
         Warp the maps (False: transforms and key points only, e.g. for benchmarks).
     map_aspect : bool
-        With exactly 2 landmarks and ``--model auto`` (lsq / ransac), search the
-        plan's aspect ratio that best lays its walls onto the sensor map's
-        (:func:`map_aspect_fit`); 2 key points alone cannot give two axis scales.
+        With ``--model auto`` (lsq / ransac) and landmarks that cannot fix two axis
+        scales (2 of them, or collinear / poorly spread), search the plan's
+        aspect ratio that best lays its walls onto the sensor map's
+        (:func:`map_aspect_fit`).
     """
 
     method: str = "lsq"
@@ -220,6 +221,31 @@ def _sensor_pixel_to_slam(sensor: OccupancyMap) -> np.ndarray:
     return affine_of(sensor.pixel_to_map)
 
 
+def aspect_undetermined(layout_px: np.ndarray, sensor_px: np.ndarray,
+                        names: Sequence[str]) -> str | None:
+    """Why the key points cannot determine the plan's two axis scales, or None when they can.
+
+    They can when there are at least 3, the axis-scale fit is not
+    degenerate, their extent along each plan axis is at least 20 % of the
+    other and they are not close to collinear.
+    """
+    n = len(layout_px)
+    if n < 3:
+        return f"{n} landmarks: axis-scale needs at least 3 well-spread ones"
+    try:
+        AxisScaleTransform.from_estimate(layout_px, sensor_px, names=names)
+    except DegenerateGeometryError as exc:
+        return f"axis-scale is not determined by these landmarks ({exc})"
+    a = np.asarray(layout_px, dtype=float)
+    ca = a - a.mean(axis=0)
+    ext = np.sqrt(np.mean(ca**2, axis=0))
+    evals = np.linalg.eigvalsh(ca.T @ ca / n)
+    if ext.min() < 0.2 * ext.max() or evals[0] < (0.2**2) * evals[1]:
+        return ("landmarks are not well spread over both plan axes "
+                f"(extent u {ext[0]:.0f} px, v {ext[1]:.0f} px)")
+    return None
+
+
 def choose_model(layout_px: np.ndarray, sensor_px: np.ndarray, names: Sequence[str],
                  noise_floor_px: float) -> tuple[str, str]:
     """``--model auto``: axis-scale when ≥ 3 well-spread landmarks show unequal axis scales.
@@ -236,19 +262,12 @@ def choose_model(layout_px: np.ndarray, sensor_px: np.ndarray, names: Sequence[s
     reason : str
     """
     n = len(layout_px)
-    if n < 3:
-        return "similarity", (f"{n} landmarks: axis-scale needs at least 3 well-spread ones")
-    try:
-        axis = AxisScaleTransform.from_estimate(layout_px, sensor_px, names=names)
-    except DegenerateGeometryError as exc:
-        return "similarity", f"axis-scale is not determined by these landmarks ({exc})"
+    why_not = aspect_undetermined(layout_px, sensor_px, names)
+    if why_not is not None:
+        return "similarity", why_not
     a = np.asarray(layout_px, dtype=float)
-    ca = a - a.mean(axis=0)
-    ext = np.sqrt(np.mean(ca**2, axis=0))
-    evals = np.linalg.eigvalsh(ca.T @ ca / n)
-    if ext.min() < 0.2 * ext.max() or evals[0] < (0.2**2) * evals[1]:
-        return "similarity", ("landmarks are not well spread over both plan axes "
-                              f"(extent u {ext[0]:.0f} px, v {ext[1]:.0f} px)")
+    ext = np.sqrt(np.mean((a - a.mean(axis=0)) ** 2, axis=0))
+    axis = AxisScaleTransform.from_estimate(layout_px, sensor_px, names=names)
     sx, sy = axis.scales
     dof = 2 * n - 5
     rss = float(np.sum(axis.residuals(a, sensor_px) ** 2))
@@ -278,10 +297,11 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
 
 def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: np.ndarray,
                    max_stretch: float = 0.5) -> tuple[AxisScaleTransform, float, float] | None:
-    """Two key points plus the maps' walls: the plan aspect ratio that lays walls onto walls.
+    """Key points plus the maps' walls: the plan aspect ratio that lays walls onto walls.
 
-    Every ratio r = s_v / s_u gives one transform through both key points
-    (``Similarity ∘ diag(1, r)``). Each is scored by the truncated chamfer
+    Every ratio r = s_v / s_u gives one transform, the least-squares
+    similarity of the key points after stretching the plan's v axis by r
+    (``Similarity ∘ diag(1, r)``; through both points when there are two). Each is scored by the truncated chamfer
     distance of the plan's occupied pixels to the sensor map's occupied
     cells (truncated at 0.3 m, so text, furniture and unexplored areas weigh
     alike for every r); the best ratio is kept when it lowers the score by at
@@ -291,7 +311,7 @@ def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: n
     ----------
     layout, sensor
         The maps (layout pixels -> sensor pixels is fitted).
-    src, dst : ndarray of shape (2, 2)
+    src, dst : ndarray of shape (N, 2), N >= 2
         Key points, layout pixels and sensor pixels.
     max_stretch : float
         Search r in [1 / (1 + max_stretch), 1 + max_stretch].
@@ -530,12 +550,13 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
                                              opt.ransac_threshold_m / sensor.resolution, warnings)
         aspect_model, reason = None, chosen_reason
-        if len(names) == 2 and opt.model == "auto" and opt.method != "thesis" and opt.map_aspect:
+        if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
+                and opt.map_aspect and aspect_undetermined(layout_px, sensor_px, names) is not None:
             aspect = map_aspect_fit(layout, sensor, layout_px, sensor_px)
             if aspect is not None:
                 fit, aspect_model = aspect[0], "axis-scale"
-                reason = (f"2 landmarks fix all but the plan's aspect ratio; the walls of both maps "
-                          f"fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
+                reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
+                          f"both maps fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
                           f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
         layout_to_slam = compose(p_sensor, fit.params)
         if world_to_slam is None:

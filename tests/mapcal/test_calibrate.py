@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mapcal.calibrate import CalibrationOptions, affine_of, calibrate, choose_model
+from mapcal.calibrate import (CalibrationOptions, affine_of, aspect_undetermined, calibrate,
+                              choose_model)
 from mapcal.errors import CalibrationError, DegenerateGeometryError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import SlamTrajectory, VlpObservations
@@ -151,6 +152,13 @@ def test_coincident_and_collinear_landmarks():
 def test_choose_model_needs_three_spread_points():
     pts = np.array([[0.0, 0.0], [100.0, 0.0]])
     assert choose_model(pts, pts, ["1", "2"], 0.4)[0] == "similarity"
+    names = ["1", "2", "3"]
+    assert "2 landmarks" in aspect_undetermined(pts, pts, names[:2])
+    corridor = np.array([[0.0, 0.0], [100.0, 3.0], [200.0, 1.0]])
+    assert aspect_undetermined(corridor, corridor * 0.5, names) is not None
+    spread = np.array([[0.0, 0.0], [100.0, 0.0], [30.0, 90.0]])
+    assert aspect_undetermined(spread, spread * [0.5, 0.6], names) is None
+    assert choose_model(spread, spread * [0.5, 0.6], names, 0.4)[0] == "axis-scale"
 
 
 def test_inputs_unchanged_and_progress_reported():
