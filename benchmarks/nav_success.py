@@ -99,7 +99,7 @@ def run_map(name: str, path: Path, n: int, min_d: float, max_d: float, seed: int
         elif s.collisions:
             reasons[f"collision ({s.reason})"] += 1
         else:
-            reasons[s.reason.split(":")[0]] += 1
+            reasons[s.reason.split(":")[0].split(" after")[0]] += 1
             details.append(f"  {name}: {start[0]:.2f},{start[1]:.2f} -> {goal[0]:.2f},{goal[1]:.2f}: {s.reason}")
     return {"map": name, "runs": len(pairs), "ok": ok, "reasons": dict(reasons),
             "sim_s": t_sim, "wall_s": t_wall, "mean_err": float(np.mean(errs)) if errs else math.nan, "details": details}

@@ -3,7 +3,9 @@
 At every control period (``1 / controller_frequency``) the robot takes the
 plan points inside the local window ahead of its progress point, asks
 :func:`nav.dwa.dwa_step` for a command and executes it exactly (constant-arc
-motion). Within ``xy_goal_tolerance`` of the goal it stops and rotates in
+motion). As Nav2's RotationShimController, it first turns in place when the
+plan ahead is more than ``angular_dist_threshold`` off its heading; after
+``STALL_S`` seconds without progress it does the same (a rotate recovery). Within ``xy_goal_tolerance`` of the goal it stops and rotates in
 place to the goal heading (as ROS's LatchedStopRotateController). Collisions
 are checked against the map's occupied cells after every step.
 
@@ -22,6 +24,11 @@ import numpy as np
 from nav.costmap import LETHAL_OBSTACLE, Costmap
 from nav.dwa import DWAParams, LocalGrid, dwa_step, path_fields
 from nav.path import densify
+
+
+#: Seconds without 5 cm of progress after which the robot turns in place to the plan ahead
+#: (move_base's rotate recovery); the DWA then takes over again.
+STALL_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -189,6 +196,7 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     traj = [pose.copy()]
     min_clear, collisions, in_collision, stuck = reach - radius, 0, False, 0.0
     latched, reason, t, rotating = False, "timeout", 0.0, False
+    moved_at, moved_from = 0.0, pose[:2].copy()  # stall detection (move_base's rotate recovery)
     while t < limit:
         dist_goal = float(np.hypot(*(goal - pose[:2])))
         if dist_goal <= p.xy_goal_tolerance:
@@ -202,7 +210,12 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
         else:
             local, progress = _local_path(path, progress, pose, 0.5 * p.local_costmap_width)
             err = _shim_heading(path, ps, progress, pose, p) if shim else 0.0
-            if shim and abs(err) > p.angular_dist_threshold:
+            if np.hypot(*(pose[:2] - moved_from)) > 0.05:
+                moved_at, moved_from = t, pose[:2].copy()
+            stalled = t - moved_at > STALL_S
+            if stalled:
+                moved_at = t  # recovery: turn to the plan ahead, then hand back to DWA
+            if shim and (abs(err) > p.angular_dist_threshold or stalled):
                 rotating = True
             elif abs(err) < 0.5 * p.yaw_goal_tolerance + 0.05:
                 rotating = False
