@@ -41,7 +41,8 @@ def _float(name: str) -> Callable[[str], float]:
     return parse
 
 
-def add_calibration_arguments(p: argparse.ArgumentParser) -> None:
+def add_calibration_arguments(p: argparse.ArgumentParser, *,
+                              time_offset_help: str = TIME_OFFSET_HELP) -> None:
     """The calibration options shared by ``calibrate`` (and ``demo``)."""
     p.add_argument("--method", choices=METHODS, default="lsq",
                    help="thesis (chapter-5 pairwise method), lsq (least squares, default) or "
@@ -55,7 +56,7 @@ def add_calibration_arguments(p: argparse.ArgumentParser) -> None:
                    help="pair a VLP observation only when SLAM poses lie within S seconds on both "
                         "sides (default 0.1)")
     p.add_argument("--time-offset", type=_float("--time-offset"), default=0.0, metavar="S",
-                   help=TIME_OFFSET_HELP)
+                   help=time_offset_help)
     p.add_argument("--resolution", type=_float("--resolution"), default=None, metavar="M",
                    help="metres per pixel of the calibrated map (default: the sensor map's)")
     p.add_argument("--no-map-aspect", dest="map_aspect", action="store_false",

@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.cli.calibrate import (Progress, add_calibration_arguments, calibrate_to_folder,
-                                  options_from_args, print_summary)
+from mapcal.cli.calibrate import (TIME_OFFSET_HELP, Progress, add_calibration_arguments,
+                                  calibrate_to_folder, options_from_args, print_summary)
 from mapcal.demo_data import demo_scenario_dir
 from mapcal.imageio import load_yaml_mapping
 
@@ -27,7 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default ./{DEFAULT_OUT}; must be empty or new)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
-    add_calibration_arguments(p)
+    add_calibration_arguments(p, time_offset_help=TIME_OFFSET_HELP.replace(
+        "Default 0", "Default: the offset recorded with the demo (its ground_truth.yaml)"))
     p.set_defaults(func=run, time_offset=None)
 
 
