@@ -324,6 +324,8 @@ def _attach_ends(xy: np.ndarray, s_pose: tuple[float, float, float], g_pose: tup
                  s: tuple[int, int], g: tuple[int, int], cm: Costmap) -> np.ndarray:
     """Use the exact start/goal positions when they lie in the planned end cells."""
     out = np.array(xy, dtype=float, copy=True)
+    if len(out) == 1:  # start and goal share a cell: keep both positions
+        out = np.vstack([out, out])
     for idx, pose, cell in ((0, s_pose, s), (-1, g_pose, g)):
         col = math.floor((pose[0] - cm.origin[0]) / cm.resolution)
         row = math.floor((pose[1] - cm.origin[1]) / cm.resolution)
