@@ -41,3 +41,21 @@ def test_missing_ompl_raises_dependency_error(office_map, monkeypatch):
     monkeypatch.setitem(sys.modules, "ompl", None)
     with pytest.raises(DependencyError, match="ompl"):
         plan_route(office_map, (0.0, -1.0), (3.5, -1.0), planner="rrtstar")
+
+
+def test_no_nanobind_leak_report_at_exit(tmp_path):
+    import subprocess
+    import textwrap
+
+    script = tmp_path / "run.py"
+    script.write_text(textwrap.dedent("""
+        import numpy as np
+        from nav.ompl_planner import plan_ompl
+        free = np.ones((40, 40), bool)
+        free[10:30, 20] = False
+        r = plan_ompl(free, 0.05, (0.0, 0.0, 0.0), (0.5, 1.0), (1.5, 1.0), "rrtconnect", time_budget=0.5)
+        print(len(r.xy))
+    """))
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "leak" not in out.stderr.lower()
