@@ -151,6 +151,67 @@ def _turn(err: float, w_now: float, w_max: float, params: DWAParams) -> float:
     return math.copysign(min(target, max(0.0, rate)), err)
 
 
+@dataclass
+class _Controller:
+    """Controller memory between control periods (local to one :func:`simulate` call)."""
+
+    progress: int = 0
+    lock: int = 0  # oscillation critic: +1 / -1 forbids in-place turns of the other sign
+    lock_pose: np.ndarray | None = None
+    last_rot: int = 0
+    rotating: bool = False  # rotation shim engaged
+    moved_at: float = 0.0
+    moved_from: np.ndarray | None = None
+    no_valid: float = 0.0  # seconds without a legal DWA trajectory
+
+
+def _update_oscillation(c: _Controller, pose: np.ndarray, v: float, w: float, p: DWAParams) -> None:
+    """Lock the rotation sense after an in-place direction flip until the robot moved or turned enough."""
+    rot = int(np.sign(w)) if abs(v) < p.trans_stopped_vel and abs(w) > 1e-6 else 0
+    if rot and c.last_rot and rot != c.last_rot:
+        c.lock, c.lock_pose = rot, pose.copy()
+    if rot:
+        c.last_rot = rot
+    if c.lock and (np.hypot(*(pose[:2] - c.lock_pose[:2])) > p.oscillation_reset_dist
+                   or abs(wrap_angle(pose[2] - c.lock_pose[2])) > p.oscillation_reset_angle):
+        c.lock = 0
+
+
+def _follow(c: _Controller, pose: np.ndarray, vel: tuple[float, float], t: float, path: np.ndarray,
+            grid: LocalGrid, dist_goal: float, p: DWAParams) -> tuple[float, float]:
+    """One control period away from the goal: rotation shim / recovery, else DWA."""
+    dt = p.sim_period
+    local, c.progress = _local_path(path, c.progress, pose, 0.5 * p.local_costmap_width)
+    if np.hypot(*(pose[:2] - c.moved_from)) > 0.05:
+        c.moved_at, c.moved_from = t, pose[:2].copy()
+    stalled = t - c.moved_at > STALL_S
+    if stalled:
+        c.moved_at = t  # rotate recovery: turn to the plan ahead, then hand back to DWA
+    if p.angular_dist_threshold > 0:
+        err = _shim_heading(path, grid.path_s, c.progress, pose, p)
+        if abs(err) > p.angular_dist_threshold or stalled:
+            c.rotating = True
+        elif abs(err) < 0.5 * p.yaw_goal_tolerance + 0.05:
+            c.rotating = False
+        if c.rotating:
+            if abs(vel[0]) >= 1e-3:  # brake before turning in place
+                return max(0.0, vel[0] - p.acc_lim_x * dt), 0.0
+            return 0.0, _turn(err, vel[1], p.rotate_to_heading_angular_vel, p)
+    res = dwa_step(pose, vel, grid, local, p, rotation_lock=c.lock,
+                   use_alignment=dist_goal > p.forward_point_distance,
+                   goal_index=c.progress + len(local) - 1)
+    v, w = res.v, res.w
+    if res.n_valid == 0:  # no legal trajectory: turn in place towards the local goal
+        c.no_valid += dt
+        heading = math.atan2(local[-1, 1] - pose[1], local[-1, 0] - pose[0])
+        v, w = 0.0, math.copysign(min(p.max_vel_theta, abs(vel[1]) + p.acc_lim_theta * dt),
+                                  wrap_angle(heading - pose[2]) or 1.0)
+    else:
+        c.no_valid = 0.0
+    _update_oscillation(c, pose, v, w, p)
+    return v, w
+
+
 def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple[float, float],
              goal_yaw: float | None, costmap: Costmap, params: DWAParams | None = None, *,
              allow_unknown: bool = False, max_time: float | None = None) -> SimulationResult:
@@ -181,26 +242,21 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     p = params or DWAParams()
     dt = p.sim_period
     path = densify(np.asarray(plan, dtype=float)[:, :2], costmap.resolution / 4.0)
-    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
-    limit = max_time if max_time is not None else 30.0 + 3.0 * length / p.max_vel_x
     pindex, ps = path_fields(costmap.shape, path, costmap.resolution, costmap.origin)
+    limit = max_time if max_time is not None else 30.0 + 3.0 * float(ps[-1]) / p.max_vel_x
     grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown,
                      path_xy=path, path_index=pindex, path_s=ps)
     radius = costmap.params.robot_radius
     reach = radius + 0.5
     goal = np.asarray(goal_xy, dtype=float)
     pose = np.asarray(start, dtype=float).copy()
-    vel = (0.0, 0.0)
-    progress, lock, lock_pose, last_rot = 0, 0, pose.copy(), 0
-    shim = p.angular_dist_threshold > 0
+    ctl = _Controller(lock_pose=pose.copy(), moved_from=pose[:2].copy())
+    vel, t, latched, reason = (0.0, 0.0), 0.0, False, "timeout"
     traj = [pose.copy()]
-    min_clear, collisions, in_collision, stuck = reach - radius, 0, False, 0.0
-    latched, reason, t, rotating = False, "timeout", 0.0, False
-    moved_at, moved_from = 0.0, pose[:2].copy()  # stall detection (move_base's rotate recovery)
+    min_clear, collisions, in_collision = reach - radius, 0, False
     while t < limit:
         dist_goal = float(np.hypot(*(goal - pose[:2])))
-        if dist_goal <= p.xy_goal_tolerance:
-            latched = True
+        latched = latched or dist_goal <= p.xy_goal_tolerance
         if latched:
             yaw_err = None if goal_yaw is None else wrap_angle(goal_yaw - pose[2])
             v, w, done = _stop_rotate(vel, yaw_err, p)
@@ -208,70 +264,31 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
                 reason = "arrived"
                 break
         else:
-            local, progress = _local_path(path, progress, pose, 0.5 * p.local_costmap_width)
-            err = _shim_heading(path, ps, progress, pose, p) if shim else 0.0
-            if np.hypot(*(pose[:2] - moved_from)) > 0.05:
-                moved_at, moved_from = t, pose[:2].copy()
-            stalled = t - moved_at > STALL_S
-            if stalled:
-                moved_at = t  # recovery: turn to the plan ahead, then hand back to DWA
-            if shim and (abs(err) > p.angular_dist_threshold or stalled):
-                rotating = True
-            elif abs(err) < 0.5 * p.yaw_goal_tolerance + 0.05:
-                rotating = False
-            if shim and rotating and abs(vel[0]) < 1e-3:
-                v, w = 0.0, _turn(err, vel[1], p.rotate_to_heading_angular_vel, p)
-                pose = _advance(pose, v, w, dt)
-                vel, t = (v, w), t + dt
-                traj.append(pose.copy())
-                continue
-            if shim and rotating:  # brake before turning in place
-                v = max(0.0, vel[0] - p.acc_lim_x * dt)
-                pose = _advance(pose, v, 0.0, dt)
-                vel, t = (v, 0.0), t + dt
-                traj.append(pose.copy())
-                continue
-            res = dwa_step(pose, vel, grid, local, p, rotation_lock=lock,
-                           use_alignment=dist_goal > p.forward_point_distance,
-                           goal_index=progress + len(local) - 1)
-            v, w = res.v, res.w
-            if res.n_valid == 0:  # recovery: turn in place towards the local goal
-                stuck += dt
-                heading = math.atan2(local[-1, 1] - pose[1], local[-1, 0] - pose[0])
-                w = math.copysign(min(p.max_vel_theta, abs(vel[1]) + p.acc_lim_theta * dt),
-                                  wrap_angle(heading - pose[2]) or 1.0)
-                v = 0.0
-                if stuck > 10.0:
-                    reason = "stuck: no valid DWA trajectory for 10 s"
-                    break
-            else:
-                stuck = 0.0
-            rot = int(np.sign(w)) if abs(v) < p.trans_stopped_vel and abs(w) > 1e-6 else 0
-            if rot and last_rot and rot != last_rot:
-                lock, lock_pose = rot, pose.copy()
-            if rot:
-                last_rot = rot
-            if lock and (np.hypot(*(pose[:2] - lock_pose[:2])) > p.oscillation_reset_dist
-                         or abs(wrap_angle(pose[2] - lock_pose[2])) > p.oscillation_reset_angle):
-                lock = 0
+            v, w = _follow(ctl, pose, vel, t, path, grid, dist_goal, p)
+            if ctl.no_valid > 10.0:
+                reason = "stuck: no valid DWA trajectory for 10 s"
+                break
         pose = _advance(pose, v, w, dt)
-        vel = (v, w)
-        t += dt
+        vel, t = (v, w), t + dt
         traj.append(pose.copy())
         clear = clearance(pose[:2], costmap, reach) - radius
         min_clear = min(min_clear, clear)
-        if clear < 0 and not in_collision:
-            collisions += 1
+        collisions += int(clear < 0 and not in_collision)
         in_collision = clear < 0
     final_err = float(np.hypot(*(goal - pose[:2])))
     if reason == "timeout":
-        cell = np.floor((pose[:2] - np.asarray(costmap.origin[:2])) / costmap.resolution).astype(int)
-        here = int(costmap.costs[min(max(cell[1], 0), costmap.shape[0] - 1),
-                                 min(max(cell[0], 0), costmap.shape[1] - 1)])
-        reason = (f"timeout after {t:.0f} s: stalled at ({pose[0]:.2f}, {pose[1]:.2f}), "
-                  f"{final_err:.2f} m from the goal, costmap cost {here} there")
+        reason = f"timeout after {t:.0f} s: " + _where(pose, final_err, costmap)
     yaw_error = 0.0 if goal_yaw is None else abs(wrap_angle(goal_yaw - pose[2]))
-    arrived = reason == "arrived"
-    return SimulationResult(arrived=arrived, final_error_m=final_err, final_yaw_error=yaw_error,
-                            time_s=round(t, 6), min_clearance_m=float(min_clear),
-                            collisions=collisions, trajectory=np.asarray(traj), reason=reason)
+    return SimulationResult(arrived=reason == "arrived", final_error_m=final_err,
+                            final_yaw_error=yaw_error, time_s=round(t, 6),
+                            min_clearance_m=float(min_clear), collisions=collisions,
+                            trajectory=np.asarray(traj), reason=reason)
+
+
+def _where(pose: np.ndarray, final_err: float, costmap: Costmap) -> str:
+    """Where a run stalled, for failure reasons."""
+    cell = np.floor((pose[:2] - np.asarray(costmap.origin[:2])) / costmap.resolution).astype(int)
+    here = int(costmap.costs[min(max(cell[1], 0), costmap.shape[0] - 1),
+                             min(max(cell[0], 0), costmap.shape[1] - 1)])
+    return (f"stalled at ({pose[0]:.2f}, {pose[1]:.2f}), {final_err:.2f} m from the goal, "
+            f"costmap cost {here} there")
