@@ -9,7 +9,8 @@ aliases are accepted (``default_tolerance`` -> ``tolerance``,
 ``vtheta_samples`` -> ``vth_samples``, ``max_rot_vel`` -> ``max_vel_theta``,
 ``min_rot_vel`` -> ``min_vel_theta``, ``inflation_layer.enabled``).
 Costmap keys under ``local_costmap`` are ignored except its ``width`` (the DWA
-local window); ROS keys that do not change planning (frames, rates, plugin
+local window); ``footprint`` polygons are accepted but not used (the robot
+is the disc of ``robot_radius``); ROS keys that do not change planning (frames, rates, plugin
 lists, footprint topics, ...) are accepted and ignored; sections of other
 nodes (amcl, bt_navigator, ...) are skipped. Any other key, or a value of the
 wrong type or range, raises :class:`~mapcal.errors.ParamsError` naming the
@@ -98,6 +99,9 @@ _IGNORED = {
     "recovery_behavior_enabled", "shutdown_costmaps", "max_planning_retries", "base_global_planner",
     "base_local_planner", "footprint_padding_topic", "lethal_cost_threshold_topic",
     "stateful", "debug_trajectory_details", "short_circuit_trajectory_evaluation",
+    "map_type", "z_voxels", "z_resolution", "origin_z", "unknown_threshold", "mark_threshold",
+    "publish_voxel_map", "footprint_clearing_enabled", "clearing", "marking", "sensor_frame",
+    "data_type", "topic", "cost_lut_precision", "num_threads", "custom_inscribed_radius",
 }
 
 
