@@ -12,12 +12,18 @@ every start. Diagonal moves that would cut the corner of an impassable cell
 are not edges.
 
 The potential field is exact Dijkstra, computed by SciPy's compiled
-``scipy.sparse.csgraph.dijkstra`` on a CSR matrix built in one vectorised pass
-(``benchmarks/planning.py`` compares it with scikit-image's MCP and a
-heapq Dijkstra). A* is Dijkstra on reduced costs ``w(u, v) - h(u) + h(v)``
-with the consistent heuristic ``h = neutral_cost * euclidean distance``
-(cells), which expands exactly A*'s nodes; it is bounded by ``limit`` and
-the bound is doubled until the goal is reached.
+``scipy.sparse.csgraph.dijkstra`` on a CSR matrix built in a few vectorised
+passes (fixed stride, one node per padded cell, each edge stored once and
+searched undirected). ``benchmarks/planning.py`` measured this at 0.95x the
+time of scikit-image's ``MCP_Geometric`` (construction included) on a 2000^2
+office grid, 2.6x faster than a straightforward COO->CSR SciPy build, and
+far faster than a heapq Dijkstra (see the benchmark's table). A vectorised
+bucket (Dial) wavefront was not pursued: it needs one Python round per
+bucket, thousands on such maps. A* is Dijkstra on reduced costs
+``w(u, v) - h(u) + h(v)`` with the consistent heuristic ``h = neutral_cost *
+euclidean distance`` (cells), which expands exactly A*'s nodes, bounded by
+``limit`` (doubled until the goal is reached) inside a window around start
+and goal that grows until no path leaving it can be cheaper.
 """
 
 from __future__ import annotations
