@@ -24,9 +24,6 @@ from mapcal.layout import load_layout
 from mapcal.plots import write_overlay
 from mapcal.report import write_calibration_yaml, write_maps, write_report
 
-#: Labels closer than this to an obstacle of the calibrated map are moved (TurtleBot3 radius, m).
-LABEL_CLEARANCE_M = 0.105
-
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
                     "(a VLP clock 2 s ahead needs --time-offset 2). Default 0")
 
@@ -113,6 +110,7 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
 
     Returns the calibration and the label notes (moved labels).
     """
+    from nav.costmap import InflationParams
     from semantic.labels import labels_to_map, save_labels, snap_to_free
 
     step = progress or Progress(min_seconds=float("inf"))
@@ -131,7 +129,10 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
     labels = labels_to_map(layout.labels, cal.layout_to_map)
     notes: list[str] = []
     if labels and cal.calibrated_map is not None:
-        labels, notes = snap_to_free(labels, cal.calibrated_map, LABEL_CLEARANCE_M)
+        # the same clearance navigate/export/route use: the default robot's inscribed radius,
+        # so a label the calibration places is a cell the planner can stand on
+        labels, notes = snap_to_free(labels, cal.calibrated_map,
+                                     InflationParams().inscribed_radius)
     step("writing outputs")
     with atomic_output_dir(out, force=force) as tmp:
         write_calibration_yaml(cal, tmp)
