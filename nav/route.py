@@ -24,7 +24,7 @@ import numpy as np
 from mapcal.errors import PlanningError
 from mapcal.gridmap import OccupancyMap
 from nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
-from nav.dijkstra import astar, build_graph, descend, navfn_potential, traversal_costs
+from nav.dijkstra import astar, descend, navfn_potential, traversal_costs
 from nav.field_cache import FieldCache, map_digest, params_digest
 from nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
 from nav.ros_params import NavParams
