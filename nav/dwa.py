@@ -308,16 +308,18 @@ def rollout(pose: np.ndarray, samples: np.ndarray, sim_time: float, n_steps: int
         Exact arc poses.
     """
     t = sim_time * np.arange(1, n_steps + 1) / n_steps
-    v = samples[:, 0:1]
-    w = samples[:, 1:2]
-    half = w * (0.5 * t)  # half the heading change at time t
-    out = np.empty((len(samples), n_steps, 3))
-    # chord of the arc: length v t sinc(w t / 2), direction th0 + w t / 2 (exact; w = 0 included)
-    chord = v * t * np.sinc(half / np.pi)
+    # The chord of an arc has length v t sinc(w t / 2) and direction th0 + w t / 2 (exact,
+    # w = 0 included). Everything but the factor v depends on (w, t) only, so the
+    # trigonometry runs once per distinct w of the sample grid.
+    w_values, which = np.unique(samples[:, 1], return_inverse=True)
+    half = w_values[:, None] * (0.5 * t)
     mid = half + float(pose[2])
-    out[..., 0] = float(pose[0]) + chord * np.cos(mid)
-    out[..., 1] = float(pose[1]) + chord * np.sin(mid)
-    out[..., 2] = mid + half
+    reach = t * np.sinc(half / np.pi)
+    v = samples[:, 0:1]
+    out = np.empty((len(samples), n_steps, 3))
+    out[..., 0] = float(pose[0]) + v * (reach * np.cos(mid))[which]
+    out[..., 1] = float(pose[1]) + v * (reach * np.sin(mid))[which]
+    out[..., 2] = (mid + half)[which]
     return out
 
 
@@ -363,16 +365,18 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     point_cost = _obstacle_lut(grid.allow_unknown)[grid.costs.reshape(-1)[flat]]
     point_cost[~inside] = np.inf
     occ = point_cost.max(axis=1)  # inf when any point is illegal
-    end = trajs[:, -1, :]
-    fwd = end[:, :2] + params.forward_point_distance * np.column_stack(
-        [np.cos(end[:, 2]), np.sin(end[:, 2])])
-    path_e = _path_distance(end[:, :2], grid, local_path)
-    total = params.path_distance_bias * path_e \
-        + params.goal_distance_bias * _goal_distance(end[:, :2], path_e, grid, local_goal, goal_index) \
-        + params.occdist_scale * occ
-    path_f = _path_distance(fwd, grid, local_path)
+    end3 = trajs[:, -1, :]
+    end = end3[:, :2]
+    fwd = end + params.forward_point_distance * np.column_stack([np.cos(end3[:, 2]), np.sin(end3[:, 2])])
+    near_e = _nearest_plan_index(end, grid)
+    near_f = _nearest_plan_index(fwd, grid)
+    path_e = _path_distance(end, near_e, grid, local_path)
+    path_f = _path_distance(fwd, near_f, grid, local_path)
     front_xy, front_index = _goal_front(grid, local_path, goal_index, params.forward_point_distance)
-    total = total + params.goal_distance_bias * _goal_distance(fwd, path_f, grid, front_xy, front_index)
+    total = params.path_distance_bias * path_e + params.occdist_scale * occ \
+        + params.goal_distance_bias * (
+            _goal_distance(end, near_e, path_e, grid, local_goal, goal_index)
+            + _goal_distance(fwd, near_f, path_f, grid, front_xy, front_index))
     if use_alignment:
         total = total + params.path_distance_bias * path_f
     return np.where(np.isinf(occ), np.inf, total)  # also when occdist_scale is 0
@@ -414,30 +418,32 @@ def _goal_front(grid: LocalGrid, local_path: np.ndarray, goal_index: int | None,
     return end + extra * d / np.hypot(*d), None
 
 
-def _cells(points: np.ndarray, grid: LocalGrid) -> tuple[np.ndarray, np.ndarray]:
-    h, w = grid.costs.shape
-    col = np.clip(np.floor((points[:, 0] - grid.origin[0]) / grid.resolution).astype(np.int64), 0, w - 1)
-    row = np.clip(np.floor((points[:, 1] - grid.origin[1]) / grid.resolution).astype(np.int64), 0, h - 1)
-    return row, col
-
-
-def _goal_distance(points: np.ndarray, path_d: np.ndarray, grid: LocalGrid,
-                   local_goal: np.ndarray, goal_index: int | None) -> np.ndarray:
-    """Distance (m) to the local goal: along the plan when the fields exist, else straight."""
-    if goal_index is None or grid.path_index is None or grid.path_s is None:
-        return np.hypot(points[:, 0] - local_goal[0], points[:, 1] - local_goal[1])
-    row, col = _cells(points, grid)
-    s_here = grid.path_s[grid.path_index[row, col]]
-    return np.abs(grid.path_s[goal_index] - s_here) + path_d
-
-
-def _path_distance(points: np.ndarray, grid: LocalGrid, local_path: np.ndarray) -> np.ndarray:
-    """Distance (m) of points to the plan: to the field's nearest plan point, else searched."""
+def _nearest_plan_index(points: np.ndarray, grid: LocalGrid) -> np.ndarray | None:
+    """Index of the plan point nearest to each point's cell (None without path fields)."""
     if grid.path_index is None or grid.path_xy is None:
+        return None
+    h, w = grid.costs.shape
+    inv = 1.0 / grid.resolution
+    col = np.floor((points[:, 0] - grid.origin[0]) * inv).astype(np.int64)
+    row = np.floor((points[:, 1] - grid.origin[1]) * inv).astype(np.int64)
+    return grid.path_index[np.minimum(np.maximum(row, 0), h - 1), np.minimum(np.maximum(col, 0), w - 1)]
+
+
+def _goal_distance(points: np.ndarray, near: np.ndarray | None, path_d: np.ndarray,
+                   grid: LocalGrid, local_goal: np.ndarray, goal_index: int | None) -> np.ndarray:
+    """Distance (m) to the local goal: along the plan when the fields exist, else straight."""
+    if goal_index is None or near is None or grid.path_s is None:
+        return np.hypot(points[:, 0] - local_goal[0], points[:, 1] - local_goal[1])
+    return np.abs(grid.path_s[goal_index] - grid.path_s[near]) + path_d
+
+
+def _path_distance(points: np.ndarray, near: np.ndarray | None, grid: LocalGrid,
+                   local_path: np.ndarray) -> np.ndarray:
+    """Distance (m) of points to the plan: to the field's nearest plan point, else searched."""
+    if near is None:
         return _point_segment_distance(points, local_path)
-    row, col = _cells(points, grid)
-    near = grid.path_xy[grid.path_index[row, col]]
-    return np.hypot(points[:, 0] - near[:, 0], points[:, 1] - near[:, 1])
+    xy = grid.path_xy[near]
+    return np.hypot(points[:, 0] - xy[:, 0], points[:, 1] - xy[:, 1])
 
 
 def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
