@@ -372,7 +372,7 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
         return ThesisTransform.from_estimate(src, dst, names=names, **kwargs), inliers, kwargs
     cls = MODELS[model]
     if method == "ransac":
-        if len(src) >= 4 and len(src) > cls.min_samples:
+        if _ransac_applies(len(src), model):
             fit, inliers = ransac((src, dst), cls, cls.min_samples, threshold_px,
                                   max_trials=2000, rng=0, names=names)
             out = [names[k] for k in np.flatnonzero(~inliers)]
@@ -380,8 +380,13 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
                 warnings.append(f"RANSAC rejected landmark(s) {', '.join(out)} as outliers")
             return fit, inliers, {}
         warnings.append(f"--method ransac needs at least 4 landmarks, got {len(src)}: "
-                        "used least squares")
+                        "used least squares (method: lsq)")
     return cls.from_estimate(src, dst, names=names), inliers, {}
+
+
+def _ransac_applies(n_landmarks: int, model: str) -> bool:
+    """RANSAC runs with at least 4 landmarks and more than the model's minimal sample."""
+    return n_landmarks >= 4 and n_landmarks > MODELS[model].min_samples
 
 
 def _image_corners(width: int, height: int) -> np.ndarray:
@@ -552,7 +557,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         aspect_model, reason = None, chosen_reason
         if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
                 and opt.map_aspect and aspect_undetermined(layout_px, sensor_px, names) is not None:
-            aspect = map_aspect_fit(layout, sensor, layout_px, sensor_px)
+            aspect = map_aspect_fit(layout, sensor, layout_px[inliers], sensor_px[inliers])
             if aspect is not None:
                 fit, aspect_model = aspect[0], "axis-scale"
                 reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
@@ -606,8 +611,10 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     if opt.make_maps:
         step(f"warping the maps ({opt.warp})")
         plan_map, aligned = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp)
+    method_used = "lsq" if opt.method == "ransac" and not _ransac_applies(len(names), model) \
+        else opt.method
     return Calibration(
-        method=opt.method, model=model, model_reason=reason, resolution=resolution,
+        method=method_used, model=model, model_reason=reason, resolution=resolution,
         layout_to_map=_frozen(layout_to_map), layout_to_sensor_px=_frozen(fit.params),
         slam_to_map=se2_from_matrix(slam_to_map), world_to_map=world_to_map,
         sensor_rotation_deg=math.degrees(math.remainder(sensor_rotation, 2 * math.pi)),
@@ -644,8 +651,14 @@ def _world_to_slam(kps: Sequence[KeyPoint]) -> np.ndarray:
     """Rigid fit of VLP (world) key points onto SLAM key points, 3×3."""
     world = np.array([kp.vlp_xy for kp in kps])
     slam = np.array([kp.slam_xy for kp in kps])
-    return SimilarityTransform.from_estimate(world, slam, names=[kp.landmark for kp in kps],
-                                             estimate_scale=False).params
+    try:
+        return SimilarityTransform.from_estimate(world, slam, names=[kp.landmark for kp in kps],
+                                                 estimate_scale=False).params
+    except DegenerateGeometryError as exc:
+        raise DegenerateGeometryError(
+            f"cannot relate the VLP (world) positions to the SLAM positions: {exc}; the robot "
+            "must pass under at least two lights at different places, with both streams "
+            "recording that motion") from exc
 
 
 def _initial_world_to_layout(mark_px: np.ndarray, marks: dict, names: Sequence[str]) -> np.ndarray:
@@ -653,4 +666,16 @@ def _initial_world_to_layout(mark_px: np.ndarray, marks: dict, names: Sequence[s
     flip = np.diag([1.0, -1.0])
     world = np.array([marks[n].world[:2] for n in names])
     fit = SimilarityTransform.from_estimate(mark_px @ flip, world, names=list(names))
+    if len(names) >= 3:
+        # pixel v grows downwards, world y upwards: marks that fit their world coordinates far
+        # better WITHOUT that flip were drawn mirrored (or the plan image is flipped)
+        proper = float(np.sqrt(np.mean(fit.residuals(mark_px @ flip, world) ** 2)))
+        mirrored = SimilarityTransform.from_estimate(mark_px, world, names=list(names))
+        mirror = float(np.sqrt(np.mean(mirrored.residuals(mark_px, world) ** 2)))
+        if proper > 0.3 and proper > 5.0 * mirror:
+            raise InputError(
+                f"layout landmarks {', '.join(names)}: their marks are a mirror image of their "
+                f"world coordinates (RMS misfit {proper:.2f} m, {mirror:.2f} m if mirrored); "
+                "pixel v grows downwards - check that the plan image is not flipped and the "
+                "marks' 'pixel' values are (u, v)")
     return np.linalg.inv(fit.params[:2, :2] @ flip)

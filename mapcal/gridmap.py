@@ -284,7 +284,7 @@ class OccupancyMap:
             raise InputError("OccupancyMap.image must be a non-empty 2-D uint8 array, got "
                              f"{img.dtype} of shape {img.shape}")
         _check_resolution(self.resolution, "OccupancyMap")
-        _check_thresholds(self.occupied_thresh, self.free_thresh, "OccupancyMap")
+        check_thresholds(self.occupied_thresh, self.free_thresh, "OccupancyMap")
         if self.mode not in MODES:
             raise InputError(f"OccupancyMap: unknown mode {self.mode!r}; use one of {', '.join(MODES)}")
         if self.dialect not in DIALECTS:
@@ -404,7 +404,12 @@ def _check_resolution(value: Any, where: str) -> float:
     return res
 
 
-def _check_thresholds(occ: Any, free: Any, where: str) -> tuple[float, float]:
+def check_thresholds(occ: Any, free: Any, where: str) -> tuple[float, float]:
+    """Validate map_server thresholds: numbers in [0, 1] with free below occupied.
+
+    Returns ``(occupied_thresh, free_thresh)`` as floats; raises
+    :class:`InputError` naming ``where`` and the field otherwise.
+    """
     vals = []
     for name, v in (("occupied_thresh", occ), ("free_thresh", free)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
@@ -467,7 +472,7 @@ def parse_map_yaml(data: dict[str, Any], yaml_path: Path) -> dict[str, Any]:
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = yaml_path.parent / image_path
-    occ, free = _check_thresholds(data["occupied_thresh"], data["free_thresh"], where)
+    occ, free = check_thresholds(data["occupied_thresh"], data["free_thresh"], where)
     return {
         "image_path": image_path,
         "resolution": _check_resolution(data["resolution"], where),

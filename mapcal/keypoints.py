@@ -396,7 +396,9 @@ def associate(vlp_t: np.ndarray, slam_t: np.ndarray, slam_pose: np.ndarray, max_
         raise InputError(f"SLAM poses must be M times and M x 3 poses, got {ts.shape} and {pose.shape}")
     if ts.size > 1 and not (np.diff(ts) > 0).all():
         raise InputError("SLAM times must be strictly increasing (read them with read_slam_poses)")
-    eps = 1e-9 * max(1.0, float(np.abs(ts).max()))
+    # tolerance for "the same instant": a few float64 ulps at the stamps' magnitude
+    # (~2 us at Unix-epoch times), never a fraction of the stamps (that would be seconds)
+    eps = max(1e-9, 8.0 * float(np.spacing(np.abs(ts).max())))
     hi = np.searchsorted(ts, tq, side="left")              # first SLAM time >= tq
     lo = hi - 1
     hi_c, lo_c = np.clip(hi, 0, ts.size - 1), np.clip(lo, 0, ts.size - 1)

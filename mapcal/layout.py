@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from mapcal.errors import InputError
+from mapcal.gridmap import SAVER_FREE_THRESH, SAVER_OCCUPIED_THRESH, check_thresholds
 from mapcal.imageio import load_yaml_mapping, read_gray_image
 
 #: Keys a layout file may carry (anything else is refused, naming the key).
@@ -159,11 +160,17 @@ def _finite_vector(value: Any, lengths: Sequence[int], where: str) -> tuple[floa
     return tuple(out)
 
 
-def _optional_fraction(data: dict[str, Any], key: str, default: float, where: str) -> float:
-    value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= float(value) <= 1.0:
-        raise InputError(f"{where}: field '{key}' must be a number in [0, 1], got {value!r}")
-    return float(value)
+def _check_on_image(landmarks: Sequence[Landmark], labels: Sequence[LayoutLabel],
+                    shape: tuple[int, ...], where: str) -> None:
+    """Refuse marks and labels that lie outside the image (a typo, or swapped u and v)."""
+    h, w = shape[:2]
+    for kind, items in (("landmarks", landmarks), ("labels", labels)):
+        for k, item in enumerate(items):
+            u, v = item.pixel
+            if not (-0.5 <= u <= w - 0.5 and -0.5 <= v <= h - 0.5):
+                raise InputError(
+                    f"{where}: {kind}[{k}] ({item.id}) pixel [{u:g}, {v:g}] lies outside the "
+                    f"{w} x {h} image; pixels are (u, v) = (column, row) from the top-left")
 
 
 def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
@@ -291,14 +298,13 @@ def load_layout(path: str | os.PathLike[str], *, max_pixels: int | None = None) 
             raise InputError(f"{where}: field 'nominal_resolution' must be a number > 0 (m/px), "
                              f"got {nominal!r}")
         nominal = float(nominal)
-    occ = _optional_fraction(data, "occupied_thresh", 0.65, where)
-    free = _optional_fraction(data, "free_thresh", 0.196, where)
-    if free >= occ:
-        raise InputError(f"{where}: free_thresh {free} must be below occupied_thresh {occ}")
+    occ, free = check_thresholds(data.get("occupied_thresh", SAVER_OCCUPIED_THRESH),
+                                 data.get("free_thresh", SAVER_FREE_THRESH), where)
     landmarks = _parse_landmarks(data.get("landmarks"), where)
     labels = _parse_labels(data.get("labels"), where)
     gray, alpha = read_gray_image(image_path, what="layout image", max_pixels=max_pixels)
     img = _composite_over_white(gray, alpha)
+    _check_on_image(landmarks, labels, img.shape, where)
     img.setflags(write=False)
     return Layout(image=img, path=p, nominal_resolution=nominal, occupied_thresh=occ,
                   free_thresh=free, landmarks=landmarks, labels=labels)

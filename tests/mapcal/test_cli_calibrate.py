@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 import yaml
@@ -147,6 +148,23 @@ def test_coincident_and_collinear_landmarks(case, tmp_path, capsys):
     lay["landmarks"][2]["pixel"] = (0.5 * (p0 + p1)).tolist()
     (case / "layout.yaml").write_text(yaml.safe_dump(lay))
     _fails(_args(case, out, "--model", "axis-scale"), out, capsys, "AxisScaleTransform")
+
+
+def test_mirrored_landmark_marks_are_refused(case, tmp_path, capsys):
+    lay = yaml.safe_load((case / "layout.yaml").read_text())
+    height = cv2.imread(str(case / lay["image"]), cv2.IMREAD_GRAYSCALE).shape[0]
+    for lm in lay["landmarks"]:          # the marks flipped upside down on the same image
+        lm["pixel"][1] = height - 1 - lm["pixel"][1]
+    (case / "layout.yaml").write_text(yaml.safe_dump(lay))
+    out = tmp_path / "out"
+    _fails(_args(case, out), out, capsys, "mirror image")
+
+
+def test_ransac_with_three_landmarks_records_least_squares(scenario_dir, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(_args(scenario_dir, out, "--method", "ransac", "--warp", "fast")) == 0
+    assert "needs at least 4 landmarks" in capsys.readouterr().out
+    assert yaml.safe_load((out / "calibration.yaml").read_text())["method"] == "lsq"
 
 
 def test_unsorted_and_duplicate_timestamps_are_handled_and_reported(case, tmp_path):

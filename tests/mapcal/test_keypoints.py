@@ -50,6 +50,20 @@ class TestAssociate:
         c = associate(np.array([0.1, 0.0, 0.4, 0.45]), t, pose, max_dt=0.09)
         assert c.paired.tolist() == [False, True, True, False]   # exact hits pair, ends don't
 
+    @pytest.mark.parametrize("epoch", [0.0, 1.7e9])
+    def test_max_dt_holds_at_unix_epoch_times(self, epoch):
+        """Stamps near 1.7e9 s (ROS bags) must not widen the tolerance to seconds."""
+        t = epoch + np.array([0.0, 0.2, 0.4])
+        pose = np.column_stack([np.arange(3.0), np.zeros(3), np.zeros(3)])
+        a = associate(epoch + np.array([0.1, 0.3]), t, pose, max_dt=0.1)
+        assert a.paired.all()
+        np.testing.assert_allclose(a.pose[:, 0], [0.5, 1.5], atol=1e-5)
+        with pytest.raises(AssociationError, match="raise --max-dt"):
+            associate(epoch + np.array([0.1, 0.3]), t, pose, max_dt=0.0999)
+        sparse = epoch + np.array([0.0, 1.0, 2.0])
+        b = associate(epoch + np.array([0.5, 1.4, 2.0]), sparse, pose, max_dt=0.1, )
+        assert b.paired.tolist() == [False, False, True]
+
     def test_observations_outside_the_stream_are_unpaired(self):
         a = associate(np.array([9.0, 10.15, 10.31, 11.0]), SLAM_T, SLAM_POSE)
         assert a.paired.tolist() == [False, True, False, False]

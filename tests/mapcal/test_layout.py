@@ -64,6 +64,10 @@ def test_ids_normalise(value, expected):
     (("yaw_deg: 90", "yaw_deg: east"), "yaw_deg"),
     (("labels:", "colour: red\nlabels:"), "unknown key"),
     (("{id: 3, pixel: [30, 40]}", "{id: true, pixel: [30, 40]}"), "integer or text"),
+    (("pixel: [30, 40]", "pixel: [30, 700]"), r"landmarks\[2\] \(3\) pixel \[30, 700\] lies outside"),
+    (("pixel: [530, 610]", "pixel: [1.0e+12, 1.0e+12]"), r"labels\[0\] \(D49\).*outside the 600 x 700"),
+    (("pixel: [1, 2]", "pixel: [-0.6, 2]"), "outside"),
+    (("nominal_resolution: 0.05", "free_thresh: 0.9"), "below occupied_thresh"),
 ])
 def test_errors_name_the_field(layout_dir, edit, match):
     (layout_dir / "layout.yaml").write_text(GOOD.replace(*edit))
