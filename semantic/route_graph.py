@@ -209,7 +209,7 @@ def _geodesic_neighbours(costmap: Costmap, rc: np.ndarray, usable: np.ndarray) -
     ``GridGraph.node((r, c))`` of the padded grid, CSR weights, inf = no edge.
     """
     trav = traversal_costs(costmap.costs, NavfnParams(allow_unknown=False))
-    graph = build_graph(trav)
+    graph = build_graph(trav, undirected=False)   # every edge in both directions: scanned below
     h, w = costmap.shape
     inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
     ok = usable & inside

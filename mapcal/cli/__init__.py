@@ -13,6 +13,7 @@ import importlib
 import re
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from mapcal import __version__
 from mapcal.errors import MapcalError
@@ -21,6 +22,27 @@ from mapcal.errors import MapcalError
 COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "synth", "info")
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
+
+
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one ``error: ...`` line and exit status 2.
+
+    Sub-command parsers inherit the class, so ``mapcal route --planner x``
+    reports like every other bad input.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {self.prog}: {message} (see '{self.prog} --help')\n")
+
+
+def _quiet_opencv() -> None:
+    """Keep OpenCV's own log lines (e.g. on a truncated image) off stderr; mapcal reports instead."""
+    try:
+        import cv2
+
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    except (ImportError, AttributeError):  # pragma: no cover - other OpenCV builds
+        pass
 
 
 def join_negative_values(argv: Sequence[str]) -> list[str]:
@@ -53,7 +75,7 @@ def join_negative_values(argv: Sequence[str]) -> list[str]:
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the top-level parser with every available sub-command."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrorParser(
         prog="mapcal",
         description=(
             "Calibrate a floor plan against a SLAM occupancy map with VLP landmarks, "
@@ -77,6 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
     args_in = sys.argv[1:] if argv is None else list(argv)
+    _quiet_opencv()
     parser = build_parser()
     args = parser.parse_args(join_negative_values(args_in))
     try:

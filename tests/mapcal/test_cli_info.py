@@ -142,3 +142,11 @@ def test_negative_option_values_are_joined():
     assert join_negative_values(["route", "--from", "-1.5,2.0", "--to", "3,4"]) == [
         "route", "--from=-1.5,2.0", "--to", "3,4"]
     assert join_negative_values(["--to=-1,2", "-h"]) == ["--to=-1,2", "-h"]
+
+
+@pytest.mark.parametrize("argv", [["info"], ["info", "m.yaml", "--dialect", "ros3"],
+                                  ["bogus"], ["info", "m.yaml", "--max-pixels", "many"]])
+def test_usage_errors_are_one_line(argv, capsys):
+    code, out, err = run_cli(argv, capsys)
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and err.count("\n") == 1, err
