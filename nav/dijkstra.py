@@ -14,10 +14,11 @@ are not edges.
 The potential field is exact Dijkstra, computed by SciPy's compiled
 ``scipy.sparse.csgraph.dijkstra`` on a CSR matrix built in a few vectorised
 passes (fixed stride, one node per padded cell, each edge stored once and
-searched undirected). ``benchmarks/planning.py`` measured this at 0.95x the
-time of scikit-image's ``MCP_Geometric`` (construction included) on a 2000^2
-office grid, 2.6x faster than a straightforward COO->CSR SciPy build, and
-far faster than a heapq Dijkstra (see the benchmark's table). A vectorised
+searched undirected). ``benchmarks/planning.py`` measured this at 0.8-1.0x
+the time of scikit-image's ``MCP_Geometric`` (construction included) on a
+2000^2 office grid (1.2-1.6x at 4000^2, where SciPy's heap is memory-bound),
+2.4x faster than a straightforward COO->CSR SciPy build and ~10x faster than
+a heapq Dijkstra at 1000^2. A vectorised
 bucket (Dial) wavefront was not pursued: it needs one Python round per
 bucket, thousands on such maps. A* is Dijkstra on reduced costs
 ``w(u, v) - h(u) + h(v)`` with the consistent heuristic ``h = neutral_cost *
