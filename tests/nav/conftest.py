@@ -30,6 +30,12 @@ def office_grid() -> np.ndarray:
 
 
 @pytest.fixture()
+def office_grid_array() -> np.ndarray:
+    """A fresh copy of :func:`office_grid`."""
+    return office_grid()
+
+
+@pytest.fixture()
 def office_map() -> OccupancyMap:
     return OccupancyMap.from_occupancy_grid(office_grid(), 0.05, (-1.0, -2.0, 0.0))
 

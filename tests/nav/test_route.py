@@ -13,7 +13,6 @@ from nav.costmap import build_costmap
 from nav.dijkstra import NavfnParams
 from nav.ros_params import NavParams
 from nav.route import GoalOutsideMap, PoseOccupied, plan_route
-from tests.nav.conftest import office_grid
 
 JSON_KEYS = {"start", "goal", "planner", "reachable", "length_m", "cost", "plan_ms", "waypoints"}
 
@@ -80,7 +79,7 @@ def test_unknown_planner(office_map):
         plan_route(office_map, (0.0, -1.0), (3.5, -1.0), planner="bogus")
 
 
-def test_cache_reuses_field_and_invalidates_on_map_change(office_map, tmp_path):
+def test_cache_reuses_field_and_invalidates_on_map_change(office_map, office_grid_array, tmp_path):
     cache = tmp_path / "cache"
     first = plan_route(office_map, (0.0, -1.0), (3.5, -1.0), cache_dir=cache)
     files = set(cache.iterdir())
@@ -90,7 +89,7 @@ def test_cache_reuses_field_and_invalidates_on_map_change(office_map, tmp_path):
     fresh = plan_route(office_map, (0.5, 1.0), (3.5, -1.0))
     assert again.cost == pytest.approx(fresh.cost, rel=1e-12)
     np.testing.assert_allclose(again.waypoints, fresh.waypoints)
-    grid = office_grid()
+    grid = office_grid_array
     grid[10:20, 80] = 100  # the map changes
     changed = OccupancyMap.from_occupancy_grid(grid, 0.05, office_map.origin)
     plan_route(changed, (0.0, -1.0), (3.5, -1.0), cache_dir=cache)
