@@ -11,6 +11,7 @@ import argparse
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ from mapcal.calibrate import (METHODS, MODEL_CHOICES, WARPS, Calibration, Calibr
 from mapcal.errors import InputError
 from mapcal.gridmap import load_map
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
-from mapcal.layout import load_layout
+from mapcal.layout import Layout, load_layout
 from mapcal.plots import write_overlay
 from mapcal.report import write_calibration_yaml, write_maps, write_report
 
@@ -103,22 +104,38 @@ def options_from_args(args: argparse.Namespace) -> CalibrationOptions:
                               resolution=args.resolution, map_aspect=args.map_aspect)
 
 
-def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
-                        out: Path, options: CalibrationOptions, *, force: bool = False,
-                        progress: Progress | None = None) -> tuple[Calibration, list[str]]:
-    """Read the inputs, calibrate and write every output into ``out`` atomically.
+@dataclass(frozen=True)
+class CalibrationRun:
+    """What ``calibrate`` computed, before anything is written.
 
-    Returns the calibration and the label notes (moved labels).
+    Attributes
+    ----------
+    calibration : Calibration
+    layout : Layout
+        The floor plan that was read (landmark marks, labels).
+    labels : list of semantic.labels.Label
+        The layout's labels as map-frame poses (moved off obstacles).
+    label_notes : list of str
+        Which labels were moved, and how far.
+    inputs : dict
+        Input paths and options, for the report.
     """
+
+    calibration: Calibration
+    layout: Layout
+    labels: list
+    label_notes: list[str]
+    inputs: dict[str, str]
+
+
+def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
+                    options: CalibrationOptions, *,
+                    progress: Progress | None = None) -> CalibrationRun:
+    """Read the inputs, calibrate and carry the layout's labels into the map frame."""
     from nav.costmap import InflationParams
-    from semantic.labels import labels_to_map, save_labels, snap_to_free
+    from semantic.labels import labels_to_map, snap_to_free
 
     step = progress or Progress(min_seconds=float("inf"))
-    check_output_dir(out, force)
-    for flag, path in (("--layout", layout_path), ("--sensor-map", sensor_path),
-                       ("--vlp", vlp_path), ("--slam", slam_path)):
-        if Path(path).resolve() == Path(out).resolve():
-            raise InputError(f"{flag} {path} is the --out folder; choose another --out")
     step("reading inputs")
     layout = load_layout(layout_path)
     sensor = load_map(sensor_path)
@@ -133,18 +150,48 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
         # so a label the calibration places is a cell the planner can stand on
         labels, notes = snap_to_free(labels, cal.calibrated_map,
                                      InflationParams().inscribed_radius)
-    step("writing outputs")
-    with atomic_output_dir(out, force=force) as tmp:
-        write_calibration_yaml(cal, tmp)
-        write_maps(cal, tmp)
-        save_labels(labels, tmp / "labels.yaml")
-        write_overlay(cal, tmp, [(lab.id, lab.x, lab.y) for lab in labels])
-        write_report(cal, tmp, inputs={"layout": str(layout_path), "sensor map": str(sensor_path),
-                                       "VLP": str(vlp_path), "SLAM": str(slam_path),
-                                       "options": _describe(options)},
-                     label_notes=notes, n_labels=len(labels))
     step(None)
-    return cal, notes
+    inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), "VLP": str(vlp_path),
+              "SLAM": str(slam_path), "options": _describe(options)}
+    return CalibrationRun(cal, layout, labels, notes, inputs)
+
+
+def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
+    """Write calibration.yaml, the maps, labels.yaml, overlay.png and report.md into ``folder``."""
+    from semantic.labels import save_labels
+
+    cal, labels = result.calibration, result.labels
+    write_calibration_yaml(cal, folder)
+    write_maps(cal, folder)
+    save_labels(labels, folder / "labels.yaml")
+    write_overlay(cal, folder, [(lab.id, lab.x, lab.y) for lab in labels])
+    write_report(cal, folder, inputs=result.inputs, label_notes=result.label_notes,
+                 n_labels=len(labels))
+
+
+def check_inputs_and_out(out: Path, force: bool, **inputs: Path) -> None:
+    """Refuse an --out that cannot be used or that is one of the inputs."""
+    check_output_dir(out, force)
+    for flag, path in inputs.items():
+        if Path(path).resolve() == Path(out).resolve():
+            raise InputError(f"--{flag.replace('_', '-')} {path} is the --out folder; "
+                             "choose another --out")
+
+
+def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
+                        out: Path, options: CalibrationOptions, *, force: bool = False,
+                        progress: Progress | None = None) -> tuple[Calibration, list[str]]:
+    """Read the inputs, calibrate and write every output into ``out`` atomically.
+
+    Returns the calibration and the label notes (moved labels).
+    """
+    check_inputs_and_out(out, force, layout=layout_path, sensor_map=sensor_path, vlp=vlp_path,
+                         slam=slam_path)
+    result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
+                             progress=progress)
+    with atomic_output_dir(out, force=force) as tmp:
+        write_calibration_files(result, tmp)
+    return result.calibration, result.label_notes
 
 
 def _describe(o: CalibrationOptions) -> str:

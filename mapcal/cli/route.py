@@ -158,6 +158,25 @@ def _summary(result: Any, start_info: dict, goal_info: dict) -> list[str]:
     return lines
 
 
+def write_route_files(result: Any, folder: Path, start_info: dict, goal_info: dict) -> None:
+    """Write route.csv (x,y,yaw), route.json (the --json object) and route.png into ``folder``."""
+    from nav.plot import render_route_png
+
+    traj = result.simulation.trajectory if result.simulation is not None else None
+    png = render_route_png(result.costmap, result.waypoints, traj,
+                           title="; ".join(_summary(result, start_info, goal_info)))
+    (folder / "route.csv").write_bytes(_csv(result.waypoints))
+    doc = result.to_json_dict(start_info, goal_info)
+    (folder / "route.json").write_text(json.dumps(doc, indent=1) + "\n")
+    (folder / "route.png").write_bytes(png)
+
+
+def print_route_summary(result: Any, start_info: dict, goal_info: dict) -> None:
+    """The lines ``mapcal route`` prints for a planned route."""
+    for line in _summary(result, start_info, goal_info):
+        print(line)
+
+
 def run(args: argparse.Namespace) -> int:
     """Resolve start and goal, plan, print, write outputs."""
     from mapcal.gridmap import load_map
@@ -186,20 +205,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"note: {note}", file=sys.stderr)
     doc = result.to_json_dict(start_info, goal_info)
     if args.out:
-        from nav.plot import render_route_png
-
-        traj = result.simulation.trajectory if result.simulation is not None else None
-        png = render_route_png(result.costmap, result.waypoints, traj,
-                               title="; ".join(_summary(result, start_info, goal_info)))
         with atomic_output_dir(args.out, args.force) as tmp:
-            (tmp / "route.csv").write_bytes(_csv(result.waypoints))
-            (tmp / "route.json").write_text(json.dumps(doc, indent=1) + "\n")
-            (tmp / "route.png").write_bytes(png)
+            write_route_files(result, tmp, start_info, goal_info)
     if args.json:
         print(json.dumps(doc))
     else:
-        for line in _summary(result, start_info, goal_info):
-            print(line)
+        print_route_summary(result, start_info, goal_info)
         if args.out:
             print(f"wrote {args.out}/route.csv, route.png, route.json")
     return 0
