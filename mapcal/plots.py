@@ -23,6 +23,8 @@ from mapcal.transform import apply
 OVERLAY_FILE = "overlay.png"
 #: Largest overlay side in pixels; bigger maps are shrunk by an integer factor.
 MAX_OVERLAY_SIDE = 3000
+#: Smallest overlay side in pixels; smaller maps are enlarged by an integer factor (nearest).
+MIN_OVERLAY_SIDE = 1200
 
 _PLAN_BGR = np.array([200, 90, 20], dtype=np.uint8)      # blue
 _SENSOR_BGR = np.array([0, 140, 255], dtype=np.uint8)    # orange
@@ -51,28 +53,35 @@ def overlay_image(cal: Calibration, labels: Sequence[tuple[str, float, float]] =
     img[plan_occ] = _PLAN_BGR
     img[sens_occ] = _SENSOR_BGR
     img[plan_occ & sens_occ] = _BOTH_BGR
-    factor = max(1, int(np.ceil(max(img.shape[:2]) / MAX_OVERLAY_SIDE)))
-    if factor > 1:
-        img = cv2.resize(img, (img.shape[1] // factor, img.shape[0] // factor),
+    side = max(img.shape[:2])
+    shrink = max(1, int(np.ceil(side / MAX_OVERLAY_SIDE)))
+    grow = -(-MIN_OVERLAY_SIDE // side) if side < MIN_OVERLAY_SIDE else 1
+    if shrink > 1:
+        img = cv2.resize(img, (img.shape[1] // shrink, img.shape[0] // shrink),
                          interpolation=cv2.INTER_AREA)
+    elif grow > 1:
+        img = cv2.resize(img, (img.shape[1] * grow, img.shape[0] * grow),
+                         interpolation=cv2.INTER_NEAREST)
+    scale = grow / shrink    # overlay pixels per map pixel
 
     def to_px(xy: np.ndarray) -> np.ndarray:
         uv = gridmap.map_to_pixel(xy, m.resolution, m.origin, m.height)
-        return np.rint((uv + 0.5) / factor - 0.5).astype(int)
+        return np.rint((uv + 0.5) * scale - 0.5).astype(int)
 
     size = max(4, min(img.shape[:2]) // 80)
+    font = max(0.35, min(img.shape[:2]) / 1500)
     marks = to_px(np.array([kp.map_xy for kp in cal.keypoints]))
     slam = to_px(apply(cal.slam_to_map_matrix(), np.array([kp.slam_xy for kp in cal.keypoints])))
     for kp, (mu, mv), (su, sv) in zip(cal.keypoints, marks, slam, strict=True):
         cv2.circle(img, (int(mu), int(mv)), size, (0, 160, 0), 2, cv2.LINE_AA)
         cv2.drawMarker(img, (int(su), int(sv)), (0, 0, 200), cv2.MARKER_CROSS, 2 * size, 2)
         cv2.putText(img, f"L{kp.landmark}", (int(mu) + size, int(mv) - size),
-                    cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 110, 0), 1, cv2.LINE_AA)
+                    cv2.FONT_HERSHEY_SIMPLEX, 1.2 * font, (0, 110, 0), 2, cv2.LINE_AA)
     if labels:
         pts = to_px(np.array([[x, y] for _, x, y in labels], dtype=float))
         for (name, _, _), (u, v) in zip(labels, pts, strict=True):
             cv2.circle(img, (int(u), int(v)), max(2, size // 2), (60, 0, 160), -1, cv2.LINE_AA)
-            cv2.putText(img, str(name), (int(u) + 3, int(v) + 3), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
+            cv2.putText(img, str(name), (int(u) + 3, int(v) + 3), cv2.FONT_HERSHEY_SIMPLEX, font,
                         (60, 0, 160), 1, cv2.LINE_AA)
     return img
 
