@@ -1,6 +1,6 @@
 """Calibration pipeline: floor plan + SLAM sensor map + VLP/SLAM streams -> one :class:`Calibration`.
 
-Steps (DESIGN §4.5-4.6, §6.1-6.2):
+Steps (docs/formats.md, docs/method.md):
 
 1. associate VLP observations with interpolated SLAM poses; group them into
    one key point per landmark (landmark ids the floor plan lacks are ignored

@@ -1,6 +1,6 @@
 """Key points from time-stamped positions: VLP and SLAM readers, association by time, grouping.
 
-- VLP observations (DESIGN §4.3): CSV with header ``t,landmark_id,x,y``
+- VLP observations (docs/formats.md): CSV with header ``t,landmark_id,x,y``
   (optional ``z``, ``yaw``): the robot's position in the world frame (m) while
   it sees a landmark.
 - SLAM poses (§4.4): TUM trajectory (``t tx ty tz qx qy qz qw``, ``#``
@@ -220,7 +220,7 @@ def _csv_rows(path: Path, text: str, what: str, required: Sequence[str],
 
 
 def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
-    """Read VLP observations (CSV ``t,landmark_id,x,y[,z][,yaw]``, DESIGN §4.3).
+    """Read VLP observations (CSV ``t,landmark_id,x,y[,z][,yaw]``, docs/formats.md).
 
     Parameters
     ----------
@@ -266,7 +266,7 @@ def yaw_from_quaternion(qx: np.ndarray, qy: np.ndarray, qz: np.ndarray, qw: np.n
 
 
 def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
-    """Read SLAM poses: TUM (``t tx ty tz qx qy qz qw``) or CSV (``t,x,y,yaw``), DESIGN §4.4.
+    """Read SLAM poses: TUM (``t tx ty tz qx qy qz qw``) or CSV (``t,x,y,yaw``), docs/formats.md.
 
     The format is the CSV one when the first non-comment line is a header
     containing ``t``; otherwise TUM (whitespace separated, exactly 8 numbers per

@@ -1,4 +1,4 @@
-"""The floor plan (``layout.yaml``, DESIGN §4.2): image, VLP landmark marks and labels.
+"""The floor plan (``layout.yaml``, docs/formats.md): image, VLP landmark marks and labels.
 
 The floor plan is an ordinary 8-bit image in which dark pixels are obstacles
 (``occupied_thresh`` / ``free_thresh`` as in map_server). Landmarks are the VLP
@@ -252,7 +252,7 @@ def _composite_over_white(gray: np.ndarray, alpha: np.ndarray | None) -> np.ndar
 
 
 def load_layout(path: str | os.PathLike[str], *, max_pixels: int | None = None) -> Layout:
-    """Read a floor plan described by ``layout.yaml`` (DESIGN §4.2).
+    """Read a floor plan described by ``layout.yaml`` (docs/formats.md).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Calibration outputs: ``calibration.yaml`` (DESIGN §4.6), the maps beside it, and ``report.md``.
+"""Calibration outputs: ``calibration.yaml`` (docs/formats.md), the maps beside it, and ``report.md``.
 
 Writers take a :class:`~mapcal.calibrate.Calibration` and a folder (the
 temporary folder of :func:`mapcal.atomic.atomic_output_dir`); every file is
@@ -39,7 +39,7 @@ def _pose(p: Sequence[float]) -> dict[str, float]:
 
 
 def calibration_document(cal: Calibration) -> dict[str, Any]:
-    """The ``calibration.yaml`` mapping, keys in DESIGN §4.6 order (plus ``loo_residual_m``, notes)."""
+    """The ``calibration.yaml`` mapping, keys in docs/formats.md order (plus ``loo_residual_m``, notes)."""
     doc: dict[str, Any] = {
         "method": cal.method,
         "model": cal.model,
@@ -71,7 +71,7 @@ def calibration_document(cal: Calibration) -> dict[str, Any]:
 
 def write_calibration_yaml(cal: Calibration, out_dir: Path) -> Path:
     """Write ``calibration.yaml`` into ``out_dir``; returns its path."""
-    text = "# mapcal calibration (DESIGN 4.6): layout pixel -> map metres, SLAM -> map\n"
+    text = "# mapcal calibration (docs/formats.md): layout pixel -> map metres, SLAM -> map\n"
     text += yaml.safe_dump(calibration_document(cal), sort_keys=False, default_flow_style=None,
                            width=110, allow_unicode=True)
     return atomic_write_bytes(Path(out_dir) / CALIBRATION_FILE, text.encode("utf-8"))

@@ -17,7 +17,7 @@ Models (``dst ≈ T(src)``):
 - :class:`SimilarityTransform`: ``dst = s R(θ) src + t`` (4 DOF), Umeyama [1]_.
 - :class:`AxisScaleTransform`: ``dst = R(θ) diag(s_x, s_y) src + t`` (5 DOF):
   a scale per *source* axis (the floor plan's u and v), then a rotation.
-- :class:`ThesisTransform`: the thesis' chapter-5 procedure (DESIGN §6.1):
+- :class:`ThesisTransform`: the thesis' chapter-5 procedure (docs/method.md):
   rotation = circular mean of pairwise key-point line angles, per-axis scale
   ratios weighted by extent, mean-offset translation.
 
@@ -342,7 +342,7 @@ def _umeyama(a: np.ndarray, b: np.ndarray, w: np.ndarray, estimate_scale: bool) 
 class AxisScaleTransform(AffineTransform):
     """Rotation after a scale per source axis: ``dst = R(θ) diag(s_x, s_y) src + t`` (5 DOF).
 
-    The floor-plan model of DESIGN §6.2: rough plans are stretched differently
+    The floor-plan model of docs/method.md: rough plans are stretched differently
     along their own u and v axes, so the scales act on ``src`` axes.
 
     Parameters
@@ -457,7 +457,7 @@ class AxisScaleTransform(AffineTransform):
 
 
 class ThesisTransform(AffineTransform):
-    """The thesis' chapter-5 calibration between two pixel frames (DESIGN §6.1, corrected).
+    """The thesis' chapter-5 calibration between two pixel frames (docs/method.md, corrected).
 
     Given key points ``src`` (layout pixels) and ``dst`` (sensor-map pixels):
 

@@ -91,7 +91,7 @@ class RouteResult:
 
     def to_json_dict(self, start_info: dict[str, Any] | None = None,
                      goal_info: dict[str, Any] | None = None) -> dict[str, Any]:
-        """The ``mapcal route --json`` object (DESIGN section 5).
+        """The ``mapcal route --json`` object (README, Commands).
 
         Parameters
         ----------

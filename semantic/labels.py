@@ -5,7 +5,7 @@ A :class:`Label` is a named pose ("D49 — Johnny's cubicle") in the map frame
 when the place has no preferred heading). Labels come from a floor plan
 (``layout.yaml``, pixels) through the calibration's ``layout_to_map``
 transform (:func:`labels_to_map`), or from a ``labels.yaml`` file in the map
-frame (:func:`load_labels`, DESIGN §4.7)::
+frame (:func:`load_labels`, docs/formats.md)::
 
     frame: map
     labels:
@@ -154,7 +154,7 @@ def _label_from_entry(entry: Any, where: str) -> Label:
 
 
 def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
-    """Build labels from a parsed ``labels.yaml`` document (DESIGN §4.7).
+    """Build labels from a parsed ``labels.yaml`` document (docs/formats.md).
 
     Parameters
     ----------
@@ -196,7 +196,7 @@ def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
 
 
 def load_labels(path: str | os.PathLike[str]) -> list[Label]:
-    """Read a ``labels.yaml`` file (DESIGN §4.7) into labels in the map frame.
+    """Read a ``labels.yaml`` file (docs/formats.md) into labels in the map frame.
 
     Parameters
     ----------
@@ -222,7 +222,7 @@ def load_labels(path: str | os.PathLike[str]) -> list[Label]:
 
 
 def labels_to_document(labels: Iterable[Label]) -> dict[str, Any]:
-    """The ``labels.yaml`` document for ``labels`` (plain dicts and lists, DESIGN §4.7)."""
+    """The ``labels.yaml`` document for ``labels`` (plain dicts and lists, docs/formats.md)."""
     out = []
     for lab in labels:
         pose = [lab.x, lab.y] if lab.yaw is None else [lab.x, lab.y, lab.yaw]
@@ -234,7 +234,7 @@ def labels_to_document(labels: Iterable[Label]) -> dict[str, Any]:
 
 
 def save_labels(labels: Iterable[Label], path: str | os.PathLike[str]) -> Path:
-    """Write ``labels`` to ``path`` as ``labels.yaml`` (DESIGN §4.7), atomically.
+    """Write ``labels`` to ``path`` as ``labels.yaml`` (docs/formats.md), atomically.
 
     Floats are written with full precision, so :func:`load_labels` gives the
     same labels back. Returns the path written.

@@ -53,7 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("map", metavar="MAP.yaml", help="map_server YAML of the map to export")
     p.add_argument("--format", required=True, choices=FORMATS, help="what to write")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
-    p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame (DESIGN 4.7)")
+    p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame (docs/formats.md)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--dialect", choices=("nav2", "ros1"), default="nav2",
                    help="rules for reading MAP.yaml (default nav2: inclusive thresholds)")

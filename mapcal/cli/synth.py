@@ -1,4 +1,4 @@
-"""``mapcal synth --seed N --out DIR``: a synthetic scenario with ground truth (DESIGN 6.4)."""
+"""``mapcal synth --seed N --out DIR``: a synthetic scenario with ground truth (docs/formats.md)."""
 
 from __future__ import annotations
 

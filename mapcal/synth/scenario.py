@@ -189,7 +189,7 @@ def _seen_cells(poses: np.ndarray, angles: np.ndarray, ranges: np.ndarray,
 
 
 def _layout(world: World, plan: FloorPlan, lights: np.ndarray, z: float) -> dict[str, Any]:
-    """The ``layout.yaml`` mapping (DESIGN 4.2)."""
+    """The ``layout.yaml`` mapping (docs/formats.md)."""
     lpx = plan.to_pixel(lights)
     labels = []
     for p in world.places:
@@ -233,7 +233,7 @@ def write_scenario(sc: Scenario, folder: str | Path) -> list[Path]:
     atomic_write_bytes(out / "floor.png", png.tobytes())
     atomic_write_bytes(out / "layout.yaml", _yaml(
         sc.layout, f"# Floor plan of synthetic scenario seed {sc.params.seed} "
-                   f"({sc.params.layout_kind}); DESIGN.md 4.2\n"))
+                   f"({sc.params.layout_kind}); docs/formats.md\n"))
     save_map(sc.sensor_map, out / "sensor_map.yaml")
     atomic_write_bytes(out / "vlp.csv", write_vlp_csv(sc.vlp))
     atomic_write_bytes(out / "slam.tum", write_tum(sc.slam_t, sc.slam_pose))
@@ -241,7 +241,7 @@ def write_scenario(sc: Scenario, folder: str | Path) -> list[Path]:
         sc.odom_t, sc.odom_pose, "wheel odometry of the robot in the odom frame (start pose = "
                                  "origin), drifting without bound"))
     atomic_write_bytes(out / "ground_truth.yaml", _yaml(sc.truth, (
-        "# Ground truth of a mapcal synthetic scenario (DESIGN.md 6.4).\n"
+        "# Ground truth of a mapcal synthetic scenario (docs/formats.md).\n"
         "# world_to_slam: SE(2) {x, y, yaw} taking world-frame poses to SLAM-frame poses:\n"
         "#   p_slam = R(yaw) p_world + (x, y); yaw_slam = yaw_world + yaw.\n"
         "# time_offset: VLP clock minus SLAM clock, seconds.\n"

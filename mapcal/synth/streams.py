@@ -128,7 +128,7 @@ def vlp_observations(truth: Trajectory, lights: np.ndarray, rng: np.random.Gener
 
 
 def write_vlp_csv(obs: VlpObservations) -> bytes:
-    """``t,landmark_id,x,y`` CSV (DESIGN 4.3)."""
+    """``t,landmark_id,x,y`` CSV (docs/formats.md)."""
     lines = ["t,landmark_id,x,y"]
     lines += [f"{t:.6f},{int(i)},{x:.4f},{y:.4f}" for t, i, (x, y) in zip(obs.t, obs.landmark, obs.xy)]
     return ("\n".join(lines) + "\n").encode("ascii")

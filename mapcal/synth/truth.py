@@ -89,7 +89,7 @@ def _r(v: Any, nd: int = 6) -> Any:
 def ground_truth(*, world: World, plan: FloorPlan, world_to_slam: SE2, time_offset: float,
                  lights: np.ndarray, light_height: float, corners: np.ndarray,
                  corner_kinds: list[str], start_pose: np.ndarray, extra: dict[str, Any]) -> dict[str, Any]:
-    """The ``ground_truth.yaml`` mapping (DESIGN 6.4 keys first, then details).
+    """The ``ground_truth.yaml`` mapping (docs/formats.md keys first, then details).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Warping map images by an affine matrix: the thesis forward mapping and a cv2 fast path.
 
-The thesis (chapter 5.3.2 and 5.4.3, eq. 5-16..5-19; DESIGN section 6.1) warps a
+The thesis (chapter 5.3.2 and 5.4.3, eq. 5-16..5-19; docs/method.md) warps a
 map by splitting its pixels into occupied / unknown / free by the map_server
 thresholds, forward-mapping every pixel coordinate, rounding with
 ``floor(x + 1/2)``, merging duplicates, resolving pixels claimed by several
@@ -12,7 +12,7 @@ rule (``method="thesis"``) and, as ``method="fast"``, the usual
 Conventions
 -----------
 Pixel coordinates (u, v): u to the right, v down, origin at the centre of the
-top-left pixel (DESIGN section 3). A warp ``matrix`` is a forward 3x3 affine
+top-left pixel (docs/formats.md, Conventions). A warp ``matrix`` is a forward 3x3 affine
 map from source pixel ``(u, v, 1)`` to output pixel ``(u', v', 1)``. Angles
 are radians, counter-clockwise as seen on screen.
 
@@ -185,7 +185,7 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         Source map image (image row order, row 0 = top).
     matrix : array_like of shape (3, 3)
         Forward affine map from source pixel (u, v, 1) to output pixel
-        (u', v', 1), pixel coordinates as in DESIGN section 3 (u right, v
+        (u', v', 1), pixel coordinates as in docs/formats.md, Conventions (u right, v
         down, origin at the top-left pixel's centre). See
         :func:`enlarged_canvas` for a canvas that loses no cell.
     out_shape : (int, int)

@@ -1,4 +1,4 @@
-# Ground truth of a mapcal synthetic scenario (DESIGN.md 6.4).
+# Ground truth of a mapcal synthetic scenario (docs/formats.md).
 # world_to_slam: SE(2) {x, y, yaw} taking world-frame poses to SLAM-frame poses:
 #   p_slam = R(yaw) p_world + (x, y); yaw_slam = yaw_world + yaw.
 # time_offset: VLP clock minus SLAM clock, seconds.

@@ -1,4 +1,4 @@
-# Floor plan of synthetic scenario seed 49 (floormap); DESIGN.md 4.2
+# Floor plan of synthetic scenario seed 49 (floormap); docs/formats.md
 image: floor.png
 nominal_resolution: 0.03
 occupied_thresh: 0.65

@@ -1,4 +1,4 @@
-"""``mapcal synth``: files and keys as DESIGN 4.2-4.4 / 6.4, bad options, determinism."""
+"""``mapcal synth``: files and keys as docs/formats.md, bad options, determinism."""
 
 from __future__ import annotations
 
