@@ -14,6 +14,7 @@ import dataclasses
 import hashlib
 import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +49,23 @@ class FieldCache:
     """
 
     root: Path
+
+    def check_writable(self) -> "FieldCache":
+        """Create the folder now and check it can be written (so a bad --cache fails up front).
+
+        Raises
+        ------
+        OutputError
+            The folder cannot be created or is not writable.
+        """
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"--cache {self.root}: cannot create the cache folder "
+                              f"({exc.strerror}); choose a writable folder") from exc
+        if not os.access(self.root, os.W_OK | os.X_OK):
+            raise OutputError(f"--cache {self.root}: folder is not writable; choose a writable folder")
+        return self
 
     def _file(self, kind: str, key: str) -> Path:
         return self.root / f"{kind}-{key}.npy"

@@ -185,13 +185,17 @@ def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
     if not isinstance(entries, list):
         raise InputError(f"{source}: field 'labels' must be a list, got {entries!r}")
     labels = [_label_from_entry(e, f"{source}: labels[{i}]") for i, e in enumerate(entries)]
+    from semantic.query import normalise   # query.py imports Label from here
+
     seen: dict[str, int] = {}
     for i, lab in enumerate(labels):
-        if lab.id in seen:
+        key = normalise(lab.id)      # queries match ids this way: 'D49' and 'd49' would clash
+        if key in seen:
             raise InputError(
-                f"{source}: labels[{i}].id {lab.id!r} repeats labels[{seen[lab.id]}]; ids must be unique"
+                f"{source}: labels[{i}].id {lab.id!r} repeats labels[{seen[key]}] "
+                f"({labels[seen[key]].id!r}); ids must be unique, ignoring case and spacing"
             )
-        seen[lab.id] = i
+        seen[key] = i
     return labels
 
 

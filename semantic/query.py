@@ -122,11 +122,10 @@ def _candidates(text: str, labels: Sequence[Label]) -> list[Label]:
         return []
     hits = []
     for lab, lid, names in keyed:
-        for key in (lid, *names):
-            kw = _words(key)
-            if all(any(k.startswith(w) for k in kw) for w in words):
-                hits.append(lab)
-                break
+        # whole words of the id, word prefixes of names and aliases: 'D5' is a typo, not D50
+        if all(w in _words(lid) for w in words) or any(
+                all(any(k.startswith(w) for k in _words(key)) for w in words) for key in names):
+            hits.append(lab)
     return hits
 
 
@@ -267,6 +266,7 @@ def parse_route_query(text: str, labels: Sequence[Label]) -> RouteQuery:
     errors: list[QueryError] = []
     no_goal = QueryError(f"{text.strip()!r} names a start but no goal; say e.g. 'from B01 to D50'")
     says_from = "from" in _words(whole)
+    same_place: QueryError | None = None
     for start_text, goal_text in _interpretations(norm):
         if start_text is not None and not goal_text:
             errors.append(no_goal)
@@ -278,8 +278,13 @@ def parse_route_query(text: str, labels: Sequence[Label]) -> RouteQuery:
             errors.append(exc)
             continue
         if start is not None and start.id == goal.id:
-            errors.append(QueryError(f"{text.strip()!r}: start and goal are both {goal.describe()}"))
+            same_place = same_place or QueryError(
+                f"{text.strip()!r}: start and goal are both {goal.describe()}; name two "
+                "different places")
+            errors.append(same_place)
             continue
+        if start is None and same_place is not None and goal_text not in _all_keys(goal):
+            raise same_place   # "B01 -> B01": the whole text matches only word by word
         if start is None and says_from and not any("from" in _words(k) for k in _all_keys(goal)):
             errors.append(no_goal)     # "from B01" alone: a start, not a goal
             continue

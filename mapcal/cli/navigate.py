@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
@@ -24,9 +23,11 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from mapcal.cli.route import parse_pose
 from mapcal.errors import InputError, MapcalError
 from mapcal.gridmap import OccupancyMap, load_map
 from nav.costmap import InflationParams
+from nav.field_cache import FieldCache
 from semantic.labels import Label, load_labels, snap_to_free
 from semantic.query import parse_route_query, resolve_label
 
@@ -52,22 +53,6 @@ reachable free cell outside the costmap's inscribed radius, reported on stderr.
 
 Example:  printf '1\\ngo to D50\\njohnny\\n' | mapcal navigate --map m.yaml --labels l.yaml --from 0,1
 """
-
-
-def parse_pose(text: str, where: str = "--from") -> Pose | None:
-    """``"X,Y"`` or ``"X,Y,YAW"`` (metres, radians) -> pose; None when ``text`` is not numbers.
-
-    Raises :class:`InputError` for a numeric text of the wrong length or with
-    non-finite values.
-    """
-    parts = [p.strip() for p in text.replace(";", ",").split(",")]
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        return None
-    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
-        raise InputError(f"{where} {text!r}: give X,Y or X,Y,YAW (metres, radians) or a label")
-    return (values[0], values[1], values[2] if len(values) == 3 else None)
 
 
 def _seq(pose: Pose) -> tuple[float, ...]:
@@ -104,12 +89,25 @@ class Session:
         print(f"robot at {_fmt_pose(self.pose)}", file=self.out)
 
     def goal_of(self, line: str) -> tuple[Label | None, Label]:
-        """(start label or None, goal label) named by an input line."""
-        if line.isdigit():
+        """(start label or None, goal label) named by an input line.
+
+        A plain number picks from the menu, unless it is a label's id (room
+        numbers): then the label is meant, and a clash with a different menu
+        entry is reported rather than guessed.
+        """
+        if line.isascii() and line.isdigit():
             k = int(line)
-            if not 1 <= k <= len(self.labels):
+            by_id = [lab for lab in self.labels if lab.id == line or lab.id == str(k)]
+            in_menu = self.labels[k - 1] if 1 <= k <= len(self.labels) else None
+            if by_id and in_menu is not None and by_id[0] is not in_menu:
+                raise InputError(f"{line!r} is both menu number {k} ({in_menu.id}) and label "
+                                 f"{by_id[0].id}; type 'go to {by_id[0].id}' for the label or "
+                                 f"'{in_menu.id}' for the menu entry")
+            if by_id:
+                return None, by_id[0]
+            if in_menu is None:
                 raise InputError(f"no label number {k}; choose 1..{len(self.labels)} or type a label")
-            return None, self.labels[k - 1]
+            return None, in_menu
         q = parse_route_query(line, self.labels)
         return q.start, q.goal
 
@@ -224,6 +222,8 @@ def run(args: argparse.Namespace) -> int:
 
         params = load_nav_params(args.params)
     with contextlib.ExitStack() as stack:
+        if args.cache:
+            FieldCache(Path(args.cache)).check_writable()
         cache = Path(args.cache) if args.cache else Path(stack.enter_context(
             tempfile.TemporaryDirectory(prefix="mapcal-navigate-")))
         plan = _make_planner(occ_map, args, params, cache)

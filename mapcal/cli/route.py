@@ -77,15 +77,23 @@ def _params_epilog() -> str:
     return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
 
 
-def parse_xy(text: str, option: str) -> tuple[float, float, float | None] | None:
-    """``X,Y`` or ``X,Y,YAW`` -> pose; None when the text is not numeric (a label)."""
-    parts = [t.strip() for t in text.split(",")]
+def parse_pose(text: str, option: str = "--from") -> tuple[float, float, float | None] | None:
+    """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose.
+
+    Returns None when ``text`` is not a list of numbers, or is a single number:
+    then it names a label (ids such as room numbers ``101`` are labels too).
+    Raises :class:`InputError` for 4+ numbers or non-finite values.
+    """
+    parts = [t.strip() for t in text.replace(";", ",").split(",")]
     try:
         vals = [float(t) for t in parts]
     except ValueError:
         return None
+    if len(vals) == 1:
+        return None
     if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians)")
+        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians) "
+                         "or a label")
     return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
 
 
@@ -119,14 +127,14 @@ def _resolve(args: argparse.Namespace) -> tuple[tuple, tuple, dict, dict]:
             start = (rq.start.x, rq.start.y, rq.start.yaw)
             start_info = {"id": rq.start.id, "name": rq.start.name}
     else:
-        goal = parse_xy(args.to, "--to")
+        goal = parse_pose(args.to, "--to")
         if goal is None:
             raise InputError(f"--to {args.to!r}: give X,Y or X,Y,YAW; use a QUERY for labels")
     if start is None:
         if not args.start:
             raise InputError("no start: give --from X,Y[,YAW] or --from LABEL "
                              '(or a query "from A to B")')
-        start = parse_xy(args.start, "--from")
+        start = parse_pose(args.start, "--from")
         if start is None:
             if labels is None:
                 raise InputError(f"--from {args.start!r} names a label: pass --labels labels.yaml")
@@ -188,6 +196,10 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.out, args.force)
     if not (args.time_budget > 0 and math.isfinite(args.time_budget)):
         raise InputError(f"--time-budget {args.time_budget}: must be a positive number of seconds")
+    if args.cache:
+        from nav.field_cache import FieldCache
+
+        FieldCache(Path(args.cache)).check_writable()
     start, goal, start_info, goal_info = _resolve(args)
     occ_map = load_map(args.map)
     params = None

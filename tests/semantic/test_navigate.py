@@ -14,7 +14,7 @@ import pytest
 
 from mapcal.cli import main
 from mapcal.cli.navigate import parse_pose
-from mapcal.errors import InputError
+from mapcal.errors import InputError, QueryError
 from mapcal.gridmap import load_map
 from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
 
@@ -107,7 +107,8 @@ def test_parse_pose() -> None:
     assert parse_pose("1,2") == (1.0, 2.0, None)
     assert parse_pose(" -1.5, 2 ,0.5") == (-1.5, 2.0, 0.5)
     assert parse_pose("D49") is None
-    for bad in ("1", "1,2,3,4", "nan,1", "1,inf"):
+    assert parse_pose("101") is None          # a single number is a label id (room number)
+    for bad in ("1,2,3,4", "nan,1", "1,inf"):
         with pytest.raises(InputError):
             parse_pose(bad)
 
@@ -157,3 +158,36 @@ def test_unreachable_goal_keeps_the_robot(office_files: dict[str, Path], tmp_pat
     first, second = _results(proc.stdout)
     assert first.startswith("S3 (In the store): unreachable from (0.000, 1.000)") and "robot stays" in first
     assert second.startswith("D50 (Frederick's cubicle): path ")
+
+
+def _session_of(ids: list[str]):
+    from mapcal.cli.navigate import Session
+    from semantic.labels import Label
+
+    labels = [Label(id=i, name=f"room {i}", x=float(k), y=0.0, yaw=None) for k, i in enumerate(ids)]
+    return Session(labels, (0.0, 0.0, None), plan=None, out=sys.stdout, err=sys.stderr)
+
+
+def test_menu_numbers_and_numeric_label_ids() -> None:
+    s = _session_of(["A", "101", "2"])
+    assert s.goal_of("1")[1].id == "A"                 # a menu number
+    assert s.goal_of("101")[1].id == "101"             # a room number that is a label id
+    with pytest.raises(InputError, match="both menu number 2 .* and label 2"):
+        s.goal_of("2")                                 # menu entry 2 is '101', label '2' differs
+    assert s.goal_of("3")[1].id == "2"
+    with pytest.raises(InputError, match="no label number 7"):
+        s.goal_of("7")
+
+
+def test_non_ascii_digits_are_queries_not_numbers() -> None:
+    s = _session_of(["A", "B"])
+    with pytest.raises(QueryError):                    # '²'.isdigit() is True, int('²') fails
+        s.goal_of("\u00b2")
+
+
+def test_unwritable_cache_fails_before_the_session(office_files: dict[str, Path], tmp_path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    proc = _navigate(office_files, "1\n", "--from", "0,1", "--cache", str(blocker / "sub"))
+    assert proc.returncode == 2 and proc.stderr.startswith("error: --cache")
+    assert "labels (" not in proc.stdout

@@ -169,3 +169,15 @@ def test_accents_fold_at_the_compact_level() -> None:
     assert resolve_label("CAFÉ", labels).id == "C1"
     assert resolve_label("salle reunion", labels).id == "C2"
     assert resolve_label("Salle re\u0301union", labels).id == "C2"          # combining accent (NFD input)
+
+
+def test_review_regressions_same_place_twice_and_id_prefixes() -> None:
+    from semantic.labels import Label
+
+    labs = [Label("B01", "Cubicle B01", 0.0, 0.0, None), Label("D50", "Frederick's cubicle", 1.0, 0.0, None)]
+    for text in ("B01 -> B01", "from B01 to B01", "go to B01 from B01"):
+        with pytest.raises(QueryError, match="start and goal are both"):
+            parse_route_query(text, labs)
+    with pytest.raises(QueryError, match="no label matches 'D5'"):
+        resolve_label("D5", labs)                  # an id prefix is a typo, not D50
+    assert resolve_label("freder", labs).id == "D50"   # name prefixes still work
