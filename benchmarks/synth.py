@@ -33,9 +33,8 @@ from mapcal.synth.world import build_world, rasterize
 
 try:
     from skimage.draw import line as sk_line
-except ImportError:  # pragma: no cover
-    sys.exit("benchmarks/synth.py needs scikit-image for the reference mapper: "
-             "pip install scikit-image")
+except ImportError:  # pragma: no cover - the mapping comparison is skipped then
+    sk_line = None
 
 
 def time_default(runs: int = 3) -> float:
@@ -121,6 +120,10 @@ def main() -> int:
           f"{t_ref * 1e3:.0f} ms, ratio {t_ref / t_ours:.1f}x; hit/no-hit agree on {agree:.2%}, "
           f"median |dr| {np.median(np.abs(ours[both] - ref[both])) * 1e3:.1f} mm")
 
+    if sk_line is None:
+        print("log-odds mapping comparison skipped: it needs scikit-image "
+              "(pip install scikit-image) for the reference mapper")
+        return 0
     scans = lidar.Scans(angles, lidar.noisy_ranges(ours[:40], rng, sigma=p.range_sigma,
                                                    range_min=p.range_min, range_max=p.range_max))
     start, end, hit = lidar.beam_endpoints(poses[:40], scans, p.range_max - 0.5)
