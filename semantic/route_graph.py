@@ -44,7 +44,7 @@ from scipy.spatial import cKDTree
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from mapcal.gridmap import OccupancyMap
+from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell
 from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, Costmap, InflationParams, build_costmap
 from nav.dijkstra import NavfnParams, build_graph, traversal_costs
 from semantic.labels import Label
@@ -133,10 +133,7 @@ def _segments_free_chunk(costmap: Costmap, p: np.ndarray, q: np.ndarray, counts:
     k = np.arange(int(counts.sum())) - np.repeat(first, counts)
     t = k / np.maximum(np.repeat(counts, counts) - 1, 1)
     pts = p[seg] + (q[seg] - p[seg]) * t[:, None]
-    res = costmap.resolution
-    x0, y0 = costmap.origin[0], costmap.origin[1]
-    col = np.floor((pts[:, 0] - x0) / res).astype(np.int64)
-    row = np.floor((pts[:, 1] - y0) / res).astype(np.int64)
+    row, col = map_to_cell(pts, costmap.resolution, costmap.origin).T
     h, w = costmap.shape
     inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
     ok = inside.copy()
@@ -363,8 +360,8 @@ def build_route_graph(
 def _planned_links(costmap: Costmap, xy: np.ndarray, usable: np.ndarray, nodes: list[GraphNode],
                    links: list[tuple[int, int, str]]) -> list[tuple[int, int, str]]:
     """Straight pieces along the geodesic roadmap; appends via nodes (junctions, corners) to ``nodes``."""
-    res, (x0, y0) = costmap.resolution, costmap.origin[:2]
-    rc = np.stack([np.floor((xy[:, 1] - y0) / res), np.floor((xy[:, 0] - x0) / res)], axis=1).astype(np.int64)
+    res, origin = costmap.resolution, costmap.origin
+    rc = map_to_cell(xy, res, origin)
     neighbours = _geodesic_neighbours(costmap, rc, usable)
     if not neighbours:
         return []
@@ -378,7 +375,7 @@ def _planned_links(costmap: Costmap, xy: np.ndarray, usable: np.ndarray, nodes: 
         if isinstance(end, int):
             return end
         if end not in junction:
-            cx, cy = x0 + (end[1] + 0.5) * res, y0 + (end[0] + 0.5) * res
+            cx, cy = cell_to_map(end, res, origin)
             nodes.append(GraphNode(len(nodes), float(cx), float(cy), None))
             junction[end] = len(nodes) - 1
         return junction[end]
@@ -387,7 +384,7 @@ def _planned_links(costmap: Costmap, xy: np.ndarray, usable: np.ndarray, nodes: 
     out: list[tuple[int, int, str]] = []
     for start, end, cells in _roadmap(neighbours, label_cells):
         s_id, e_id = node_of(start), node_of(end)
-        pts = np.stack([x0 + (cells[:, 1] + 0.5) * res, y0 + (cells[:, 0] + 0.5) * res], axis=1)
+        pts = cell_to_map(cells, res, origin)
         pts[0] = (nodes[s_id].x, nodes[s_id].y)
         pts[-1] = (nodes[e_id].x, nodes[e_id].y)
         corners = _simplify(costmap, pts)
