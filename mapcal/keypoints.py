@@ -243,6 +243,9 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     cols, lines = _csv_rows(p, _read_text(p, what), what, ("t", "landmark_id", "x", "y"), ("z", "yaw"))
     t = _numeric_column(cols["t"], lines, "t", p, what)
     xy = np.stack([_numeric_column(cols[c], lines, c, p, what) for c in ("x", "y")], axis=1)
+    for optional in ("z", "yaw"):   # not used by the calibration, but checked like the rest
+        if optional in cols:
+            _numeric_column(cols[optional], lines, optional, p, what)
     raw = np.array(cols["landmark_id"], dtype=str)
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
     names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")

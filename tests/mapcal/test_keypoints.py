@@ -126,6 +126,8 @@ def test_vlp_reader_normalises_ids_and_counts_duplicates(tmp_path):
     ("t,landmark_id,x,y\n0,1,inf,2\n", "finite"),
     ("t,landmark_id,x,y\n0,1,2\n", "fields"),
     ("t,landmark_id,x,y\n0,,2,3\n", "empty"),
+    ("t,landmark_id,x,y,z\n0,1,2,3,nan\n", "column 'z'"),
+    ("t,landmark_id,x,y,yaw\n0,1,2,3,east\n", "column 'yaw'"),
 ])
 def test_vlp_reader_errors(tmp_path, text, match):
     p = tmp_path / "v.csv"
