@@ -64,21 +64,7 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
     p = Path(os.fspath(path))
     if str(p).startswith("~/"):
         p = p.expanduser()
-    if not p.exists():
-        raise InputError(f"{p}: {what} not found; check the path")
-    if not p.is_file():
-        raise InputError(f"{p}: {what} is not a file")
-    size = p.stat().st_size
-    if size > max_bytes:
-        raise SizeLimitError(
-            f"{p}: {what} is {size} bytes, above the {max_bytes}-byte limit; is this the right file?"
-        )
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{p}: {what} is not UTF-8 text (byte {exc.start})") from exc
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read {what} ({exc.strerror})") from exc
+    text = read_text_file(p, what=what, max_bytes=max_bytes)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -94,6 +80,37 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
             f"{p}: {what} must be a YAML mapping of keys to values, got a {type(data).__name__}"
         )
     return data
+
+
+def read_text_file(path: str | os.PathLike[str], *, what: str, max_bytes: int) -> str:
+    """Read a UTF-8 text file (a BOM is dropped) after checking it exists and is small enough.
+
+    Raises
+    ------
+    InputError
+        Missing, not a file, unreadable, not UTF-8, or containing NUL bytes.
+    SizeLimitError
+        Larger than ``max_bytes`` (checked before reading).
+    """
+    p = Path(os.fspath(path))
+    if not p.exists():
+        raise InputError(f"{p}: {what} not found; check the path")
+    if not p.is_file():
+        raise InputError(f"{p}: {what} is not a file")
+    size = p.stat().st_size
+    if size > max_bytes:
+        raise SizeLimitError(
+            f"{p}: {what} is {size} bytes, above the {max_bytes}-byte limit; is this the right file?"
+        )
+    try:
+        text = p.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: {what} is not UTF-8 text (byte {exc.start})") from exc
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read {what} ({exc.strerror})") from exc
+    if "\x00" in text:
+        raise InputError(f"{p}: {what} contains NUL bytes; is this a text file?")
+    return text
 
 
 def image_size_from_header(path: str | os.PathLike[str]) -> tuple[int, int] | None:

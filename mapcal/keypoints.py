@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mapcal.errors import AssociationError, InputError, SizeLimitError
+from mapcal.errors import AssociationError, InputError
+from mapcal.imageio import read_text_file
 from mapcal.layout import normalise_id
 
 #: Largest observation / trajectory file read, in bytes (256 MiB).
@@ -150,22 +151,7 @@ class KeyPoint:
 
 
 def _read_text(path: Path, what: str) -> str:
-    if not path.exists():
-        raise InputError(f"{path}: {what} not found; check the path")
-    if not path.is_file():
-        raise InputError(f"{path}: {what} is not a file")
-    size = path.stat().st_size
-    if size > MAX_STREAM_BYTES:
-        raise SizeLimitError(f"{path}: {what} is {size} bytes, above the {MAX_STREAM_BYTES}-byte limit")
-    try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: {what} is not UTF-8 text (byte {exc.start})") from exc
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read {what} ({exc.strerror})") from exc
-    if "\x00" in text:
-        raise InputError(f"{path}: {what} contains NUL bytes; is this a text file?")
-    return text
+    return read_text_file(path, what=what, max_bytes=MAX_STREAM_BYTES)
 
 
 def _numeric_column(values: Sequence[str], lines: Sequence[int], name: str, path: Path,
