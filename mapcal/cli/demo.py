@@ -53,26 +53,17 @@ def _recorded_offset(src: Path) -> float:
     return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else 0.0
 
 
-def _route_section(result, query: str, start_name: str) -> str:
-    lines = ["", "## Route", "",
-             f"Query {query!r} from {start_name} on the calibrated map, planner {result.planner}:",
-             "",
-             f"- length {result.length_m:.2f} m, cost {result.cost:.1f}, planning "
-             f"{result.plan_ms:.0f} ms, {len(result.waypoints)} waypoints"]
-    sim = result.simulation
-    if sim is not None:
-        state = "arrived" if sim.arrived else f"did not arrive ({sim.reason})"
-        lines.append(f"- simulation (DWA, differential drive): {state} in {sim.time_s:.1f} s, "
-                     f"final error {sim.final_error_m:.3f} m / {sim.final_yaw_error:.3f} rad, "
-                     f"minimum clearance {sim.min_clearance_m:.3f} m, {sim.collisions} collisions")
-    lines += [f"- note: {n}" for n in result.notes]
-    lines += ["", "Files: route.csv (x, y, yaw in the map frame), route.json, route.png.", ""]
-    return "\n".join(lines)
+def _route_section(lines: list[str], notes: tuple[str, ...], query: str, start: str) -> str:
+    """The report's route section: the query, the summary lines, the planner's notes."""
+    body = [f"- {line}" for line in lines] + [f"- note: {n}" for n in notes]
+    return "\n".join(["", "## Route", "", f"Query {query!r} from {start} on the calibrated map:",
+                      "", *body, "",
+                      "Files: route.csv (x, y, yaw in the map frame), route.json, route.png.", ""])
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo: calibrate, route, simulate, write."""
-    from mapcal.cli.route import print_route_summary, write_route_files
+    from mapcal.cli.route import route_summary_lines, write_route_files
     from nav.route import plan_route
     from semantic.query import parse_route_query
 
@@ -99,18 +90,19 @@ def run(args: argparse.Namespace) -> int:
     progress(None)
     start_info = {"id": f"landmark {first.id}", "name": "under the first VLP light"}
     goal_info = {"id": goal.id, "name": goal.name}
+    summary = route_summary_lines(route, start_info, goal_info) if route.reachable else \
+        [f"not reachable: {'; '.join(route.notes)}"]
     with atomic_output_dir(out, force=args.force) as tmp:
         write_calibration_files(result, tmp)
         if route.reachable:
             write_route_files(route, tmp, start_info, goal_info)
         with open(tmp / "report.md", "a", encoding="utf-8") as fh:
-            fh.write(_route_section(route, args.query, f"landmark {first.id}") if route.reachable
-                     else "\n## Route\n\n" + "; ".join(route.notes) + "\n")
+            fh.write(_route_section(summary, route.notes if route.reachable else (), args.query,
+                                    f"landmark {first.id}"))
     print_summary(cal, out, result.label_notes)
-    if not route.reachable:
-        print(f"route {args.query!r}: not reachable: {'; '.join(route.notes)}")
-        return 0
-    print_route_summary(route, start_info, goal_info)
-    print(f"wrote {out}/route.csv, route.json, route.png; report: {out}/report.md; "
-          f"picture: {out}/overlay.png")
+    for line in summary:
+        print(line)
+    if route.reachable:
+        print(f"wrote {out}/route.csv, route.json, route.png; report: {out}/report.md; "
+              f"picture: {out}/overlay.png")
     return 0

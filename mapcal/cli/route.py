@@ -151,7 +151,8 @@ def _csv(waypoints: Any) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
-def _summary(result: Any, start_info: dict, goal_info: dict) -> list[str]:
+def route_summary_lines(result: Any, start_info: dict, goal_info: dict) -> list[str]:
+    """The route and simulation summary, one line each (printed, and used in reports)."""
     gid = goal_info.get("id")
     goal = f"{gid} " if gid else ""
     lines = [f"route to {goal}({result.goal[0]:.3f}, {result.goal[1]:.3f}) with {result.planner}: "
@@ -172,17 +173,11 @@ def write_route_files(result: Any, folder: Path, start_info: dict, goal_info: di
 
     traj = result.simulation.trajectory if result.simulation is not None else None
     png = render_route_png(result.costmap, result.waypoints, traj,
-                           title="; ".join(_summary(result, start_info, goal_info)))
+                           title="; ".join(route_summary_lines(result, start_info, goal_info)))
     (folder / "route.csv").write_bytes(_csv(result.waypoints))
     doc = result.to_json_dict(start_info, goal_info)
     (folder / "route.json").write_text(json.dumps(doc, indent=1) + "\n")
     (folder / "route.png").write_bytes(png)
-
-
-def print_route_summary(result: Any, start_info: dict, goal_info: dict) -> None:
-    """The lines ``mapcal route`` prints for a planned route."""
-    for line in _summary(result, start_info, goal_info):
-        print(line)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -222,7 +217,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(doc))
     else:
-        print_route_summary(result, start_info, goal_info)
+        for line in route_summary_lines(result, start_info, goal_info):
+            print(line)
         if args.out:
             print(f"wrote {args.out}/route.csv, route.png, route.json")
     return 0
