@@ -242,6 +242,30 @@ def to_8bit(img: np.ndarray) -> np.ndarray:
     return ((img.astype(np.uint32) + 128) // 257).astype(np.uint8)
 
 
+def split_alpha(px: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """(colour channels (H, W, C), alpha (H, W) or None) of an image as stored.
+
+    Gray + alpha (2 channels) and RGBA (4) carry alpha last; gray (2-D) and RGB
+    have none.
+    """
+    if px.ndim == 2:
+        return px[:, :, None], None
+    if px.shape[2] in (2, 4):
+        return px[:, :, :-1], px[:, :, -1]
+    return px, None
+
+
+def gray_and_alpha(px: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """8-bit gray (rounded mean of the colour channels) and alpha (or None) of a uint8 image."""
+    color, alpha = split_alpha(px)
+    n = color.shape[2]
+    if n == 1:
+        gray = np.ascontiguousarray(color[:, :, 0])
+    else:
+        gray = ((color.astype(np.uint16).sum(axis=2) * 2 + n) // (2 * n)).astype(np.uint8)
+    return gray, None if alpha is None else np.ascontiguousarray(alpha)
+
+
 def read_gray_image(path: str | os.PathLike[str], *, what: str = "image",
                     max_pixels: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """Read an image as 8-bit gray (channel average) plus its alpha channel, if any.
@@ -256,17 +280,4 @@ def read_gray_image(path: str | os.PathLike[str], *, what: str = "image",
     alpha : ndarray of shape (H, W), uint8, or None
         255 = opaque; None when the image has no alpha channel.
     """
-    img = to_8bit(read_image(path, what=what, max_pixels=max_pixels))
-    if img.ndim == 2:
-        return img, None
-    channels = img.shape[2]
-    if channels in (2, 4):
-        color, alpha = img[:, :, :channels - 1], np.ascontiguousarray(img[:, :, channels - 1])
-    else:
-        color, alpha = img, None
-    if color.shape[2] == 1:
-        gray = np.ascontiguousarray(color[:, :, 0])
-    else:
-        gray = ((color.astype(np.uint16).sum(axis=2) * 2 + color.shape[2])
-                // (2 * color.shape[2])).astype(np.uint8)
-    return gray, alpha
+    return gray_and_alpha(to_8bit(read_image(path, what=what, max_pixels=max_pixels)))
