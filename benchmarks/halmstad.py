@@ -40,7 +40,8 @@ from mapcal.errors import CalibrationError
 from mapcal.gridmap import OccupancyMap
 from mapcal.imageio import read_gray_image
 from mapcal.layout import Layout
-from mapcal.transform import (AxisScaleTransform, SimilarityTransform, ThesisTransform, ransac)
+from mapcal.robust import ransac
+from mapcal.transform import AxisScaleTransform, SimilarityTransform, ThesisTransform
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "alignment" / "halmstad-robot-maps"
 CLASSES = {"similarity": SimilarityTransform, "axis-scale": AxisScaleTransform}

@@ -38,9 +38,9 @@ from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associate,
                               group_keypoints, layout_keypoints)
 from mapcal.layout import Layout
+from mapcal.robust import leave_one_out, ransac
 from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
-                              ThesisTransform, apply, compose, leave_one_out, ransac, rotation,
-                              se2_from_matrix, se2_matrix)
+                              ThesisTransform, apply, compose, rotation, se2_from_matrix, se2_matrix)
 
 METHODS = ("thesis", "lsq", "ransac")
 MODEL_CHOICES = ("auto", "similarity", "axis-scale")
