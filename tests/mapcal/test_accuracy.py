@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from mapcal.calibrate import CalibrationOptions, calibrate, choose_model
+from mapcal.calibrate import CalibrationOptions, calibrate
+from mapcal.model_choice import choose_model
 from mapcal.gridmap import load_map, load_yaml_mapping
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import load_layout

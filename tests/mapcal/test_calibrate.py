@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mapcal.calibrate import (CalibrationOptions, affine_of, aspect_undetermined, calibrate,
-                              choose_model)
+from mapcal.calibrate import CalibrationOptions, affine_of, calibrate
+from mapcal.model_choice import aspect_undetermined, choose_model
 from mapcal.errors import CalibrationError, DegenerateGeometryError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import SlamTrajectory, VlpObservations
