@@ -40,6 +40,8 @@ class SynthParams:
         VLP position noise (std. dev. per axis), metres.
     vlp_rate, slam_rate, scan_rate : float
         Sample rates of the VLP stream, the SLAM pose stream and the mapped scans, Hz.
+        The TurtleBot3's LDS turns at 5 Hz; ``scan_rate`` 2.5 maps every other scan,
+        as gmapping does with ``throttle_scans: 2`` (half the ray casting, the same map).
     lidar_beams : int
         Beams per 360 degree scan.
     range_min, range_max, range_sigma : float
