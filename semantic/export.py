@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -81,6 +82,13 @@ MAX_ROUTE_ID = 65535
 
 #: The ``crs`` member of Nav2's sample graphs (a QGIS artefact the loader ignores).
 SAMPLE_CRS = {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::3857"}}
+
+
+def _date_generated() -> str:
+    """Now, in the Nav2 sample's date style; ``$SOURCE_DATE_EPOCH`` (reproducible builds) wins."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH", "")
+    stamp = time.gmtime(int(epoch)) if epoch.isascii() and epoch.isdigit() else time.localtime()
+    return time.strftime("%a %b %d %I:%M:%S %p %Z %Y", stamp)
 
 
 def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -227,7 +235,7 @@ def route_graph_geojson(graph: RouteGraph, *, generated: str | None = None) -> d
         "type": "FeatureCollection",
         "name": "graph",
         "crs": SAMPLE_CRS,
-        "date_generated": generated if generated is not None else time.strftime("%a %b %d %I:%M:%S %p %Z %Y"),
+        "date_generated": generated if generated is not None else _date_generated(),
         "features": features,
     }
 
