@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from importlib import resources
+import importlib.util
 from pathlib import Path
 
 from mapcal.errors import InputError
@@ -15,12 +15,12 @@ def demo_scenario_dir() -> Path:
     in the repository); a source checkout without installation falls back to
     ``<repo>/maps/demo``.
     """
-    candidates: list[Path] = []
-    try:
-        candidates.append(Path(str(resources.files("mapcal.demo_scenario"))))
-    except (ModuleNotFoundError, TypeError):
-        pass
-    candidates.append(Path(__file__).resolve().parents[1] / "maps" / "demo")
+    here = Path(__file__).resolve().parent
+    candidates = [here / "demo_scenario",                 # installed wheel: mapcal/demo_scenario/
+                  here.parent / "maps" / "demo"]          # source checkout or editable install
+    spec = importlib.util.find_spec("mapcal.demo_scenario")
+    if spec is not None and spec.submodule_search_locations:   # a data-only (namespace) package
+        candidates += [Path(loc) for loc in spec.submodule_search_locations]
     for cand in candidates:
         if (cand / "layout.yaml").is_file():
             return cand

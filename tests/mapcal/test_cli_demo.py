@@ -62,3 +62,14 @@ def test_unknown_query_is_one_line_error(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["demo", "--out", str(out), "--query", "go to the moon"]) == 2
     assert capsys.readouterr().err.startswith("error: ") and not out.exists()
+
+
+def test_installed_command_finds_the_demo_from_any_folder(tmp_path):
+    """Run as a user does, outside the checkout: the demo scenario must come with the install."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "mapcal", "demo", "--out", "out"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "out" / "route.json").is_file() and "arrived" in proc.stdout
