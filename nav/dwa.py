@@ -356,15 +356,7 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     -------
     ndarray of shape (S,)
     """
-    h, w = grid.costs.shape
-    inv = 1.0 / grid.resolution
-    col = np.floor((trajs[..., 0] - grid.origin[0]) * inv).astype(np.int64)
-    row = np.floor((trajs[..., 1] - grid.origin[1]) * inv).astype(np.int64)
-    inside = (row.astype(np.uint64) < h) & (col.astype(np.uint64) < w)  # negatives wrap to huge
-    flat = np.where(inside, row * w + col, 0)
-    point_cost = _obstacle_lut(grid.allow_unknown)[grid.costs.reshape(-1)[flat]]
-    point_cost[~inside] = np.inf
-    occ = point_cost.max(axis=1)  # inf when any point is illegal
+    occ = _point_costs(trajs[..., :2], grid).max(axis=1)  # inf when any point is illegal
     end3 = trajs[:, -1, :]
     end = end3[:, :2]
     fwd = end + params.forward_point_distance * np.column_stack([np.cos(end3[:, 2]), np.sin(end3[:, 2])])
@@ -380,6 +372,28 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     if use_alignment:
         total = total + params.path_distance_bias * path_f
     return np.where(np.isinf(occ), np.inf, total)  # also when occdist_scale is 0
+
+
+def legal_cells(points: np.ndarray, grid: LocalGrid) -> np.ndarray:
+    """Whether each map-frame point (P, 2) lies in a cell the obstacle critic accepts.
+
+    Inside the map, below inscribed cost, and not unknown unless the grid
+    allows unknown cells: exactly the cells :func:`score` lets a trajectory touch.
+    """
+    return np.isfinite(_point_costs(points, grid))
+
+
+def _point_costs(xy: np.ndarray, grid: LocalGrid) -> np.ndarray:
+    """Obstacle critic value of the cell under each map-frame point (``xy[..., :2]``); inf off the map."""
+    h, w = grid.costs.shape
+    inv = 1.0 / grid.resolution
+    col = np.floor((xy[..., 0] - grid.origin[0]) * inv).astype(np.int64)
+    row = np.floor((xy[..., 1] - grid.origin[1]) * inv).astype(np.int64)
+    inside = (row.astype(np.uint64) < h) & (col.astype(np.uint64) < w)  # negatives wrap to huge
+    flat = np.where(inside, row * w + col, 0)
+    cost = _obstacle_lut(grid.allow_unknown)[grid.costs.reshape(-1)[flat]]
+    cost[~inside] = np.inf
+    return cost
 
 
 def _obstacle_lut(allow_unknown: bool) -> np.ndarray:

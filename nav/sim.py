@@ -5,9 +5,14 @@ plan points inside the local window ahead of its progress point, asks
 :func:`nav.dwa.dwa_step` for a command and executes it exactly (constant-arc
 motion). As Nav2's RotationShimController, it first turns in place when the
 plan ahead is more than ``angular_dist_threshold`` off its heading; after
-``STALL_S`` seconds without progress it does the same (a rotate recovery). Within ``xy_goal_tolerance`` of the goal it stops and rotates in
-place to the goal heading (as ROS's LatchedStopRotateController). Collisions
-are checked against the map's occupied cells after every step.
+``STALL_S`` seconds without progress it does the same (a rotate recovery).
+Unlike Nav2, the point it turns to is the plan point ``forward_sampling_distance``
+ahead only when the robot could drive straight to it; where the plan bends
+round an obstacle it is the last plan point before that one the robot can
+reach in a straight line (:func:`_shim_heading`). Within ``xy_goal_tolerance``
+of the goal it stops and rotates in place to the goal heading (as ROS's
+LatchedStopRotateController). Collisions are checked against the map's
+occupied cells after every step.
 
 Clearance and collision use costmap_2d's obstacle model: an occupied cell is
 an obstacle point at its centre, and the robot (a disc of ``robot_radius``)
@@ -22,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nav.costmap import LETHAL_OBSTACLE, Costmap
-from nav.dwa import DWAParams, LocalGrid, dwa_step, path_fields
+from nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from nav.path import densify
 
 
@@ -134,11 +139,32 @@ def _stop_rotate(vel: tuple[float, float], yaw_err: float | None,
     return 0.0, math.copysign(target, yaw_err), False
 
 
-def _shim_heading(path: np.ndarray, path_s: np.ndarray, progress: int, pose: np.ndarray,
+def _shim_heading(path: np.ndarray, grid: LocalGrid, progress: int, pose: np.ndarray,
                   params: DWAParams) -> float:
-    """Heading error (rad) to the plan point ``forward_sampling_distance`` ahead of the progress point."""
-    target = int(np.searchsorted(path_s, path_s[progress] + params.forward_sampling_distance))
-    tx, ty = path[min(target, len(path) - 1)]
+    """Heading error (rad) to the plan point ``forward_sampling_distance`` ahead of the progress point.
+
+    Of the plan points from the progress point to that one, the last of the
+    leading run the robot can drive to in a straight line (every cell on the
+    segment but the robot's own legal for the local planner,
+    :func:`nav.dwa.legal_cells`, sampled at a quarter cell); the point itself
+    when not even the first can be reached so. Where the plan bends round an
+    obstacle the point ahead lies behind it, and facing it would face the
+    robot into the obstacle, which is also where the DWA's forward-point
+    critics pull it: a rotate recovery to that point cannot free a robot the
+    DWA has stalled there.
+    """
+    target = min(int(np.searchsorted(grid.path_s, grid.path_s[progress] + params.forward_sampling_distance)),
+                 len(path) - 1)
+    ahead = path[progress:target + 1]
+    rel = ahead - pose[None, :2]
+    n = max(2, int(math.ceil(float(np.hypot(rel[:, 0], rel[:, 1]).max()) / (0.25 * grid.resolution))) + 1)
+    frac = np.linspace(0.0, 1.0, n)
+    pts = (pose[None, None, :2] + rel[:, None, :] * frac[None, :, None]).reshape(-1, 2)
+    own = np.all(np.floor((pts - np.asarray(grid.origin[:2])) / grid.resolution)
+                 == np.floor((pose[:2] - np.asarray(grid.origin[:2])) / grid.resolution), axis=1)
+    ok = (legal_cells(pts, grid) | own).reshape(len(ahead), n).all(axis=1)
+    run = int(np.argmin(ok)) if not ok.all() else len(ok)  # length of the leading visible run
+    tx, ty = ahead[run - 1] if run else ahead[-1]
     return wrap_angle(math.atan2(ty - pose[1], tx - pose[0]) - pose[2])
 
 
@@ -188,7 +214,7 @@ def _follow(c: _Controller, pose: np.ndarray, vel: tuple[float, float], t: float
     if stalled:
         c.moved_at = t  # rotate recovery: turn to the plan ahead, then hand back to DWA
     if p.angular_dist_threshold > 0:
-        err = _shim_heading(path, grid.path_s, c.progress, pose, p)
+        err = _shim_heading(path, grid, c.progress, pose, p)
         if abs(err) > p.angular_dist_threshold or stalled:
             c.rotating = True
         elif abs(err) < 0.5 * p.yaw_goal_tolerance + 0.05:

@@ -54,3 +54,52 @@ def test_clearance_is_distance_to_nearest_occupied_cell_centre():
     # cell (10, 15) centre is (1.55, 1.05)
     assert clearance(np.array([1.05, 1.05]), cm, 2.0) == pytest.approx(0.5)
     assert clearance(np.array([0.2, 0.2]), cm, 0.5) == pytest.approx(0.5)
+
+
+def _thin_wall_map(wall_rows: int = 30):
+    """3 m x 3 m room at 0.05 m with a one-cell wall up its middle (col 30) from the floor."""
+    from mapcal.gridmap import OccupancyMap
+
+    g = np.zeros((60, 60), np.int8)
+    g[[0, -1], :] = 100
+    g[:, [0, -1]] = 100
+    g[:wall_rows, 30] = 100
+    return OccupancyMap.from_occupancy_grid(g, 0.05, (0.0, 0.0, 0.0))
+
+
+def test_shim_faces_reachable_plan_point_not_one_behind_a_wall():
+    """Where the plan bends round a wall tip, the shim / rotate recovery target is on the robot's side.
+
+    The plan point ``forward_sampling_distance`` ahead lies behind the wall;
+    turning to it faced the robot into the wall, where the DWA's forward-point
+    critics also pull it, so the rotate recovery could never free a stalled robot.
+    """
+    from nav.dwa import DWAParams, LocalGrid, path_fields
+    from nav.path import densify
+    from nav.sim import _shim_heading
+
+    occ = _thin_wall_map()
+    r = plan_route(occ, (1.2, 1.0, math.pi / 2), (1.8, 1.0), simulate=False)
+    cm = r.costmap
+    path = densify(r.waypoints[:, :2], cm.resolution / 4.0)
+    index, s = path_fields(cm.shape, path, cm.resolution, cm.origin)
+    grid = LocalGrid(cm.costs, cm.resolution, cm.origin, True, path_xy=path, path_index=index, path_s=s)
+    p = DWAParams()
+    # the robot has cut the corner: left of the wall just below its tip (top at y = 1.5), its
+    # progress point at the top of the U, the plan point 0.5 m further on down the far side
+    progress = int(np.argmax(path[:, 0] > 1.45))
+    pose = np.array([1.37, 1.46, 0.0])
+    far = path[int(np.searchsorted(s, s[progress] + p.forward_sampling_distance))]
+    assert far[0] > 1.55 and far[1] < 1.6 and np.hypot(*(path[progress] - pose[:2])) < 0.45
+    yaw = pose[2] + _shim_heading(path, grid, progress, pose, p)
+    plain = math.atan2(far[1] - pose[1], far[0] - pose[0])
+    assert plain < 0.4  # facing the plain look-ahead point faces the wall tip
+    assert yaw > 0.8  # the target is over the tip, reachable in a straight line
+
+
+@pytest.mark.parametrize("start_y", [0.5, 1.0])
+def test_u_turn_round_a_wall_tip_arrives(start_y):
+    r = plan_route(_thin_wall_map(), (1.2, start_y, math.pi / 2), (1.8, start_y), simulate=True)
+    from nav.ros_params import NavParams
+
+    check_run(r, NavParams().dwa)
