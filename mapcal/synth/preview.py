@@ -10,7 +10,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-
 from mapcal.errors import InputError, MapcalError
 from mapcal.gridmap import load_map
 from mapcal.imageio import load_yaml_mapping, read_gray_image
