@@ -89,11 +89,7 @@ class FieldCache:
         OutputError
             The cache folder cannot be created or written.
         """
-        try:
-            self.root.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"--cache {self.root}: cannot create the cache folder "
-                              f"({exc.strerror}); choose a writable folder") from exc
+        self.check_writable()
         buf = io.BytesIO()
         np.save(buf, np.ascontiguousarray(array), allow_pickle=False)
         atomic_write_bytes(self._file(kind, key), buf.getvalue())
