@@ -169,13 +169,12 @@ def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
                  n_labels=len(labels))
 
 
-def check_inputs_and_out(out: Path, force: bool, **inputs: Path) -> None:
-    """Refuse an --out that cannot be used or that is one of the inputs."""
+def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> None:
+    """Refuse an --out that cannot be used or that is one of ``inputs`` (name as shown -> path)."""
     check_output_dir(out, force)
-    for flag, path in inputs.items():
+    for name, path in inputs.items():
         if Path(path).resolve() == Path(out).resolve():
-            raise InputError(f"--{flag.replace('_', '-')} {path} is the --out folder; "
-                             "choose another --out")
+            raise InputError(f"{name} {path} is the --out folder; choose another --out")
 
 
 def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
@@ -185,8 +184,8 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
 
     Returns the calibration and the label notes (moved labels).
     """
-    check_inputs_and_out(out, force, layout=layout_path, sensor_map=sensor_path, vlp=vlp_path,
-                         slam=slam_path)
+    check_inputs_and_out(out, force, {"--layout": layout_path, "--sensor-map": sensor_path,
+                                      "--vlp": vlp_path, "--slam": slam_path})
     result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
                              progress=progress)
     with atomic_output_dir(out, force=force) as tmp:

@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     src = demo_scenario_dir()
     out = Path(args.out)
     print(f"demo scenario: {src}")
-    check_inputs_and_out(out, args.force, demo_scenario=src)
+    check_inputs_and_out(out, args.force, {"the demo scenario": src})
     if args.time_offset is None:
         args.time_offset = _recorded_offset(src)
         print(f"clock offset recorded with the demo: --time-offset {args.time_offset:g} s")
