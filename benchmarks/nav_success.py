@@ -2,7 +2,7 @@
 
 For every map, draws random start/goal pairs of passable cells that the
 planner connects (straight-line distance between --min-dist and --max-dist
-metres, random goal heading), plans with :func:`nav.route.plan_route` and
+metres, random goal heading), plans with :func:`mapcal.nav.route.plan_route` and
 drives the simulated TurtleBot3 Burger with DWA. Prints, per map, the share of
 runs that arrived within the goal tolerances without collision, and the
 reasons of the others.
@@ -29,11 +29,11 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from mapcal.gridmap import load_map  # noqa: E402
-from nav.costmap import build_costmap  # noqa: E402
-from nav.dijkstra import NavfnParams, traversal_costs  # noqa: E402
-from nav.dwa import DWAParams  # noqa: E402
-from nav.ros_params import NavParams  # noqa: E402
-from nav.route import plan_route  # noqa: E402
+from mapcal.nav.costmap import build_costmap  # noqa: E402
+from mapcal.nav.dijkstra import NavfnParams, traversal_costs  # noqa: E402
+from mapcal.nav.dwa import DWAParams  # noqa: E402
+from mapcal.nav.ros_params import NavParams  # noqa: E402
+from mapcal.nav.route import plan_route  # noqa: E402
 
 MAPS = {
     "turtlebot3_navigation2_map": "ros_maps/turtlebot3_navigation2_map/map.yaml",

@@ -29,11 +29,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from nav.costmap import build_costmap  # noqa: E402
-from nav.dijkstra import NEIGHBOURS, NavfnParams, astar, build_graph, navfn_potential, traversal_costs  # noqa: E402
-from nav.dwa import (DWAParams, LocalGrid, dwa_step, dynamic_window, path_fields,  # noqa: E402
+from mapcal.nav.costmap import build_costmap  # noqa: E402
+from mapcal.nav.dijkstra import NEIGHBOURS, NavfnParams, astar, build_graph, navfn_potential, traversal_costs  # noqa: E402
+from mapcal.nav.dwa import (DWAParams, LocalGrid, dwa_step, dynamic_window, path_fields,  # noqa: E402
                      rollout_steps, sample_velocities)
-from nav.path import densify  # noqa: E402
+from mapcal.nav.path import densify  # noqa: E402
 
 
 def office_grid(n: int, seed: int = 0) -> np.ndarray:

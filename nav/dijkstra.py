@@ -37,7 +37,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from mapcal.errors import ParamsError
-from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
+from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
 
 #: navfn's cost of a free cell, per cell step (navfn.h COST_NEUTRAL).
 COST_NEUTRAL = 50.0

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
-from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
+from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Sampling-based global planners from OMPL on the costmap's validity.
 
 The robot is a point in R^2 (map frame, metres) on the validity of
-:mod:`nav.dijkstra` (cells not lethal or inscribed; unknown only with
+:mod:`mapcal.nav.dijkstra` (cells not lethal or inscribed; unknown only with
 ``allow_unknown``), kept one cell away from impassable cells so that OMPL's
 discrete motion checks (every half cell) imply that the whole segment stays
 in passable cells. The objective is path length; the solution is

@@ -9,7 +9,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
-from nav.costmap import Costmap
+from mapcal.nav.costmap import Costmap
 
 
 def render_route_png(costmap: Costmap, waypoints: np.ndarray,

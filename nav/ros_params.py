@@ -27,9 +27,9 @@ from typing import Any
 
 from mapcal.errors import InputError, ParamsError
 from mapcal.imageio import load_yaml_mapping
-from nav.costmap import InflationParams
-from nav.dijkstra import NavfnParams
-from nav.dwa import DWAParams
+from mapcal.nav.costmap import InflationParams
+from mapcal.nav.dijkstra import NavfnParams
+from mapcal.nav.dwa import DWAParams
 
 
 @dataclass(frozen=True)

@@ -23,12 +23,12 @@ import numpy as np
 
 from mapcal.errors import PlanningError
 from mapcal.gridmap import OccupancyMap
-from nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
-from nav.dijkstra import astar, descend, navfn_potential, traversal_costs
-from nav.field_cache import FieldCache, map_digest, params_digest
-from nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
-from nav.ros_params import NavParams
-from nav.sim import SimulationResult, simulate as run_simulation
+from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
+from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
+from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
+from mapcal.nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
+from mapcal.nav.ros_params import NavParams
+from mapcal.nav.sim import SimulationResult, simulate as run_simulation
 
 __all__ = ["PLANNERS", "RouteResult", "SimulationResult", "plan_route"]
 
@@ -276,7 +276,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     elif planner == "astar":
         cost, cells = astar(trav, s, g, p.planner.neutral_cost)
     else:
-        from nav.ompl_planner import plan_ompl
+        from mapcal.nav.ompl_planner import plan_ompl
         cost, cells = _reachability(trav, s, g)
         if math.isfinite(cost):
             ends = _attach_ends(cells_to_xy(np.array([s, g]), cm.resolution, cm.origin),

@@ -2,7 +2,7 @@
 
 At every control period (``1 / controller_frequency``) the robot takes the
 plan points inside the local window ahead of its progress point, asks
-:func:`nav.dwa.dwa_step` for a command and executes it exactly (constant-arc
+:func:`mapcal.nav.dwa.dwa_step` for a command and executes it exactly (constant-arc
 motion). As Nav2's RotationShimController, it first turns in place when the
 plan ahead is more than ``angular_dist_threshold`` off its heading; after
 ``STALL_S`` seconds without progress it does the same (a rotate recovery).
@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nav.costmap import LETHAL_OBSTACLE, Costmap
-from nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
-from nav.path import densify
+from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap
+from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
+from mapcal.nav.path import densify
 
 
 #: Seconds without 5 cm of progress after which the robot turns in place to the plan ahead
@@ -146,7 +146,7 @@ def _shim_heading(path: np.ndarray, grid: LocalGrid, progress: int, pose: np.nda
     Of the plan points from the progress point to that one, the last of the
     leading run the robot can drive to in a straight line (every cell on the
     segment but the robot's own legal for the local planner,
-    :func:`nav.dwa.legal_cells`, sampled at a quarter cell); the point itself
+    :func:`mapcal.nav.dwa.legal_cells`, sampled at a quarter cell); the point itself
     when not even the first can be reached so. Where the plan bends round an
     obstacle the point ahead lies behind it, and facing it would face the
     robot into the obstacle, which is also where the DWA's forward-point

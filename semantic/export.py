@@ -59,8 +59,8 @@ import yaml
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError
 from mapcal.gridmap import OccupancyMap, save_map
-from semantic.labels import Label
-from semantic.route_graph import RouteGraph
+from mapcal.semantic.labels import Label
+from mapcal.semantic.route_graph import RouteGraph
 
 __all__ = [
     "FORMATS",

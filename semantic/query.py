@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from mapcal.errors import QueryError
-from semantic.labels import Label
+from mapcal.semantic.labels import Label
 
 __all__ = ["RouteQuery", "normalise", "parse_route_query", "resolve_label"]
 

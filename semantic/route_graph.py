@@ -1,6 +1,6 @@
 """A route graph over the labels: nodes at named places, collision-free straight edges.
 
-The graph is what the Nav2 Route Server consumes (:mod:`semantic.export`
+The graph is what the Nav2 Route Server consumes (:mod:`mapcal.semantic.export`
 writes it as GeoJSON). Nav2 follows a route edge as the straight line between
 its two nodes, so every edge here is a straight segment that is checked to be
 collision-free on the inflated costmap (every sample along it, 1/8 cell
@@ -45,9 +45,9 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell
-from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, Costmap, InflationParams, build_costmap
-from nav.dijkstra import NavfnParams, build_graph, traversal_costs
-from semantic.labels import Label
+from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, Costmap, InflationParams, build_costmap
+from mapcal.nav.dijkstra import NavfnParams, build_graph, traversal_costs
+from mapcal.semantic.labels import Label
 
 __all__ = ["GraphEdge", "GraphNode", "RouteGraph", "build_route_graph", "segments_free"]
 
@@ -202,7 +202,7 @@ class _Neighbour:
 def _geodesic_neighbours(costmap: Costmap, rc: np.ndarray, usable: np.ndarray) -> list[_Neighbour]:
     """Label pairs whose nearest-label regions touch (one multi-source Dijkstra), cheapest first.
 
-    Uses the planner's grid graph (:func:`nav.dijkstra.build_graph`): node
+    Uses the planner's grid graph (:func:`mapcal.nav.dijkstra.build_graph`): node
     ``GridGraph.node((r, c))`` of the padded grid, CSR weights, inf = no edge.
     """
     trav = traversal_costs(costmap.costs, NavfnParams(allow_unknown=False))
@@ -313,7 +313,7 @@ def build_route_graph(
         The (calibrated) map.
     labels : sequence of Label
         Places in the map frame (metres); they should be in free space
-        (:func:`semantic.labels.snap_to_free` with the inscribed radius).
+        (:func:`mapcal.semantic.labels.snap_to_free` with the inscribed radius).
     inflation : InflationParams, optional
         Costmap parameters (robot radius, inflation); ROS defaults otherwise.
     detour : float

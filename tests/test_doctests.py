@@ -8,8 +8,8 @@ import importlib
 import pytest
 
 MODULES = ["mapcal.gridmap", "mapcal.keypoints", "mapcal.layout", "mapcal.transform",
-           "mapcal.robust", "mapcal.warp", "mapcal.warp.classes", "semantic.labels",
-           "semantic.query"]
+           "mapcal.robust", "mapcal.warp", "mapcal.warp.classes", "mapcal.semantic.labels",
+           "mapcal.semantic.query"]
 
 
 @pytest.mark.parametrize("name", MODULES)

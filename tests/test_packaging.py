@@ -9,6 +9,29 @@ def test_every_package_is_listed(repo_dir):
     listed = set(tomllib.loads((repo_dir / "pyproject.toml").read_text())["tool"]["setuptools"]
                  ["packages"])
     found = {".".join(p.parent.relative_to(repo_dir).parts)
-             for top in ("mapcal", "nav", "semantic") for p in (repo_dir / top).rglob("__init__.py")}
+             for p in (repo_dir / "mapcal").rglob("__init__.py")}
+    # nav/ and semantic/ live at the top of the repository but install as mapcal.nav / mapcal.semantic
+    found |= {"mapcal." + ".".join(p.parent.relative_to(repo_dir).parts)
+              for top in ("nav", "semantic") for p in (repo_dir / top).rglob("__init__.py")}
     assert found <= listed, f"add to [tool.setuptools] packages: {sorted(found - listed)}"
     assert "mapcal.demo_scenario" in listed and (repo_dir / "maps/demo/layout.yaml").is_file()
+
+
+def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
+    """The built wheel installs `mapcal` alone: nav/ and semantic/ go inside it."""
+    import subprocess
+    import sys
+    import zipfile
+
+    import pytest
+
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                            "-q", "-w", str(tmp_path), str(repo_dir)], capture_output=True, text=True)
+    if build.returncode != 0 and "setuptools" in build.stderr and "No module named" in build.stderr:
+        pytest.skip("setuptools is not installed in this environment, so no wheel can be built offline")
+    assert build.returncode == 0, build.stderr[-2000:]
+    (wheel,) = tmp_path.glob("mapcal-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
+    assert tops == {"mapcal"}
+    assert "mapcal/nav/costmap.py" in names and "mapcal/semantic/labels.py" in names

@@ -1,7 +1,7 @@
 """``mapcal calibrate``: floor plan + sensor map + VLP/SLAM streams -> calibrated map, labels, report.
 
 Reads the inputs, runs :func:`mapcal.calibrate.calibrate`, carries the
-layout's labels into the map frame (``semantic.labels``) and writes every
+layout's labels into the map frame (``mapcal.semantic.labels``) and writes every
 output into ``--out`` atomically: on any error nothing is written.
 """
 
@@ -113,7 +113,7 @@ class CalibrationRun:
     calibration : Calibration
     layout : Layout
         The floor plan that was read (landmark marks, labels).
-    labels : list of semantic.labels.Label
+    labels : list of mapcal.semantic.labels.Label
         The layout's labels as map-frame poses (moved off obstacles).
     label_notes : list of str
         Which labels were moved, and how far.
@@ -132,8 +132,8 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
                     options: CalibrationOptions, *,
                     progress: Progress | None = None) -> CalibrationRun:
     """Read the inputs, calibrate and carry the layout's labels into the map frame."""
-    from nav.costmap import InflationParams
-    from semantic.labels import labels_to_map, snap_to_free
+    from mapcal.nav.costmap import InflationParams
+    from mapcal.semantic.labels import labels_to_map, snap_to_free
 
     step = progress or Progress(min_seconds=float("inf"))
     step("reading inputs")
@@ -158,7 +158,7 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
 
 def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
     """Write calibration.yaml, the maps, labels.yaml, overlay.png and report.md into ``folder``."""
-    from semantic.labels import save_labels
+    from mapcal.semantic.labels import save_labels
 
     cal, labels = result.calibration, result.labels
     write_calibration_yaml(cal, folder)

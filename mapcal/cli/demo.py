@@ -64,8 +64,8 @@ def _route_section(lines: list[str], notes: tuple[str, ...], query: str, start: 
 def run(args: argparse.Namespace) -> int:
     """Run the demo: calibrate, route, simulate, write."""
     from mapcal.cli.route import route_summary_lines, write_route_files
-    from nav.route import plan_route
-    from semantic.query import parse_route_query
+    from mapcal.nav.route import plan_route
+    from mapcal.semantic.query import parse_route_query
 
     src = demo_scenario_dir()
     out = Path(args.out)

@@ -10,10 +10,10 @@ from pathlib import Path
 from mapcal.atomic import atomic_output_dir, check_output_dir
 from mapcal.errors import InputError, OutputError
 from mapcal.gridmap import load_map
-from nav.costmap import InflationParams
-from semantic.export import FORMATS, export_map, write_poses, write_route_graph, write_waypoints
-from semantic.labels import load_labels, snap_to_free
-from semantic.route_graph import build_route_graph
+from mapcal.nav.costmap import InflationParams
+from mapcal.semantic.export import FORMATS, export_map, write_poses, write_route_graph, write_waypoints
+from mapcal.semantic.labels import load_labels, snap_to_free
+from mapcal.semantic.route_graph import build_route_graph
 
 DESCRIPTION = """\
 Export a map (and its labels) for ROS navigation stacks.
@@ -84,7 +84,7 @@ def _inflation_params(args: argparse.Namespace) -> InflationParams:
     """Costmap parameters: ``--params`` file, then the explicit options."""
     base = InflationParams()
     if args.params:
-        from nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import load_nav_params
 
         base = load_nav_params(args.params).costmap
     changes = {k: v for k, v in (("robot_radius", args.robot_radius),

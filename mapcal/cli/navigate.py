@@ -26,13 +26,13 @@ import numpy as np
 from mapcal.cli.route import parse_pose
 from mapcal.errors import InputError, MapcalError
 from mapcal.gridmap import OccupancyMap, load_map
-from nav.costmap import InflationParams
-from nav.field_cache import FieldCache
-from semantic.labels import Label, load_labels, snap_to_free
-from semantic.query import parse_route_query, resolve_label
+from mapcal.nav.costmap import InflationParams
+from mapcal.nav.field_cache import FieldCache
+from mapcal.semantic.labels import Label, load_labels, snap_to_free
+from mapcal.semantic.query import parse_route_query, resolve_label
 
 Pose = tuple[float, float, float | None]
-#: plan(start_pose, goal_label) -> RouteResult (nav.route)
+#: plan(start_pose, goal_label) -> RouteResult (mapcal.nav.route)
 Planner = Callable[[Pose, Label], Any]
 
 QUIT = {"q", "quit", "exit", ":q"}
@@ -56,7 +56,7 @@ Example:  printf '1\\ngo to D50\\njohnny\\n' | mapcal navigate --map m.yaml --la
 
 
 def _seq(pose: Pose) -> tuple[float, ...]:
-    """(x, y) or (x, y, yaw) as :func:`nav.route.plan_route` takes poses."""
+    """(x, y) or (x, y, yaw) as :func:`mapcal.nav.route.plan_route` takes poses."""
     return pose[:2] if pose[2] is None else (pose[0], pose[1], pose[2])  # type: ignore[return-value]
 
 
@@ -196,7 +196,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _make_planner(occ_map: OccupancyMap, args: argparse.Namespace, params: Any, cache: Path) -> Planner:
-    from nav.route import plan_route  # the navigation package's route entry point
+    from mapcal.nav.route import plan_route  # the navigation package's route entry point
 
     def plan(start: Pose, goal: Label) -> Any:
         return plan_route(occ_map, _seq(start), _seq(goal.pose), params=params,
@@ -208,7 +208,7 @@ def _make_planner(occ_map: OccupancyMap, args: argparse.Namespace, params: Any, 
 
 def run(args: argparse.Namespace) -> int:
     """Load map and labels, place the robot, then serve stdin line by line."""
-    from nav.route import PLANNERS
+    from mapcal.nav.route import PLANNERS
 
     if args.planner not in PLANNERS:
         raise InputError(f"--planner {args.planner!r} is not a planner; use one of {', '.join(PLANNERS)}")
@@ -218,7 +218,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--labels {args.labels}: has no labels to navigate to")
     params = None
     if args.params:
-        from nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import load_nav_params
 
         params = load_nav_params(args.params)
     with contextlib.ExitStack() as stack:

@@ -34,7 +34,7 @@ Exit status: 0 routed, 2 bad request or unreachable goal (one 'error:' line).
 
 def register(subparsers: Any) -> None:
     """Add the ``route`` sub-command."""
-    from nav.route import PLANNERS
+    from mapcal.nav.route import PLANNERS
 
     p = subparsers.add_parser("route", help="plan a route to a label or position (Dijkstra + DWA)",
                               description=DESCRIPTION, epilog=_params_epilog(),
@@ -65,7 +65,7 @@ def _params_epilog() -> str:
     import dataclasses
     import textwrap
 
-    from nav.ros_params import NavParams
+    from mapcal.nav.ros_params import NavParams
 
     base = NavParams()
     parts = []
@@ -105,7 +105,7 @@ def _resolve(args: argparse.Namespace) -> tuple[tuple, tuple, dict, dict]:
         raise InputError("no goal: give a QUERY (with --labels) or --to X,Y[,YAW]")
     labels = None
     if args.labels:
-        from semantic.labels import load_labels
+        from mapcal.semantic.labels import load_labels
 
         labels = load_labels(args.labels)
     start = goal = None
@@ -115,7 +115,7 @@ def _resolve(args: argparse.Namespace) -> tuple[tuple, tuple, dict, dict]:
         if labels is None:
             raise InputError(f"QUERY {args.query!r} names a place: pass --labels labels.yaml "
                              "(or give the goal as --to X,Y[,YAW])")
-        from semantic.query import parse_route_query
+        from mapcal.semantic.query import parse_route_query
 
         rq = parse_route_query(args.query, labels)
         goal = (rq.goal.x, rq.goal.y, rq.goal.yaw)
@@ -138,7 +138,7 @@ def _resolve(args: argparse.Namespace) -> tuple[tuple, tuple, dict, dict]:
         if start is None:
             if labels is None:
                 raise InputError(f"--from {args.start!r} names a label: pass --labels labels.yaml")
-            from semantic.query import resolve_label
+            from mapcal.semantic.query import resolve_label
 
             lab = resolve_label(args.start, labels)
             start = (lab.x, lab.y, lab.yaw)
@@ -169,7 +169,7 @@ def route_summary_lines(result: Any, start_info: dict, goal_info: dict) -> list[
 
 def write_route_files(result: Any, folder: Path, start_info: dict, goal_info: dict) -> None:
     """Write route.csv (x,y,yaw), route.json (the --json object) and route.png into ``folder``."""
-    from nav.plot import render_route_png
+    from mapcal.nav.plot import render_route_png
 
     traj = result.simulation.trajectory if result.simulation is not None else None
     png = render_route_png(result.costmap, result.waypoints, traj,
@@ -183,7 +183,7 @@ def write_route_files(result: Any, folder: Path, start_info: dict, goal_info: di
 def run(args: argparse.Namespace) -> int:
     """Resolve start and goal, plan, print, write outputs."""
     from mapcal.gridmap import load_map
-    from nav.route import PLANNERS, plan_route
+    from mapcal.nav.route import PLANNERS, plan_route
 
     if args.planner not in PLANNERS:
         raise PlanningError(f"--planner {args.planner!r}: unknown planner; use one of {', '.join(PLANNERS)}")
@@ -192,14 +192,14 @@ def run(args: argparse.Namespace) -> int:
     if not (args.time_budget > 0 and math.isfinite(args.time_budget)):
         raise InputError(f"--time-budget {args.time_budget}: must be a positive number of seconds")
     if args.cache:
-        from nav.field_cache import FieldCache
+        from mapcal.nav.field_cache import FieldCache
 
         FieldCache(Path(args.cache)).check_writable()
     start, goal, start_info, goal_info = _resolve(args)
     occ_map = load_map(args.map)
     params = None
     if args.params:
-        from nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import load_nav_params
 
         params = load_nav_params(args.params)
     result = plan_route(occ_map, start, goal, params=params, planner=args.planner,

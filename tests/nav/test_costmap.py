@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mapcal.errors import ParamsError
-from nav.costmap import InflationParams, build_costmap, compute_cost
+from mapcal.nav.costmap import InflationParams, build_costmap, compute_cost
 
 
 def direct_costmap(grid: np.ndarray, res: float, p: InflationParams) -> np.ndarray:

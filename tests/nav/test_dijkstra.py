@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from nav.costmap import build_costmap
-from nav.dijkstra import NavfnParams, astar, descend, navfn_potential, path_cost, traversal_costs
+from mapcal.nav.costmap import build_costmap
+from mapcal.nav.dijkstra import NavfnParams, astar, descend, navfn_potential, path_cost, traversal_costs
 
 
 def reference_graph(trav: np.ndarray):

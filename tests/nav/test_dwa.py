@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from mapcal.errors import ParamsError
-from nav.costmap import build_costmap
-from nav.dwa import DWAParams, LocalGrid, dwa_step, dynamic_window, rollout, rollout_steps, sample_velocities
+from mapcal.nav.costmap import build_costmap
+from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, dynamic_window, rollout, rollout_steps, sample_velocities
 
 
 def loop_scores(pose, samples, grid, path, params, n_steps):

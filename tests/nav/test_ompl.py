@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mapcal.errors import DependencyError
-from nav.costmap import build_costmap
-from nav.dijkstra import NavfnParams, traversal_costs
-from nav.path import densify
-from nav.route import plan_route
+from mapcal.nav.costmap import build_costmap
+from mapcal.nav.dijkstra import NavfnParams, traversal_costs
+from mapcal.nav.path import densify
+from mapcal.nav.route import plan_route
 
 pytest.importorskip("ompl")
 
@@ -50,7 +50,7 @@ def test_no_nanobind_leak_report_at_exit(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(textwrap.dedent("""
         import numpy as np
-        from nav.ompl_planner import plan_ompl
+        from mapcal.nav.ompl_planner import plan_ompl
         free = np.ones((40, 40), bool)
         free[10:30, 20] = False
         r = plan_ompl(free, 0.05, (0.0, 0.0, 0.0), (0.5, 1.0), (1.5, 1.0), "rrtconnect", time_budget=0.5)

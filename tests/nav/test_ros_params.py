@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mapcal.errors import ParamsError
-from nav.dwa import DWAParams
-from nav.ros_params import NavParams, load_nav_params, nav_params_from_mapping
+from mapcal.nav.dwa import DWAParams
+from mapcal.nav.ros_params import NavParams, load_nav_params, nav_params_from_mapping
 
 ROS1 = """
 move_base:

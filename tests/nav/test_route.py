@@ -9,10 +9,10 @@ import pytest
 
 from mapcal.errors import PlanningError
 from mapcal.gridmap import OccupancyMap
-from nav.costmap import build_costmap
-from nav.dijkstra import NavfnParams
-from nav.ros_params import NavParams
-from nav.route import GoalOutsideMap, PoseOccupied, plan_route
+from mapcal.nav.costmap import build_costmap
+from mapcal.nav.dijkstra import NavfnParams
+from mapcal.nav.ros_params import NavParams
+from mapcal.nav.route import GoalOutsideMap, PoseOccupied, plan_route
 
 JSON_KEYS = {"start", "goal", "planner", "reachable", "length_m", "cost", "plan_ms", "waypoints"}
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from mapcal.gridmap import load_map
-from nav.route import plan_route
-from nav.sim import clearance
-from nav.costmap import build_costmap
+from mapcal.nav.route import plan_route
+from mapcal.nav.sim import clearance
+from mapcal.nav.costmap import build_costmap
 
 
 def check_run(r, dwa):
@@ -24,7 +24,7 @@ def check_run(r, dwa):
 
 
 def test_synthetic_office_run(office_map):
-    from nav.ros_params import NavParams
+    from mapcal.nav.ros_params import NavParams
 
     r = plan_route(office_map, (0.0, -1.0, math.pi), (3.5, 1.0, -1.0), simulate=True)
     check_run(r, NavParams().dwa)
@@ -39,7 +39,7 @@ REAL = [
 
 @pytest.mark.parametrize("rel,start,goal", REAL)
 def test_real_map_runs_arrive(shared_dir, rel, start, goal):
-    from nav.ros_params import NavParams
+    from mapcal.nav.ros_params import NavParams
 
     occ = load_map(shared_dir / "data" / "ros_maps" / rel)
     r = plan_route(occ, start, goal, simulate=True)
@@ -74,9 +74,9 @@ def test_shim_faces_reachable_plan_point_not_one_behind_a_wall():
     turning to it faced the robot into the wall, where the DWA's forward-point
     critics also pull it, so the rotate recovery could never free a stalled robot.
     """
-    from nav.dwa import DWAParams, LocalGrid, path_fields
-    from nav.path import densify
-    from nav.sim import _shim_heading
+    from mapcal.nav.dwa import DWAParams, LocalGrid, path_fields
+    from mapcal.nav.path import densify
+    from mapcal.nav.sim import _shim_heading
 
     occ = _thin_wall_map()
     r = plan_route(occ, (1.2, 1.0, math.pi / 2), (1.8, 1.0), simulate=False)
@@ -100,6 +100,6 @@ def test_shim_faces_reachable_plan_point_not_one_behind_a_wall():
 @pytest.mark.parametrize("start_y", [0.5, 1.0])
 def test_u_turn_round_a_wall_tip_arrives(start_y):
     r = plan_route(_thin_wall_map(), (1.2, start_y, math.pi / 2), (1.8, start_y), simulate=True)
-    from nav.ros_params import NavParams
+    from mapcal.nav.ros_params import NavParams
 
     check_run(r, NavParams().dwa)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mapcal.gridmap import OccupancyMap, save_map
-from semantic.labels import Label, save_labels
+from mapcal.semantic.labels import Label, save_labels
 
 RES = 0.05
 ORIGIN = (-1.0, -0.5, 0.0)

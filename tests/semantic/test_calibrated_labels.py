@@ -12,7 +12,7 @@ import yaml
 from mapcal.cli import main
 from mapcal.gridmap import load_map
 from mapcal.layout import load_layout
-from semantic.labels import labels_to_map, load_labels
+from mapcal.semantic.labels import labels_to_map, load_labels
 
 #: The thesis reports 0.275 m with three key points; labels must do clearly better.
 LABEL_TARGET_M = 0.10

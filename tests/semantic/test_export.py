@@ -16,10 +16,10 @@ from scipy.sparse.csgraph import connected_components
 from mapcal.cli import main
 from mapcal.errors import InputError
 from mapcal.gridmap import OccupancyMap, load_map
-from nav.costmap import InflationParams
-from semantic.export import poses_document, route_graph_geojson, waypoints_document
-from semantic.labels import Label, load_labels, snap_to_free
-from semantic.route_graph import build_route_graph
+from mapcal.nav.costmap import InflationParams
+from mapcal.semantic.export import poses_document, route_graph_geojson, waypoints_document
+from mapcal.semantic.labels import Label, load_labels, snap_to_free
+from mapcal.semantic.route_graph import build_route_graph
 
 SAVER_KEYS_ROS1 = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh"}
 
@@ -314,7 +314,7 @@ def test_force_replaces_an_existing_export(tmp_path: Path, capsys: pytest.Captur
 def test_graph_routes_are_not_long_detours(office_map: OccupancyMap, office_labels: list[Label]) -> None:
     from scipy.sparse.csgraph import dijkstra
 
-    from nav.route import plan_route
+    from mapcal.nav.route import plan_route
 
     labels, _ = snap_to_free(office_labels, office_map, InflationParams().inscribed_radius)
     graph, notes = build_route_graph(office_map, labels)
@@ -337,7 +337,7 @@ def test_graph_routes_are_not_long_detours(office_map: OccupancyMap, office_labe
 
 
 def test_snapped_labels_are_free_on_the_costmap(office_map: OccupancyMap, office_labels: list[Label]) -> None:
-    from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
+    from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
 
     for params in (InflationParams(), InflationParams(robot_radius=0.3), InflationParams(robot_radius=0.2,
                                                                                            footprint_padding=0.0)):
@@ -352,7 +352,7 @@ def test_snapped_labels_are_free_on_the_costmap(office_map: OccupancyMap, office
 def test_random_maps_edges_free_and_connectivity_matches_reachability(seed: int) -> None:
     from scipy.sparse.csgraph import connected_components as components
 
-    from nav.route import plan_route
+    from mapcal.nav.route import plan_route
 
     rng = np.random.default_rng(seed)
     grid = np.zeros((90, 90), dtype=np.int8)

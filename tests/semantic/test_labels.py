@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from mapcal.errors import InputError, MapcalError, PlanningError
 from mapcal.gridmap import OccupancyMap
-from semantic.labels import Label, labels_to_map, load_labels, save_labels, snap_to_free
+from mapcal.semantic.labels import Label, labels_to_map, load_labels, save_labels, snap_to_free
 
 
 @dataclass(frozen=True)
@@ -229,7 +229,7 @@ _yaml_values = st.recursive(
 @given(st.one_of(_yaml_values, st.fixed_dictionaries({"frame": st.just("map"),
                                                       "labels": st.lists(_yaml_values, max_size=3)})))
 def test_any_document_gives_labels_or_input_error(doc: object) -> None:
-    from semantic.labels import labels_from_mapping
+    from mapcal.semantic.labels import labels_from_mapping
 
     try:
         labels = labels_from_mapping(doc, "fuzz.yaml")

@@ -16,7 +16,7 @@ from mapcal.cli import main
 from mapcal.cli.navigate import parse_pose
 from mapcal.errors import InputError, QueryError
 from mapcal.gridmap import load_map
-from nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
+from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
 
 
 def _navigate(files: dict[str, Path], stdin: str, *extra: str) -> subprocess.CompletedProcess[str]:
@@ -147,7 +147,7 @@ def test_params_and_cache(office_files: dict[str, Path], tmp_path: Path) -> None
 
 
 def test_unreachable_goal_keeps_the_robot(office_files: dict[str, Path], tmp_path: Path) -> None:
-    from semantic.labels import Label, load_labels, save_labels
+    from mapcal.semantic.labels import Label, load_labels, save_labels
 
     labels = load_labels(office_files["labels"])
     store = Label("S3", "In the store", -1.0 + 189 * 0.05, -0.5 + 104 * 0.05)    # closed room
@@ -162,7 +162,7 @@ def test_unreachable_goal_keeps_the_robot(office_files: dict[str, Path], tmp_pat
 
 def _session_of(ids: list[str]):
     from mapcal.cli.navigate import Session
-    from semantic.labels import Label
+    from mapcal.semantic.labels import Label
 
     labels = [Label(id=i, name=f"room {i}", x=float(k), y=0.0, yaw=None) for k, i in enumerate(ids)]
     return Session(labels, (0.0, 0.0, None), plan=None, out=sys.stdout, err=sys.stderr)

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mapcal.errors import QueryError
-from semantic.labels import Label
-from semantic.query import RouteQuery, normalise, parse_route_query, resolve_label
+from mapcal.semantic.labels import Label
+from mapcal.semantic.query import RouteQuery, normalise, parse_route_query, resolve_label
 
 LABELS = [
     Label("D49", "Johnny's cubicle", 1.0, 2.0, None, ("johnny",)),
@@ -172,7 +172,7 @@ def test_accents_fold_at_the_compact_level() -> None:
 
 
 def test_review_regressions_same_place_twice_and_id_prefixes() -> None:
-    from semantic.labels import Label
+    from mapcal.semantic.labels import Label
 
     labs = [Label("B01", "Cubicle B01", 0.0, 0.0, None), Label("D50", "Frederick's cubicle", 1.0, 0.0, None)]
     for text in ("B01 -> B01", "from B01 to B01", "go to B01 from B01"):
