@@ -19,7 +19,8 @@ from mapcal import __version__
 from mapcal.errors import MapcalError
 
 #: Sub-command modules, in the order ``mapcal --help`` lists them.
-COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "synth", "info")
+COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "edit", "vlp", "bag_info", "bag_export",
+            "synth", "info")
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
 
