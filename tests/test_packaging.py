@@ -25,8 +25,15 @@ def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
 
     import pytest
 
+    import shutil
+
+    # build from a copy, so that setuptools' build/ and egg-info never land in the checkout
+    src = tmp_path / "src"
+    shutil.copytree(repo_dir, src, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis",
+        "mapcal-demo", "test-artifacts"))
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                            "-q", "-w", str(tmp_path), str(repo_dir)], capture_output=True, text=True)
+                            "-q", "-w", str(tmp_path), str(src)], capture_output=True, text=True)
     if build.returncode != 0 and "setuptools" in build.stderr and "No module named" in build.stderr:
         pytest.skip("setuptools is not installed in this environment, so no wheel can be built offline")
     assert build.returncode == 0, build.stderr[-2000:]

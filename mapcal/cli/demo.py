@@ -15,14 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.atomic import atomic_output_dir
-from mapcal.cli.calibrate import (Progress, add_calibration_arguments, check_inputs_and_out,
-                                  options_from_args, print_summary, run_calibration,
-                                  write_calibration_files)
-from mapcal.demo_data import demo_scenario_dir
-from mapcal.errors import InputError
-from mapcal.imageio import load_yaml_mapping
-from mapcal.transform import apply
+from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
 
 DEFAULT_OUT = "mapcal-demo"
 DEFAULT_QUERY = "go to D49"
@@ -45,64 +38,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run, time_offset=None)
 
 
-def _recorded_offset(src: Path) -> float:
-    truth_path = src / "ground_truth.yaml"
-    if not truth_path.is_file():
-        return 0.0
-    value = load_yaml_mapping(truth_path, what="demo ground truth").get("time_offset", 0.0)
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else 0.0
-
-
-def _route_section(lines: list[str], notes: tuple[str, ...], query: str, start: str) -> str:
-    """The report's route section: the query, the summary lines, the planner's notes."""
-    body = [f"- {line}" for line in lines] + [f"- note: {n}" for n in notes]
-    return "\n".join(["", "## Route", "", f"Query {query!r} from {start} on the calibrated map:",
-                      "", *body, "",
-                      "Files: route.csv (x, y, yaw in the map frame), route.json, route.png.", ""])
-
-
 def run(args: argparse.Namespace) -> int:
-    """Run the demo: calibrate, route, simulate, write."""
-    from mapcal.cli.route import route_summary_lines, write_route_files
-    from mapcal.nav.route import plan_route
-    from mapcal.semantic.query import parse_route_query
+    """Run :func:`mapcal.jobs.demo.run_demo` and print where everything went."""
+    from mapcal.demo_data import demo_scenario_dir
+    from mapcal.jobs.calibration import Progress
+    from mapcal.jobs.demo import recorded_time_offset, run_demo
 
     src = demo_scenario_dir()
-    out = Path(args.out)
     print(f"demo scenario: {src}")
-    check_inputs_and_out(out, args.force, {"the demo scenario": src})
     if args.time_offset is None:
-        args.time_offset = _recorded_offset(src)
+        args.time_offset = recorded_time_offset(src)
         print(f"clock offset recorded with the demo: --time-offset {args.time_offset:g} s")
-    progress = Progress()
-    result = run_calibration(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
-                             src / "slam.tum", options_from_args(args), progress=progress)
-    cal = result.calibration
-    if cal.calibrated_map is None or not result.layout.landmarks:
-        raise InputError(f"{src}: the demo scenario has no landmarks or no map to route on")
-    first = result.layout.landmarks[0]
-    start_xy = apply(cal.layout_to_map, [first.pixel])[0]
-    query = parse_route_query(args.query, result.labels)
-    goal = query.goal
-    progress(f"routing {args.query!r} with simulation")
-    route = plan_route(cal.calibrated_map, (float(start_xy[0]), float(start_xy[1]), None),
-                       (goal.x, goal.y, goal.yaw), simulate=True, goal_id=goal.id)
-    progress(None)
-    start_info = {"id": f"landmark {first.id}", "name": "under the first VLP light"}
-    goal_info = {"id": goal.id, "name": goal.name}
-    summary = route_summary_lines(route, start_info, goal_info) if route.reachable else \
-        [f"not reachable: {'; '.join(route.notes)}"]
-    with atomic_output_dir(out, force=args.force) as tmp:
-        write_calibration_files(result, tmp)
-        if route.reachable:
-            write_route_files(route, tmp, start_info, goal_info)
-        with open(tmp / "report.md", "a", encoding="utf-8") as fh:
-            fh.write(_route_section(summary, route.notes if route.reachable else (), args.query,
-                                    f"landmark {first.id}"))
-    print_summary(cal, out, result.label_notes)
-    for line in summary:
+    out = Path(args.out)
+    demo = run_demo(out, options_from_args(args), query=args.query, force=args.force,
+                    progress=Progress(), scenario=src)
+    cal_run = demo.calibration
+    print_summary(cal_run.calibration, out, cal_run.label_notes)
+    for line in demo.summary:
         print(line)
-    if route.reachable:
+    if demo.route.reachable:
         print(f"wrote {out}/route.csv, route.json, route.png; report: {out}/report.md; "
               f"picture: {out}/overlay.png")
     return 0

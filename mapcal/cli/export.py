@@ -3,17 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.errors import InputError, OutputError
-from mapcal.gridmap import load_map
 from mapcal.nav.costmap import InflationParams
-from mapcal.semantic.export import FORMATS, export_map, write_poses, write_route_graph, write_waypoints
-from mapcal.semantic.labels import load_labels, snap_to_free
-from mapcal.semantic.route_graph import build_route_graph
+from mapcal.semantic.export import FORMATS
 
 DESCRIPTION = """\
 Export a map (and its labels) for ROS navigation stacks.
@@ -72,57 +66,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _inside(path: Path, folder: Path) -> bool:
-    try:
-        path.resolve().relative_to(folder.resolve())
-    except ValueError:
-        return False
-    return True
-
-
-def _inflation_params(args: argparse.Namespace) -> InflationParams:
-    """Costmap parameters: ``--params`` file, then the explicit options."""
-    base = InflationParams()
-    if args.params:
-        from mapcal.nav.ros_params import load_nav_params
-
-        base = load_nav_params(args.params).costmap
-    changes = {k: v for k, v in (("robot_radius", args.robot_radius),
-                                 ("inflation_radius", args.inflation_radius)) if v is not None}
-    return dataclasses.replace(base, **changes)
-
-
 def run(args: argparse.Namespace) -> int:
-    """Load the inputs, write the export atomically, print what was written."""
+    """Run :func:`mapcal.jobs.export.export_to_folder`; print what was written."""
+    from mapcal.jobs.export import export_to_folder, inflation_params
+
     out = Path(args.out)
-    check_output_dir(out, args.force)
-    inputs = [Path(args.map)] + ([Path(args.labels)] if args.labels else [])
-    for src in inputs:
-        if out.exists() and _inside(src, out):
-            raise OutputError(f"--out {out}: holds the input {src}; choose another output folder")
-    if args.format == "geojson" and not args.labels:
-        raise InputError("--format geojson: the route graph's nodes are labels; pass --labels labels.yaml")
-    params = _inflation_params(args)
-    occ_map = load_map(args.map, dialect=args.dialect)
-    labels = load_labels(args.labels) if args.labels else []
-    notes: list[str] = []
-    if labels and not args.no_snap:
-        labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
-    written: list[Path] = []
-    with atomic_output_dir(out, args.force) as tmp:
-        if args.format in ("ros1", "nav2"):
-            written += export_map(occ_map, tmp, args.format)
-            if labels:
-                written.append(write_poses(labels, tmp / "poses.yaml"))
-            if labels and args.format == "nav2":
-                written.append(write_waypoints(labels, tmp / "waypoints.yaml"))
-        else:
-            graph, graph_notes = build_route_graph(occ_map, labels, inflation=params,
-                                                   planned=not args.straight_only)
-            notes += graph_notes
-            written.append(write_route_graph(graph, tmp / "route_graph.geojson"))
-    for note in notes:
+    params = inflation_params(Path(args.params) if args.params else None,
+                              robot_radius=args.robot_radius, inflation_radius=args.inflation_radius)
+    result = export_to_folder(Path(args.map), args.format, out,
+                              labels_path=Path(args.labels) if args.labels else None,
+                              inflation=params, dialect=args.dialect, snap=not args.no_snap,
+                              straight_only=args.straight_only, force=args.force)
+    for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
-    for path in written:
-        print(out / path.name)
+    for name in result.files:
+        print(out / name)
     return 0

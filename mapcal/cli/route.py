@@ -4,13 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
-
-from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.errors import InputError, PlanningError
 
 DESCRIPTION = """\
 Plan a route on a map with an inflated costmap (costmap_2d) and a Dijkstra
@@ -77,148 +73,26 @@ def _params_epilog() -> str:
     return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
 
 
-def parse_pose(text: str, option: str = "--from") -> tuple[float, float, float | None] | None:
-    """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose.
-
-    Returns None when ``text`` is not a list of numbers, or is a single number:
-    then it names a label (ids such as room numbers ``101`` are labels too).
-    Raises :class:`InputError` for 4+ numbers or non-finite values.
-    """
-    parts = [t.strip() for t in text.replace(";", ",").split(",")]
-    try:
-        vals = [float(t) for t in parts]
-    except ValueError:
-        return None
-    if len(vals) == 1:
-        return None
-    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians) "
-                         "or a label")
-    return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
-
-
-def _resolve(args: argparse.Namespace) -> tuple[tuple, tuple, dict, dict]:
-    """Start and goal poses plus their JSON descriptions (label ids)."""
-    if args.query and args.to:
-        raise InputError("give either a QUERY or --to X,Y[,YAW], not both")
-    if not args.query and not args.to:
-        raise InputError("no goal: give a QUERY (with --labels) or --to X,Y[,YAW]")
-    labels = None
-    if args.labels:
-        from mapcal.semantic.labels import load_labels
-
-        labels = load_labels(args.labels)
-    start = goal = None
-    start_info: dict = {}
-    goal_info: dict = {}
-    if args.query:
-        if labels is None:
-            raise InputError(f"QUERY {args.query!r} names a place: pass --labels labels.yaml "
-                             "(or give the goal as --to X,Y[,YAW])")
-        from mapcal.semantic.query import parse_route_query
-
-        rq = parse_route_query(args.query, labels)
-        goal = (rq.goal.x, rq.goal.y, rq.goal.yaw)
-        goal_info = {"id": rq.goal.id, "name": rq.goal.name}
-        if rq.start is not None:
-            if args.start:
-                raise InputError(f"QUERY {args.query!r} already names the start "
-                                 f"({rq.start.id}); drop --from or the 'from' part")
-            start = (rq.start.x, rq.start.y, rq.start.yaw)
-            start_info = {"id": rq.start.id, "name": rq.start.name}
-    else:
-        goal = parse_pose(args.to, "--to")
-        if goal is None:
-            raise InputError(f"--to {args.to!r}: give X,Y or X,Y,YAW; use a QUERY for labels")
-    if start is None:
-        if not args.start:
-            raise InputError("no start: give --from X,Y[,YAW] or --from LABEL "
-                             '(or a query "from A to B")')
-        start = parse_pose(args.start, "--from")
-        if start is None:
-            if labels is None:
-                raise InputError(f"--from {args.start!r} names a label: pass --labels labels.yaml")
-            from mapcal.semantic.query import resolve_label
-
-            lab = resolve_label(args.start, labels)
-            start = (lab.x, lab.y, lab.yaw)
-            start_info = {"id": lab.id, "name": lab.name}
-    return start, goal, start_info, goal_info
-
-
-def _csv(waypoints: Any) -> bytes:
-    lines = ["x,y,yaw"] + [f"{x:.6f},{y:.6f},{yaw:.6f}" for x, y, yaw in waypoints]
-    return ("\n".join(lines) + "\n").encode()
-
-
-def route_summary_lines(result: Any, start_info: dict, goal_info: dict) -> list[str]:
-    """The route and simulation summary, one line each (printed, and used in reports)."""
-    gid = goal_info.get("id")
-    goal = f"{gid} " if gid else ""
-    lines = [f"route to {goal}({result.goal[0]:.3f}, {result.goal[1]:.3f}) with {result.planner}: "
-             f"reachable, length {result.length_m:.2f} m, cost {result.cost:.1f}, "
-             f"planning {result.plan_ms:.1f} ms, {len(result.waypoints)} waypoints"]
-    s = result.simulation
-    if s is not None:
-        state = "arrived" if s.arrived else f"did NOT arrive ({s.reason})"
-        lines.append(f"simulation: {state} in {s.time_s:.1f} s, final error {s.final_error_m:.3f} m, "
-                     f"yaw error {s.final_yaw_error:.3f} rad, min clearance {s.min_clearance_m:.3f} m, "
-                     f"{s.collisions} collisions")
-    return lines
-
-
-def write_route_files(result: Any, folder: Path, start_info: dict, goal_info: dict) -> None:
-    """Write route.csv (x,y,yaw), route.json (the --json object) and route.png into ``folder``."""
-    from mapcal.nav.plot import render_route_png
-
-    traj = result.simulation.trajectory if result.simulation is not None else None
-    png = render_route_png(result.costmap, result.waypoints, traj,
-                           title="; ".join(route_summary_lines(result, start_info, goal_info)))
-    (folder / "route.csv").write_bytes(_csv(result.waypoints))
-    doc = result.to_json_dict(start_info, goal_info)
-    (folder / "route.json").write_text(json.dumps(doc, indent=1) + "\n")
-    (folder / "route.png").write_bytes(png)
-
-
 def run(args: argparse.Namespace) -> int:
-    """Resolve start and goal, plan, print, write outputs."""
-    from mapcal.gridmap import load_map
-    from mapcal.nav.route import PLANNERS, plan_route
+    """Parse the request, run :func:`mapcal.jobs.routing.route_request`, print the result."""
+    from mapcal.jobs.routing import RouteOptions, route_request, route_summary_lines
 
-    if args.planner not in PLANNERS:
-        raise PlanningError(f"--planner {args.planner!r}: unknown planner; use one of {', '.join(PLANNERS)}")
-    if args.out:
-        check_output_dir(args.out, args.force)
-    if not (args.time_budget > 0 and math.isfinite(args.time_budget)):
-        raise InputError(f"--time-budget {args.time_budget}: must be a positive number of seconds")
-    if args.cache:
-        from mapcal.nav.field_cache import FieldCache
-
-        FieldCache(Path(args.cache)).check_writable()
-    start, goal, start_info, goal_info = _resolve(args)
-    occ_map = load_map(args.map)
-    params = None
-    if args.params:
-        from mapcal.nav.ros_params import load_nav_params
-
-        params = load_nav_params(args.params)
-    result = plan_route(occ_map, start, goal, params=params, planner=args.planner,
-                        simulate=args.simulate, cache_dir=Path(args.cache) if args.cache else None,
-                        goal_id=goal_info.get("id"), rng_seed=args.seed,
-                        time_budget=args.time_budget)
-    if not result.reachable:
-        raise PlanningError(f"--map {args.map}: " + "; ".join(result.notes))
-    for note in result.notes:
+    options = RouteOptions(planner=args.planner, params=_path(args.params), simulate=args.simulate,
+                           cache=_path(args.cache), time_budget=args.time_budget, seed=args.seed)
+    run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
+                         labels_path=_path(args.labels), options=options, out=_path(args.out),
+                         force=args.force)
+    for note in run_.result.notes:
         print(f"note: {note}", file=sys.stderr)
-    doc = result.to_json_dict(start_info, goal_info)
-    if args.out:
-        with atomic_output_dir(args.out, args.force) as tmp:
-            write_route_files(result, tmp, start_info, goal_info)
     if args.json:
-        print(json.dumps(doc))
+        print(json.dumps(run_.to_json_dict()))
     else:
-        for line in route_summary_lines(result, start_info, goal_info):
+        for line in route_summary_lines(run_.result, run_.endpoints.goal_info):
             print(line)
         if args.out:
             print(f"wrote {args.out}/route.csv, route.png, route.json")
     return 0
+
+
+def _path(text: str | None) -> Path | None:
+    return Path(text) if text else None

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from mapcal.cli import main
-from mapcal.cli.navigate import parse_pose
+from mapcal.jobs.routing import parse_pose
 from mapcal.errors import InputError, QueryError
 from mapcal.gridmap import load_map
 from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
@@ -161,7 +161,7 @@ def test_unreachable_goal_keeps_the_robot(office_files: dict[str, Path], tmp_pat
 
 
 def _session_of(ids: list[str]):
-    from mapcal.cli.navigate import Session
+    from mapcal.jobs.navigate import Session
     from mapcal.semantic.labels import Label
 
     labels = [Label(id=i, name=f"room {i}", x=float(k), y=0.0, yaw=None) for k, i in enumerate(ids)]

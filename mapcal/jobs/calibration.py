@@ -1,0 +1,137 @@
+"""Calibrate a floor plan against a sensor map: read the inputs, fit, carry labels, write outputs.
+
+:func:`calibrate_to_folder` is the whole ``mapcal calibrate`` job;
+:func:`run_calibration` and :func:`write_calibration_files` are its two halves
+(compute, then write), which ``mapcal demo`` uses to add a route to the same
+folder.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
+from mapcal.errors import InputError
+from mapcal.gridmap import load_map
+from mapcal.keypoints import read_slam_poses, read_vlp_csv
+from mapcal.layout import Layout, load_layout
+from mapcal.plots import write_overlay
+from mapcal.report import write_calibration_yaml, write_maps, write_report
+from mapcal.semantic.labels import Label
+
+
+class Progress:
+    """Prints a step on stderr when it took more than ``min_seconds``."""
+
+    def __init__(self, stream: TextIO | None = None, min_seconds: float = 1.0) -> None:
+        self._stream = stream if stream is not None else sys.stderr
+        self._min = min_seconds
+        self._name: str | None = None
+        self._start = 0.0
+
+    def __call__(self, name: str | None) -> None:
+        now = time.perf_counter()
+        if self._name is not None and now - self._start > self._min:
+            print(f"mapcal: {self._name}: {now - self._start:.1f} s", file=self._stream, flush=True)
+        self._name, self._start = name, now
+
+
+@dataclass(frozen=True)
+class CalibrationRun:
+    """What ``calibrate`` computed, before anything is written.
+
+    Attributes
+    ----------
+    calibration : Calibration
+    layout : Layout
+        The floor plan that was read (landmark marks, labels).
+    labels : list of mapcal.semantic.labels.Label
+        The layout's labels as map-frame poses (moved off obstacles).
+    label_notes : list of str
+        Which labels were moved, and how far.
+    inputs : dict
+        Input paths and options, for the report.
+    """
+
+    calibration: Calibration
+    layout: Layout
+    labels: list[Label]
+    label_notes: list[str]
+    inputs: dict[str, str]
+
+
+def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
+                    options: CalibrationOptions, *,
+                    progress: Progress | None = None) -> CalibrationRun:
+    """Read the inputs, calibrate and carry the layout's labels into the map frame."""
+    from mapcal.nav.costmap import InflationParams
+    from mapcal.semantic.labels import labels_to_map, snap_to_free
+
+    step = progress or Progress(min_seconds=float("inf"))
+    step("reading inputs")
+    layout = load_layout(layout_path)
+    sensor = load_map(sensor_path)
+    vlp = read_vlp_csv(vlp_path)
+    slam = read_slam_poses(slam_path)
+    cal = calibrate(layout, sensor, vlp, slam, options, progress=step)
+    step("carrying labels to the map frame")
+    labels = labels_to_map(layout.labels, cal.layout_to_map)
+    notes: list[str] = []
+    if labels and cal.calibrated_map is not None:
+        # the same clearance navigate/export/route use: the default robot's inscribed radius,
+        # so a label the calibration places is a cell the planner can stand on
+        labels, notes = snap_to_free(labels, cal.calibrated_map,
+                                     InflationParams().inscribed_radius)
+    step(None)
+    inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), "VLP": str(vlp_path),
+              "SLAM": str(slam_path), "options": describe_options(options)}
+    return CalibrationRun(cal, layout, labels, notes, inputs)
+
+
+def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
+    """Write calibration.yaml, the maps, labels.yaml, overlay.png and report.md into ``folder``."""
+    from mapcal.semantic.labels import save_labels
+
+    cal, labels = result.calibration, result.labels
+    write_calibration_yaml(cal, folder)
+    write_maps(cal, folder)
+    save_labels(labels, folder / "labels.yaml")
+    write_overlay(cal, folder, [(lab.id, lab.x, lab.y) for lab in labels])
+    write_report(cal, folder, inputs=result.inputs, label_notes=result.label_notes,
+                 n_labels=len(labels))
+
+
+def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> None:
+    """Refuse an --out that cannot be used or that is one of ``inputs`` (name as shown -> path)."""
+    check_output_dir(out, force)
+    for name, path in inputs.items():
+        if Path(path).resolve() == Path(out).resolve():
+            raise InputError(f"{name} {path} is the --out folder; choose another --out")
+
+
+def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
+                        out: Path, options: CalibrationOptions, *, force: bool = False,
+                        progress: Progress | None = None) -> tuple[Calibration, list[str]]:
+    """Read the inputs, calibrate and write every output into ``out`` atomically.
+
+    Returns the calibration and the label notes (moved labels).
+    """
+    check_inputs_and_out(out, force, {"--layout": layout_path, "--sensor-map": sensor_path,
+                                      "--vlp": vlp_path, "--slam": slam_path})
+    result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
+                             progress=progress)
+    with atomic_output_dir(out, force=force) as tmp:
+        write_calibration_files(result, tmp)
+    return result.calibration, result.label_notes
+
+
+def describe_options(o: CalibrationOptions) -> str:
+    """The options as the command line would spell them, for the report."""
+    res = "sensor map's" if o.resolution is None else f"{o.resolution:g} m/px"
+    return (f"--method {o.method} --model {o.model} --warp {o.warp} --max-dt {o.max_dt:g} "
+            f"--time-offset {o.time_offset:g} (resolution: {res})")

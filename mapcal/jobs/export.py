@@ -1,0 +1,98 @@
+"""Export a map (and its labels) for ROS navigation stacks: map_server files, poses, a route graph.
+
+:func:`export_to_folder` is the whole ``mapcal export`` job.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.errors import InputError, OutputError
+from mapcal.nav.costmap import InflationParams
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What an export wrote: the files (their names in the output folder) and notes."""
+
+    files: list[str]
+    notes: list[str]
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.resolve().relative_to(folder.resolve())
+    except ValueError:
+        return False
+    return True
+
+
+def inflation_params(params_path: Path | None = None, *, robot_radius: float | None = None,
+                     inflation_radius: float | None = None) -> InflationParams:
+    """Costmap parameters: a ROS parameter file, then explicit radii (metres) over it."""
+    base = InflationParams()
+    if params_path is not None:
+        from mapcal.nav.ros_params import load_nav_params
+
+        base = load_nav_params(params_path).costmap
+    changes = {k: v for k, v in (("robot_radius", robot_radius),
+                                 ("inflation_radius", inflation_radius)) if v is not None}
+    return dataclasses.replace(base, **changes)
+
+
+def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,
+                     inflation: InflationParams | None = None, dialect: str = "nav2",
+                     snap: bool = True, straight_only: bool = False,
+                     force: bool = False) -> ExportResult:
+    """Write the export of ``fmt`` (``ros1``, ``nav2`` or ``geojson``) into ``out`` atomically.
+
+    Parameters
+    ----------
+    map_path : Path
+        map_server YAML of the map to export.
+    fmt : str
+        One of :data:`mapcal.semantic.export.FORMATS`.
+    labels_path : Path or None
+        ``labels.yaml`` (map frame): poses / waypoints, the route graph's nodes.
+    inflation : InflationParams or None
+        Costmap used to move labels off obstacles and check graph edges.
+    snap : bool
+        Move labels in or too near an obstacle to the nearest reachable free cell.
+    straight_only : bool
+        GeoJSON: only straight label-to-label edges.
+    """
+    from mapcal.gridmap import load_map
+    from mapcal.semantic.export import export_map, write_poses, write_route_graph, write_waypoints
+    from mapcal.semantic.labels import load_labels, snap_to_free
+    from mapcal.semantic.route_graph import build_route_graph
+
+    check_output_dir(out, force)
+    inputs = [map_path] + ([labels_path] if labels_path is not None else [])
+    for src in inputs:
+        if out.exists() and _inside(src, out):
+            raise OutputError(f"--out {out}: holds the input {src}; choose another output folder")
+    if fmt == "geojson" and labels_path is None:
+        raise InputError("--format geojson: the route graph's nodes are labels; pass --labels labels.yaml")
+    params = inflation or InflationParams()
+    occ_map = load_map(map_path, dialect=dialect)
+    labels = load_labels(labels_path) if labels_path is not None else []
+    notes: list[str] = []
+    if labels and snap:
+        labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
+    written: list[Path] = []
+    with atomic_output_dir(out, force) as tmp:
+        if fmt in ("ros1", "nav2"):
+            written += export_map(occ_map, tmp, fmt)
+            if labels:
+                written.append(write_poses(labels, tmp / "poses.yaml"))
+            if labels and fmt == "nav2":
+                written.append(write_waypoints(labels, tmp / "waypoints.yaml"))
+        else:
+            graph, graph_notes = build_route_graph(occ_map, labels, inflation=params,
+                                                   planned=not straight_only)
+            notes += graph_notes
+            written.append(write_route_graph(graph, tmp / "route_graph.geojson"))
+    return ExportResult([p.name for p in written], notes)

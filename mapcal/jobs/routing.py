@@ -1,0 +1,269 @@
+"""Resolve a route request ("go to D49", ``--to X,Y``) against labels and plan it.
+
+:func:`route_request` is the whole ``mapcal route`` job: it resolves the start
+and goal (:func:`resolve_endpoints`), plans with :func:`mapcal.nav.route.plan_route`
+and, when asked, writes ``route.csv`` / ``route.json`` / ``route.png``
+atomically (:func:`write_route_files`). Poses are map-frame metres and radians.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.errors import InputError, PlanningError
+from mapcal.nav.route import RouteResult
+from mapcal.semantic.labels import Label
+
+#: A pose as the route job takes it: x, y (metres) and an optional yaw (radians).
+Pose = tuple[float, float, float | None]
+
+
+def parse_pose(text: str, option: str = "--from") -> Pose | None:
+    """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose.
+
+    Returns None when ``text`` is not a list of numbers, or is a single number:
+    then it names a label (ids such as room numbers ``101`` are labels too).
+    Raises :class:`InputError` for 4+ numbers or non-finite values.
+
+    >>> parse_pose("-1.5,2")
+    (-1.5, 2.0, None)
+    >>> parse_pose("D49") is None
+    True
+    """
+    parts = [t.strip() for t in text.replace(";", ",").split(",")]
+    try:
+        vals = [float(t) for t in parts]
+    except ValueError:
+        return None
+    if len(vals) == 1:
+        return None
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians) "
+                         "or a label")
+    return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
+
+
+@dataclass(frozen=True)
+class Endpoints:
+    """Start and goal of a route request, with what named them.
+
+    Attributes
+    ----------
+    start, goal : Pose
+        Map-frame (x, y, yaw or None), metres and radians.
+    start_info, goal_info : dict
+        ``{"id", "name"}`` of the labels that named them (empty for coordinates).
+    """
+
+    start: Pose
+    goal: Pose
+    start_info: dict[str, str] = field(default_factory=dict)
+    goal_info: dict[str, str] = field(default_factory=dict)
+
+
+def _label_pose(lab: Label) -> Pose:
+    return (lab.x, lab.y, lab.yaw)
+
+
+def resolve_endpoints(query: str | None, to: str | None, start: str | None,
+                      labels: Sequence[Label] | None) -> Endpoints:
+    """Start and goal of a request: a QUERY or ``--to X,Y[,YAW]``, and ``--from``.
+
+    Parameters
+    ----------
+    query : str or None
+        A place query ("go to D49", "johnny", "from B01 to D50"); needs ``labels``.
+    to : str or None
+        The goal as ``X,Y[,YAW]`` instead of a query.
+    start : str or None
+        ``X,Y[,YAW]`` or a label; may be omitted when the query names the start.
+    labels : sequence of Label or None
+        The labels queries are resolved against (map frame).
+    """
+    from mapcal.semantic.query import parse_route_query, resolve_label
+
+    if query and to:
+        raise InputError("give either a QUERY or --to X,Y[,YAW], not both")
+    if not query and not to:
+        raise InputError("no goal: give a QUERY (with --labels) or --to X,Y[,YAW]")
+    start_pose: Pose | None = None
+    start_info: dict[str, str] = {}
+    goal_info: dict[str, str] = {}
+    if query:
+        if labels is None:
+            raise InputError(f"QUERY {query!r} names a place: pass --labels labels.yaml "
+                             "(or give the goal as --to X,Y[,YAW])")
+        rq = parse_route_query(query, list(labels))
+        goal = _label_pose(rq.goal)
+        goal_info = {"id": rq.goal.id, "name": rq.goal.name}
+        if rq.start is not None:
+            if start:
+                raise InputError(f"QUERY {query!r} already names the start "
+                                 f"({rq.start.id}); drop --from or the 'from' part")
+            start_pose = _label_pose(rq.start)
+            start_info = {"id": rq.start.id, "name": rq.start.name}
+    else:
+        assert to is not None
+        parsed = parse_pose(to, "--to")
+        if parsed is None:
+            raise InputError(f"--to {to!r}: give X,Y or X,Y,YAW; use a QUERY for labels")
+        goal = parsed
+    if start_pose is None:
+        if not start:
+            raise InputError("no start: give --from X,Y[,YAW] or --from LABEL "
+                             '(or a query "from A to B")')
+        start_pose = parse_pose(start, "--from")
+        if start_pose is None:
+            if labels is None:
+                raise InputError(f"--from {start!r} names a label: pass --labels labels.yaml")
+            lab = resolve_label(start, list(labels))
+            start_pose = _label_pose(lab)
+            start_info = {"id": lab.id, "name": lab.name}
+    return Endpoints(start_pose, goal, start_info, goal_info)
+
+
+def as_plan_pose(pose: Pose) -> tuple[float, ...]:
+    """(x, y) or (x, y, yaw) as :func:`mapcal.nav.route.plan_route` takes poses."""
+    return pose[:2] if pose[2] is None else (pose[0], pose[1], pose[2])
+
+
+def route_summary_lines(result: RouteResult, goal_info: dict[str, str]) -> list[str]:
+    """The route and simulation summary, one line each (printed, and used in reports)."""
+    gid = goal_info.get("id")
+    goal = f"{gid} " if gid else ""
+    lines = [f"route to {goal}({result.goal[0]:.3f}, {result.goal[1]:.3f}) with {result.planner}: "
+             f"reachable, length {result.length_m:.2f} m, cost {result.cost:.1f}, "
+             f"planning {result.plan_ms:.1f} ms, {len(result.waypoints)} waypoints"]
+    s = result.simulation
+    if s is not None:
+        state = "arrived" if s.arrived else f"did NOT arrive ({s.reason})"
+        lines.append(f"simulation: {state} in {s.time_s:.1f} s, final error {s.final_error_m:.3f} m, "
+                     f"yaw error {s.final_yaw_error:.3f} rad, min clearance {s.min_clearance_m:.3f} m, "
+                     f"{s.collisions} collisions")
+    return lines
+
+
+def _csv(waypoints: Any) -> bytes:
+    lines = ["x,y,yaw"] + [f"{x:.6f},{y:.6f},{yaw:.6f}" for x, y, yaw in waypoints]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def write_route_files(result: RouteResult, folder: Path, ends: Endpoints) -> None:
+    """Write route.csv (x,y,yaw), route.json (the ``--json`` object) and route.png into ``folder``."""
+    from mapcal.nav.plot import render_route_png
+
+    traj = result.simulation.trajectory if result.simulation is not None else None
+    png = render_route_png(result.costmap, result.waypoints, traj,
+                           title="; ".join(route_summary_lines(result, ends.goal_info)))
+    (folder / "route.csv").write_bytes(_csv(result.waypoints))
+    doc = result.to_json_dict(ends.start_info, ends.goal_info)
+    (folder / "route.json").write_text(json.dumps(doc, indent=1) + "\n")
+    (folder / "route.png").write_bytes(png)
+
+
+@dataclass(frozen=True)
+class RouteOptions:
+    """How to plan a request (see ``mapcal route --help``).
+
+    Attributes
+    ----------
+    planner : str
+        A name from :data:`mapcal.nav.route.PLANNERS`.
+    params : path or None
+        A ROS parameter file (costmap, planner, DWA).
+    simulate : bool
+        Drive the plan with DWA on a simulated robot.
+    cache : path or None
+        Folder keeping each goal's potential field.
+    time_budget : float
+        Seconds for the OMPL planners.
+    seed : int
+        Random seed of the OMPL planners.
+    """
+
+    planner: str = "dijkstra"
+    params: Path | None = None
+    simulate: bool = False
+    cache: Path | None = None
+    time_budget: float = 1.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class RouteRun:
+    """A planned request: the endpoints as named and the planner's result."""
+
+    endpoints: Endpoints
+    result: RouteResult
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The ``mapcal route --json`` object (DESIGN 5)."""
+        return self.result.to_json_dict(self.endpoints.start_info, self.endpoints.goal_info)
+
+
+def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
+                  start: str | None = None, labels_path: Path | None = None,
+                  options: RouteOptions = RouteOptions(), out: Path | None = None,
+                  force: bool = False) -> RouteRun:
+    """The whole ``mapcal route`` job: resolve, plan (and simulate), write.
+
+    Parameters
+    ----------
+    map_path : Path
+        map_server YAML of the map to plan on.
+    query, to, start : str or None
+        As in :func:`resolve_endpoints`.
+    labels_path : Path or None
+        ``labels.yaml`` (map frame) that queries and label starts resolve against.
+    options : RouteOptions
+        Planner, parameters, simulation, cache.
+    out : Path or None
+        Folder for route.csv / route.json / route.png (written atomically).
+
+    Raises
+    ------
+    PlanningError
+        When the goal is unreachable (the message gives the planner's reason).
+    """
+    from mapcal.gridmap import load_map
+    from mapcal.nav.route import PLANNERS, plan_route
+
+    if options.planner not in PLANNERS:
+        raise PlanningError(f"--planner {options.planner!r}: unknown planner; "
+                            f"use one of {', '.join(PLANNERS)}")
+    if out is not None:
+        check_output_dir(out, force)
+    if not (options.time_budget > 0 and math.isfinite(options.time_budget)):
+        raise InputError(f"--time-budget {options.time_budget}: must be a positive number of seconds")
+    if options.cache is not None:
+        from mapcal.nav.field_cache import FieldCache
+
+        FieldCache(options.cache).check_writable()
+    labels = None
+    if labels_path is not None:
+        from mapcal.semantic.labels import load_labels
+
+        labels = load_labels(labels_path)
+    ends = resolve_endpoints(query, to, start, labels)
+    occ_map = load_map(map_path)
+    params = None
+    if options.params is not None:
+        from mapcal.nav.ros_params import load_nav_params
+
+        params = load_nav_params(options.params)
+    result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
+                        planner=options.planner, simulate=options.simulate,
+                        cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
+                        rng_seed=options.seed, time_budget=options.time_budget)
+    if not result.reachable:
+        raise PlanningError(f"--map {map_path}: " + "; ".join(result.notes))
+    if out is not None:
+        with atomic_output_dir(out, force) as tmp:
+            write_route_files(result, tmp, ends)
+    return RouteRun(ends, result)
