@@ -3,7 +3,7 @@
 Both guards run before any parsing or decoding: a YAML file above
 :data:`MAX_YAML_BYTES` and an image whose header announces more than
 ``max_pixels`` pixels are refused with a :class:`~mapcal.errors.SizeLimitError`
-(decompression-bomb guard). YAML is parsed with ``yaml.safe_load`` only.
+(decompression-bomb guard). YAML is parsed with :func:`mapcal.yamlio.parse_yaml` (a SafeLoader) only.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 import yaml
 
 from mapcal.errors import InputError, SizeLimitError
+from mapcal.yamlio import parse_yaml
 
 #: Largest YAML file read, in bytes (1 MiB): map and layout files are a few hundred bytes.
 MAX_YAML_BYTES = 1 << 20
@@ -66,7 +67,7 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
         p = p.expanduser()
     text = read_text_file(p, what=what, max_bytes=max_bytes)
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
