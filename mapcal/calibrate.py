@@ -39,13 +39,15 @@ from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associa
                               group_keypoints, layout_keypoints)
 from mapcal.layout import Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
-from mapcal.robust import leave_one_out, ransac
+from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
 from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
                               ThesisTransform, apply, compose, rotation, se2_from_matrix, se2_matrix)
 
 METHODS = ("thesis", "lsq", "ransac")
 MODEL_CHOICES = ("auto", "similarity", "axis-scale")
 WARPS = ("thesis", "fast")
+WALL_RULES = ("keep", "average")
+REFINE_CHOICES = ("walls", "none")
 
 #: Largest calibrated grid, in cells (guards against a tiny --resolution).
 MAX_OUTPUT_CELLS = 100_000_000
@@ -76,6 +78,14 @@ class CalibrationOptions:
         scales (2 of them, or collinear / poorly spread), search the plan's
         aspect ratio that best lays its walls onto the sensor map's
         (:func:`map_aspect_fit`).
+    reject : bool
+        ``lsq`` with >= 4 landmarks: leave out a landmark whose leave-one-out
+        residual shows it wrong (``--no-reject``: keep all).
+    wall_rule : {"keep", "average"}
+        ``keep``: a calibrated cell holding any occupied plan pixel is occupied
+        (thin walls survive shrinking); ``average``: the thesis' plain rule.
+    refine : {"walls", "none"}
+        ``walls``: refine the landmark fit on the maps' walls (:mod:`mapcal.refine`).
     """
 
     method: str = "lsq"
@@ -87,11 +97,16 @@ class CalibrationOptions:
     ransac_threshold_m: float = 0.25
     make_maps: bool = True
     map_aspect: bool = True
+    reject: bool = True
+    wall_rule: str = "keep"
+    refine: str = "walls"
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("--method", self.method, METHODS),
                                      ("--model", self.model, MODEL_CHOICES),
-                                     ("--warp", self.warp, WARPS)):
+                                     ("--warp", self.warp, WARPS),
+                                     ("--wall-rule", self.wall_rule, WALL_RULES),
+                                     ("--refine", self.refine, REFINE_CHOICES)):
             if value not in allowed:
                 raise InputError(f"{name} {value!r} is not one of {', '.join(allowed)}")
         if self.resolution is not None and not (math.isfinite(self.resolution) and self.resolution > 0):
@@ -226,6 +241,9 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
                 names: list[str], resolution: float) -> tuple[str, str]:
     """``--model auto``; with RANSAC judged on the axis-scale consensus so outliers do not decide."""
     use = np.ones(len(names), dtype=bool)
+    if opt.method == "lsq" and opt.reject and len(names) >= 4:
+        _, use, _ = consensus_fit(AxisScaleTransform, layout_px, sensor_px,
+                                  opt.ransac_threshold_m / resolution, names=names)
     if opt.method == "ransac" and len(names) >= 4:
         try:
             _, use = ransac((layout_px, sensor_px), AxisScaleTransform, 3,
@@ -237,8 +255,14 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
 
 
 def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: list[str],
-              threshold_px: float, warnings: list[str]) -> tuple[AffineTransform, np.ndarray, dict]:
-    """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs."""
+              threshold_px: float, warnings: list[str], reject_m: float | None = None,
+              resolution: float = 1.0) -> tuple[AffineTransform, np.ndarray, dict]:
+    """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs.
+
+    ``reject_m`` (lsq only): leave out landmarks the leave-one-out residuals show
+    wrong by more than this many metres (:func:`mapcal.robust.consensus_fit`);
+    None keeps every landmark (``--no-reject``).
+    """
     inliers = np.ones(len(src), dtype=bool)
     if method == "thesis":
         kwargs = {"isotropic": model == "similarity"}
@@ -254,7 +278,22 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
             return fit, inliers, {}
         warnings.append(f"--method ransac needs at least 4 landmarks, got {len(src)}: "
                         "used least squares (method: lsq)")
+    if method == "lsq" and reject_m is not None:
+        fit, inliers, _ = consensus_fit_checked(cls, src, dst, names, reject_m, resolution,
+                                                warnings)
+        return fit, inliers, {}
     return cls.from_estimate(src, dst, names=names), inliers, {}
+
+
+def _loo_among_inliers(cls: type, src: np.ndarray, dst: np.ndarray, inliers: np.ndarray,
+                       fit: AffineTransform, kwargs: dict) -> tuple[float | None, ...]:
+    """Leave-one-out residuals among the inliers; an outlier's is its residual under ``fit``
+    (the fit of the others)."""
+    out: list[float | None] = [float(r) for r in fit.residuals(src, dst)]
+    idx = np.flatnonzero(inliers)
+    for k, r in zip(idx, leave_one_out(cls, src[idx], dst[idx], **kwargs), strict=True):
+        out[k] = r
+    return tuple(out)
 
 
 def _ransac_applies(n_landmarks: int, model: str) -> bool:
@@ -425,8 +464,12 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     chosen_reason = reason
     for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
         layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
+        fit_warnings: list[str] = []   # the last pass's only
         fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
-                                             opt.ransac_threshold_m / sensor.resolution, warnings)
+                                             opt.ransac_threshold_m / sensor.resolution,
+                                             fit_warnings,
+                                             opt.ransac_threshold_m if opt.reject else None,
+                                             sensor.resolution)
         aspect_model, reason = None, chosen_reason
         if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
                 and opt.map_aspect and aspect_undetermined(layout_px, sensor_px, names) is not None:
@@ -441,6 +484,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
             break
         slam_to_map = np.linalg.inv(world_to_slam)
         world_to_layout = np.linalg.inv(compose(slam_to_map, layout_to_slam)[:2, :2])
+    warnings.extend(fit_warnings)
     if world_to_slam is not None:
         slam_to_map = np.linalg.inv(world_to_slam)
         world_to_map: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
@@ -455,16 +499,17 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     step("computing residuals")
     res_m = fit.residuals(layout_px, sensor_px) * sensor.resolution
     loo_cls = ThesisTransform if opt.method == "thesis" else MODELS[model]
-    loo = leave_one_out(loo_cls, layout_px, sensor_px, **loo_kwargs)
+    loo = _loo_among_inliers(loo_cls, layout_px, sensor_px, inliers, fit, loo_kwargs)
     if model == "axis-scale" and any(v is None for v in loo):
-        simple = leave_one_out(ThesisTransform if opt.method == "thesis" else SimilarityTransform,
-                               layout_px, sensor_px, **({"isotropic": True} if opt.method == "thesis"
-                                                        else {}))
+        simple = _loo_among_inliers(
+            ThesisTransform if opt.method == "thesis" else SimilarityTransform, layout_px,
+            sensor_px, inliers, fit, {"isotropic": True} if opt.method == "thesis" else {})
         loo = tuple(s if v is None else v for v, s in zip(loo, simple, strict=True))
         notes.append("leave-one-out residuals use the similarity model where the other landmarks "
                      "cannot determine an axis-scale fit")
     map_xy = apply(layout_to_map, layout_px)
-    big = [f"{n} ({r:.2f} m)" for n, r in zip(names, res_m, strict=True) if r > 0.2]
+    big = [f"{n} ({r:.2f} m)" for n, r, use in zip(names, res_m, inliers, strict=True)
+           if r > 0.2 and use]
     if big:
         warnings.append(f"landmark residual(s) above 0.2 m: {', '.join(big)}; check those marks")
     calibrated = tuple(

@@ -1,4 +1,4 @@
-"""Robust fitting over the estimator classes of :mod:`mapcal.transform`: RANSAC and leave-one-out.
+"""Robust fitting over the estimator classes of :mod:`mapcal.transform`: RANSAC, leave-one-out, consensus.
 
 Both need only a model class with ``from_estimate(src, dst, weights=None,
 names=None)`` and ``residuals(src, dst)`` (:class:`EstimatorClass`); a sample
@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -133,3 +134,130 @@ def leave_one_out(model_class: Any, src: np.ndarray, dst: np.ndarray,
             continue
         out.append(float(model.residuals(a[k:k + 1], b[k:k + 1])[0]))
     return tuple(out)
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """A landmark :func:`consensus_fit` left out.
+
+    Attributes
+    ----------
+    index : int
+        Position of the pair in the input.
+    name : str
+        Landmark id.
+    loo_residual : float
+        Its distance from the fit of the others, ``dst`` units.
+    rms_without : float
+        RMS residual of the remaining pairs under their own fit, ``dst`` units.
+    """
+
+    index: int
+    name: str
+    loo_residual: float
+    rms_without: float
+
+
+def consensus_fit(model_class: Any, src: np.ndarray, dst: np.ndarray, threshold: float,
+                  noise: float = 0.0, names: Sequence[str] | None = None,
+                  min_pairs: int = 4) -> tuple[AffineTransform, np.ndarray, tuple[Rejection, ...]]:
+    """Least squares that leaves out pairs their leave-one-out residual shows to be wrong.
+
+    While at least ``min_pairs`` pairs remain, the pair with the largest
+    leave-one-out residual ``r`` is left out when the fit of the others holds
+    them well and it does not: ``r > max(threshold, 4 · max(rms_without, noise))``,
+    ``rms_without`` the RMS residual of the others under their own fit. With
+    fewer pairs nothing can be told apart (a wrong pair bends the fit of any
+    other subset as much), so nothing is left out.
+
+    Parameters
+    ----------
+    model_class : estimator class (``from_estimate``, ``residuals``, ``min_samples``)
+    src, dst : ndarray of shape (N, 2)
+    threshold : float
+        Smallest leave-one-out residual that can mark a pair wrong, ``dst`` units, > 0.
+    noise : float
+        Known key-point noise, ``dst`` units (a floor for ``rms_without``).
+    names : sequence of str, optional
+        Pair names, for :class:`Rejection`.
+    min_pairs : int
+        A pair is left out only while at least this many are in play (default 4).
+
+    Returns
+    -------
+    model : AffineTransform
+        Least-squares fit of the pairs kept.
+    inliers : ndarray of bool, shape (N,)
+    rejected : tuple of Rejection
+        In the order they were left out.
+
+    Examples
+    --------
+    >>> from mapcal.transform import SimilarityTransform
+    >>> src = np.array([[0.0, 0.0], [10, 0], [0, 10], [10, 10], [5, 5]])
+    >>> dst = src * 2.0
+    >>> dst[4] = [40.0, -30.0]                     # one pair marked at the wrong place
+    >>> _, inl, out = consensus_fit(SimilarityTransform, src, dst, threshold=1.0)
+    >>> inl.tolist(), out[0].index
+    ([True, True, True, True, False], 4)
+    """
+    a, b = np.asarray(src, dtype=float), np.asarray(dst, dtype=float)
+    nm = point_names(names, len(a))
+    keep = np.ones(len(a), dtype=bool)
+    rejected: list[Rejection] = []
+    while keep.sum() >= max(min_pairs, model_class.min_samples + 1):
+        idx = np.flatnonzero(keep)
+        loo = leave_one_out(model_class, a[idx], b[idx])
+        known = [(r, k) for k, r in zip(idx, loo, strict=True) if r is not None]
+        if not known:
+            break
+        worst_r, worst = max(known)
+        rest = idx[idx != worst]
+        try:
+            fit = model_class.from_estimate(a[rest], b[rest])
+        except DegenerateGeometryError:
+            break
+        rms = float(np.sqrt(np.mean(fit.residuals(a[rest], b[rest]) ** 2)))
+        if not worst_r > max(threshold, 4.0 * max(rms, noise)):
+            break
+        keep[worst] = False
+        rejected.append(Rejection(int(worst), nm[worst], float(worst_r), rms))
+    model = model_class.from_estimate(a[keep], b[keep], names=[nm[k] for k in np.flatnonzero(keep)])
+    return model, keep, tuple(rejected)
+
+
+def consensus_fit_checked(model_class: Any, src: np.ndarray, dst: np.ndarray,
+                          names: Sequence[str], threshold_m: float, resolution: float,
+                          warnings: list[str]) -> tuple[AffineTransform, np.ndarray,
+                                                        tuple[Rejection, ...]]:
+    """:func:`consensus_fit` on key points in sensor pixels, with the user's messages.
+
+    Parameters
+    ----------
+    model_class : estimator class
+    src, dst : ndarray of shape (N, 2)
+        Layout pixels and sensor pixels.
+    names : sequence of str
+        Landmark ids.
+    threshold_m : float
+        Smallest leave-one-out residual that marks a landmark wrong, metres.
+    resolution : float
+        Sensor-map metres per pixel.
+    warnings : list of str
+        Appended to: each landmark left out, named with its residual and the
+        RMS without it; with 3 landmarks, that a wrong mark cannot be detected.
+    """
+    fit, inliers, rejected = consensus_fit(model_class, src, dst, threshold_m / resolution,
+                                           names=names)
+    for r in rejected:
+        warnings.append(
+            f"landmark {r.name} looks misplaced: {r.loo_residual * resolution:.2f} m from the fit "
+            f"of the others; without it the RMS is {r.rms_without * resolution:.2f} m - check its "
+            "pixel and world coordinates (left out of the fit; --no-reject keeps it)")
+    if len(src) == 3:
+        res = fit.residuals(src, dst) * resolution
+        if float(res.max()) > threshold_m:
+            warnings.append(
+                "with 3 landmarks a wrong mark cannot be detected (no landmark to check the "
+                f"others against; largest residual {res.max():.2f} m): add a 4th landmark")
+    return fit, inliers, rejected

@@ -29,12 +29,14 @@ import cv2
 import numpy as np
 
 from mapcal.errors import InputError, SizeLimitError
-from mapcal.gridmap import UNKNOWN_GRAY
+from mapcal.gridmap import OCCUPIED_GRAY, UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_TO_GRAY, CODE_UNKNOWN, check_gray, classify, code_lut
 from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
+from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
 
-__all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WarpMethod", "classify",
-           "enlarged_canvas", "rotation_about_centre", "warp_map"]
+__all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod",
+           "classify", "enlarged_canvas", "rotation_about_centre", "wall_cells", "wall_cells_kept",
+           "warp_map"]
 
 WarpMethod = Literal["thesis", "fast"]
 METHODS: tuple[str, ...] = ("thesis", "fast")
@@ -176,7 +178,7 @@ def _check_matrix(matrix: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- entry point
 def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *,
              method: str = "thesis", occupied_thresh: float = 0.65, free_thresh: float = 0.196,
-             negate: bool = False) -> np.ndarray:
+             negate: bool = False, walls: str = "keep") -> np.ndarray:
     """Warp an 8-bit map image by a forward affine matrix into a trinary map image.
 
     Parameters
@@ -200,6 +202,12 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         map_server thresholds that split the source gray into classes.
     negate : bool
         map_server ``negate`` of the source image.
+    walls : {"keep", "average"}
+        ``"keep"`` (default): an output cell that holds an occupied source
+        pixel (its centre rounds into the cell) is occupied, whatever the
+        method's rule gives - thin walls survive shrinking, as in Nav2's
+        costmap downsampler (:mod:`mapcal.warp.walls`). ``"average"``: the
+        method's rule alone (the thesis' plain 8-neighbourhood average).
 
     Returns
     -------
@@ -213,7 +221,7 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     ------
     InputError
         Non-2-D or non-uint8 image, bad shape, non-finite, non-affine or
-        singular matrix, unknown method, thresholds outside [0, 1], a
+        singular matrix, unknown method or wall rule, thresholds outside [0, 1], a
         downscale stronger than about 1/16 for ``"thesis"``.
     SizeLimitError
         Output over :data:`MAX_OUTPUT_PIXELS` or a source side over 32000 px.
@@ -227,6 +235,9 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     if method not in METHODS:
         raise InputError(f"warp: unknown method {method!r} (--warp); use one of "
                          f"{', '.join(METHODS)}")
+    if walls not in WALL_RULES:
+        raise InputError(f"warp: unknown wall rule {walls!r} (--wall-rule); use one of "
+                         f"{', '.join(WALL_RULES)}")
     src = check_gray(gray)
     mat = _check_matrix(matrix)
     height, width = _check_shape(out_shape, "out_shape")
@@ -238,8 +249,12 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
                              f"sides over {_CV2_MAX_SIDE} are not supported (cv2 limit); crop it")
     lut = code_lut(occupied_thresh, free_thresh, negate)
     if method == "fast":
-        return _warp_fast(src, mat, (height, width), lut)
-    return warp_thesis(src, mat, (height, width), lut)
+        out = _warp_fast(src, mat, (height, width), lut)
+    else:
+        out = warp_thesis(src, mat, (height, width), lut)
+    if walls == "keep":
+        out[wall_cells(cv2.LUT(src, lut), mat, (height, width))] = OCCUPIED_GRAY
+    return out
 
 
 # --------------------------------------------------------------------------- fast path

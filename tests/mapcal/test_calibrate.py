@@ -114,9 +114,33 @@ def test_ransac_rejects_a_misplaced_mark():
     cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(method="ransac", **OPTS))
     assert [kp.inlier for kp in cal.keypoints] == [True] * 4 + [False, True]
     assert np.median(world_error(cal)) < 0.03
-    lsq = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
-    assert lsq.keypoints[4].residual_m > 0.5
-    assert any("5" in w and "residual" in w for w in lsq.warnings)
+    kept = calibrate(layout, sensor, vlp, slam, CalibrationOptions(reject=False, **OPTS))
+    assert kept.keypoints[4].residual_m > 0.5 and all(kp.inlier for kp in kept.keypoints)
+    assert any("5" in w and "residual" in w for w in kept.warnings)
+
+
+@pytest.mark.parametrize("n", [4, 5, 6])
+def test_default_lsq_leaves_out_a_misplaced_mark_and_names_it(n):
+    layout, sensor, vlp, slam = scenario(n=n, moved_mark=n - 2)
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert [kp.inlier for kp in cal.keypoints] == [k != n - 2 for k in range(n)]
+    assert np.median(world_error(cal)) < 0.03
+    bad = cal.keypoints[n - 2]
+    assert bad.loo_residual_m > 1.0 and cal.rms_residual_m < 0.05
+    msg = [w for w in cal.warnings if "looks misplaced" in w]
+    assert len(msg) == 1 and msg[0].startswith(f"landmark {n - 1} looks misplaced: ")
+    assert f"{bad.loo_residual_m:.2f} m from the fit of the others" in msg[0]
+    assert not any("residual(s) above" in w for w in cal.warnings)
+    clean = calibrate(*scenario(n=n), CalibrationOptions(**OPTS))
+    assert all(kp.inlier for kp in clean.keypoints)
+    assert not any("misplaced" in w for w in clean.warnings)
+
+
+def test_with_three_landmarks_a_wrong_mark_is_said_to_be_undetectable():
+    layout, sensor, vlp, slam = scenario(n=3, moved_mark=1)
+    cal = calibrate(layout, sensor, vlp, slam, CalibrationOptions(model="similarity", **OPTS))
+    assert all(kp.inlier for kp in cal.keypoints)
+    assert any("with 3 landmarks a wrong mark cannot be detected" in w for w in cal.warnings)
 
 
 def test_unknown_landmark_ids_are_ignored_and_counted():

@@ -193,15 +193,15 @@ def test_conflict_takes_block_mean_of_claimers_hand_computed():
     row = np.array([[254, 0, 254, 254]], np.uint8)
     # output (1, 0) claimed by occupied 0 and free 254: block = output columns 0..2 of the one
     # row, claimers 254 + 0 + 254 + 254 = 762 over 4 -> 190.5 -> 191 -> p = 0.251: unknown
-    assert warp_map(row, mat, (1, 3)).tolist() == [[254, 205, 254]]
+    assert warp_map(row, mat, (1, 3), walls="average").tolist() == [[254, 205, 254]]
     row = np.array([[0, 0, 254, 0]], np.uint8)
     # 0 + 0 + 254 + 0 = 254 over 4 -> 63.5 -> 64 -> p = 0.749 >= 0.65: occupied
-    assert warp_map(row, mat, (1, 3)).tolist() == [[0, 0, 0]]
+    assert warp_map(row, mat, (1, 3), walls="average").tolist() == [[0, 0, 0]]
     # three rows: the block spans all twelve source pixels, 11 x 254 + 0 = 2794 over 12
     # -> 232.8 -> 233 -> p = 0.086: free (the two claimers alone would average 127: unknown)
     grid = np.full((3, 4), 254, np.uint8)
     grid[1, 1] = 0
-    assert np.array_equal(warp_map(grid, mat, (3, 3)), np.full((3, 3), 254, np.uint8))
+    assert np.array_equal(warp_map(grid, mat, (3, 3), walls="average"), np.full((3, 3), 254, np.uint8))
 
 
 def test_conflict_neighbourhood_is_clipped_to_the_output():
@@ -212,7 +212,7 @@ def test_conflict_neighbourhood_is_clipped_to_the_output():
     row = np.array([[0, 254, 254, 254, 254, 254]], np.uint8)
     # block of output 0 = outputs 0, 1: claimers 0, 254, 254, 254, 254 -> 1016 / 5 = 203.2
     # -> 203 -> p = 0.204: unknown
-    assert warp_map(row, mat, (1, 3)).tolist() == [[205, 254, 254]]
+    assert warp_map(row, mat, (1, 3), walls="average").tolist() == [[205, 254, 254]]
 
 
 @pytest.mark.parametrize("angle,sx,sy", [(23, 1.37, 1.37), (45, 1.0, 1.0), (-170, 0.6, 0.6),
@@ -224,7 +224,7 @@ def test_thesis_equals_literal_scatter_implementation(angle, sx, sy, negate):
     rng = np.random.default_rng(int(angle * 10) % 1000)
     gray = rng.choice(GRAYS, (23, 31))
     mat, out_shape = scaled_rotation(gray.shape, angle, sx, sy)
-    got = warp_map(gray, mat, out_shape, negate=negate)
+    got = warp_map(gray, mat, out_shape, negate=negate, walls="average")
     assert np.array_equal(got, literal_thesis(gray, mat, out_shape, negate=negate))
 
 
@@ -244,7 +244,7 @@ def test_thesis_equals_literal_scatter_on_random_affine_maps(h, w, a, b, c, d, m
     mat = np.eye(3)
     mat[:2, :2] = lin
     mat, out_shape = enlarged_canvas((h, w), mat, margin=margin)
-    assert np.array_equal(warp_map(gray, mat, out_shape), literal_thesis(gray, mat, out_shape))
+    assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"), literal_thesis(gray, mat, out_shape))
 
 
 def test_class_conflicts_also_happen_and_resolve_at_scale_one():
@@ -256,7 +256,7 @@ def test_class_conflicts_also_happen_and_resolve_at_scale_one():
     tv = np.floor(mat[1, 0] * u + mat[1, 1] * v + mat[1, 2] + 0.5)
     _, counts = np.unique(tv * out_shape[1] + tu, return_counts=True)
     assert counts.max() >= 2
-    assert np.array_equal(warp_map(gray, mat, out_shape), literal_thesis(gray, mat, out_shape))
+    assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"), literal_thesis(gray, mat, out_shape))
 
 
 @pytest.mark.parametrize("angle", [0, 30, -135, 179.9])
@@ -466,7 +466,7 @@ def test_banded_and_threaded_solver_equals_literal(monkeypatch, threads):
         for angle, scale in ((31, 0.6), (-100, 1.37), (45, 1.0)):
             gray = office(90, seed=3)
             mat, out_shape = scaled_rotation(gray.shape, angle, scale)
-            assert np.array_equal(warp_map(gray, mat, out_shape),
+            assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"),
                                   literal_thesis(gray, mat, out_shape))
     finally:
         cv2.setNumThreads(before)

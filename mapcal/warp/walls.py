@@ -1,0 +1,86 @@
+"""Thin walls through shrinking: which output cells hold an occupied source pixel.
+
+When a map is shrunk (scale < 1) several source pixels fall into one output
+cell. The thesis rule averages the grays of a mixed neighbourhood and the
+cv2 path interpolates bilinearly; both turn a wall 2 px thick into free or
+unknown space once a cell spans 6 px, and a planner then drives through it.
+Nav2's costmap downsampler takes the maximum cost for the same reason. The
+``keep`` wall rule (default) does the same here: a cell that *holds* an
+occupied source pixel - the pixel's centre maps into it, the thesis' own
+claim rule ``floor(A s + 1/2) = t`` - is occupied, whatever else it holds.
+
+The scatter runs over the occupied pixels only, in row bands, so its memory
+is bounded by the band (a few tens of MB) whatever the map's size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mapcal.warp.classes import CODE_OCCUPIED
+
+#: The wall rules: ``keep`` (a cell holding an occupied pixel is occupied) or
+#: ``average`` (the thesis' plain rule, for reproducing the paper).
+WALL_RULES: tuple[str, ...] = ("keep", "average")
+#: Source rows per scatter band.
+_BAND_ROWS = 512
+#: Forward coordinates this close below a rounding tie (pixels) round up (as the thesis warp).
+_TIE = 1e-9
+
+
+def wall_cells(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int]) -> np.ndarray:
+    """Output cells that hold at least one occupied source pixel.
+
+    Parameters
+    ----------
+    code : ndarray of shape (h, w), uint8
+        Source class codes (:func:`mapcal.warp.classes.code_lut` applied to the image).
+    matrix : ndarray of shape (3, 3)
+        Forward affine map, source pixel (u, v, 1) -> output pixel (u', v', 1)
+        (pixel centres, u right, v down).
+    out_shape : (int, int)
+        Output shape (H, W).
+
+    Returns
+    -------
+    ndarray of shape out_shape, bool
+        True where an occupied source pixel's centre rounds (half up) into the cell.
+
+    Examples
+    --------
+    >>> code = np.zeros((4, 4), np.uint8); code[:, 1] = CODE_OCCUPIED   # a 1-px wall
+    >>> wall_cells(code, np.diag([0.5, 0.5, 1.0]), (2, 2)).astype(int).tolist()
+    [[1, 0], [1, 0]]
+    """
+    height, width = out_shape
+    out = np.zeros(out_shape, dtype=bool)
+    m = np.asarray(matrix, dtype=float)
+    for r0 in range(0, code.shape[0], _BAND_ROWS):
+        v, u = np.nonzero(code[r0:r0 + _BAND_ROWS] == CODE_OCCUPIED)
+        if u.size == 0:
+            continue
+        uf, vf = u.astype(np.float64), (v + r0).astype(np.float64)
+        tu = np.floor(m[0, 0] * uf + m[0, 1] * vf + (m[0, 2] + 0.5 + _TIE)).astype(np.int64)
+        tv = np.floor(m[1, 0] * uf + m[1, 1] * vf + (m[1, 2] + 0.5 + _TIE)).astype(np.int64)
+        inside = (tu >= 0) & (tu < width) & (tv >= 0) & (tv < height)
+        out.reshape(-1)[tv[inside] * width + tu[inside]] = True
+    return out
+
+
+def wall_cells_kept(held: np.ndarray, warped: np.ndarray) -> tuple[int, int]:
+    """How many of the cells holding plan walls are occupied in a warped map.
+
+    Parameters
+    ----------
+    held : ndarray of shape (H, W), bool
+        :func:`wall_cells` of the source.
+    warped : ndarray of shape (H, W), uint8
+        The warped map_saver image (0 occupied).
+
+    Returns
+    -------
+    (kept, total) : tuple of int
+    """
+    total = int(np.count_nonzero(held))
+    kept = int(np.count_nonzero(held & (warped == 0)))
+    return kept, total
