@@ -34,6 +34,7 @@ import numpy as np
 
 from mapcal import gridmap
 from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
+from mapcal.fusion import FusionSummary, fuse_maps
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associate,
                               group_keypoints, layout_keypoints)
@@ -191,6 +192,13 @@ class Calibration:
         The floor plan in the map frame (0 / 254 / 205), when maps were made.
     aligned_sensor : ndarray of shape (H, W), uint8, or None
         The sensor map on the same grid.
+    fused_map : OccupancyMap or None
+        The navigation map of eq. 5-21 on the same grid: plan walls and sensor
+        obstacles (:mod:`mapcal.fusion`).
+    fusion : FusionSummary or None
+        What each source contributed to ``fused_map``.
+    wall_cells : (int, int) or None
+        Cells holding plan wall pixels that are walls in ``calibrated_map``, and all such cells.
     """
 
     method: str
@@ -212,6 +220,9 @@ class Calibration:
     notes: tuple[str, ...] = ()
     calibrated_map: OccupancyMap | None = field(default=None, repr=False)
     aligned_sensor: np.ndarray | None = field(default=None, repr=False)
+    fused_map: OccupancyMap | None = field(default=None, repr=False)
+    fusion: FusionSummary | None = None
+    wall_cells: tuple[int, int] | None = None
 
     def slam_to_map_matrix(self) -> np.ndarray:
         """3×3 matrix of :attr:`slam_to_map`."""
@@ -342,9 +353,36 @@ def _output_grid(corners_xy: np.ndarray,
     return (x0, y0, 0.0), max(width, 1), max(height, 1)
 
 
+@dataclass(frozen=True)
+class CalibratedMaps:
+    """The maps on the calibrated grid (:func:`_make_maps`).
+
+    Attributes
+    ----------
+    plan : OccupancyMap
+        The floor plan (``calibrated_map``).
+    aligned_sensor : ndarray of shape (H, W), uint8
+        The sensor map, map_saver grays.
+    fused : ndarray of shape (H, W), uint8
+        Plan walls and sensor obstacles (:func:`mapcal.fusion.fuse_maps`).
+    fusion : FusionSummary
+    wall_cells : (int, int)
+        Cells holding plan wall pixels that are walls in ``plan``, and all such cells.
+    """
+
+    plan: OccupancyMap
+    aligned_sensor: np.ndarray
+    fused: np.ndarray
+    fusion: FusionSummary
+    wall_cells: tuple[int, int]
+
+
 def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
-               slam_to_map: np.ndarray, resolution: float, warp: str) -> tuple[OccupancyMap, np.ndarray]:
-    from mapcal.warp import warp_map   # the warp engine (thesis forward map or cv2)
+               slam_to_map: np.ndarray, resolution: float, warp: str,
+               wall_rule: str = "keep") -> CalibratedMaps:
+    import cv2
+
+    from mapcal.warp import code_lut, wall_cells, wall_cells_kept, warp_map
 
     sensor_to_map = compose(slam_to_map, _sensor_pixel_to_slam(sensor))
     corners = [apply(layout_to_map, _image_corners(layout.width, layout.height))]
@@ -356,11 +394,35 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
     m_layout = compose(map_to_out, layout_to_map)
     m_sensor = compose(map_to_out, sensor_to_map)
     plan = warp_map(layout.image, m_layout, (height, width), method=warp,
-                    occupied_thresh=layout.occupied_thresh, free_thresh=layout.free_thresh)
+                    occupied_thresh=layout.occupied_thresh, free_thresh=layout.free_thresh,
+                    walls=wall_rule)
     aligned = warp_map(sensor.image, m_sensor, (height, width), method=warp,
                        occupied_thresh=sensor.occupied_thresh, free_thresh=sensor.free_thresh,
-                       negate=sensor.negate)
-    return OccupancyMap(image=plan, resolution=resolution, origin=origin), aligned
+                       negate=sensor.negate, walls=wall_rule)
+    code = cv2.LUT(layout.image, code_lut(layout.occupied_thresh, layout.free_thresh, False))
+    kept = wall_cells_kept(wall_cells(code, m_layout, (height, width)), plan)
+    fused, summary = fuse_maps(plan, aligned, resolution)
+    return CalibratedMaps(OccupancyMap(image=plan, resolution=resolution, origin=origin), aligned,
+                          fused, summary, kept)
+
+
+def _wall_warning(layout: Layout, kept: tuple[int, int], plan_m_per_px: float,
+                  wall_rule: str) -> str | None:
+    """A warning when the calibrated map lost plan walls, with what would keep them."""
+    import cv2
+
+    from mapcal.warp import classify
+
+    if kept[1] == 0 or kept[0] >= 0.9 * kept[1]:
+        return None
+    occ = (classify(layout.image, layout.occupied_thresh, layout.free_thresh) == 1).astype(np.uint8)
+    depth = cv2.distanceTransform(occ, cv2.DIST_L2, 3)[occ > 0]
+    thick_m = 2.0 * float(np.percentile(depth, 90)) * plan_m_per_px if depth.size else 0.0
+    fix = " use --wall-rule keep (the default) to keep every one" if wall_rule != "keep" else ""
+    return (f"the calibrated map keeps only {100 * kept[0] / kept[1]:.0f} % of the {kept[1]} cells "
+            f"that hold plan wall pixels (walls about {thick_m:.3f} m thick in the plan, "
+            f"--wall-rule {wall_rule});{fix} or a --resolution near {max(thick_m, 0.005):.3f} m/px "
+            "keeps thin walls whole")
 
 
 # --------------------------------------------------------------------------- pipeline
@@ -525,10 +587,18 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
     sensor_rotation = -fit.rotation  # type: ignore[attr-defined]
 
-    plan_map, aligned = None, None
+    maps = None
     if opt.make_maps:
         step(f"warping the maps ({opt.warp})")
-        plan_map, aligned = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp)
+        maps = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp,
+                          opt.wall_rule)
+        lost = _wall_warning(layout, maps.wall_cells, resolution / float(np.mean(layout_scale)),
+                             opt.wall_rule)
+        if lost:
+            warnings.append(lost)
+        notes.append(f"{maps.wall_cells[0]} of the {maps.wall_cells[1]} cells holding plan wall "
+                     f"pixels are walls in calibrated_map (--wall-rule {opt.wall_rule})")
+        notes.append(maps.fusion.sentence())
     method_used = "lsq" if opt.method == "ransac" and not _ransac_applies(len(names), model) \
         else opt.method
     return Calibration(
@@ -540,7 +610,12 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         rms_residual_m=float(np.sqrt(np.mean(res_m[inliers] ** 2))),
         n_observations=len(vlp), unpaired_observations=assoc.n_unpaired,
         ignored_observations=ignored, warnings=tuple(dict.fromkeys(warnings)), notes=tuple(notes),
-        calibrated_map=plan_map, aligned_sensor=aligned)
+        calibrated_map=None if maps is None else maps.plan,
+        aligned_sensor=None if maps is None else maps.aligned_sensor,
+        fused_map=None if maps is None else OccupancyMap(
+            image=maps.fused, resolution=resolution, origin=maps.plan.origin),
+        fusion=None if maps is None else maps.fusion,
+        wall_cells=None if maps is None else maps.wall_cells)
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:

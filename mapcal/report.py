@@ -17,11 +17,12 @@ import yaml
 from mapcal.atomic import atomic_write_bytes
 from mapcal.calibrate import Calibration
 from mapcal.errors import OutputError
-from mapcal.gridmap import encode_pgm, save_map
+from mapcal.gridmap import OccupancyMap, save_map
 
 CALIBRATION_FILE = "calibration.yaml"
 MAP_FILE = "calibrated_map.yaml"
-ALIGNED_SENSOR_FILE = "aligned_sensor_map.pgm"
+ALIGNED_SENSOR_FILE = "aligned_sensor_map.yaml"
+FUSED_MAP_FILE = "fused_map.yaml"
 REPORT_FILE = "report.md"
 
 
@@ -78,20 +79,26 @@ def write_calibration_yaml(cal: Calibration, out_dir: Path) -> Path:
 
 
 def write_maps(cal: Calibration, out_dir: Path) -> list[Path]:
-    """Write ``calibrated_map.yaml``/``.pgm`` (map_saver format) and ``aligned_sensor_map.pgm``.
+    """Write ``calibrated_map``, ``aligned_sensor_map`` and ``fused_map`` (``.yaml`` + ``.pgm``).
+
+    All three are map_saver files on one grid (same size, resolution and origin).
 
     Raises
     ------
     OutputError
         The calibration was made without maps.
     """
-    if cal.calibrated_map is None or cal.aligned_sensor is None:
+    if cal.calibrated_map is None or cal.aligned_sensor is None or cal.fused_map is None:
         raise OutputError("this calibration has no maps (made with make_maps=False)")
     out = Path(out_dir)
-    yaml_path = save_map(cal.calibrated_map, out / MAP_FILE)
-    aligned = atomic_write_bytes(out / ALIGNED_SENSOR_FILE,
-                                 encode_pgm(cal.aligned_sensor, cal.resolution))
-    return [yaml_path, yaml_path.with_suffix(".pgm"), aligned]
+    grid = cal.calibrated_map
+    aligned = OccupancyMap(image=cal.aligned_sensor, resolution=grid.resolution, origin=grid.origin)
+    paths = []
+    for occ_map, name in ((grid, MAP_FILE), (aligned, ALIGNED_SENSOR_FILE),
+                          (cal.fused_map, FUSED_MAP_FILE)):
+        yaml_path = save_map(occ_map, out / name)
+        paths += [yaml_path, yaml_path.with_suffix(".pgm")]
+    return paths
 
 
 def _fmt(x: float | None, nd: int = 3) -> str:

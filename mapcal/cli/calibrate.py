@@ -19,8 +19,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "calibrate", help="calibrate a floor plan against a SLAM map with VLP landmarks",
         description="Calibrate a floor plan (layout.yaml) against a SLAM sensor map using VLP "
                     "observations and SLAM poses recorded at the same time. Writes "
-                    "calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.pgm, "
-                    "overlay.png, labels.yaml and report.md into --out.")
+                    "calibration.yaml, calibrated_map, aligned_sensor_map and fused_map "
+                    "(.yaml/.pgm; fused_map is the one to navigate on), overlay.png, labels.yaml "
+                    "and report.md into --out.")
     p.add_argument("--layout", required=True, metavar="L.yaml", help="floor plan (layout.yaml)")
     p.add_argument("--sensor-map", required=True, metavar="S.yaml", help="SLAM map (map_server YAML)")
     p.add_argument("--vlp", required=True, metavar="V.csv", help="VLP observations: t,landmark_id,x,y")

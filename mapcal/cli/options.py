@@ -9,7 +9,8 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from mapcal.calibrate import METHODS, MODEL_CHOICES, WARPS, Calibration, CalibrationOptions
+from mapcal.calibrate import (METHODS, MODEL_CHOICES, REFINE_CHOICES, WALL_RULES, WARPS, Calibration,
+                              CalibrationOptions)
 
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
                     "(a VLP clock 2 s ahead needs --time-offset 2). Default 0")
@@ -43,6 +44,16 @@ def add_calibration_arguments(p: argparse.ArgumentParser, *,
                    help=time_offset_help)
     p.add_argument("--resolution", type=_float("--resolution"), default=None, metavar="M",
                    help="metres per pixel of the calibrated map (default: the sensor map's)")
+    p.add_argument("--no-reject", dest="reject", action="store_false",
+                   help="lsq: keep every landmark (default: with >= 4 landmarks, leave out one "
+                        "whose leave-one-out residual shows it misplaced, and name it)")
+    p.add_argument("--wall-rule", choices=WALL_RULES, default="keep",
+                   help="keep (default): a calibrated cell holding any plan wall pixel is a wall, "
+                        "so thin walls survive shrinking; average: the thesis' plain "
+                        "8-neighbourhood average")
+    p.add_argument("--refine", choices=REFINE_CHOICES, default="walls",
+                   help="walls (default): after the landmark fit, align the plan's walls to the "
+                        "sensor map's obstacles, kept only when it helps; none: landmarks only")
     p.add_argument("--no-map-aspect", dest="map_aspect", action="store_false",
                    help="with 2 landmarks and --model auto, keep a similarity instead of fitting "
                         "the plan's aspect ratio to the sensor map's walls")
@@ -52,7 +63,8 @@ def options_from_args(args: argparse.Namespace) -> CalibrationOptions:
     """CalibrationOptions from parsed arguments (validated there)."""
     return CalibrationOptions(method=args.method, model=args.model, warp=args.warp,
                               max_dt=args.max_dt, time_offset=args.time_offset,
-                              resolution=args.resolution, map_aspect=args.map_aspect)
+                              resolution=args.resolution, map_aspect=args.map_aspect,
+                              reject=args.reject, wall_rule=args.wall_rule, refine=args.refine)
 
 
 def print_summary(cal: Calibration, out: Path, notes: list[str]) -> None:
@@ -65,5 +77,5 @@ def print_summary(cal: Calibration, out: Path, notes: list[str]) -> None:
         print(f"  warning: {w}")
     for n in notes:
         print(f"  label: {n}")
-    print(f"wrote {out}/: calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.pgm, "
-          "overlay.png, labels.yaml, report.md")
+    print(f"wrote {out}/: calibration.yaml, calibrated_map, aligned_sensor_map and fused_map "
+          "(.yaml/.pgm), overlay.png, labels.yaml, report.md")

@@ -82,10 +82,11 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
     step("carrying labels to the map frame")
     labels = labels_to_map(layout.labels, cal.layout_to_map)
     notes: list[str] = []
-    if labels and cal.calibrated_map is not None:
+    if labels and cal.fused_map is not None:
         # the same clearance navigate/export/route use: the default robot's inscribed radius,
-        # so a label the calibration places is a cell the planner can stand on
-        labels, notes = snap_to_free(labels, cal.calibrated_map,
+        # so a label the calibration places is a cell the planner can stand on (in the fused
+        # map, the one to navigate on: plan walls and the obstacles the robot saw)
+        labels, notes = snap_to_free(labels, cal.fused_map,
                                      InflationParams().inscribed_radius)
     step(None)
     inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), "VLP": str(vlp_path),
@@ -133,5 +134,6 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
 def describe_options(o: CalibrationOptions) -> str:
     """The options as the command line would spell them, for the report."""
     res = "sensor map's" if o.resolution is None else f"{o.resolution:g} m/px"
-    return (f"--method {o.method} --model {o.model} --warp {o.warp} --max-dt {o.max_dt:g} "
+    return (f"--method {o.method} --model {o.model} --warp {o.warp} --wall-rule {o.wall_rule} "
+            f"--refine {o.refine}{'' if o.reject else ' --no-reject'} --max-dt {o.max_dt:g} "
             f"--time-offset {o.time_offset:g} (resolution: {res})")

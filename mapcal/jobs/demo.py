@@ -36,7 +36,9 @@ def recorded_time_offset(src: Path) -> float:
 def _route_section(lines: list[str], notes: tuple[str, ...], query: str, start: str) -> str:
     """The report's route section: the query, the summary lines, the planner's notes."""
     body = [f"- {line}" for line in lines] + [f"- note: {n}" for n in notes]
-    return "\n".join(["", "## Route", "", f"Query {query!r} from {start} on the calibrated map:",
+    return "\n".join(["", "## Route", "",
+                      f"Query {query!r} from {start} on the fused map (fused_map.yaml: plan walls "
+                      "and sensor obstacles):",
                       "", *body, "",
                       "Files: route.csv (x, y, yaw in the map frame), route.json, route.png.", ""])
 
@@ -77,13 +79,14 @@ def run_demo(out: Path, options: CalibrationOptions, *, query: str = DEFAULT_QUE
     result = run_calibration(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
                              src / "slam.tum", options, progress=step)
     cal = result.calibration
-    if cal.calibrated_map is None or not result.layout.landmarks:
+    if cal.fused_map is None or not result.layout.landmarks:
         raise InputError(f"{src}: the demo scenario has no landmarks or no map to route on")
     first = result.layout.landmarks[0]
     start_xy = apply(cal.layout_to_map, [first.pixel])[0]
     goal = parse_route_query(query, result.labels).goal
     step(f"routing {query!r} with simulation")
-    route = plan_route(cal.calibrated_map, (float(start_xy[0]), float(start_xy[1])),
+    # the fused map (eq. 5-21): the plan's walls and the obstacles the robot saw
+    route = plan_route(cal.fused_map, (float(start_xy[0]), float(start_xy[1])),
                        (goal.x, goal.y, goal.yaw), simulate=True, goal_id=goal.id)
     step(None)
     ends = Endpoints((float(start_xy[0]), float(start_xy[1]), None), (goal.x, goal.y, goal.yaw),

@@ -35,7 +35,7 @@ from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
 from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
 
 __all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod",
-           "classify", "enlarged_canvas", "rotation_about_centre", "wall_cells", "wall_cells_kept",
+           "classify", "code_lut", "enlarged_canvas", "rotation_about_centre", "wall_cells", "wall_cells_kept",
            "warp_map"]
 
 WarpMethod = Literal["thesis", "fast"]
