@@ -44,10 +44,32 @@ from mapcal.transform import apply, se2_matrix
 TARGETS = {3: (0.05, 0.15), 2: (0.10, None)}   # landmarks: (median, 95th) with the default method
 
 
-def score(folder: Path, method: str, model: str, zero_offset: bool) -> dict[str, np.ndarray | str]:
+def swap_mark(folder: Path, index: int = 2) -> str:
+    """Swap u and v of one landmark's pixel in layout.yaml (a typing slip); returns its id.
+
+    When the swapped pixel falls outside the plan, the mark is moved by a fifth
+    of the plan's size instead (still a wrong mark, metres off).
+    """
+    import yaml
+
+    doc = load_yaml_mapping(folder / "layout.yaml", what="layout")
+    lm = doc["landmarks"][index]
+    u, v = lm["pixel"]
+    layout = load_layout(folder / "layout.yaml")
+    if v < layout.width and u < layout.height and abs(u - v) > 0.2 * min(layout.width, layout.height):
+        lm["pixel"] = [v, u]
+    else:
+        lm["pixel"] = [u + 0.2 * layout.width * (1 if u < layout.width / 2 else -1),
+                       v + 0.2 * layout.height * (1 if v < layout.height / 2 else -1)]
+    (folder / "layout.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    return str(lm["id"])
+
+
+def score(folder: Path, method: str, model: str, zero_offset: bool,
+          refine: str = "walls") -> dict[str, np.ndarray | str]:
     """Calibrate one scenario folder and return its errors (m) and the model used."""
     truth = load_yaml_mapping(folder / "ground_truth.yaml", what="ground truth")
-    options = CalibrationOptions(method=method, model=model, make_maps=False,
+    options = CalibrationOptions(method=method, model=model, make_maps=False, refine=refine,
                                  time_offset=0.0 if zero_offset else float(truth["time_offset"]))
     cal = calibrate(load_layout(folder / "layout.yaml"), load_map(folder / "sensor_map.yaml"),
                     read_vlp_csv(folder / "vlp.csv"), read_slam_poses(folder / "slam.tum"), options)
@@ -58,7 +80,9 @@ def score(folder: Path, method: str, model: str, zero_offset: bool) -> dict[str,
     cor_w = np.array([c["world"] for c in truth["corners"]], dtype=float)
     w2s = truth["world_to_slam"]
     slam_chain = cal.slam_to_map_matrix() @ se2_matrix(w2s["x"], w2s["y"], w2s["yaw"])
+    unc = cal.label_uncertainty(lab_px)
     return {
+        "r95": np.full(len(lab_px), np.nan) if unc is None else unc.r95_m,
         "label": np.hypot(*(apply(cal.layout_to_map, lab_px) - lab_w).T),
         "corner": np.hypot(*(apply(cal.layout_to_map, cor_px) - cor_w).T),
         "slam": np.hypot(*(apply(slam_chain, lab_w) - lab_w).T),
@@ -74,6 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kinds", nargs="+", default=["blueprint", "floormap"])
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     ap.add_argument("--model", default="auto", choices=["auto", "similarity", "axis-scale"])
+    ap.add_argument("--no-wrong", action="store_true",
+                    help="skip the row with one wrong landmark among 5 (u and v of its pixel swapped)")
     ap.add_argument("--zero-offset", action="store_true",
                     help="calibrate with --time-offset 0 instead of the true clock offset")
     args = ap.parse_args(argv)
@@ -100,9 +126,20 @@ def main(argv: list[str] | None = None) -> int:
                         except MapcalError as exc:
                             failures[key].append(f"seed {seed}: {exc}")
                             continue
-                        for part in ("label", "corner", "slam"):
+                        for part in ("label", "corner", "slam", "r95"):
                             errors[key][part].append(res[part])
                         models[key][str(res["model"])] += 1
+                    if n == 5 and "lsq" in args.methods and not args.no_wrong:
+                        swap_mark(folder)       # one wrong landmark among 5
+                        key = (kind, "5, one wrong", "lsq")
+                        try:
+                            res = score(folder, "lsq", args.model, args.zero_offset)
+                        except MapcalError as exc:
+                            failures[key].append(f"seed {seed}: {exc}")
+                        else:
+                            for part in ("label", "corner", "slam", "r95"):
+                                errors[key][part].append(res[part])
+                            models[key][str(res["model"])] += 1
                     t_cal += time.perf_counter() - t1
             print(f"  {kind} / {n} landmarks done ({time.perf_counter() - start:.0f} s)",
                   file=sys.stderr, flush=True)
@@ -110,22 +147,31 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nCalibration accuracy, {args.seeds} seeds per row, model {args.model}, "
           f"{'zero' if args.zero_offset else 'true'} clock offset; errors in metres "
           "(labels and wall corners pooled; slam = SLAM-frame placement at the labels)\n")
-    print("| plan | landmarks | method | model used | median | 95th pct | max | slam median | failed |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| plan | landmarks | method | model used | median | 95th pct | max | slam median | "
+          "r95 coverage | median r95 / median label error | failed |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     verdicts = []
-    for kind in args.kinds:
-        for n in args.landmarks:
-            for method in args.methods:
+    rows = [(kind, n, method) for kind in args.kinds for n in args.landmarks for method in args.methods]
+    rows += [(kind, "5, one wrong", "lsq") for kind in args.kinds
+             if 5 in args.landmarks and "lsq" in args.methods and not args.no_wrong]
+    for kind, n, method in rows:
                 key = (kind, n, method)
                 if not errors[key]["label"]:
-                    print(f"| {kind} | {n} | {method} | — | — | — | — | — | {len(failures[key])} |")
+                    print(f"| {kind} | {n} | {method} | — | — | — | — | — | — | — | "
+                          f"{len(failures[key])} |")
                     continue
                 pooled = np.concatenate(errors[key]["label"] + errors[key]["corner"])
                 slam = np.concatenate(errors[key]["slam"])
+                lab = np.concatenate(errors[key]["label"])
+                r95 = np.concatenate(errors[key]["r95"])
+                ok95 = np.isfinite(r95)
+                cover = float(np.mean(lab[ok95] <= r95[ok95])) if ok95.any() else float("nan")
+                ratio = float(np.median(r95[ok95]) / np.median(lab[ok95])) if ok95.any() else float("nan")
                 med, p95 = float(np.median(pooled)), float(np.percentile(pooled, 95))
                 used = ", ".join(f"{m} {c}" for m, c in sorted(models[key].items()))
                 print(f"| {kind} | {n} | {method} | {used} | {med:.3f} | {p95:.3f} | "
-                      f"{pooled.max():.3f} | {np.median(slam):.3f} | {len(failures[key])} |")
+                      f"{pooled.max():.3f} | {np.median(slam):.3f} | {100 * cover:.0f} % | "
+                      f"{ratio:.1f} | {len(failures[key])} |")
                 if method == "lsq" and n in TARGETS:
                     t_med, t_95 = TARGETS[n]
                     ok = med <= t_med and (t_95 is None or p95 <= t_95)

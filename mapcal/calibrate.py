@@ -41,6 +41,7 @@ from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associa
 from mapcal.layout import Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
 from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
+from mapcal.uncertainty import FitNoise, LabelUncertainty, fit_noise_from_streams, label_covariances
 from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
                               ThesisTransform, apply, compose, rotation, se2_from_matrix, se2_matrix)
 
@@ -199,6 +200,8 @@ class Calibration:
         What each source contributed to ``fused_map``.
     wall_cells : (int, int) or None
         Cells holding plan wall pixels that are walls in ``calibrated_map``, and all such cells.
+    fit_noise : FitNoise or None
+        The key-point fit and its measured noise, for :meth:`label_uncertainty`.
     """
 
     method: str
@@ -223,6 +226,17 @@ class Calibration:
     fused_map: OccupancyMap | None = field(default=None, repr=False)
     fusion: FusionSummary | None = None
     wall_cells: tuple[int, int] | None = None
+    fit_noise: FitNoise | None = field(default=None, repr=False)
+
+    def label_uncertainty(self, layout_uv: np.ndarray) -> LabelUncertainty | None:
+        """Covariance (map frame, m²) and ``r95_m`` of layout pixels placed by this
+        calibration (docs/method.md 6.6); None when it cannot be estimated."""
+        if self.fit_noise is None or len(layout_uv) == 0:
+            return None
+        try:
+            return label_covariances(self.fit_noise, np.asarray(layout_uv, dtype=float))
+        except DegenerateGeometryError:
+            return None
 
     def slam_to_map_matrix(self) -> np.ndarray:
         """3×3 matrix of :attr:`slam_to_map`."""
@@ -532,12 +546,12 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
                                              fit_warnings,
                                              opt.ransac_threshold_m if opt.reject else None,
                                              sensor.resolution)
-        aspect_model, reason = None, chosen_reason
+        aspect_model, reason, aspect_ratio = None, chosen_reason, None
         if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
                 and opt.map_aspect and aspect_undetermined(layout_px, sensor_px, names) is not None:
             aspect = map_aspect_fit(layout, sensor, layout_px[inliers], sensor_px[inliers])
             if aspect is not None:
-                fit, aspect_model = aspect[0], "axis-scale"
+                fit, aspect_model, aspect_ratio = aspect[0], "axis-scale", aspect[1]
                 reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
                           f"both maps fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
                           f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
@@ -587,6 +601,19 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
     sensor_rotation = -fit.rotation  # type: ignore[attr-defined]
 
+    step("estimating placement uncertainty")
+    paired = assoc.paired
+    use = np.flatnonzero(inliers)
+    noise_cls, pre = ((SimilarityTransform, np.diag([1.0, aspect_ratio, 1.0]))
+                      if aspect_ratio is not None else (loo_cls, None))
+    fit_noise = fit_noise_from_streams(
+        vlp.landmark_id[known][paired], vlp.xy[known][paired], assoc.pose[paired, :2],
+        world_to_slam, [names[k] for k in use], np.array([kps[k].vlp_xy for k in use]),
+        np.array([kps[k].slam_xy for k in use]), np.array([kps[k].spread_m for k in use]),
+        np.array([kps[k].n for k in use]), model_class=noise_cls, layout_px=layout_px[use],
+        sensor_px_to_slam=p_sensor, slam_to_map=slam_to_map, pre=pre,
+        kwargs=loo_kwargs if aspect_ratio is None else {})
+
     maps = None
     if opt.make_maps:
         step(f"warping the maps ({opt.warp})")
@@ -615,7 +642,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         fused_map=None if maps is None else OccupancyMap(
             image=maps.fused, resolution=resolution, origin=maps.plan.origin),
         fusion=None if maps is None else maps.fusion,
-        wall_cells=None if maps is None else maps.wall_cells)
+        wall_cells=None if maps is None else maps.wall_cells, fit_noise=fit_noise)
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:
@@ -658,6 +685,9 @@ def _initial_world_to_layout(mark_px: np.ndarray, marks: dict, names: Sequence[s
     """World metres -> layout pixels (2×2) from the marks and their world coordinates."""
     flip = np.diag([1.0, -1.0])
     world = np.array([marks[n].world[:2] for n in names])
+    if len(names) >= 4:   # a mark at the wrong place must not set the plan's scale
+        _, good, _ = consensus_fit(AxisScaleTransform, mark_px @ flip, world, 0.5, names=names)
+        mark_px, world, names = mark_px[good], world[good], [n for n, g in zip(names, good) if g]
     fit = SimilarityTransform.from_estimate(mark_px @ flip, world, names=list(names))
     if len(names) >= 3:
         # pixel v grows downwards, world y upwards: marks that fit their world coordinates far

@@ -165,8 +165,10 @@ def consensus_fit(model_class: Any, src: np.ndarray, dst: np.ndarray, threshold:
 
     While at least ``min_pairs`` pairs remain, the pair with the largest
     leave-one-out residual ``r`` is left out when the fit of the others holds
-    them well and it does not: ``r > max(threshold, 4 · max(rms_without, noise))``,
-    ``rms_without`` the RMS residual of the others under their own fit. With
+    them well and it does not: ``r > max(threshold, 4 · max(rms_without, noise),
+    3 · r_others)``, ``rms_without`` the RMS residual of the others under their
+    own fit and ``r_others`` the largest leave-one-out residual among them
+    (where they determine the model). With
     fewer pairs nothing can be told apart (a wrong pair bends the fit of any
     other subset as much), so nothing is left out.
 
@@ -218,7 +220,11 @@ def consensus_fit(model_class: Any, src: np.ndarray, dst: np.ndarray, threshold:
         except DegenerateGeometryError:
             break
         rms = float(np.sqrt(np.mean(fit.residuals(a[rest], b[rest]) ** 2)))
-        if not worst_r > max(threshold, 4.0 * max(rms, noise)):
+        # the others must predict each other well: under model error (a rough plan) every
+        # landmark is far from the fit of the rest, and none is singled out
+        others = [r for r in leave_one_out(model_class, a[rest], b[rest]) if r is not None]
+        spread = 3.0 * max(others) if others else 0.0
+        if not worst_r > max(threshold, 4.0 * max(rms, noise), spread):
             break
         keep[worst] = False
         rejected.append(Rejection(int(worst), nm[worst], float(worst_r), rms))

@@ -61,6 +61,10 @@ class Label:
         axis, in (-pi, pi]; ``None`` when any heading will do.
     aliases : tuple of str
         Other names a person may use ("johnny").
+    cov : tuple of 2 tuples of 2 floats, or None
+        Placement covariance in the map frame, m² (docs/method.md 6.6).
+    r95_m : float or None
+        Radius about (x, y) holding the true position with 95 % probability, metres.
     """
 
     id: str
@@ -69,6 +73,8 @@ class Label:
     y: float
     yaw: float | None = None
     aliases: tuple[str, ...] = ()
+    cov: tuple[tuple[float, float], tuple[float, float]] | None = None
+    r95_m: float | None = None
 
     @property
     def pose(self) -> tuple[float, float, float | None]:
@@ -132,10 +138,11 @@ def _wrap(angle: float) -> float:
 def _label_from_entry(entry: Any, where: str) -> Label:
     if not isinstance(entry, Mapping):
         raise InputError(f"{where} must be a mapping with id, pose (and name, aliases), got {entry!r}")
-    unknown = set(entry) - {"id", "name", "pose", "aliases"}
+    unknown = set(entry) - {"id", "name", "pose", "aliases", "cov", "r95_m"}
     if unknown:
         raise InputError(
-            f"{where}: unknown key(s) {sorted(map(str, unknown))}; allowed: id, name, pose, aliases"
+            f"{where}: unknown key(s) {sorted(map(str, unknown))}; allowed: id, name, pose, "
+            "aliases, cov, r95_m"
         )
     if "id" not in entry:
         raise InputError(f"{where}: missing 'id'")
@@ -150,7 +157,27 @@ def _label_from_entry(entry: Any, where: str) -> Label:
     if len(pose) == 3 and pose[2] is not None:
         yaw = _wrap(_finite(pose[2], f"{where}.pose[2] (yaw, radians)"))
     aliases = _aliases(entry.get("aliases"), f"{where}.aliases")
-    return Label(id=label_id, name=name, x=x, y=y, yaw=yaw, aliases=aliases)
+    cov, r95 = _uncertainty(entry, where)
+    return Label(id=label_id, name=name, x=x, y=y, yaw=yaw, aliases=aliases, cov=cov, r95_m=r95)
+
+
+def _uncertainty(entry: Mapping[str, Any], where: str
+                 ) -> tuple[tuple[tuple[float, float], tuple[float, float]] | None, float | None]:
+    """``cov`` ([[sxx, sxy], [sxy, syy]], m²) and ``r95_m`` (m) of a labels.yaml entry, if given."""
+    cov = entry.get("cov")
+    out_cov = None
+    if cov is not None:
+        if not (isinstance(cov, list) and len(cov) == 2
+                and all(isinstance(r, list) and len(r) == 2 for r in cov)):
+            raise InputError(f"{where}.cov must be [[sxx, sxy], [sxy, syy]] (m²), got {cov!r}")
+        c = [[_finite(v, f"{where}.cov[{i}][{j}]") for j, v in enumerate(r)]
+             for i, r in enumerate(cov)]
+        out_cov = ((c[0][0], c[0][1]), (c[1][0], c[1][1]))
+    r95 = entry.get("r95_m")
+    out_r95 = None if r95 is None else _finite(r95, f"{where}.r95_m")
+    if out_r95 is not None and out_r95 < 0:
+        raise InputError(f"{where}.r95_m must be >= 0 metres, got {r95!r}")
+    return out_cov, out_r95
 
 
 def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
@@ -233,6 +260,10 @@ def labels_to_document(labels: Iterable[Label]) -> dict[str, Any]:
         entry: dict[str, Any] = {"id": lab.id, "name": lab.name, "pose": pose}
         if lab.aliases:
             entry["aliases"] = list(lab.aliases)
+        if lab.cov is not None:
+            entry["cov"] = [[float(v) for v in row] for row in lab.cov]
+        if lab.r95_m is not None:
+            entry["r95_m"] = float(lab.r95_m)
         out.append(entry)
     return {"frame": "map", "labels": out}
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+import numpy as np
+
 from mapcal.atomic import atomic_output_dir, check_output_dir
 from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
 from mapcal.errors import InputError
@@ -88,10 +90,30 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
         # map, the one to navigate on: plan walls and the obstacles the robot saw)
         labels, notes = snap_to_free(labels, cal.fused_map,
                                      InflationParams().inscribed_radius)
+    labels = with_uncertainty(labels, layout, cal)
     step(None)
     inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), "VLP": str(vlp_path),
               "SLAM": str(slam_path), "options": describe_options(options)}
     return CalibrationRun(cal, layout, labels, notes, inputs)
+
+
+def with_uncertainty(labels: list[Label], layout: Layout, cal: Calibration) -> list[Label]:
+    """The labels with ``cov`` (m², map frame) and ``r95_m`` from the calibration (6.6).
+
+    Estimated at each label's mark on the plan; labels are matched by id.
+    """
+    from dataclasses import replace
+
+    marks = {lab.id: lab.pixel for lab in layout.labels}
+    have = [lab for lab in labels if lab.id in marks]
+    unc = cal.label_uncertainty(np.array([marks[lab.id] for lab in have], dtype=float)
+                                .reshape(-1, 2))
+    if unc is None:
+        return labels
+    extra = {lab.id: (tuple(tuple(round(float(v), 9) for v in row) for row in c), round(float(r), 4))
+             for lab, c, r in zip(have, unc.cov, unc.r95_m, strict=True)}
+    return [replace(lab, cov=extra[lab.id][0], r95_m=extra[lab.id][1]) if lab.id in extra else lab
+            for lab in labels]
 
 
 def write_calibration_files(result: CalibrationRun, folder: Path) -> None:

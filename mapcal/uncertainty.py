@@ -1,0 +1,268 @@
+"""Placement uncertainty of labels (docs/method.md 6.6): key-point noise through the fit.
+
+1. **Key-point noise, measured in the streams** (:func:`keypoint_noise`). Each
+   paired observation gives the mismatch between the VLP fix carried into the
+   SLAM frame and the SLAM pose at the same time; its scatter under one light
+   (VLP noise plus SLAM jitter) over the number of fixes is the noise of that
+   landmark's centre. What repeats within one visit (drift) does not average
+   out: the residuals of the rigid VLP-to-SLAM fit over all lights bound it
+   and are added as a floor. The mark on the plan adds half a plan pixel.
+2. **Through the fit** (:func:`label_covariances`): a parametric bootstrap.
+   The key points are perturbed by their noise, the same model is refitted
+   and the labels mapped; the spread of the labels is their covariance.
+3. **Inflated by the model error**: when the fit has redundancy (more
+   equations than parameters), the residuals show how well the model holds
+   the landmarks; the a-posteriori variance factor (residual sum of squares
+   over degrees of freedom, against the noise the bootstrap assumed) scales
+   the covariance up when the plan is worse than the noise (a rough plan,
+   a non-rigid drawing, a misplaced mark the consensus kept).
+
+``r95_m`` is the radius about the label holding 95 % of the bootstrap's
+positions, times the inflation's square root.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mapcal.errors import DegenerateGeometryError
+from mapcal.transform import SimilarityTransform, apply
+
+#: Bootstrap draws (the 95th percentile of 400 draws is within a few per cent).
+DRAWS = 400
+#: Noise of a mark clicked on the plan, layout pixels.
+MARK_NOISE_PX = 0.5
+#: Relative uncertainty of a plan aspect ratio fitted to the walls (the search's
+#: step is 0.1 %; walls drawn a pixel off over a room give about 1 %).
+ASPECT_SIGMA = 0.01
+
+
+def keypoint_noise(landmark_id: np.ndarray, mismatch: np.ndarray, names: Sequence[str],
+                   rigid_residuals: np.ndarray | None = None) -> np.ndarray:
+    """Standard deviation (per axis, metres) of each key point's centre.
+
+    Parameters
+    ----------
+    landmark_id : ndarray of shape (N,), str
+        Landmark of each paired observation.
+    mismatch : ndarray of shape (N, 2)
+        VLP fix carried into the SLAM frame minus the SLAM position, metres.
+    names : sequence of str
+        The key points' landmarks, in the order wanted.
+    rigid_residuals : ndarray of shape (K,), optional
+        Residuals (metres) of the rigid VLP-to-SLAM fit of the key points; with
+        K > 2 they give a floor for errors common to one visit (drift).
+
+    Returns
+    -------
+    ndarray of shape (len(names),)
+        Metres per axis.
+    """
+    ids = np.asarray(landmark_id).astype(str)
+    out = np.zeros(len(names))
+    floor2 = 0.0
+    if rigid_residuals is not None and len(rigid_residuals) > 2:
+        dof = 2 * len(rigid_residuals) - 3
+        floor2 = float(np.sum(np.asarray(rigid_residuals) ** 2)) / dof / 2.0
+    for k, name in enumerate(names):    # one iteration per landmark
+        d = mismatch[ids == str(name)]
+        if len(d) == 0:
+            out[k] = np.sqrt(floor2)
+            continue
+        mad = np.median(np.abs(d - np.median(d, axis=0)))
+        scatter = 1.4826 * float(mad)
+        out[k] = float(np.sqrt(scatter ** 2 / len(d) + floor2))
+    return out
+
+
+@dataclass(frozen=True)
+class LabelUncertainty:
+    """Covariance and 95 % radius of map positions (:func:`label_covariances`).
+
+    Attributes
+    ----------
+    cov : ndarray of shape (N, 2, 2)
+        Map frame, m².
+    r95_m : ndarray of shape (N,)
+        Metres.
+    inflation : float
+        Variance factor applied for model error (>= 1).
+    """
+
+    cov: np.ndarray
+    r95_m: np.ndarray
+    inflation: float
+
+
+@dataclass(frozen=True)
+class FitNoise:
+    """The key points of a fit and their measured noise, for the bootstrap.
+
+    Attributes
+    ----------
+    model_class : type
+        Estimator class (``from_estimate``), e.g. :class:`~mapcal.transform.AxisScaleTransform`.
+    layout_px : ndarray of shape (K, 2)
+        Layout key points used by the fit (inliers), after ``pre``.
+    slam_xy : ndarray of shape (K, 2)
+        Their SLAM centres, metres.
+    vlp_xy : ndarray of shape (K, 2) or None
+        Their VLP (world) centres, metres; None without world coordinates.
+    sigma_slam_m, sigma_vlp_m : ndarray of shape (K,)
+        Noise per axis of each centre, metres.
+    slam_to_sensor_px, sensor_px_to_slam : ndarray of shape (3, 3)
+        The sensor map's pixel <-> SLAM-frame transforms.
+    slam_to_map : ndarray of shape (3, 3)
+        Used as is when ``vlp_xy`` is None (else refitted per draw).
+    kwargs : dict
+        Extra ``from_estimate`` arguments.
+    pre : ndarray of shape (3, 3)
+        Applied to layout pixels before the fit (``layout_px`` already has it).
+    aspect_sigma : float
+        Relative uncertainty of an aspect ratio in ``pre`` (0 when none was fitted).
+    """
+
+    model_class: type
+    layout_px: np.ndarray
+    slam_xy: np.ndarray
+    vlp_xy: np.ndarray | None
+    sigma_slam_m: np.ndarray
+    sigma_vlp_m: np.ndarray
+    slam_to_sensor_px: np.ndarray
+    sensor_px_to_slam: np.ndarray
+    slam_to_map: np.ndarray
+    kwargs: dict
+    pre: np.ndarray
+    aspect_sigma: float = 0.0
+
+    def layout_to_map(self, src: np.ndarray, slam: np.ndarray,
+                      vlp: np.ndarray | None) -> np.ndarray:
+        """Layout px -> map metres (3×3) fitted to these key points, as :func:`calibrate` does."""
+        sensor = apply(self.slam_to_sensor_px, slam)
+        fit = self.model_class.from_estimate(src, sensor, **self.kwargs)
+        if vlp is None:
+            s2m = self.slam_to_map
+        else:
+            w2s = SimilarityTransform.from_estimate(vlp, slam, estimate_scale=False).params
+            s2m = np.linalg.inv(w2s)
+        return s2m @ self.sensor_px_to_slam @ fit.params
+
+    def target(self) -> np.ndarray:
+        """Where the key points belong in the map frame: their VLP positions (or SLAM ones)."""
+        if self.vlp_xy is not None:
+            return self.vlp_xy
+        return apply(self.slam_to_map, self.slam_xy)
+
+
+def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DRAWS,
+                      seed: int = 0) -> LabelUncertainty:
+    """Covariance of map positions of layout pixels from the key-point noise (bootstrap).
+
+    Each draw perturbs the key points' SLAM and VLP centres (and the marks by
+    :data:`MARK_NOISE_PX`) by their noise and refits both the VLP-to-SLAM frame
+    and the plan fit, so errors the two fits share cancel as they do in the
+    calibration. The covariance is inflated by the ratio of the key points'
+    observed misfit (mapped mark against VLP position) to the misfit the draws
+    show, when that is above 1: the model error.
+
+    Parameters
+    ----------
+    noise : FitNoise
+    layout_uv : ndarray of shape (N, 2)
+        Layout pixels (the labels).
+    draws : int
+        Bootstrap draws.
+    seed : int
+        Random seed (results are reproducible).
+
+    Returns
+    -------
+    LabelUncertainty
+    """
+    uv = apply(noise.pre, np.asarray(layout_uv, dtype=float).reshape(-1, 2))
+    rng = np.random.default_rng(seed)
+    src, k = noise.layout_px, len(noise.layout_px)
+    positions, misfit = [], []
+    for _ in range(draws):   # one small fit per draw
+        d_src, d_uv = src + rng.normal(0.0, MARK_NOISE_PX, src.shape), uv
+        if noise.aspect_sigma > 0:   # an aspect ratio the walls fixed: its own uncertainty
+            stretch = [1.0, 1.0 + rng.normal(0.0, noise.aspect_sigma)]
+            d_src, d_uv = d_src * stretch, uv * stretch
+        slam = noise.slam_xy + rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_slam_m[:, None]
+        vlp = None if noise.vlp_xy is None else \
+            noise.vlp_xy + rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_vlp_m[:, None]
+        try:
+            m = noise.layout_to_map(d_src, slam, vlp)
+        except DegenerateGeometryError:
+            continue
+        positions.append(apply(m, d_uv))
+        target = apply(noise.slam_to_map, slam) if vlp is None else vlp
+        misfit.append(float(np.sum((apply(m, d_src) - target) ** 2)))
+    if len(positions) < draws // 2:
+        raise DegenerateGeometryError("the key points cannot be refitted under their noise "
+                                      "(degenerate geometry): no label uncertainty")
+    p = np.stack(positions)                      # (B, N, 2)
+    dev = p - p.mean(axis=0)
+    cov = np.einsum("bni,bnj->nij", dev, dev) / (len(p) - 1)
+    observed = float(np.sum((apply(noise.layout_to_map(src, noise.slam_xy, noise.vlp_xy), src)
+                             - noise.target()) ** 2))
+    expected = float(np.mean(misfit))
+    factor = max(1.0, observed / expected) if expected > 0 else 1.0
+    r95 = np.sqrt(factor) * np.percentile(np.hypot(dev[..., 0], dev[..., 1]), 95, axis=0)
+    return LabelUncertainty(cov=cov * factor, r95_m=r95, inflation=factor)
+
+
+def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy: np.ndarray,
+                           world_to_slam: np.ndarray | None, names: Sequence[str],
+                           key_vlp_xy: np.ndarray, key_slam_xy: np.ndarray,
+                           spread_m: np.ndarray, n_obs: np.ndarray, *,
+                           model_class: type, layout_px: np.ndarray,
+                           sensor_px_to_slam: np.ndarray, slam_to_map: np.ndarray,
+                           pre: np.ndarray | None = None,
+                           kwargs: dict | None = None) -> FitNoise:
+    """The :class:`FitNoise` of a calibration, with the key-point noise measured in the streams.
+
+    Parameters
+    ----------
+    landmark_id, vlp_xy, slam_xy : ndarray of shape (N,), (N, 2), (N, 2)
+        The paired observations: landmark, VLP fix (world, m), SLAM position (SLAM frame, m).
+    world_to_slam : ndarray of shape (3, 3) or None
+        The rigid VLP-to-SLAM fit; None without landmark world coordinates
+        (then each key point's noise is its SLAM spread over the root of its count).
+    names : sequence of str
+        The key points used by the fit.
+    key_vlp_xy, key_slam_xy : ndarray of shape (K, 2)
+        Their VLP (world) and SLAM centres, metres.
+    spread_m, n_obs : ndarray of shape (K,)
+        SLAM spread (m) and count of each.
+    model_class, kwargs
+        The fit's estimator and its ``from_estimate`` extras.
+    layout_px : ndarray of shape (K, 2)
+        The layout key points.
+    sensor_px_to_slam, slam_to_map : ndarray of shape (3, 3)
+        Sensor pixel -> SLAM metres; SLAM -> map.
+    pre : ndarray of shape (3, 3), optional
+        Applied to layout pixels before the fit (a plan aspect ratio fixed by walls).
+    """
+    pre_m = np.eye(3) if pre is None else np.asarray(pre, dtype=float)
+    if world_to_slam is not None:
+        mismatch = apply(world_to_slam, vlp_xy) - slam_xy
+        rigid = np.hypot(*(apply(world_to_slam, key_vlp_xy) - key_slam_xy).T)
+        # the per-fix scatter averages out; what the rigid fit cannot explain (drift) is SLAM's
+        sigma_fix = keypoint_noise(landmark_id, mismatch, names)
+        sigma_slam = keypoint_noise(landmark_id, mismatch, names, rigid)
+        vlp_keys: np.ndarray | None = np.asarray(key_vlp_xy, dtype=float)
+    else:
+        sigma_fix = sigma_slam = np.asarray(spread_m, float) / np.sqrt(np.maximum(n_obs, 1))
+        vlp_keys = None
+    return FitNoise(model_class=model_class, layout_px=apply(pre_m, layout_px),
+                    slam_xy=np.asarray(key_slam_xy, dtype=float), vlp_xy=vlp_keys,
+                    sigma_slam_m=np.maximum(sigma_slam, 0.002),
+                    sigma_vlp_m=np.maximum(sigma_fix, 0.002),
+                    slam_to_sensor_px=np.linalg.inv(sensor_px_to_slam),
+                    sensor_px_to_slam=np.asarray(sensor_px_to_slam, dtype=float),
+                    slam_to_map=np.asarray(slam_to_map, dtype=float), kwargs=dict(kwargs or {}),
+                    pre=pre_m, aspect_sigma=ASPECT_SIGMA if pre is not None else 0.0)
