@@ -40,6 +40,7 @@ from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associa
                               group_keypoints, layout_keypoints)
 from mapcal.layout import Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
+from mapcal.refine import Refinement, plan_wall_points, refine_on_walls
 from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
 from mapcal.uncertainty import FitNoise, LabelUncertainty, fit_noise_from_streams, label_covariances
 from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
@@ -202,6 +203,8 @@ class Calibration:
         Cells holding plan wall pixels that are walls in ``calibrated_map``, and all such cells.
     fit_noise : FitNoise or None
         The key-point fit and its measured noise, for :meth:`label_uncertainty`.
+    refinement : Refinement or None
+        What the wall refinement did (None with ``--refine none`` or the thesis method).
     """
 
     method: str
@@ -227,6 +230,7 @@ class Calibration:
     fusion: FusionSummary | None = None
     wall_cells: tuple[int, int] | None = None
     fit_noise: FitNoise | None = field(default=None, repr=False)
+    refinement: Refinement | None = None
 
     def label_uncertainty(self, layout_uv: np.ndarray) -> LabelUncertainty | None:
         """Covariance (map frame, m²) and ``r95_m`` of layout pixels placed by this
@@ -308,6 +312,15 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
                                                 warnings)
         return fit, inliers, {}
     return cls.from_estimate(src, dst, names=names), inliers, {}
+
+
+def _slam_to_map(world_to_slam: np.ndarray | None, layout_to_slam: np.ndarray) -> np.ndarray:
+    """SLAM -> map: the inverse of the VLP-to-SLAM fit, else the SLAM frame turned so the
+    plan's u axis is +x."""
+    if world_to_slam is not None:
+        return np.linalg.inv(world_to_slam)
+    u_dir = layout_to_slam[:2, 0]
+    return rotation(-math.atan2(u_dir[1], u_dir[0]))
 
 
 def _loo_among_inliers(cls: type, src: np.ndarray, dst: np.ndarray, inliers: np.ndarray,
@@ -561,13 +574,35 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         slam_to_map = np.linalg.inv(world_to_slam)
         world_to_layout = np.linalg.inv(compose(slam_to_map, layout_to_slam)[:2, :2])
     warnings.extend(fit_warnings)
-    if world_to_slam is not None:
-        slam_to_map = np.linalg.inv(world_to_slam)
-        world_to_map: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
-    else:
-        u_dir = layout_to_slam[:2, 0]
-        slam_to_map = rotation(-math.atan2(u_dir[1], u_dir[0]))
-        world_to_map = None
+
+    step("estimating placement uncertainty")
+    paired = assoc.paired
+    use = np.flatnonzero(inliers)
+    noise_cls, pre = ((SimilarityTransform, np.diag([1.0, aspect_ratio, 1.0]))
+                      if aspect_ratio is not None else
+                      (ThesisTransform if opt.method == "thesis" else MODELS[model], None))
+    fit_noise = fit_noise_from_streams(
+        vlp.landmark_id[known][paired], vlp.xy[known][paired], assoc.pose[paired, :2],
+        world_to_slam, [names[k] for k in use], np.array([kps[k].vlp_xy for k in use]),
+        np.array([kps[k].slam_xy for k in use]), np.array([kps[k].spread_m for k in use]),
+        np.array([kps[k].n for k in use]), model_class=noise_cls, layout_px=layout_px[use],
+        sensor_px_to_slam=p_sensor, slam_to_map=_slam_to_map(world_to_slam, layout_to_slam),
+        pre=pre, kwargs=loo_kwargs if aspect_ratio is None else {})
+    refinement = None
+    if opt.refine == "walls" and opt.method != "thesis":
+        step("refining the fit on the walls")
+        refinement = refine_on_walls(
+            plan_wall_points(layout.image, layout.occupied_thresh, layout.free_thresh),
+            sensor.image, sensor.occupied_thresh, sensor.free_thresh, sensor.negate,
+            sensor.resolution, fit, (aspect_model or model) == "similarity", layout_px[use],
+            sensor_px[use], fit_noise.sigma_slam_m / sensor.resolution)
+        notes.append(f"wall refinement: {refinement.reason}")
+        if refinement.applied:
+            fit = refinement.transform
+            layout_to_slam = compose(p_sensor, fit.params)
+    slam_to_map = _slam_to_map(world_to_slam, layout_to_slam)
+    world_to_map: tuple[float, float, float] | None = \
+        (0.0, 0.0, 0.0) if world_to_slam is not None else None
     layout_to_map = compose(slam_to_map, layout_to_slam)
     model = aspect_model or model
     notes.append(f"model {model}: {reason}")
@@ -601,19 +636,6 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
     sensor_rotation = -fit.rotation  # type: ignore[attr-defined]
 
-    step("estimating placement uncertainty")
-    paired = assoc.paired
-    use = np.flatnonzero(inliers)
-    noise_cls, pre = ((SimilarityTransform, np.diag([1.0, aspect_ratio, 1.0]))
-                      if aspect_ratio is not None else (loo_cls, None))
-    fit_noise = fit_noise_from_streams(
-        vlp.landmark_id[known][paired], vlp.xy[known][paired], assoc.pose[paired, :2],
-        world_to_slam, [names[k] for k in use], np.array([kps[k].vlp_xy for k in use]),
-        np.array([kps[k].slam_xy for k in use]), np.array([kps[k].spread_m for k in use]),
-        np.array([kps[k].n for k in use]), model_class=noise_cls, layout_px=layout_px[use],
-        sensor_px_to_slam=p_sensor, slam_to_map=slam_to_map, pre=pre,
-        kwargs=loo_kwargs if aspect_ratio is None else {})
-
     maps = None
     if opt.make_maps:
         step(f"warping the maps ({opt.warp})")
@@ -625,7 +647,6 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
             warnings.append(lost)
         notes.append(f"{maps.wall_cells[0]} of the {maps.wall_cells[1]} cells holding plan wall "
                      f"pixels are walls in calibrated_map (--wall-rule {opt.wall_rule})")
-        notes.append(maps.fusion.sentence())
     method_used = "lsq" if opt.method == "ransac" and not _ransac_applies(len(names), model) \
         else opt.method
     return Calibration(
@@ -642,7 +663,8 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         fused_map=None if maps is None else OccupancyMap(
             image=maps.fused, resolution=resolution, origin=maps.plan.origin),
         fusion=None if maps is None else maps.fusion,
-        wall_cells=None if maps is None else maps.wall_cells, fit_noise=fit_noise)
+        wall_cells=None if maps is None else maps.wall_cells, fit_noise=fit_noise,
+        refinement=refinement)
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:

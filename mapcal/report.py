@@ -61,6 +61,8 @@ def calibration_document(cal: Calibration) -> dict[str, Any]:
          "inlier": kp.inlier}
         for kp in cal.keypoints]
     doc["rms_residual_m"] = _r(cal.rms_residual_m, 4)
+    doc["refinement"] = (cal.refinement.document() if cal.refinement is not None
+                         else {"method": "none", "applied": False})
     doc["unpaired_observations"] = cal.unpaired_observations
     doc["ignored_observations"] = cal.ignored_observations
     if cal.calibrated_map is not None:
@@ -144,6 +146,23 @@ def report_markdown(cal: Calibration, *, inputs: dict[str, str] | None = None,
     lines += ["", "Leave-one-out: the landmark's distance from the fit of all the others "
               "(— when the others cannot determine the model); it estimates the error at places "
               "without a landmark better than the residual does.", ""]
+    if cal.refinement is not None:
+        ref = cal.refinement
+        lines += ["## Wall refinement", "",
+                  f"- {ref.reason}",
+                  f"- wall misfit (mean distance of {ref.wall_points} plan wall points to sensor "
+                  f"obstacles, capped at 0.3 m): before {_fmt(ref.misfit_before_m)} m, after "
+                  f"{_fmt(ref.misfit_after_m)} m; applied: {'yes' if ref.applied else 'no'}", ""]
+    if cal.fusion is not None:
+        f = cal.fusion
+        lines += ["## Fused map (fused_map.yaml, the one to navigate on)", "",
+                  f"- from the plan: {f.plan_obstacle_cells} obstacle cells; from the sensor map: "
+                  f"{f.sensor_obstacle_cells} ({f.both_cells} in both, {f.sensor_only_cells} seen "
+                  "only by the robot: furniture, clutter, changes since the plan)",
+                  f"- {f.sensor_free_cells} cells the plan leaves unknown are free by the sensor map",
+                  f"- left out as drawings, not obstacles: {f.dropped_pieces} small plan pieces "
+                  f"({f.dropped_cells} cells: text, symbols) on floor the robot saw free with no "
+                  "sensor obstacle near", ""]
     lines += ["## Warnings", ""] + ([f"- {w}" for w in cal.warnings] or ["- none"]) + [""]
     if cal.notes or label_notes:
         lines += ["## Notes", ""] + [f"- {n}" for n in (*cal.notes, *label_notes)] + [""]
