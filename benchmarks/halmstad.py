@@ -104,6 +104,55 @@ def aspect_rows(root: Path, pairs: dict, ks: list[int], draws: int, rng: np.rand
               f"{np.percentile(a, 95):.1f} / {np.percentile(b, 95):.1f} |")
 
 
+def refine_rows(root: Path, pairs: dict, k: int, draws: int, noise_px: float,
+                rng: np.random.Generator) -> None:
+    """Held-out error of lsq (landmarks only) against lsq + wall refinement, same subsets.
+
+    The refinement is mapcal's (:func:`mapcal.refine.refine_on_walls`): the plan's wall faces
+    laid on the sensor map's obstacles, regularised by the k landmarks at ``noise_px``.
+    """
+    from mapcal.refine import plan_wall_points, refine_on_walls
+
+    print(f"\nWall refinement (lsq, auto, k = {k}; key-point noise {noise_px:g} px), same subsets "
+          "for both columns:\n")
+    print("| pair | subsets | applied | landmarks only median px | refined median px | ratio |")
+    print("|---|---|---|---|---|---|")
+    all_a, all_b, worse = [], [], []
+    for name, pair in pairs.items():
+        layout_img, sensor_map = load_maps(root, pair)
+        walls = plan_wall_points(layout_img.image, 0.65, 0.196)
+        lay = np.asarray(pair["layout_col_row"], dtype=float)
+        sen = np.asarray(pair["sensor_col_row"], dtype=float)
+        e_a, e_b, used = [], [], 0
+        for _ in range(draws):
+            pick = rng.choice(len(lay), size=k, replace=False)
+            held = np.setdiff1d(np.arange(len(lay)), pick)
+            try:
+                t, model = fit("lsq", "auto", lay[pick], sen[pick], noise_px)
+            except CalibrationError:
+                continue
+            ref = refine_on_walls(walls, sensor_map.image, 0.65, 0.196, False, 0.05, t,
+                                  model == "similarity", lay[pick], sen[pick],
+                                  np.full(k, noise_px))
+            used += ref.applied
+            e_a.append(t.residuals(lay[held], sen[held]))
+            e_b.append(ref.transform.residuals(lay[held], sen[held]))
+        if not e_a:
+            continue
+        a, b = np.concatenate(e_a), np.concatenate(e_b)
+        all_a.append(a)
+        all_b.append(b)
+        ratio = float(np.median(b) / np.median(a))
+        if ratio > 1.0:
+            worse.append(name)
+        print(f"| {name} | {len(e_a)} | {used} | {np.median(a):.1f} | {np.median(b):.1f} | "
+              f"{ratio:.2f} |")
+    a, b = np.concatenate(all_a), np.concatenate(all_b)
+    print(f"\nall pairs: landmarks only {np.median(a):.1f} px, refined {np.median(b):.1f} px "
+          f"(ratio {np.median(b) / np.median(a):.2f}, target <= 0.8); buildings worse: "
+          f"{', '.join(worse) or 'none'}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=DATA)
@@ -113,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="known key-point noise floor for --model auto, px (default 10: the "
                          "annotation noise SOURCE.md measures, 6-20 px RMS, median 10.4)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--refine-draws", type=int, default=5,
+                    help="subsets per pair for the wall-refinement rows, k = 3 (0 = skip)")
+    ap.add_argument("--refine-only", action="store_true", help="only the wall-refinement rows")
     ap.add_argument("--aspect-draws", type=int, default=3,
                     help="subsets per pair for the map-content aspect rows (0 = skip; slower)")
     args = ap.parse_args(argv)
@@ -123,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     pairs = json.loads(src_json.read_text())["pairs"]
     rng = np.random.default_rng(args.seed)
+    if args.refine_only:
+        refine_rows(args.data, pairs, 3, args.refine_draws, args.noise_px, rng)
+        return 0
     methods = ("thesis", "lsq", "ransac")
     models = ("similarity", "axis-scale", "auto")
     err_px: dict[tuple, list[np.ndarray]] = defaultdict(list)
@@ -180,6 +235,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{'no worse' if ma <= ms * 1.02 else 'WORSE'}")
     if args.aspect_draws > 0:
         aspect_rows(args.data, pairs, [k for k in args.landmarks if k <= 3], args.aspect_draws, rng)
+    if args.refine_draws > 0:
+        refine_rows(args.data, pairs, 3, args.refine_draws, args.noise_px, rng)
     print(f"\ntime {time.perf_counter() - start:.1f} s")
     return 0
 

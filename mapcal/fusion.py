@@ -9,12 +9,15 @@ boxes) but only where it drove. The fused map, the one to plan on, is
 - unknown elsewhere.
 
 A plan also draws things that are not obstacles: room names, dimension
-lines, light symbols, door arcs. :func:`plan_drawings` finds the small ones
-the robot can judge: a connected piece of plan "obstacle" no bigger than
-``max_extent_m`` that lies where the sensor map saw free floor and that no
-sensor obstacle supports. Those are left out of the fused map (not of
-``calibrated_map``, which stays the plan as drawn). Door arcs joined to a wall
-and drawings over unexplored space stay (the sensor cannot judge them).
+lines, light symbols, door arcs. Two rules leave out what the robot can judge
+(from the fused map only; ``calibrated_map`` stays the plan as drawn):
+:func:`plan_drawings` drops a connected piece of plan "obstacle" no bigger
+than ``max_extent_m`` that lies where the sensor map saw free floor and that
+no sensor obstacle supports (text, symbols); :func:`seen_clear` drops single
+plan obstacle cells the sensor saw free with nothing but free cells within
+``CLEAR_RADIUS_M`` (a door's swing arc across a doorway the robot drove
+through, furniture moved since). Drawings over unexplored space stay: the
+sensor cannot judge them.
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ MAX_DRAWING_EXTENT_M = 1.0
 MIN_SUPPORT = 0.1
 #: ... and as lying on seen floor when this share of its cells is free in the sensor map.
 MIN_SEEN_FREE = 0.6
+#: A plan obstacle cell the sensor saw free with only free cells this close is not there.
+CLEAR_RADIUS_M = 0.25
 
 
 @dataclass(frozen=True)
@@ -52,6 +57,9 @@ class FusionSummary:
         Cells the plan leaves unknown that the sensor map knows free.
     dropped_pieces, dropped_cells : int
         Plan drawings judged not to be obstacles (:func:`plan_drawings`), and their cells.
+    seen_clear_cells : int
+        Plan obstacle cells the sensor saw clear all round (:func:`seen_clear`: door
+        arcs across doorways the robot drove through, furniture moved since).
     """
 
     plan_obstacle_cells: int
@@ -61,15 +69,7 @@ class FusionSummary:
     sensor_free_cells: int
     dropped_pieces: int
     dropped_cells: int
-
-    def sentence(self) -> str:
-        """One line for the report."""
-        return (f"fused map: {self.plan_obstacle_cells} obstacle cells from the plan, "
-                f"{self.sensor_obstacle_cells} from the sensor map ({self.both_cells} in both, "
-                f"{self.sensor_only_cells} seen only by the sensor: furniture, clutter, changes); "
-                f"{self.sensor_free_cells} cells the plan leaves unknown are free by the sensor; "
-                f"{self.dropped_pieces} small plan drawings ({self.dropped_cells} cells: text, "
-                "symbols) on floor the sensor saw free and no sensor obstacle near were left out")
+    seen_clear_cells: int = 0
 
 
 def plan_drawings(plan: np.ndarray, sensor: np.ndarray, resolution: float, *,
@@ -115,6 +115,34 @@ def plan_drawings(plan: np.ndarray, sensor: np.ndarray, resolution: float, *,
     return drop[comp], int(np.count_nonzero(drop))
 
 
+def seen_clear(plan: np.ndarray, sensor: np.ndarray, resolution: float, *,
+               radius_m: float = CLEAR_RADIUS_M) -> np.ndarray:
+    """Plan obstacle cells the sensor map saw free, with only free cells within ``radius_m``.
+
+    A real wall always has a sensor obstacle or unknown space (behind it) that
+    close; a door's swing arc drawn across a doorway the robot drove through,
+    or furniture moved since the plan was drawn, does not.
+
+    Parameters
+    ----------
+    plan, sensor : ndarray of shape (H, W), uint8
+        Same grid, map_saver grays.
+    resolution : float
+        Metres per cell.
+    radius_m : float
+        Radius of the free disc the sensor must have seen around the cell.
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+    """
+    reach = max(1, int(np.ceil(radius_m / resolution)))
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1, 2 * reach + 1))
+    clear = cv2.erode((sensor == FREE_GRAY).astype(np.uint8), disc,
+                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
+    return clear & (plan == OCCUPIED_GRAY)
+
+
 def fuse_maps(plan: np.ndarray, sensor: np.ndarray, resolution: float, *,
               drop_drawings: bool = True) -> tuple[np.ndarray, FusionSummary]:
     """The fused navigation map of a calibrated plan and the aligned sensor map.
@@ -146,6 +174,9 @@ def fuse_maps(plan: np.ndarray, sensor: np.ndarray, resolution: float, *,
     plan_occ = plan == OCCUPIED_GRAY
     dropped, pieces = (plan_drawings(plan, sensor, resolution) if drop_drawings
                        else (np.zeros(plan.shape, bool), 0))
+    clear = seen_clear(plan, sensor, resolution) & ~dropped if drop_drawings \
+        else np.zeros(plan.shape, bool)
+    dropped |= clear
     plan_occ &= ~dropped
     sensor_occ = sensor == OCCUPIED_GRAY
     occ = plan_occ | sensor_occ
@@ -159,5 +190,6 @@ def fuse_maps(plan: np.ndarray, sensor: np.ndarray, resolution: float, *,
         both_cells=int((plan_occ & sensor_occ).sum()),
         sensor_only_cells=int((sensor_occ & ~plan_occ).sum()),
         sensor_free_cells=int(((sensor == FREE_GRAY) & (plan == UNKNOWN_GRAY) & ~occ).sum()),
-        dropped_pieces=pieces, dropped_cells=int(dropped.sum()))
+        dropped_pieces=pieces, dropped_cells=int((dropped & ~clear).sum()),
+        seen_clear_cells=int(clear.sum()))
     return fused, summary

@@ -42,7 +42,7 @@ MAX_POINTS = 20_000
 #: Fewest plan wall points near sensor obstacles for the walls to say anything.
 MIN_SUPPORT = 200
 #: How many independent key points the walls weigh as, together.
-WALL_WEIGHT = 100.0
+WALL_WEIGHT = 30.0
 #: Truncation of the reported wall misfit, metres.
 MISFIT_TRUNCATION_M = 0.3
 #: Relative misfit decrease needed to keep a refinement.

@@ -162,7 +162,9 @@ def report_markdown(cal: Calibration, *, inputs: dict[str, str] | None = None,
                   f"- {f.sensor_free_cells} cells the plan leaves unknown are free by the sensor map",
                   f"- left out as drawings, not obstacles: {f.dropped_pieces} small plan pieces "
                   f"({f.dropped_cells} cells: text, symbols) on floor the robot saw free with no "
-                  "sensor obstacle near", ""]
+                  f"sensor obstacle near, and {f.seen_clear_cells} plan obstacle cells the robot saw "
+                  "free with free floor all round (0.25 m: door arcs across doorways it drove "
+                  "through, furniture moved since)", ""]
     lines += ["## Warnings", ""] + ([f"- {w}" for w in cal.warnings] or ["- none"]) + [""]
     if cal.notes or label_notes:
         lines += ["## Notes", ""] + [f"- {n}" for n in (*cal.notes, *label_notes)] + [""]

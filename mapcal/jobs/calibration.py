@@ -124,7 +124,8 @@ def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
     write_calibration_yaml(cal, folder)
     write_maps(cal, folder)
     save_labels(labels, folder / "labels.yaml")
-    write_overlay(cal, folder, [(lab.id, lab.x, lab.y) for lab in labels])
+    write_overlay(cal, folder, [(lab.id, lab.x, lab.y) for lab in labels],
+                  [lab.cov for lab in labels])
     write_report(cal, folder, inputs=result.inputs, label_notes=result.label_notes,
                  n_labels=len(labels))
 
