@@ -81,6 +81,27 @@ def office_map(size: int, seed: int = 0) -> np.ndarray:
     return img
 
 
+def thin_wall_plan(size: int, seed: int = 0) -> np.ndarray:
+    """A drawn floor plan of size x size px: white paper, walls 1-3 px thick at any angle, text.
+
+    The hard case for shrinking (e.g. ``--scale 0.17``: a 0.0085 m/px drawing onto a
+    0.05 m/px map, as the Open-RMF office): the thesis average and bilinear
+    interpolation lose such walls, the ``keep`` wall rule must not.
+    """
+    rng = np.random.default_rng(seed)
+    img = np.full((size, size), 255, np.uint8)
+    for _ in range(size // 8):
+        x0, y0 = rng.integers(0, size, 2)
+        length = rng.integers(size // 40, size // 6)
+        angle = rng.uniform(0, np.pi)
+        x1, y1 = int(x0 + length * np.cos(angle)), int(y0 + length * np.sin(angle))
+        cv2.line(img, (int(x0), int(y0)), (x1, y1), 0, int(rng.integers(1, 4)))
+    for _ in range(size // 40):
+        x, y = rng.integers(0, size - 200, 2)
+        cv2.putText(img, "ROOM 101", (int(x), int(y) + 40), cv2.FONT_HERSHEY_SIMPLEX, 1.2, 0, 2)
+    return img
+
+
 def case_matrix(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
                 ) -> tuple[np.ndarray, tuple[int, int]]:
     from mapcal.warp import enlarged_canvas, rotation_about_centre
@@ -105,11 +126,11 @@ def _reset_peak() -> None:
         pass
 
 
-def _implementations(size: int, angle_deg: float, scale: float
+def _implementations(size: int, angle_deg: float, scale: float, kind: str = "office"
                      ) -> tuple[np.ndarray, dict[str, object]]:
     from mapcal.warp import warp_map
 
-    gray = office_map(size)
+    gray = office_map(size) if kind == "office" else thin_wall_plan(size)
     mat, out_shape = case_matrix(size, angle_deg, scale)
     inverse = np.linalg.inv(mat)[:2]
 
@@ -125,10 +146,10 @@ def _implementations(size: int, angle_deg: float, scale: float
     }
 
 
-def peak_memory(size: int, which: str, angle_deg: float = ANGLE_DEG, scale: float = SCALE
-                ) -> float:
+def peak_memory(size: int, which: str, angle_deg: float = ANGLE_DEG, scale: float = SCALE,
+                kind: str = "office") -> float:
     """Peak RSS growth (MiB) of one call (run in a fresh subprocess)."""
-    _, impl = _implementations(size, angle_deg, scale)
+    _, impl = _implementations(size, angle_deg, scale, kind)
     _reset_peak()
     before = _peak_rss_mib()
     out = impl[which]()
@@ -137,12 +158,12 @@ def peak_memory(size: int, which: str, angle_deg: float = ANGLE_DEG, scale: floa
     return peak
 
 
-def timings(size: int, repeat: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
-            ) -> dict[str, float]:
+def timings(size: int, repeat: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE,
+            kind: str = "office") -> dict[str, float]:
     """Best-of-``repeat`` wall time and process CPU time (ms, all threads) of each
     implementation, interleaved round-robin so that load from other processes hits
     all of them alike (keys ``name`` and ``name_cpu``)."""
-    _, impl = _implementations(size, angle_deg, scale)
+    _, impl = _implementations(size, angle_deg, scale, kind)
     best = {name: math.inf for name in impl}
     cpu = {name: math.inf for name in impl}
     for name, call in impl.items():   # warm-up
@@ -159,18 +180,21 @@ def timings(size: int, repeat: int, angle_deg: float = ANGLE_DEG, scale: float =
     return result
 
 
-def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
-              ) -> dict[str, float]:
+def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE,
+              kind: str = "office") -> dict[str, float]:
     """Agreement of thesis and fast with the cv2 reference, re-thresholded.
 
     ``both``: % of cells known in both results with the same class;
     ``ref``: % of the cells the reference knows that get the same class;
     ``overlap``: % of cells known in either result that are known in both.
     """
-    from mapcal.warp import classify
+    from mapcal.warp import classify, wall_cells
+    from mapcal.warp.classes import code_lut
 
-    _, impl = _implementations(size, angle_deg, scale)
+    gray, impl = _implementations(size, angle_deg, scale, kind)
     ref = classify(impl["cv2"](), 0.65, 0.196)
+    mat, out_shape = case_matrix(size, angle_deg, scale)
+    held = wall_cells(code_lut(0.65, 0.196, False)[gray], mat, out_shape)
     result = {}
     for method in ("thesis", "fast"):
         got = classify(impl[method](), 0.65, 0.196)
@@ -180,12 +204,14 @@ def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE
         result[f"{method}_both"] = 100.0 * float(np.mean(got[both] == ref[both]))
         result[f"{method}_ref"] = 100.0 * float(np.mean(got[known_ref] == ref[known_ref]))
         result[f"{method}_overlap"] = 100.0 * np.count_nonzero(both) / np.count_nonzero(either)
+        result[f"{method}_walls"] = 100.0 * float(np.mean(got[held] == 1))
+    result["cv2_walls"] = 100.0 * float(np.mean(ref[held] == 1))
     return result
 
 
-def _subprocess(size: int, which: str, angle_deg: float, scale: float) -> float:
+def _subprocess(size: int, which: str, angle_deg: float, scale: float, kind: str) -> float:
     code = (f"import sys; sys.path.insert(0, {sys.path[0]!r}); import warp as b; "
-            f"print(b.peak_memory({size}, {which!r}, {angle_deg!r}, {scale!r}))")
+            f"print(b.peak_memory({size}, {which!r}, {angle_deg!r}, {scale!r}, {kind!r}))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     return float(proc.stdout.strip().splitlines()[-1])
@@ -198,8 +224,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="timed runs per case (best kept)")
     parser.add_argument("--angle", type=float, default=ANGLE_DEG, help="rotation, degrees (23)")
     parser.add_argument("--scale", type=float, default=SCALE, help="scale factor (1.37)")
+    parser.add_argument("--map", choices=["office", "thin"], default="office",
+                        help="office: SLAM-like trinary map; thin: a drawn plan with 1-3 px walls "
+                             "and text (use with --scale 0.17: shrinking keeps every wall cell)")
     args = parser.parse_args(argv)
-    print(f"warp benchmark: office map N x N, rotation {args.angle} deg, scale {args.scale}, "
+    print(f"warp benchmark: {args.map} map N x N, rotation {args.angle} deg, scale {args.scale}, "
           f"cv2 {cv2.__version__}, cv2 threads {cv2.getNumThreads()}")
     header = (f"{'N':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
               f"{'fast ms':>7} {'ratio':>6} {'cpu ratio t/f':>13} {'cv2 MiB':>7} "
@@ -207,9 +236,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{'fast both/ref/overlap %':>23}")
     print(header)
     for size in args.sizes:
-        mem = {w: _subprocess(size, w, args.angle, args.scale) for w in ("cv2", "thesis", "fast")}
-        ms = timings(size, args.repeat, args.angle, args.scale)
-        agree = agreement(size, args.angle, args.scale)
+        mem = {w: _subprocess(size, w, args.angle, args.scale, args.map)
+               for w in ("cv2", "thesis", "fast")}
+        ms = timings(size, args.repeat, args.angle, args.scale, args.map)
+        agree = agreement(size, args.angle, args.scale, args.map)
         _, out_shape = case_matrix(size, args.angle, args.scale)
         ref, ref_cpu = ms["cv2"], ms["cv2_cpu"]
         cpu = f"{ms['thesis_cpu'] / ref_cpu:.2f}/{ms['fast_cpu'] / ref_cpu:.2f}"
@@ -220,6 +250,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{ms['fast']:>7.1f} {ms['fast'] / ref:>6.2f} {cpu:>13} "
               f"{mem['cv2']:>7.0f} {mem['thesis']:>10.0f} {mem['fast']:>8.0f} "
               f"{t_agree:>25} {f_agree:>23}", flush=True)
+        print(f"      wall-holding cells kept as walls: thesis {agree['thesis_walls']:.1f} %, "
+              f"fast {agree['fast_walls']:.1f} %, plain cv2 {agree['cv2_walls']:.1f} %", flush=True)
     print("ratio = wall time / cv2.warpAffine(INTER_LINEAR) on the same canvas (best of "
           f"{args.repeat}); cpu ratio = the same for process CPU time (thesis/fast);\n"
           "MiB = peak RSS growth of one call in a fresh process; agreement with cv2 re-thresholded:"

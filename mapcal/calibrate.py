@@ -29,22 +29,49 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from mapcal import gridmap
-from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
+from mapcal.errors import (
+    CalibrationError,
+    DegenerateGeometryError,
+    InputError,
+    SizeLimitError,
+)
 from mapcal.fusion import FusionSummary, fuse_maps
 from mapcal.gridmap import OccupancyMap
-from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associate,
-                              group_keypoints, layout_keypoints)
+from mapcal.keypoints import (
+    KeyPoint,
+    SlamTrajectory,
+    VlpObservations,
+    associate,
+    group_keypoints,
+    layout_keypoints,
+)
 from mapcal.layout import Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
 from mapcal.refine import Refinement, plan_wall_points, refine_on_walls
 from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
-from mapcal.uncertainty import FitNoise, LabelUncertainty, fit_noise_from_streams, label_covariances
-from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
-                              ThesisTransform, apply, compose, rotation, se2_from_matrix, se2_matrix)
+from mapcal.transform import (
+    MODELS,
+    AffineTransform,
+    AxisScaleTransform,
+    SimilarityTransform,
+    ThesisTransform,
+    apply,
+    compose,
+    rotation,
+    se2_from_matrix,
+    se2_matrix,
+)
+from mapcal.uncertainty import (
+    FitNoise,
+    LabelUncertainty,
+    fit_noise_from_streams,
+    label_covariances,
+)
 
 METHODS = ("thesis", "lsq", "ransac")
 MODEL_CHOICES = ("auto", "similarity", "axis-scale")
@@ -323,7 +350,7 @@ def _slam_to_map(world_to_slam: np.ndarray | None, layout_to_slam: np.ndarray) -
     return rotation(-math.atan2(u_dir[1], u_dir[0]))
 
 
-def _loo_among_inliers(cls: type, src: np.ndarray, dst: np.ndarray, inliers: np.ndarray,
+def _loo_among_inliers(cls: Any, src: np.ndarray, dst: np.ndarray, inliers: np.ndarray,
                        fit: AffineTransform, kwargs: dict) -> tuple[float | None, ...]:
     """Leave-one-out residuals among the inliers; an outlier's is its residual under ``fit``
     (the fit of the others)."""

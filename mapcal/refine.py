@@ -34,7 +34,12 @@ import numpy as np
 from scipy.ndimage import map_coordinates
 from scipy.optimize import least_squares
 
-from mapcal.transform import AffineTransform, AxisScaleTransform, SimilarityTransform, apply
+from mapcal.transform import (
+    AffineTransform,
+    AxisScaleTransform,
+    SimilarityTransform,
+    apply,
+)
 from mapcal.warp.classes import classify
 
 #: Wall points used (a regular subsample of the plan's wall faces).

@@ -24,6 +24,7 @@ positions, times the inflation's square root.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,7 +126,7 @@ class FitNoise:
         Relative uncertainty of an aspect ratio in ``pre`` (0 when none was fitted).
     """
 
-    model_class: type
+    model_class: Any   # an estimator class (from_estimate); see mapcal.robust.EstimatorClass
     layout_px: np.ndarray
     slam_xy: np.ndarray
     vlp_xy: np.ndarray | None
@@ -219,7 +220,7 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
                            world_to_slam: np.ndarray | None, names: Sequence[str],
                            key_vlp_xy: np.ndarray, key_slam_xy: np.ndarray,
                            spread_m: np.ndarray, n_obs: np.ndarray, *,
-                           model_class: type, layout_px: np.ndarray,
+                           model_class: Any, layout_px: np.ndarray,
                            sensor_px_to_slam: np.ndarray, slam_to_map: np.ndarray,
                            pre: np.ndarray | None = None,
                            kwargs: dict | None = None) -> FitNoise:

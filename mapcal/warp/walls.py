@@ -9,8 +9,8 @@ Nav2's costmap downsampler takes the maximum cost for the same reason. The
 occupied source pixel - the pixel's centre maps into it, the thesis' own
 claim rule ``floor(A s + 1/2) = t`` - is occupied, whatever else it holds.
 
-The scatter runs over the occupied pixels only, in row bands, so its memory
-is bounded by the band (a few tens of MB) whatever the map's size.
+The scatter runs over the occupied pixels only, in chunks, so its memory is
+bounded (about 100 MB of temporaries) whatever the map's size.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from mapcal.warp.classes import CODE_OCCUPIED
 #: The wall rules: ``keep`` (a cell holding an occupied pixel is occupied) or
 #: ``average`` (the thesis' plain rule, for reproducing the paper).
 WALL_RULES: tuple[str, ...] = ("keep", "average")
-#: Source rows per scatter band.
-_BAND_ROWS = 512
+#: Occupied pixels per scatter chunk (bounds the temporaries to ~100 MB).
+_CHUNK = 2_000_000
 #: Forward coordinates this close below a rounding tie (pixels) round up (as the thesis warp).
 _TIE = 1e-9
 
@@ -55,13 +55,16 @@ def wall_cells(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int])
     height, width = out_shape
     out = np.zeros(out_shape, dtype=bool)
     m = np.asarray(matrix, dtype=float)
-    for r0 in range(0, code.shape[0], _BAND_ROWS):
-        v, u = np.nonzero(code[r0:r0 + _BAND_ROWS] == CODE_OCCUPIED)
-        if u.size == 0:
-            continue
-        uf, vf = u.astype(np.float64), (v + r0).astype(np.float64)
-        tu = np.floor(m[0, 0] * uf + m[0, 1] * vf + (m[0, 2] + 0.5 + _TIE)).astype(np.int64)
-        tv = np.floor(m[1, 0] * uf + m[1, 1] * vf + (m[1, 2] + 0.5 + _TIE)).astype(np.int64)
+    rows = np.arange(code.shape[0], dtype=np.float64)
+    # the v part of the forward map, once per source row (plus the rounding half and the tie)
+    row_u = m[0, 1] * rows + (m[0, 2] + 0.5 + _TIE)
+    row_v = m[1, 1] * rows + (m[1, 2] + 0.5 + _TIE)
+    flat = np.flatnonzero(code == CODE_OCCUPIED)
+    for start in range(0, flat.size, _CHUNK):   # bounded temporaries whatever the map
+        v, u = np.divmod(flat[start:start + _CHUNK], code.shape[1])
+        uf = u.astype(np.float64)
+        tu = np.floor(m[0, 0] * uf + row_u[v]).astype(np.int64)
+        tv = np.floor(m[1, 0] * uf + row_v[v]).astype(np.int64)
         inside = (tu >= 0) & (tu < width) & (tv >= 0) & (tv < height)
         out.reshape(-1)[tv[inside] * width + tu[inside]] = True
     return out
