@@ -80,6 +80,8 @@ def print_summary(cal: Calibration, out: Path, notes: list[str]) -> None:
     print(f"  {len(cal.keypoints)} landmarks, RMS residual {cal.rms_residual_m:.3f} m; "
           f"sensor rotation {cal.sensor_rotation_deg:.1f} deg; plan scale "
           f"{cal.layout_scale[0]:.3f} x {cal.layout_scale[1]:.3f}")
+    if cal.refinement is not None:
+        print(f"  wall refinement: {cal.refinement.reason}")
     for w in cal.warnings:
         print(f"  warning: {w}")
     for n in notes:
