@@ -614,7 +614,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         np.array([kps[k].slam_xy for k in use]), np.array([kps[k].spread_m for k in use]),
         np.array([kps[k].n for k in use]), model_class=noise_cls, layout_px=layout_px[use],
         sensor_px_to_slam=p_sensor, slam_to_map=_slam_to_map(world_to_slam, layout_to_slam),
-        pre=pre, kwargs=loo_kwargs if aspect_ratio is None else {})
+        pre=pre, kwargs=loo_kwargs if aspect_ratio is None else {}, marks_px=mark_px[use])
     refinement = None
     if opt.refine == "walls" and opt.method != "thesis":
         step("refining the fit on the walls")

@@ -5,8 +5,9 @@
    SLAM frame and the SLAM pose at the same time; its scatter under one light
    (VLP noise plus SLAM jitter) over the number of fixes is the noise of that
    landmark's centre. What repeats within one visit (drift) does not average
-   out: the residuals of the rigid VLP-to-SLAM fit over all lights bound it
-   and are added as a floor. The mark on the plan adds half a plan pixel.
+   out: where the fit has no redundancy to show it, the residuals of the rigid
+   VLP-to-SLAM fit over all lights are added as a floor. A mark given in whole
+   pixels adds the quantisation (1/sqrt(12) px); finer marks are taken as exact.
 2. **Through the fit** (:func:`label_covariances`): a parametric bootstrap.
    The key points are perturbed by their noise, the same model is refitted
    and the labels mapped; the spread of the labels is their covariance.
@@ -34,8 +35,9 @@ from mapcal.transform import SimilarityTransform, apply
 
 #: Bootstrap draws (the 95th percentile of 400 draws is within a few per cent).
 DRAWS = 400
-#: Noise of a mark clicked on the plan, layout pixels.
-MARK_NOISE_PX = 0.5
+#: Noise of a mark given in whole pixels (a click): the quantisation, 1/sqrt(12) px per axis.
+#: Marks given to a fraction of a pixel are taken as exact (their error shows in the misfit).
+MARK_NOISE_PX = 1.0 / np.sqrt(12.0)
 #: Relative uncertainty of a plan aspect ratio fitted to the walls (the search's
 #: step is 0.1 %; walls drawn a pixel off over a room give about 1 %).
 ASPECT_SIGMA = 0.01
@@ -124,6 +126,8 @@ class FitNoise:
         Applied to layout pixels before the fit (``layout_px`` already has it).
     aspect_sigma : float
         Relative uncertainty of an aspect ratio in ``pre`` (0 when none was fitted).
+    mark_sigma_px : ndarray of shape (K,) or None
+        Noise of each landmark's mark on the plan, layout pixels per axis (None: 0).
     """
 
     model_class: Any   # an estimator class (from_estimate); see mapcal.robust.EstimatorClass
@@ -138,6 +142,7 @@ class FitNoise:
     kwargs: dict
     pre: np.ndarray
     aspect_sigma: float = 0.0
+    mark_sigma_px: np.ndarray | None = None
 
     def layout_to_map(self, src: np.ndarray, slam: np.ndarray,
                       vlp: np.ndarray | None) -> np.ndarray:
@@ -186,9 +191,10 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
     uv = apply(noise.pre, np.asarray(layout_uv, dtype=float).reshape(-1, 2))
     rng = np.random.default_rng(seed)
     src, k = noise.layout_px, len(noise.layout_px)
+    mark = np.zeros(k) if noise.mark_sigma_px is None else noise.mark_sigma_px
     positions, misfit = [], []
     for _ in range(draws):   # one small fit per draw
-        d_src, d_uv = src + rng.normal(0.0, MARK_NOISE_PX, src.shape), uv
+        d_src, d_uv = src + rng.normal(0.0, 1.0, src.shape) * mark[:, None], uv
         if noise.aspect_sigma > 0:   # an aspect ratio the walls fixed: its own uncertainty
             stretch = [1.0, 1.0 + rng.normal(0.0, noise.aspect_sigma)]
             d_src, d_uv = d_src * stretch, uv * stretch
@@ -222,8 +228,8 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
                            spread_m: np.ndarray, n_obs: np.ndarray, *,
                            model_class: Any, layout_px: np.ndarray,
                            sensor_px_to_slam: np.ndarray, slam_to_map: np.ndarray,
-                           pre: np.ndarray | None = None,
-                           kwargs: dict | None = None) -> FitNoise:
+                           pre: np.ndarray | None = None, kwargs: dict | None = None,
+                           marks_px: np.ndarray | None = None) -> FitNoise:
     """The :class:`FitNoise` of a calibration, with the key-point noise measured in the streams.
 
     Parameters
@@ -247,6 +253,8 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
         Sensor pixel -> SLAM metres; SLAM -> map.
     pre : ndarray of shape (3, 3), optional
         Applied to layout pixels before the fit (a plan aspect ratio fixed by walls).
+    marks_px : ndarray of shape (K, 2), optional
+        The landmarks' marks as given; whole-pixel marks get :data:`MARK_NOISE_PX`.
     """
     pre_m = np.eye(3) if pre is None else np.asarray(pre, dtype=float)
     if world_to_slam is not None:
@@ -266,4 +274,7 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
                     slam_to_sensor_px=np.linalg.inv(sensor_px_to_slam),
                     sensor_px_to_slam=np.asarray(sensor_px_to_slam, dtype=float),
                     slam_to_map=np.asarray(slam_to_map, dtype=float), kwargs=dict(kwargs or {}),
-                    pre=pre_m, aspect_sigma=ASPECT_SIGMA if pre is not None else 0.0)
+                    pre=pre_m, aspect_sigma=ASPECT_SIGMA if pre is not None else 0.0,
+                    mark_sigma_px=None if marks_px is None else np.where(
+                        np.all(np.asarray(marks_px) == np.round(marks_px), axis=1),
+                        MARK_NOISE_PX, 0.0))
