@@ -471,12 +471,12 @@ def _wall_warning(layout: Layout, kept: tuple[int, int], plan_m_per_px: float,
         return None
     occ = (classify(layout.image, layout.occupied_thresh, layout.free_thresh) == 1).astype(np.uint8)
     depth = cv2.distanceTransform(occ, cv2.DIST_L2, 3)[occ > 0]
-    thick_m = 2.0 * float(np.percentile(depth, 90)) * plan_m_per_px if depth.size else 0.0
-    fix = " use --wall-rule keep (the default) to keep every one" if wall_rule != "keep" else ""
+    thick_m = 2.0 * float(np.median(depth)) * plan_m_per_px if depth.size else 0.0
+    fix = "--wall-rule keep (the default) keeps every one, or " if wall_rule != "keep" else ""
     return (f"the calibrated map keeps only {100 * kept[0] / kept[1]:.0f} % of the {kept[1]} cells "
-            f"that hold plan wall pixels (walls about {thick_m:.3f} m thick in the plan, "
-            f"--wall-rule {wall_rule});{fix} or a --resolution near {max(thick_m, 0.005):.3f} m/px "
-            "keeps thin walls whole")
+            f"that hold plan wall pixels (--wall-rule {wall_rule}; the plan's walls are about "
+            f"{thick_m:.3f} m thick): {fix}a --resolution near {max(thick_m, 0.005):.3f} m/px "
+            "keeps them whole")
 
 
 # --------------------------------------------------------------------------- pipeline
@@ -668,7 +668,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         step(f"warping the maps ({opt.warp})")
         maps = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp,
                           opt.wall_rule)
-        lost = _wall_warning(layout, maps.wall_cells, resolution / float(np.mean(layout_scale)),
+        lost = _wall_warning(layout, maps.wall_cells, resolution * float(np.mean(layout_scale)),
                              opt.wall_rule)
         if lost:
             warnings.append(lost)
