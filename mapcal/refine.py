@@ -217,6 +217,13 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
     transform: AffineTransform = (SimilarityTransform(refined) if isotropic
                                   else AxisScaleTransform(refined))
     moved = shift > KEYPOINT_SLACK * sigma
+    back_before, back_after = _back_misfit(plan_points, occ, fit.params, refined, cap0)
+    if after <= (1.0 - MIN_GAIN) * before and back_after > back_before:
+        return Refinement(False, f"the plan's walls fit the sensor map better ({before:.3f} m -> "
+                                 f"{after:.3f} m) but the sensor's obstacles fit the plan worse "
+                                 f"({back_before * resolution:.3f} m -> "
+                                 f"{back_after * resolution:.3f} m): kept the landmark fit",
+                          before, after, shifts, fit, len(pts))
     if after > (1.0 - MIN_GAIN) * before:
         return Refinement(False, f"walls did not fit better (misfit {before:.3f} m -> "
                                  f"{after:.3f} m): kept the landmark fit", before, after, shifts,
@@ -228,6 +235,37 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
     return Refinement(True, f"walls refined the fit: misfit {before:.3f} m -> {after:.3f} m, key "
                             f"points moved at most {max(shifts):.3f} m (within their noise)",
                       before, after, shifts, transform, len(pts))
+
+
+def _back_misfit(plan_points: np.ndarray, occ: np.ndarray, before: np.ndarray,
+                 after: np.ndarray, cap: float) -> tuple[float, float]:
+    """Mean truncated distance (sensor px) of sensor obstacles to the plan's walls, both fits.
+
+    The other direction of the chamfer: a refinement that slides plan walls onto
+    clutter lowers the plan-to-sensor misfit but leaves real sensor walls farther
+    from any plan wall. Only sensor obstacles within ``4 cap`` of a plan wall under
+    the landmark fit count (the rest is furniture or space the plan does not draw).
+    """
+    lo = np.floor(plan_points.min(axis=0)).astype(int) - 2
+    size = np.ceil(plan_points.max(axis=0)).astype(int) - lo + 3
+    img = np.full((int(size[1]), int(size[0])), 255, np.uint8)
+    uv = np.rint(plan_points - lo).astype(int)
+    img[uv[:, 1], uv[:, 0]] = 0
+    dist = cv2.distanceTransform(img, cv2.DIST_L2, 5)
+    v, u = np.nonzero(occ)
+    step = max(1, u.size // MAX_POINTS)
+    obstacles = np.column_stack([u[::step], v[::step]]).astype(float)
+    out = []
+    for matrix in (before, after):
+        scale = math.sqrt(abs(np.linalg.det(matrix[:2, :2])))     # sensor px per plan px
+        q = apply(np.linalg.inv(matrix), obstacles) - lo
+        d = map_coordinates(dist, [q[:, 1], q[:, 0]], order=1, mode="constant", cval=1e9) * scale
+        out.append(d)
+    keep = out[0] < 4 * cap
+    if not keep.any():
+        return 0.0, 0.0
+    return (float(np.mean(np.minimum(out[0][keep], cap))),
+            float(np.mean(np.minimum(out[1][keep], cap))))
 
 
 def _with(r: Refinement, reason: str, *, before: float | None = None, after: float | None = None,
