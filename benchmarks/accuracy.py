@@ -98,6 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kinds", nargs="+", default=["blueprint", "floormap"])
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     ap.add_argument("--model", default="auto", choices=["auto", "similarity", "axis-scale"])
+    ap.add_argument("--refine", choices=["walls", "none"], default="walls",
+                    help="wall refinement (default walls; none = the landmark fit alone)")
     ap.add_argument("--no-wrong", action="store_true",
                     help="skip the row with one wrong landmark among 5 (u and v of its pixel swapped)")
     ap.add_argument("--zero-offset", action="store_true",
@@ -122,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
                     for method in args.methods:
                         key = (kind, n, method)
                         try:
-                            res = score(folder, method, args.model, args.zero_offset)
+                            res = score(folder, method, args.model, args.zero_offset, args.refine)
                         except MapcalError as exc:
                             failures[key].append(f"seed {seed}: {exc}")
                             continue
@@ -133,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
                         swap_mark(folder)       # one wrong landmark among 5
                         key = (kind, "5, one wrong", "lsq")
                         try:
-                            res = score(folder, "lsq", args.model, args.zero_offset)
+                            res = score(folder, "lsq", args.model, args.zero_offset, args.refine)
                         except MapcalError as exc:
                             failures[key].append(f"seed {seed}: {exc}")
                         else:
@@ -145,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr, flush=True)
 
     print(f"\nCalibration accuracy, {args.seeds} seeds per row, model {args.model}, "
+          f"--refine {args.refine}, "
           f"{'zero' if args.zero_offset else 'true'} clock offset; errors in metres "
           "(labels and wall corners pooled; slam = SLAM-frame placement at the labels)\n")
     print("| plan | landmarks | method | model used | median | 95th pct | max | slam median | "

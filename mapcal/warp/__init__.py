@@ -32,7 +32,7 @@ from mapcal.errors import InputError, SizeLimitError
 from mapcal.gridmap import OCCUPIED_GRAY, UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_TO_GRAY, CODE_UNKNOWN, check_gray, classify, code_lut
 from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
-from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
+from mapcal.warp.walls import WALL_RULES, held_cell_indices, wall_cells, wall_cells_kept
 
 __all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod",
            "classify", "code_lut", "enlarged_canvas", "rotation_about_centre", "wall_cells", "wall_cells_kept",
@@ -253,7 +253,8 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     else:
         out = warp_thesis(src, mat, (height, width), lut)
     if walls == "keep":
-        out[wall_cells(cv2.LUT(src, lut), mat, (height, width))] = OCCUPIED_GRAY
+        out.reshape(-1)[held_cell_indices(cv2.LUT(src, lut), mat, (height, width),
+                                          near_other_classes=True)] = OCCUPIED_GRAY
     return out
 
 

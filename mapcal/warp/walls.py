@@ -15,6 +15,9 @@ bounded (about 100 MB of temporaries) whatever the map's size.
 
 from __future__ import annotations
 
+import math
+
+import cv2
 import numpy as np
 
 from mapcal.warp.classes import CODE_OCCUPIED
@@ -28,7 +31,8 @@ _CHUNK = 2_000_000
 _TIE = 1e-9
 
 
-def wall_cells(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int]) -> np.ndarray:
+def wall_cells(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *,
+               near_other_classes: bool = False) -> np.ndarray:
     """Output cells that hold at least one occupied source pixel.
 
     Parameters
@@ -40,6 +44,13 @@ def wall_cells(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int])
         (pixel centres, u right, v down).
     out_shape : (int, int)
         Output shape (H, W).
+    near_other_classes : bool
+        Scatter only occupied pixels with a pixel of another class (or the image
+        edge) within the reach of an output cell's claimers and bilinear
+        neighbours. The cells of the others hold only occupied pixels and read
+        only occupied grays, so both warps already make them occupied: the
+        result differs from the full one only in such cells, and
+        ``warp_map(walls="keep")`` gives the same image either way, faster.
 
     Returns
     -------
@@ -52,22 +63,43 @@ def wall_cells(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int])
     >>> wall_cells(code, np.diag([0.5, 0.5, 1.0]), (2, 2)).astype(int).tolist()
     [[1, 0], [1, 0]]
     """
-    height, width = out_shape
     out = np.zeros(out_shape, dtype=bool)
+    out.reshape(-1)[held_cell_indices(code, matrix, out_shape,
+                                      near_other_classes=near_other_classes)] = True
+    return out
+
+
+def held_cell_indices(code: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *,
+                      near_other_classes: bool = False) -> np.ndarray:
+    """Flat indices (row-major, may repeat) of the cells :func:`wall_cells` marks.
+
+    Cheaper than the mask when the output is large: ``out.reshape(-1)[idx] = 0``.
+    """
+    height, width = out_shape
     m = np.asarray(matrix, dtype=float)
     rows = np.arange(code.shape[0], dtype=np.float64)
     # the v part of the forward map, once per source row (plus the rounding half and the tie)
     row_u = m[0, 1] * rows + (m[0, 2] + 0.5 + _TIE)
     row_v = m[1, 1] * rows + (m[1, 2] + 0.5 + _TIE)
-    flat = np.flatnonzero(code == CODE_OCCUPIED)
+    occupied = code == CODE_OCCUPIED
+    if near_other_classes:
+        inv = np.linalg.inv(m)
+        reach = int(math.ceil(0.5 * max(abs(inv[0, 0]) + abs(inv[0, 1]),
+                                        abs(inv[1, 0]) + abs(inv[1, 1])))) + 1
+        kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
+        inner = cv2.erode(occupied.view(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT,
+                          borderValue=0)
+        occupied &= inner == 0
+    flat = np.flatnonzero(occupied)
+    parts = []
     for start in range(0, flat.size, _CHUNK):   # bounded temporaries whatever the map
         v, u = np.divmod(flat[start:start + _CHUNK], code.shape[1])
         uf = u.astype(np.float64)
         tu = np.floor(m[0, 0] * uf + row_u[v]).astype(np.int64)
         tv = np.floor(m[1, 0] * uf + row_v[v]).astype(np.int64)
         inside = (tu >= 0) & (tu < width) & (tv >= 0) & (tv < height)
-        out.reshape(-1)[tv[inside] * width + tu[inside]] = True
-    return out
+        parts.append(tv[inside] * width + tu[inside])
+    return np.concatenate(parts) if parts else np.zeros(0, np.int64)
 
 
 def wall_cells_kept(held: np.ndarray, warped: np.ndarray) -> tuple[int, int]:

@@ -77,3 +77,23 @@ def test_keep_changes_nothing_where_no_wall_is():
 def test_unknown_wall_rule_is_an_input_error():
     with pytest.raises(InputError, match="wall rule"):
         warp_map(room_plan(1), np.eye(3), (240, 240), walls="max")
+
+
+@pytest.mark.parametrize("scale,angle", [(0.3, 17.0), (1.37, 23.0), (0.8, -50.0)])
+@pytest.mark.parametrize("method", ["thesis", "fast"])
+def test_scattering_only_pixels_near_other_classes_changes_nothing(scale, angle, method):
+    # thick furniture blocks and thin walls: the interior of a block maps to cells both warps
+    # already make occupied
+    rng = np.random.default_rng(3)
+    gray = room_plan(2)
+    for x, y, w, h in rng.integers(45, 150, (12, 4)):
+        cv2.rectangle(gray, (int(x), int(y)), (int(x + w // 3), int(y + h // 3)), 0, -1)
+    mat, out_shape = shrink(gray, scale, angle)
+    code = code_lut(0.65, 0.196, False)[gray]
+    full, near = wall_cells(code, mat, out_shape), wall_cells(code, mat, out_shape,
+                                                               near_other_classes=True)
+    assert near.sum() < full.sum()
+    avg = warp_map(gray, mat, out_shape, method=method, walls="average")
+    with_full = avg.copy()
+    with_full[full] = 0
+    assert np.array_equal(warp_map(gray, mat, out_shape, method=method), with_full)
