@@ -19,6 +19,22 @@ class InputError(MapcalError):
     """An input file, field or option value is missing, malformed or out of range."""
 
 
+class LayoutFieldError(InputError):
+    """A field of a floor-plan layout is invalid.
+
+    ``field`` names it as a path into the layout mapping (``"landmarks[1].id"``,
+    ``"labels[0].pixel"``, ``"free_thresh"``) so that an editor can show the
+    message next to the field it concerns.
+    """
+
+    def __init__(self, message: str, field: str) -> None:
+        super().__init__(message)
+        self.field = field
+
+    def __reduce__(self) -> tuple[type, tuple[str, str]]:
+        return (type(self), (str(self), self.field))
+
+
 class SizeLimitError(InputError):
     """An input is larger than the configured limit (decompression-bomb guard)."""
 

@@ -1,0 +1,47 @@
+"""``mapcal edit LAYOUT.yaml``: place landmarks and labels on a floor plan in the browser."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from mapcal.editor import run_editor
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``edit`` sub-command."""
+    p = subparsers.add_parser(
+        "edit", help="place landmarks and labels on a floor plan in the browser (writes layout.yaml)",
+        description="Serve a local web page (http://127.0.0.1 only, guarded by a random token) to "
+                    "place VLP landmarks and labels on a floor plan and save LAYOUT.yaml, validated "
+                    "as 'mapcal calibrate' validates it. Prints one line 'mapcal edit: URL' on "
+                    "stdout; stops on Ctrl-C or SIGTERM.")
+    p.add_argument("layout", metavar="LAYOUT.yaml",
+                   help="layout to edit; created when missing and --image is given")
+    p.add_argument("--image", metavar="PLAN.png", default=None,
+                   help="the floor-plan image of a new layout (an existing layout names its own)")
+    p.add_argument("--port", type=int, default=0, metavar="N",
+                   help="TCP port on 127.0.0.1 (default 0: any free port)")
+    p.add_argument("--no-browser", action="store_true", help="print the URL but do not open a browser")
+    p.add_argument("--calibration", metavar="DIR", default=None,
+                   help="a 'mapcal calibrate --out' folder: show its per-landmark residuals and "
+                        "inlier state and per-label uncertainty on the plan")
+    p.add_argument("--max-pixels", type=int, default=None, metavar="N",
+                   help="refuse larger plan images (default 400000000 or $MAPCAL_MAX_PIXELS)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve the editor until Ctrl-C or SIGTERM."""
+
+    def ready(url: str) -> None:
+        print(f"mapcal edit: {url}", flush=True)
+        if not args.no_browser:
+            import webbrowser
+            if not webbrowser.open(url):
+                print("mapcal edit: no browser found; open the URL above", file=sys.stderr)
+        print("mapcal edit: serving; Ctrl-C stops", file=sys.stderr, flush=True)
+
+    run_editor(args.layout, image_path=args.image, port=args.port, calibration_dir=args.calibration,
+               max_pixels=args.max_pixels, on_ready=ready)
+    return 0
