@@ -35,3 +35,6 @@ def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
     tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert tops == {"mapcal"}
     assert "mapcal/nav/costmap.py" in names and "mapcal/semantic/labels.py" in names
+    # the editor's page ships as package data (mapcal edit works from a plain `pip install .`)
+    assert {"mapcal/editor/static/index.html", "mapcal/editor/static/editor.js",
+            "mapcal/editor/static/editor.css"} <= set(names)

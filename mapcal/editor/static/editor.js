@@ -574,7 +574,8 @@
       const box = calibHtml(kind, item), slot = $("lm-calibration");
       slot.hidden = !box; slot.replaceChildren(...(box ? [box] : []));
       const cal = calibFor(kind, item);
-      $("lm-snap").hidden = !(cal && cal.fitted_px);
+      $("lm-snap").hidden = !(cal && cal.fitted_px &&
+        Math.hypot(cal.fitted_px[0] - item.pixel[0], cal.fitted_px[1] - item.pixel[1]) >= 0.5);
     } else if (kind === "labels") {
       setValue("lb-id", String(item.id));
       setValue("lb-name", item.name === undefined ? "" : String(item.name));
@@ -775,7 +776,8 @@
     if (state.calib) {
       const c = state.calib, out = c.landmarks.filter((l) => l.inlier === false).length;
       $("calibration-panel").hidden = false;
-      $("calibration-summary").textContent = `${c.folder}: ${c.method || "?"} / ${c.model || "?"}, rms residual ` +
+      $("calibration-summary").title = c.folder;
+      $("calibration-summary").textContent = `${c.folder.split(/[\\/]/).pop()}: ${c.method || "?"} / ${c.model || "?"}, rms residual ` +
         `${fmtMetres(c.rms_residual_m)}, ${c.landmarks.length} landmarks (${out} left out).`;
     }
     const img = new Image();
