@@ -191,7 +191,9 @@ def check_on_image(landmarks: Sequence[Landmark], labels: Sequence[LayoutLabel],
         Naming the first mark outside, with ``field`` such as ``"landmarks[2].pixel"``.
     """
     w, h = size
-    for kind, items in (("landmarks", landmarks), ("labels", labels)):
+    groups: tuple[tuple[str, Sequence[Landmark | LayoutLabel]], ...] = (("landmarks", landmarks),
+                                                                         ("labels", labels))
+    for kind, items in groups:
         for k, item in enumerate(items):
             u, v = item.pixel
             if not (-0.5 <= u <= w - 0.5 and -0.5 <= v <= h - 0.5):

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
+import traceback
 from collections.abc import Callable
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from types import FrameType
@@ -44,7 +46,8 @@ class _Handler(BaseHTTPRequestHandler):
         headers = {k: v for k, v in self.headers.items()}
         try:
             response = self.server.app.handle(self.command, self.path, headers, self.rfile.read)
-        except Exception as exc:  # a bug: answer 500 rather than drop the connection  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001 - a bug: answer 500 and report it, keep serving
+            traceback.print_exc(file=sys.stderr)
             response = error_response(500, f"internal error ({type(exc).__name__}); please report it")
         self._send(response)
 
@@ -63,7 +66,7 @@ class _Handler(BaseHTTPRequestHandler):
 
     do_GET = do_HEAD = do_PUT = do_POST = do_DELETE = do_PATCH = do_OPTIONS = _dispatch
 
-    def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - the base class's name
+    def log_message(self, format: str, *args: Any) -> None:
         """Keep request lines off the terminal: stdout carries only the URL line."""
 
 

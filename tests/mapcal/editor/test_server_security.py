@@ -50,9 +50,13 @@ def test_binds_loopback_only(editor):
 def test_every_path_needs_the_token(editor, target):
     status, _, body = request(editor, "GET", target)
     assert status == 403 and "token" in json.loads(body)["error"]
-    status, _, _ = request(editor, "GET", target, headers={"X-Mapcal-Token": "x" + editor.app.token[1:]})
+    token = editor.app.token
+    wrong = ("A" if token[0] != "A" else "B") + token[1:]  # one character off
+    status, _, _ = request(editor, "GET", target, headers={"X-Mapcal-Token": wrong})
     assert status == 403
-    status, _, _ = request(editor, "GET", target + "?token=" + editor.app.token[:-1])
+    status, _, _ = request(editor, "GET", target + "?token=" + token[:-1])
+    assert status == 403
+    status, _, _ = request(editor, "GET", target + "?token=" + token + "x")
     assert status == 403
 
 
