@@ -74,8 +74,19 @@ def join_negative_values(argv: Sequence[str]) -> list[str]:
     return out
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Build the top-level parser with every available sub-command."""
+def command_module(name: str) -> str | None:
+    """The module in :data:`COMMANDS` that implements the sub-command ``name`` (``bag-info`` -> ``bag_info``)."""
+    module = name.replace("-", "_")
+    return module if module in COMMANDS else None
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """Build the top-level parser with every available sub-command, or only the module ``only``.
+
+    Importing a sub-command's module pulls in its libraries (SciPy, OMPL, ...); when the
+    command line names its command, :func:`main` registers just that one, so that e.g.
+    ``mapcal edit`` starts without importing the planners.
+    """
     parser = OneLineErrorParser(
         prog="mapcal",
         description=(
@@ -86,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"mapcal {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         try:
             module = importlib.import_module(f"mapcal.cli.{name}")
         except ModuleNotFoundError as exc:
@@ -101,7 +112,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
     args_in = sys.argv[1:] if argv is None else list(argv)
     _quiet_opencv()
-    parser = build_parser()
+    named = command_module(args_in[0]) if args_in and not args_in[0].startswith("-") else None
+    parser = build_parser(named)
     args = parser.parse_args(join_negative_values(args_in))
     try:
         return int(args.func(args) or 0)

@@ -47,3 +47,28 @@ def test_new_layout_needs_an_image(tmp_path):
     assert proc.returncode == 2 and out == ""
     assert err.startswith("error: ") and "--image" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "new.yaml").exists()
+
+
+def test_edit_starts_without_the_heavy_libraries(tmp_path):
+    """`mapcal edit` registers only its own command: no SciPy, Matplotlib or planners are imported
+    (what keeps its start-up well under a second; the timing itself is not asserted here)."""
+    code = ("import sys\n"
+            "from mapcal.cli import main\n"
+            "try:\n    main(['edit', '--help'])\nexcept SystemExit:\n    pass\n"
+            "import mapcal.editor.server\n"
+            "print(sorted(m for m in ('scipy', 'matplotlib', 'ompl', 'mapcal.calibrate', 'mapcal.nav')"
+            " if m in sys.modules))\n")
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_other_commands_still_register(tmp_path):
+    from mapcal.cli import build_parser, command_module
+
+    assert command_module("edit") == "edit" and command_module("bag-info") == "bag_info"
+    assert command_module("nope") is None
+    full = build_parser()
+    names = set(full._subparsers._group_actions[0].choices)  # type: ignore[union-attr]
+    assert {"edit", "calibrate", "info"} <= names
+    assert set(build_parser("edit")._subparsers._group_actions[0].choices) == {"edit"}  # type: ignore[union-attr]
