@@ -795,6 +795,7 @@
   // A small, stable hook for tests and for the curious: coordinates and the current layout.
   window.mapcalEditor = {
     toScreen, toImage, state,
+    repaint: paint,          // draw now (benchmarks/editor_paint.py times it)
     canvasPoint(u, v) {
       const r = canvas.getBoundingClientRect();
       const [x, y] = toScreen(u, v);

@@ -295,3 +295,21 @@ def test_large_plan_pans_zooms_and_adds(tmp_path, serve, open_page):
     (lm,) = yaml.safe_load(layout.read_text())["landmarks"]
     assert math.dist(lm["pixel"], hit) < 0.01 and math.dist(lm["pixel"], (9500.0, 7500.0)) < 1.0
     assert page.problems == []
+
+
+def test_leaving_with_unsaved_changes_warns(demo_layout, serve, open_page):
+    page = open_page(serve(demo_layout))
+    p = page.page
+    dialogs: list[str] = []
+
+    def on_dialog(dialog: object) -> None:
+        dialogs.append(dialog.type)
+        dialog.dismiss()
+
+    p.on("dialog", on_dialog)
+    p.click("#label-item-3")
+    p.fill("#lb-name", "Big office")
+    assert page.save_state() == "unsaved"
+    p.close(run_before_unload=True)
+    p.wait_for_timeout(300)
+    assert dialogs == ["beforeunload"]
