@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from urllib.parse import urlsplit
 
 from mapcal.editor import run_editor
 
@@ -31,14 +33,41 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _has_display() -> bool:
+    """Whether a graphical browser can be shown (on Linux/BSD: an X11 or Wayland session)."""
+    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def _open_browser(url: str) -> bool:
+    """Open ``url`` in a graphical browser, its output kept off our stdout (which holds the URL line)."""
+    import webbrowser
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            return webbrowser.open(url)
+    except webbrowser.Error:
+        return False
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def run(args: argparse.Namespace) -> int:
     """Serve the editor until Ctrl-C or SIGTERM."""
 
     def ready(url: str) -> None:
         print(f"mapcal edit: {url}", flush=True)
         if not args.no_browser:
-            import webbrowser
-            if not webbrowser.open(url):
+            if not _has_display():
+                port = urlsplit(url).port
+                print(f"mapcal edit: no display here; open the URL above in a browser on this machine, or "
+                      f"from another one through 'ssh -L {port}:127.0.0.1:{port} THIS_HOST'", file=sys.stderr)
+            elif not _open_browser(url):
                 print("mapcal edit: no browser found; open the URL above", file=sys.stderr)
         print("mapcal edit: serving; Ctrl-C stops", file=sys.stderr, flush=True)
 

@@ -199,6 +199,7 @@ class LayoutDocument:
                  max_pixels: int | None = None) -> None:
         self.path = Path(os.fspath(layout_path)).absolute()
         self._lock = threading.Lock()
+        self._closed = False
         if self.path.exists():
             data = load_yaml_mapping(self.path, what="layout")
             fields = parse_layout_mapping(data, self.path.parent, str(self.path))
@@ -262,6 +263,15 @@ class LayoutDocument:
         check_on_image(fields.landmarks, fields.labels, (self.image.width, self.image.height), self.where)
         return mapping, fields
 
+    def close(self) -> None:
+        """Wait for a save in progress to finish and refuse any later one.
+
+        Called when the server stops, so that the process never exits halfway through
+        a save (which would leave a temporary file beside the layout).
+        """
+        with self._lock:
+            self._closed = True
+
     def read(self) -> dict[str, Any]:
         """The layout on disk in API form (:func:`layout_json` plus ``image_size``).
 
@@ -283,11 +293,14 @@ class LayoutDocument:
         """
         mapping, fields = self.validate(data)
         with self._lock:
+            if self._closed:
+                raise OutputError(f"{self.path}: the editor is stopping; the layout was not saved")
             atomic_write_bytes(self.path, layout_yaml(mapping, _leading_comments(self.path)))
         return {**layout_json(mapping, fields), IMAGE_SIZE_KEY: [self.image.width, self.image.height]}
 
 
 def _same_file(a: Path, b: Path) -> bool:
+    """True when the two paths name the same file (after resolving links and ``..``)."""
     try:
         return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
     except OSError:

@@ -169,6 +169,7 @@ def serve_until_stopped(server: EditorServer, on_ready: Callable[[str], None] | 
         if in_main:
             signal.signal(signal.SIGTERM, previous)
         server.server_close()
+        server.app.document.close()
 
 
 def run_editor(layout_path: str | os.PathLike[str], *, image_path: str | os.PathLike[str] | None = None,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
 import subprocess
@@ -15,9 +16,11 @@ import pytest
 URL_LINE = re.compile(r"^mapcal edit: http://127\.0\.0\.1:(\d+)/\?token=([A-Za-z0-9_-]{22,})$")
 
 
-def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+def _start(args: list[str], cwd: Path, browser: bool = False) -> subprocess.Popen[str]:
     # run from tmp_path: the checkout's folders must not shadow the installed package
-    return subprocess.Popen([sys.executable, "-m", "mapcal", "edit", *args, "--no-browser"], cwd=cwd,
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    return subprocess.Popen([sys.executable, "-m", "mapcal", "edit", *args,
+                             *([] if browser else ["--no-browser"])], cwd=cwd, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -39,6 +42,19 @@ def test_serves_until_signal_and_exits_0(demo_layout, stop):
     assert out == ""  # the URL line was the only stdout line
     assert "Traceback" not in err
     assert sorted(p.name for p in demo_layout.parent.iterdir()) == ["floor.png", "layout.yaml"]
+
+
+def test_without_a_display_no_browser_is_started(demo_layout):
+    """On a headless robot (no DISPLAY) the URL is printed with an ssh hint; nothing else on stdout."""
+    proc = _start([str(demo_layout)], demo_layout.parent.parent, browser=True)
+    try:
+        port, _ = URL_LINE.match(proc.stdout.readline().rstrip("\n")).groups()
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=10)
+    finally:
+        proc.kill() if proc.poll() is None else None
+    assert proc.returncode == 0 and out == ""
+    assert f"ssh -L {port}:127.0.0.1:{port}" in err
 
 
 def test_new_layout_needs_an_image(tmp_path):

@@ -191,3 +191,15 @@ def test_pgm_plans_are_served_as_png(tmp_path: Path):
     assert reply.status == 200 and reply.content_type == "image/png"
     back = cv2.imdecode(np.frombuffer(reply.body, np.uint8), cv2.IMREAD_UNCHANGED)
     assert np.array_equal(back, plan)
+
+
+def test_no_save_after_close(demo_layout):
+    from mapcal.errors import OutputError
+
+    doc = LayoutDocument(demo_layout)
+    data = doc.read()
+    before = demo_layout.read_bytes()
+    doc.close()
+    with pytest.raises(OutputError, match="stopping"):
+        doc.save(data)
+    assert demo_layout.read_bytes() == before
