@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import shutil
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -37,3 +38,20 @@ def editor(demo_layout: Path) -> Iterator[EditorServer]:
     server.shutdown()
     server.server_close()
     thread.join(5)
+
+
+@pytest.fixture()
+def serve() -> Iterator[Callable[..., EditorServer]]:
+    """serve(layout, **open_editor kwargs) -> a running server; all are stopped after the test."""
+    running: list[EditorServer] = []
+
+    def _serve(layout: Path, **kwargs: Any) -> EditorServer:
+        server = open_editor(layout, **kwargs)
+        start_server(server)
+        running.append(server)
+        return server
+
+    yield _serve
+    for server in running:
+        server.shutdown()
+        server.server_close()

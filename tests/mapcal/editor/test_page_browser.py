@@ -22,9 +22,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mapcal.editor.server import EditorServer, open_editor
-
-from .conftest import start_server
+from mapcal.editor.server import EditorServer
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed "
                                "(pip install '.[test]')")
@@ -44,23 +42,6 @@ def browser() -> Iterator[object]:
         b = pw.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
         yield b
         b.close()
-
-
-@pytest.fixture()
-def serve() -> Iterator:
-    """serve(layout, **open_editor kwargs) -> a running server; all are stopped after the test."""
-    running: list[EditorServer] = []
-
-    def _serve(layout: Path, **kwargs: object) -> EditorServer:
-        server = open_editor(layout, **kwargs)
-        start_server(server)
-        running.append(server)
-        return server
-
-    yield _serve
-    for server in running:
-        server.shutdown()
-        server.server_close()
 
 
 class Page:
