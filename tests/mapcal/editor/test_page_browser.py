@@ -294,3 +294,37 @@ def test_leaving_with_unsaved_changes_warns(demo_layout, serve, open_page):
     p.close(run_before_unload=True)
     p.wait_for_timeout(300)
     assert dialogs == ["beforeunload"]
+
+
+def test_outlier_is_shown_and_moved_to_its_fitted_position(demo_layout, serve, open_page, tmp_path):
+    """A calibration that left landmark 2 out: red in the list, and one click moves it to the fit."""
+    cal = tmp_path / "cal"
+    cal.mkdir()
+    # layout px -> map m: 3 cm/px, v flipped; SLAM frame = map frame. Landmark 2's light was seen
+    # 20 px right and 10 px up of its mark (key points here sit on their marks: no offset).
+    to_map = [[0.03, 0.0, 0.0], [0.0, -0.03, 15.0], [0.0, 0.0, 1.0]]
+    marks = {1: (79.733, 263.865), 2: (673.282, 333.76), 3: (361.378, 93.518)}
+    seen = {1: marks[1], 2: (693.282, 323.76), 3: marks[3]}
+    keypoints = [{"landmark": k, "layout_px": list(marks[k]), "n": 50,
+                  "slam_xy": [0.03 * seen[k][0], 15.0 - 0.03 * seen[k][1]],
+                  "residual_m": 0.67 if k == 2 else 0.004, "loo_residual_m": 0.7, "inlier": k != 2}
+                 for k in marks]
+    (cal / "calibration.yaml").write_text(yaml.safe_dump({
+        "method": "ransac", "model": "similarity", "layout_to_map": to_map,
+        "slam_to_map": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "keypoints": keypoints, "rms_residual_m": 0.004}))
+    (cal / "labels.yaml").write_text(yaml.safe_dump({"frame": "map", "labels": [
+        {"id": "d49", "pose": [8.1, 13.3, 1.57], "r95_m": 0.3}]}))
+    page = open_page(serve(demo_layout, calibration_dir=cal))
+    p = page.page
+    assert "outlier" in p.inner_text("#landmark-item-1")
+    assert "r95 300 mm" in p.inner_text("#label-item-6")  # D49, matched ignoring case
+    p.click("#landmark-item-1")
+    assert "left out" in p.inner_text("#lm-calibration")
+    p.click("#lm-snap")
+    moved = p.evaluate("() => window.mapcalEditor.state.doc.landmarks[1].pixel")
+    assert math.dist(moved, seen[2]) < 0.01
+    p.keyboard.press("Control+s")
+    p.wait_for_selector("#save-state[data-state=saved]")
+    saved = yaml.safe_load(demo_layout.read_text())["landmarks"][1]
+    assert math.dist(saved["pixel"], seen[2]) < 0.01
+    assert page.problems == []
