@@ -139,18 +139,13 @@ class EditorApp:
         :func:`mapcal.editor.calibration_view.load_calibration_view` output, or None.
     token : str, optional
         The session token (default: :func:`new_token`).
-    image_loader : callable, optional
-        Returns the plan as (bytes, content type); the default serves browser
-        formats as stored and converts others to PNG once.
     """
 
     def __init__(self, document: LayoutDocument, calibration: dict[str, Any] | None = None,
-                 token: str | None = None,
-                 image_loader: Callable[[], tuple[bytes, str]] | None = None) -> None:
+                 token: str | None = None) -> None:
         self.document = document
         self.calibration = calibration
         self.token = token or new_token()
-        self._image_loader = image_loader or self._load_image
         self._converted_image: bytes | None = None
 
     def authorised(self, target: str, headers: Mapping[str, str]) -> bool:
@@ -210,6 +205,7 @@ class EditorApp:
         return Response(200, data, ctype)
 
     def _load_image(self) -> tuple[bytes, str]:
+        """The plan as (bytes, content type): browser formats as stored, others converted to PNG once."""
         path = self.document.image.path
         ctype = BROWSER_IMAGE_TYPES.get(path.suffix.lower())
         if ctype is not None:
@@ -228,7 +224,7 @@ class EditorApp:
 
     def _image(self) -> Response:
         try:
-            data, ctype = self._image_loader()
+            data, ctype = self._load_image()
         except OSError as exc:
             return error_response(500, f"{self.document.image.path}: cannot read the plan ({exc.strerror})")
         except MapcalError as exc:
