@@ -28,9 +28,10 @@ from mapcal.semantic.labels import Label
 
 
 class Progress:
-    """Prints a step on stderr when it took more than ``min_seconds``."""
+    """Prints a step on stderr when it took more than ``min_seconds`` and stderr is a terminal
+    (docs: long steps show progress on a terminal; scripts and pipes get only the result)."""
 
-    def __init__(self, stream: TextIO | None = None, min_seconds: float = 1.0) -> None:
+    def __init__(self, stream: TextIO | None = None, min_seconds: float = 2.0) -> None:
         self._stream = stream if stream is not None else sys.stderr
         self._min = min_seconds
         self._name: str | None = None
@@ -38,9 +39,16 @@ class Progress:
 
     def __call__(self, name: str | None) -> None:
         now = time.perf_counter()
-        if self._name is not None and now - self._start > self._min:
+        if self._name is not None and now - self._start > self._min and _is_terminal(self._stream):
             print(f"mapcal: {self._name}: {now - self._start:.1f} s", file=self._stream, flush=True)
         self._name, self._start = name, now
+
+
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
 
 
 @dataclass(frozen=True)
