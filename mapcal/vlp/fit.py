@@ -1,16 +1,19 @@
 """Curve fits for LED outlines: circles (plain, fixed radius, RANSAC) and the direct ellipse fit.
 
 The thesis fits the implicit conic of eq. 3-9 (``A x^2 + 2B xy + C y^2 + 2D x +
-2E y - 1 = 0``) and reads the centre and axes from eqs. 3-10..3-13. Two of
-those equations are misprinted: the numerator of eqs. 3-12/3-13 must be
-``A x0^2 + 2B x0 y0 + C y0^2 + 1`` (the conic's value at the centre is
-``-(1 + ...)``, not ``... - 1``), and the major axis ``a`` takes the *minus* sign
-under the root (the smaller eigenvalue), the minor axis ``b`` the plus sign.
-The ``-1`` normalisation also fails for conics through the origin, so
-:func:`fit_ellipse_direct` uses the direct least-squares fit of Fitzgibbon,
-Pilu & Fisher (1999) in the numerically stable form of Halir & Flusser (1998)
-on centred, scaled points, and :func:`conic_geometry` reads the centre and
-axes from the general conic.
+2E y - 1 = 0``) and reads the centre and axes from eqs. 3-10..3-13. The
+numerator of eqs. 3-12/3-13 is misprinted: the conic's value at the centre is
+``-(A x0^2 + 2B x0 y0 + C y0^2 + 1)``, so the numerator must read ``... + 1``, not
+``... - 1``. The sign pairing as printed (``+`` root for the major axis) holds
+only when the coordinate origin lies outside the ellipse (pixel coordinates
+with the origin at the image corner, the thesis's case), where the ``-1``
+normalisation makes the quadratic form negative definite; with the origin
+inside it the signs swap. The ``-1`` normalisation also fails for conics
+through the origin, so :func:`fit_ellipse_direct` uses the direct
+least-squares fit of Fitzgibbon, Pilu & Fisher (1999) in the numerically
+stable form of Halir & Flusser (1998) on centred, scaled points, and
+:func:`conic_geometry` reads the centre and axes from the general conic via
+its eigen-decomposition, whatever the sign or the origin.
 
 In mapcal's pipeline the outline is first mapped into world-aligned
 ("rectified") coordinates with the known tilt, where a circular LED is an
@@ -235,13 +238,16 @@ def conic_geometry(conic: np.ndarray) -> Ellipse:
     In the thesis's notation (eq. 3-9, ``A = a/k``, ``B = b/2k``, ...): the centre
     is eqs. 3-10/3-11, the full axes are ``2 sqrt(-f0 / lambda)`` with ``f0`` the
     conic's value at the centre and ``lambda`` the eigenvalues of
-    ``[[a, b/2], [b/2, c]]`` (eqs. 3-12/3-13 corrected, see the module note).
+    ``[[a, b/2], [b/2, c]]`` (eqs. 3-12/3-13 corrected, see the module note); the
+    conic is first given the sign that makes that matrix positive definite.
 
     Raises
     ------
     InputError
         When the conic is not a real ellipse.
     """
+    if conic[0] + conic[2] < 0:  # make the quadratic form positive definite
+        conic = -np.asarray(conic, dtype=float)
     a, b, c, d, e, f = (float(v) for v in conic)
     M = np.array([[a, b / 2], [b / 2, c]])
     det = float(np.linalg.det(M))

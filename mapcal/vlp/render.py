@@ -19,12 +19,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import cv2
 import numpy as np
 
-from mapcal.vlp.camera import CameraModel, rpy_matrix
-from mapcal.vlp.leds import Led
+from mapcal.atomic import atomic_write_bytes
+from mapcal.vlp.camera import CameraModel, camera_yaml, rpy_matrix
+from mapcal.vlp.leds import Led, leds_yaml
 
 
 @dataclass(frozen=True)
@@ -223,3 +225,72 @@ def _paint_occluder(canvas: np.ndarray, occ: Occluder, s: RenderSettings) -> Non
 def frame_name(t: float) -> str:
     """File name of a frame captured (row 0) at ``t`` seconds: ``<t>.png`` with 6 decimals."""
     return f"{t:.6f}.png"
+
+
+@dataclass(frozen=True)
+class View:
+    """One frame to render: row-0 time, robot state, occluders."""
+
+    t0: float
+    robot: RobotState
+    occluders: tuple[Occluder, ...] = ()
+
+
+TRUTH_HEADER = "frame_t,landmark_id,t,x,y,z,visible_fraction,visible_rows"
+
+
+def render_dataset(folder: str | Path, cam: CameraModel, leds: list[Led], views: list[View],
+                   *, seed: int = 0, settings: RenderSettings = RenderSettings(),
+                   tilt_sigma: float = 0.0) -> list[tuple[View, list[LedTruth]]]:
+    """Write what a user of ``mapcal vlp`` has, plus the truth, into an existing folder.
+
+    Files: ``frames/<t>.png``, ``camera.yaml``, ``leds.yaml``, ``tilt.csv`` (the
+    robot's attitude at ``t0 - 0.02`` and at the frame's end ``+ 0.02`` s, with
+    N(0, ``tilt_sigma``) noise on roll and pitch as an IMU would add) and
+    ``truth.csv`` (:data:`TRUTH_HEADER`: per frame and LED touching it, the
+    exposure time of the LED's centre row, the true base position there, the
+    visible fraction and rows).
+
+    Parameters
+    ----------
+    folder : path-like
+        Existing folder (use inside :func:`mapcal.atomic.atomic_output_dir`).
+    cam, leds, views
+        What to render; view times must be at least one frame time + 0.05 s apart.
+    seed : int
+        Noise and LED code phases.
+    settings : RenderSettings
+    tilt_sigma : float
+        IMU roll/pitch noise, radians.
+
+    Returns
+    -------
+    list of (View, list of LedTruth)
+    """
+    out = Path(folder)
+    (out / "frames").mkdir(exist_ok=True)
+    rng = np.random.default_rng(seed)
+    phases = {led.id: float(rng.uniform()) for led in leds}
+    span = cam.height * cam.row_time_s
+    truth_rows, tilt_rows, result = [TRUTH_HEADER], ["t,roll,pitch,yaw"], []
+    for view in sorted(views, key=lambda v: v.t0):
+        img, truth = render_frame(cam, leds, view.t0, view.robot, rng, settings, view.occluders,
+                                  phases)
+        ok, png = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+        if not ok:  # pragma: no cover - cv2 cannot fail on a uint8 gray image
+            raise OSError("PNG encoding failed")
+        atomic_write_bytes(out / "frames" / frame_name(view.t0), png.tobytes())
+        r, p, y = view.robot.rpy
+        for t in (view.t0 - 0.02, view.t0 + span + 0.02):
+            nr, npi = rng.normal(0.0, tilt_sigma, 2) if tilt_sigma > 0 else (0.0, 0.0)
+            tilt_rows.append(f"{t:.6f},{r + nr:.7f},{p + npi:.7f},{y:.7f}")
+        for tr in truth:
+            x, yy, z = (float(v) for v in tr.base_xyz)
+            truth_rows.append(f"{view.t0:.6f},{tr.led_id},{tr.t:.6f},{x:.5f},{yy:.5f},{z:.5f},"
+                              f"{tr.visible_fraction:.4f},{tr.visible_rows}")
+        result.append((view, truth))
+    atomic_write_bytes(out / "camera.yaml", camera_yaml(cam).encode("ascii"))
+    atomic_write_bytes(out / "leds.yaml", leds_yaml(leds).encode("utf-8"))
+    atomic_write_bytes(out / "tilt.csv", ("\n".join(tilt_rows) + "\n").encode("ascii"))
+    atomic_write_bytes(out / "truth.csv", ("\n".join(truth_rows) + "\n").encode("ascii"))
+    return result
