@@ -12,6 +12,7 @@ weak, or a second LED matches almost as well. A wrong id is worse than none.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -79,18 +80,18 @@ class Decoded:
     reason: str
 
 
-def row_signal(roi: np.ndarray, mask: np.ndarray, min_fraction: float = 0.3,
-               min_pixels: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Mean gray level of each ROI row inside the LED region, away from its left/right edges.
+def row_signal(roi: np.ndarray, mask: np.ndarray, min_pixels: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Mean gray level of each ROI row inside the LED region, 2 pixels away from its edges.
+
+    The region is eroded by 2 pixels in every direction first, so that no row
+    mixes in the blurred edge (left/right, the LED's top and bottom caps, or an
+    occluder's edge).
 
     Parameters
     ----------
     roi : ndarray of shape (H, W), float32
     mask : ndarray of shape (H, W), bool
         Stripe-free LED region.
-    min_fraction : float
-        Rows whose interior is shorter than this fraction of the longest row are
-        left out (the caps, where blur drags the level down).
     min_pixels : int
         Rows with fewer interior pixels are left out.
 
@@ -101,42 +102,66 @@ def row_signal(roi: np.ndarray, mask: np.ndarray, min_fraction: float = 0.3,
     signal : ndarray of shape (R,)
         Their mean levels.
     """
-    inner = cv2.erode(mask.astype(np.uint8), np.ones((1, 5), np.uint8)).astype(bool)
+    inner = cv2.erode(mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     count = inner.sum(axis=1)
     total = np.where(inner, roi, 0.0).sum(axis=1)
-    rows = np.flatnonzero((count >= min_pixels) & (count >= min_fraction * count.max()))
+    rows = np.flatnonzero(count >= min_pixels)
     return rows, total[rows] / count[rows]
 
 
-def code_templates(led: Led, rows_rel: np.ndarray, row_time_s: float, phase_step_rows: float,
-                   blur_rows: float = 0.0) -> np.ndarray:
-    """Expected signals (P, R) of ``led`` at the rows ``rows_rel`` for P cyclic phases.
+@functools.lru_cache(maxsize=512)
+def _period_table(code: str, rows_per_bit: float, blur_rows: float,
+                  step_rows: float) -> tuple[np.ndarray, float]:
+    """One code period of the expected row signal, sampled every ~``step_rows`` rows.
 
-    Each row integrates the code over one row time (the exposure) convolved with
-    a Gaussian of ``blur_rows`` rows (the optics), by weighted sub-samples.
+    Each row integrates the code over one row time (the exposure), convolved
+    with a Gaussian of ``blur_rows`` rows (the optics). Returns the periodic
+    table and its exact sample step (the period divided into whole samples).
     """
-    p = led.rows_per_bit(row_time_s)
-    bits = led.bits.astype(float)
-    n = len(bits)
-    phases = np.arange(0.0, n * p, phase_step_rows)
+    bits = np.frombuffer(code.encode("ascii"), dtype=np.uint8).astype(float) - 48.0
+    period = len(bits) * rows_per_bit
+    m = max(8, int(np.ceil(period / step_rows)))
+    step = period / m
     sigma = float(np.sqrt(1.0 / 12.0 + blur_rows ** 2))
-    sub = np.linspace(-3.0 * sigma, 3.0 * sigma, 15)
+    sub = np.linspace(-3.0 * sigma, 3.0 * sigma, 25)
     weight = np.exp(-0.5 * (sub / sigma) ** 2)
     weight /= weight.sum()
-    pos = rows_rel[None, :, None] + phases[:, None, None] + sub[None, None, :]
-    idx = np.floor(pos / p).astype(np.int64) % n
-    return bits[idx] @ weight
+    pos = np.arange(m)[:, None] * step + sub[None, :]
+    idx = np.floor(pos / rows_per_bit).astype(np.int64) % len(bits)
+    return (bits[idx] @ weight).astype(np.float32), step
+
+
+def code_templates(led: Led, rows_rel: np.ndarray, row_time_s: float, phase_step_rows: float,
+                   blur_rows: tuple[float, ...] | float = 0.0) -> np.ndarray:
+    """Expected signals (B, P, R) of ``led`` at rows ``rows_rel``: B blurs x P cyclic phases.
+
+    Phases are spaced about ``phase_step_rows`` over one code period; values are
+    interpolated from the cached periodic tables (:func:`_period_table`). A
+    single ``blur_rows`` value gives shape (P, R).
+    """
+    blurs = (blur_rows,) if isinstance(blur_rows, float | int) else tuple(blur_rows)
+    p = led.rows_per_bit(row_time_s)
+    tables = [_period_table(led.code, p, float(b), float(phase_step_rows)) for b in blurs]
+    step = tables[0][1]
+    m = len(tables[0][0])
+    pos = (rows_rel[None, :] / step + np.arange(m)[:, None]) % m
+    i0 = np.floor(pos).astype(np.int64)
+    i1 = (i0 + 1) % m
+    frac = (pos - i0).astype(np.float32)
+    out = np.stack([t[i0] * (1.0 - frac) + t[i1] * frac for t, _ in tables])
+    return out if not isinstance(blur_rows, float | int) else out[0]
 
 
 def _ncc(templates: np.ndarray, signal: np.ndarray) -> np.ndarray:
-    s = signal - signal.mean()
-    t = templates - templates.mean(axis=1, keepdims=True)
-    denom = np.linalg.norm(t, axis=1) * max(float(np.linalg.norm(s)), 1e-12)
+    """Normalised correlation of each template row (..., R) with ``signal`` (R,)."""
+    s = (signal - signal.mean()).astype(np.float32)
+    t = templates - templates.mean(axis=-1, keepdims=True)
+    denom = np.linalg.norm(t, axis=-1) * max(float(np.linalg.norm(s)), 1e-12)
     return np.where(denom > 0, t @ s / np.maximum(denom, 1e-12), -1.0)
 
 
 def decode(rows: np.ndarray, signal: np.ndarray, leds: list[Led], row_time_s: float,
-           params: DecodeParams = DecodeParams()) -> Decoded:
+           params: DecodeParams = DecodeParams(), span_rows: float | None = None) -> Decoded:
     """Identify the LED whose code under some cyclic shift explains the row signal.
 
     Parameters
@@ -148,6 +173,9 @@ def decode(rows: np.ndarray, signal: np.ndarray, leds: list[Led], row_time_s: fl
     leds : list of Led
     row_time_s : float
     params : DecodeParams
+    span_rows : float, optional
+        Rows the LED region spans in the frame (default: the span of ``rows``);
+        the code periods shown are counted on it.
 
     Returns
     -------
@@ -156,9 +184,10 @@ def decode(rows: np.ndarray, signal: np.ndarray, leds: list[Led], row_time_s: fl
     if len(rows) < 4:
         return Decoded(None, 0.0, 0.0, 0.0, 0.0, "too few rows")
     rel = (rows - rows[0]).astype(float)
-    span = float(rel[-1] + 1)
-    scores = np.array([max(_ncc(code_templates(led, rel, row_time_s, params.phase_step_rows, b),
-                                signal).max() for b in params.blur_rows) for led in leds])
+    span = float(rel[-1] + 1) if span_rows is None else float(span_rows)
+    scores = np.array([float(_ncc(code_templates(led, rel, row_time_s, params.phase_step_rows,
+                                                 params.blur_rows), signal).max())
+                       for led in leds])
     order = np.argsort(scores)[::-1]
     best = int(order[0])
     score = float(scores[best])

@@ -70,10 +70,11 @@ class LedRegion:
 
 
 def estimate_background(gray: np.ndarray) -> Background:
-    """Median and robust noise (MAD of horizontal differences) of a frame."""
-    sub = gray[::4, ::4].astype(np.float32)
+    """Median and robust noise (MAD of horizontal neighbour differences) of a frame."""
+    sub = np.asarray(gray[::8, ::8], dtype=np.float32)
     level = float(np.median(sub))
-    diff = np.diff(gray[::8, :].astype(np.float32), axis=1)
+    rows = np.asarray(gray[::16, :], dtype=np.float32)
+    diff = (rows[:, 1::2] - rows[:, 0:-1:2]).ravel()
     sigma = float(1.4826 * np.median(np.abs(diff - np.median(diff))) / np.sqrt(2.0))
     return Background(level, max(sigma, 0.5))
 
@@ -100,7 +101,8 @@ def find_blobs(gray: np.ndarray, bg: Background, close_rows: int, min_diameter_p
     """
     h, w = gray.shape
     k = max(1, int(np.ceil(max(h, w) / max_side)))
-    small = cv2.resize(gray.astype(np.float32), (w // k, h // k), interpolation=cv2.INTER_AREA)
+    src = gray if gray.dtype in (np.uint8, np.uint16, np.float32) else gray.astype(np.float32)
+    small = cv2.resize(src, (w // k, h // k), interpolation=cv2.INTER_AREA).astype(np.float32)
     peak = float(small.max())
     contrast = peak - bg.level
     if contrast < 12 * bg.sigma / k + 4:

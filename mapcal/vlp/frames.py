@@ -73,7 +73,8 @@ def list_frames(folder: str | os.PathLike[str]) -> FrameList:
 
 
 def read_frame(path: Path, cam: CameraModel) -> np.ndarray:
-    """A frame as float32 gray levels (colour averaged; 16-bit scaled to 0..255).
+    """A frame as gray levels 0..255: uint8 as stored, else float32 (colour averaged,
+    16-bit scaled).
 
     Raises
     ------
@@ -84,9 +85,12 @@ def read_frame(path: Path, cam: CameraModel) -> np.ndarray:
     if img.ndim == 3:
         n = min(img.shape[2], 3)
         img = img[:, :, :n].mean(axis=2) if n > 1 else img[:, :, 0]
-    gray = img.astype(np.float32)
-    if img.dtype == np.uint16:
-        gray /= np.float32(257.0)
+    if img.dtype == np.uint8 and img.ndim == 2:
+        gray = img
+    else:
+        gray = img.astype(np.float32)
+        if img.dtype == np.uint16:
+            gray /= np.float32(257.0)
     if gray.shape != (cam.height, cam.width):
         raise InputError(f"{path}: frame is {gray.shape[1]}x{gray.shape[0]} pixels, the camera "
                          f"file says {cam.width}x{cam.height}; use the camera.yaml of this camera")

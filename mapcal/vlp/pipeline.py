@@ -146,7 +146,9 @@ def _decoded_regions(gray: np.ndarray, cam: CameraModel, leds: list[Led],
         if region is None:
             continue
         rows, sig = row_signal(roi, region.mask)
-        dec = decode(rows + blob.r0, sig, leds, cam.row_time_s, opts.decode)
+        mask_rows = np.flatnonzero(region.mask.any(axis=1))
+        dec = decode(rows + blob.r0, sig, leds, cam.row_time_s, opts.decode,
+                     span_rows=float(mask_rows[-1] - mask_rows[0] + 1))
         if dec.index is None:
             counts[f"unknown: {dec.reason}"] += 1
             continue
