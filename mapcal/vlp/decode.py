@@ -131,6 +131,14 @@ def _period_table(code: str, rows_per_bit: float, blur_rows: float,
     return (bits[idx] @ weight).astype(np.float32), step
 
 
+def _interp_index(rows_rel: np.ndarray, step: float, m: int) -> tuple[np.ndarray, np.ndarray,
+                                                                       np.ndarray]:
+    """Indices (P, R) and weights into an m-sample periodic table, for every phase and row."""
+    pos = (rows_rel[None, :] / step + np.arange(m)[:, None]) % m
+    i0 = np.floor(pos).astype(np.int64)
+    return i0, (i0 + 1) % m, (pos - i0).astype(np.float32)
+
+
 def code_templates(led: Led, rows_rel: np.ndarray, row_time_s: float, phase_step_rows: float,
                    blur_rows: tuple[float, ...] | float = 0.0) -> np.ndarray:
     """Expected signals (B, P, R) of ``led`` at rows ``rows_rel``: B blurs x P cyclic phases.
@@ -141,15 +149,32 @@ def code_templates(led: Led, rows_rel: np.ndarray, row_time_s: float, phase_step
     """
     blurs = (blur_rows,) if isinstance(blur_rows, float | int) else tuple(blur_rows)
     p = led.rows_per_bit(row_time_s)
-    tables = [_period_table(led.code, p, float(b), float(phase_step_rows)) for b in blurs]
-    step = tables[0][1]
-    m = len(tables[0][0])
-    pos = (rows_rel[None, :] / step + np.arange(m)[:, None]) % m
-    i0 = np.floor(pos).astype(np.int64)
-    i1 = (i0 + 1) % m
-    frac = (pos - i0).astype(np.float32)
-    out = np.stack([t[i0] * (1.0 - frac) + t[i1] * frac for t, _ in tables])
+    tables = np.stack([_period_table(led.code, p, float(b), float(phase_step_rows))[0]
+                       for b in blurs])
+    step = _period_table(led.code, p, float(blurs[0]), float(phase_step_rows))[1]
+    i0, i1, frac = _interp_index(rows_rel, step, tables.shape[1])
+    out = tables[:, i0] * (1.0 - frac) + tables[:, i1] * frac
     return out if not isinstance(blur_rows, float | int) else out[0]
+
+
+def _best_scores(leds: list[Led], rows_rel: np.ndarray, signal: np.ndarray, row_time_s: float,
+                 params: DecodeParams) -> np.ndarray:
+    """Best correlation (L,) of each LED over blurs and phases; LEDs sharing a code length and
+    bit rate share one index computation."""
+    scores = np.full(len(leds), -1.0)
+    groups: dict[tuple[int, float], list[int]] = {}
+    for k, led in enumerate(leds):
+        groups.setdefault((len(led.code), led.rows_per_bit(row_time_s)), []).append(k)
+    for (_, p), members in groups.items():
+        tabs = [[_period_table(leds[k].code, p, float(b), float(params.phase_step_rows))
+                 for b in params.blur_rows] for k in members]
+        step = tabs[0][0][1]
+        table = np.stack([[t for t, _ in row] for row in tabs])        # (G, B, m)
+        i0, i1, frac = _interp_index(rows_rel, step, table.shape[2])
+        templ = table[:, :, i0] * (1.0 - frac) + table[:, :, i1] * frac  # (G, B, P, R)
+        best = _ncc(templ, signal).reshape(len(members), -1).max(axis=1)
+        scores[members] = best
+    return scores
 
 
 def _ncc(templates: np.ndarray, signal: np.ndarray) -> np.ndarray:
@@ -185,9 +210,7 @@ def decode(rows: np.ndarray, signal: np.ndarray, leds: list[Led], row_time_s: fl
         return Decoded(None, 0.0, 0.0, 0.0, 0.0, "too few rows")
     rel = (rows - rows[0]).astype(float)
     span = float(rel[-1] + 1) if span_rows is None else float(span_rows)
-    scores = np.array([float(_ncc(code_templates(led, rel, row_time_s, params.phase_step_rows,
-                                                 params.blur_rows), signal).max())
-                       for led in leds])
+    scores = _best_scores(leds, rel, signal, row_time_s, params)
     order = np.argsort(scores)[::-1]
     best = int(order[0])
     score = float(scores[best])

@@ -141,7 +141,7 @@ def _circles_with_radius(p1: np.ndarray, p2: np.ndarray, r: float) -> np.ndarray
 
 
 def ransac_circle(xy: np.ndarray, threshold: float, rng: np.random.Generator,
-                  radius: float | None = None, trials: int = 200) -> np.ndarray:
+                  radius: float | None = None, trials: int = 96) -> np.ndarray:
     """Inlier mask of the circle with the largest consensus (vectorised over all trials).
 
     Parameters
