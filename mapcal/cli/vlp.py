@@ -20,8 +20,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "base position per decoded LED per frame: CSV t,landmark_id,x,y,z (world "
                     "frame, metres), the VLP stream `mapcal calibrate --vlp` reads. Frames "
                     "without a decodable LED are counted, never guessed.")
-    p.add_argument("--frames", required=True, metavar="DIR",
-                   help="folder of <t>.png frames (t = capture time of row 0, seconds)")
+    p.add_argument("--frames", required=True, metavar="DIR|BAG",
+                   help="folder of <t>.png frames (t = capture time of row 0, seconds), or a ROS "
+                        "1 / ROS 2 bag with sensor_msgs Image or CompressedImage messages "
+                        "(header stamp = row-0 time)")
+    p.add_argument("--image-topic", metavar="T",
+                   help="bag image topic (default: the bag's only Image/CompressedImage topic)")
+    p.add_argument("--imu-topic", metavar="T",
+                   help="bag sensor_msgs/Imu topic for the attitude when --tilt is not given "
+                        "(default: the bag's only Imu topic, if any)")
     p.add_argument("--camera", required=True, metavar="CAMERA.yaml",
                    help="ROS camera_info YAML plus row_time_s and mount")
     p.add_argument("--leds", required=True, metavar="LEDS.yaml",
@@ -53,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
                       pose=PoseParams(method=args.method, fit=args.fit),
                       tilt_max_gap_s=args.tilt_max_dt, workers=args.workers)
     res = vlp_to_csv(Path(args.frames), Path(args.camera), Path(args.leds), Path(args.out),
-                     Path(args.tilt) if args.tilt else None, opts, force=args.force)
+                     Path(args.tilt) if args.tilt else None, opts, force=args.force,
+                     image_topic=args.image_topic, imu_topic=args.imu_topic)
     ids = sorted({f.landmark_id for f in res.fixes})
     print(f"frames read: {res.n_frames}; LEDs decoded: {len(res.fixes)} fixes of "
           f"{len(ids)} LED(s) ({', '.join(ids) or 'none'}); frames without a decodable LED: "
@@ -61,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     other = {k: v for k, v in sorted(res.counts.items()) if k != "decoded"}
     if other:
         print("  not used: " + ", ".join(f"{v} {k}" for k, v in other.items()))
+    print(f"  attitude: {res.tilt_source}")
     if res.n_ignored_files:
         print(f"  ignored {res.n_ignored_files} file(s) not named <t>.png")
     print(f"wrote {args.out}")

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -95,9 +94,3 @@ def read_frame(path: Path, cam: CameraModel) -> np.ndarray:
         raise InputError(f"{path}: frame is {gray.shape[1]}x{gray.shape[0]} pixels, the camera "
                          f"file says {cam.width}x{cam.height}; use the camera.yaml of this camera")
     return gray
-
-
-def iter_frames(frames: FrameList, cam: CameraModel) -> Iterator[tuple[float, np.ndarray]]:
-    """(t, gray) of each frame in time order."""
-    for t, p in zip(frames.t, frames.paths, strict=True):
-        yield float(t), read_frame(p, cam)

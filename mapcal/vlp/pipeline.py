@@ -15,16 +15,19 @@ from __future__ import annotations
 
 import math
 import os
-from collections import Counter
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from collections import Counter, deque
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, OutputError
+from mapcal.vlp.bagframes import (BagFrame, decode_bag_frame, is_bag, iter_bag_frames,
+                                  read_bag_tilt)
 from mapcal.vlp.camera import CameraModel, read_camera, rpy_matrix
 from mapcal.vlp.decode import DecodeParams, decode, row_signal
 from mapcal.vlp.detect import edge_points, estimate_background, find_blobs, led_region
@@ -32,6 +35,8 @@ from mapcal.vlp.frames import list_frames, read_frame
 from mapcal.vlp.leds import Led, longest_off_run_s, read_leds
 from mapcal.vlp.pose import CameraFix, PoseParams, locate_camera
 from mapcal.vlp.tilt import Tilt, read_tilt
+
+_T = TypeVar("_T")
 
 #: Attitude source: times (N,) -> roll, pitch, yaw (N, 3); None = level robot, yaw unknown.
 AttitudeFn = Callable[[np.ndarray], np.ndarray]
@@ -109,6 +114,8 @@ class VlpRun:
         Blobs by outcome: ``decoded``, ``unknown: too few rows``, ``unknown: weak match``,
         ``unknown: ambiguous``, ``no fit``, ``duplicate``, ``no yaw``.
     n_ignored_files : int
+    tilt_source : str
+        Where the attitude came from (tilt.csv, a bag's Imu topic, or none).
     """
 
     fixes: list[Fix]
@@ -116,6 +123,7 @@ class VlpRun:
     n_frames_without_fix: int
     counts: Counter[str]
     n_ignored_files: int = 0
+    tilt_source: str = ""
 
 
 def _close_rows(leds: list[Led], cam: CameraModel) -> int:
@@ -243,21 +251,37 @@ def tilt_attitude(tilt: Tilt, max_gap_s: float) -> AttitudeFn:
     return lambda times: tilt.at(times, max_gap_s)
 
 
-def run_vlp(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLike[str],
+def _bounded(pool: ThreadPoolExecutor, fn: Callable[[_T], FrameResult], items: Iterable[_T],
+             depth: int) -> Iterator[FrameResult]:
+    """``pool.map`` that keeps at most ``depth`` items in flight (a bag is streamed, not loaded)."""
+    pending: deque[Future[FrameResult]] = deque()
+    for item in items:
+        pending.append(pool.submit(fn, item))
+        if len(pending) >= depth:
+            yield pending.popleft().result()
+    while pending:
+        yield pending.popleft().result()
+
+
+def run_vlp(frames_path: str | os.PathLike[str], camera_path: str | os.PathLike[str],
             leds_path: str | os.PathLike[str], tilt_path: str | os.PathLike[str] | None = None,
-            opts: VlpOptions = VlpOptions()) -> VlpRun:
-    """Robot positions from a folder of ceiling-camera frames (the whole ``mapcal vlp`` job).
+            opts: VlpOptions = VlpOptions(), *, image_topic: str | None = None,
+            imu_topic: str | None = None) -> VlpRun:
+    """Robot positions from ceiling-camera frames (the whole ``mapcal vlp`` job).
 
     Parameters
     ----------
-    frames_dir : path-like
-        Folder of ``<t>.png`` frames.
+    frames_path : path-like
+        Folder of ``<t>.png`` frames, or a ROS 1 / ROS 2 bag with an image topic.
     camera_path, leds_path : path-like
         ``camera.yaml`` and ``leds.yaml`` (docs/formats.md).
     tilt_path : path-like, optional
-        ``tilt.csv``; without it the robot is level and the yaw must come from
-        frames showing two or more LEDs.
+        ``tilt.csv``. Without it, a bag's ``sensor_msgs/Imu`` orientation is used
+        (``imu_topic``, or the bag's only Imu topic); otherwise the robot is level
+        and the yaw must come from frames showing two or more LEDs.
     opts : VlpOptions
+    image_topic, imu_topic : str, optional
+        Bag topics (default: the only one of its type).
 
     Returns
     -------
@@ -266,40 +290,71 @@ def run_vlp(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLike[s
     Raises
     ------
     InputError
-        Bad camera, LED, tilt or frame files; tilt not covering a frame; no yaw
-        obtainable without tilt.
+        Bad camera, LED, tilt, frame or bag input; tilt not covering a frame; no
+        yaw obtainable without tilt.
     """
     cam = read_camera(camera_path)
     leds = read_leds(leds_path)
     check_camera_leds(cam, leds)
-    frames = list_frames(frames_dir)
-    attitude: AttitudeFn | None = None
-    if tilt_path is not None:
-        tilt = read_tilt(tilt_path)
-        frame_span = cam.height * cam.row_time_s
-        tilt.at(frames.t, opts.tilt_max_gap_s)          # every frame covered, checked up front
-        tilt.at(frames.t + frame_span, opts.tilt_max_gap_s)
-        attitude = tilt_attitude(tilt, opts.tilt_max_gap_s)
+    bag = is_bag(frames_path)
+    span = cam.height * cam.row_time_s
+    tilt: Tilt | None = read_tilt(tilt_path) if tilt_path is not None else None
+    tilt_source = str(tilt_path) if tilt_path is not None else "none (level robot)"
+    if tilt is None and bag and (imu_topic is not None or _has_one_imu(frames_path)):
+        tilt = read_bag_tilt(frames_path, imu_topic)
+        tilt_source = tilt.path
+    attitude = tilt_attitude(tilt, opts.tilt_max_gap_s) if tilt is not None else None
 
-    def one(k: int) -> FrameResult:
-        gray = read_frame(frames.paths[k], cam)
-        return locate_frame(gray, float(frames.t[k]), cam, leds, attitude, opts,
+    def locate(k: int, t: float, gray: np.ndarray) -> FrameResult:
+        if tilt is not None:
+            tilt.at(np.array([t, t + span]), opts.tilt_max_gap_s)   # whole frame covered
+        return locate_frame(gray, t, cam, leds, attitude, opts,
                             np.random.default_rng([opts.seed, k]))
 
-    with ThreadPoolExecutor(max_workers=max(1, opts.workers)) as pool:
-        results = list(pool.map(one, range(len(frames.t))))
+    n_ignored = 0
+    workers = max(1, opts.workers)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        if bag:
+            where = f"{frames_path}"
+
+            def one_bag(item: tuple[BagFrame, Any]) -> FrameResult:
+                t, gray = decode_bag_frame(item[0], item[1], cam, where)
+                return locate(item[0].index, t, gray)
+
+            results = list(_bounded(pool, one_bag, iter_bag_frames(frames_path, image_topic),
+                                    2 * workers))
+        else:
+            frames = list_frames(frames_path)
+            n_ignored = frames.n_ignored
+            if tilt is not None:   # every frame covered, checked before any work
+                tilt.at(frames.t, opts.tilt_max_gap_s)
+                tilt.at(frames.t + span, opts.tilt_max_gap_s)
+
+            def one_file(k: int) -> FrameResult:
+                return locate(k, float(frames.t[k]), read_frame(frames.paths[k], cam))
+
+            results = list(_bounded(pool, one_file, range(len(frames.t)), 2 * workers))
     fixes = sorted((f for r in results for f in r.fixes), key=lambda f: (f.t, f.landmark_id))
     counts: Counter[str] = Counter()
     for r in results:
         counts.update(r.counts)
+    if not results:
+        raise InputError(f"--frames {frames_path}: the image topic has no messages")
     if attitude is None and not fixes and counts["no yaw"]:
         raise InputError(
-            f"--frames {frames_dir}: without --tilt the yaw must come from frames showing two or "
+            f"--frames {frames_path}: without --tilt the yaw must come from frames showing two or "
             f"more LEDs, but {counts['no yaw']} decoded LED(s) were each alone in their frame (a "
             "circular LED looks the same from every heading); pass --tilt tilt.csv with the "
             "robot's roll, pitch and yaw")
-    return VlpRun(fixes, len(frames.t), sum(1 for r in results if not r.fixes), counts,
-                  frames.n_ignored)
+    return VlpRun(fixes, len(results), sum(1 for r in results if not r.fixes), counts,
+                  n_ignored, tilt_source)
+
+
+def _has_one_imu(path: str | os.PathLike[str]) -> bool:
+    from mapcal.vlp.bagframes import IMU_TYPE, _reader
+
+    with _reader(Path(path)) as reader:
+        return len({c.topic for c in reader.connections if c.msgtype == IMU_TYPE}) == 1
 
 
 def vlp_csv(fixes: list[Fix]) -> bytes:
@@ -353,7 +408,8 @@ def check_out_file(out: str | os.PathLike[str], force: bool,
 def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLike[str],
                leds_path: str | os.PathLike[str], out: str | os.PathLike[str],
                tilt_path: str | os.PathLike[str] | None = None, opts: VlpOptions = VlpOptions(),
-               force: bool = False) -> VlpRun:
+               force: bool = False, *, image_topic: str | None = None,
+               imu_topic: str | None = None) -> VlpRun:
     """:func:`run_vlp` and write the fixes to ``out`` atomically (checked before any work).
 
     Returns
@@ -367,6 +423,7 @@ def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLik
     """
     o = check_out_file(out, force, {"--frames": frames_dir, "--camera": camera_path,
                                     "--leds": leds_path, "--tilt": tilt_path})
-    result = run_vlp(frames_dir, camera_path, leds_path, tilt_path, opts)
+    result = run_vlp(frames_dir, camera_path, leds_path, tilt_path, opts,
+                     image_topic=image_topic, imu_topic=imu_topic)
     write_vlp_csv(result.fixes, o)
     return result
