@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from mapcal.jobs.vlp import vlp_to_csv
 from mapcal.vlp.decode import DecodeParams
-from mapcal.vlp.pipeline import VlpOptions, vlp_to_csv
+from mapcal.vlp.pipeline import VlpOptions
 from mapcal.vlp.pose import FITS, METHODS, PoseParams
 
 

@@ -11,5 +11,6 @@ turns arguments into a call of one of these and prints the result.
 :mod:`mapcal.jobs.export`          write map_server / Nav2 / GeoJSON exports
 :mod:`mapcal.jobs.navigate`        the navigate session (goal after goal)
 :mod:`mapcal.jobs.demo`            the demo: calibrate, route, simulate
+:mod:`mapcal.jobs.vlp`             ceiling-camera frames -> VLP positions (vlp.csv)
 =================================  =============================================
 """

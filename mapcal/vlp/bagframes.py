@@ -31,7 +31,7 @@ _BAYER = {"bayer_rggb8": cv2.COLOR_BayerRG2GRAY, "bayer_bggr8": cv2.COLOR_BayerB
 
 
 def is_bag(path: str | os.PathLike[str]) -> bool:
-    """True for a ROS 1 ``.bag``, a ROS 2 ``.db3`` / ``.mcap`` file or a folder with metadata.yaml."""
+    """True for a ROS 1 ``.bag``, a ROS 2 ``.db3`` / ``.mcap`` file or a bag folder."""
     p = Path(path)
     if p.is_file():
         return p.suffix.lower() in (".bag", ".db3", ".mcap")
@@ -61,7 +61,8 @@ def _choose(reader: Any, types: tuple[str, ...], topic: str | None, what: str, o
             raise InputError(f"{path}: no topic {topic!r}; {what} topics: "
                              f"{', '.join(cands) or 'none'}")
         if conns[0].msgtype not in types:
-            raise InputError(f"{path}: topic {topic} is {conns[0].msgtype}, not {' or '.join(types)}")
+            raise InputError(f"{path}: topic {topic} is {conns[0].msgtype}, not "
+                             f"{' or '.join(types)}")
         return conns
     if len(cands) != 1:
         raise InputError(f"{path}: {len(cands)} {what} topics ({', '.join(cands) or 'none'}); "
@@ -77,7 +78,8 @@ def image_to_gray(msg: Any, msgtype: str, where: str) -> np.ndarray:
         if img is None:
             raise InputError(f"{where}: compressed image ({msg.format!r}) cannot be decoded")
         if img.ndim == 3:
-            img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY if img.shape[2] == 3 else cv2.COLOR_BGRA2GRAY)
+            code = cv2.COLOR_BGR2GRAY if img.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
+            img = cv2.cvtColor(img, code)
         return img if img.dtype == np.uint8 else img.astype(np.float32) / np.float32(257.0)
     h, w, step, enc = int(msg.height), int(msg.width), int(msg.step), str(msg.encoding).lower()
     if h * step > data.size or h <= 0 or w <= 0:
@@ -107,7 +109,8 @@ class BagFrame:
     index: int
 
 
-def iter_bag_frames(path: str | os.PathLike[str], topic: str | None) -> Iterator[tuple[BagFrame, Any]]:
+def iter_bag_frames(path: str | os.PathLike[str],
+                    topic: str | None) -> Iterator[tuple[BagFrame, Any]]:
     """(frame, reader) for each image message of the bag in receive order.
 
     The reader is the open ``AnyReader`` (for :func:`decode_bag_frame`); it

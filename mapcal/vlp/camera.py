@@ -224,7 +224,8 @@ def read_camera(path: str | os.PathLike[str]) -> CameraModel:
     for key in ("image_width", "image_height"):
         v = yaml_number(data[key], f"{where}: {key}")
         if v != int(v) or not 1 <= v <= 100_000:
-            raise InputError(f"{where}: '{key}' must be a whole number of pixels, got {data[key]!r}")
+            raise InputError(f"{where}: '{key}' must be a whole number of pixels, got "
+                             f"{data[key]!r}")
         size.append(int(v))
     K = _matrix(data, "camera_matrix", 3, 3, where)
     if K[0, 0] <= 0 or K[1, 1] <= 0 or K[2, 2] != 1.0:

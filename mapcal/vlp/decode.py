@@ -80,7 +80,8 @@ class Decoded:
     reason: str
 
 
-def row_signal(roi: np.ndarray, mask: np.ndarray, min_pixels: int = 3) -> tuple[np.ndarray, np.ndarray]:
+def row_signal(roi: np.ndarray, mask: np.ndarray,
+               min_pixels: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Mean gray level of each ROI row inside the LED region, 2 pixels away from its edges.
 
     The region is eroded by 2 pixels in every direction first, so that no row

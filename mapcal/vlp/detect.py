@@ -108,9 +108,9 @@ def find_blobs(gray: np.ndarray, bg: Background, close_rows: int, min_diameter_p
     if contrast < 12 * bg.sigma / k + 4:
         return []
     thr = bg.level + max(6 * bg.sigma / k, 0.12 * contrast)
-    mask = (small > thr).astype(np.uint8)
+    binary = (small > thr).astype(np.uint8)
     kr = max(3, int(np.ceil(close_rows / k)) + 2)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_RECT,
+    mask = cv2.morphologyEx(binary, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_RECT,
                                                                              (3, kr)))
     n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     blobs = []

@@ -154,7 +154,8 @@ def read_leds(path: str | os.PathLike[str]) -> list[Led]:
     seen: dict[str, int] = {}
     for i, led in enumerate(leds):
         if led.id.lower() in seen:
-            raise InputError(f"{p}: leds[{i}] repeats id {led.id!r} of leds[{seen[led.id.lower()]}]")
+            raise InputError(f"{p}: leds[{i}] repeats id {led.id!r} of "
+                             f"leds[{seen[led.id.lower()]}]")
         seen[led.id.lower()] = i
     for i, a in enumerate(leds):
         for b in leds[i + 1:]:

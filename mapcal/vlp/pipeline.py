@@ -25,7 +25,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
-from mapcal.errors import InputError, OutputError
+from mapcal.errors import InputError
 from mapcal.vlp.bagframes import (BagFrame, decode_bag_frame, is_bag, iter_bag_frames,
                                   read_bag_tilt)
 from mapcal.vlp.camera import CameraModel, read_camera, rpy_matrix
@@ -368,62 +368,3 @@ def vlp_csv(fixes: list[Fix]) -> bytes:
 def write_vlp_csv(fixes: list[Fix], out: str | os.PathLike[str]) -> Path:
     """Write :func:`vlp_csv` atomically to ``out``."""
     return atomic_write_bytes(out, vlp_csv(fixes))
-
-
-def check_out_file(out: str | os.PathLike[str], force: bool,
-                   inputs: dict[str, str | os.PathLike[str] | None]) -> Path:
-    """Refuse an output file that exists (without ``force``), is an input, or lies in an input folder.
-
-    Parameters
-    ----------
-    out : path-like
-        The CSV to write.
-    force : bool
-        Allow replacing an existing file (never an input).
-    inputs : dict
-        Option name -> path of each input (None entries are skipped).
-
-    Raises
-    ------
-    OutputError
-    """
-    o = Path(out)
-    ro = o.resolve()
-    for name, path in inputs.items():
-        if path is None:
-            continue
-        rp = Path(path).resolve()
-        if ro == rp or (rp.is_dir() and rp in ro.parents):
-            raise OutputError(f"--out {o}: is or lies inside the input {name} {path}; write the "
-                              "CSV elsewhere")
-    if o.is_dir():
-        raise OutputError(f"--out {o}: is a folder; give the CSV file to write, e.g. vlp.csv")
-    if o.exists() and not force:
-        raise OutputError(f"--out {o}: exists; choose another path or pass --force")
-    if not o.parent.is_dir():
-        raise OutputError(f"--out {o}: folder {o.parent} does not exist")
-    return o
-
-
-def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLike[str],
-               leds_path: str | os.PathLike[str], out: str | os.PathLike[str],
-               tilt_path: str | os.PathLike[str] | None = None, opts: VlpOptions = VlpOptions(),
-               force: bool = False, *, image_topic: str | None = None,
-               imu_topic: str | None = None) -> VlpRun:
-    """:func:`run_vlp` and write the fixes to ``out`` atomically (checked before any work).
-
-    Returns
-    -------
-    VlpRun
-
-    Raises
-    ------
-    InputError, OutputError
-        Nothing is written when either is raised.
-    """
-    o = check_out_file(out, force, {"--frames": frames_dir, "--camera": camera_path,
-                                    "--leds": leds_path, "--tilt": tilt_path})
-    result = run_vlp(frames_dir, camera_path, leds_path, tilt_path, opts,
-                     image_topic=image_topic, imu_topic=imu_topic)
-    write_vlp_csv(result.fixes, o)
-    return result

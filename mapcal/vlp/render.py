@@ -207,7 +207,7 @@ def render_frame(cam: CameraModel, leds: list[Led], t0: float, robot: RobotState
         if s.occluder_level != s.background:
             _paint_occluder(canvas, occ, s)
     if s.blur_sigma > 0:
-        canvas = cv2.GaussianBlur(canvas, (0, 0), s.blur_sigma)
+        canvas = np.asarray(cv2.GaussianBlur(canvas, (0, 0), s.blur_sigma), dtype=np.float32)
     if s.noise_sigma > 0:
         canvas += rng.standard_normal(canvas.shape, dtype=np.float32) * np.float32(s.noise_sigma)
     return np.clip(np.rint(canvas), 0, 255).astype(np.uint8), truths

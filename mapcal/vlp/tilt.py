@@ -136,5 +136,5 @@ def tilt_csv(t: np.ndarray, rpy: np.ndarray) -> bytes:
     """``t,roll,pitch,yaw`` CSV text for samples ``t`` (N,) and ``rpy`` (N, 3), radians."""
     lines = ["t,roll,pitch,yaw"]
     lines += [f"{a:.6f},{r:.7f},{q:.7f},{y:.7f}"
-              for a, (r, q, y) in zip(t, np.arctan2(np.sin(rpy), np.cos(rpy)))]
+              for a, (r, q, y) in zip(t, np.arctan2(np.sin(rpy), np.cos(rpy)), strict=True)]
     return ("\n".join(lines) + "\n").encode("ascii")
