@@ -10,7 +10,6 @@ on ``imu_topic`` gives ``t,roll,pitch,yaw`` like ``tilt.csv``.
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -101,42 +100,34 @@ def image_to_gray(msg: Any, msgtype: str, where: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BagFrame:
-    """A frame message still to decode (decoding runs in a worker thread)."""
+    """A deserialised frame message; turning it into pixels runs in a worker thread."""
 
-    t: float
-    raw: bytes
+    msg: Any
     msgtype: str
     index: int
 
 
-def iter_bag_frames(path: str | os.PathLike[str],
-                    topic: str | None) -> Iterator[tuple[BagFrame, Any]]:
-    """(frame, reader) for each image message of the bag in receive order.
-
-    The reader is the open ``AnyReader`` (for :func:`decode_bag_frame`); it
-    closes when the iteration ends.
-    """
+def iter_bag_frames(path: str | os.PathLike[str], topic: str | None) -> Iterator[BagFrame]:
+    """Each image message of the bag, deserialised, in receive order (streamed)."""
     p = Path(path)
     try:
         with _reader(p) as reader:
             conns = _choose(reader, IMAGE_TYPES, topic, "image", "--image-topic", p)
             for k, (conn, _, raw) in enumerate(reader.messages(connections=conns)):
-                yield BagFrame(math.nan, bytes(raw), conn.msgtype, k), reader
+                yield BagFrame(reader.deserialize(raw, conn.msgtype), conn.msgtype, k)
     except InputError:
         raise
     except Exception as exc:  # rosbags raises its own errors for broken bags
         raise InputError(f"{p}: cannot read the bag ({type(exc).__name__}: {exc})") from exc
 
 
-def decode_bag_frame(frame: BagFrame, reader: Any, cam: CameraModel,
-                     where: str) -> tuple[float, np.ndarray]:
+def decode_bag_frame(frame: BagFrame, cam: CameraModel, where: str) -> tuple[float, np.ndarray]:
     """(header-stamp time, gray image) of a frame message, checked against the camera size."""
-    msg = reader.deserialize(frame.raw, frame.msgtype)
-    gray = image_to_gray(msg, frame.msgtype, f"{where} message {frame.index}")
+    gray = image_to_gray(frame.msg, frame.msgtype, f"{where} message {frame.index}")
     if gray.shape != (cam.height, cam.width):
         raise InputError(f"{where} message {frame.index}: image is {gray.shape[1]}x{gray.shape[0]} "
                          f"pixels, the camera file says {cam.width}x{cam.height}")
-    return _stamp(msg), gray
+    return _stamp(frame.msg), gray
 
 
 def rpy_from_quaternion(q: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TypeVar
 
 import numpy as np
 
@@ -317,9 +317,9 @@ def run_vlp(frames_path: str | os.PathLike[str], camera_path: str | os.PathLike[
         if bag:
             where = f"{frames_path}"
 
-            def one_bag(item: tuple[BagFrame, Any]) -> FrameResult:
-                t, gray = decode_bag_frame(item[0], item[1], cam, where)
-                return locate(item[0].index, t, gray)
+            def one_bag(item: BagFrame) -> FrameResult:
+                t, gray = decode_bag_frame(item, cam, where)
+                return locate(item.index, t, gray)
 
             results = list(_bounded(pool, one_bag, iter_bag_frames(frames_path, image_topic),
                                     2 * workers))
