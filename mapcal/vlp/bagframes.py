@@ -63,9 +63,12 @@ def _choose(reader: Any, types: tuple[str, ...], topic: str | None, what: str, o
             raise InputError(f"{path}: topic {topic} is {conns[0].msgtype}, not "
                              f"{' or '.join(types)}")
         return conns
-    if len(cands) != 1:
-        raise InputError(f"{path}: {len(cands)} {what} topics ({', '.join(cands) or 'none'}); "
-                         f"name one with {option}")
+    if not cands:
+        raise InputError(f"{path}: the bag has no {' / '.join(t.split('/')[-1] for t in types)} "
+                         f"topic ({what} messages are needed here)")
+    if len(cands) > 1:
+        raise InputError(f"{path}: {len(cands)} {what} topics ({', '.join(cands)}); name one "
+                         f"with {option}")
     return [c for c in reader.connections if c.topic == cands[0]]
 
 

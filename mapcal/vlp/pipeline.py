@@ -360,8 +360,8 @@ def _has_one_imu(path: str | os.PathLike[str]) -> bool:
 def vlp_csv(fixes: list[Fix]) -> bytes:
     """The VLP stream (DESIGN.md 4.3/4.10): ``t,landmark_id,x,y,z``, one row per fix."""
     lines = ["t,landmark_id,x,y,z"]
-    lines += [f"{f.t:.6f},{f.landmark_id},{f.base_xyz[0]:.4f},{f.base_xyz[1]:.4f},"
-              f"{f.base_xyz[2]:.4f}" for f in fixes]
+    lines += [f"{f.t:.6f},{f.landmark_id},"
+              + ",".join(f"{round(float(v), 4) + 0.0:.4f}" for v in f.base_xyz) for f in fixes]
     return ("\n".join(lines) + "\n").encode("utf-8")
 
 
