@@ -38,6 +38,7 @@ Run::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -168,6 +169,13 @@ def run_cases(args: argparse.Namespace, cam: CameraModel, leds: list[Led]):  # t
     imu = math.radians(args.imu_sigma_deg)
     phases = {led.id: float(rng.uniform()) for led in leds}
     rec: dict[str, list[dict]] = defaultdict(list)
+    # what the pipeline is told may be wrong: LED heights and the focal length (model errors)
+    told = [Led(led.id, led.world + np.array([0.0, 0.0, rng.normal(0, args.led_height_sigma)]),
+                led.diameter_m, led.code, led.bit_rate_hz) for led in leds]
+    K = cam.K.copy()
+    K[0, 0] *= 1 + args.focal_error
+    K[1, 1] *= 1 + args.focal_error
+    told_cam = dataclasses.replace(cam, K=K)
     pngs: list[tuple[float, bytes, tuple[float, float, float]]] = []
     t = 1_700_000_000.0
     for case in ("full", "partial", "low", "tilt"):
@@ -184,7 +192,7 @@ def run_cases(args: argparse.Namespace, cam: CameraModel, leds: list[Led]):  # t
             by_id = {tr.led_id: tr for tr in truth}
             tgt = by_id[target]
             for name, opts in CONFIGS.items():
-                res = locate_frame(img, t, cam, leds, att, opts, np.random.default_rng(k))
+                res = locate_frame(img, t, told_cam, told, att, opts, np.random.default_rng(k))
                 rec[name].append(_score(case, tgt, by_id, res))
         print(f"  {case}: {args.frames} frames", file=sys.stderr, flush=True)
     return rec, pngs
@@ -358,6 +366,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--imu-sigma-deg", type=float, default=0.1,
                     help="IMU roll/pitch noise, degrees (default 0.1)")
+    ap.add_argument("--led-height-sigma", type=float, default=0.0, metavar="M",
+                    help="error of the LED heights given to the pipeline, metres (default 0)")
+    ap.add_argument("--focal-error", type=float, default=0.0, metavar="F",
+                    help="relative error of the focal length given to the pipeline (default 0)")
     ap.add_argument("--timing-frames", type=int, default=60)
     ap.add_argument("--e2e-seeds", type=int, default=2)
     args = ap.parse_args(argv)
@@ -369,7 +381,8 @@ def main(argv: list[str] | None = None) -> int:
           f"IMU noise {args.imu_sigma_deg:g} deg; errors = horizontal base position, cm\n")
     verdicts = report_cases(rec)
     print()
-    verdicts += timing(cam, leds, pngs)
+    if pngs:
+        verdicts += timing(cam, leds, pngs)
     if args.e2e_seeds:
         with tempfile.TemporaryDirectory(prefix="mapcal-vlp-") as tmp:
             for seed in range(args.e2e_seeds):
