@@ -178,7 +178,7 @@ def run_cases(args: argparse.Namespace, cam: CameraModel, leds: list[Led]):  # t
     told_cam = dataclasses.replace(cam, K=K)
     pngs: list[tuple[float, bytes, tuple[float, float, float]]] = []
     t = 1_700_000_000.0
-    for case in ("full", "partial", "low", "tilt"):
+    for case in args.cases:
         for k in range(args.frames):
             t += 0.1 + rng.uniform(0, 0.05)
             view, target = make_view(case, cam, leds, rng, t)
@@ -364,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=300, help="views per case (default 300)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--cases", nargs="+", default=["full", "partial", "low", "tilt"],
+                    choices=["full", "partial", "low", "tilt"], help="cases to run (default all)")
     ap.add_argument("--imu-sigma-deg", type=float, default=0.1,
                     help="IMU roll/pitch noise, degrees (default 0.1)")
     ap.add_argument("--led-height-sigma", type=float, default=0.0, metavar="M",
