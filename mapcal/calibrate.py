@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -76,6 +76,11 @@ class CalibrationOptions:
         scales (2 of them, or collinear / poorly spread), search the plan's
         aspect ratio that best lays its walls onto the sensor map's
         (:func:`map_aspect_fit`).
+    time_offset_auto : bool
+        ``--time-offset auto``: estimate the offset from the streams
+        (:func:`mapcal.time_offset.estimate_time_offset`); ``time_offset`` is then ignored.
+    max_offset : float
+        Half-width of that search (and of the timing diagnosis), seconds.
     """
 
     method: str = "lsq"
@@ -87,8 +92,12 @@ class CalibrationOptions:
     ransac_threshold_m: float = 0.25
     make_maps: bool = True
     map_aspect: bool = True
+    time_offset_auto: bool = False
+    max_offset: float = 5.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.max_offset) and self.max_offset > 0):
+            raise InputError(f"--max-offset must be a number of seconds > 0, got {self.max_offset}")
         for name, value, allowed in (("--method", self.method, METHODS),
                                      ("--model", self.model, MODEL_CHOICES),
                                      ("--warp", self.warp, WARPS)):
@@ -176,6 +185,12 @@ class Calibration:
         The floor plan in the map frame (0 / 254 / 205), when maps were made.
     aligned_sensor : ndarray of shape (H, W), uint8, or None
         The sensor map on the same grid.
+    time_offset_s : float
+        VLP clock minus SLAM clock used, seconds.
+    time_offset_estimated : bool
+        True when it came from ``--time-offset auto``.
+    time_offset_sigma_s : float or None
+        Its 1-sigma uncertainty when estimated, seconds.
     """
 
     method: str
@@ -197,6 +212,9 @@ class Calibration:
     notes: tuple[str, ...] = ()
     calibrated_map: OccupancyMap | None = field(default=None, repr=False)
     aligned_sensor: np.ndarray | None = field(default=None, repr=False)
+    time_offset_s: float = 0.0
+    time_offset_estimated: bool = False
+    time_offset_sigma_s: float | None = None
 
     def slam_to_map_matrix(self) -> np.ndarray:
         """3×3 matrix of :attr:`slam_to_map`."""
@@ -365,6 +383,16 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     notes: list[str] = []
     marks = {lm.id: lm for lm in layout.landmarks}
 
+    offset_sigma: float | None = None
+    if opt.time_offset_auto:
+        from mapcal.time_offset import estimate_time_offset
+
+        step("estimating the clock offset")
+        estimate = estimate_time_offset(vlp.t, vlp.xy, slam.t, slam.pose[:, :2], opt.max_offset,
+                                        opt.max_dt)
+        opt, offset_sigma = replace(opt, time_offset=estimate.offset_s), estimate.sigma_s
+        notes.append(estimate.describe())
+
     step("associating VLP observations with SLAM poses")
     known = np.isin(vlp.landmark_id, list(marks))
     ignored = int(np.count_nonzero(~known))
@@ -408,10 +436,12 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         paired = assoc.paired
         gap = np.hypot(*(apply(world_to_slam, vlp.xy[known][paired]) - assoc.pose[paired, :2]).T)
         if float(np.median(gap)) > 0.15:
+            from mapcal.time_offset import diagnose_disagreement
+
             warnings.append(
                 f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
-                f"rigid fit: the streams are probably not in step - check --time-offset "
-                f"({opt.time_offset:g} s now) and the landmark world coordinates")
+                "rigid fit: " + diagnose_disagreement(vlp.t, vlp.xy, slam.t, slam.pose[:, :2],
+                                                      opt.time_offset, opt.max_offset, opt.max_dt))
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
@@ -495,7 +525,8 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         rms_residual_m=float(np.sqrt(np.mean(res_m[inliers] ** 2))),
         n_observations=len(vlp), unpaired_observations=assoc.n_unpaired,
         ignored_observations=ignored, warnings=tuple(dict.fromkeys(warnings)), notes=tuple(notes),
-        calibrated_map=plan_map, aligned_sensor=aligned)
+        calibrated_map=plan_map, aligned_sensor=aligned, time_offset_s=float(opt.time_offset),
+        time_offset_estimated=opt.time_offset_auto, time_offset_sigma_s=offset_sigma)
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:

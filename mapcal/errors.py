@@ -53,3 +53,7 @@ class QueryError(MapcalError):
 
 class DependencyError(MapcalError):
     """An optional dependency (e.g. OMPL) needed for the request is not installed."""
+
+
+class BagError(InputError):
+    """A robot recording (ROS 1 / ROS 2 bag) cannot be read or lacks what was asked of it."""

@@ -61,6 +61,10 @@ def calibration_document(cal: Calibration) -> dict[str, Any]:
         for kp in cal.keypoints]
     doc["rms_residual_m"] = _r(cal.rms_residual_m, 4)
     doc["unpaired_observations"] = cal.unpaired_observations
+    doc["time_offset_s"] = _r(cal.time_offset_s, 6)
+    doc["time_offset_estimated"] = cal.time_offset_estimated
+    if cal.time_offset_sigma_s is not None:
+        doc["time_offset_sigma_s"] = _r(cal.time_offset_sigma_s, 6)
     doc["ignored_observations"] = cal.ignored_observations
     if cal.calibrated_map is not None:
         doc["map_origin"] = [_r(v, 6) for v in cal.calibrated_map.origin]

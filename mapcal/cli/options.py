@@ -8,11 +8,23 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mapcal.calibrate import METHODS, MODEL_CHOICES, WARPS, Calibration, CalibrationOptions
 
+if TYPE_CHECKING:
+    from mapcal.bags.streams import BagStreamOptions
+
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
-                    "(a VLP clock 2 s ahead needs --time-offset 2). Default 0")
+                    "(a VLP clock 2 s ahead needs --time-offset 2), or 'auto' to estimate it "
+                    "from the streams within --max-offset. Default 0")
+
+
+def _offset(text: str) -> float | str:
+    """``--time-offset``: seconds or ``auto``."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    return _float("--time-offset")(text)
 
 
 def _float(name: str) -> Callable[[str], float]:
@@ -39,8 +51,10 @@ def add_calibration_arguments(p: argparse.ArgumentParser, *,
     p.add_argument("--max-dt", type=_float("--max-dt"), default=0.1, metavar="S",
                    help="pair a VLP observation only when SLAM poses lie within S seconds on both "
                         "sides (default 0.1)")
-    p.add_argument("--time-offset", type=_float("--time-offset"), default=0.0, metavar="S",
+    p.add_argument("--time-offset", type=_offset, default=0.0, metavar="S|auto",
                    help=time_offset_help)
+    p.add_argument("--max-offset", type=_float("--max-offset"), default=5.0, metavar="S",
+                   help="--time-offset auto searches +-S seconds (default 5)")
     p.add_argument("--resolution", type=_float("--resolution"), default=None, metavar="M",
                    help="metres per pixel of the calibrated map (default: the sensor map's)")
     p.add_argument("--no-map-aspect", dest="map_aspect", action="store_false",
@@ -50,9 +64,11 @@ def add_calibration_arguments(p: argparse.ArgumentParser, *,
 
 def options_from_args(args: argparse.Namespace) -> CalibrationOptions:
     """CalibrationOptions from parsed arguments (validated there)."""
+    auto = args.time_offset == "auto"
     return CalibrationOptions(method=args.method, model=args.model, warp=args.warp,
-                              max_dt=args.max_dt, time_offset=args.time_offset,
-                              resolution=args.resolution, map_aspect=args.map_aspect)
+                              max_dt=args.max_dt, time_offset=0.0 if auto else args.time_offset,
+                              resolution=args.resolution, map_aspect=args.map_aspect,
+                              time_offset_auto=auto, max_offset=args.max_offset)
 
 
 def print_summary(cal: Calibration, out: Path, notes: list[str]) -> None:
@@ -61,9 +77,51 @@ def print_summary(cal: Calibration, out: Path, notes: list[str]) -> None:
     print(f"  {len(cal.keypoints)} landmarks, RMS residual {cal.rms_residual_m:.3f} m; "
           f"sensor rotation {cal.sensor_rotation_deg:.1f} deg; plan scale "
           f"{cal.layout_scale[0]:.3f} x {cal.layout_scale[1]:.3f}")
+    if cal.time_offset_estimated:
+        print(f"  clock offset (VLP minus SLAM) estimated {cal.time_offset_s:+.3f} s "
+              f"± {cal.time_offset_sigma_s or 0.0:.3f} s")
     for w in cal.warnings:
         print(f"  warning: {w}")
     for n in notes:
         print(f"  label: {n}")
     print(f"wrote {out}/: calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.pgm, "
           "overlay.png, labels.yaml, report.md")
+
+
+def add_bag_stream_arguments(p: argparse.ArgumentParser) -> None:
+    """Where the VLP and SLAM streams are in a bag (DESIGN 4.8), for ``bag-export`` and ``calibrate``."""
+    g = p.add_argument_group("bag streams (DESIGN 4.8)")
+    g.add_argument("--vlp-topic", metavar="T", default=None,
+                   help="VLP topic (default: the one topic whose name contains 'vlp')")
+    g.add_argument("--vlp-fields", metavar="landmark_id=PATH,x=PATH,y=PATH", default=None,
+                   help="field paths of a custom VLP message (optional t=PATH; default: the "
+                        "header stamp); without it the topic must be PointStamped, PoseStamped "
+                        "or PoseWithCovarianceStamped")
+    g.add_argument("--vlp-radius", type=_float("--vlp-radius"), default=2.0, metavar="M",
+                   help="position-only VLP messages: the landmark is the nearest layout landmark "
+                        "within M metres (default 2.0)")
+    g.add_argument("--slam-topic", metavar="T", default=None,
+                   help="SLAM pose topic (PoseStamped, PoseWithCovarianceStamped, Odometry, e.g. "
+                        "/amcl_pose); default: the /tf chain of --slam-frames")
+    g.add_argument("--slam-frames", metavar="PARENT,CHILD", default=None,
+                   help="tf chain of the SLAM pose (default map,base_link; base_footprint when "
+                        "there is no base_link)")
+    g.add_argument("--transform-tolerance", type=_float("--transform-tolerance"), default=0.0,
+                   metavar="S", help="seconds by which the localiser future-dates the PARENT "
+                                     "edge (AMCL's transform_tolerance, e.g. 1.0); default 0")
+    g.add_argument("--msg-def", action="append", default=[], metavar="FILE_OR_DIR",
+                   help=".msg file (laid out as pkg/msg/Name.msg) or folder, for bags without "
+                        "embedded message definitions; repeatable")
+
+
+def bag_options_from_args(args: argparse.Namespace) -> "BagStreamOptions":
+    """BagStreamOptions from parsed arguments (validated there)."""
+    from mapcal.bags.streams import BagStreamOptions, parse_slam_frames, parse_vlp_fields
+
+    return BagStreamOptions(
+        vlp_topic=args.vlp_topic,
+        vlp_fields=parse_vlp_fields(args.vlp_fields) if args.vlp_fields else (),
+        vlp_radius=args.vlp_radius, slam_topic=args.slam_topic,
+        slam_frames=parse_slam_frames(args.slam_frames) if args.slam_frames else None,
+        transform_tolerance=args.transform_tolerance,
+        msg_defs=tuple(Path(p) for p in args.msg_def))

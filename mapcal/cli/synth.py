@@ -40,6 +40,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"building width (x), metres, 8..200 (default {_DEFAULTS.width:g})")
     p.add_argument("--height", type=float, default=_DEFAULTS.height, metavar="M",
                    help=f"building height (y), metres, 6..200 (default {_DEFAULTS.height:g})")
+    p.add_argument("--bag-format", choices=("none", "ros1", "mcap"), default="none",
+                   help="also write the streams as a robot recording: ros1 (recording.bag) or "
+                        "mcap (ROS 2 folder recording/) with /tf, /tf_static, /slam_pose and "
+                        "/vlp/pose (default none)")
+    p.add_argument("--time-offset", type=float, default=None, metavar="S",
+                   help="VLP clock minus SLAM clock, seconds (default: drawn from the seed, "
+                        "within ±0.2 s)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--json", action="store_true", help="print one JSON summary object")
     p.set_defaults(func=run)
@@ -49,11 +56,12 @@ def run(args: argparse.Namespace) -> int:
     """Validate the options, generate the scenario and write it atomically."""
     params = SynthParams(seed=args.seed, width=args.width, height=args.height,
                          landmarks=args.landmarks, layout_kind=args.layout_kind,
-                         resolution=args.resolution, plan_resolution=args.plan_resolution)
+                         resolution=args.resolution, plan_resolution=args.plan_resolution,
+                         time_offset=args.time_offset)
     check_output_dir(args.out, args.force)
     scenario = generate(params)
     with atomic_output_dir(args.out, force=args.force) as tmp:
-        files = write_scenario(scenario, tmp)
+        files = write_scenario(scenario, tmp, bag_format=args.bag_format)
     tour = scenario.truth["tour"]
     summary = {
         "out": str(args.out),

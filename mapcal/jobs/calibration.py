@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TextIO
 
 from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.bags.streams import BagStreamOptions, landmark_positions, read_bag_streams
 from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
 from mapcal.errors import InputError
 from mapcal.gridmap import load_map
@@ -65,10 +66,15 @@ class CalibrationRun:
     inputs: dict[str, str]
 
 
-def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
-                    options: CalibrationOptions, *,
-                    progress: Progress | None = None) -> CalibrationRun:
-    """Read the inputs, calibrate and carry the layout's labels into the map frame."""
+def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
+                    slam_path: Path | None, options: CalibrationOptions, *,
+                    progress: Progress | None = None, bag: Path | None = None,
+                    bag_options: BagStreamOptions | None = None) -> CalibrationRun:
+    """Read the inputs, calibrate and carry the layout's labels into the map frame.
+
+    ``bag`` supplies whichever of the VLP / SLAM streams has no file
+    (``vlp_path`` / ``slam_path`` None), read with ``bag_options`` (DESIGN 4.8).
+    """
     from mapcal.nav.costmap import InflationParams
     from mapcal.semantic.labels import labels_to_map, snap_to_free
 
@@ -76,9 +82,27 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
     step("reading inputs")
     layout = load_layout(layout_path)
     sensor = load_map(sensor_path)
-    vlp = read_vlp_csv(vlp_path)
-    slam = read_slam_poses(slam_path)
+    vlp = read_vlp_csv(vlp_path) if vlp_path is not None else None
+    slam = read_slam_poses(slam_path) if slam_path is not None else None
+    sources = {"VLP": str(vlp_path), "SLAM": str(slam_path)}
+    bag_notes: tuple[str, ...] = ()
+    if vlp is None or slam is None:
+        if bag is None:
+            raise InputError("give --vlp and --slam files, or --bag for the streams they lack")
+        step("reading the bag")
+        streams = read_bag_streams(bag, bag_options, landmarks=landmark_positions(layout.landmarks),
+                                   vlp="required" if vlp is None else "no", slam=slam is None)
+        vlp = vlp if vlp is not None else streams.vlp
+        slam = slam if slam is not None else streams.slam
+        if vlp_path is None:
+            sources["VLP"] = f"{bag}: {streams.vlp_source}"
+        if slam_path is None:
+            sources["SLAM"] = f"{bag}: {streams.slam_source}"
+        bag_notes = streams.notes
+    assert vlp is not None and slam is not None
     cal = calibrate(layout, sensor, vlp, slam, options, progress=step)
+    if bag_notes:
+        cal = replace(cal, notes=cal.notes + bag_notes)
     step("carrying labels to the map frame")
     labels = labels_to_map(layout.labels, cal.layout_to_map)
     notes: list[str] = []
@@ -88,8 +112,8 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
         labels, notes = snap_to_free(labels, cal.calibrated_map,
                                      InflationParams().inscribed_radius)
     step(None)
-    inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), "VLP": str(vlp_path),
-              "SLAM": str(slam_path), "options": describe_options(options)}
+    inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), **sources,
+              "options": describe_options(options)}
     return CalibrationRun(cal, layout, labels, notes, inputs)
 
 
@@ -114,17 +138,21 @@ def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> Non
             raise InputError(f"{name} {path} is the --out folder; choose another --out")
 
 
-def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
-                        out: Path, options: CalibrationOptions, *, force: bool = False,
-                        progress: Progress | None = None) -> tuple[Calibration, list[str]]:
+def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
+                        slam_path: Path | None, out: Path, options: CalibrationOptions, *,
+                        force: bool = False, progress: Progress | None = None,
+                        bag: Path | None = None,
+                        bag_options: BagStreamOptions | None = None) -> tuple[Calibration, list[str]]:
     """Read the inputs, calibrate and write every output into ``out`` atomically.
 
+    ``bag`` supplies the VLP / SLAM stream whose file is None (DESIGN 4.8).
     Returns the calibration and the label notes (moved labels).
     """
-    check_inputs_and_out(out, force, {"--layout": layout_path, "--sensor-map": sensor_path,
-                                      "--vlp": vlp_path, "--slam": slam_path})
+    named = {"--layout": layout_path, "--sensor-map": sensor_path, "--vlp": vlp_path,
+             "--slam": slam_path, "--bag": bag}
+    check_inputs_and_out(out, force, {k: v for k, v in named.items() if v is not None})
     result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
-                             progress=progress)
+                             progress=progress, bag=bag, bag_options=bag_options)
     with atomic_output_dir(out, force=force) as tmp:
         write_calibration_files(result, tmp)
     return result.calibration, result.label_notes
@@ -133,5 +161,6 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
 def describe_options(o: CalibrationOptions) -> str:
     """The options as the command line would spell them, for the report."""
     res = "sensor map's" if o.resolution is None else f"{o.resolution:g} m/px"
+    offset = f"auto --max-offset {o.max_offset:g}" if o.time_offset_auto else f"{o.time_offset:g}"
     return (f"--method {o.method} --model {o.model} --warp {o.warp} --max-dt {o.max_dt:g} "
-            f"--time-offset {o.time_offset:g} (resolution: {res})")
+            f"--time-offset {offset} (resolution: {res})")

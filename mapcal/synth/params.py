@@ -48,6 +48,8 @@ class SynthParams:
         Lidar limits and range noise, metres (TurtleBot3 LDS: 0.12, 3.5, ~0.01).
     drift_amplitude : float
         Bound of the SLAM estimate's position drift against the truth, metres.
+    time_offset : float or None
+        VLP clock minus SLAM clock, seconds; None: drawn from the seed (±0.2 s).
     """
 
     seed: int = 0
@@ -69,6 +71,7 @@ class SynthParams:
     range_max: float = 3.5
     range_sigma: float = 0.01
     drift_amplitude: float = 0.03
+    time_offset: float | None = None
 
     def __post_init__(self) -> None:
         _positive("--width", self.width, minimum=8.0, maximum=200.0)
@@ -93,6 +96,11 @@ class SynthParams:
                      "scan_rate", "range_min", "range_max", "range_sigma", "drift_amplitude"):
             _positive(name, getattr(self, name), allow_zero=name in ("vlp_sigma", "range_sigma",
                                                                       "drift_amplitude"))
+        if self.time_offset is not None and not (isinstance(self.time_offset, (int, float))
+                                                 and math.isfinite(self.time_offset)
+                                                 and abs(self.time_offset) <= 60):
+            raise InputError(f"--time-offset must be a number of seconds within ±60, got "
+                             f"{self.time_offset!r}")
         if self.range_min >= self.range_max:
             raise InputError(f"range_min {self.range_min} m must be below range_max {self.range_max} m")
         if not isinstance(self.lidar_beams, int) or not 8 <= self.lidar_beams <= 2000:

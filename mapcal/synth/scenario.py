@@ -37,6 +37,8 @@ SLAM_T0 = 1_700_000_000.0
 FILES = ("layout.yaml", "floor.png", "sensor_map.yaml", "sensor_map.pgm", "vlp.csv", "slam.tum",
          "odom.tum", "ground_truth.yaml")
 ODOM_RATE = 10.0  # [Hz] wheel odometry stream
+#: The recording of ``--bag-format``: a ROS 1 bag file or a ROS 2 bag folder (mcap storage).
+BAG_FILES = {"ros1": "recording.bag", "mcap": "recording"}
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,9 @@ def generate(params: SynthParams) -> Scenario:
     seen = _seen_cells(scan_truth, angles, np.where(true_r <= max_urange, true_r, np.inf),
                        solid.shape, tr)
 
-    time_offset = round(float(rngs[5].uniform(-0.2, 0.2)), 3)
+    time_offset = round(float(rngs[5].uniform(-0.2, 0.2)), 3)   # drawn always: same streams
+    if params.time_offset is not None:
+        time_offset = float(params.time_offset)
     vlp = vlp_observations(traj, lights, rngs[5], rate=params.vlp_rate, sigma=params.vlp_sigma,
                            view_radius=params.view_radius, t0=SLAM_T0, time_offset=time_offset)
     plan = render_plan(world, params.layout_kind, params.plan_resolution, lights, rngs[6])
@@ -218,15 +222,26 @@ def _yaml(data: dict[str, Any], header: str) -> bytes:
     return (header + body).encode("utf-8")
 
 
-def write_scenario(sc: Scenario, folder: str | Path) -> list[Path]:
+def write_scenario(sc: Scenario, folder: str | Path, bag_format: str = "none") -> list[Path]:
     """Write the scenario's files into an existing folder (use inside ``atomic_output_dir``).
+
+    ``bag_format`` ``ros1`` / ``mcap`` also writes the streams as a robot
+    recording (:data:`BAG_FILES`, :func:`mapcal.bags.write.write_drive_bag`).
 
     Returns
     -------
     list of Path
-        The files written (:data:`FILES`).
+        The files written (:data:`FILES`, plus the bag).
     """
     out = Path(folder)
+    extra: list[Path] = []
+    if bag_format != "none":
+        from mapcal.bags.write import write_drive_bag
+
+        extra.append(write_drive_bag(
+            out / BAG_FILES[bag_format], bag_format, slam_t=sc.slam_t, slam_pose=sc.slam_pose,
+            odom_t=sc.odom_t, odom_pose=sc.odom_pose, vlp_t=sc.vlp.t, vlp_xy=sc.vlp.xy,
+            time_offset=float(sc.truth["time_offset"])))
     ok, png = cv2.imencode(".png", sc.plan.image, [cv2.IMWRITE_PNG_COMPRESSION, 9])
     if not ok:  # pragma: no cover - cv2 cannot fail on a uint8 gray image
         raise OutputError(f"{out / 'floor.png'}: PNG encoding failed")
@@ -247,4 +262,4 @@ def write_scenario(sc: Scenario, folder: str | Path) -> list[Path]:
         "# time_offset: VLP clock minus SLAM clock, seconds.\n"
         "# layout_px: floor-plan pixels (u right, v down, origin at the top-left pixel's centre);\n"
         "# world_to_layout: 2x3 affine, (u, v) = A (x, y, 1).\n")))
-    return [out / f for f in FILES]
+    return [out / f for f in FILES] + extra

@@ -1,0 +1,286 @@
+"""Open ROS 1 / ROS 2 bags with ``rosbags`` and list what they hold (DESIGN 4.8).
+
+One bag reader for every format ``rosbags`` knows: a ROS 1 ``.bag``, a ROS 2
+folder with ``metadata.yaml`` (sqlite3 or mcap storage), or a bare ``.db3`` /
+``.mcap`` file. Message definitions embedded in the bag are used; bags without
+them (rosbag2 before Iron) are decoded with the ROS 2 Humble standard types
+plus the ``.msg`` files given as ``msg_defs``.
+
+Every failure of the library on a damaged or foreign file becomes a
+:class:`~mapcal.errors.BagError` naming the file; nothing else is caught.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import sqlite3
+import struct
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mapcal.errors import BagError
+
+#: Storage names of ``bag-info`` (DESIGN 4.8).
+STORAGES = ("rosbag1", "sqlite3", "mcap")
+
+_MAGIC = {b"#ROSBAG V2.0": "rosbag1", b"\x89MCAP": "mcap", b"SQLite format 3\x00": "sqlite3"}
+_MSG_PATH = re.compile(r"(?P<pkg>[A-Za-z][\w]*)/msg/(?P<name>[A-Z]\w*)\.msg$")
+
+
+def _library_errors() -> tuple[type[BaseException], ...]:
+    """Exceptions ``rosbags`` raises on damaged or foreign input (its own and the low-level ones)."""
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Reader1Error
+    from rosbags.rosbag2 import ReaderError as Reader2Error
+    from rosbags.typesys import TypesysError
+
+    return (AnyReaderError, Reader1Error, Reader2Error, TypesysError, struct.error,
+            sqlite3.Error, EOFError, OSError, ValueError, KeyError, IndexError, UnicodeDecodeError)
+
+
+def detect_storage(path: str | os.PathLike[str]) -> str:
+    """Storage of a bag from its bytes: ``rosbag1``, ``sqlite3`` or ``mcap``.
+
+    Parameters
+    ----------
+    path : path-like
+        A ROS 1 ``.bag``, a bare ``.db3`` / ``.mcap`` file, or a rosbag2 folder
+        (its ``metadata.yaml`` names the storage; else its first data file decides).
+
+    Raises
+    ------
+    BagError
+        Missing path, or a file that is none of the three formats.
+    """
+    p = Path(os.fspath(path))
+    if p.is_dir():
+        files = sorted(f for f in p.iterdir() if f.suffix in (".db3", ".mcap"))
+        meta = p / "metadata.yaml"
+        if not meta.is_file() and not files:
+            raise BagError(f"{p}: folder is not a ROS 2 bag (no metadata.yaml, no .db3 or .mcap "
+                           "file); pass the bag folder, a .bag, .db3 or .mcap file")
+        if files:
+            return detect_storage(files[0])
+        raise BagError(f"{p}: metadata.yaml names no data file beside it; the bag is incomplete")
+    if not p.is_file():
+        raise BagError(f"{p}: no such bag file or folder")
+    with p.open("rb") as fh:
+        head = fh.read(16)
+    for magic, name in _MAGIC.items():
+        if head.startswith(magic):
+            return name
+    raise BagError(f"{p}: not a ROS bag (starts with {head[:12]!r}; a ROS 1 bag starts with "
+                   "'#ROSBAG V2.0', an MCAP file with 0x89 'MCAP', a .db3 with 'SQLite format 3')")
+
+
+def msg_types_from_files(paths: Sequence[str | os.PathLike[str]]) -> dict[str, Any]:
+    """Message types from ``.msg`` files, for bags without embedded definitions (``--msg-def``).
+
+    Parameters
+    ----------
+    paths : sequence of path-like
+        ``.msg`` files or folders searched recursively for them; the type name
+        comes from the path ``<pkg>/msg/<Name>.msg``.
+
+    Returns
+    -------
+    dict
+        rosbags field definitions by type name (``pkg/msg/Name``).
+
+    Raises
+    ------
+    BagError
+        A path that does not exist, a file not laid out as ``pkg/msg/Name.msg``,
+        a folder without ``.msg`` files, or a definition rosbags cannot parse.
+    """
+    from rosbags.typesys import TypesysError, get_types_from_msg
+
+    types: dict[str, Any] = {}
+    for raw in paths:
+        p = Path(os.fspath(raw))
+        if p.is_dir():
+            files = sorted(p.rglob("*.msg"))
+            if not files:
+                raise BagError(f"--msg-def {p}: folder holds no .msg file")
+        elif p.is_file():
+            files = [p]
+        else:
+            raise BagError(f"--msg-def {p}: no such file or folder")
+        for f in files:
+            m = _MSG_PATH.search(f.resolve().as_posix())
+            if m is None:
+                raise BagError(f"--msg-def {f}: the type name comes from the path "
+                               "'<package>/msg/<Name>.msg'; put the file in such folders")
+            name = f"{m['pkg']}/msg/{m['name']}"
+            try:
+                types.update(get_types_from_msg(f.read_text(encoding="utf-8"), name))
+            except (TypesysError, UnicodeDecodeError) as exc:
+                raise BagError(f"--msg-def {f}: not a valid .msg definition ({exc})") from None
+    return types
+
+
+@dataclass(frozen=True)
+class BagTopic:
+    """One topic of a bag (all its connections / publishers merged).
+
+    Attributes
+    ----------
+    name : str
+    type : str
+        Message type, ROS 2 spelling (``geometry_msgs/msg/PoseStamped``).
+    count : int
+        Messages on the topic.
+    decodable : bool
+        True when the bag or the given definitions describe the type.
+    """
+
+    name: str
+    type: str
+    count: int
+    decodable: bool
+
+
+@dataclass
+class Bag:
+    """An open bag: its reader, storage and topics. Use :func:`open_bag`."""
+
+    path: Path
+    storage: str
+    reader: Any                  # rosbags.highlevel.AnyReader (typed loosely: optional import)
+    errors: tuple[type[BaseException], ...] = field(repr=False, default=())
+
+    @property
+    def is_ros2(self) -> bool:
+        """True for ROS 2 bags."""
+        return bool(self.reader.is2)
+
+    @property
+    def start_ns(self) -> int:
+        """First receive time, nanoseconds (the bag's clock, not the header stamps)."""
+        return int(self.reader.start_time) if self.reader.message_count else 0
+
+    @property
+    def end_ns(self) -> int:
+        """Last receive time, nanoseconds."""
+        return int(self.reader.end_time) if self.reader.message_count else 0
+
+    @property
+    def embedded_definitions(self) -> bool:
+        """True when the bag carries its message definitions (else standard types are assumed)."""
+        from rosbags.interfaces import MessageDefinitionFormat
+
+        return any(c.msgdef.format != MessageDefinitionFormat.NONE for c in self.reader.connections)
+
+    def decodable(self, msgtype: str) -> bool:
+        """Whether messages of ``msgtype`` can be decoded."""
+        return msgtype in self.reader.typestore.fielddefs
+
+    def topics(self) -> list[BagTopic]:
+        """Topics sorted by name; several connections of one topic are merged."""
+        merged: dict[str, tuple[str, int]] = {}
+        for c in self.reader.connections:
+            kind, n = merged.get(c.topic, (c.msgtype, 0))
+            merged[c.topic] = (kind, n + int(c.msgcount))
+        return [BagTopic(name, kind, n, self.decodable(kind))
+                for name, (kind, n) in sorted(merged.items())]
+
+    def connections(self, topic: str) -> list[Any]:
+        """Every connection (publisher) of ``topic``."""
+        return [c for c in self.reader.connections if c.topic == topic]
+
+    def messages(self, connections: Iterable[Any]) -> Iterator[tuple[Any, Any]]:
+        """Decoded messages of ``connections`` in bag order, as ``(connection, message)``.
+
+        An empty selection yields nothing (``rosbags`` would yield every message).
+
+        Raises
+        ------
+        BagError
+            A type without definition, or data the library cannot decode.
+        """
+        conns = list(connections)
+        if not conns:
+            return
+        for c in conns:
+            if not self.decodable(c.msgtype):
+                raise BagError(f"{self.path}: topic {c.topic} has type {c.msgtype}, whose "
+                               "definition is not in the bag; pass --msg-def with its .msg file "
+                               f"(laid out as {c.msgtype}.msg) or a folder holding it")
+        deserialize = self.reader.deserialize
+        it = self.reader.messages(connections=conns)
+        while True:
+            try:
+                item = next(it)
+            except StopIteration:
+                return
+            except self.errors as exc:
+                raise BagError(f"{self.path}: damaged bag while reading {conns[0].topic} "
+                               f"({type(exc).__name__}: {exc})") from None
+            conn, _, raw = item
+            try:
+                msg = deserialize(raw, conn.msgtype)
+            except self.errors as exc:
+                raise BagError(f"{self.path}: cannot decode a {conn.msgtype} message on "
+                               f"{conn.topic} ({type(exc).__name__}: {exc})") from None
+            yield conn, msg
+
+
+@contextlib.contextmanager
+def open_bag(path: str | os.PathLike[str],
+             msg_defs: Sequence[str | os.PathLike[str]] = ()) -> Iterator[Bag]:
+    """Open a bag for reading (context manager).
+
+    Parameters
+    ----------
+    path : path-like
+        ROS 1 ``.bag``, ROS 2 folder, bare ``.db3`` or ``.mcap``.
+    msg_defs : sequence of path-like
+        ``.msg`` files or folders for types the bag does not define.
+
+    Yields
+    ------
+    Bag
+
+    Raises
+    ------
+    BagError
+        Not a bag, damaged, or unreadable.
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    p = Path(os.fspath(path))
+    storage = detect_storage(p)
+    extra = msg_types_from_files(msg_defs)
+    default = get_typestore(Stores.ROS2_HUMBLE)
+    if extra:
+        default.register(extra)
+    errors = _library_errors()
+    reader = AnyReader([p], default_typestore=default)
+    try:
+        reader.open()
+    except errors as exc:
+        raise BagError(f"{p}: cannot read the {storage} bag ({exc}); the file is damaged, "
+                       "truncated or still being recorded") from None
+    try:
+        if extra:
+            missing = {k: v for k, v in extra.items() if k not in reader.typestore.fielddefs}
+            if missing:
+                reader.typestore.register(missing)
+        yield Bag(p, storage, reader, errors)
+    finally:
+        reader.close()
+
+
+def stamp_ns(header: Any) -> int:
+    """A ROS header's stamp as int64 nanoseconds (``sec`` · 1e9 + ``nanosec``)."""
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def strip_frame(frame_id: str) -> str:
+    """Frame id without ROS 1's leading ``/`` (tf2 ignores it)."""
+    return frame_id.lstrip("/")
