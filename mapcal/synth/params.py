@@ -107,8 +107,11 @@ class SynthParams:
             raise InputError(f"lidar_beams must be an integer from 8 to 2000, got {self.lidar_beams!r}")
 
     def as_dict(self) -> dict[str, Any]:
-        """The parameters as a plain dict (for ``ground_truth.yaml``)."""
-        return asdict(self)
+        """The parameters as a plain dict (for ``ground_truth.yaml``; ``time_offset`` only when set)."""
+        out = asdict(self)
+        if out["time_offset"] is None:      # drawn from the seed: the files stay as before
+            del out["time_offset"]
+        return out
 
 
 def _positive(name: str, value: Any, *, minimum: float = 0.0, maximum: float = math.inf,

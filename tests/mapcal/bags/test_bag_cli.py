@@ -1,0 +1,141 @@
+"""bag-info / bag-export / calibrate --bag on bad recordings: exit 2, one line, nothing written."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+from mapcal.cli import main
+
+from .conftest import bag_path
+
+FIX_MSG = "std_msgs/Header header\nuint32 led_id\nfloat64 x\nfloat64 y\n"
+
+
+def _fails(capsys: pytest.CaptureFixture[str], argv: list[str], *needles: str) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "\n" not in err, err
+    for n in needles:
+        assert n in err, err
+    return err
+
+
+def _custom_bag(folder: Path, topics: dict[str, str], strip_definitions: bool = False) -> Path:
+    """A small ROS 2 bag: PointStamped or custom vlp_msgs/Fix topics (sqlite3 v8 or mcap)."""
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    ts.register(get_types_from_msg(FIX_MSG, "vlp_msgs/msg/Fix"))
+    T = ts.types
+    plugin = StoragePlugin.SQLITE3 if strip_definitions else StoragePlugin.MCAP
+    with Writer(folder, version=8 if strip_definitions else 9, storage_plugin=plugin) as w:
+        for topic, kind in topics.items():
+            c = w.add_connection(topic, kind, typestore=ts)
+            for i in range(5):
+                h = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=10 + i, nanosec=0),
+                                             frame_id="world")
+                m = (T[kind](header=h, led_id=3, x=1.0, y=2.0) if kind.endswith("Fix") else
+                     T[kind](header=h, point=T["geometry_msgs/msg/Point"](x=1.0, y=2.0, z=0.0)))
+                w.write(c, (10 + i) * 10**9, ts.serialize_cdr(m, kind))
+    if strip_definitions:
+        db = sqlite3.connect(folder / f"{folder.name}.db3")
+        db.execute("DELETE FROM message_definitions")
+        db.commit()
+        db.close()
+    return folder
+
+
+def test_truncated_and_foreign_files(synth_bag: Path, tmp_path: Path, capsys) -> None:
+    src = bag_path(synth_bag)
+    data = (src.read_bytes() if src.is_file() else (src / "recording.mcap").read_bytes())
+    cut = tmp_path / ("cut.bag" if src.is_file() else "cut.mcap")
+    cut.write_bytes(data[: len(data) // 3])
+    _fails(capsys, ["bag-info", str(cut)], str(cut), "damaged")
+    _fails(capsys, ["bag-export", str(cut), "--out", str(tmp_path / "o")], "damaged")
+    text = tmp_path / "notes.bag"
+    text.write_text("t,x,y\n1,2,3\n")
+    _fails(capsys, ["bag-info", str(text)], "not a ROS bag")
+    _fails(capsys, ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
+                    str(synth_bag / "sensor_map.yaml"), "--bag", str(text), "--out",
+                    str(tmp_path / "o")], "not a ROS bag")
+    assert not (tmp_path / "o").exists()
+
+
+def test_bag_info_json_keys(synth_bag: Path, capsys) -> None:
+    assert main(["bag-info", str(bag_path(synth_bag)), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["storage"] in ("rosbag1", "mcap")
+    assert {"path", "storage", "start", "end", "duration_s", "topics", "tf"} <= set(info)
+    assert {(e["parent"], e["child"], e["static"]) for e in info["tf"]} == {
+        ("map", "odom", False), ("odom", "base_link", False), ("base_link", "laser", True)}
+
+
+def test_vlp_topic_missing_or_ambiguous(synth_bag: Path, tmp_path: Path, capsys) -> None:
+    base = ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
+            str(synth_bag / "sensor_map.yaml"), "--out", str(tmp_path / "o")]
+    _fails(capsys, [*base, "--bag", str(bag_path(synth_bag)), "--vlp-topic", "/nope"],
+           "no topic /nope", "/vlp/pose")
+    two = _custom_bag(tmp_path / "two", {"/vlp_a": "geometry_msgs/msg/PointStamped",
+                                         "/vlp_b": "geometry_msgs/msg/PointStamped"})
+    _fails(capsys, [*base, "--bag", str(two), "--slam", str(synth_bag / "slam.tum")],
+           "several topics", "/vlp_a", "/vlp_b")
+    none = _custom_bag(tmp_path / "none", {"/fix": "geometry_msgs/msg/PointStamped"})
+    _fails(capsys, [*base, "--bag", str(none), "--slam", str(synth_bag / "slam.tum")],
+           "no topic name contains 'vlp'", "/fix")
+    assert not (tmp_path / "o").exists()
+
+
+def test_tf_chain_that_does_not_connect(synth_bag: Path, tmp_path: Path, capsys) -> None:
+    _fails(capsys, ["bag-export", str(bag_path(synth_bag)), "--out", str(tmp_path / "o"),
+                    "--layout", str(synth_bag / "layout.yaml"), "--slam-frames", "map,camera"],
+           "no frame 'camera'", "odom (parent map)")
+    _fails(capsys, ["bag-export", str(bag_path(synth_bag)), "--out", str(tmp_path / "o")],
+           "needed (--layout)")
+    assert not (tmp_path / "o").exists()
+
+
+def test_custom_message_needs_its_definition(tmp_path: Path, capsys) -> None:
+    bag = _custom_bag(tmp_path / "fix", {"/vlp": "vlp_msgs/msg/Fix"}, strip_definitions=True)
+    fields = ["--vlp-fields", "landmark_id=led_id,x=x,y=y", "--slam-topic", "/vlp"]
+    _fails(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "o"), *fields],
+           "vlp_msgs/msg/Fix", "--msg-def")
+    assert not (tmp_path / "o").exists()
+    defs = tmp_path / "defs" / "vlp_msgs" / "msg"
+    defs.mkdir(parents=True)
+    (defs / "Fix.msg").write_text(FIX_MSG)
+    # with the definition the VLP topic reads; /vlp is no pose topic, so SLAM comes from... nowhere
+    _fails(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "o"), *fields,
+                    "--msg-def", str(tmp_path / "defs")], "--slam-topic /vlp has type")
+    from mapcal.bags.streams import BagStreamOptions, read_bag_streams
+    s = read_bag_streams(bag, BagStreamOptions(vlp_fields=(("landmark_id", "led_id"), ("x", "x"),
+                                                           ("y", "y")), msg_defs=(tmp_path / "defs",)),
+                         slam=False)
+    assert s.vlp is not None and np.array_equal(s.vlp.t, 10.0 + np.arange(5))
+    assert set(s.vlp.landmark_id.tolist()) == {"3"}
+
+
+def test_streams_without_overlap_give_both_spans(synth_bag: Path, tmp_path: Path, capsys) -> None:
+    moved = tmp_path / "vlp_late.csv"
+    lines = (synth_bag / "vlp.csv").read_text().splitlines()
+    rows = [lines[0]] + [",".join([f"{float(r.split(',')[0]) + 5000:.6f}", *r.split(",")[1:]])
+                         for r in lines[1:]]
+    moved.write_text("\n".join(rows) + "\n")
+    base = ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
+            str(synth_bag / "sensor_map.yaml"), "--bag", str(bag_path(synth_bag)),
+            "--vlp", str(moved), "--out", str(tmp_path / "o")]
+    _fails(capsys, [*base, "--time-offset", "auto"], "VLP times", "SLAM times")
+    _fails(capsys, base, "VLP times", "SLAM times")
+    assert not (tmp_path / "o").exists()
+
+
+def test_calibrate_needs_streams(synth_bag: Path, tmp_path: Path, capsys) -> None:
+    _fails(capsys, ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
+                    str(synth_bag / "sensor_map.yaml"), "--vlp", str(synth_bag / "vlp.csv"),
+                    "--out", str(tmp_path / "o")], "--bag")
+    shutil.rmtree(tmp_path / "o", ignore_errors=True)
