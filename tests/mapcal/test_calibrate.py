@@ -181,6 +181,10 @@ def test_streams_out_of_step_are_flagged():
     layout, sensor, vlp, slam = scenario(n=3)
     shifted = VlpObservations(t=vlp.t + 3.0, landmark_id=vlp.landmark_id, xy=vlp.xy)
     cal = calibrate(layout, sensor, shifted, slam, CalibrationOptions(**OPTS))
-    assert any("not in step" in w and "--time-offset" in w for w in cal.warnings)
+    flagged = [w for w in cal.warnings if "disagree" in w]
+    assert flagged and "fits clearly better: --time-offset 3.0" in flagged[0], cal.warnings
     good = calibrate(layout, sensor, shifted, slam, CalibrationOptions(time_offset=3.0, **OPTS))
-    assert not any("not in step" in w for w in good.warnings)
+    assert not any("disagree" in w for w in good.warnings)
+    auto = calibrate(layout, sensor, shifted, slam, CalibrationOptions(time_offset_auto=True, **OPTS))
+    assert auto.time_offset_estimated and abs(auto.time_offset_s - 3.0) < 0.05
+    assert not any("disagree" in w for w in auto.warnings)

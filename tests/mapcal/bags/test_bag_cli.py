@@ -21,8 +21,9 @@ FIX_MSG = "std_msgs/Header header\nuint32 led_id\nfloat64 x\nfloat64 y\n"
 
 def _fails(capsys: pytest.CaptureFixture[str], argv: list[str], *needles: str) -> str:
     assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("error: ") and "\n" not in err, err
+    lines = capsys.readouterr().err.strip().splitlines()
+    err = lines[-1]
+    assert err.startswith("error: ") and all(ln.startswith("mapcal: ") for ln in lines[:-1]), lines
     for n in needles:
         assert n in err, err
     return err
