@@ -259,7 +259,8 @@ class TfBuffer:
         return TfBuffer(edges, self.notes, self.all_edges)
 
 
-def _edge(parent: str, child: str, static: bool, t: list[int], v: list[Sequence[float]]) -> TfEdge:
+def _edge(parent: str, child: str, static: bool, t: list[int],
+          v: Sequence[Sequence[float]]) -> TfEdge:
     t_ns = np.asarray(t, dtype=np.int64)
     vals = np.asarray(v, dtype=float).reshape(-1, 7)
     order = np.argsort(t_ns, kind="stable")

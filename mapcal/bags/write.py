@@ -16,7 +16,6 @@ each sensor's own clock):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -134,19 +133,26 @@ def write_drive_bag(path: str | Path, fmt: str, *, slam_t: np.ndarray, slam_pose
                                        "tf2_msgs/msg/TFMessage"))
     mk = _Messages(ts)
     o_t, ob, m_t, mo = tf_streams(slam_t, slam_pose, odom_t, odom_pose)
-    items: list[tuple[int, str, Callable[[], Any]]] = []
+    # (receive time ns, topic, header stamp ns, what, pose or position): built while writing
+    items: list[tuple[int, str, int, str, np.ndarray]] = []
     first = int(_ns(slam_t[:1])[0])
-    items.append((first, "/tf_static", lambda: mk.tf([mk.transform(
-        first, "base_link", "laser", np.array([0.05, 0.0, 0.0]))])))
-    for tn, p in zip(_ns(o_t).tolist(), ob, strict=True):
-        items.append((tn, "/tf", lambda tn=tn, p=p: mk.tf([mk.transform(tn, "odom", "base_link", p)])))
-    for tn, p in zip(_ns(m_t).tolist(), mo, strict=True):
-        items.append((tn, "/tf", lambda tn=tn, p=p: mk.tf([mk.transform(tn, "map", "odom", p)])))
-    for tn, p in zip(_ns(slam_t).tolist(), slam_pose, strict=True):
-        items.append((tn, "/slam_pose", lambda tn=tn, p=p: mk.pose(tn, "map", p)))
-    shift = int(round(time_offset * NS))
-    for tn, xy in zip(_ns(vlp_t).tolist(), vlp_xy, strict=True):
-        items.append((tn - shift, "/vlp/pose", lambda tn=tn, xy=xy: mk.point(tn, "world", xy)))
+    items.append((first, "/tf_static", first, "base_link>laser", np.array([0.05, 0.0, 0.0])))
+    items += [(tn, "/tf", tn, "odom>base_link", p) for tn, p in zip(_ns(o_t).tolist(), ob, strict=True)]
+    items += [(tn, "/tf", tn, "map>odom", p) for tn, p in zip(_ns(m_t).tolist(), mo, strict=True)]
+    items += [(tn, "/slam_pose", tn, "pose", p) for tn, p in zip(_ns(slam_t).tolist(), slam_pose,
+                                                                  strict=True)]
+    shift = round(time_offset * NS)
+    items += [(tn - shift, "/vlp/pose", tn, "point", xy) for tn, xy in zip(_ns(vlp_t).tolist(), vlp_xy,
+                                                                         strict=True)]
+
+    def build(stamp: int, what: str, value: np.ndarray) -> Any:
+        if what == "pose":
+            return mk.pose(stamp, "map", value)
+        if what == "point":
+            return mk.point(stamp, "world", value)
+        parent, child = what.split(">")
+        return mk.tf([mk.transform(stamp, parent, child, value)])
+
     items.sort(key=lambda it: it[0])
     types = {"/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage",
              "/slam_pose": "geometry_msgs/msg/PoseStamped",
@@ -157,14 +163,14 @@ def write_drive_bag(path: str | Path, fmt: str, *, slam_t: np.ndarray, slam_pose
 
         with Writer1(out) as w1:
             conns = {topic: w1.add_connection(topic, kind, typestore=ts) for topic, kind in types.items()}
-            for tn, topic, build in items:
-                w1.write(conns[topic], tn, ts.serialize_ros1(build(), types[topic]))
+            for tn, topic, stamp, what, value in items:
+                w1.write(conns[topic], tn, ts.serialize_ros1(build(stamp, what, value), types[topic]))
     else:
         from rosbags.rosbag2 import StoragePlugin
         from rosbags.rosbag2 import Writer as Writer2
 
         with Writer2(out, version=9, storage_plugin=StoragePlugin.MCAP) as w2:
             conns = {topic: w2.add_connection(topic, kind, typestore=ts) for topic, kind in types.items()}
-            for tn, topic, build in items:
-                w2.write(conns[topic], tn, ts.serialize_cdr(build(), types[topic]))
+            for tn, topic, stamp, what, value in items:
+                w2.write(conns[topic], tn, ts.serialize_cdr(build(stamp, what, value), types[topic]))
     return out

@@ -6,7 +6,12 @@ from pathlib import Path
 
 from mapcal.atomic import atomic_output_dir, atomic_write_bytes, check_output_dir
 from mapcal.bags.export import tum_bytes, vlp_csv_bytes
-from mapcal.bags.streams import BagStreamOptions, BagStreams, landmark_positions, read_bag_streams
+from mapcal.bags.streams import (
+    BagStreamOptions,
+    BagStreams,
+    landmark_positions,
+    read_bag_streams,
+)
 from mapcal.errors import InputError
 from mapcal.layout import load_layout
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from mapcal.cli import main
 
@@ -103,6 +103,10 @@ def test_tf_chain_that_does_not_connect(synth_bag: Path, tmp_path: Path, capsys)
 
 def test_custom_message_needs_its_definition(tmp_path: Path, capsys) -> None:
     bag = _custom_bag(tmp_path / "fix", {"/vlp": "vlp_msgs/msg/Fix"}, strip_definitions=True)
+    assert main(["bag-info", str(bag), "--json"]) == 0           # lists what it cannot decode
+    info = json.loads(capsys.readouterr().out)
+    assert info["topics"] == [{"name": "/vlp", "type": "vlp_msgs/msg/Fix", "count": 5}]
+    assert info["cannot_decode"] == ["/vlp"] and info["embedded_definitions"] is False
     fields = ["--vlp-fields", "landmark_id=led_id,x=x,y=y", "--slam-topic", "/vlp"]
     _fails(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "o"), *fields],
            "vlp_msgs/msg/Fix", "--msg-def")
