@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from mapcal.bags.reader import Bag, open_bag, stamp_ns, strip_frame
-from mapcal.bags.tf import read_tf, yaw_of
+from mapcal.bags.tf import TfBuffer, TfCollector, yaw_of
 from mapcal.errors import BagError, InputError
 from mapcal.keypoints import SlamTrajectory, VlpObservations
 from mapcal.layout import normalise_id
@@ -212,44 +212,56 @@ def _describe_topics(bag: Bag) -> str:
 # --------------------------------------------------------------------------- SLAM
 
 
-def _slam_from_topic(bag: Bag, topic: str) -> tuple[SlamTrajectory, str, list[str]]:
-    conns = bag.connections(topic)
-    if not conns:
-        raise BagError(f"{bag.path}: no topic {topic} (--slam-topic); topics: {_describe_topics(bag)}")
-    kinds = {c.msgtype for c in conns}
-    bad = kinds - set(SLAM_TYPES)
-    if bad:
-        raise BagError(f"{bag.path}: --slam-topic {topic} has type {', '.join(sorted(bad))}; "
-                       f"supported: {', '.join(t.replace('/msg/', '/') for t in SLAM_TYPES)}")
-    t: list[int] = []
-    vals: list[tuple[float, ...]] = []
-    frames: set[str] = set()
-    for conn, msg in bag.messages(conns):
+class _SlamTopicReader:
+    """The SLAM stream from a pose topic, message by message."""
+
+    def __init__(self, bag: Bag, topic: str) -> None:
+        self.bag, self.topic = bag, topic
+        self.connections = bag.connections(topic)
+        if not self.connections:
+            raise BagError(f"{bag.path}: no topic {topic} (--slam-topic); topics: "
+                           f"{_describe_topics(bag)}")
+        self.kinds = {c.msgtype for c in self.connections}
+        bad = self.kinds - set(SLAM_TYPES)
+        if bad:
+            raise BagError(f"{bag.path}: --slam-topic {topic} has type {', '.join(sorted(bad))}; "
+                           f"supported: {', '.join(t.replace('/msg/', '/') for t in SLAM_TYPES)}")
+        self.t: list[int] = []
+        self.vals: list[tuple[float, ...]] = []
+        self.frames: set[str] = set()
+
+    def add(self, conn: Any, msg: Any) -> None:
         pose = msg.pose if SLAM_TYPES[conn.msgtype] == "pose" else msg.pose.pose
-        t.append(stamp_ns(msg.header))
-        frames.add(strip_frame(msg.header.frame_id))
+        self.t.append(stamp_ns(msg.header))
+        self.frames.add(strip_frame(msg.header.frame_id))
         p, q = pose.position, pose.orientation
-        vals.append((p.x, p.y, q.x, q.y, q.z, q.w))
-    if not t:
-        raise BagError(f"{bag.path}: --slam-topic {topic} has no messages")
-    v = np.asarray(vals, dtype=float)
-    norm = np.linalg.norm(v[:, 2:], axis=1)
-    if not np.isfinite(v).all() or (norm < 1e-9).any():
-        raise BagError(f"{bag.path}: --slam-topic {topic}: a pose has a non-finite position or a "
-                       "zero-length quaternion")
-    yaw = yaw_of(v[:, 2:] / norm[:, None])
-    traj = _trajectory(np.asarray(t, dtype=np.int64), np.column_stack([v[:, :2], yaw]), bag.path)
-    frame = ", ".join(f or "''" for f in sorted(frames))
-    notes = []
-    off = np.abs(norm - 1.0) > 1e-3
-    if off.any():
-        notes.append(f"{int(off.sum())} of {norm.size} orientations on {topic} are not unit "
-                     f"quaternions (length {norm.min():.3g}...{norm.max():.3g}): normalised")
-    if "" in frames:
-        notes.append(f"poses on {topic} have an empty header.frame_id: taken as the SLAM map frame")
-    if len(frames) > 1:
-        notes.append(f"poses on {topic} name several frames ({frame}): all taken as one frame")
-    return traj, f"topic {topic} ({sorted(kinds)[0].rsplit('/', 1)[-1]}, frame {frame})", notes
+        self.vals.append((p.x, p.y, q.x, q.y, q.z, q.w))
+
+    def finish(self) -> tuple[SlamTrajectory, str, list[str]]:
+        bag, topic = self.bag, self.topic
+        if not self.t:
+            raise BagError(f"{bag.path}: --slam-topic {topic} has no messages")
+        v = np.asarray(self.vals, dtype=float)
+        norm = np.linalg.norm(v[:, 2:], axis=1)
+        if not np.isfinite(v).all() or (norm < 1e-9).any():
+            raise BagError(f"{bag.path}: --slam-topic {topic}: a pose has a non-finite position "
+                           "or a zero-length quaternion")
+        yaw = yaw_of(v[:, 2:] / norm[:, None])
+        traj = _trajectory(np.asarray(self.t, dtype=np.int64), np.column_stack([v[:, :2], yaw]),
+                           bag.path)
+        frame = ", ".join(f or "''" for f in sorted(self.frames))
+        notes = []
+        off = np.abs(norm - 1.0) > 1e-3
+        if off.any():
+            notes.append(f"{int(off.sum())} of {norm.size} orientations on {topic} are not unit "
+                         f"quaternions (length {norm.min():.3g}...{norm.max():.3g}): normalised")
+        if "" in self.frames:
+            notes.append(f"poses on {topic} have an empty header.frame_id: taken as the SLAM map "
+                         "frame")
+        if len(self.frames) > 1:
+            notes.append(f"poses on {topic} name several frames ({frame}): all taken as one frame")
+        kind = min(self.kinds).rsplit("/", 1)[-1]
+        return traj, f"topic {topic} ({kind}, frame {frame})", notes
 
 
 def _default_frames(frames: set[str]) -> tuple[str, str]:
@@ -257,8 +269,8 @@ def _default_frames(frames: set[str]) -> tuple[str, str]:
     return "map", child
 
 
-def _slam_from_tf(bag: Bag, opt: BagStreamOptions) -> tuple[SlamTrajectory, str, list[str]]:
-    buf = read_tf(bag)
+def _slam_from_tf(bag: Bag, buf: TfBuffer, opt: BagStreamOptions
+                  ) -> tuple[SlamTrajectory, str, list[str]]:
     if not buf.edges:
         raise BagError(f"{bag.path}: no /tf or /tf_static transforms; name a pose topic with "
                        f"--slam-topic (topics: {_describe_topics(bag)})")
@@ -306,54 +318,64 @@ def find_vlp_topic(bag: Bag, required: bool) -> str | None:
     return None
 
 
-def _vlp_from_topic(bag: Bag, topic: str, opt: BagStreamOptions,
-                    landmarks: Mapping[str, tuple[float, float]] | None
-                    ) -> tuple[VlpObservations, str, list[str]]:
-    conns = bag.connections(topic)
-    if not conns:
-        raise BagError(f"{bag.path}: no topic {topic} (--vlp-topic); topics: {_describe_topics(bag)}")
-    msgtype = conns[0].msgtype
-    fields = dict(opt.vlp_fields)
-    if not fields and msgtype not in VLP_POSITION_TYPES:
-        raise BagError(f"{bag.path}: VLP topic {topic} has type {msgtype}; name its fields with "
-                       "--vlp-fields landmark_id=PATH,x=PATH,y=PATH (supported without: "
-                       f"{', '.join(t.replace('/msg/', '/') for t in VLP_POSITION_TYPES)})")
-    t: list[int] = []
-    xy: list[tuple[float, float]] = []
-    raw_ids: list[Any] = []
-    if fields:
-        get_id, get_x, get_y = (_getter(fields[k], topic, msgtype) for k in VLP_FIELD_KEYS)
-        get_t = _getter(fields["t"], topic, msgtype) if "t" in fields else None
-        for _, msg in bag.messages(conns):
-            t.append(_as_ns(get_t(msg), f"topic {topic} field {fields['t']}") if get_t
-                     else stamp_ns(msg.header))
-            xy.append((float(get_x(msg)), float(get_y(msg))))
-            raw_ids.append(get_id(msg))
-    else:
-        get_p = _getter(VLP_POSITION_TYPES[msgtype], topic, msgtype)
-        for _, msg in bag.messages(conns):
-            p = get_p(msg)
-            t.append(stamp_ns(msg.header))
-            xy.append((p.x, p.y))
-    if not t:
-        raise BagError(f"{bag.path}: VLP topic {topic} has no messages")
-    t_ns = np.asarray(t, dtype=np.int64)
-    pos = np.asarray(xy, dtype=float)
-    if not np.isfinite(pos).all():
-        raise BagError(f"{bag.path}: VLP topic {topic}: a position is not finite")
-    notes: list[str] = []
-    kind = msgtype.rsplit("/", 1)[-1]
-    if fields:
-        uniq, inverse = np.unique(np.array([str(v) for v in raw_ids]), return_inverse=True)
-        names = np.array([normalise_id(v, f"{bag.path}: VLP topic {topic} field "
-                                          f"{fields['landmark_id']}") for v in uniq.tolist()])
-        ids = names[inverse.reshape(-1)]
-    else:
-        ids, keep, note = _nearest_landmark(pos, landmarks, opt.vlp_radius, topic)
-        t_ns, pos, ids = t_ns[keep], pos[keep], ids[keep]
-        if note:
-            notes.append(note)
-    return _observations(t_ns, ids, pos, bag.path), f"topic {topic} ({kind})", notes
+class _VlpTopicReader:
+    """The VLP stream from a topic, message by message."""
+
+    def __init__(self, bag: Bag, topic: str, opt: BagStreamOptions) -> None:
+        self.bag, self.topic, self.opt = bag, topic, opt
+        self.connections = bag.connections(topic)
+        if not self.connections:
+            raise BagError(f"{bag.path}: no topic {topic} (--vlp-topic); topics: "
+                           f"{_describe_topics(bag)}")
+        self.msgtype = self.connections[0].msgtype
+        self.fields = dict(opt.vlp_fields)
+        if not self.fields and self.msgtype not in VLP_POSITION_TYPES:
+            raise BagError(f"{bag.path}: VLP topic {topic} has type {self.msgtype}; name its fields "
+                           "with --vlp-fields landmark_id=PATH,x=PATH,y=PATH (supported without: "
+                           f"{', '.join(t.replace('/msg/', '/') for t in VLP_POSITION_TYPES)})")
+        self.t: list[int] = []
+        self.xy: list[tuple[float, float]] = []
+        self.raw_ids: list[Any] = []
+        f, kind = self.fields, self.msgtype
+        if f:
+            self.get_id, self.get_x, self.get_y = (_getter(f[k], topic, kind) for k in VLP_FIELD_KEYS)
+            self.get_t = _getter(f["t"], topic, kind) if "t" in f else None
+        else:
+            self.get_p = _getter(VLP_POSITION_TYPES[kind], topic, kind)
+
+    def add(self, conn: Any, msg: Any) -> None:
+        if self.fields:
+            self.t.append(_as_ns(self.get_t(msg), f"topic {self.topic} field {self.fields['t']}")
+                          if self.get_t else stamp_ns(msg.header))
+            self.xy.append((float(self.get_x(msg)), float(self.get_y(msg))))
+            self.raw_ids.append(self.get_id(msg))
+        else:
+            p = self.get_p(msg)
+            self.t.append(stamp_ns(msg.header))
+            self.xy.append((p.x, p.y))
+
+    def finish(self, landmarks: Mapping[str, tuple[float, float]] | None
+               ) -> tuple[VlpObservations, str, list[str]]:
+        bag, topic = self.bag, self.topic
+        if not self.t:
+            raise BagError(f"{bag.path}: VLP topic {topic} has no messages")
+        t_ns = np.asarray(self.t, dtype=np.int64)
+        pos = np.asarray(self.xy, dtype=float)
+        if not np.isfinite(pos).all():
+            raise BagError(f"{bag.path}: VLP topic {topic}: a position is not finite")
+        notes: list[str] = []
+        if self.fields:
+            uniq, inverse = np.unique(np.array([str(v) for v in self.raw_ids]), return_inverse=True)
+            names = np.array([normalise_id(v, f"{bag.path}: VLP topic {topic} field "
+                                              f"{self.fields['landmark_id']}") for v in uniq.tolist()])
+            ids = names[inverse.reshape(-1)]
+        else:
+            ids, keep, note = _nearest_landmark(pos, landmarks, self.opt.vlp_radius, topic)
+            t_ns, pos, ids = t_ns[keep], pos[keep], ids[keep]
+            if note:
+                notes.append(note)
+        kind = self.msgtype.rsplit("/", 1)[-1]
+        return _observations(t_ns, ids, pos, bag.path), f"topic {topic} ({kind})", notes
 
 
 def _nearest_landmark(pos: np.ndarray, landmarks: Mapping[str, tuple[float, float]] | None,
@@ -411,18 +433,34 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
     opt = options or BagStreamOptions()
     notes: list[str] = []
     with open_bag(path, opt.msg_defs) as bag:
-        vlp_obs, vlp_src = None, ""
+        vlp_reader = None
         if vlp != "no":
             topic = opt.vlp_topic or find_vlp_topic(bag, required=vlp == "required")
             if topic is not None:
-                vlp_obs, vlp_src, more = _vlp_from_topic(bag, topic, opt, landmarks)
-                notes += more
+                vlp_reader = _VlpTopicReader(bag, topic, opt)
+        slam_reader = _SlamTopicReader(bag, opt.slam_topic) if slam and opt.slam_topic else None
+        tf = TfCollector(bag) if slam and not opt.slam_topic else None
+        if vlp_reader is not None and not landmarks and not vlp_reader.fields:   # before reading
+            _nearest_landmark(np.zeros((0, 2)), landmarks, opt.vlp_radius, vlp_reader.topic)
+        # one pass over the bag for every stream: each storage reads its chunks once
+        handlers: dict[int, Any] = {}
+        for reader in (vlp_reader, slam_reader, tf):
+            if reader is not None:
+                handlers.update({id(c): reader.add for c in reader.connections})
+        conns = [c for c in bag.reader.connections if id(c) in handlers]
+        for conn, msg in bag.messages(conns):
+            handlers[id(conn)](conn, msg)
+        vlp_obs, vlp_src = None, ""
+        if vlp_reader is not None:
+            vlp_obs, vlp_src, more = vlp_reader.finish(landmarks)
+            notes += more
         traj, slam_src = None, ""
-        if slam:
-            if opt.slam_topic:
-                traj, slam_src, more = _slam_from_topic(bag, opt.slam_topic)
-            else:
-                traj, slam_src, more = _slam_from_tf(bag, opt)
+        if slam_reader is not None:
+            traj, slam_src, more = slam_reader.finish()
+            notes += more
+        elif tf is not None:
+            buf = tf.buffer()
+            traj, slam_src, more = _slam_from_tf(bag, buf, opt)
             notes += more
     return BagStreams(vlp_obs, traj, vlp_src, slam_src, tuple(notes))
 

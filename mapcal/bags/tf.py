@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -274,6 +275,47 @@ def _edge(parent: str, child: str, static: bool, t: list[int],
     return TfEdge(parent, child, static, t_ns, vals[:, :3], vals[:, 3:] / norm, len(t))
 
 
+class TfCollector:
+    """Gathers ``/tf`` and ``/tf_static`` transforms message by message (one pass over a bag).
+
+    ``connections`` are the tf connections of the bag; :meth:`add` takes each
+    of their decoded messages; :meth:`buffer` builds the :class:`TfBuffer`.
+    """
+
+    def __init__(self, bag: Bag) -> None:
+        self.connections = [c for topic in TF_TOPICS for c in bag.connections(topic)
+                            if c.msgtype in TF_TYPES]
+        self._stamps: dict[tuple[str, str, bool], list[int]] = defaultdict(list)
+        self._values: dict[tuple[str, str, bool], list[tuple[float, ...]]] = defaultdict(list)
+
+    def add(self, conn: Any, msg: Any) -> None:
+        """Take one decoded TFMessage / tfMessage of ``conn``."""
+        static = TF_TOPICS[conn.topic]
+        for tr in msg.transforms:
+            key = (strip_frame(tr.header.frame_id), strip_frame(tr.child_frame_id), static)
+            self._stamps[key].append(stamp_ns(tr.header))
+            r, q = tr.transform.translation, tr.transform.rotation
+            self._values[key].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))
+
+    def buffer(self) -> TfBuffer:
+        """The tree: one parent per child (the edge with most samples; the others noted)."""
+        by_child: dict[str, list[TfEdge]] = defaultdict(list)
+        every = [_edge(*key, self._stamps[key], self._values[key]) for key in self._stamps]
+        for e in every:
+            by_child[e.child].append(e)
+        edges: dict[str, TfEdge] = {}
+        notes: list[str] = []
+        for child, cands in by_child.items():
+            best = max(cands, key=lambda e: (e.count, not e.static))
+            edges[child] = best
+            others = [f"{e.parent} ({'static, ' if e.static else ''}{e.count})" for e in cands
+                      if e is not best]
+            if others:
+                notes.append(f"tf frame {child} has several parents: kept {best.parent} "
+                             f"({best.count} transforms), ignored {', '.join(others)}")
+        return TfBuffer(edges, tuple(notes), tuple(every))
+
+
 def read_tf(bag: Bag) -> TfBuffer:
     """Every ``/tf`` and ``/tf_static`` transform of a bag as a :class:`TfBuffer`.
 
@@ -282,31 +324,10 @@ def read_tf(bag: Bag) -> TfBuffer:
     has several parents (a broken tree), the edge with most samples is kept and
     the others are named in ``notes``.
     """
-    stamps: dict[tuple[str, str, bool], list[int]] = defaultdict(list)
-    values: dict[tuple[str, str, bool], list[tuple[float, ...]]] = defaultdict(list)
-    for topic, static in TF_TOPICS.items():
-        conns = [c for c in bag.connections(topic) if c.msgtype in TF_TYPES]
-        for _, msg in bag.messages(conns):
-            for tr in msg.transforms:
-                key = (strip_frame(tr.header.frame_id), strip_frame(tr.child_frame_id), static)
-                stamps[key].append(stamp_ns(tr.header))
-                r, q = tr.transform.translation, tr.transform.rotation
-                values[key].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))
-    by_child: dict[str, list[TfEdge]] = defaultdict(list)
-    every = [_edge(*key, stamps[key], values[key]) for key in stamps]
-    for e in every:
-        by_child[e.child].append(e)
-    edges: dict[str, TfEdge] = {}
-    notes: list[str] = []
-    for child, cands in by_child.items():
-        best = max(cands, key=lambda e: (e.count, not e.static))
-        edges[child] = best
-        others = [f"{e.parent} ({'static, ' if e.static else ''}{e.count})" for e in cands
-                  if e is not best]
-        if others:
-            notes.append(f"tf frame {child} has several parents: kept {best.parent} "
-                         f"({best.count} transforms), ignored {', '.join(others)}")
-    return TfBuffer(edges, tuple(notes), tuple(every))
+    collector = TfCollector(bag)
+    for conn, msg in bag.messages(collector.connections):
+        collector.add(conn, msg)
+    return collector.buffer()
 
 
 def tf_edge_counts(buffer: TfBuffer) -> list[dict[str, object]]:

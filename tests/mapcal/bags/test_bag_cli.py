@@ -101,22 +101,23 @@ def test_tf_chain_that_does_not_connect(synth_bag: Path, tmp_path: Path, capsys)
     assert not (tmp_path / "o").exists()
 
 
-def test_custom_message_needs_its_definition(tmp_path: Path, capsys) -> None:
+def test_custom_message_needs_its_definition(synth_bag: Path, tmp_path: Path, capsys) -> None:
     bag = _custom_bag(tmp_path / "fix", {"/vlp": "vlp_msgs/msg/Fix"}, strip_definitions=True)
     assert main(["bag-info", str(bag), "--json"]) == 0           # lists what it cannot decode
     info = json.loads(capsys.readouterr().out)
     assert info["topics"] == [{"name": "/vlp", "type": "vlp_msgs/msg/Fix", "count": 5}]
     assert info["cannot_decode"] == ["/vlp"] and info["embedded_definitions"] is False
-    fields = ["--vlp-fields", "landmark_id=led_id,x=x,y=y", "--slam-topic", "/vlp"]
-    _fails(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "o"), *fields],
-           "vlp_msgs/msg/Fix", "--msg-def")
-    assert not (tmp_path / "o").exists()
+    base = ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
+            str(synth_bag / "sensor_map.yaml"), "--slam", str(synth_bag / "slam.tum"),
+            "--bag", str(bag), "--vlp-fields", "landmark_id=led_id,x=x,y=y", "--out",
+            str(tmp_path / "o")]
+    _fails(capsys, base, "vlp_msgs/msg/Fix", "--msg-def")
     defs = tmp_path / "defs" / "vlp_msgs" / "msg"
     defs.mkdir(parents=True)
     (defs / "Fix.msg").write_text(FIX_MSG)
-    # with the definition the VLP topic reads; /vlp is no pose topic, so SLAM comes from... nowhere
-    _fails(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "o"), *fields,
-                    "--msg-def", str(tmp_path / "defs")], "--slam-topic /vlp has type")
+    # with the definition the VLP stream reads; its stamps (10..14 s) do not meet the SLAM ones
+    _fails(capsys, [*base, "--msg-def", str(tmp_path / "defs")], "VLP times", "SLAM times")
+    assert not (tmp_path / "o").exists()
     from mapcal.bags.streams import BagStreamOptions, read_bag_streams
     s = read_bag_streams(bag, BagStreamOptions(vlp_fields=(("landmark_id", "led_id"), ("x", "x"),
                                                            ("y", "y")), msg_defs=(tmp_path / "defs",)),
