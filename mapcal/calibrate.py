@@ -435,13 +435,14 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     if world_to_slam is not None:
         paired = assoc.paired
         gap = np.hypot(*(apply(world_to_slam, vlp.xy[known][paired]) - assoc.pose[paired, :2]).T)
-        if float(np.median(gap)) > 0.15:
+        if not opt.time_offset_auto:
             from mapcal.time_offset import diagnose_disagreement
 
-            warnings.append(
-                f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
-                "rigid fit: " + diagnose_disagreement(vlp.t, vlp.xy, slam.t, slam.pose[:, :2],
-                                                      opt.time_offset, opt.max_offset, opt.max_dt))
+            timing = diagnose_disagreement(vlp.t, vlp.xy, slam.t, slam.pose[:, :2],
+                                           opt.time_offset, opt.max_offset, opt.max_dt)
+            if timing.better_offset_s is not None or float(np.median(gap)) > 0.15:
+                warnings.append(f"VLP and SLAM positions disagree by {np.median(gap):.2f} m "
+                                f"(median) after the best rigid fit: {timing.message}")
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)

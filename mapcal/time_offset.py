@@ -334,33 +334,52 @@ def _effective_count(resid: np.ndarray, mask: np.ndarray) -> float:
     return max(1.0, n * (1 - rho) / (1 + rho))
 
 
+@dataclass(frozen=True)
+class TimingDiagnosis:
+    """Answer of :func:`diagnose_disagreement`.
+
+    Attributes
+    ----------
+    better_offset_s : float or None
+        An offset that fits clearly better than the one used (None: timing is not the cause).
+    message : str
+        One sentence for warnings.
+    """
+
+    better_offset_s: float | None
+    message: str
+
+
 def diagnose_disagreement(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarray,
                           slam_xy: np.ndarray, offset: float, max_offset: float = 5.0,
-                          max_dt: float = 0.1) -> str:
-    """Whether a VLP/SLAM disagreement comes from the clock, as one sentence.
+                          max_dt: float = 0.1) -> TimingDiagnosis:
+    """Whether the VLP/SLAM disagreement comes from the clock.
 
-    Scans ``offset ± max_offset``; says which offset would fit clearly better
-    (RMS under 60 % of the current one), or that timing is not the cause.
+    Scans ``offset ± max_offset``; names the offset that fits clearly better
+    (RMS under 60 % of the current one and more than 1.5 scan steps away), or
+    says that timing is not the cause (and why, when the robot hardly moved).
     """
     vt, vxy = np.asarray(vlp_t, float), np.asarray(vlp_xy, float)
     st, sxy = np.asarray(slam_t, float), np.asarray(slam_xy, float)
     h = coarse_step(st)
-    n_steps = int(math.ceil(max_offset / h))
+    n_steps = math.ceil(max_offset / h)
     cand = offset + np.linspace(-n_steps * h, n_steps * h, 2 * n_steps + 1)
     scan = scan_offsets(vt, vxy, st, sxy, cand, max_dt)
-    now, _, _ = _score_block(vt, vxy, st, sxy, np.array([offset]), max_dt)
     if not np.isfinite(scan.rms_m).any():
-        return "timing could not be checked: too few observations pair with SLAM poses"
+        return TimingDiagnosis(None, "timing could not be checked: too few observations pair "
+                                     "with SLAM poses")
+    now, _, _ = _score_block(vt, vxy, st, sxy, np.array([offset]), max_dt)
     k = scan.best()
     best, rms_best, rms_now = float(scan.offsets[k]), float(scan.rms_m[k]), float(now[0])
-    mask = _pair_mask(vt, st, offset, max_dt)
-    speed = _speed_rms(vt, st, sxy, offset, mask)
     if rms_best < 0.6 * rms_now and abs(best - offset) > 1.5 * h:
-        return (f"another clock offset fits clearly better: --time-offset {best:.2f} s gives "
-                f"{rms_best:.3f} m RMS against {rms_now:.3f} m at {offset:g} s; pass it or "
-                "--time-offset auto")
+        return TimingDiagnosis(best, (
+            f"another clock offset fits clearly better: --time-offset {best:.2f} s gives "
+            f"{rms_best:.3f} m RMS against {rms_now:.3f} m at {offset:g} s; pass it or "
+            "--time-offset auto"))
+    speed = _speed_rms(vt, st, sxy, offset, _pair_mask(vt, st, offset, max_dt))
     still = (f"; the robot hardly moved while the VLP observed (RMS speed {speed:.3f} m/s), so no "
              "clock offset could change the agreement") if speed < MIN_SPEED else ""
-    return (f"timing is not the cause: no clock offset within ±{max_offset:g} s of {offset:g} s "
-            f"fits clearly better (best {best:+.2f} s: {rms_best:.3f} m RMS against {rms_now:.3f} "
-            f"m){still}; check the landmarks' world coordinates and the VLP frame")
+    return TimingDiagnosis(None, (
+        f"timing is not the cause: no clock offset within ±{max_offset:g} s of {offset:g} s fits "
+        f"clearly better (best {best:+.2f} s: {rms_best:.3f} m RMS against {rms_now:.3f} m)"
+        f"{still}; check the landmarks' world coordinates and the VLP frame"))

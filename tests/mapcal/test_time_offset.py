@@ -68,9 +68,10 @@ def test_scan_minimum_at_true_offset() -> None:
 def test_diagnosis_names_the_better_offset_or_clears_timing() -> None:
     vt, vxy, st, sxy = _drive()
     wrong = diagnose_disagreement(1.7e9 + vt + 1.5, vxy, st, sxy, 0.0)
-    assert "fits clearly better" in wrong and "--time-offset 1.5" in wrong
+    assert wrong.better_offset_s is not None and abs(wrong.better_offset_s - 1.5) <= 0.05
+    assert "fits clearly better" in wrong.message and "--time-offset 1.5" in wrong.message
     fine = diagnose_disagreement(1.7e9 + vt + 1.5, vxy + [0.5, 0.0] * (vt[:, None] > 60), st, sxy, 1.5)
-    assert fine.startswith("timing is not the cause")
+    assert fine.better_offset_s is None and fine.message.startswith("timing is not the cause")
     still = diagnose_disagreement(1.7e9 + vt, np.repeat(vxy[:1], vt.size, 0), st,
                                   np.repeat(sxy[:1], st.size, 0), 0.0)
-    assert "hardly moved" in still
+    assert still.better_offset_s is None and "hardly moved" in still.message
