@@ -11,9 +11,11 @@ together, at a wrong one they disagree by about speed · error.
 (at most 0.05 s), then refines around the best candidate on a fine grid
 that step and takes the vertex of a parabola fitted to the mean-square score
 over ±max(6 SLAM periods, 0.3 s) (the score is jagged at the sample period,
-as each shift interpolates other samples of the SLAM jitter); the
-uncertainty comes from the curvature of the score (Gauss-Newton), with the
-observation count reduced by the residuals' correlation in time. It refuses
+as each shift interpolates other samples of the SLAM jitter). The
+uncertainty is the larger of the curvature estimate (Gauss-Newton, with the
+observation count reduced by the residuals' correlation in time) and a
+delete-a-block jackknife over ten stretches of the drive (errors that persist
+over a stretch, such as SLAM drift, show only there). It refuses
 (with the reason) when too few observations pair at any offset, when the
 robot hardly moved while the VLP observed, when the best offset is at the
 edge of the scan, and when the score is too flat to fix it.
@@ -43,6 +45,8 @@ MAX_SIGMA = 0.25
 #: The refining parabola is fitted over ±max(FIT_PERIODS SLAM periods, FIT_MIN_S) seconds.
 FIT_PERIODS = 6
 FIT_MIN_S = 0.3
+#: Stretches of the drive left out one at a time for the jackknife uncertainty.
+JACKKNIFE_BLOCKS = 10
 _CHUNK = 2_000_000   # candidates x observations per vectorised block
 
 
@@ -283,6 +287,8 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
     n_eff = _effective_count(resid[0], _pair_mask(vt, st, offset, max_dt))
     score_min = float(rms[0] ** 2)
     sigma = math.sqrt(score_min / (n_eff * curvature)) if curvature > 0 else math.inf
+    if math.isfinite(sigma):
+        sigma = max(sigma, _jackknife_sigma(vt, vxy, st, sxy, offset, window, max_dt))
     if not sigma <= MAX_SIGMA:
         raise CalibrationError(
             f"the VLP/SLAM agreement hardly changes with the clock offset (±{sigma:.2f} s around "
@@ -290,6 +296,29 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
             "--time-offset S")
     return OffsetEstimate(offset_s=float(offset), sigma_s=float(sigma), rms_m=float(rms[0]),
                           n_paired=int(n[0]), speed_rms=speed, step_s=h)
+
+
+def _jackknife_sigma(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
+                     offset: float, window: float, max_dt: float) -> float:
+    """Delete-a-block jackknife of the refined offset over JACKKNIFE_BLOCKS stretches of the drive.
+
+    Errors that persist over a stretch (SLAM drift while the robot passes a
+    light) are missed by the curvature formula; dropping one stretch at a time
+    shows them.
+    """
+    order = np.argsort(vt, kind="stable")
+    blocks = np.array_split(order, JACKKNIFE_BLOCKS)
+    est = []
+    grid = offset + np.linspace(-window, window, 61)
+    for b in blocks:
+        keep = np.ones(vt.size, bool)
+        keep[b] = False
+        fine = scan_offsets(vt[keep], vxy[keep], st, sxy, grid, max_dt)
+        if not np.isfinite(fine.rms_m).any():
+            return math.inf
+        est.append(_parabola_vertex(fine)[0])
+    e = np.asarray(est)
+    return float(math.sqrt((e.size - 1) / e.size * float(((e - e.mean()) ** 2).sum())))
 
 
 def _pair_mask(vt: np.ndarray, st: np.ndarray, offset: float, max_dt: float) -> np.ndarray:

@@ -9,7 +9,7 @@ import pytest
 
 MODULES = ["mapcal.gridmap", "mapcal.keypoints", "mapcal.layout", "mapcal.transform",
            "mapcal.robust", "mapcal.warp", "mapcal.warp.classes", "mapcal.semantic.labels",
-           "mapcal.semantic.query"]
+           "mapcal.semantic.query", "mapcal.time_offset"]
 
 
 @pytest.mark.parametrize("name", MODULES)
