@@ -443,6 +443,10 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
             if timing.better_offset_s is not None or float(np.median(gap)) > 0.15:
                 warnings.append(f"VLP and SLAM positions disagree by {np.median(gap):.2f} m "
                                 f"(median) after the best rigid fit: {timing.message}")
+        elif float(np.median(gap)) > 0.15:
+            warnings.append(f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) "
+                            "after the best rigid fit at the estimated clock offset: timing is not "
+                            "the cause; check the landmarks' world coordinates and the VLP frame")
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
