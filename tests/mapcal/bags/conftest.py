@@ -20,11 +20,6 @@ def synth_bag(request, tmp_path_factory) -> Path:
     return out
 
 
-def bag_path(folder: Path) -> Path:
-    """The recording inside a synth folder."""
-    return folder / "recording.bag" if (folder / "recording.bag").exists() else folder / "recording"
-
-
 @pytest.fixture(scope="session")
 def bags_dir(shared_dir: Path) -> Path:
     """../shared/data/bags (the real recordings); skips when absent."""

@@ -14,7 +14,10 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from mapcal.cli import main
 
-from .conftest import bag_path
+
+def bag_path(folder: Path) -> Path:
+    """The recording inside a synth folder (recording.bag or the ROS 2 folder recording/)."""
+    return folder / "recording.bag" if (folder / "recording.bag").exists() else folder / "recording"
 
 FIX_MSG = "std_msgs/Header header\nuint32 led_id\nfloat64 x\nfloat64 y\n"
 

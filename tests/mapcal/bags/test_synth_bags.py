@@ -16,7 +16,10 @@ from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import load_layout
 from mapcal.transform import apply
 
-from .conftest import bag_path
+
+def bag_path(folder: Path) -> Path:
+    """The recording inside a synth folder (recording.bag or the ROS 2 folder recording/)."""
+    return folder / "recording.bag" if (folder / "recording.bag").exists() else folder / "recording"
 
 
 def _truth(folder: Path) -> dict:
