@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mapcal.atomic import atomic_output_dir, atomic_write_bytes, check_output_dir
+from mapcal.atomic import atomic_output_dir, atomic_write_bytes
 from mapcal.bags.export import tum_bytes, vlp_csv_bytes
 from mapcal.bags.streams import (
     BagStreamOptions,
@@ -13,6 +13,7 @@ from mapcal.bags.streams import (
     read_bag_streams,
 )
 from mapcal.errors import InputError
+from mapcal.jobs.calibration import check_inputs_and_out
 from mapcal.layout import load_layout
 
 
@@ -28,9 +29,11 @@ def export_bag(bag: Path, out: Path, options: BagStreamOptions, *, layout_path: 
     (BagStreams, list of Path)
         The streams and the files written.
     """
-    check_output_dir(out, force)
-    if Path(out).resolve() == Path(bag).resolve():
-        raise InputError(f"the bag {bag} is the --out folder; choose another --out")
+    inputs = {"the bag": bag, **({"--layout": layout_path} if layout_path else {})}
+    check_inputs_and_out(out, force, inputs)
+    where, folder = Path(out).resolve(), Path(bag).resolve()
+    if folder.is_dir() and folder in where.parents:
+        raise InputError(f"--out {out} lies inside the bag folder {bag}; choose another --out")
     landmarks = landmark_positions(load_layout(layout_path).landmarks) if layout_path else None
     streams = read_bag_streams(bag, options, landmarks=landmarks, vlp="optional")
     files: list[Path] = []

@@ -148,3 +148,11 @@ def test_calibrate_needs_streams(synth_bag: Path, tmp_path: Path, capsys) -> Non
                     str(synth_bag / "sensor_map.yaml"), "--vlp", str(synth_bag / "vlp.csv"),
                     "--out", str(tmp_path / "o")], "--bag")
     shutil.rmtree(tmp_path / "o", ignore_errors=True)
+
+
+def test_export_never_writes_into_the_bag(tmp_path: Path, capsys) -> None:
+    bag = _custom_bag(tmp_path / "b", {"/vlp": "geometry_msgs/msg/PointStamped"})
+    before = sorted(p.name for p in bag.iterdir())
+    _fails(capsys, ["bag-export", str(bag), "--out", str(bag / "streams")], "inside the bag folder")
+    _fails(capsys, ["bag-export", str(bag), "--out", str(bag), "--force"], "is the --out folder")
+    assert sorted(p.name for p in bag.iterdir()) == before
