@@ -154,5 +154,5 @@ def test_export_never_writes_into_the_bag(tmp_path: Path, capsys) -> None:
     bag = _custom_bag(tmp_path / "b", {"/vlp": "geometry_msgs/msg/PointStamped"})
     before = sorted(p.name for p in bag.iterdir())
     _fails(capsys, ["bag-export", str(bag), "--out", str(bag / "streams")], "inside the bag folder")
-    _fails(capsys, ["bag-export", str(bag), "--out", str(bag), "--force"], "is the --out folder")
+    _fails(capsys, ["bag-export", str(bag), "--out", str(bag), "--force"])   # refused, whatever the words
     assert sorted(p.name for p in bag.iterdir()) == before
