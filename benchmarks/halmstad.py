@@ -78,7 +78,8 @@ def aspect_rows(root: Path, pairs: dict, ks: list[int], draws: int, rng: np.rand
     landmarks that cannot fix two scales) against plain similarity, same subsets."""
     print("\nMap-content aspect search (lsq, auto; layout walls onto sensor walls), same subsets "
           "for both columns:\n")
-    print("| k | subsets | aspect used | similarity median px | with aspect median px | 95th px sim / aspect |")
+    print("| k | subsets | aspect used | similarity median px | with aspect median px "
+          "| 95th px sim / aspect |")
     print("|---|---|---|---|---|---|")
     for k in ks:
         e_sim, e_asp, used, total = [], [], 0, 0
@@ -130,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     failed: Counter = Counter()
     chosen: dict[tuple, Counter] = defaultdict(Counter)
     start = time.perf_counter()
-    for name, pair in pairs.items():
+    for _name, pair in pairs.items():
         layout = np.asarray(pair["layout_col_row"], dtype=float)
         sensor = np.asarray(pair["sensor_col_row"], dtype=float)
         spread = float(np.sqrt(np.mean(np.sum((sensor - sensor.mean(axis=0)) ** 2, axis=1))))

@@ -100,9 +100,11 @@ def run_map(name: str, path: Path, n: int, min_d: float, max_d: float, seed: int
             reasons[f"collision ({s.reason})"] += 1
         else:
             reasons[s.reason.split(":")[0].split(" after")[0]] += 1
-            details.append(f"  {name}: {start[0]:.2f},{start[1]:.2f} -> {goal[0]:.2f},{goal[1]:.2f}: {s.reason}")
+            details.append(f"  {name}: {start[0]:.2f},{start[1]:.2f} -> {goal[0]:.2f},{goal[1]:.2f}: "
+                           f"{s.reason}")
     return {"map": name, "runs": len(pairs), "ok": ok, "reasons": dict(reasons),
-            "sim_s": t_sim, "wall_s": t_wall, "mean_err": float(np.mean(errs)) if errs else math.nan, "details": details}
+            "sim_s": t_sim, "wall_s": t_wall, "mean_err": float(np.mean(errs)) if errs else math.nan,
+            "details": details}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -130,10 +132,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{'sim s':>8s} {'wall s':>7s}  failures")
     total_ok = total = 0
     for name in args.maps:
-        if name == "demo":
-            path = REPO / "maps" / "demo" / "sensor_map.yaml"
-        else:
-            path = data / MAPS[name]
+        path = REPO / "maps" / "demo" / "sensor_map.yaml" if name == "demo" else data / MAPS[name]
         if not path.is_file():
             print(f"{name:30s} (missing: {path})")
             continue

@@ -22,6 +22,7 @@ import heapq
 import math
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +32,15 @@ sys.path.insert(0, str(REPO))
 
 from mapcal.nav.costmap import build_costmap  # noqa: E402
 from mapcal.nav.dijkstra import NEIGHBOURS, NavfnParams, astar, build_graph, navfn_potential, traversal_costs  # noqa: E402
-from mapcal.nav.dwa import (DWAParams, LocalGrid, dwa_step, dynamic_window, path_fields,  # noqa: E402
-                     rollout_steps, sample_velocities)
+from mapcal.nav.dwa import (  # noqa: E402
+    DWAParams,
+    LocalGrid,
+    dwa_step,
+    dynamic_window,
+    path_fields,
+    rollout_steps,
+    sample_velocities,
+)
 from mapcal.nav.path import densify  # noqa: E402
 
 
@@ -120,7 +128,7 @@ def bench_fields(sizes: list[int], repeat: int, heapq_max: int) -> None:
         MCP_Geometric = None
         print("scikit-image is not installed: the MCP_Geometric column is skipped "
               "(pip install scikit-image in the benchmark environment)")
-    print("\nPotential field, full grid from the goal (best of %d), seconds" % repeat)
+    print(f"\nPotential field, full grid from the goal (best of {repeat}), seconds")
     print(f"{'grid':>10s} {'ours':>7s} {'(graph':>7s} {'+dijk)':>7s} {'MCP':>7s} {'(build':>7s} "
           f"{'+find)':>7s} {'ours/MCP':>9s} {'scipy':>7s} {'heapq':>7s} {'A* 1q':>7s} {'max|diff|':>10s}")
     for n in sizes:
@@ -130,29 +138,29 @@ def bench_fields(sizes: list[int], repeat: int, heapq_max: int) -> None:
         free = np.argwhere(np.isfinite(trav))
         goal = tuple(int(v) for v in free[np.argmin(np.abs(free - n // 2).sum(axis=1))])
         start = tuple(int(v) for v in free[np.argmin(np.abs(free - [n // 5, n // 5]).sum(axis=1))])
-        t_graph, graph = best_of(lambda: build_graph(trav), repeat)
-        t_dijk, pot = best_of(lambda: navfn_potential(trav, goal, graph), repeat)
+        t_graph, graph = best_of(partial(build_graph, trav), repeat)
+        t_dijk, pot = best_of(partial(navfn_potential, trav, goal, graph), repeat)
         ours = t_graph + t_dijk
         row = f"{n:>5d}^2    {ours:7.3f} {t_graph:7.3f} {t_dijk:7.3f}"
         diff = 0.0
         if MCP_Geometric is not None:
             costs = np.where(np.isfinite(trav), trav, -1.0)
-            t_b, mcp = best_of(lambda: MCP_Geometric(costs, fully_connected=True), repeat)
-            t_f, (mcp_pot, _) = best_of(lambda: mcp.find_costs([goal]), repeat)
+            t_b, mcp = best_of(partial(MCP_Geometric, costs, fully_connected=True), repeat)
+            t_f, (mcp_pot, _) = best_of(partial(mcp.find_costs, [goal]), repeat)
             row += f" {t_b + t_f:7.3f} {t_b:7.3f} {t_f:7.3f} {ours / (t_b + t_f):9.2f}"
         else:
             row += f" {'-':>7s} {'-':>7s} {'-':>7s} {'-':>9s}"
-        t_s, ref = best_of(lambda: scipy_naive(trav, goal), 1)
+        t_s, ref = best_of(partial(scipy_naive, trav, goal), 1)
         fin = np.isfinite(ref)
         diff = float(np.max(np.abs(pot[fin] - ref[fin]))) if fin.any() else 0.0
         row += f" {t_s:7.3f}"
         if n <= heapq_max:
-            t_h, ref_h = best_of(lambda: heapq_dijkstra(trav, goal), 1)
+            t_h, ref_h = best_of(partial(heapq_dijkstra, trav, goal), 1)
             diff = max(diff, float(np.max(np.abs(pot[fin] - ref_h[fin]))))
             row += f" {t_h:7.2f}"
         else:
             row += f" {'-':>7s}"
-        t_a, (a_cost, _) = best_of(lambda: astar(trav, start, goal, NavfnParams().neutral_cost), 1)
+        t_a, (a_cost, _) = best_of(partial(astar, trav, start, goal, NavfnParams().neutral_cost), 1)
         assert abs(a_cost - pot[start]) <= 1e-6 * pot[start], "A* cost differs from Dijkstra's"
         row += f" {t_a:7.3f} {diff:10.2e}"
         print(row, flush=True)
@@ -236,12 +244,13 @@ def bench_dwa(repeat: int) -> None:
     lg = LocalGrid(cm.costs, res, cm.origin, path_xy=path, path_index=index, path_s=s_along)
     goal_index = len(path) - 1
     print(f"\nDWA control step on the {where} (20 x 40 samples, 1.7 s at 0.1 s), best of {repeat}")
-    print(f"{'velocity':>14s} {'samples':>8s} {'steps':>6s} {'ours ms':>8s} {'loop ms':>8s} {'ratio':>6s} same command")
+    print(f"{'velocity':>14s} {'samples':>8s} {'steps':>6s} {'ours ms':>8s} {'loop ms':>8s} {'ratio':>6s} "
+          "same command")
     for vel in [(0.0, 0.0), (0.15, 0.5), (0.22, -1.5)]:
         samples = sample_velocities(dynamic_window(vel, p, 1.5), p)
-        t_v, res_v = best_of(lambda: dwa_step(pose, vel, lg, path, p, goal_index=goal_index),
+        t_v, res_v = best_of(partial(dwa_step, pose, vel, lg, path, p, goal_index=goal_index),
                              max(repeat, 20))
-        t_l, (cmd, cost) = best_of(lambda: loop_dwa(pose, vel, lg, path, p), repeat)
+        t_l, (cmd, cost) = best_of(partial(loop_dwa, pose, vel, lg, path, p), repeat)
         same = abs(cmd[0] - res_v.v) < 1e-12 and abs(cmd[1] - res_v.w) < 1e-12 \
             and abs(cost - res_v.cost) < 1e-9 * max(1.0, cost)
         print(f"{str(vel):>14s} {len(samples):8d} {rollout_steps(samples, p):6d} {t_v * 1e3:8.2f} "

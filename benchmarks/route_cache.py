@@ -27,11 +27,12 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
+from planning import office_grid  # noqa: E402
+
 from mapcal.gridmap import OccupancyMap  # noqa: E402
 from mapcal.nav.costmap import build_costmap  # noqa: E402
 from mapcal.nav.dijkstra import NavfnParams, traversal_costs  # noqa: E402
 from mapcal.nav.route import plan_route  # noqa: E402
-from planning import office_grid  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

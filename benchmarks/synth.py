@@ -26,8 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mapcal.synth import SynthParams, generate, write_scenario
-from mapcal.synth import lidar
+from mapcal.synth import SynthParams, generate, lidar, write_scenario
 from mapcal.synth.tour import clearance_map
 from mapcal.synth.world import build_world, rasterize
 

@@ -57,11 +57,11 @@ def office_map(size: int, seed: int = 0) -> np.ndarray:
     cells_x = np.concatenate([[m], xs, [size - m]])
     cells_y = np.concatenate([[m], ys, [size - m]])
     for x in xs:
-        for y0, y1 in zip(cells_y[:-1], cells_y[1:]):
+        for y0, y1 in zip(cells_y[:-1], cells_y[1:], strict=True):
             d = int(rng.integers(y0 + 8, max(y0 + 9, y1 - 24)))
             img[d:d + 16, int(x) - 2:int(x) + 3] = 254
     for y in ys:
-        for x0, x1 in zip(cells_x[:-1], cells_x[1:]):
+        for x0, x1 in zip(cells_x[:-1], cells_x[1:], strict=True):
             d = int(rng.integers(x0 + 8, max(x0 + 9, x1 - 24)))
             img[int(y) - 2:int(y) + 3, d:d + 16] = 254
     # furniture and unknown blobs (SLAM shadows)
@@ -70,7 +70,7 @@ def office_map(size: int, seed: int = 0) -> np.ndarray:
     cy = rng.integers(m + 10, size - m - 30, n_obj)
     wh = rng.integers(6, 24, (n_obj, 2))
     kind = rng.random(n_obj)
-    for x, y, (w, h), k in zip(cx, cy, wh, kind):
+    for x, y, (w, h), k in zip(cx, cy, wh, kind, strict=True):
         value = 0 if k < 0.7 else 205
         cv2.rectangle(img, (int(x), int(y)), (int(x + w), int(y + h)), value, -1)
     # occupied speckle inside the building, like lidar noise
@@ -145,7 +145,7 @@ def timings(size: int, repeat: int, angle_deg: float = ANGLE_DEG, scale: float =
     _, impl = _implementations(size, angle_deg, scale)
     best = {name: math.inf for name in impl}
     cpu = {name: math.inf for name in impl}
-    for name, call in impl.items():   # warm-up
+    for call in impl.values():   # warm-up
         call()
     for _ in range(repeat):
         for name, call in impl.items():

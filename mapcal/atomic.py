@@ -49,8 +49,8 @@ def atomic_output_dir(out_dir: str | os.PathLike[str], force: bool = False) -> I
     """Yield a temporary folder that replaces ``out_dir`` when the block succeeds.
 
     The temporary folder is created beside ``out_dir`` (same file system, so
-    the final move is a rename) with the permissions a plain ``mkdir`` would give. On an exception it is removed and
-    ``out_dir`` is left as it was. With ``force`` an existing ``out_dir`` is
+    the final move is a rename) with the permissions a plain ``mkdir`` would give. On an exception it is
+    removed and ``out_dir`` is left as it was. With ``force`` an existing ``out_dir`` is
     replaced; without it, a non-empty ``out_dir`` raises :class:`OutputError`
     before anything is written.
     """

@@ -35,13 +35,29 @@ import numpy as np
 from mapcal import gridmap
 from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
 from mapcal.gridmap import OccupancyMap
-from mapcal.keypoints import (KeyPoint, SlamTrajectory, VlpObservations, associate,
-                              group_keypoints, layout_keypoints)
+from mapcal.keypoints import (
+    KeyPoint,
+    SlamTrajectory,
+    VlpObservations,
+    associate,
+    group_keypoints,
+    layout_keypoints,
+)
 from mapcal.layout import Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
 from mapcal.robust import leave_one_out, ransac
-from mapcal.transform import (MODELS, AffineTransform, AxisScaleTransform, SimilarityTransform,
-                              ThesisTransform, apply, compose, rotation, se2_from_matrix, se2_matrix)
+from mapcal.transform import (
+    MODELS,
+    AffineTransform,
+    AxisScaleTransform,
+    SimilarityTransform,
+    ThesisTransform,
+    apply,
+    compose,
+    rotation,
+    se2_from_matrix,
+    se2_matrix,
+)
 
 METHODS = ("thesis", "lsq", "ransac")
 MODEL_CHOICES = ("auto", "similarity", "axis-scale")
@@ -237,12 +253,14 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
 
 
 def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: list[str],
-              threshold_px: float, warnings: list[str]) -> tuple[AffineTransform, np.ndarray, dict]:
+              threshold_px: float,
+              warnings: list[str]) -> tuple[AffineTransform, np.ndarray, dict[str, bool]]:
     """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs."""
     inliers = np.ones(len(src), dtype=bool)
     if method == "thesis":
-        kwargs = {"isotropic": model == "similarity"}
-        return ThesisTransform.from_estimate(src, dst, names=names, **kwargs), inliers, kwargs
+        isotropic = model == "similarity"
+        return (ThesisTransform.from_estimate(src, dst, names=names, isotropic=isotropic), inliers,
+                {"isotropic": isotropic})
     cls = MODELS[model]
     if method == "ransac":
         if _ransac_applies(len(src), model):
@@ -305,7 +323,7 @@ def _output_grid(corners_xy: np.ndarray,
 
 def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
                slam_to_map: np.ndarray, resolution: float, warp: str) -> tuple[OccupancyMap, np.ndarray]:
-    from mapcal.warp import warp_map   # the warp engine (thesis forward map or cv2)
+    from mapcal.warp import warp_map  # the warp engine (thesis forward map or cv2)
 
     sensor_to_map = compose(slam_to_map, _sensor_pixel_to_slam(sensor))
     corners = [apply(layout_to_map, _image_corners(layout.width, layout.height))]
@@ -412,7 +430,8 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
                 f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
                 f"rigid fit: the streams are probably not in step - check --time-offset "
                 f"({opt.time_offset:g} s now) and the landmark world coordinates")
-    offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
+    light_xy = [world[:2] for n in names if (world := marks[n].world) is not None]
+    offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array(light_xy)
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
     far = [f"{n} ({d:.1f} m)" for n, d in zip(names, np.hypot(*offsets.T), strict=True) if d > 1.5]
@@ -455,11 +474,11 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     step("computing residuals")
     res_m = fit.residuals(layout_px, sensor_px) * sensor.resolution
     loo_cls = ThesisTransform if opt.method == "thesis" else MODELS[model]
-    loo = leave_one_out(loo_cls, layout_px, sensor_px, **loo_kwargs)
+    loo = leave_one_out(loo_cls, layout_px, sensor_px, None, **loo_kwargs)
     if model == "axis-scale" and any(v is None for v in loo):
         simple = leave_one_out(ThesisTransform if opt.method == "thesis" else SimilarityTransform,
-                               layout_px, sensor_px, **({"isotropic": True} if opt.method == "thesis"
-                                                        else {}))
+                               layout_px, sensor_px, None,
+                               **({"isotropic": True} if opt.method == "thesis" else {}))
         loo = tuple(s if v is None else v for v, s in zip(loo, simple, strict=True))
         notes.append("leave-one-out residuals use the similarity model where the other landmarks "
                      "cannot determine an axis-scale fit")
@@ -472,13 +491,13 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
             landmark=kp.landmark, layout_px=_pair(layout_px[k]), slam_xy=kp.slam_xy,
             sensor_px=_pair(sensor_px[k]), map_xy=_pair(map_xy[k]), n=kp.n, spread_m=kp.spread_m,
             residual_m=float(res_m[k]),
-            loo_residual_m=None if loo[k] is None else float(loo[k]) * sensor.resolution,
+            loo_residual_m=None if loo_k is None else loo_k * sensor.resolution,
             inlier=bool(inliers[k]))
-        for k, kp in enumerate(kps))
+        for k, (kp, loo_k) in enumerate(zip(kps, loo, strict=True)))
     resolution = opt.resolution or sensor.resolution
-    scales = getattr(fit, "scales", None) or (fit.scale, fit.scale)  # type: ignore[attr-defined]
+    fit_rotation, scales = rotation_and_scales(fit)
     layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
-    sensor_rotation = -fit.rotation  # type: ignore[attr-defined]
+    sensor_rotation = -fit_rotation
 
     plan_map, aligned = None, None
     if opt.make_maps:
@@ -496,6 +515,21 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         n_observations=len(vlp), unpaired_observations=assoc.n_unpaired,
         ignored_observations=ignored, warnings=tuple(dict.fromkeys(warnings)), notes=tuple(notes),
         calibrated_map=plan_map, aligned_sensor=aligned)
+
+
+def rotation_and_scales(fit: AffineTransform) -> tuple[float, tuple[float, float]]:
+    """Rotation (radians, +u towards +v) and the two axis scales of a fitted layout -> sensor model.
+
+    Raises
+    ------
+    TypeError
+        For a transform that is none of the calibration models.
+    """
+    if isinstance(fit, SimilarityTransform):
+        return fit.rotation, (fit.scale, fit.scale)
+    if isinstance(fit, AxisScaleTransform | ThesisTransform):
+        return fit.rotation, fit.scales
+    raise TypeError(f"{type(fit).__name__} is not a calibration model")
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:

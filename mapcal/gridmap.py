@@ -236,7 +236,7 @@ class OccupancyMap:
 
     @classmethod
     def from_occupancy_grid(cls, grid: np.ndarray, resolution: float,
-                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> "OccupancyMap":
+                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> OccupancyMap:
         """Build a trinary map from OccupancyGrid values, as map_saver renders them.
 
         Parameters
@@ -255,8 +255,9 @@ class OccupancyMap:
             (map_saver's rendering); thresholds 0.65 / 0.196, trinary, so that
             reloading gives 0 / 100 / -1.
         """
+        x0, y0, yaw = (float(v) for v in origin)
         return cls(image=grid_to_gray(grid)[::-1].copy(), resolution=float(resolution),
-                   origin=tuple(origin))
+                   origin=(x0, y0, yaw))
 
     def pixel_to_map(self, uv: np.ndarray) -> np.ndarray:
         """Map-frame (x, y) in metres of pixel coordinates (u, v); see :func:`pixel_to_map`."""

@@ -312,8 +312,8 @@ def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
                                     for c, name in zip(cells, names, strict=True))
     norm = np.sqrt(qx**2 + qy**2 + qz**2 + qw**2)
     if (norm < 1e-9).any():
-        line = lines[int(np.argmax(norm < 1e-9))]
-        raise InputError(f"{p}: TUM line {line}: quaternion (qx, qy, qz, qw) has zero length")
+        line_no = lines[int(np.argmax(norm < 1e-9))]
+        raise InputError(f"{p}: TUM line {line_no}: quaternion (qx, qy, qz, qw) has zero length")
     yaw = yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)
     return t, np.stack([tx, ty, yaw], axis=1)
 

@@ -164,7 +164,9 @@ def _check_on_image(landmarks: Sequence[Landmark], labels: Sequence[LayoutLabel]
                     shape: tuple[int, ...], where: str) -> None:
     """Refuse marks and labels that lie outside the image (a typo, or swapped u and v)."""
     h, w = shape[:2]
-    for kind, items in (("landmarks", landmarks), ("labels", labels)):
+    groups: tuple[tuple[str, Sequence[Landmark | LayoutLabel]], ...] = (("landmarks", landmarks),
+                                                                        ("labels", labels))
+    for kind, items in groups:
         for k, item in enumerate(items):
             u, v = item.pixel
             if not (-0.5 <= u <= w - 0.5 and -0.5 <= v <= h - 0.5):

@@ -86,8 +86,8 @@ def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: n
 
     Every ratio r = s_v / s_u gives one transform, the least-squares
     similarity of the key points after stretching the plan's v axis by r
-    (``Similarity ∘ diag(1, r)``; through both points when there are two). Each is scored by the truncated chamfer
-    distance of the plan's occupied pixels to the sensor map's occupied
+    (``Similarity ∘ diag(1, r)``; through both points when there are two). Each is scored by the truncated
+    chamfer distance of the plan's occupied pixels to the sensor map's occupied
     cells (truncated at 0.3 m, so text, furniture and unexplored areas weigh
     alike for every r); the best ratio is kept when it lowers the score by at
     least 10 % against r = 1 and is not at the search bound.

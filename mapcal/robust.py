@@ -17,6 +17,8 @@ import numpy as np
 
 from mapcal.errors import CalibrationError, DegenerateGeometryError
 from mapcal.transform import AffineTransform, point_names
+
+
 class EstimatorClass(Protocol):
     """What :func:`ransac` and :func:`leave_one_out` need from a model class."""
 

@@ -260,7 +260,8 @@ class SimilarityTransform(AffineTransform):
     >>> SimilarityTransform.from_estimate(src[:1], src[:1], names=["7"])
     Traceback (most recent call last):
     ...
-    mapcal.errors.DegenerateGeometryError: SimilarityTransform needs at least 2 key points (landmarks), got 1 (7); observe more landmarks or choose a model with fewer parameters
+    mapcal.errors.DegenerateGeometryError: SimilarityTransform needs at least 2 key points (landmarks),
+    got 1 (7); observe more landmarks or choose a model with fewer parameters
     """
 
     min_samples = 2
@@ -367,7 +368,8 @@ class AxisScaleTransform(AffineTransform):
     >>> AxisScaleTransform.from_estimate(src[:3] * [1, 0], src[:3], names="abc")
     Traceback (most recent call last):
     ...
-    mapcal.errors.DegenerateGeometryError: AxisScaleTransform: landmarks a, b, c do not span the source y axis (spread 0 against 4.7 along x); add a landmark off that line or use the similarity model
+    mapcal.errors.DegenerateGeometryError: AxisScaleTransform: landmarks a, b, c do not span the source y axis
+    (spread 0 against 4.7 along x); add a landmark off that line or use the similarity model
     """
 
     min_samples = 3
@@ -575,7 +577,7 @@ def _axis_ratio(d_l: np.ndarray, d_s: np.ndarray, len_l: np.ndarray, axis: str,
 
 
 #: The estimator classes by model name (``--model``).
-MODELS: dict[str, type[AffineTransform]] = {
+MODELS: dict[str, type[SimilarityTransform] | type[AxisScaleTransform]] = {
     "similarity": SimilarityTransform,
     "axis-scale": AxisScaleTransform,
 }

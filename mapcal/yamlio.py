@@ -22,4 +22,4 @@ def parse_yaml(text: str) -> Any:
     Raises ``yaml.YAMLError`` for malformed text (callers turn it into an
     :class:`~mapcal.errors.InputError` naming the file).
     """
-    return yaml.load(text, Loader=YamlLoader)  # noqa: S506 - YamlLoader is a SafeLoader
+    return yaml.load(text, Loader=YamlLoader)

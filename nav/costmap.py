@@ -254,5 +254,6 @@ def build_costmap(grid: np.ndarray, resolution: float, origin: tuple[float, floa
     """
     p = params or InflationParams()
     cm = inflate(static_layer(grid, p), resolution, p)
+    x0, y0, yaw = (float(o) for o in origin)
     return Costmap(costs=cm.costs, distance=cm.distance, resolution=cm.resolution,
-                   origin=tuple(float(o) for o in origin), params=p)
+                   origin=(x0, y0, yaw), params=p)

@@ -124,7 +124,7 @@ class DWAParams:
                               f"'max_vel_x' ({self.max_vel_x})")
 
     @classmethod
-    def turtlebot3_burger(cls) -> "DWAParams":
+    def turtlebot3_burger(cls) -> DWAParams:
         """The weights TurtleBot3 Burger's ROS DWA configuration ships with.
 
         ``path_distance_bias`` 32, ``goal_distance_bias`` 20, ``occdist_scale``
@@ -454,7 +454,7 @@ def _goal_distance(points: np.ndarray, near: np.ndarray | None, path_d: np.ndarr
 def _path_distance(points: np.ndarray, near: np.ndarray | None, grid: LocalGrid,
                    local_path: np.ndarray) -> np.ndarray:
     """Distance (m) of points to the plan: to the field's nearest plan point, else searched."""
-    if near is None:
+    if near is None or grid.path_xy is None:
         return _point_segment_distance(points, local_path)
     xy = grid.path_xy[near]
     return np.hypot(points[:, 0] - xy[:, 0], points[:, 1] - xy[:, 1])

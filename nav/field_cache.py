@@ -16,11 +16,15 @@ import io
 import json
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import OutputError
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 
 def map_digest(grid: np.ndarray, resolution: float, origin: tuple[float, float, float]) -> str:
@@ -32,9 +36,9 @@ def map_digest(grid: np.ndarray, resolution: float, origin: tuple[float, float, 
     return h.hexdigest()
 
 
-def params_digest(*params: object) -> str:
+def params_digest(*params: DataclassInstance) -> str:
     """Short digest of frozen parameter dataclasses (field names and values)."""
-    text = json.dumps([dataclasses.asdict(p) for p in params], sort_keys=True)  # type: ignore[call-overload]
+    text = json.dumps([dataclasses.asdict(p) for p in params], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -50,7 +54,7 @@ class FieldCache:
 
     root: Path
 
-    def check_writable(self) -> "FieldCache":
+    def check_writable(self) -> FieldCache:
         """Create the folder now and check it can be written (so a bad --cache fails up front).
 
         Raises

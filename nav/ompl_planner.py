@@ -14,9 +14,11 @@ returns, which keeps nanobind's leak report at interpreter exit silent.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -48,7 +50,7 @@ class OmplResult:
     exact: bool
 
 
-def _import_ompl():  # noqa: ANN202 - module objects
+def _import_ompl():
     try:
         from ompl import base as ob
         from ompl import geometric as og
@@ -108,15 +110,13 @@ def plan_ompl(passable: np.ndarray, resolution: float, origin: tuple[float, floa
     return OmplResult(xy=xy, exact=exact)
 
 
-def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,  # noqa: ANN001
-           time_budget, seed):  # noqa: ANN202
+def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,
+           time_budget, seed):
     """Run one OMPL query; every OMPL object is local and dropped on return."""
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
     if ou.RNG.getSeed() != seed:
-        try:
+        with contextlib.suppress(RuntimeError):  # OMPL allows seeding only before the first RNG is made
             ou.RNG.setSeed(seed)
-        except RuntimeError:  # OMPL allows seeding only before the first RNG is made
-            pass
     h, w = passable.shape
     x0, y0 = float(origin[0]), float(origin[1])
     inv = 1.0 / resolution
@@ -131,7 +131,7 @@ def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,  #
             safe[r, c] = 1
     mask = safe.tobytes()
 
-    def valid(state) -> bool:  # noqa: ANN001 - OMPL state
+    def valid(state: Any) -> bool:   # an ompl.base.State (untyped extension)
         c = int(math.floor((state[0] - x0) * inv))
         r = int(math.floor((state[1] - y0) * inv))
         return 0 <= r < h and 0 <= c < w and mask[r * w + c] != 0

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -28,7 +29,8 @@ from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
 from mapcal.nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
 from mapcal.nav.ros_params import NavParams
-from mapcal.nav.sim import SimulationResult, simulate as run_simulation
+from mapcal.nav.sim import SimulationResult
+from mapcal.nav.sim import simulate as run_simulation
 
 __all__ = ["PLANNERS", "RouteResult", "SimulationResult", "plan_route"]
 
@@ -132,8 +134,9 @@ def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float
     vals = list(value)
     if len(vals) == 3 and vals[2] is None:
         vals = vals[:2]
+    given = [v for v in vals if v is not None]
     try:
-        nums = [float(v) for v in vals]  # type: ignore[arg-type]
+        nums = [float(v) for v in given] if len(given) == len(vals) else []
     except (TypeError, ValueError):
         nums = []
     if len(nums) not in (2, 3) or not all(math.isfinite(v) for v in nums):
@@ -151,7 +154,7 @@ def _costmap(occ_map: OccupancyMap, params: NavParams,
         dist = cache.load("dist", key, grid.shape)
         if costs is not None and dist is not None:
             return Costmap(costs=costs, distance=dist, resolution=float(occ_map.resolution),
-                           origin=tuple(occ_map.origin), params=params.costmap), key
+                           origin=occ_map.origin, params=params.costmap), key
     cm = build_costmap(grid, occ_map.resolution, occ_map.origin, params.costmap)
     if cache is not None:
         cache.save("costs", key, cm.costs)
@@ -168,7 +171,8 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
     row = math.floor((xy[1] - y0) / cm.resolution)
     if not (0 <= row < h and 0 <= col < w):
         err = StartOutsideMap if what == "start" else GoalOutsideMap
-        raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map (x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
+        raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map "
+                  f"(x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
                   f"y {y0:.3f}..{y0 + h * cm.resolution:.3f} m); give a position on the map")
     if passable[row, col]:
         return row, col
@@ -220,7 +224,7 @@ def _dijkstra(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int], cache: F
     return float(pot[s]), descend(pot, trav, s)
 
 
-def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[float], *,
+def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Sequence[float | None], *,
                params: NavParams | None = None, planner: str = "dijkstra", simulate: bool = False,
                cache_dir: Path | None = None, goal_id: str | None = None,
                rng_seed: int = 0, time_budget: float = 1.0) -> RouteResult:
@@ -231,8 +235,8 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     occ_map : OccupancyMap
         The map (its OccupancyGrid is used, row 0 = bottom).
     start, goal : (x, y) or (x, y, yaw)
-        Map-frame positions (m) and optional headings (rad); without a goal
-        yaw there is no heading constraint at the goal.
+        Map-frame positions (m) and optional headings (rad; a yaw of None is
+        no heading); without a goal yaw there is no heading constraint at the goal.
     params : NavParams, optional
         Costmap, planner and DWA parameters (TurtleBot3 Burger / ROS defaults).
     planner : str

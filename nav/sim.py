@@ -30,7 +30,6 @@ from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from mapcal.nav.path import densify
 
-
 #: Seconds without 5 cm of progress after which the robot turns in place to the plan ahead
 #: (move_base's rotate recovery); the DWA then takes over again.
 STALL_S = 3.0
@@ -153,7 +152,10 @@ def _shim_heading(path: np.ndarray, grid: LocalGrid, progress: int, pose: np.nda
     critics pull it: a rotate recovery to that point cannot free a robot the
     DWA has stalled there.
     """
-    target = min(int(np.searchsorted(grid.path_s, grid.path_s[progress] + params.forward_sampling_distance)),
+    path_s = grid.path_s
+    if path_s is None:
+        raise ValueError("the rotation shim needs the plan's arc lengths: build the LocalGrid with path_s")
+    target = min(int(np.searchsorted(path_s, path_s[progress] + params.forward_sampling_distance)),
                  len(path) - 1)
     ahead = path[progress:target + 1]
     rel = ahead - pose[None, :2]
@@ -198,8 +200,9 @@ def _update_oscillation(c: _Controller, pose: np.ndarray, v: float, w: float, p:
         c.lock, c.lock_pose = rot, pose.copy()
     if rot:
         c.last_rot = rot
-    if c.lock and (np.hypot(*(pose[:2] - c.lock_pose[:2])) > p.oscillation_reset_dist
-                   or abs(wrap_angle(pose[2] - c.lock_pose[2])) > p.oscillation_reset_angle):
+    held = c.lock_pose
+    if c.lock and held is not None and (np.hypot(*(pose[:2] - held[:2])) > p.oscillation_reset_dist
+                                        or abs(wrap_angle(pose[2] - held[2])) > p.oscillation_reset_angle):
         c.lock = 0
 
 

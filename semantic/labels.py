@@ -81,13 +81,21 @@ class Label:
 
 
 class LayoutLabelLike(Protocol):
-    """What :func:`labels_to_map` needs of a floor-plan label (``mapcal.layout.LayoutLabel``)."""
+    """What :func:`labels_to_map` needs of a floor-plan label (``mapcal.layout.LayoutLabel``).
 
-    id: Any
-    name: Any
-    pixel: Any
-    yaw_deg: Any
-    aliases: Any
+    Read-only members, so frozen dataclasses qualify.
+    """
+
+    @property
+    def id(self) -> str: ...
+    @property
+    def name(self) -> str | None: ...
+    @property
+    def pixel(self) -> tuple[float, float]: ...
+    @property
+    def yaw_deg(self) -> float | None: ...
+    @property
+    def aliases(self) -> Sequence[str]: ...
 
 
 # --------------------------------------------------------------------------- reading
@@ -185,7 +193,7 @@ def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
     if not isinstance(entries, list):
         raise InputError(f"{source}: field 'labels' must be a list, got {entries!r}")
     labels = [_label_from_entry(e, f"{source}: labels[{i}]") for i, e in enumerate(entries)]
-    from mapcal.semantic.query import normalise   # query.py imports Label from here
+    from mapcal.semantic.query import normalise  # query.py imports Label from here
 
     seen: dict[str, int] = {}
     for i, lab in enumerate(labels):

@@ -171,7 +171,8 @@ def resolve_label(text: str, labels: Sequence[Label]) -> Label:
     >>> resolve_label("cubicle", labs)
     Traceback (most recent call last):
     ...
-    mapcal.errors.QueryError: 'cubicle' is ambiguous: it matches D49 (Johnny's cubicle), D50 (Frederick's cubicle); use the id
+    mapcal.errors.QueryError: 'cubicle' is ambiguous: it matches D49 (Johnny's cubicle),
+    D50 (Frederick's cubicle); use the id
     """
     norm = normalise(text)
     if len(norm) > MAX_QUERY_CHARS:
@@ -215,7 +216,7 @@ def _interpretations(norm: str) -> list[tuple[str | None, str]]:
     "from A to B" (every "to"/arrow after the first "from", so names may contain
     "to"), "A -> B", "B from A", then the whole text as a goal.
     """
-    out: list[tuple[str | None, str]] = []
+    out: list[tuple[str, str]] = []
     body = _TRAIL.sub("", norm)
     m = _FROM.match(body)
     if m:
@@ -223,7 +224,7 @@ def _interpretations(norm: str) -> list[tuple[str | None, str]]:
     lead_stripped = _LEAD.sub("", body, count=1)
     out += _splits(lead_stripped, _ARROW_SEP)
     out += [(a, b) for b, a in _splits(body, _FROM_SEP)]
-    cleaned = [(_strip_phrase(a), _strip_phrase(b)) for a, b in out]
+    cleaned: list[tuple[str | None, str]] = [(_strip_phrase(a), _strip_phrase(b)) for a, b in out]
     return [*cleaned, (None, _strip_phrase(norm))]
 
 

@@ -40,9 +40,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.spatial import cKDTree
 
 from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell
 from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, Costmap, InflationParams, build_costmap
@@ -173,7 +173,7 @@ def _straight_links(costmap: Costmap, xy: np.ndarray, detour: float) -> list[tup
         sl = slice(start, start + 4096)
         two_hop = np.min(via[i[sl]] + via[j[sl]], axis=1)
         keep[sl] = two_hop > (1.0 + detour) * d[sl]
-    return list(zip(i[keep].tolist(), j[keep].tolist()))
+    return list(zip(i[keep].tolist(), j[keep].tolist(), strict=True))
 
 
 def _simplify(costmap: Costmap, path_xy: np.ndarray, window: int = 400) -> np.ndarray:
@@ -211,7 +211,8 @@ def _geodesic_neighbours(costmap: Costmap, rc: np.ndarray, usable: np.ndarray) -
     inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
     ok = usable & inside
     ok[ok] = np.isfinite(trav[rc[ok, 0], rc[ok, 1]])
-    node = np.array([graph.node((int(r), int(c))) if o else -1 for (r, c), o in zip(rc, ok)], dtype=np.int64)
+    node = np.array([graph.node((int(r), int(c))) if o else -1 for (r, c), o in zip(rc, ok, strict=True)],
+                    dtype=np.int64)
     src_nodes, first = np.unique(node[ok], return_index=True)
     if len(src_nodes) < 2:
         return []
@@ -238,7 +239,7 @@ def _geodesic_neighbours(costmap: Costmap, rc: np.ndarray, usable: np.ndarray) -
         key = la * len(rc) + lb
         order = np.lexsort((total, key))
         keys, firsts = np.unique(key[order], return_index=True)
-        for k, e in zip(keys.tolist(), order[firsts].tolist()):
+        for k, e in zip(keys.tolist(), order[firsts].tolist(), strict=True):
             if k not in best or total[e] < best[k][0]:
                 best[k] = (float(total[e]), int(u[e]), int(v[e]))
     out = []
@@ -272,8 +273,8 @@ def _roadmap(neighbours: list[_Neighbour], label_cells: dict[int, tuple[int, int
     """
     pairs = []
     for nb in neighbours:
-        c = [tuple(map(int, rc)) for rc in nb.cells]
-        pairs += [(p, q) if p < q else (q, p) for p, q in zip(c[:-1], c[1:]) if p != q]
+        c = [(int(rc[0]), int(rc[1])) for rc in nb.cells]
+        pairs += [(p, q) if p < q else (q, p) for p, q in zip(c[:-1], c[1:], strict=True) if p != q]
     adjacency: dict[tuple[int, int], set[tuple[int, int]]] = {}
     for p, q in set(pairs):
         adjacency.setdefault(p, set()).add(q)
@@ -336,11 +337,12 @@ def build_route_graph(
     xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float).reshape(-1, 2)
     notes: list[str] = []
     usable = segments_free(costmap, xy, xy)
-    for lab, ok in zip(labels, usable):
+    for lab, ok in zip(labels, usable, strict=True):
         if not ok:
             notes.append(f"{lab.describe()} at ({lab.x:.3f}, {lab.y:.3f}) is in collision on the "
                          "inflated costmap (or outside the map, or in unknown space): no edges")
-    nodes = [GraphNode(i, float(x), float(y), lab) for i, (lab, (x, y)) in enumerate(zip(labels, xy))]
+    nodes = [GraphNode(i, float(x), float(y), lab)
+             for i, (lab, (x, y)) in enumerate(zip(labels, xy, strict=True))]
     links: list[tuple[int, int, str]] = [(a, b, "straight") for a, b in _straight_links(costmap, xy, detour)]
     if planned and n > 1:
         links += _planned_links(costmap, xy, usable, nodes, links)
@@ -375,7 +377,7 @@ def _planned_links(costmap: Costmap, xy: np.ndarray, usable: np.ndarray, nodes: 
         if isinstance(end, int):
             return end
         if end not in junction:
-            cx, cy = cell_to_map(end, res, origin)
+            cx, cy = cell_to_map(np.array(end), res, origin)
             nodes.append(GraphNode(len(nodes), float(cx), float(cy), None))
             junction[end] = len(nodes) - 1
         return junction[end]
@@ -393,7 +395,7 @@ def _planned_links(costmap: Costmap, xy: np.ndarray, usable: np.ndarray, nodes: 
             nodes.append(GraphNode(len(nodes), float(cx), float(cy), None))
             chain.append(len(nodes) - 1)
         chain.append(e_id)
-        for a, b in zip(chain[:-1], chain[1:]):
+        for a, b in zip(chain[:-1], chain[1:], strict=True):
             if a != b and (min(a, b), max(a, b)) not in have:
                 out.append((a, b, "planned"))
                 have.add((min(a, b), max(a, b)))

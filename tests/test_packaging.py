@@ -19,13 +19,12 @@ def test_every_package_is_listed(repo_dir):
 
 def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
     """The built wheel installs `mapcal` alone: nav/ and semantic/ go inside it."""
+    import shutil
     import subprocess
     import sys
     import zipfile
 
     import pytest
-
-    import shutil
 
     # build from a copy, so that setuptools' build/ and egg-info never land in the checkout
     src = tmp_path / "src"

@@ -94,10 +94,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _terminal_lines() -> Iterator[str]:
     """Lines typed at a terminal, with a prompt and (where available) readline editing."""
-    try:
+    with contextlib.suppress(ImportError):  # no readline on Windows
         import readline  # noqa: F401  (line editing and history for input())
-    except ImportError:  # pragma: no cover - Windows
-        pass
     while True:
         try:
             yield input("goal> ")

@@ -10,13 +10,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from mapcal.atomic import atomic_output_dir
 from mapcal.calibrate import CalibrationOptions
 from mapcal.demo_data import demo_scenario_dir
 from mapcal.errors import InputError
 from mapcal.imageio import load_yaml_mapping
-from mapcal.jobs.calibration import (CalibrationRun, Progress, check_inputs_and_out,
-                                     run_calibration, write_calibration_files)
+from mapcal.jobs.calibration import (
+    CalibrationRun,
+    Progress,
+    check_inputs_and_out,
+    run_calibration,
+    write_calibration_files,
+)
 from mapcal.jobs.routing import Endpoints, route_summary_lines, write_route_files
 from mapcal.nav.route import RouteResult
 from mapcal.transform import apply
@@ -80,7 +87,7 @@ def run_demo(out: Path, options: CalibrationOptions, *, query: str = DEFAULT_QUE
     if cal.calibrated_map is None or not result.layout.landmarks:
         raise InputError(f"{src}: the demo scenario has no landmarks or no map to route on")
     first = result.layout.landmarks[0]
-    start_xy = apply(cal.layout_to_map, [first.pixel])[0]
+    start_xy = apply(cal.layout_to_map, np.array([first.pixel]))[0]
     goal = parse_route_query(query, result.labels).goal
     step(f"routing {query!r} with simulation")
     route = plan_route(cal.calibrated_map, (float(start_xy[0]), float(start_xy[1])),

@@ -38,9 +38,9 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
         from mapcal.nav.ros_params import load_nav_params
 
         base = load_nav_params(params_path).costmap
-    changes = {k: v for k, v in (("robot_radius", robot_radius),
-                                 ("inflation_radius", inflation_radius)) if v is not None}
-    return dataclasses.replace(base, **changes)
+    return dataclasses.replace(
+        base, robot_radius=base.robot_radius if robot_radius is None else robot_radius,
+        inflation_radius=base.inflation_radius if inflation_radius is None else inflation_radius)
 
 
 def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,

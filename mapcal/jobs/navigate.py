@@ -106,10 +106,10 @@ class Session:
             return (x, y, yaw)
         if not result.reachable:
             return start
-        yaw = goal.yaw
-        if yaw is None and len(result.waypoints) and np.shape(result.waypoints)[-1] >= 3:
-            yaw = float(result.waypoints[-1][2])
-        return (goal.x, goal.y, yaw)
+        arrive = goal.yaw
+        if arrive is None and len(result.waypoints) and np.shape(result.waypoints)[-1] >= 3:
+            arrive = float(result.waypoints[-1][2])
+        return (goal.x, goal.y, arrive)
 
     def _summary(self, result: Any, start_label: Label | None, goal: Label, start: Pose) -> str:
         head = f"{goal.describe()}: " if start_label is None else \
@@ -117,7 +117,8 @@ class Session:
         if not result.reachable:
             why = "; ".join(getattr(result, "notes", ()) or ()) or "no path on the costmap"
             return head + f"unreachable from {_fmt_pose(start)} ({why}); robot stays"
-        text = head + f"path {result.length_m:.2f} m, cost {result.cost:.0f}, planned in {result.plan_ms:.0f} ms"
+        text = head + (f"path {result.length_m:.2f} m, cost {result.cost:.0f}, "
+                       f"planned in {result.plan_ms:.0f} ms")
         sim = getattr(result, "simulation", None)
         if sim is not None:
             state = "arrived" if sim.arrived else f"did not arrive ({sim.reason or 'stopped'})"

@@ -158,6 +158,8 @@ def write_route_files(result: RouteResult, folder: Path, ends: Endpoints) -> Non
     """Write route.csv (x,y,yaw), route.json (the ``--json`` object) and route.png into ``folder``."""
     from mapcal.nav.plot import render_route_png
 
+    if result.costmap is None:
+        raise ValueError("write_route_files needs the costmap the route was planned on (plan_route sets it)")
     traj = result.simulation.trajectory if result.simulation is not None else None
     png = render_route_png(result.costmap, result.waypoints, traj,
                            title="; ".join(route_summary_lines(result, ends.goal_info)))

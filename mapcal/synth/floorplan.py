@@ -94,7 +94,7 @@ def render_plan(world: World, kind: str, resolution: float, lights: np.ndarray,
     else:
         ku, kv = 1.0 + rng.uniform(-0.008, 0.008, 2)
     a, width, height = plan_affine(world, resolution, float(ku), float(kv))
-    img = np.full((height, width), 255, dtype=np.uint8)
+    img: np.ndarray = np.full((height, width), 255, dtype=np.uint8)
     line = cv2.LINE_AA if rough else cv2.LINE_8
     movable = [i for i, b in enumerate(world.boxes)
                if b.kind in ("table", "cabinet", "bench") and b.text != "TEST BENCH"
@@ -140,7 +140,7 @@ def render_plan(world: World, kind: str, resolution: float, lights: np.ndarray,
 
 def _draw_box(img: np.ndarray, b: Box, poly: np.ndarray, line: int, wall_extra: int) -> None:
     """Fill one obstacle (in place on the plan being drawn) and write its text."""
-    pts = np.round(poly * (1 << SHIFT)).astype(np.int32)[None]
+    pts = [np.round(poly * (1 << SHIFT)).astype(np.int32)]   # one polygon, fixed point
     if b.kind in ("wall", "pillar", "partition"):
         cv2.fillPoly(img, pts, WALL_GRAY, line, SHIFT)
         if wall_extra and b.kind == "wall":

@@ -24,9 +24,16 @@ from mapcal.gridmap import OccupancyMap, save_map
 from mapcal.synth import lidar
 from mapcal.synth.floorplan import FloorPlan, render_plan
 from mapcal.synth.params import SynthParams
-from mapcal.synth.streams import (SE2, VlpObservations, smooth_drift, vlp_observations,
-                                  wheel_odometry, world_to_slam_from_start, write_tum,
-                                  write_vlp_csv)
+from mapcal.synth.streams import (
+    SE2,
+    VlpObservations,
+    smooth_drift,
+    vlp_observations,
+    wheel_odometry,
+    world_to_slam_from_start,
+    write_tum,
+    write_vlp_csv,
+)
 from mapcal.synth.tour import Trajectory, choose_lights, clearance_map, drive, plan_route
 from mapcal.synth.truth import ground_truth, union_corners
 from mapcal.synth.world import World, build_world, rasterize
@@ -207,7 +214,7 @@ def _layout(world: World, plan: FloorPlan, lights: np.ndarray, z: float) -> dict
         "free_thresh": 0.196,
         "landmarks": [{"id": i + 1, "pixel": [round(float(u), 3), round(float(v), 3)],
                        "world": [round(float(x), 3), round(float(y), 3), round(float(z), 3)]}
-                      for i, ((u, v), (x, y)) in enumerate(zip(lpx, lights))],
+                      for i, ((u, v), (x, y)) in enumerate(zip(lpx, lights, strict=True))],
         "labels": labels,
     }
 

@@ -37,7 +37,7 @@ class SE2:
         out[:, 2] = pose[:, 2] + self.yaw
         return out
 
-    def inverse(self) -> "SE2":
+    def inverse(self) -> SE2:
         """The inverse transform."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         return SE2(-(c * self.x + s * self.y), -(-s * self.x + c * self.y), -self.yaw)
@@ -130,7 +130,8 @@ def vlp_observations(truth: Trajectory, lights: np.ndarray, rng: np.random.Gener
 def write_vlp_csv(obs: VlpObservations) -> bytes:
     """``t,landmark_id,x,y`` CSV (docs/formats.md)."""
     lines = ["t,landmark_id,x,y"]
-    lines += [f"{t:.6f},{int(i)},{x:.4f},{y:.4f}" for t, i, (x, y) in zip(obs.t, obs.landmark, obs.xy)]
+    lines += [f"{t:.6f},{int(i)},{x:.4f},{y:.4f}"
+              for t, i, (x, y) in zip(obs.t, obs.landmark, obs.xy, strict=True)]
     return ("\n".join(lines) + "\n").encode("ascii")
 
 
@@ -141,5 +142,5 @@ def write_tum(t: np.ndarray, pose: np.ndarray,
     qz, qw = np.sin(yaw / 2), np.cos(yaw / 2)
     lines = [f"# {comment}: t tx ty tz qx qy qz qw"]
     lines += [f"{a:.6f} {x:.5f} {y:.5f} 0 0 0 {z:.7f} {w:.7f}"
-              for a, x, y, z, w in zip(t, pose[:, 0], pose[:, 1], qz, qw)]
+              for a, x, y, z, w in zip(t, pose[:, 0], pose[:, 1], qz, qw, strict=True)]
     return ("\n".join(lines) + "\n").encode("ascii")

@@ -130,7 +130,8 @@ def choose_lights(world_spots: np.ndarray, clear: np.ndarray, truth_res: float, 
     if len(cand) < n:
         raise InputError(f"--landmarks {n}: the building has only {len(cand)} open spots for "
                          "lights; use fewer landmarks or a larger --width/--height")
-    best, best_spread = None, -1.0
+    best: list[int] = []
+    best_spread = -1.0   # below any spread, so the first draw is kept
     for _ in range(12):
         chosen = [int(rng.integers(len(cand)))]
         for _ in range(1, n):
@@ -142,8 +143,7 @@ def choose_lights(world_spots: np.ndarray, clear: np.ndarray, truth_res: float, 
             best, best_spread = chosen, spread
         if n < 3 or spread >= 2.0:
             break
-    chosen = best
-    return np.round(cand[chosen], 3)
+    return np.round(cand[best], 3)
 
 
 def _spread(pts: np.ndarray) -> float:
@@ -258,7 +258,7 @@ def drive(path: np.ndarray, dwell: np.ndarray, start_yaw: float) -> Trajectory:
     xy = ndimage.uniform_filter1d(xy, size=11, axis=0, mode="nearest")
     xy[0] = path[0]
     dwell_idx = np.searchsorted(ss, s[dwell]).clip(0, n - 1)
-    for i, p in zip(dwell_idx, path[dwell]):
+    for i, p in zip(dwell_idx, path[dwell], strict=True):
         xy[i] = p
     d = np.diff(xy, axis=0)
     heading = np.arctan2(d[:, 1], d[:, 0])

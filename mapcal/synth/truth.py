@@ -124,7 +124,7 @@ def ground_truth(*, world: World, plan: FloorPlan, world_to_slam: SE2, time_offs
     corner_list = [
         {"world": _r(w), "slam": _r(s), "layout_px": _r(px, 3), "kind": k}
         for w, s, px, k in zip(corners, world_to_slam.apply(corners), plan.to_pixel(corners),
-                               corner_kinds)
+                               corner_kinds, strict=True)
     ]
     landmarks = {
         i + 1: {"world": _r([x, y, light_height]), "slam": _r(world_to_slam.apply(np.array([x, y]))),

@@ -203,7 +203,7 @@ def _room_furniture(rng: np.random.Generator, kind: str, rid: str, xa: float, ya
         n = 2 if rw > 3.4 else 1
         dw = min(1.4, (rw - 0.4) / n - 0.2)
         xs = np.linspace(xa + 0.2, xb - 0.2 - dw, n)
-        for j, x in enumerate(xs):
+        for _j, x in enumerate(xs):
             boxes.append(Box(float(x), yb - 0.7, float(x) + dw, yb, "desk"))
     elif kind == "lab":
         boxes.append(Box(xa + 0.5, yb - 0.8, xb - 0.5, yb, "bench"))
@@ -263,7 +263,7 @@ def _open_office(rng: np.random.Generator, width: float, t: float, y_top: float,
     bench = [s for s in slots if s[2] == t][-2:] if rows and rows[0][0] == t else slots[-2:]
     cubicles = [s for s in slots if s not in bench]
     ids = _cubicle_ids(rng, len(cubicles))
-    for (x0, x1, yb, facing), cid in zip(cubicles, ids):
+    for (x0, x1, yb, facing), cid in zip(cubicles, ids, strict=True):
         _cubicle(rng, x0, x1, yb, facing, cd, against_wall=yb == t, cid=cid, boxes=boxes,
                  places=places)
     if bench:
@@ -285,7 +285,7 @@ def _open_office(rng: np.random.Generator, width: float, t: float, y_top: float,
     for ay in aisle_y:
         coverage += [(float(x), ay) for x in np.linspace(t + side / 2, width - t - side / 2, n_pts)]
         spots += [(float(x), ay) for x in np.linspace(x_lo + 0.3, x_hi - 0.3, n_pts)]
-    for lo, hi in segments[1:]:
+    for lo, _hi in segments[1:]:
         coverage.append((lo - side / 2, (t + y_top) / 2))
 
 

@@ -50,8 +50,7 @@ import numpy as np
 
 from mapcal.errors import InputError
 from mapcal.gridmap import FREE_GRAY, OCCUPIED_GRAY, UNKNOWN_GRAY
-from mapcal.warp.classes import (CODE_FREE, CODE_OCCUPIED, CODE_OUTSIDE, CODE_TO_GRAY,
-                                 CODE_UNKNOWN)
+from mapcal.warp.classes import CODE_FREE, CODE_OCCUPIED, CODE_OUTSIDE, CODE_TO_GRAY, CODE_UNKNOWN
 
 #: Forward coordinates this close below a rounding tie (pixels) round up.
 TIE_TOLERANCE = 1e-9

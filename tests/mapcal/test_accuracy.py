@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mapcal.calibrate import CalibrationOptions, calibrate
-from mapcal.model_choice import choose_model
 from mapcal.gridmap import load_map, load_yaml_mapping
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import load_layout
+from mapcal.model_choice import choose_model
 from mapcal.synth import SynthParams, generate, write_scenario
 from mapcal.transform import AxisScaleTransform, SimilarityTransform, apply, se2_matrix
 

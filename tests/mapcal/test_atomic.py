@@ -22,10 +22,9 @@ def test_success_moves_folder_into_place(tmp_path):
 
 def test_failure_leaves_nothing(tmp_path):
     out = tmp_path / "out"
-    with pytest.raises(RuntimeError):
-        with atomic_output_dir(out) as tmp:
-            (tmp / "a.txt").write_text("a")
-            raise RuntimeError("boom")
+    with pytest.raises(RuntimeError), atomic_output_dir(out) as tmp:
+        (tmp / "a.txt").write_text("a")
+        raise RuntimeError("boom")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -33,9 +32,8 @@ def test_non_empty_folder_needs_force(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "old.txt").write_text("old")
-    with pytest.raises(OutputError, match="--force"):
-        with atomic_output_dir(out):
-            pass
+    with pytest.raises(OutputError, match="--force"), atomic_output_dir(out):
+        pass
     with atomic_output_dir(out, force=True) as tmp:
         (tmp / "new.txt").write_text("new")
     assert sorted(p.name for p in out.iterdir()) == ["new.txt"]
@@ -44,9 +42,8 @@ def test_non_empty_folder_needs_force(tmp_path):
 
 def test_file_in_the_way_is_refused(tmp_path):
     (tmp_path / "out").write_text("x")
-    with pytest.raises(OutputError, match="not a folder"):
-        with atomic_output_dir(tmp_path / "out"):
-            pass
+    with pytest.raises(OutputError, match="not a folder"), atomic_output_dir(tmp_path / "out"):
+        pass
 
 
 def test_outputs_get_umask_permissions(tmp_path):

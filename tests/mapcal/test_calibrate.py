@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from mapcal.calibrate import CalibrationOptions, affine_of, calibrate
-from mapcal.model_choice import aspect_undetermined, choose_model
 from mapcal.errors import CalibrationError, DegenerateGeometryError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import SlamTrajectory, VlpObservations
 from mapcal.layout import Landmark, Layout
+from mapcal.model_choice import aspect_undetermined, choose_model
 from mapcal.transform import apply, se2_matrix
 
 PLAN_H = 600
@@ -46,8 +46,11 @@ def scenario(n=3, sx=0.03, sy=0.033, noise=0.02, seed=0, with_world=True, moved_
     w2s = se2_matrix(*WORLD_TO_SLAM)
     block = 10.0
     ts = np.arange(0.0, block * n, 0.02)
-    robot = lambda t: world[np.minimum((t // block).astype(int), n - 1)] + \
-        0.2 * np.column_stack([np.cos(t), np.sin(t)])
+
+    def robot(t):
+        stop = world[np.minimum((t // block).astype(int), n - 1)]
+        return stop + 0.2 * np.column_stack([np.cos(t), np.sin(t)])
+
     slam = SlamTrajectory(t=ts, pose=np.column_stack([apply(w2s, robot(ts)), ts * 0.1]))
     tv = np.arange(0.01, block * n - 0.05, 0.1)
     ids = np.array([str(k + 1) for k in np.minimum((tv // block).astype(int), n - 1)])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import re
 from pathlib import Path
 
@@ -271,10 +272,8 @@ def test_malformed_map_yaml_only_raises_mapcal_errors(tmp_path_factory, doc):
     d = tmp_path_factory.mktemp("y")
     cv2.imwrite(str(d / "ok.png"), np.full((3, 3), 254, np.uint8))
     (d / "m.yaml").write_text(yaml.safe_dump(doc))
-    try:
+    with contextlib.suppress(InputError):
         load_map(d / "m.yaml")
-    except InputError:
-        pass
 
 
 @settings(max_examples=100, deadline=None)
@@ -282,10 +281,8 @@ def test_malformed_map_yaml_only_raises_mapcal_errors(tmp_path_factory, doc):
 def test_random_yaml_text_only_raises_mapcal_errors(tmp_path_factory, text):
     d = tmp_path_factory.mktemp("t")
     (d / "m.yaml").write_text(text)
-    try:
+    with contextlib.suppress(InputError):
         load_map(d / "m.yaml")
-    except InputError:
-        pass
 
 
 @settings(max_examples=60, deadline=None)
@@ -295,7 +292,5 @@ def test_corrupt_images_only_raise_mapcal_errors(tmp_path_factory, data, ext):
     (d / f"m.{ext}").write_bytes(data)
     (d / "m.yaml").write_text(f"image: m.{ext}\nresolution: 0.05\norigin: [0, 0, 0]\n"
                               "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
-    try:
+    with contextlib.suppress(InputError):
         load_map(d / "m.yaml")
-    except InputError:
-        pass

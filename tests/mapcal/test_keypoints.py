@@ -10,8 +10,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mapcal.errors import AssociationError, InputError, MapcalError
-from mapcal.keypoints import (associate, group_keypoints, layout_keypoints, read_slam_poses,
-                              read_vlp_csv, yaw_from_quaternion)
+from mapcal.keypoints import (
+    associate,
+    group_keypoints,
+    layout_keypoints,
+    read_slam_poses,
+    read_vlp_csv,
+    yaw_from_quaternion,
+)
 
 SLAM_T = np.array([10.0, 10.1, 10.2, 10.3])
 SLAM_POSE = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.5], [2.0, 1.0, 1.0], [3.0, 1.0, 1.5]])

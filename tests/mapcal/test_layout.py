@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import cv2
 import numpy as np
 import pytest
@@ -87,7 +89,5 @@ def test_only_mapcal_errors_escape(layout_dir, doc):
     if isinstance(doc, dict):
         base.update(doc)
     (layout_dir / "fuzz.yaml").write_text(yaml.safe_dump(base))
-    try:
+    with contextlib.suppress(MapcalError):
         load_layout(layout_dir / "fuzz.yaml")
-    except MapcalError:
-        pass

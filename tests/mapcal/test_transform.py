@@ -11,10 +11,22 @@ from hypothesis import strategies as st
 
 from mapcal.errors import CalibrationError, DegenerateGeometryError
 from mapcal.robust import leave_one_out, ransac
-from mapcal.transform import (AffineTransform, AxisScaleTransform, SimilarityTransform,
-                              ThesisTransform, apply, circular_mean, compose, rotation,
-                              rotation_about, scaling, se2_from_matrix, se2_matrix, translation,
-                              wrap_angle)
+from mapcal.transform import (
+    AffineTransform,
+    AxisScaleTransform,
+    SimilarityTransform,
+    ThesisTransform,
+    apply,
+    circular_mean,
+    compose,
+    rotation,
+    rotation_about,
+    scaling,
+    se2_from_matrix,
+    se2_matrix,
+    translation,
+    wrap_angle,
+)
 
 ESTIMATORS = [SimilarityTransform, AxisScaleTransform, ThesisTransform]
 SPREAD = np.array([[10.0, 20.0], [400.0, 35.0], [60.0, 300.0], [350.0, 280.0], [200.0, 150.0]])

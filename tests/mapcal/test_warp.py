@@ -19,8 +19,14 @@ from hypothesis import strategies as st
 
 from mapcal.errors import InputError, MapcalError, SizeLimitError
 from mapcal.gridmap import load_map
-from mapcal.warp import (MAX_OUTPUT_PIXELS, TIE_TOLERANCE, classify, enlarged_canvas,
-                         rotation_about_centre, warp_map)
+from mapcal.warp import (
+    MAX_OUTPUT_PIXELS,
+    TIE_TOLERANCE,
+    classify,
+    enlarged_canvas,
+    rotation_about_centre,
+    warp_map,
+)
 
 GRAY_OF_CLASS = {1: 0, 0: 254, -1: 205}
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
@@ -456,7 +462,6 @@ def test_size_limits_and_extreme_downscale_are_user_errors():
 @pytest.mark.parametrize("threads", [1, 2])
 def test_banded_and_threaded_solver_equals_literal(monkeypatch, threads):
     # tiny bands: conflicts and holes on band edges, blocks spanning two bands
-    import mapcal.warp.thesis
     import mapcal.warp as warp_module
 
     monkeypatch.setattr(warp_module.thesis, "_BAND_PIXELS", 97)

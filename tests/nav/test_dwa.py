@@ -9,7 +9,15 @@ import pytest
 
 from mapcal.errors import ParamsError
 from mapcal.nav.costmap import build_costmap
-from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, dynamic_window, rollout, rollout_steps, sample_velocities
+from mapcal.nav.dwa import (
+    DWAParams,
+    LocalGrid,
+    dwa_step,
+    dynamic_window,
+    rollout,
+    rollout_steps,
+    sample_velocities,
+)
 
 
 def loop_scores(pose, samples, grid, path, params, n_steps):
@@ -59,7 +67,8 @@ def test_vectorised_dwa_matches_loop(seed):
     free = np.argwhere(cm.costs < 200)
     r, c = free[rng.integers(len(free))]
     pose = np.array([(c + 0.5) * 0.05, (r + 0.5) * 0.05, rng.uniform(-math.pi, math.pi)])
-    path = pose[:2] + np.linspace(0, 1.2, 25)[:, None] * np.array([math.cos(0.3 * seed), math.sin(0.3 * seed)])
+    heading = np.array([math.cos(0.3 * seed), math.sin(0.3 * seed)])
+    path = pose[:2] + np.linspace(0, 1.2, 25)[:, None] * heading
     p = DWAParams(vx_samples=6, vth_samples=9)
     vel = (rng.uniform(0, 0.22), rng.uniform(-1, 1))
     lg = LocalGrid(cm.costs, 0.05, cm.origin)

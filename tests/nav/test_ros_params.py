@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -116,7 +118,5 @@ def test_missing_file(tmp_path):
                        st.one_of(st.integers(), st.floats(), st.text(max_size=5), st.booleans(),
                                  st.none()), max_size=4))
 def test_arbitrary_mappings_never_crash(doc):
-    try:
+    with contextlib.suppress(ParamsError):
         nav_params_from_mapping(doc)
-    except ParamsError:
-        pass

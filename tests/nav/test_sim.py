@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from mapcal.gridmap import load_map
+from mapcal.nav.costmap import build_costmap
 from mapcal.nav.route import plan_route
 from mapcal.nav.sim import clearance
-from mapcal.nav.costmap import build_costmap
 
 
 def check_run(r, dwa):

@@ -24,7 +24,8 @@ def scenario(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     syn, cal = root / "syn", root / "cal"
     assert main(["synth", "--seed", "3", "--out", str(syn)]) == 0
     truth = yaml.safe_load((syn / "ground_truth.yaml").read_text())
-    assert main(["calibrate", "--layout", str(syn / "layout.yaml"), "--sensor-map", str(syn / "sensor_map.yaml"),
+    assert main(["calibrate", "--layout", str(syn / "layout.yaml"),
+                 "--sensor-map", str(syn / "sensor_map.yaml"),
                  "--vlp", str(syn / "vlp.csv"), "--slam", str(syn / "slam.tum"), "--out", str(cal),
                  "--time-offset", str(truth["time_offset"])]) == 0
     return {"syn": syn, "cal": cal}

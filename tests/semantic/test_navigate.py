@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from mapcal.cli import main
-from mapcal.jobs.routing import parse_pose
 from mapcal.errors import InputError, QueryError
 from mapcal.gridmap import load_map
+from mapcal.jobs.routing import parse_pose
 from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
 
 
@@ -33,7 +33,8 @@ def _results(stdout: str) -> list[str]:
 
 
 def test_scripted_session_visits_three_labels_in_turn(office_files: dict[str, Path]) -> None:
-    script = "2\ngo to the test bench\n\nnowhere in particular\n99\nTake me to Johnny\u2019s cubicle, please\nq\nD50\n"
+    script = ("2\ngo to the test bench\n\nnowhere in particular\n99\n"
+              "Take me to Johnny\u2019s cubicle, please\nq\nD50\n")
     proc = _navigate(office_files, script, "--from", "0,1,0", "--json")
     assert proc.returncode == 0, proc.stderr
     assert "goal>" not in proc.stderr                   # no prompt when stdin is a pipe

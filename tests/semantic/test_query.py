@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -137,17 +139,15 @@ _words = st.sampled_from(["go to", "take me to", "from", "to", "->", "please", "
 @settings(max_examples=300, deadline=None)
 @given(st.lists(_words, max_size=8).map(" ".join))
 def test_query_like_text_raises_only_query_error(text: str) -> None:
-    try:
+    with contextlib.suppress(QueryError):
         parse_route_query(text, LABELS)
-    except QueryError:
-        pass
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.sampled_from(LABELS), st.lists(st.sampled_from([" ", "\t", "\u00a0", "\u3000"]), max_size=3),
        st.lists(st.booleans(), min_size=3, max_size=3))
 def test_id_with_any_case_and_padding_resolves(lab: Label, pad: list[str], upper: list[bool]) -> None:
-    ident = "".join(ch.upper() if u else ch.lower() for ch, u in zip(lab.id, upper * 3))
+    ident = "".join(ch.upper() if u else ch.lower() for ch, u in zip(lab.id, upper * 3, strict=False))
     text = "".join(pad) + ident + "".join(reversed(pad))
     assert resolve_label(text, LABELS) is lab
     assert parse_route_query("go to " + text, LABELS).goal is lab

@@ -43,7 +43,7 @@ def test_cast_rays_matches_the_analytic_room():
     poses = np.array([[1.3, 1.1, 0.3], [3.2, 2.0, -2.0], [0.6, 0.5, 1.0]])
     angles = lidar.beam_angles(360)
     got = lidar.cast_rays(clear, RES, poses, angles, range_max=3.5)
-    for pose, r in zip(poses, got):
+    for pose, r in zip(poses, got, strict=True):
         want = _analytic_ranges(pose, angles, (0.1, 0.1), (3.9, 2.9))
         inside = want < 3.4
         assert np.all(np.isfinite(r[inside]))
@@ -147,7 +147,7 @@ def test_rasterize_area_and_mirror_round_trip():
     box = rasterize(_room(2.0, 2.0, 0.2), RES)
     assert box.sum() == round((2.0 * 2.0 - 1.6 * 1.6) / RES ** 2)      # 2 x 2 m room, 0.2 m walls
     twice = mirror_world(mirror_world(world, True, True), True, True)
-    for a, b in zip(world.boxes, twice.boxes):
+    for a, b in zip(world.boxes, twice.boxes, strict=True):
         np.testing.assert_allclose([a.x0, a.y0, a.x1, a.y1], [b.x0, b.y0, b.x1, b.y1], atol=1e-9)
     assert {p.id for p in world.places} >= {"D49", "D50"}
 
