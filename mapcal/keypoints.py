@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from mapcal.errors import AssociationError, InputError
+from mapcal.ids import id_text
 from mapcal.imageio import read_text_file
-from mapcal.layout import normalise_id
 
 #: Largest observation / trajectory file read, in bytes (256 MiB).
 MAX_STREAM_BYTES = 256 << 20
@@ -234,7 +234,7 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
             _numeric_column(cols[optional], lines, optional, p, what)
     raw = np.array(cols["landmark_id"], dtype=str)
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
-    names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
+    names = [id_text(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
              for v, k in zip(uniq.tolist(), where, strict=True)]       # once per distinct id
     ids = np.array(names, dtype=object)[inverse.reshape(-1)]
     order = np.argsort(t, kind="stable")

@@ -5,8 +5,9 @@ The floor plan is an ordinary 8-bit image in which dark pixels are obstacles
 lights marked on it, with their world coordinates when the LED-ID database
 gives them; labels are the semantic places ("D49 — Johnny's cubicle").
 
-Identifiers are normalised to strings (:func:`normalise_id`) so that the
-YAML integer ``1`` and the CSV text ``"1"`` name the same landmark.
+Identifiers follow the one id rule (:mod:`mapcal.ids`): the YAML integer ``1``
+and the CSV text ``"1"`` name the same landmark, and two ids of one list that
+are equal ignoring case and spacing are refused, naming both and their lines.
 """
 
 from __future__ import annotations
@@ -22,7 +23,9 @@ import numpy as np
 
 from mapcal.errors import InputError
 from mapcal.gridmap import SAVER_FREE_THRESH, SAVER_OCCUPIED_THRESH, check_thresholds
-from mapcal.imageio import load_yaml_mapping, read_gray_image
+from mapcal.ids import duplicate_ids, id_key, id_text
+from mapcal.imageio import MAX_YAML_BYTES, load_yaml_mapping, read_gray_image, read_text_file
+from mapcal.yamlio import sequence_item_lines
 
 #: Keys a layout file may carry (anything else is refused, naming the key).
 LAYOUT_KEYS = ("image", "nominal_resolution", "occupied_thresh", "free_thresh", "landmarks", "labels")
@@ -111,39 +114,29 @@ class Layout:
         return int(self.image.shape[1])
 
     def landmark(self, landmark_id: Any) -> Landmark | None:
-        """The landmark with this id (any spelling :func:`normalise_id` accepts), or None."""
-        key = normalise_id(landmark_id)
-        return next((lm for lm in self.landmarks if lm.id == key), None)
+        """The landmark with this id (compared by the one id rule, :mod:`mapcal.ids`), or None."""
+        key = id_key(id_text(landmark_id))
+        return next((lm for lm in self.landmarks if id_key(lm.id) == key), None)
 
 
-def normalise_id(value: Any, where: str = "id") -> str:
-    """Text form of a landmark or label id: ``1``, ``1.0`` and ``" 1 "`` all give ``"1"``.
+#: The id rule's text form, under the name this module has always exported (:func:`mapcal.ids.id_text`).
+normalise_id = id_text
 
-    Raises
-    ------
-    InputError
-        Booleans, empty text, non-finite or fractional numbers, containers.
-    """
-    if isinstance(value, bool) or value is None:
-        raise InputError(f"{where}: must be an integer or text, got {value!r}")
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        if not math.isfinite(value) or value != int(value):
-            raise InputError(f"{where}: numeric id must be a whole number, got {value!r}")
-        return str(int(value))
-    if isinstance(value, str):
-        text = value.strip()
-        if not text:
-            raise InputError(f"{where}: id is empty; give the LED or label id")
-        try:
-            num = float(text)
-        except ValueError:
-            return text
-        if math.isfinite(num) and num == int(num) and text.lstrip("+-").replace(".", "", 1).isdigit():
-            return str(int(num))
-        return text
-    raise InputError(f"{where}: must be an integer or text, got a {type(value).__name__}")
+
+def _same_id_error(source: Path, kind: str, first: int, again: int, ids: Sequence[str]) -> InputError:
+    """The message for two ids of one list that are the same id ignoring case and spacing."""
+    try:
+        lines = sequence_item_lines(read_text_file(source, what="layout", max_bytes=MAX_YAML_BYTES), kind)
+    except InputError:
+        lines = []
+
+    def at(k: int) -> str:
+        return f" (line {lines[k]})" if k < len(lines) else ""
+
+    return InputError(
+        f"{source}: {kind}[{again}]{at(again)} id {ids[again]!r} is the same id as {kind}[{first}]"
+        f"{at(first)} {ids[first]!r}: ids are compared ignoring case and spacing (as route queries "
+        f"match them); give one of them another id")
 
 
 def _finite_vector(value: Any, lengths: Sequence[int], where: str) -> tuple[float, ...]:
@@ -175,13 +168,13 @@ def _check_on_image(landmarks: Sequence[Landmark], labels: Sequence[LayoutLabel]
                     f"{w} x {h} image; pixels are (u, v) = (column, row) from the top-left")
 
 
-def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
+def _parse_landmarks(items: Any, where: str, source: Path) -> tuple[Landmark, ...]:
     if items is None:
         items = []
     if not isinstance(items, list):
         raise InputError(f"{where}: field 'landmarks' must be a list, got {type(items).__name__}")
     out: list[Landmark] = []
-    seen: set[str] = set()
+    ids: list[str] = []
     for k, item in enumerate(items):
         at = f"{where}: landmarks[{k}]"
         if not isinstance(item, dict):
@@ -192,10 +185,10 @@ def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
                              "allowed: id, pixel, world")
         if "id" not in item or "pixel" not in item:
             raise InputError(f"{at}: needs both 'id' and 'pixel' [u, v]")
-        lid = normalise_id(item["id"], f"{at}.id")
-        if lid in seen:
-            raise InputError(f"{at}: landmark id {lid!r} appears twice; ids must be unique")
-        seen.add(lid)
+        ids.append(id_text(item["id"], f"{at}.id"))
+        if (twice := duplicate_ids(ids)) is not None:
+            raise _same_id_error(source, "landmarks", *twice, ids)
+        lid = ids[-1]
         u, v = _finite_vector(item["pixel"], (2,), f"{at}.pixel")
         world = None
         if item.get("world") is not None:
@@ -205,13 +198,13 @@ def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
     return tuple(out)
 
 
-def _parse_labels(items: Any, where: str) -> tuple[LayoutLabel, ...]:
+def _parse_labels(items: Any, where: str, source: Path) -> tuple[LayoutLabel, ...]:
     if items is None:
         items = []
     if not isinstance(items, list):
         raise InputError(f"{where}: field 'labels' must be a list, got {type(items).__name__}")
     out: list[LayoutLabel] = []
-    seen: set[str] = set()
+    ids: list[str] = []
     for k, item in enumerate(items):
         at = f"{where}: labels[{k}]"
         if not isinstance(item, dict):
@@ -222,10 +215,10 @@ def _parse_labels(items: Any, where: str) -> tuple[LayoutLabel, ...]:
                              "allowed: id, name, pixel, yaw_deg, aliases")
         if "id" not in item or "pixel" not in item:
             raise InputError(f"{at}: needs both 'id' and 'pixel' [u, v]")
-        lid = normalise_id(item["id"], f"{at}.id")
-        if lid in seen:
-            raise InputError(f"{at}: label id {lid!r} appears twice; ids must be unique")
-        seen.add(lid)
+        ids.append(id_text(item["id"], f"{at}.id"))
+        if (twice := duplicate_ids(ids)) is not None:
+            raise _same_id_error(source, "labels", *twice, ids)
+        lid = ids[-1]
         name = item.get("name", lid)
         if not isinstance(name, (str, int, float)) or isinstance(name, bool):
             raise InputError(f"{at}.name: must be text, got {name!r}")
@@ -302,8 +295,8 @@ def load_layout(path: str | os.PathLike[str], *, max_pixels: int | None = None) 
         nominal = float(nominal)
     occ, free = check_thresholds(data.get("occupied_thresh", SAVER_OCCUPIED_THRESH),
                                  data.get("free_thresh", SAVER_FREE_THRESH), where)
-    landmarks = _parse_landmarks(data.get("landmarks"), where)
-    labels = _parse_labels(data.get("labels"), where)
+    landmarks = _parse_landmarks(data.get("landmarks"), where, p)
+    labels = _parse_labels(data.get("labels"), where, p)
     gray, alpha = read_gray_image(image_path, what="layout image", max_pixels=max_pixels)
     img = _composite_over_white(gray, alpha)
     _check_on_image(landmarks, labels, img.shape, where)

@@ -32,6 +32,7 @@ from scipy import ndimage
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, PlanningError
 from mapcal.gridmap import OccupancyMap, load_yaml_mapping
+from mapcal.ids import duplicate_ids, id_text
 
 __all__ = [
     "Label",
@@ -119,6 +120,13 @@ def _text(value: Any, where: str) -> str:
     return out
 
 
+def _id(value: Any, where: str) -> str:
+    """A label id by the one id rule (:func:`mapcal.ids.id_text`): text or an integer."""
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise InputError(f"{where} must be a string (or an integer id), got {value!r}")
+    return id_text(value, where)
+
+
 def _aliases(value: Any, where: str) -> tuple[str, ...]:
     if value is None:
         return ()
@@ -147,7 +155,7 @@ def _label_from_entry(entry: Any, where: str) -> Label:
         )
     if "id" not in entry:
         raise InputError(f"{where}: missing 'id'")
-    label_id = _text(entry["id"], f"{where}.id")
+    label_id = _id(entry["id"], f"{where}.id")
     name = _text(entry["name"], f"{where}.name") if entry.get("name") is not None else label_id
     pose = entry.get("pose")
     if not isinstance(pose, list) or len(pose) not in (2, 3):
@@ -193,17 +201,13 @@ def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
     if not isinstance(entries, list):
         raise InputError(f"{source}: field 'labels' must be a list, got {entries!r}")
     labels = [_label_from_entry(e, f"{source}: labels[{i}]") for i, e in enumerate(entries)]
-    from mapcal.semantic.query import normalise  # query.py imports Label from here
-
-    seen: dict[str, int] = {}
-    for i, lab in enumerate(labels):
-        key = normalise(lab.id)      # queries match ids this way: 'D49' and 'd49' would clash
-        if key in seen:
-            raise InputError(
-                f"{source}: labels[{i}].id {lab.id!r} repeats labels[{seen[key]}] "
-                f"({labels[seen[key]].id!r}); ids must be unique, ignoring case and spacing"
-            )
-        seen[key] = i
+    twice = duplicate_ids(lab.id for lab in labels)   # queries match ids by the same key
+    if twice is not None:
+        first, again = twice
+        raise InputError(
+            f"{source}: labels[{again}].id {labels[again].id!r} repeats labels[{first}] "
+            f"({labels[first].id!r}); ids must be unique, ignoring case and spacing"
+        )
     return labels
 
 
@@ -250,10 +254,17 @@ def save_labels(labels: Iterable[Label], path: str | os.PathLike[str]) -> Path:
 
     Floats are written with full precision, so :func:`load_labels` gives the
     same labels back. Returns the path written.
+
+    Raises
+    ------
+    InputError
+        Labels that :func:`load_labels` would refuse (e.g. two ids equal ignoring
+        case, :mod:`mapcal.ids`): nothing is written, so no command is handed a
+        labels file another refuses.
     """
-    text = yaml.safe_dump(
-        labels_to_document(labels), sort_keys=False, default_flow_style=None, allow_unicode=True
-    )
+    doc = labels_to_document(labels)
+    labels_from_mapping(doc, source=f"{os.fspath(path)} (not written)")   # the reader's rules, first
+    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True)
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 

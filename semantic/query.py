@@ -24,20 +24,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from mapcal.errors import QueryError
+from mapcal.ids import fold_text, id_key
 from mapcal.semantic.labels import Label
 
 __all__ = ["RouteQuery", "normalise", "parse_route_query", "resolve_label"]
-
-#: Typographic characters people paste from documents, mapped to ASCII.
-_TRANSLATE = str.maketrans(
-    {
-        "\u2018": "'", "\u2019": "'", "\u201a": "'", "\u201b": "'", "\u2032": "'", "\u02bc": "'",
-        "\u00b4": "'", "`": "'", "\u201c": '"', "\u201d": '"', "\u201e": '"', "\u2033": '"',
-        "\u2010": "-", "\u2011": "-", "\u2012": "-", "\u2013": "-", "\u2014": "-", "\u2212": "-",
-        "\u2192": "->", "\u27f6": "->", "\u21d2": "->", "\u00a0": " ", "\u200b": "",
-        "\u200c": "", "\u200d": "", "\ufeff": "",
-    }
-)
 
 _LEAD = re.compile(
     r"^(?:(?:please|pls|hey|robot|ok|okay)[\s,]+)*"
@@ -69,12 +59,14 @@ class RouteQuery:
 
 
 def normalise(text: str) -> str:
-    """Normalise for matching: NFKC, typographic quotes/dashes to ASCII, casefold, single spaces."""
+    """Normalise for matching: :func:`mapcal.ids.fold_text` (the one id rule), for query text.
+
+    NFKC, typographic quotes/dashes to ASCII, casefold, single spaces; label ids
+    are compared by the same folding (:func:`mapcal.ids.id_key`).
+    """
     if not isinstance(text, str):
         raise QueryError(f"query must be text, got {type(text).__name__}")
-    out = unicodedata.normalize("NFKC", text).translate(_TRANSLATE)
-    out = "".join(ch if unicodedata.category(ch)[0] != "C" else " " for ch in out)
-    return " ".join(out.casefold().split())
+    return fold_text(text)
 
 
 def _fold(text: str) -> str:
@@ -93,7 +85,7 @@ def _words(text: str) -> list[str]:
 
 def _keys(label: Label) -> tuple[str, list[str]]:
     """(normalised id, normalised name and aliases)."""
-    return normalise(label.id), [normalise(label.name), *(normalise(a) for a in label.aliases)]
+    return id_key(label.id), [normalise(label.name), *(normalise(a) for a in label.aliases)]
 
 
 def _all_keys(label: Label) -> set[str]:

@@ -7,8 +7,8 @@ import importlib
 
 import pytest
 
-MODULES = ["mapcal.gridmap", "mapcal.keypoints", "mapcal.layout", "mapcal.transform",
-           "mapcal.robust", "mapcal.warp", "mapcal.warp.classes", "mapcal.semantic.labels",
+MODULES = ["mapcal.gridmap", "mapcal.ids", "mapcal.keypoints", "mapcal.layout", "mapcal.transform",
+           "mapcal.yamlio", "mapcal.robust", "mapcal.warp", "mapcal.warp.classes", "mapcal.semantic.labels",
            "mapcal.semantic.query"]
 
 

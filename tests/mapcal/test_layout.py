@@ -59,7 +59,8 @@ def test_ids_normalise(value, expected):
 @pytest.mark.parametrize(("edit", "match"), [
     (("image: floor.png", "image: missing.png"), "not found|missing"),
     (("nominal_resolution: 0.05", "nominal_resolution: -1"), "nominal_resolution"),
-    (("{id: 3, pixel: [30, 40]}", "{id: 1, pixel: [30, 40]}"), "appears twice"),
+    (("{id: 3, pixel: [30, 40]}", "{id: 1, pixel: [30, 40]}"), "is the same id as"),
+    (("{id: 3, pixel: [30, 40]}", "{id: \"\\u200b\", pixel: [30, 40]}"), "empty once spaces"),
     (("pixel: [30, 40]", "pixel: [30]"), "pixel"),
     (("pixel: [30, 40]", "pixel: [.nan, 40]"), "finite"),
     (("world: [1, 2]", "world: [1, 2, 3, 4]"), "world"),
@@ -91,3 +92,21 @@ def test_only_mapcal_errors_escape(layout_dir, doc):
     (layout_dir / "fuzz.yaml").write_text(yaml.safe_dump(base))
     with contextlib.suppress(MapcalError):
         load_layout(layout_dir / "fuzz.yaml")
+
+
+def test_ids_equal_ignoring_case_are_refused_with_lines_and_both_ids(layout_dir):
+    text = GOOD.replace("{id: 7, pixel: [1, 2]}", "{id: d49, pixel: [1, 2]}")
+    (layout_dir / "layout.yaml").write_text(text)
+    with pytest.raises(InputError) as err:
+        load_layout(layout_dir / "layout.yaml")
+    msg = str(err.value)
+    d49_line = 1 + text.splitlines().index(next(ln for ln in text.splitlines() if "id: D49" in ln))
+    assert f"labels[1] (line {d49_line + 1}) id 'd49' is the same id as labels[0] (line {d49_line}) 'D49'" \
+        in msg, msg
+
+
+def test_landmark_lookup_follows_the_id_rule(layout_dir):
+    (layout_dir / "layout.yaml").write_text(GOOD)
+    lay = load_layout(layout_dir / "layout.yaml")
+    assert lay.landmark("b2") is lay.landmark(" B2 ") is lay.landmarks[1]
+    assert lay.landmark("B3") is None

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from mapcal.errors import InputError, MapcalError, PlanningError
 from mapcal.gridmap import OccupancyMap
+from mapcal.ids import id_key, id_text
 from mapcal.semantic.labels import Label, labels_to_map, load_labels, save_labels, snap_to_free
 
 
@@ -40,14 +41,27 @@ def test_round_trip_keeps_every_field(tmp_path: Path, office_labels: list[Label]
 
 _names = st.text(st.characters(blacklist_categories=("Cs", "Cc")), min_size=1, max_size=12).filter(
     lambda s: s.strip() == s and s != "")
+
+
+def _is_stored_id(text: str) -> bool:
+    """True for text already in the id rule's stored form (so it reads back unchanged)."""
+    try:
+        return id_text(text) == text
+    except InputError:
+        return False   # normalises to nothing: the reader refuses it (tested below)
+
+
+#: Ids as a labels file holds them: in the stored form, and distinct by the rule's key
+#: (unique_by below), so no draw is an id pair the reader refuses as "the same id".
+_ids = _names.filter(_is_stored_id)
 _floats = st.floats(-1e6, 1e6, allow_nan=False)
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.tuples(_names, _names, _floats, _floats,
+@given(st.lists(st.tuples(_ids, _names, _floats, _floats,
                           st.one_of(st.none(), st.floats(-3.14159, 3.14159)),
                           st.lists(_names, max_size=3)),
-                min_size=0, max_size=5, unique_by=lambda t: t[0]))
+                min_size=0, max_size=5, unique_by=lambda t: id_key(t[0])))
 def test_round_trip_property(tmp_path_factory: pytest.TempPathFactory, rows: list) -> None:
     labels = [Label(i, n, x, y, yaw, tuple(a)) for i, n, x, y, yaw, a in rows]
     path = save_labels(labels, tmp_path_factory.mktemp("rt") / "labels.yaml")
@@ -65,6 +79,8 @@ def test_round_trip_property(tmp_path_factory: pytest.TempPathFactory, rows: lis
         ("labels:\n  - {id: A, pose: [0, 0, yes]}\n", "pose[2]"),
         ("labels:\n  - {id: A, pose: [0, 0], colour: red}\n", "unknown key"),
         ("labels:\n  - {id: A, pose: [0, 0]}\n  - {id: A, pose: [1, 1]}\n", "repeats"),
+        ("labels:\n  - {id: D49, pose: [0, 0]}\n  - {id: d49, pose: [1, 1]}\n", "ignoring case"),
+        ("labels:\n  - {id: \"\\u200b\", pose: [0, 0]}\n", "empty once spaces"),
         ("labels:\n  - {id: A, pose: [0, 0], aliases: [[x]]}\n", "aliases[0]"),
         ("- just a list\n", "labels"),
         (": : :\n", "labels"),
@@ -237,3 +253,10 @@ def test_any_document_gives_labels_or_input_error(doc: object) -> None:
         assert str(exc).startswith("fuzz.yaml")
         return
     assert all(math.isfinite(lab.x) and math.isfinite(lab.y) for lab in labels)
+
+
+def test_save_refuses_what_load_would_refuse(tmp_path: Path) -> None:
+    labels = [Label("D49", "Johnny", 1.0, 2.0), Label("d49", "Other", 3.0, 4.0)]
+    with pytest.raises(InputError, match="ignoring case"):
+        save_labels(labels, tmp_path / "labels.yaml")
+    assert not (tmp_path / "labels.yaml").exists()
