@@ -36,6 +36,7 @@ from mapcal import gridmap
 from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import (
+    Association,
     KeyPoint,
     SlamTrajectory,
     VlpObservations,
@@ -343,12 +344,73 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
 
 
 # --------------------------------------------------------------------------- pipeline
+#
+# calibrate() is the sequence of the steps the module docstring names; each step is one
+# function below, taking what earlier steps produced and appending its findings to the
+# shared _Findings (warnings and notes keep the order in which the steps find them).
+
+
+@dataclass
+class _Findings:
+    """Warnings and notes gathered by the steps, in order (for :class:`Calibration`)."""
+
+    warnings: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class _Pairing:
+    """Step 1: VLP observations paired with SLAM poses, grouped per landmark."""
+
+    known: np.ndarray          # (N,) bool: the VLP row names a landmark the plan marks
+    ignored: int               # rows naming a landmark the plan lacks
+    assoc: Association         # of the known rows
+    keypoints: tuple[KeyPoint, ...]
+    names: list[str]           # landmark ids, in key-point order
+
+
+@dataclass(frozen=True)
+class _MapKeyPoints:
+    """Step 2: the key points on both maps, and what the frames are built from."""
+
+    sensor_px: np.ndarray                  # (K, 2) sensor-map pixels of the SLAM key points
+    mark_px: np.ndarray                    # (K, 2) the landmarks' marks on the plan
+    offsets: np.ndarray                    # (K, 2) robot minus light, world metres (0 without world)
+    world_to_layout: np.ndarray            # (2, 2) initial world metres -> layout pixels
+    world_to_slam: np.ndarray | None       # (3, 3) rigid VLP -> SLAM fit; None without world coords
+
+
+@dataclass(frozen=True)
+class _Estimate:
+    """Step 4: the fitted layout px -> sensor px model."""
+
+    fit: AffineTransform
+    inliers: np.ndarray                    # (K,) bool
+    loo_kwargs: dict[str, bool]            # from_estimate options for the leave-one-out fits
+    layout_px: np.ndarray                  # (K, 2) layout key points the fit used
+    layout_to_slam: np.ndarray             # (3, 3)
+    model: str                             # the model used (never auto)
+    reason: str
+
+
+@dataclass(frozen=True)
+class _Frames:
+    """Step 5: the map frame."""
+
+    slam_to_map: np.ndarray                # (3, 3)
+    world_to_map: tuple[float, float, float] | None
+    layout_to_map: np.ndarray              # (3, 3)
 
 
 def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: SlamTrajectory,
               options: CalibrationOptions | None = None,
               progress: Callable[[str], None] | None = None) -> Calibration:
     """Calibrate ``layout`` against ``sensor`` from VLP and SLAM streams.
+
+    The steps of the module docstring, in order: :func:`_pair_landmarks` (1),
+    :func:`_keypoints_on_maps` (2), :func:`_choose_model` (3),
+    :func:`_estimate_transform` and :func:`_residuals` (4), :func:`_map_frames`
+    (5), :func:`_make_maps` (6).
 
     Parameters
     ----------
@@ -379,31 +441,53 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     """
     opt = options or CalibrationOptions()
     step = progress or (lambda _name: None)
-    warnings: list[str] = []
-    notes: list[str] = []
-    marks = {lm.id: lm for lm in layout.landmarks}
+    found = _Findings()
 
     step("associating VLP observations with SLAM poses")
+    pairing = _pair_landmarks(layout, vlp, slam, opt, found)
+    step("estimating the transform")
+    points = _keypoints_on_maps(layout, sensor, vlp, pairing, opt, found)
+    model, reason = _choose_model(opt, sensor, points, pairing.names)
+    estimate = _estimate_transform(opt, layout, sensor, points, pairing.names, model, reason, found)
+    frames = _map_frames(points.world_to_slam, estimate.layout_to_slam)
+    found.notes.append(f"model {estimate.model}: {estimate.reason}")
+
+    step("computing residuals")
+    res_m, keypoints = _residuals(opt, sensor, pairing, points, estimate, frames, found)
+    resolution = opt.resolution or sensor.resolution
+    plan_map, aligned = None, None
+    if opt.make_maps:
+        step(f"warping the maps ({opt.warp})")
+        plan_map, aligned = _make_maps(layout, sensor, frames.layout_to_map, frames.slam_to_map,
+                                       resolution, opt.warp)
+    return _assemble(opt, sensor, vlp, pairing, estimate, frames, res_m, keypoints, found,
+                     resolution, plan_map, aligned)
+
+
+def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
+                    opt: CalibrationOptions, found: _Findings) -> _Pairing:
+    """Step 1: associate VLP observations with SLAM poses; one key point per marked landmark."""
+    marks = {lm.id: lm for lm in layout.landmarks}
     known = np.isin(vlp.landmark_id, list(marks))
     ignored = int(np.count_nonzero(~known))
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
-        warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
-                        f"that {layout.path.name} does not mark: ignored")
+        found.warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
+                              f"that {layout.path.name} does not mark: ignored")
     if not known.any():
         raise CalibrationError(
             f"no VLP landmark id ({', '.join(sorted(set(vlp.landmark_id.tolist())))}) is marked in "
             f"{layout.path} (it has {', '.join(marks) or 'none'}); check the ids")
     for what, stream in (("VLP", vlp), ("SLAM", slam)):
         if stream.n_reordered:
-            notes.append(f"{stream.n_reordered} {what} sample(s) were out of time order: sorted")
+            found.notes.append(f"{stream.n_reordered} {what} sample(s) were out of time order: sorted")
         if stream.n_duplicates:
-            notes.append(f"{stream.n_duplicates} {what} sample(s) repeated a timestamp: dropped "
-                         "(first kept)")
+            found.notes.append(f"{stream.n_duplicates} {what} sample(s) repeated a timestamp: dropped "
+                               "(first kept)")
     assoc = associate(vlp.t[known], slam.t, slam.pose, opt.max_dt, opt.time_offset)
     if assoc.n_unpaired:
-        warnings.append(f"{assoc.n_unpaired} of {int(known.sum())} VLP observations have no SLAM "
-                        f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
+        found.warnings.append(f"{assoc.n_unpaired} of {int(known.sum())} VLP observations have no SLAM "
+                              f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
     kps = group_keypoints(vlp.landmark_id[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
     names = [kp.landmark for kp in kps]
     if len(kps) < 2:
@@ -411,22 +495,28 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
             f"calibration needs at least 2 landmarks with paired observations, got {len(kps)} "
             f"({', '.join(names) or 'none'}); record the robot under more landmarks")
     _check_marks_apart([marks[n].pixel for n in names], names)
+    return _Pairing(known=known, ignored=ignored, assoc=assoc, keypoints=kps, names=names)
 
-    step("estimating the transform")
-    slam_xy = np.array([kp.slam_xy for kp in kps])
-    sensor_px = sensor.map_to_pixel(slam_xy)
+
+def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, pairing: _Pairing,
+                       opt: CalibrationOptions, found: _Findings) -> _MapKeyPoints:
+    """Step 2: key points on the sensor map (SLAM position) and the plan (mark + robot offset)."""
+    marks = {lm.id: lm for lm in layout.landmarks}
+    kps, names = pairing.keypoints, pairing.names
+    sensor_px = sensor.map_to_pixel(np.array([kp.slam_xy for kp in kps]))
     mark_px = np.array([marks[n].pixel for n in names])
     has_world = all(marks[n].world is not None for n in names)
     if not has_world:
-        warnings.append("not every landmark has world coordinates: the map frame is the SLAM frame "
-                        "turned to the plan, and layout key points assume the robot was under the light")
-    p_sensor = _sensor_pixel_to_slam(sensor)
+        found.warnings.append("not every landmark has world coordinates: the map frame is the SLAM "
+                              "frame turned to the plan, and layout key points assume the robot was "
+                              "under the light")
     world_to_slam = _world_to_slam(kps) if has_world else None
     if world_to_slam is not None:
-        paired = assoc.paired
-        gap = np.hypot(*(apply(world_to_slam, vlp.xy[known][paired]) - assoc.pose[paired, :2]).T)
+        paired = pairing.assoc.paired
+        gap = np.hypot(*(apply(world_to_slam, vlp.xy[pairing.known][paired])
+                         - pairing.assoc.pose[paired, :2]).T)
         if float(np.median(gap)) > 0.15:
-            warnings.append(
+            found.warnings.append(
                 f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
                 f"rigid fit: the streams are probably not in step - check --time-offset "
                 f"({opt.time_offset:g} s now) and the landmark world coordinates")
@@ -436,30 +526,64 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
     far = [f"{n} ({d:.1f} m)" for n, d in zip(names, np.hypot(*offsets.T), strict=True) if d > 1.5]
     if far:
-        warnings.append(f"the robot's VLP positions are far from the light's world position for "
-                        f"landmark(s) {', '.join(far)}; check their 'world' coordinates")
-    model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
-        _auto_model(opt, layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
-                    sensor.resolution)
-    chosen_reason = reason
-    for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
-        layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
-        fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
-                                             opt.ransac_threshold_m / sensor.resolution, warnings)
-        aspect_model, reason = None, chosen_reason
-        if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
-                and opt.map_aspect and aspect_undetermined(layout_px, sensor_px, names) is not None:
-            aspect = map_aspect_fit(layout, sensor, layout_px[inliers], sensor_px[inliers])
-            if aspect is not None:
-                fit, aspect_model = aspect[0], "axis-scale"
-                reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
-                          f"both maps fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
-                          f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
-        layout_to_slam = compose(p_sensor, fit.params)
-        if world_to_slam is None:
+        found.warnings.append(f"the robot's VLP positions are far from the light's world position for "
+                              f"landmark(s) {', '.join(far)}; check their 'world' coordinates")
+    return _MapKeyPoints(sensor_px=sensor_px, mark_px=mark_px, offsets=offsets,
+                         world_to_layout=world_to_layout, world_to_slam=world_to_slam)
+
+
+def _choose_model(opt: CalibrationOptions, sensor: OccupancyMap, points: _MapKeyPoints,
+                  names: list[str]) -> tuple[str, str]:
+    """Step 3: the model and why (``--model``, or ``auto`` judged on the initial key points)."""
+    if opt.model != "auto":
+        return opt.model, "chosen with --model"
+    layout_px = layout_keypoints(points.mark_px, points.offsets, points.world_to_layout)
+    return _auto_model(opt, layout_px, points.sensor_px, names, sensor.resolution)
+
+
+def _estimate_transform(opt: CalibrationOptions, layout: Layout, sensor: OccupancyMap,
+                        points: _MapKeyPoints, names: list[str], model: str, reason: str,
+                        found: _Findings) -> _Estimate:
+    """Step 4: fit layout px -> sensor px, refining the plan's local scale once from the fit.
+
+    The robot's offset from each light is carried onto the plan at the plan's local
+    scale (world metres -> layout pixels); with world coordinates that scale is
+    re-derived from the first fit and the fit repeated once.
+    """
+    p_sensor = _sensor_pixel_to_slam(sensor)
+    world_to_layout = points.world_to_layout
+    for _ in range(2):
+        estimate = _fit_once(opt, layout, sensor, points, names, world_to_layout, p_sensor,
+                             model, reason, found)
+        if points.world_to_slam is None:
             break
-        slam_to_map = np.linalg.inv(world_to_slam)
-        world_to_layout = np.linalg.inv(compose(slam_to_map, layout_to_slam)[:2, :2])
+        slam_to_map = np.linalg.inv(points.world_to_slam)
+        world_to_layout = np.linalg.inv(compose(slam_to_map, estimate.layout_to_slam)[:2, :2])
+    return estimate
+
+
+def _fit_once(opt: CalibrationOptions, layout: Layout, sensor: OccupancyMap, points: _MapKeyPoints,
+              names: list[str], world_to_layout: np.ndarray, p_sensor: np.ndarray, model: str,
+              reason: str, found: _Findings) -> _Estimate:
+    """One fit at a given plan scale: the estimator, then (``auto``) the map-aspect search."""
+    layout_px = layout_keypoints(points.mark_px, points.offsets, world_to_layout)
+    fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, points.sensor_px, names,
+                                         opt.ransac_threshold_m / sensor.resolution, found.warnings)
+    used = model
+    if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
+            and opt.map_aspect and aspect_undetermined(layout_px, points.sensor_px, names) is not None:
+        aspect = map_aspect_fit(layout, sensor, layout_px[inliers], points.sensor_px[inliers])
+        if aspect is not None:
+            fit, used = aspect[0], "axis-scale"
+            reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
+                      f"both maps fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
+                      f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
+    return _Estimate(fit=fit, inliers=inliers, loo_kwargs=loo_kwargs, layout_px=layout_px,
+                     layout_to_slam=compose(p_sensor, fit.params), model=used, reason=reason)
+
+
+def _map_frames(world_to_slam: np.ndarray | None, layout_to_slam: np.ndarray) -> _Frames:
+    """Step 5: the map frame: the landmarks' world frame, else the SLAM frame turned to the plan's u."""
     if world_to_slam is not None:
         slam_to_map = np.linalg.inv(world_to_slam)
         world_to_map: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
@@ -467,54 +591,59 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
         u_dir = layout_to_slam[:2, 0]
         slam_to_map = rotation(-math.atan2(u_dir[1], u_dir[0]))
         world_to_map = None
-    layout_to_map = compose(slam_to_map, layout_to_slam)
-    model = aspect_model or model
-    notes.append(f"model {model}: {reason}")
+    return _Frames(slam_to_map=slam_to_map, world_to_map=world_to_map,
+                   layout_to_map=compose(slam_to_map, layout_to_slam))
 
-    step("computing residuals")
-    res_m = fit.residuals(layout_px, sensor_px) * sensor.resolution
+
+def _residuals(opt: CalibrationOptions, sensor: OccupancyMap, pairing: _Pairing, points: _MapKeyPoints,
+               estimate: _Estimate, frames: _Frames,
+               found: _Findings) -> tuple[np.ndarray, tuple[CalibratedKeyPoint, ...]]:
+    """Step 4 (cont.): residuals in metres, leave-one-out residuals, the calibrated key points."""
+    names, model, layout_px, sensor_px = pairing.names, estimate.model, estimate.layout_px, points.sensor_px
+    res_m = estimate.fit.residuals(layout_px, sensor_px) * sensor.resolution
     loo_cls = ThesisTransform if opt.method == "thesis" else MODELS[model]
-    loo = leave_one_out(loo_cls, layout_px, sensor_px, None, **loo_kwargs)
+    loo = leave_one_out(loo_cls, layout_px, sensor_px, None, **estimate.loo_kwargs)
     if model == "axis-scale" and any(v is None for v in loo):
         simple = leave_one_out(ThesisTransform if opt.method == "thesis" else SimilarityTransform,
                                layout_px, sensor_px, None,
                                **({"isotropic": True} if opt.method == "thesis" else {}))
         loo = tuple(s if v is None else v for v, s in zip(loo, simple, strict=True))
-        notes.append("leave-one-out residuals use the similarity model where the other landmarks "
-                     "cannot determine an axis-scale fit")
-    map_xy = apply(layout_to_map, layout_px)
+        found.notes.append("leave-one-out residuals use the similarity model where the other landmarks "
+                           "cannot determine an axis-scale fit")
+    map_xy = apply(frames.layout_to_map, layout_px)
     big = [f"{n} ({r:.2f} m)" for n, r in zip(names, res_m, strict=True) if r > 0.2]
     if big:
-        warnings.append(f"landmark residual(s) above 0.2 m: {', '.join(big)}; check those marks")
+        found.warnings.append(f"landmark residual(s) above 0.2 m: {', '.join(big)}; check those marks")
     calibrated = tuple(
         CalibratedKeyPoint(
             landmark=kp.landmark, layout_px=_pair(layout_px[k]), slam_xy=kp.slam_xy,
             sensor_px=_pair(sensor_px[k]), map_xy=_pair(map_xy[k]), n=kp.n, spread_m=kp.spread_m,
             residual_m=float(res_m[k]),
             loo_residual_m=None if loo_k is None else loo_k * sensor.resolution,
-            inlier=bool(inliers[k]))
-        for k, (kp, loo_k) in enumerate(zip(kps, loo, strict=True)))
-    resolution = opt.resolution or sensor.resolution
-    fit_rotation, scales = rotation_and_scales(fit)
-    layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
-    sensor_rotation = -fit_rotation
+            inlier=bool(estimate.inliers[k]))
+        for k, (kp, loo_k) in enumerate(zip(pairing.keypoints, loo, strict=True)))
+    return res_m, calibrated
 
-    plan_map, aligned = None, None
-    if opt.make_maps:
-        step(f"warping the maps ({opt.warp})")
-        plan_map, aligned = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp)
-    method_used = "lsq" if opt.method == "ransac" and not _ransac_applies(len(names), model) \
-        else opt.method
+
+def _assemble(opt: CalibrationOptions, sensor: OccupancyMap, vlp: VlpObservations, pairing: _Pairing,
+              estimate: _Estimate, frames: _Frames, res_m: np.ndarray,
+              keypoints: tuple[CalibratedKeyPoint, ...], found: _Findings, resolution: float,
+              plan_map: OccupancyMap | None, aligned: np.ndarray | None) -> Calibration:
+    """The :class:`Calibration` of the steps' results (scales at the output resolution)."""
+    fit_rotation, scales = rotation_and_scales(estimate.fit)
+    layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
+    fell_back = opt.method == "ransac" and not _ransac_applies(len(pairing.names), estimate.model)
+    method_used = "lsq" if fell_back else opt.method
     return Calibration(
-        method=method_used, model=model, model_reason=reason, resolution=resolution,
-        layout_to_map=_frozen(layout_to_map), layout_to_sensor_px=_frozen(fit.params),
-        slam_to_map=se2_from_matrix(slam_to_map), world_to_map=world_to_map,
-        sensor_rotation_deg=math.degrees(math.remainder(sensor_rotation, 2 * math.pi)),
-        layout_scale=(float(layout_scale[0]), float(layout_scale[1])), keypoints=calibrated,
-        rms_residual_m=float(np.sqrt(np.mean(res_m[inliers] ** 2))),
-        n_observations=len(vlp), unpaired_observations=assoc.n_unpaired,
-        ignored_observations=ignored, warnings=tuple(dict.fromkeys(warnings)), notes=tuple(notes),
-        calibrated_map=plan_map, aligned_sensor=aligned)
+        method=method_used, model=estimate.model, model_reason=estimate.reason, resolution=resolution,
+        layout_to_map=_frozen(frames.layout_to_map), layout_to_sensor_px=_frozen(estimate.fit.params),
+        slam_to_map=se2_from_matrix(frames.slam_to_map), world_to_map=frames.world_to_map,
+        sensor_rotation_deg=math.degrees(math.remainder(-fit_rotation, 2 * math.pi)),
+        layout_scale=(float(layout_scale[0]), float(layout_scale[1])), keypoints=keypoints,
+        rms_residual_m=float(np.sqrt(np.mean(res_m[estimate.inliers] ** 2))),
+        n_observations=len(vlp), unpaired_observations=pairing.assoc.n_unpaired,
+        ignored_observations=pairing.ignored, warnings=tuple(dict.fromkeys(found.warnings)),
+        notes=tuple(found.notes), calibrated_map=plan_map, aligned_sensor=aligned)
 
 
 def rotation_and_scales(fit: AffineTransform) -> tuple[float, tuple[float, float]]:
