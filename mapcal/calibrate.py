@@ -35,6 +35,7 @@ import numpy as np
 from mapcal import gridmap
 from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
 from mapcal.gridmap import OccupancyMap
+from mapcal.ids import id_key
 from mapcal.keypoints import (
     Association,
     KeyPoint,
@@ -468,7 +469,8 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
                     opt: CalibrationOptions, found: _Findings) -> _Pairing:
     """Step 1: associate VLP observations with SLAM poses; one key point per marked landmark."""
     marks = {lm.id: lm for lm in layout.landmarks}
-    known = np.isin(vlp.landmark_id, list(marks))
+    seen = in_layout_spelling(vlp.landmark_id, list(marks))
+    known = np.isin(seen, list(marks))
     ignored = int(np.count_nonzero(~known))
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
@@ -488,7 +490,7 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
     if assoc.n_unpaired:
         found.warnings.append(f"{assoc.n_unpaired} of {int(known.sum())} VLP observations have no SLAM "
                               f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
-    kps = group_keypoints(vlp.landmark_id[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
+    kps = group_keypoints(seen[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
     names = [kp.landmark for kp in kps]
     if len(kps) < 2:
         raise DegenerateGeometryError(
@@ -496,6 +498,26 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
             f"({', '.join(names) or 'none'}); record the robot under more landmarks")
     _check_marks_apart([marks[n].pixel for n in names], names)
     return _Pairing(known=known, ignored=ignored, assoc=assoc, keypoints=kps, names=names)
+
+
+def in_layout_spelling(landmark_id: np.ndarray, layout_ids: Sequence[str]) -> np.ndarray:
+    """VLP landmark ids written as the layout writes the same id (:mod:`mapcal.ids`: ``b2`` -> ``B2``).
+
+    Parameters
+    ----------
+    landmark_id : ndarray of shape (N,), str
+        Ids as the VLP stream gives them.
+    layout_ids : sequence of str
+        The layout's landmark ids (distinct by the id rule, as the layout reader ensures).
+
+    Returns
+    -------
+    ndarray of shape (N,), str
+        Each id in the layout's spelling when the layout has it, else unchanged.
+    """
+    by_key = {id_key(i): i for i in layout_ids}
+    uniq, inverse = np.unique(np.asarray(landmark_id, dtype=str), return_inverse=True)
+    return np.array([by_key.get(id_key(u), u) for u in uniq.tolist()], dtype=str)[inverse.reshape(-1)]
 
 
 def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, pairing: _Pairing,

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mapcal.calibrate import CalibrationOptions, affine_of, calibrate
+from mapcal.calibrate import CalibrationOptions, affine_of, calibrate, in_layout_spelling
 from mapcal.errors import CalibrationError, DegenerateGeometryError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import SlamTrajectory, VlpObservations
@@ -135,6 +136,19 @@ def test_unknown_landmark_ids_are_ignored_and_counted():
     with pytest.raises(CalibrationError, match="no VLP landmark id"):
         calibrate(layout, sensor, VlpObservations(t=vlp.t, landmark_id=np.full(ids.size, "42"),
                                                   xy=vlp.xy), slam)
+
+
+def test_vlp_ids_match_layout_ids_by_the_id_rule():
+    layout, sensor, vlp, slam = scenario(n=3)
+    named = replace(layout, landmarks=tuple(replace(lm, id=f"Led-{lm.id}") for lm in layout.landmarks))
+    shouted = np.char.add("LED-", vlp.landmark_id)          # the same ids, in another case
+    want = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    got = calibrate(named, sensor, VlpObservations(t=vlp.t, landmark_id=shouted, xy=vlp.xy), slam,
+                    CalibrationOptions(**OPTS))
+    assert got.ignored_observations == 0
+    assert [kp.landmark for kp in got.keypoints] == [lm.id for lm in named.landmarks]
+    assert np.array_equal(got.layout_to_map, want.layout_to_map)
+    assert in_layout_spelling(np.array(["b2", "B2", "x"]), ["B2"]).tolist() == ["B2", "B2", "x"]
 
 
 def test_coincident_and_collinear_landmarks():
