@@ -47,6 +47,18 @@ class PlanningError(MapcalError):
     """A route cannot be planned (start/goal invalid, goal unreachable)."""
 
 
+class StartOutsideMap(PlanningError):
+    """The start lies outside the map (Nav2's StartOutsideMapBounds)."""
+
+
+class GoalOutsideMap(PlanningError):
+    """The goal lies outside the map (Nav2's GoalOutsideMapBounds)."""
+
+
+class PoseOccupied(PlanningError):
+    """The start or goal is in an obstacle with no passable cell within the tolerance."""
+
+
 class QueryError(MapcalError):
     """A place query names no label, or several labels equally well."""
 

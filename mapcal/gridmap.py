@@ -146,7 +146,8 @@ class OccupancyMap:
     ----------
     image : ndarray of shape (H, W), uint8
         Gray values in image row order (row 0 = top); colour images hold the
-        channel average.
+        channel average. Read-only: a writeable array given to the constructor
+        is copied (the caller's array is left as it was); a read-only one is kept.
     resolution : float
         Metres per pixel.
     origin : tuple of 3 floats
@@ -191,7 +192,10 @@ class OccupancyMap:
             raise InputError(f"OccupancyMap: unknown mode {self.mode!r}; use one of {', '.join(MODES)}")
         if self.dialect not in DIALECTS:
             raise InputError(f"OccupancyMap: unknown dialect {self.dialect!r}; use nav2 or ros1")
-        img.setflags(write=False)
+        if img.flags.writeable:
+            # the map keeps its own read-only copy: the caller's array stays theirs, writeable
+            img = img.copy()
+            img.setflags(write=False)
         object.__setattr__(self, "image", img)
         object.__setattr__(self, "origin", tuple(float(o) for o in self.origin))
 

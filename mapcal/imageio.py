@@ -13,7 +13,6 @@ import struct
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 import yaml
 
@@ -210,6 +209,8 @@ def read_image(path: str | os.PathLike[str], *, what: str = "image",
                 f"{p}: {what} is {w}x{h} = {w * h} pixels, above the limit of {limit}; "
                 "set MAPCAL_MAX_PIXELS (or --max-pixels) to allow it"
             )
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     try:
         img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
     except cv2.error as exc:

@@ -7,7 +7,7 @@ act on column vectors ``(x, y, 1)``. Angles are radians; a positive angle
 turns +x towards +y (counter-clockwise in a y-up frame, clockwise as seen on
 screen in a v-down pixel frame).
 
-Estimators are small classes (STYLE "For mapcal" 1–2): ``from_estimate(src,
+Estimators are small classes, as scikit-image's: ``from_estimate(src,
 dst, weights=None, names=None)`` builds the least-squares fit or raises
 :class:`~mapcal.errors.DegenerateGeometryError` naming the key points and the
 axis; ``__call__`` maps points; ``inverse`` is the inverse transform;

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
@@ -179,6 +178,8 @@ def lethal_distance_sq(lethal: np.ndarray) -> np.ndarray:
     """
     if not lethal.any():
         return np.full(lethal.shape, np.iinfo(np.int64).max, dtype=np.int64)
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     free = np.ascontiguousarray((~lethal).astype(np.uint8))
     d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
     np.multiply(d, d, out=d)

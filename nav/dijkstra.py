@@ -31,13 +31,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from mapcal.errors import ParamsError
 from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 #: navfn's cost of a free cell, per cell step (navfn.h COST_NEUTRAL).
 COST_NEUTRAL = 50.0
@@ -194,6 +196,8 @@ def build_graph(trav: np.ndarray, undirected: bool = True) -> GridGraph:
         np.add(flat, dr * wp + dc, out=targets[:, :, j])
     for edge in (targets[0], targets[-1], targets[:, 0], targets[:, -1]):
         edge[...] = np.clip(edge, 0, n - 1)
+    from scipy.sparse import csr_matrix  # here, not at the top: `mapcal --help` must not load SciPy
+
     indptr = np.arange(0, n * k + 1, k, dtype=np.int32 if n * k < 2**31 else np.int64)
     matrix = csr_matrix((data.reshape(-1), targets.reshape(-1), indptr), shape=(n, n))
     return GridGraph(matrix=matrix, shape=(h, w), undirected=undirected)
@@ -220,6 +224,8 @@ def navfn_potential(trav: np.ndarray, goal_rc: tuple[int, int],
     """
     if not math.isfinite(float(trav[goal_rc])):
         raise ValueError(f"goal cell {goal_rc} is impassable")
+    from scipy.sparse.csgraph import dijkstra
+
     g = graph if graph is not None else build_graph(trav)
     dist = dijkstra(g.matrix, directed=not g.undirected, indices=g.node(goal_rc))
     return np.ascontiguousarray(g.unpad(dist))
@@ -305,6 +311,9 @@ def path_cost(trav: np.ndarray, cells: np.ndarray) -> float:
 def _astar_full(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
                 neutral_cost: float) -> tuple[float, np.ndarray]:
     """A* over the whole grid as Dijkstra on reduced costs, bounded and re-run with a doubled bound."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     g = build_graph(trav, undirected=False)
     s, t = g.node(start_rc), g.node(goal_rc)
     h, w = g.shape

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
@@ -229,6 +228,8 @@ def path_fields(shape: tuple[int, int], path_xy: np.ndarray, resolution: float,
     ok = (row >= 0) & (row < h) & (col >= 0) & (col < w)
     mask = np.ones(shape, dtype=np.uint8)
     mask[row[ok], col[ok]] = 0
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     _, labels = cv2.distanceTransformWithLabels(mask, cv2.DIST_L2, 5,
                                                    labelType=cv2.DIST_LABEL_PIXEL)
     cell_index = np.zeros(shape, dtype=np.int32)

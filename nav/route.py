@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 
-from mapcal.errors import PlanningError
+# The planner errors live in mapcal.errors (the one exception family); importable from here too.
+from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied, StartOutsideMap
 from mapcal.gridmap import OccupancyMap
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
@@ -32,22 +32,11 @@ from mapcal.nav.ros_params import NavParams
 from mapcal.nav.sim import SimulationResult
 from mapcal.nav.sim import simulate as run_simulation
 
-__all__ = ["PLANNERS", "RouteResult", "SimulationResult", "plan_route"]
+__all__ = ["PLANNERS", "GoalOutsideMap", "PoseOccupied", "RouteResult", "SimulationResult", "StartOutsideMap",
+           "plan_route"]
 
 #: Planner names accepted by :func:`plan_route` and ``mapcal route --planner``.
 PLANNERS = ("dijkstra", "astar", "rrtstar", "prm", "rrtconnect", "informedrrtstar")
-
-
-class StartOutsideMap(PlanningError):
-    """The start lies outside the map."""
-
-
-class GoalOutsideMap(PlanningError):
-    """The goal lies outside the map."""
-
-
-class PoseOccupied(PlanningError):
-    """The start or goal is in an obstacle with no passable cell within the tolerance."""
 
 
 @dataclass(frozen=True)
@@ -195,6 +184,8 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
 
 def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int]) -> str:
     """Explain why no path connects s and g: enclosed, or blocked only by inflation."""
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     free = cm.costs != LETHAL_OBSTACLE
     if not params.planner.allow_unknown:
         free &= cm.costs != NO_INFORMATION
@@ -320,6 +311,8 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
 
 def _reachability(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> tuple[float, np.ndarray]:
     """0 when s and g are 8-connected through passable cells, inf otherwise."""
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     _, labels = cv2.connectedComponents(np.isfinite(trav).astype(np.uint8), connectivity=8)
     return (0.0 if labels[s] == labels[g] else math.inf), np.empty((0, 2), dtype=np.int64)
 

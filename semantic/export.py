@@ -52,7 +52,7 @@ import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -60,7 +60,9 @@ from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError
 from mapcal.gridmap import OccupancyMap, save_map
 from mapcal.semantic.labels import Label
-from mapcal.semantic.route_graph import RouteGraph
+
+if TYPE_CHECKING:   # annotations only: route_graph loads SciPy, which `mapcal --help` must not
+    from mapcal.semantic.route_graph import RouteGraph
 
 __all__ = [
     "FORMATS",

@@ -27,7 +27,6 @@ from typing import Any, Protocol
 
 import numpy as np
 import yaml
-from scipy import ndimage
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, PlanningError
@@ -393,6 +392,8 @@ def snap_to_free(
         raise InputError(f"clearance must be a finite distance >= 0 m, got {clearance_m!r}")
     if not labels:
         return [], []
+    from scipy import ndimage  # here, not at the top: `mapcal --help` must not load SciPy
+
     free, obstacle = _free_and_obstacle(occ_map)
     res = float(occ_map.resolution)
     if obstacle.any():

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import re
 import sys
 from collections.abc import Sequence
+from types import ModuleType
 from typing import NoReturn
 
 from mapcal import __version__
@@ -21,6 +23,11 @@ from mapcal.errors import MapcalError
 #: Sub-command modules, in the order ``mapcal --help`` lists them.
 COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "edit", "vlp", "bag_info", "bag_export",
             "synth", "info")
+
+#: Commands reserved in COMMANDS whose module is still being built: while the module file is
+#: absent the command is left out of ``mapcal --help``. Each name leaves this set when its module
+#: lands. Every other command must import, and one that does not is a broken install: loud.
+PENDING = frozenset({"edit", "vlp", "bag_info", "bag_export"})
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
 
@@ -86,23 +93,43 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"mapcal {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"mapcal.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"mapcal.cli.{name}":
-                continue  # sub-command not built yet
-            raise
+    for module in command_modules():
         module.register(sub)
     return parser
+
+
+def command_modules() -> list[ModuleType]:
+    """The modules of :data:`COMMANDS`, imported, in order.
+
+    A :data:`PENDING` name whose module file is absent is skipped (not built yet).
+    Any other command module that is absent or fails to import raises, naming the
+    module and the cause: a broken install must not lose a command silently.
+
+    Raises
+    ------
+    RuntimeError
+        A command module is missing from the install or cannot be imported.
+    """
+    modules = []
+    for name in COMMANDS:
+        qualified = f"mapcal.cli.{name}"
+        if name in PENDING and importlib.util.find_spec(qualified) is None:
+            continue
+        try:
+            modules.append(importlib.import_module(qualified))
+        except ImportError as exc:
+            raise RuntimeError(f"mapcal is installed incompletely: the '{name.replace('_', '-')}' "
+                               f"command module {qualified} cannot be imported ({exc}); "
+                               "reinstall mapcal") from exc
+    return modules
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
     args_in = sys.argv[1:] if argv is None else list(argv)
-    _quiet_opencv()
     parser = build_parser()
     args = parser.parse_args(join_negative_values(args_in))
+    _quiet_opencv()   # after parsing: `--help` and usage errors need no OpenCV
     try:
         return int(args.func(args) or 0)
     except MapcalError as exc:

@@ -6,7 +6,7 @@ import argparse
 import json
 
 from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.synth import SynthParams, generate, write_scenario
+from mapcal.synth import SynthParams
 from mapcal.synth.params import LAYOUT_KINDS
 
 _DEFAULTS = SynthParams()
@@ -47,6 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Validate the options, generate the scenario and write it atomically."""
+    from mapcal.synth import generate, write_scenario  # OpenCV and SciPy: not for --help
     params = SynthParams(seed=args.seed, width=args.width, height=args.height,
                          landmarks=args.landmarks, layout_kind=args.layout_kind,
                          resolution=args.resolution, plan_resolution=args.plan_resolution)

@@ -7,9 +7,11 @@ written files (``layout.yaml``, its image, ``sensor_map.yaml``, ``slam.tum``,
 
 from __future__ import annotations
 
+import io
 import sys
 from pathlib import Path
 
+from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, MapcalError
 from mapcal.gridmap import load_map
 from mapcal.imageio import load_yaml_mapping, read_gray_image
@@ -32,10 +34,8 @@ def render_preview(scenario_dir: str | Path, out_png: str | Path, dpi: int = 110
     Path
         ``out_png``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # the Figure API renders with its own Agg canvas: no process-wide backend switch, no pyplot state
+    from matplotlib.figure import Figure
 
     d = Path(scenario_dir)
     layout = load_yaml_mapping(d / "layout.yaml", what="layout file")
@@ -45,7 +45,8 @@ def render_preview(scenario_dir: str | Path, out_png: str | Path, dpi: int = 110
     truth = (load_yaml_mapping(d / "ground_truth.yaml", what="ground truth", max_bytes=50_000_000)
              if (d / "ground_truth.yaml").exists() else {})
 
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(15, 6.2), constrained_layout=True)
+    fig = Figure(figsize=(15, 6.2), layout="constrained")
+    ax0, ax1 = fig.subplots(1, 2)
     ax0.imshow(plan, cmap="gray", vmin=0, vmax=255, interpolation="nearest")
     for lm in layout.get("landmarks", []):
         u, v = lm["pixel"]
@@ -78,10 +79,9 @@ def render_preview(scenario_dir: str | Path, out_png: str | Path, dpi: int = 110
     ax1.set_xlabel("x [m]")
     ax1.set_ylabel("y [m]")
     ax1.legend(loc="lower right", fontsize=8)
-    out = Path(out_png)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    png = io.BytesIO()
+    fig.savefig(png, format="png", dpi=dpi)
+    return atomic_write_bytes(out_png, png.getvalue())
 
 
 def main(argv: list[str] | None = None) -> int:

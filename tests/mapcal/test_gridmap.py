@@ -294,3 +294,13 @@ def test_corrupt_images_only_raise_mapcal_errors(tmp_path_factory, data, ext):
                               "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
     with contextlib.suppress(InputError):
         load_map(d / "m.yaml")
+
+
+def test_the_callers_array_stays_writeable_and_the_map_does_not_change_with_it():
+    img = np.full((4, 5), 254, np.uint8)
+    m = OccupancyMap(image=img, resolution=0.05)
+    assert img.flags.writeable and not m.image.flags.writeable
+    img[0, 0] = 0                       # the caller's edit does not reach the map
+    assert m.image[0, 0] == 254
+    frozen = m.image                    # a read-only array is kept as it is, without a copy
+    assert OccupancyMap(image=frozen, resolution=0.05).image is frozen

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from mapcal.errors import PlanningError
+from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied
 from mapcal.gridmap import OccupancyMap
 from mapcal.nav.costmap import build_costmap
 from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.ros_params import NavParams
-from mapcal.nav.route import GoalOutsideMap, PoseOccupied, plan_route
+from mapcal.nav.route import plan_route
 
 JSON_KEYS = {"start", "goal", "planner", "reachable", "length_m", "cost", "plan_ms", "waypoints"}
 
@@ -106,3 +106,12 @@ def test_json_dict_keys(office_map):
     assert set(d["simulation"]) == {"arrived", "final_error_m", "final_yaw_error", "time_s",
                                     "min_clearance_m", "collisions"}
     assert d["simulation"]["arrived"] and d["simulation"]["collisions"] == 0
+
+
+def test_planner_errors_are_one_family_and_still_importable_from_route():
+    import mapcal.errors as errors
+    import mapcal.nav.route as route
+
+    for name in ("StartOutsideMap", "GoalOutsideMap", "PoseOccupied"):
+        cls = getattr(errors, name)
+        assert getattr(route, name) is cls and issubclass(cls, errors.PlanningError)

@@ -152,3 +152,17 @@ def test_preview_renders_both_maps(scenario: Path, tmp_path):
         gray = cv2.cvtColor(panel, cv2.COLOR_BGR2GRAY)
         assert np.mean(gray < 60) > 0.003 and np.mean(gray > 240) > 0.2
     assert preview_main([str(tmp_path / "missing"), str(out)]) == 2
+
+
+def test_preview_leaves_the_matplotlib_backend_alone(scenario: Path, tmp_path):
+    """Rendering uses the Figure API: a caller's backend (and pyplot state) is not switched."""
+    import subprocess
+    import sys
+
+    code = ("import sys, matplotlib; matplotlib.use('svg'); "
+            "from mapcal.synth.preview import render_preview; "
+            f"render_preview({str(scenario)!r}, {str(tmp_path / 'p.png')!r}); "
+            "print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=tmp_path)
+    assert out.stdout.split() == ["svg", "False"], out.stderr

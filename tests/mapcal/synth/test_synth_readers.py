@@ -6,11 +6,10 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 import yaml
 
-keypoints = pytest.importorskip("mapcal.keypoints")
-layout_mod = pytest.importorskip("mapcal.layout")
+import mapcal.keypoints as keypoints
+import mapcal.layout as layout_mod
 
 
 def test_readers_accept_the_files_and_key_points_match_truth(scenario: Path):
