@@ -131,8 +131,8 @@ def test_yaml_above_1_mib_refused_before_parsing(tmp_path, capsys):
 
 def test_real_process_exit_code_and_no_traceback(tmp_path):
     y = write_case(tmp_path, GOOD.replace("resolution: 0.05", "resolution: -1"), OK_IMG)
-    proc = subprocess.run([sys.executable, "-m", "mapcal", "info", str(y)],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "mapcal", "info", str(y)],   # cwd: not the checkout
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1
     assert "Traceback" not in proc.stderr

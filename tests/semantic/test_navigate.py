@@ -22,7 +22,8 @@ from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, build_costmap
 def _navigate(files: dict[str, Path], stdin: str, *extra: str) -> subprocess.CompletedProcess[str]:
     cmd = [sys.executable, "-m", "mapcal", "navigate", "--map", str(files["map"]),
            "--labels", str(files["labels"]), *extra]
-    return subprocess.run(cmd, input=stdin, capture_output=True, text=True, timeout=300)
+    # cwd outside the checkout, so `-m mapcal` runs the installed package (with mapcal.nav)
+    return subprocess.run(cmd, input=stdin, capture_output=True, text=True, timeout=300, cwd=files["dir"])
 
 
 def _results(stdout: str) -> list[str]:
@@ -123,7 +124,8 @@ def test_terminal_session_prompts(office_files: dict[str, Path]) -> None:
         os.write(master, b"fred\nq\n")
         cmd = [sys.executable, "-m", "mapcal", "navigate", "--map", str(office_files["map"]),
                "--labels", str(office_files["labels"]), "--from", "C00"]
-        proc = subprocess.run(cmd, stdin=slave, capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(cmd, stdin=slave, capture_output=True, text=True, timeout=300,
+                              cwd=office_files["dir"])
     finally:
         os.close(slave)
         os.close(master)
@@ -153,7 +155,7 @@ def test_unreachable_goal_keeps_the_robot(office_files: dict[str, Path], tmp_pat
     labels = load_labels(office_files["labels"])
     store = Label("S3", "In the store", -1.0 + 189 * 0.05, -0.5 + 104 * 0.05)    # closed room
     path = save_labels([*labels, store], tmp_path / "labels.yaml")
-    files = {"map": office_files["map"], "labels": path}
+    files = {"map": office_files["map"], "labels": path, "dir": tmp_path}
     proc = _navigate(files, "S3\nD50\n", "--from", "0,1")
     assert proc.returncode == 0, proc.stderr
     first, second = _results(proc.stdout)
