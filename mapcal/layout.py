@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -168,27 +168,37 @@ def _check_on_image(landmarks: Sequence[Landmark], labels: Sequence[LayoutLabel]
                     f"{w} x {h} image; pixels are (u, v) = (column, row) from the top-left")
 
 
-def _parse_landmarks(items: Any, where: str, source: Path) -> tuple[Landmark, ...]:
+def _entries(items: Any, where: str, source: Path, kind: str,
+             allowed: tuple[str, ...]) -> Iterator[tuple[str, dict[str, Any], str]]:
+    """The entries of the layout list ``kind``, checked as both lists are: (where, entry, id).
+
+    Each entry is a mapping with ``id`` and ``pixel`` and only ``allowed`` keys; its id
+    follows the one id rule, and one that repeats an earlier id of the list is refused.
+    """
     if items is None:
         items = []
     if not isinstance(items, list):
-        raise InputError(f"{where}: field 'landmarks' must be a list, got {type(items).__name__}")
-    out: list[Landmark] = []
+        raise InputError(f"{where}: field '{kind}' must be a list, got {type(items).__name__}")
     ids: list[str] = []
     for k, item in enumerate(items):
-        at = f"{where}: landmarks[{k}]"
+        at = f"{where}: {kind}[{k}]"
         if not isinstance(item, dict):
             raise InputError(f"{at}: must be a mapping with 'id' and 'pixel', got {item!r}")
-        unknown = sorted(set(item) - {"id", "pixel", "world"})
+        unknown = sorted(set(item) - set(allowed))
         if unknown:
             raise InputError(f"{at}: unknown key(s) {', '.join(map(str, unknown))}; "
-                             "allowed: id, pixel, world")
+                             f"allowed: {', '.join(allowed)}")
         if "id" not in item or "pixel" not in item:
             raise InputError(f"{at}: needs both 'id' and 'pixel' [u, v]")
         ids.append(id_text(item["id"], f"{at}.id"))
         if (twice := duplicate_ids(ids)) is not None:
-            raise _same_id_error(source, "landmarks", *twice, ids)
-        lid = ids[-1]
+            raise _same_id_error(source, kind, *twice, ids)
+        yield at, item, ids[-1]
+
+
+def _parse_landmarks(items: Any, where: str, source: Path) -> tuple[Landmark, ...]:
+    out: list[Landmark] = []
+    for at, item, lid in _entries(items, where, source, "landmarks", ("id", "pixel", "world")):
         u, v = _finite_vector(item["pixel"], (2,), f"{at}.pixel")
         world = None
         if item.get("world") is not None:
@@ -199,26 +209,9 @@ def _parse_landmarks(items: Any, where: str, source: Path) -> tuple[Landmark, ..
 
 
 def _parse_labels(items: Any, where: str, source: Path) -> tuple[LayoutLabel, ...]:
-    if items is None:
-        items = []
-    if not isinstance(items, list):
-        raise InputError(f"{where}: field 'labels' must be a list, got {type(items).__name__}")
     out: list[LayoutLabel] = []
-    ids: list[str] = []
-    for k, item in enumerate(items):
-        at = f"{where}: labels[{k}]"
-        if not isinstance(item, dict):
-            raise InputError(f"{at}: must be a mapping with 'id' and 'pixel', got {item!r}")
-        unknown = sorted(set(item) - {"id", "name", "pixel", "yaw_deg", "aliases"})
-        if unknown:
-            raise InputError(f"{at}: unknown key(s) {', '.join(map(str, unknown))}; "
-                             "allowed: id, name, pixel, yaw_deg, aliases")
-        if "id" not in item or "pixel" not in item:
-            raise InputError(f"{at}: needs both 'id' and 'pixel' [u, v]")
-        ids.append(id_text(item["id"], f"{at}.id"))
-        if (twice := duplicate_ids(ids)) is not None:
-            raise _same_id_error(source, "labels", *twice, ids)
-        lid = ids[-1]
+    for at, item, lid in _entries(items, where, source, "labels",
+                                  ("id", "name", "pixel", "yaw_deg", "aliases")):
         name = item.get("name", lid)
         if not isinstance(name, (str, int, float)) or isinstance(name, bool):
             raise InputError(f"{at}.name: must be text, got {name!r}")
