@@ -18,6 +18,7 @@ import contextlib
 import gc
 import math
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 import cv2
@@ -50,7 +51,7 @@ class OmplResult:
     exact: bool
 
 
-def _import_ompl():
+def _import_ompl() -> tuple[ModuleType, ModuleType, ModuleType]:
     try:
         from ompl import base as ob
         from ompl import geometric as og
@@ -110,8 +111,10 @@ def plan_ompl(passable: np.ndarray, resolution: float, origin: tuple[float, floa
     return OmplResult(xy=xy, exact=exact)
 
 
-def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,
-           time_budget, seed):
+def _solve(ob: ModuleType, og: ModuleType, ou: ModuleType, passable: np.ndarray, resolution: float,
+           origin: tuple[float, float, float], start_xy: tuple[float, float],
+           goal_xy: tuple[float, float], name: str, time_budget: float,
+           seed: int) -> tuple[np.ndarray | None, bool]:
     """Run one OMPL query; every OMPL object is local and dropped on return."""
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
     if ou.RNG.getSeed() != seed:
