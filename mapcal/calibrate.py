@@ -27,7 +27,7 @@ called before each step so a caller can report slow ones.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,7 +45,7 @@ from mapcal.keypoints import (
     group_keypoints,
     layout_keypoints,
 )
-from mapcal.layout import Layout
+from mapcal.layout import Landmark, Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
 from mapcal.robust import leave_one_out, ransac
 from mapcal.transform import (
@@ -719,10 +719,13 @@ def _world_to_slam(kps: Sequence[KeyPoint]) -> np.ndarray:
             "recording that motion") from exc
 
 
-def _initial_world_to_layout(mark_px: np.ndarray, marks: dict, names: Sequence[str]) -> np.ndarray:
+def _initial_world_to_layout(mark_px: np.ndarray, marks: Mapping[str, Landmark],
+                             names: Sequence[str]) -> np.ndarray:
     """World metres -> layout pixels (2×2) from the marks and their world coordinates."""
     flip = np.diag([1.0, -1.0])
-    world = np.array([marks[n].world[:2] for n in names])
+    world = np.array([w[:2] for n in names if (w := marks[n].world) is not None])
+    if len(world) != len(names):
+        raise ValueError("_initial_world_to_layout needs world coordinates for every landmark")
     fit = SimilarityTransform.from_estimate(mark_px @ flip, world, names=list(names))
     if len(names) >= 3:
         # pixel v grows downwards, world y upwards: marks that fit their world coordinates far

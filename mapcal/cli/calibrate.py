@@ -13,7 +13,7 @@ from pathlib import Path
 from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``calibrate`` sub-command."""
     p = subparsers.add_parser(
         "calibrate", help="calibrate a floor plan against a SLAM map with VLP landmarks",

@@ -21,7 +21,7 @@ DEFAULT_OUT = "mapcal-demo"
 DEFAULT_QUERY = "go to D49"
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``demo`` sub-command."""
     p = subparsers.add_parser(
         "demo", help="calibrate the embedded demo scenario, route to D49, write plots",

@@ -39,7 +39,7 @@ each move is reported on stderr.
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``export`` sub-command."""
     p = subparsers.add_parser(
         "export", help="write map_server / Nav2 files, named poses, a Nav2 route graph",

@@ -8,7 +8,7 @@ import json
 from mapcal.gridmap import DIALECTS, load_map, occupancy_counts
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``info`` sub-command."""
     p = subparsers.add_parser(
         "info", help="size, resolution, origin and occupancy counts of a map_server map",

@@ -35,7 +35,7 @@ Example:  printf '1\\ngo to D50\\njohnny\\n' | mapcal navigate --map m.yaml --la
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``navigate`` sub-command."""
     p = subparsers.add_parser(
         "navigate", help="pick places by number or name and drive there, one per line",

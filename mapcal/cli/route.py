@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 DESCRIPTION = """\
 Plan a route on a map with an inflated costmap (costmap_2d) and a Dijkstra
@@ -28,7 +27,7 @@ Exit status: 0 routed, 2 bad request or unreachable goal (one 'error:' line).
 """
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``route`` sub-command."""
     from mapcal.nav.route import PLANNERS
 

@@ -12,7 +12,7 @@ from mapcal.synth.params import LAYOUT_KINDS
 _DEFAULTS = SynthParams()
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``synth`` sub-command."""
     p = subparsers.add_parser(
         "synth", help="generate a synthetic office scenario with ground truth",
