@@ -27,7 +27,7 @@ COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "edit", "vlp", "
 #: Commands reserved in COMMANDS whose module is still being built: while the module file is
 #: absent the command is left out of ``mapcal --help``. Each name leaves this set when its module
 #: lands. Every other command must import, and one that does not is a broken install: loud.
-PENDING = frozenset({"edit", "vlp", "bag_info", "bag_export"})
+PENDING = frozenset({"vlp", "bag_info", "bag_export"})
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
 
@@ -81,8 +81,19 @@ def join_negative_values(argv: Sequence[str]) -> list[str]:
     return out
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Build the top-level parser with every available sub-command."""
+def command_module(name: str) -> str | None:
+    """The module in :data:`COMMANDS` implementing the sub-command ``name`` (``bag-info`` -> ``bag_info``)."""
+    module = name.replace("-", "_")
+    return module if module in COMMANDS else None
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """Build the top-level parser with every available sub-command, or only the module ``only``.
+
+    Importing a sub-command's module pulls in its libraries (SciPy, OMPL, ...); when the
+    command line names its command, :func:`main` registers just that one, so that e.g.
+    ``mapcal edit`` starts without importing the planners.
+    """
     parser = OneLineErrorParser(
         prog="mapcal",
         description=(
@@ -93,13 +104,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"mapcal {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for module in command_modules():
+    for module in command_modules(only):
         module.register(sub)
     return parser
 
 
-def command_modules() -> list[ModuleType]:
-    """The modules of :data:`COMMANDS`, imported, in order.
+def command_modules(only: str | None = None) -> list[ModuleType]:
+    """The modules of :data:`COMMANDS` (or just the module ``only``), imported, in order.
 
     A :data:`PENDING` name whose module file is absent is skipped (not built yet).
     Any other command module that is absent or fails to import raises, naming the
@@ -111,7 +122,7 @@ def command_modules() -> list[ModuleType]:
         A command module is missing from the install or cannot be imported.
     """
     modules = []
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         qualified = f"mapcal.cli.{name}"
         if name in PENDING and importlib.util.find_spec(qualified) is None:
             continue
@@ -127,7 +138,8 @@ def command_modules() -> list[ModuleType]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
     args_in = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser()
+    named = command_module(args_in[0]) if args_in and not args_in[0].startswith("-") else None
+    parser = build_parser(named)
     args = parser.parse_args(join_negative_values(args_in))
     _quiet_opencv()   # after parsing: `--help` and usage errors need no OpenCV
     try:

@@ -101,8 +101,8 @@ def test_ids_equal_ignoring_case_are_refused_with_lines_and_both_ids(layout_dir)
         load_layout(layout_dir / "layout.yaml")
     msg = str(err.value)
     d49_line = 1 + text.splitlines().index(next(ln for ln in text.splitlines() if "id: D49" in ln))
-    assert f"labels[1] (line {d49_line + 1}) id 'd49' is the same id as labels[0] (line {d49_line}) 'D49'" \
-        in msg, msg
+    assert f"labels[1] (line {d49_line + 1}): id 'd49' appears twice: it is the same id as labels[0] " \
+        f"(line {d49_line}) 'D49'" in msg, msg
 
 
 def test_landmark_lookup_follows_the_id_rule(layout_dir):
