@@ -15,6 +15,7 @@ import os
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -127,10 +128,10 @@ class _PlainFloatDumper(yaml.SafeDumper):
 def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
     text = repr(float(value))
     if "e" in text or "E" in text:
-        text = f"{value:.17f}".rstrip("0")
-        if text.endswith("."):
-            text += "0"
-    elif "." not in text:
+        # the shortest repr's digits, written out in full: reads back as the same float
+        # (a fixed 17 places lost values below 1e-17, e.g. 5e-324 became 0.0)
+        text = format(Decimal(text), "f")
+    if "." not in text:
         text += ".0"
     return dumper.represent_scalar("tag:yaml.org,2002:float", text)
 

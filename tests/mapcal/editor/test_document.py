@@ -204,3 +204,10 @@ def test_no_save_after_close(demo_layout):
     with pytest.raises(OutputError, match="stopping"):
         doc.save(data)
     assert demo_layout.read_bytes() == before
+
+
+@pytest.mark.parametrize("value", [5e-324, 1e-20, 1.5e-7, 0.1, 1e300, 123456789.125])
+def test_saved_numbers_are_plain_decimals_that_read_back_exactly(value):
+    text = layout_yaml({"image": "p.png", "free_thresh": value}).decode("utf-8")
+    line = next(ln for ln in text.splitlines() if ln.startswith("free_thresh:"))
+    assert "e" not in line.split(":", 1)[1].lower() and yaml.safe_load(text)["free_thresh"] == value
