@@ -65,7 +65,8 @@ def main() -> None:
         print(f"open_editor on a {w} x {h} plan: {time.perf_counter() - t0:.3f} s (header read, no decode)")
         threading.Thread(target=server.serve_forever, daemon=True).start()
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=os.environ.get("MAPCAL_CHROMIUM", "/usr/bin/chromium"),
+            chromium = os.environ.get("MAPCAL_CHROMIUM", "/usr/bin/chromium")
+            browser = pw.chromium.launch(executable_path=chromium,
                                          args=ARGS)
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             t0 = time.perf_counter()

@@ -5,15 +5,16 @@ The floor plan is an ordinary 8-bit image in which dark pixels are obstacles
 lights marked on it, with their world coordinates when the LED-ID database
 gives them; labels are the semantic places ("D49 — Johnny's cubicle").
 
-Identifiers are normalised to strings (:func:`normalise_id`) so that the
-YAML integer ``1`` and the CSV text ``"1"`` name the same landmark.
+Identifiers follow the one id rule (:mod:`mapcal.ids`): the YAML integer ``1``
+and the CSV text ``"1"`` name the same landmark, and two ids of one list that
+are equal ignoring case and spacing are refused, naming both and their lines.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,9 @@ import numpy as np
 
 from mapcal.errors import InputError, LayoutFieldError
 from mapcal.gridmap import SAVER_FREE_THRESH, SAVER_OCCUPIED_THRESH, check_thresholds
-from mapcal.imageio import load_yaml_mapping, read_gray_image
+from mapcal.ids import duplicate_ids, id_key, id_text
+from mapcal.imageio import MAX_YAML_BYTES, load_yaml_mapping, read_gray_image, read_text_file
+from mapcal.yamlio import sequence_item_lines
 
 #: Keys a layout file may carry (anything else is refused, naming the key).
 LAYOUT_KEYS = ("image", "nominal_resolution", "occupied_thresh", "free_thresh", "landmarks", "labels")
@@ -111,39 +114,33 @@ class Layout:
         return int(self.image.shape[1])
 
     def landmark(self, landmark_id: Any) -> Landmark | None:
-        """The landmark with this id (any spelling :func:`normalise_id` accepts), or None."""
-        key = normalise_id(landmark_id)
-        return next((lm for lm in self.landmarks if lm.id == key), None)
+        """The landmark with this id (compared by the one id rule, :mod:`mapcal.ids`), or None."""
+        key = id_key(id_text(landmark_id))
+        return next((lm for lm in self.landmarks if id_key(lm.id) == key), None)
 
 
-def normalise_id(value: Any, where: str = "id") -> str:
-    """Text form of a landmark or label id: ``1``, ``1.0`` and ``" 1 "`` all give ``"1"``.
+#: The id rule's text form, under the name this module has always exported (:func:`mapcal.ids.id_text`).
+normalise_id = id_text
 
-    Raises
-    ------
-    InputError
-        Booleans, empty text, non-finite or fractional numbers, containers.
-    """
-    if isinstance(value, bool) or value is None:
-        raise InputError(f"{where}: must be an integer or text, got {value!r}")
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        if not math.isfinite(value) or value != int(value):
-            raise InputError(f"{where}: numeric id must be a whole number, got {value!r}")
-        return str(int(value))
-    if isinstance(value, str):
-        text = value.strip()
-        if not text:
-            raise InputError(f"{where}: id is empty; give the LED or label id")
+
+def _same_id_error(where: str, source: Path | None, kind: str, first: int, again: int,
+                   ids: Sequence[str]) -> LayoutFieldError:
+    """Two ids of one list that are the same id ignoring case and spacing: both, with their lines."""
+    lines: list[int] = []
+    if source is not None:
         try:
-            num = float(text)
-        except ValueError:
-            return text
-        if math.isfinite(num) and num == int(num) and text.lstrip("+-").replace(".", "", 1).isdigit():
-            return str(int(num))
-        return text
-    raise InputError(f"{where}: must be an integer or text, got a {type(value).__name__}")
+            lines = sequence_item_lines(read_text_file(source, what="layout", max_bytes=MAX_YAML_BYTES),
+                                        kind)
+        except InputError:
+            lines = []
+
+    def at(k: int) -> str:
+        return f" (line {lines[k]})" if k < len(lines) else ""
+
+    return LayoutFieldError(
+        f"{where}: {kind}[{again}]{at(again)}: id {ids[again]!r} appears twice: it is the same id as "
+        f"{kind}[{first}]{at(first)} {ids[first]!r} (ids are compared ignoring case and spacing, as "
+        f"route queries match them); give one of them another id", field=f"{kind}[{again}].id")
 
 
 def _field_error(where: str, field: str, message: str) -> LayoutFieldError:
@@ -203,29 +200,40 @@ def check_on_image(landmarks: Sequence[Landmark], labels: Sequence[LayoutLabel],
                     field=f"{kind}[{k}].pixel")
 
 
-def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
+def _entries(items: Any, where: str, source: Path | None, kind: str,
+             allowed: tuple[str, ...]) -> Iterator[tuple[str, dict[str, Any], str]]:
+    """The entries of the layout list ``kind``, checked as both lists are: (field path, entry, id).
+
+    Each entry is a mapping with ``id`` and ``pixel`` and only ``allowed`` keys; its id
+    follows the one id rule (:mod:`mapcal.ids`), and an id that is the same as an
+    earlier one of the list is refused, naming both (and their lines, with ``source``).
+    """
     if items is None:
         items = []
     if not isinstance(items, list):
-        raise LayoutFieldError(f"{where}: field 'landmarks' must be a list, got {type(items).__name__}",
-                               field="landmarks")
-    out: list[Landmark] = []
-    seen: set[str] = set()
+        raise LayoutFieldError(f"{where}: field '{kind}' must be a list, got {type(items).__name__}",
+                               field=kind)
+    ids: list[str] = []
     for k, item in enumerate(items):
-        at = f"landmarks[{k}]"
+        at = f"{kind}[{k}]"
         if not isinstance(item, dict):
             raise _field_error(where, at, f"must be a mapping with 'id' and 'pixel', got {item!r}")
-        unknown = sorted(map(str, set(item) - {"id", "pixel", "world"}))
+        unknown = sorted(map(str, set(item) - set(allowed)))
         if unknown:
-            raise _field_error(where, at, f"unknown key(s) {', '.join(unknown)}; allowed: id, pixel, world")
+            raise _field_error(where, at, f"unknown key(s) {', '.join(unknown)}; "
+                                          f"allowed: {', '.join(allowed)}")
         if "id" not in item or "pixel" not in item:
             raise _field_error(where, f"{at}.{'pixel' if 'id' in item else 'id'}",
                                "needs both 'id' and 'pixel' [u, v]")
-        lid = _field_id(item["id"], where, f"{at}.id")
-        if lid in seen:
-            raise LayoutFieldError(f"{where}: {at}: landmark id {lid!r} appears twice; ids must be unique",
-                                   field=f"{at}.id")
-        seen.add(lid)
+        ids.append(_field_id(item["id"], where, f"{at}.id"))
+        if (twice := duplicate_ids(ids)) is not None:
+            raise _same_id_error(where, source, kind, *twice, ids)
+        yield at, item, ids[-1]
+
+
+def _parse_landmarks(items: Any, where: str, source: Path | None = None) -> tuple[Landmark, ...]:
+    out: list[Landmark] = []
+    for at, item, lid in _entries(items, where, source, "landmarks", ("id", "pixel", "world")):
         u, v = _finite_vector(item["pixel"], (2,), where, f"{at}.pixel")
         world = None
         if item.get("world") is not None:
@@ -235,30 +243,10 @@ def _parse_landmarks(items: Any, where: str) -> tuple[Landmark, ...]:
     return tuple(out)
 
 
-def _parse_labels(items: Any, where: str) -> tuple[LayoutLabel, ...]:
-    if items is None:
-        items = []
-    if not isinstance(items, list):
-        raise LayoutFieldError(f"{where}: field 'labels' must be a list, got {type(items).__name__}",
-                               field="labels")
+def _parse_labels(items: Any, where: str, source: Path | None = None) -> tuple[LayoutLabel, ...]:
     out: list[LayoutLabel] = []
-    seen: set[str] = set()
-    for k, item in enumerate(items):
-        at = f"labels[{k}]"
-        if not isinstance(item, dict):
-            raise _field_error(where, at, f"must be a mapping with 'id' and 'pixel', got {item!r}")
-        unknown = sorted(map(str, set(item) - {"id", "name", "pixel", "yaw_deg", "aliases"}))
-        if unknown:
-            raise _field_error(where, at, f"unknown key(s) {', '.join(unknown)}; "
-                               "allowed: id, name, pixel, yaw_deg, aliases")
-        if "id" not in item or "pixel" not in item:
-            raise _field_error(where, f"{at}.{'pixel' if 'id' in item else 'id'}",
-                               "needs both 'id' and 'pixel' [u, v]")
-        lid = _field_id(item["id"], where, f"{at}.id")
-        if lid in seen:
-            raise LayoutFieldError(f"{where}: {at}: label id {lid!r} appears twice; ids must be unique",
-                                   field=f"{at}.id")
-        seen.add(lid)
+    for at, item, lid in _entries(items, where, source, "labels",
+                                  ("id", "name", "pixel", "yaw_deg", "aliases")):
         name = item.get("name", lid)
         if not isinstance(name, (str, int, float)) or isinstance(name, bool):
             raise _field_error(where, f"{at}.name", f"must be text, got {name!r}")
@@ -304,7 +292,7 @@ class LayoutFields:
 
 
 def parse_layout_mapping(data: Mapping[Any, Any], base_dir: str | os.PathLike[str],
-                         where: str) -> LayoutFields:
+                         where: str, *, source: str | os.PathLike[str] | None = None) -> LayoutFields:
     """Validate a layout mapping (the parsed ``layout.yaml``) without touching its image.
 
     This is the one validator of layouts: :func:`load_layout` (and so ``calibrate``)
@@ -319,6 +307,9 @@ def parse_layout_mapping(data: Mapping[Any, Any], base_dir: str | os.PathLike[st
         Folder a relative ``image`` is resolved against (the layout file's folder).
     where : str
         The layout's name, for messages.
+    source : path-like, optional
+        The YAML file the mapping was read from: messages about two ids that are
+        the same id then give both entries' line numbers.
 
     Returns
     -------
@@ -363,8 +354,9 @@ def parse_layout_mapping(data: Mapping[Any, Any], base_dir: str | os.PathLike[st
     except InputError as exc:
         field = "occupied_thresh" if "'occupied_thresh'" in str(exc) else "free_thresh"
         raise LayoutFieldError(str(exc), field=field) from exc
-    landmarks = _parse_landmarks(data.get("landmarks"), where)
-    labels = _parse_labels(data.get("labels"), where)
+    src = Path(os.fspath(source)) if source is not None else None
+    landmarks = _parse_landmarks(data.get("landmarks"), where, src)
+    labels = _parse_labels(data.get("labels"), where, src)
     return LayoutFields(image_path=image_path, nominal_resolution=nominal, occupied_thresh=occ,
                         free_thresh=free, landmarks=landmarks, labels=labels)
 
@@ -407,7 +399,7 @@ def load_layout(path: str | os.PathLike[str], *, max_pixels: int | None = None) 
     p = Path(os.fspath(path))
     data = load_yaml_mapping(p, what="layout")
     where = str(p)
-    fields = parse_layout_mapping(data, p.parent, where)
+    fields = parse_layout_mapping(data, p.parent, where, source=p)
     gray, alpha = read_gray_image(fields.image_path, what="layout image", max_pixels=max_pixels)
     img = _composite_over_white(gray, alpha)
     check_on_image(fields.landmarks, fields.labels, (int(img.shape[1]), int(img.shape[0])), where)

@@ -8,7 +8,7 @@ from pathlib import Path
 from mapcal.cli.options import add_bag_stream_arguments, bag_options_from_args
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``bag-export`` sub-command."""
     p = subparsers.add_parser(
         "bag-export", help="write a bag's SLAM and VLP streams as slam.tum / vlp.csv",

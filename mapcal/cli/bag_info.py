@@ -6,7 +6,7 @@ import argparse
 import json
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``bag-info`` sub-command."""
     p = subparsers.add_parser(
         "bag-info", help="list a ROS 1 / ROS 2 bag's topics and tf frames",

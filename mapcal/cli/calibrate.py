@@ -10,12 +10,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.cli.options import (add_bag_stream_arguments, add_calibration_arguments,
-                                bag_options_from_args, options_from_args, print_summary)
+from mapcal.cli.options import (
+    add_bag_stream_arguments,
+    add_calibration_arguments,
+    bag_options_from_args,
+    options_from_args,
+    print_summary,
+)
 from mapcal.errors import InputError
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``calibrate`` sub-command."""
     p = subparsers.add_parser(
         "calibrate", help="calibrate a floor plan against a SLAM map with VLP landmarks",

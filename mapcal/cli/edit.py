@@ -10,7 +10,7 @@ from urllib.parse import urlsplit
 from mapcal.editor import run_editor
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``edit`` sub-command."""
     p = subparsers.add_parser(
         "edit", help="place landmarks and labels on a floor plan in the browser (writes layout.yaml)",

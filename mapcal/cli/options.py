@@ -114,7 +114,7 @@ def add_bag_stream_arguments(p: argparse.ArgumentParser) -> None:
                         "embedded message definitions; repeatable")
 
 
-def bag_options_from_args(args: argparse.Namespace) -> "BagStreamOptions":
+def bag_options_from_args(args: argparse.Namespace) -> BagStreamOptions:
     """BagStreamOptions from parsed arguments (validated there)."""
     from mapcal.bags.streams import BagStreamOptions, parse_slam_frames, parse_vlp_fields
 

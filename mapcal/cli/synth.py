@@ -6,13 +6,13 @@ import argparse
 import json
 
 from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.synth import SynthParams, generate, write_scenario
+from mapcal.synth import SynthParams
 from mapcal.synth.params import LAYOUT_KINDS
 
 _DEFAULTS = SynthParams()
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``synth`` sub-command."""
     p = subparsers.add_parser(
         "synth", help="generate a synthetic office scenario with ground truth",
@@ -54,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Validate the options, generate the scenario and write it atomically."""
+    from mapcal.synth import generate, write_scenario  # OpenCV and SciPy: not for --help
     params = SynthParams(seed=args.seed, width=args.width, height=args.height,
                          landmarks=args.landmarks, layout_kind=args.layout_kind,
                          resolution=args.resolution, plan_resolution=args.plan_resolution,
