@@ -63,9 +63,25 @@ class PlanningError(MapcalError):
     """A route cannot be planned (start/goal invalid, goal unreachable)."""
 
 
+class StartOutsideMap(PlanningError):
+    """The start lies outside the map (Nav2's StartOutsideMapBounds)."""
+
+
+class GoalOutsideMap(PlanningError):
+    """The goal lies outside the map (Nav2's GoalOutsideMapBounds)."""
+
+
+class PoseOccupied(PlanningError):
+    """The start or goal is in an obstacle with no passable cell within the tolerance."""
+
+
 class QueryError(MapcalError):
     """A place query names no label, or several labels equally well."""
 
 
 class DependencyError(MapcalError):
     """An optional dependency (e.g. OMPL) needed for the request is not installed."""
+
+
+class BagError(InputError):
+    """A robot recording (ROS 1 / ROS 2 bag) cannot be read or lacks what was asked of it."""

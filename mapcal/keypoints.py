@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from mapcal.errors import AssociationError, InputError
+from mapcal.ids import id_text
 from mapcal.imageio import read_text_file
-from mapcal.layout import normalise_id
 
 #: Largest observation / trajectory file read, in bytes (256 MiB).
 MAX_STREAM_BYTES = 256 << 20
@@ -234,7 +234,7 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
             _numeric_column(cols[optional], lines, optional, p, what)
     raw = np.array(cols["landmark_id"], dtype=str)
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
-    names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
+    names = [id_text(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
              for v, k in zip(uniq.tolist(), where, strict=True)]       # once per distinct id
     ids = np.array(names, dtype=object)[inverse.reshape(-1)]
     order = np.argsort(t, kind="stable")
@@ -312,8 +312,8 @@ def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
                                     for c, name in zip(cells, names, strict=True))
     norm = np.sqrt(qx**2 + qy**2 + qz**2 + qw**2)
     if (norm < 1e-9).any():
-        line = lines[int(np.argmax(norm < 1e-9))]
-        raise InputError(f"{p}: TUM line {line}: quaternion (qx, qy, qz, qw) has zero length")
+        line_no = lines[int(np.argmax(norm < 1e-9))]
+        raise InputError(f"{p}: TUM line {line_no}: quaternion (qx, qy, qz, qw) has zero length")
     yaw = yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)
     return t, np.stack([tx, ty, yaw], axis=1)
 

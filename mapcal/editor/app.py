@@ -123,7 +123,8 @@ def parse_json_body(body: bytes) -> Any:
     try:
         return json.loads(text, parse_constant=_reject_constant, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
-        raise InputError(f"request body is not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from exc
+        raise InputError(f"request body is not JSON: {exc.msg} at line {exc.lineno} "
+                         f"column {exc.colno}") from exc
     except (ValueError, RecursionError) as exc:
         raise InputError(f"request body is not acceptable JSON: {exc}") from exc
 
