@@ -5,7 +5,8 @@ bayer_*8) or ``sensor_msgs/CompressedImage`` (any format OpenCV decodes), on
 ``--image-topic`` or the bag's only image topic. The frame time is the
 message's header stamp, taken as the exposure time of row 0 (DESIGN.md 4.8:
 header stamps, never receive times). Attitude: ``sensor_msgs/Imu`` orientation
-on ``imu_topic`` gives ``t,roll,pitch,yaw`` like ``tilt.csv``.
+on ``imu_topic`` gives ``t,roll,pitch,yaw`` like ``tilt.csv``. Bags are opened
+with :func:`mapcal.bags.reader.open_bag` (the one bag reader).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from mapcal.bags.reader import Bag, open_bag, stamp_ns
 from mapcal.errors import InputError
 from mapcal.vlp.camera import CameraModel
 from mapcal.vlp.tilt import Tilt
@@ -37,25 +39,16 @@ def is_bag(path: str | os.PathLike[str]) -> bool:
     return p.is_dir() and (p / "metadata.yaml").is_file()
 
 
-def _reader(path: Path) -> Any:
-    try:
-        from rosbags.highlevel import AnyReader
-        from rosbags.typesys import Stores, get_typestore
-    except ImportError as exc:  # pragma: no cover - rosbags is a dependency
-        raise InputError("reading bags needs the 'rosbags' package (pip install rosbags)") from exc
-    return AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
-
-
 def _stamp(msg: Any) -> float:
-    st = msg.header.stamp
-    return float(st.sec) + float(getattr(st, "nanosec", getattr(st, "nsec", 0))) * 1e-9
+    """Header stamp in seconds (from the int64 nanoseconds of :func:`stamp_ns`)."""
+    return stamp_ns(msg.header) * 1e-9
 
 
-def _choose(reader: Any, types: tuple[str, ...], topic: str | None, what: str, option: str,
+def _choose(bag: Bag, types: tuple[str, ...], topic: str | None, what: str, option: str,
             path: Path) -> list[Any]:
-    cands = sorted({c.topic for c in reader.connections if c.msgtype in types})
+    cands = sorted({c.topic for c in bag.reader.connections if c.msgtype in types})
     if topic is not None:
-        conns = [c for c in reader.connections if c.topic == topic]
+        conns = bag.connections(topic)
         if not conns:
             raise InputError(f"{path}: no topic {topic!r}; {what} topics: "
                              f"{', '.join(cands) or 'none'}")
@@ -69,7 +62,7 @@ def _choose(reader: Any, types: tuple[str, ...], topic: str | None, what: str, o
     if len(cands) > 1:
         raise InputError(f"{path}: {len(cands)} {what} topics ({', '.join(cands)}); name one "
                          f"with {option}")
-    return [c for c in reader.connections if c.topic == cands[0]]
+    return bag.connections(cands[0])
 
 
 def image_to_gray(msg: Any, msgtype: str, where: str) -> np.ndarray:
@@ -113,15 +106,10 @@ class BagFrame:
 def iter_bag_frames(path: str | os.PathLike[str], topic: str | None) -> Iterator[BagFrame]:
     """Each image message of the bag, deserialised, in receive order (streamed)."""
     p = Path(path)
-    try:
-        with _reader(p) as reader:
-            conns = _choose(reader, IMAGE_TYPES, topic, "image", "--image-topic", p)
-            for k, (conn, _, raw) in enumerate(reader.messages(connections=conns)):
-                yield BagFrame(reader.deserialize(raw, conn.msgtype), conn.msgtype, k)
-    except InputError:
-        raise
-    except Exception as exc:  # rosbags raises its own errors for broken bags
-        raise InputError(f"{p}: cannot read the bag ({type(exc).__name__}: {exc})") from exc
+    with open_bag(p) as bag:
+        conns = _choose(bag, IMAGE_TYPES, topic, "image", "--image-topic", p)
+        for k, (conn, msg) in enumerate(bag.messages(conns)):
+            yield BagFrame(msg, conn.msgtype, k)
 
 
 def decode_bag_frame(frame: BagFrame, cam: CameraModel, where: str) -> tuple[float, np.ndarray]:
@@ -152,11 +140,10 @@ def read_bag_tilt(path: str | os.PathLike[str], topic: str | None) -> Tilt:
         No (or several, without ``topic``) Imu topics, or no valid orientation.
     """
     p = Path(path)
-    with _reader(p) as reader:
-        conns = _choose(reader, (IMU_TYPE,), topic, "Imu", "--imu-topic", p)
+    with open_bag(p) as bag:
+        conns = _choose(bag, (IMU_TYPE,), topic, "Imu", "--imu-topic", p)
         t, q = [], []
-        for conn, _, raw in reader.messages(connections=conns):
-            msg = reader.deserialize(raw, conn.msgtype)
+        for _, msg in bag.messages(conns):
             o = msg.orientation
             if msg.orientation_covariance[0] == -1.0:   # REP 145: no orientation estimate
                 continue
@@ -172,3 +159,9 @@ def read_bag_tilt(path: str | os.PathLike[str], topic: str | None) -> Tilt:
     rpy = rpy_from_quaternion(qa[keep])
     rpy[:, 2] = np.unwrap(rpy[:, 2])
     return Tilt(ta[keep], rpy, f"{p} (Imu)")
+
+
+def has_one_imu(path: str | os.PathLike[str]) -> bool:
+    """True when the bag has exactly one ``sensor_msgs/Imu`` topic."""
+    with open_bag(path) as bag:
+        return len({c.topic for c in bag.reader.connections if c.msgtype == IMU_TYPE}) == 1

@@ -26,8 +26,8 @@ import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError
-from mapcal.vlp.bagframes import (BagFrame, decode_bag_frame, is_bag, iter_bag_frames,
-                                  read_bag_tilt)
+from mapcal.vlp.bagframes import (BagFrame, decode_bag_frame, has_one_imu, is_bag,
+                                  iter_bag_frames, read_bag_tilt)
 from mapcal.vlp.camera import CameraModel, read_camera, rpy_matrix
 from mapcal.vlp.decode import DecodeParams, decode, row_signal
 from mapcal.vlp.detect import edge_points, estimate_background, find_blobs, led_region
@@ -300,7 +300,7 @@ def run_vlp(frames_path: str | os.PathLike[str], camera_path: str | os.PathLike[
     span = cam.height * cam.row_time_s
     tilt: Tilt | None = read_tilt(tilt_path) if tilt_path is not None else None
     tilt_source = str(tilt_path) if tilt_path is not None else "none (level robot)"
-    if tilt is None and bag and (imu_topic is not None or _has_one_imu(frames_path)):
+    if tilt is None and bag and (imu_topic is not None or has_one_imu(frames_path)):
         tilt = read_bag_tilt(frames_path, imu_topic)
         tilt_source = tilt.path
     attitude = tilt_attitude(tilt, opts.tilt_max_gap_s) if tilt is not None else None
@@ -348,13 +348,6 @@ def run_vlp(frames_path: str | os.PathLike[str], camera_path: str | os.PathLike[
             "robot's roll, pitch and yaw")
     return VlpRun(fixes, len(results), sum(1 for r in results if not r.fixes), counts,
                   n_ignored, tilt_source)
-
-
-def _has_one_imu(path: str | os.PathLike[str]) -> bool:
-    from mapcal.vlp.bagframes import IMU_TYPE, _reader
-
-    with _reader(Path(path)) as reader:
-        return len({c.topic for c in reader.connections if c.msgtype == IMU_TYPE}) == 1
 
 
 def vlp_csv(fixes: list[Fix]) -> bytes:
