@@ -5,10 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.jobs.vlp import vlp_to_csv
-from mapcal.vlp.decode import DecodeParams
-from mapcal.vlp.pipeline import VlpOptions
-from mapcal.vlp.pose import FITS, METHODS, PoseParams
+from mapcal.vlp import OUTLINE_FITS, POSE_METHODS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -41,10 +38,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--tilt-max-dt", type=float, default=0.1, metavar="S",
                    help="tilt samples needed within S seconds before and after each frame "
                         "(default 0.1)")
-    p.add_argument("--method", choices=METHODS, default="plane",
+    p.add_argument("--method", choices=POSE_METHODS, default="plane",
                    help="camera height from the known LED and mount heights (plane, default, "
                         "more accurate) or from the LED's apparent size (range, eq. 3-6)")
-    p.add_argument("--fit", choices=FITS, default="circle",
+    p.add_argument("--fit", choices=OUTLINE_FITS, default="circle",
                    help="outline model in tilt-rectified coordinates (default circle)")
     p.add_argument("--min-periods", type=float, default=1.5, metavar="P",
                    help="answer unknown when the LED spans fewer than P code periods of rows "
@@ -57,6 +54,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``mapcal vlp`` and print what it found."""
+    from mapcal.jobs.vlp import vlp_to_csv       # image code loads only when the command runs
+    from mapcal.vlp.decode import DecodeParams
+    from mapcal.vlp.pipeline import VlpOptions
+    from mapcal.vlp.pose import PoseParams
+
     opts = VlpOptions(decode=DecodeParams(min_periods=args.min_periods),
                       pose=PoseParams(method=args.method, fit=args.fit),
                       tilt_max_gap_s=args.tilt_max_dt, workers=args.workers)

@@ -13,4 +13,12 @@ Modules: :mod:`~mapcal.vlp.camera` (camera model, rotations), :mod:`~mapcal.vlp.
 :mod:`~mapcal.vlp.decode` (OOK ids), :mod:`~mapcal.vlp.fit` (ellipse and circle fits),
 :mod:`~mapcal.vlp.pose` (camera and robot position), :mod:`~mapcal.vlp.pipeline`
 (the whole job) and :mod:`~mapcal.vlp.render` (ground-truth frames).
+
+This package module stays light (no OpenCV): the command line reads the choices
+below without loading the image code.
 """
+
+#: How the camera-to-LED height is found (:mod:`~mapcal.vlp.pose`).
+POSE_METHODS = ("plane", "range")
+#: Outline models in rectified coordinates (:mod:`~mapcal.vlp.pose`).
+OUTLINE_FITS = ("circle", "ellipse")

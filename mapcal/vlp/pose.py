@@ -34,13 +34,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from mapcal.errors import InputError
+from mapcal.vlp import OUTLINE_FITS, POSE_METHODS
 from mapcal.vlp.camera import CameraModel
 from mapcal.vlp.fit import (Circle, arc_coverage, conic_geometry, fit_circle, fit_ellipse_direct,
                             ransac_circle)
 from mapcal.vlp.leds import Led
 
-METHODS = ("plane", "range")
-FITS = ("circle", "ellipse")
+METHODS = POSE_METHODS
+FITS = OUTLINE_FITS
 
 
 @dataclass(frozen=True)
