@@ -137,6 +137,30 @@ def map_to_cell(xy: np.ndarray, resolution: float,
     return np.stack([row, col], axis=-1).astype(np.int64)
 
 
+def map_to_cell_scalar(x: float, y: float, resolution: float,
+                       origin: tuple[float, float, float] | np.ndarray) -> tuple[int, int]:
+    """:func:`map_to_cell` for one position, without numpy overhead (for per-point callbacks).
+
+    Parameters
+    ----------
+    x, y : float
+        Map-frame position, m.
+    resolution : float
+        Metres per cell.
+    origin : (x0, y0, yaw)
+        Map-frame pose of the lower-left corner of cell (0, 0).
+
+    Returns
+    -------
+    (row, col) : tuple of int
+        ``floor((y - y0) / res), floor((x - x0) / res)``: the same cell as
+        :func:`map_to_cell` for every input (the same IEEE operations); may be
+        outside the grid.
+    """
+    return (math.floor((y - float(origin[1])) / resolution),
+            math.floor((x - float(origin[0])) / resolution))
+
+
 # --------------------------------------------------------------------------- the value type
 @dataclass(frozen=True, eq=False)
 class OccupancyMap:

@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
+from mapcal.gridmap import map_to_cell
 
 #: costmap_2d cost values (cost_values.h).
 FREE_SPACE = 0
@@ -105,6 +106,13 @@ class Costmap:
     def shape(self) -> tuple[int, int]:
         """(rows, cols)."""
         return (int(self.costs.shape[0]), int(self.costs.shape[1]))
+
+    def cell_of(self, xy: np.ndarray) -> np.ndarray:
+        """Cells (row from the bottom, col) holding map-frame positions (m), int64, shape (..., 2).
+
+        :func:`mapcal.gridmap.map_to_cell` on this costmap's grid; indices may be outside it.
+        """
+        return map_to_cell(xy, self.resolution, self.origin)
 
 
 def compute_cost(distance_cells: np.ndarray, resolution: float,

@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
+from mapcal.gridmap import map_to_cell
 from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
 
 
@@ -224,8 +225,7 @@ def path_fields(shape: tuple[int, int], path_xy: np.ndarray, resolution: float,
         Cumulative arc length of the plan, m.
     """
     h, w = shape
-    col = np.floor((path_xy[:, 0] - origin[0]) / resolution).astype(np.int64)
-    row = np.floor((path_xy[:, 1] - origin[1]) / resolution).astype(np.int64)
+    row, col = map_to_cell(path_xy, resolution, origin).T
     ok = (row >= 0) & (row < h) & (col >= 0) & (col < w)
     mask = np.ones(shape, dtype=np.uint8)
     mask[row[ok], col[ok]] = 0
@@ -386,9 +386,8 @@ def legal_cells(points: np.ndarray, grid: LocalGrid) -> np.ndarray:
 def _point_costs(xy: np.ndarray, grid: LocalGrid) -> np.ndarray:
     """Obstacle critic value of the cell under each map-frame point (``xy[..., :2]``); inf off the map."""
     h, w = grid.costs.shape
-    inv = 1.0 / grid.resolution
-    col = np.floor((xy[..., 0] - grid.origin[0]) * inv).astype(np.int64)
-    row = np.floor((xy[..., 1] - grid.origin[1]) * inv).astype(np.int64)
+    rc = map_to_cell(xy[..., :2], grid.resolution, grid.origin)
+    row, col = rc[..., 0], rc[..., 1]
     inside = (row.astype(np.uint64) < h) & (col.astype(np.uint64) < w)  # negatives wrap to huge
     flat = np.where(inside, row * w + col, 0)
     cost = _obstacle_lut(grid.allow_unknown)[grid.costs.reshape(-1)[flat]]
@@ -437,9 +436,7 @@ def _nearest_plan_index(points: np.ndarray, grid: LocalGrid) -> np.ndarray | Non
     if grid.path_index is None or grid.path_xy is None:
         return None
     h, w = grid.costs.shape
-    inv = 1.0 / grid.resolution
-    col = np.floor((points[:, 0] - grid.origin[0]) * inv).astype(np.int64)
-    row = np.floor((points[:, 1] - grid.origin[1]) * inv).astype(np.int64)
+    row, col = map_to_cell(points[:, :2], grid.resolution, grid.origin).T
     return grid.path_index[np.minimum(np.maximum(row, 0), h - 1), np.minimum(np.maximum(col, 0), w - 1)]
 
 

@@ -15,21 +15,14 @@ returns, which keeps nanobind's leak report at interpreter exit silent.
 from __future__ import annotations
 
 import gc
-import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from mapcal.errors import DependencyError, PlanningError
-
-#: mapcal planner name -> OMPL geometric planner class name.
-OMPL_PLANNERS = {
-    "rrtstar": "RRTstar",
-    "prm": "PRMstar",
-    "rrtconnect": "RRTConnect",
-    "informedrrtstar": "InformedRRTstar",
-}
+from mapcal.gridmap import map_to_cell_scalar
+from mapcal.nav.planners import OMPL_PLANNERS
 
 
 @dataclass(frozen=True)
@@ -119,21 +112,19 @@ def _solve(ob, og, ou, passable, resolution, origin, start_xy, goal_xy, name,  #
             pass
     h, w = passable.shape
     x0, y0 = float(origin[0]), float(origin[1])
-    inv = 1.0 / resolution
     # A state is valid when its cell and its 8 neighbours are passable (the start and goal
     # cells excepted); with motion checks at most half a cell apart, every point of a
     # checked segment then lies in a passable cell.
     safe = cv2.erode(np.ascontiguousarray(passable, dtype=np.uint8), np.ones((3, 3), np.uint8),
                      borderType=cv2.BORDER_CONSTANT, borderValue=0)
     for x, y in (start_xy, goal_xy):
-        r, c = int(math.floor((y - y0) * inv)), int(math.floor((x - x0) * inv))
+        r, c = map_to_cell_scalar(x, y, resolution, origin)
         if 0 <= r < h and 0 <= c < w and passable[r, c]:
             safe[r, c] = 1
     mask = safe.tobytes()
 
     def valid(state) -> bool:  # noqa: ANN001 - OMPL state
-        c = int(math.floor((state[0] - x0) * inv))
-        r = int(math.floor((state[1] - y0) * inv))
+        r, c = map_to_cell_scalar(state[0], state[1], resolution, origin)
         return 0 <= r < h and 0 <= c < w and mask[r * w + c] != 0
 
     space = ob.RealVectorStateSpace(2)

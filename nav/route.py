@@ -22,18 +22,21 @@ import cv2
 import numpy as np
 
 from mapcal.errors import PlanningError
-from mapcal.gridmap import OccupancyMap
+from mapcal.gridmap import OccupancyMap, map_to_cell_scalar
+from mapcal.nav.bucket_field import pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
-from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
-from mapcal.nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
+from mapcal.nav.path import cells_to_xy, path_length, smooth_path, with_headings
+from mapcal.nav.planners import PlanRequest, get_planner, planner_names
 from mapcal.nav.ros_params import NavParams
 from mapcal.nav.sim import SimulationResult, simulate as run_simulation
+from mapcal.progress import ProgressFn, report
 
-__all__ = ["PLANNERS", "RouteResult", "SimulationResult", "plan_route"]
+__all__ = ["PLANNERS", "RouteResult", "SimulationResult", "attach_ends", "plan_route"]
 
-#: Planner names accepted by :func:`plan_route` and ``mapcal route --planner``.
-PLANNERS = ("dijkstra", "astar", "rrtstar", "prm", "rrtconnect", "informedrrtstar")
+#: Planner names accepted by :func:`plan_route` and ``mapcal route --planner``
+#: (from the table in :mod:`mapcal.nav.planners`).
+PLANNERS = planner_names()
 
 
 class StartOutsideMap(PlanningError):
@@ -164,8 +167,7 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
     """Cell of a start/goal position, snapped to the nearest passable cell within tolerance."""
     h, w = cm.shape
     x0, y0 = cm.origin[0], cm.origin[1]
-    col = math.floor((xy[0] - x0) / cm.resolution)
-    row = math.floor((xy[1] - y0) / cm.resolution)
+    row, col = map_to_cell_scalar(xy[0], xy[1], cm.resolution, cm.origin)
     if not (0 <= row < h and 0 <= col < w):
         err = StartOutsideMap if what == "start" else GoalOutsideMap
         raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map (x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
@@ -208,22 +210,11 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
     return "goal unreachable: it is enclosed - no obstacle-free connection joins start and goal"
 
 
-def _dijkstra(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int], cache: FieldCache | None,
-              key: str) -> tuple[float, np.ndarray]:
-    pot = cache.load("potential", f"{key}-{g[0]}_{g[1]}", trav.shape) if cache is not None else None
-    if pot is None:
-        pot = navfn_potential(trav, g)
-        if cache is not None:
-            cache.save("potential", f"{key}-{g[0]}_{g[1]}", pot)
-    if not math.isfinite(float(pot[s])):
-        return math.inf, np.empty((0, 2), dtype=np.int64)
-    return float(pot[s]), descend(pot, trav, s)
-
-
 def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[float], *,
                params: NavParams | None = None, planner: str = "dijkstra", simulate: bool = False,
                cache_dir: Path | None = None, goal_id: str | None = None,
-               rng_seed: int = 0, time_budget: float = 1.0) -> RouteResult:
+               rng_seed: int = 0, time_budget: float = 1.0,
+               progress: ProgressFn | None = None) -> RouteResult:
     """Plan a route on a map, optionally driving it with the simulated DWA robot.
 
     Parameters
@@ -247,6 +238,10 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
         Seed of the sampling planners.
     time_budget : float
         Seconds for the OMPL planners.
+    progress : callable, optional
+        ``progress(stage, fraction)`` is called as the work goes on (stages
+        "costmap", "plan", "simulate"; fraction 0..1), e.g. a
+        :class:`mapcal.progress.TerminalProgress`.
 
     Returns
     -------
@@ -257,39 +252,27 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     PlanningError
         Unknown planner; start or goal outside the map, or occupied beyond the tolerance.
     """
-    if planner not in PLANNERS:
+    spec = get_planner(planner)
+    if spec is None:
         raise PlanningError(f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
     p = params or NavParams()
     s_pose, g_pose = _pose(start, "start"), _pose(goal, "goal")
     cache = FieldCache(Path(cache_dir)) if cache_dir is not None else None
     t0 = time.perf_counter()
+    report(progress, "costmap", 0.0)
     cm, key = _costmap(occ_map, p, cache)
-    trav = traversal_costs(cm.costs, p.planner)
-    passable = np.isfinite(trav)
+    lut = traversal_lut(p.planner)
+    passable = np.isfinite(lut)[cm.costs]
     notes: list[str] = []
     s = _place(s_pose[:2], "start", cm, passable, p.planner.tolerance, notes)
     g = _place(g_pose[:2], "goal", cm, passable, p.planner.tolerance, notes)
-    xy: np.ndarray | None = None
-    if planner == "dijkstra":
-        key = f"{key}-{params_digest(p.planner)}"
-        cost, cells = _dijkstra(trav, s, g, cache, key)
-    elif planner == "astar":
-        cost, cells = astar(trav, s, g, p.planner.neutral_cost)
-    else:
-        from mapcal.nav.ompl_planner import plan_ompl
-        cost, cells = _reachability(trav, s, g)
-        if math.isfinite(cost):
-            ends = _attach_ends(cells_to_xy(np.array([s, g]), cm.resolution, cm.origin),
-                                s_pose, g_pose, s, g, cm)
-            sxy, gxy = ends[0], ends[1]
-            res = plan_ompl(passable, cm.resolution, cm.origin, tuple(sxy), tuple(gxy), planner,
-                            time_budget=time_budget, seed=rng_seed)
-            xy = res.xy
-            cost = polyline_cost(xy, trav, cm.resolution, cm.origin)
-            if not math.isfinite(cost):
-                raise PlanningError(
-                    f"--planner {planner}: the OMPL path clips an impassable cell between its "
-                    "validity checks; try again with another --seed or use --planner dijkstra")
+    report(progress, "plan", 0.0)
+    out = spec.plan(PlanRequest(costmap=cm, costs_padded=pad_costs(cm.costs), lut=lut,
+                                passable=passable, start_rc=s, goal_rc=g, start_pose=s_pose,
+                                goal_pose=g_pose, params=p, cache=cache,
+                                cache_key=f"{key}-{params_digest(p.planner)}",
+                                rng_seed=rng_seed, time_budget=time_budget))
+    cost, xy = out.cost, out.xy
     if not math.isfinite(cost):
         notes.append(_unreachable_reason(cm, p, s, g))
         ms = (time.perf_counter() - t0) * 1e3
@@ -298,9 +281,10 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
                            waypoints=np.empty((0, 3)), simulation=None, notes=tuple(notes),
                            goal_id=goal_id, costmap=cm)
     if xy is None:
-        xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
+        assert out.cells is not None  # a reachable grid plan has cells
+        xy = smooth_path(cells_to_xy(out.cells, cm.resolution, cm.origin), passable,
                          cm.resolution, cm.origin)
-    xy = _attach_ends(xy, s_pose, g_pose, s, g, cm)
+    xy = attach_ends(xy, s_pose, g_pose, s, g, cm)
     goal_yaw = None if math.isnan(g_pose[2]) else g_pose[2]
     waypoints = with_headings(xy, goal_yaw)
     ms = (time.perf_counter() - t0) * 1e3
@@ -314,21 +298,29 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
                        simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm)
 
 
-def _reachability(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> tuple[float, np.ndarray]:
-    """0 when s and g are 8-connected through passable cells, inf otherwise."""
-    _, labels = cv2.connectedComponents(np.isfinite(trav).astype(np.uint8), connectivity=8)
-    return (0.0 if labels[s] == labels[g] else math.inf), np.empty((0, 2), dtype=np.int64)
+def attach_ends(xy: np.ndarray, s_pose: tuple[float, float, float], g_pose: tuple[float, float, float],
+                s: tuple[int, int], g: tuple[int, int], cm: Costmap) -> np.ndarray:
+    """Use the exact start/goal positions when they lie in the planned end cells.
 
+    Parameters
+    ----------
+    xy : ndarray of shape (K, 2)
+        Path points, map frame (m), from the start cell to the goal cell.
+    s_pose, g_pose : (x, y, yaw)
+        Requested start and goal poses.
+    s, g : (row, col)
+        The planned start and goal cells.
+    cm : Costmap
 
-def _attach_ends(xy: np.ndarray, s_pose: tuple[float, float, float], g_pose: tuple[float, float, float],
-                 s: tuple[int, int], g: tuple[int, int], cm: Costmap) -> np.ndarray:
-    """Use the exact start/goal positions when they lie in the planned end cells."""
+    Returns
+    -------
+    ndarray of shape (max(K, 2), 2)
+        A new array.
+    """
     out = np.array(xy, dtype=float, copy=True)
     if len(out) == 1:  # start and goal share a cell: keep both positions
         out = np.vstack([out, out])
     for idx, pose, cell in ((0, s_pose, s), (-1, g_pose, g)):
-        col = math.floor((pose[0] - cm.origin[0]) / cm.resolution)
-        row = math.floor((pose[1] - cm.origin[1]) / cm.resolution)
-        if (row, col) == tuple(cell):
+        if map_to_cell_scalar(pose[0], pose[1], cm.resolution, cm.origin) == tuple(cell):
             out[idx] = pose[:2]
     return out

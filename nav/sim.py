@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mapcal.gridmap import map_to_cell
 from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from mapcal.nav.path import densify
@@ -160,8 +161,8 @@ def _shim_heading(path: np.ndarray, grid: LocalGrid, progress: int, pose: np.nda
     n = max(2, int(math.ceil(float(np.hypot(rel[:, 0], rel[:, 1]).max()) / (0.25 * grid.resolution))) + 1)
     frac = np.linspace(0.0, 1.0, n)
     pts = (pose[None, None, :2] + rel[:, None, :] * frac[None, :, None]).reshape(-1, 2)
-    own = np.all(np.floor((pts - np.asarray(grid.origin[:2])) / grid.resolution)
-                 == np.floor((pose[:2] - np.asarray(grid.origin[:2])) / grid.resolution), axis=1)
+    own = np.all(map_to_cell(pts, grid.resolution, grid.origin)
+                 == map_to_cell(pose[:2], grid.resolution, grid.origin), axis=1)
     ok = (legal_cells(pts, grid) | own).reshape(len(ahead), n).all(axis=1)
     run = int(np.argmin(ok)) if not ok.all() else len(ok)  # length of the leading visible run
     tx, ty = ahead[run - 1] if run else ahead[-1]
@@ -313,8 +314,8 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
 
 def _where(pose: np.ndarray, final_err: float, costmap: Costmap) -> str:
     """Where a run stalled, for failure reasons."""
-    cell = np.floor((pose[:2] - np.asarray(costmap.origin[:2])) / costmap.resolution).astype(int)
-    here = int(costmap.costs[min(max(cell[1], 0), costmap.shape[0] - 1),
-                             min(max(cell[0], 0), costmap.shape[1] - 1)])
+    row, col = costmap.cell_of(pose[:2])
+    here = int(costmap.costs[min(max(row, 0), costmap.shape[0] - 1),
+                             min(max(col, 0), costmap.shape[1] - 1)])
     return (f"stalled at ({pose[0]:.2f}, {pose[1]:.2f}), {final_err:.2f} m from the goal, "
             f"costmap cost {here} there")

@@ -1,0 +1,267 @@
+"""Exact 8-connected Dijkstra on the grid with a bucket queue, compiled with numba.
+
+The same graph and costs as :mod:`mapcal.nav.dijkstra` (navfn's cost model: a
+cell costs ``neutral_cost + cost_factor * cost``; an edge a-b costs ``step *
+(t_a + t_b) / 2``; no corner cutting past an impassable side cell), searched
+straight on the traversal-cost grid: no graph is built.
+
+Why a bucket queue is exact here (Dial's algorithm with bucket width delta
+no larger than the smallest edge cost): labels are grouped into buckets
+``[k delta, (k + 1) delta)``. When bucket k is reached, every node whose true
+distance lies in it already carries that distance (its predecessor on a
+shortest path is at least delta closer, so it was settled in an earlier bucket
+and relaxed the edge), and relaxing from bucket k only produces labels of
+``k delta + delta`` or more. So the order inside a bucket does not matter,
+and every node is settled once with its exact distance. The smallest edge cost
+is at least the smallest passable traversal cost (``neutral_cost``), the
+largest at most ``sqrt(2) * max t``, so a ring of ``ceil(sqrt(2) max t /
+delta) + 2`` buckets holds every pending label (10 with navfn's defaults).
+
+The per-cell work is one bucket pop and eight neighbour look-ups: about 3x
+faster than SciPy's compiled Dijkstra on a prebuilt CSR graph and needing none
+of its memory (the CSR of a 4000^2 grid is ~0.8 GB). ``benchmarks/planning.py``
+times it against ROS navfn's C++ propagation.
+
+The kernels are compiled on first use and cached on disk (numba ``cache=True``:
+next to this module, or in numba's per-user cache folder when that is not
+writable; ``NUMBA_CACHE_DIR`` overrides both).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mapcal.nav.costmap import LETHAL_OBSTACLE
+from mapcal.nav.dijkstra import NavfnParams, traversal_costs
+
+__all__ = ["bucket_potential", "descend_padded", "pad_costs", "traversal_lut"]
+
+#: Factor below the smallest traversal cost used as the bucket width: a safety margin
+#: for floating-point rounding of labels that sit exactly on a bucket boundary.
+_WIDTH_MARGIN = 1.0 - 1e-9
+
+
+def pad_costs(costs: np.ndarray) -> np.ndarray:
+    """The costmap with a one-cell lethal (254) border, uint8, C order.
+
+    Parameters
+    ----------
+    costs : ndarray of shape (H, W), uint8
+        costmap_2d costs, row 0 = bottom.
+
+    Returns
+    -------
+    ndarray of shape (H + 2, W + 2), uint8
+    """
+    return np.pad(np.asarray(costs, dtype=np.uint8), 1, constant_values=LETHAL_OBSTACLE)
+
+
+def traversal_lut(params: NavfnParams) -> np.ndarray:
+    """Traversal cost of each costmap value 0..255 (inf = impassable), float64.
+
+    ``traversal_lut(p)[costs]`` equals :func:`mapcal.nav.dijkstra.traversal_costs`.
+    """
+    return traversal_costs(np.arange(256, dtype=np.uint8)[None, :], params)[0]
+
+
+@njit(cache=True, nogil=True)
+def _dial(cp: np.ndarray, lut: np.ndarray, goal: int, stop: int, delta: float,
+          nbuckets: int) -> np.ndarray:  # pragma: no cover - compiled
+    """Bucket-queue Dijkstra on a padded costmap (flat indices); returns the labels."""
+    hp, wp = cp.shape
+    c = cp.ravel()
+    n = hp * wp
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.uint8)
+    cap = 1024
+    buf = np.empty((nbuckets, cap), dtype=np.int32)
+    count = np.zeros(nbuckets, dtype=np.int64)
+    sq2 = math.sqrt(2.0)
+    inv_delta = 1.0 / delta
+    offs = np.array([1, -1, wp, -wp, wp + 1, wp - 1, -wp + 1, -wp - 1], dtype=np.int64)
+    # side cells a diagonal passes: (d_row * wp, d_col) split of each diagonal offset
+    side_a = np.array([0, 0, 0, 0, wp, wp, -wp, -wp], dtype=np.int64)
+    side_b = np.array([0, 0, 0, 0, 1, -1, 1, -1], dtype=np.int64)
+    dist[goal] = 0.0
+    buf[0, 0] = goal
+    count[0] = 1
+    pending = 1
+    k = 0
+    while pending > 0:
+        slot = k % nbuckets
+        i = 0
+        while i < count[slot]:
+            u = buf[slot, i]
+            i += 1
+            if done[u]:
+                continue
+            done[u] = 1
+            du = dist[u]
+            tu = lut[c[u]]
+            for j in range(8):
+                v = u + offs[j]
+                if done[v]:
+                    continue
+                tv = lut[c[v]]
+                if tv == np.inf:
+                    continue
+                if j >= 4:
+                    if lut[c[u + side_a[j]]] == np.inf or lut[c[u + side_b[j]]] == np.inf:
+                        continue
+                    nd = du + sq2 * 0.5 * (tu + tv)
+                else:
+                    nd = du + 0.5 * (tu + tv)
+                old = dist[v]
+                if nd < old:
+                    dist[v] = nd
+                    kb = int(nd * inv_delta)
+                    if kb <= k:
+                        kb = k + 1
+                    if old != np.inf and int(old * inv_delta) == kb:
+                        continue  # already queued in that bucket
+                    s2 = kb % nbuckets
+                    if count[s2] == buf.shape[1]:
+                        bigger = np.empty((nbuckets, 2 * buf.shape[1]), dtype=np.int32)
+                        bigger[:, :buf.shape[1]] = buf
+                        buf = bigger
+                    buf[s2, count[s2]] = v
+                    count[s2] += 1
+                    pending += 1
+        pending -= count[slot]
+        count[slot] = 0
+        if stop >= 0 and done[stop]:
+            break  # every label up to the stop cell's bucket is exact (module docstring)
+        k += 1
+    return dist.reshape(hp, wp)
+
+
+def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int, int],
+                     stop_rc: tuple[int, int] | None = None) -> np.ndarray:
+    """Exact potential field (least cost to the goal) on a padded costmap.
+
+    Parameters
+    ----------
+    costs_padded : ndarray of shape (H + 2, W + 2), uint8
+        From :func:`pad_costs`.
+    lut : ndarray of shape (256,), float64
+        Traversal cost per costmap value (:func:`traversal_lut`); finite values must be > 0.
+    goal_rc : (row, col)
+        Goal cell in unpadded (row from the bottom, col) indices; must be passable.
+    stop_rc : (row, col), optional
+        Stop once this cell's bucket is settled: the field is then exact for
+        every cell no costlier than it (enough for :func:`descend_padded` from
+        it) and an upper bound or inf elsewhere. Default: the whole field.
+
+    Returns
+    -------
+    ndarray of shape (H + 2, W + 2), float64
+        Cost to the goal in traversal-cost units (cells x cost); inf where
+        impassable or unreached.
+
+    Raises
+    ------
+    ValueError
+        When the goal is impassable or a finite traversal cost is not positive.
+    """
+    cp = np.ascontiguousarray(costs_padded, dtype=np.uint8)
+    table = np.ascontiguousarray(lut, dtype=np.float64)
+    wp = cp.shape[1]
+    goal = (goal_rc[0] + 1) * wp + goal_rc[1] + 1
+    if not math.isfinite(float(table[cp.flat[goal]])):
+        raise ValueError(f"goal cell {goal_rc} is impassable")
+    present = np.zeros(256, dtype=bool)
+    present[np.unique(cp)] = True  # only values on the map bound the edge costs
+    finite = table[present & np.isfinite(table)]
+    tmin, tmax = float(finite.min()), float(finite.max())
+    if tmin <= 0.0:
+        raise ValueError("traversal costs must be > 0 for the bucket queue")
+    delta = tmin * _WIDTH_MARGIN
+    nbuckets = int(math.ceil(math.sqrt(2.0) * tmax / delta)) + 2
+    stop = -1 if stop_rc is None else (stop_rc[0] + 1) * wp + stop_rc[1] + 1
+    return _dial(cp, table, goal, stop, delta, nbuckets)
+
+
+@njit(cache=True, nogil=True)
+def _descend(pot: np.ndarray, cp: np.ndarray, lut: np.ndarray,
+             start: int) -> np.ndarray:  # pragma: no cover - compiled
+    """Steepest descent on flat padded arrays; returns the visited flat indices (-1 on a stall)."""
+    wp = pot.shape[1]
+    p = pot.ravel()
+    c = cp.ravel()
+    sq2 = math.sqrt(2.0)
+    offs = np.array([1, wp, -1, -wp, wp + 1, wp - 1, -wp + 1, -wp - 1], dtype=np.int64)
+    side_a = np.array([0, 0, 0, 0, wp, wp, -wp, -wp], dtype=np.int64)
+    side_b = np.array([0, 0, 0, 0, 1, -1, 1, -1], dtype=np.int64)
+    out = np.empty(1024, dtype=np.int64)
+    out[0] = start
+    m = 1
+    cur = start
+    while p[cur] != 0.0:
+        best, best_val = -1, np.inf
+        tc = lut[c[cur]]
+        for j in range(8):
+            v = cur + offs[j]
+            tv = lut[c[v]]
+            if tv == np.inf:
+                continue
+            if j >= 4:
+                if lut[c[cur + side_a[j]]] == np.inf or lut[c[cur + side_b[j]]] == np.inf:
+                    continue
+                val = p[v] + sq2 * 0.5 * (tc + tv)
+            else:
+                val = p[v] + 0.5 * (tc + tv)
+            if val < best_val:
+                best, best_val = v, val
+        if best < 0 or p[best] >= p[cur]:
+            out[m] = -1
+            return out[:m + 1]
+        cur = best
+        if m == out.shape[0]:
+            bigger = np.empty(2 * m, dtype=np.int64)
+            bigger[:m] = out
+            out = bigger
+        out[m] = cur
+        m += 1
+    return out[:m]
+
+
+def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.ndarray,
+                   start_rc: tuple[int, int]) -> np.ndarray:
+    """Back-track the cheapest path from a start cell down a padded potential to the goal.
+
+    The compiled counterpart of :func:`mapcal.nav.dijkstra.descend` (same
+    neighbour order and tie-breaking), on the padded arrays of :func:`bucket_potential`.
+
+    Parameters
+    ----------
+    pot_padded : ndarray of shape (H + 2, W + 2), float64
+    costs_padded : ndarray of shape (H + 2, W + 2), uint8
+    lut : ndarray of shape (256,), float64
+    start_rc : (row, col)
+        Start cell, unpadded indices.
+
+    Returns
+    -------
+    ndarray of shape (K, 2), int64
+        (row, col) cells (unpadded) from start to goal.
+
+    Raises
+    ------
+    ValueError
+        When the start has no finite potential, or the descent stalls
+        (the potential is not exact there).
+    """
+    wp = pot_padded.shape[1]
+    start = (start_rc[0] + 1) * wp + start_rc[1] + 1
+    if not math.isfinite(float(pot_padded.flat[start])):
+        raise ValueError(f"start cell {start_rc} has no path to the goal")
+    flat = _descend(np.ascontiguousarray(pot_padded, dtype=np.float64),
+                    np.ascontiguousarray(costs_padded, dtype=np.uint8),
+                    np.ascontiguousarray(lut, dtype=np.float64), start)
+    if flat[-1] < 0:
+        r, c = divmod(int(flat[-2]), wp)
+        raise ValueError(f"descent stalled at cell {(r - 1, c - 1)} (potential not exact)")
+    return np.stack([flat // wp - 1, flat % wp - 1], axis=1)
