@@ -42,6 +42,8 @@ __all__ = ["bucket_potential", "descend_padded", "pad_costs", "traversal_lut"]
 #: Factor below the smallest traversal cost used as the bucket width: a safety margin
 #: for floating-point rounding of labels that sit exactly on a bucket boundary.
 _WIDTH_MARGIN = 1.0 - 1e-9
+#: Cells per bucket to start with (grows by doubling; a 4000^2 office wavefront needs ~10^4).
+_FIRST_CAPACITY = 8192
 
 
 def pad_costs(costs: np.ndarray) -> np.ndarray:
@@ -68,33 +70,35 @@ def traversal_lut(params: NavfnParams) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _dial(cp: np.ndarray, lut: np.ndarray, goal: int, stop: int, delta: float,
-          nbuckets: int) -> np.ndarray:  # pragma: no cover - compiled
-    """Bucket-queue Dijkstra on a padded costmap (flat indices); returns the labels."""
-    hp, wp = cp.shape
-    c = cp.ravel()
-    n = hp * wp
-    dist = np.full(n, np.inf)
-    done = np.zeros(n, dtype=np.uint8)
-    cap = 1024
-    buf = np.empty((nbuckets, cap), dtype=np.int32)
-    count = np.zeros(nbuckets, dtype=np.int64)
-    sq2 = math.sqrt(2.0)
-    inv_delta = 1.0 / delta
+def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.ndarray,
+          buf: np.ndarray, cap: int, count: np.ndarray, state: np.ndarray, stop: int,
+          delta: float) -> bool:  # pragma: no cover - compiled
+    """Run the bucket queue until done (True) or until a bucket is nearly full (False).
+
+    ``buf`` holds ``len(count)`` buckets of ``cap`` flat cell indices each;
+    ``state`` is (current bucket k, position in it, pending entries) and lets
+    the caller grow ``buf`` and call again where the run stopped. Settled cells
+    are not checked when relaxing (their label cannot improve), which is
+    cheaper than loading the flag.
+    """
+    nb = count.shape[0]
+    sq2h = 0.5 * math.sqrt(2.0)
+    inv = 1.0 / delta
     offs = np.array([1, -1, wp, -wp, wp + 1, wp - 1, -wp + 1, -wp - 1], dtype=np.int64)
-    # side cells a diagonal passes: (d_row * wp, d_col) split of each diagonal offset
     side_a = np.array([0, 0, 0, 0, wp, wp, -wp, -wp], dtype=np.int64)
     side_b = np.array([0, 0, 0, 0, 1, -1, 1, -1], dtype=np.int64)
-    dist[goal] = 0.0
-    buf[0, 0] = goal
-    count[0] = 1
-    pending = 1
-    k = 0
+    wgt = np.array([0.5, 0.5, 0.5, 0.5, sq2h, sq2h, sq2h, sq2h])
+    k, i, pending = state[0], state[1], state[2]
     while pending > 0:
-        slot = k % nbuckets
-        i = 0
-        while i < count[slot]:
-            u = buf[slot, i]
+        slot = k % nb
+        base = slot * cap
+        m = count[slot]
+        fill = count.max()  # an upper bound of every bucket's fill until the next bucket
+        while i < m:
+            if fill > cap - 8:
+                state[0], state[1], state[2] = k, i, pending
+                return False
+            u = buf[base + i]
             i += 1
             if done[u]:
                 continue
@@ -103,39 +107,34 @@ def _dial(cp: np.ndarray, lut: np.ndarray, goal: int, stop: int, delta: float,
             tu = lut[c[u]]
             for j in range(8):
                 v = u + offs[j]
-                if done[v]:
-                    continue
                 tv = lut[c[v]]
                 if tv == np.inf:
                     continue
                 if j >= 4:
                     if lut[c[u + side_a[j]]] == np.inf or lut[c[u + side_b[j]]] == np.inf:
-                        continue
-                    nd = du + sq2 * 0.5 * (tu + tv)
-                else:
-                    nd = du + 0.5 * (tu + tv)
+                        continue  # no corner cutting
+                nd = du + wgt[j] * (tu + tv)
                 old = dist[v]
                 if nd < old:
                     dist[v] = nd
-                    kb = int(nd * inv_delta)
+                    kb = int(nd * inv)
                     if kb <= k:
                         kb = k + 1
-                    if old != np.inf and int(old * inv_delta) == kb:
+                    if old != np.inf and int(old * inv) == kb:
                         continue  # already queued in that bucket
-                    s2 = kb % nbuckets
-                    if count[s2] == buf.shape[1]:
-                        bigger = np.empty((nbuckets, 2 * buf.shape[1]), dtype=np.int32)
-                        bigger[:, :buf.shape[1]] = buf
-                        buf = bigger
-                    buf[s2, count[s2]] = v
+                    s2 = kb % nb
+                    buf[s2 * cap + count[s2]] = v
                     count[s2] += 1
+                    fill = max(fill, count[s2])
                     pending += 1
-        pending -= count[slot]
+        pending -= m
         count[slot] = 0
+        i = 0
         if stop >= 0 and done[stop]:
             break  # every label up to the stop cell's bucket is exact (module docstring)
         k += 1
-    return dist.reshape(hp, wp)
+    state[0], state[1], state[2] = k, i, pending
+    return True
 
 
 def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int, int],
@@ -172,16 +171,28 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
     goal = (goal_rc[0] + 1) * wp + goal_rc[1] + 1
     if not math.isfinite(float(table[cp.flat[goal]])):
         raise ValueError(f"goal cell {goal_rc} is impassable")
-    present = np.zeros(256, dtype=bool)
-    present[np.unique(cp)] = True  # only values on the map bound the edge costs
-    finite = table[present & np.isfinite(table)]
+    finite = table[np.isfinite(table)]  # bounds over the table: conservative for any map
     tmin, tmax = float(finite.min()), float(finite.max())
     if tmin <= 0.0:
         raise ValueError("traversal costs must be > 0 for the bucket queue")
     delta = tmin * _WIDTH_MARGIN
     nbuckets = int(math.ceil(math.sqrt(2.0) * tmax / delta)) + 2
     stop = -1 if stop_rc is None else (stop_rc[0] + 1) * wp + stop_rc[1] + 1
-    return _dial(cp, table, goal, stop, delta, nbuckets)
+    c = cp.reshape(-1)
+    dist = np.full(c.size, np.inf)
+    done = np.zeros(c.size, dtype=np.uint8)
+    cap = _FIRST_CAPACITY
+    buf = np.empty(nbuckets * cap, dtype=np.int32)
+    count = np.zeros(nbuckets, dtype=np.int64)
+    state = np.zeros(3, dtype=np.int64)
+    dist[goal] = 0.0
+    buf[0], count[0], state[2] = goal, 1, 1
+    while not _dial(c, table, wp, dist, done, buf, cap, count, state, stop, delta):
+        bigger = np.empty(nbuckets * 2 * cap, dtype=np.int32)
+        for b in range(nbuckets):  # a few buckets, a few times per run
+            bigger[2 * b * cap:2 * b * cap + count[b]] = buf[b * cap:b * cap + count[b]]
+        buf, cap = bigger, 2 * cap
+    return dist.reshape(cp.shape)
 
 
 @njit(cache=True, nogil=True)

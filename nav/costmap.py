@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 
 from mapcal.errors import ParamsError
 from mapcal.gridmap import map_to_cell
@@ -193,6 +194,24 @@ def lethal_distance_sq(lethal: np.ndarray) -> np.ndarray:
     return np.rint(d, out=d).astype(np.int64)
 
 
+@njit(cache=True, nogil=True)
+def _merge_inflation(static: np.ndarray, dt: np.ndarray, lut: np.ndarray, inflate_unknown: bool,
+                     merged: np.ndarray, distance: np.ndarray) -> None:  # pragma: no cover - compiled
+    """One pass per cell: squared distance -> cost (lut), merged with the static layer's rules."""
+    last = lut.shape[0] - 1
+    for i in range(static.shape[0]):
+        d = np.float64(dt[i])
+        d2 = np.int64(np.rint(d * d))  # exact integer squared distance (see lethal_distance_sq)
+        cost = lut[min(d2, last)]
+        s = static[i]
+        if s == NO_INFORMATION:
+            keep = cost == 0 if inflate_unknown else cost < INSCRIBED_INFLATED_OBSTACLE
+            merged[i] = NO_INFORMATION if keep else cost
+        else:
+            merged[i] = max(s, cost)
+        distance[i] = np.float32(math.sqrt(np.float32(d2)))
+
+
 def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> Costmap:
     """Add the inflation layer to static costs.
 
@@ -216,27 +235,25 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     cell take ``max(old, compute_cost(d))``; an unknown cell keeps 255 unless
     the cost is inscribed or lethal, or ``inflate_unknown`` is set and the cost
     is positive (costmap_2d's inflation update rule). Costs come from a lookup
-    table over the integer squared distance, filled by :func:`compute_cost`.
+    table over the integer squared distance (:func:`lethal_distance_sq`'s
+    rounding), filled by :func:`compute_cost`; after OpenCV's distance
+    transform, one compiled pass computes costs, merge and distances.
     """
-    lethal = static == LETHAL_OBSTACLE
-    d2 = lethal_distance_sq(lethal)
+    static = np.ascontiguousarray(static, dtype=np.uint8)
     cell_radius = math.ceil(params.inflation_radius / resolution)
     r2 = cell_radius * cell_radius
     lut = np.zeros(r2 + 2, dtype=np.uint8)
     lut[: r2 + 1] = compute_cost(np.sqrt(np.arange(r2 + 1)), resolution, params)
-    cost = lut[np.minimum(d2, r2 + 1)]
-    unknown = static == NO_INFORMATION
-    merged = np.maximum(static, cost)
-    if unknown.any():
-        if params.inflate_unknown:
-            keep_unknown = unknown & (cost == 0)
-        else:
-            keep_unknown = unknown & (cost < INSCRIBED_INFLATED_OBSTACLE)
-        merged[keep_unknown] = NO_INFORMATION
-        cost_unknown = unknown & ~keep_unknown
-        merged[cost_unknown] = cost[cost_unknown]
-    distance = np.sqrt(d2.astype(np.float32)) if lethal.any() \
-        else np.full(static.shape, np.inf, dtype=np.float32)
+    not_lethal = np.not_equal(static, LETHAL_OBSTACLE)
+    merged = np.empty_like(static)
+    if not_lethal.all():  # no lethal cell: no inflation at all
+        merged[...] = static
+        distance = np.full(static.shape, np.inf, dtype=np.float32)
+    else:
+        dt = cv2.distanceTransform(not_lethal.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        distance = np.empty(static.shape, dtype=np.float32)
+        _merge_inflation(static.reshape(-1), dt.reshape(-1), lut, bool(params.inflate_unknown),
+                         merged.reshape(-1), distance.reshape(-1))
     return Costmap(costs=merged, distance=distance,
                    resolution=float(resolution), origin=(0.0, 0.0, 0.0), params=params)
 

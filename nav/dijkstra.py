@@ -122,6 +122,23 @@ def traversal_costs(costs: np.ndarray, params: NavfnParams) -> np.ndarray:
     return t
 
 
+def passable_cells(costs: np.ndarray, params: NavfnParams) -> np.ndarray:
+    """Cells with a finite traversal cost (``np.isfinite(traversal_costs(costs, params))``), bool.
+
+    Parameters
+    ----------
+    costs : ndarray of shape (H, W), uint8
+        costmap_2d costs.
+    params : NavfnParams
+        ``allow_unknown`` decides whether unknown (255) cells are passable.
+    """
+    c = np.asarray(costs)
+    ok = c < INSCRIBED_INFLATED_OBSTACLE
+    if params.allow_unknown:
+        ok |= c == NO_INFORMATION
+    return ok
+
+
 @dataclass(frozen=True)
 class GridGraph:
     """The 8-connected planning graph as CSR, one node per cell of the padded grid.

@@ -25,6 +25,7 @@ from mapcal.errors import PlanningError
 from mapcal.gridmap import OccupancyMap, map_to_cell_scalar
 from mapcal.nav.bucket_field import pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
+from mapcal.nav.dijkstra import passable_cells
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
 from mapcal.nav.path import cells_to_xy, path_length, smooth_path, with_headings
 from mapcal.nav.planners import PlanRequest, get_planner, planner_names
@@ -147,9 +148,10 @@ def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float
 def _costmap(occ_map: OccupancyMap, params: NavParams,
              cache: FieldCache | None) -> tuple[Costmap, str]:
     grid = occ_map.to_occupancy_grid()
-    digest = map_digest(grid, occ_map.resolution, occ_map.origin)
-    key = f"{digest[:32]}-{params_digest(params.costmap)}"
-    if cache is not None:
+    key = ""
+    if cache is not None:  # hashing the map is only needed to find cache entries
+        digest = map_digest(grid, occ_map.resolution, occ_map.origin)
+        key = f"{digest[:32]}-{params_digest(params.costmap)}"
         costs = cache.load("costs", key, grid.shape)
         dist = cache.load("dist", key, grid.shape)
         if costs is not None and dist is not None:
@@ -262,7 +264,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     report(progress, "costmap", 0.0)
     cm, key = _costmap(occ_map, p, cache)
     lut = traversal_lut(p.planner)
-    passable = np.isfinite(lut)[cm.costs]
+    passable = passable_cells(cm.costs, p.planner)
     notes: list[str] = []
     s = _place(s_pose[:2], "start", cm, passable, p.planner.tolerance, notes)
     g = _place(g_pose[:2], "goal", cm, passable, p.planner.tolerance, notes)
