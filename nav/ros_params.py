@@ -30,6 +30,7 @@ from mapcal.imageio import load_yaml_mapping
 from mapcal.nav.costmap import InflationParams
 from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.dwa import DWAParams
+from mapcal.nav.recovery import RecoveryParams, behavior_name
 
 
 @dataclass(frozen=True)
@@ -45,14 +46,18 @@ class NavParams:
     dwa : DWAParams
         Defaults: :meth:`DWAParams.turtlebot3_burger` (the robot's own DWA
         weights); a parameter file overrides them key by key.
+    recovery : RecoveryParams
+        move_base's progress checks and recovery behaviours (simulation).
     """
 
     costmap: InflationParams = field(default_factory=InflationParams)
     planner: NavfnParams = field(default_factory=NavfnParams)
     dwa: DWAParams = field(default_factory=DWAParams.turtlebot3_burger)
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
 
 
-_COMPONENTS = {"costmap": InflationParams, "planner": NavfnParams, "dwa": DWAParams}
+_COMPONENTS = {"costmap": InflationParams, "planner": NavfnParams, "dwa": DWAParams,
+               "recovery": RecoveryParams}
 _ALIASES = {"default_tolerance": ("planner", "tolerance"),
             "vtheta_samples": ("dwa", "vth_samples"),
             "max_rot_vel": ("dwa", "max_vel_theta"),
@@ -70,10 +75,11 @@ _SKIPPED = {
     "bt_navigator_navigate_to_pose_rclcpp_node", "map_server", "map_saver", "behavior_server",
     "recoveries_server", "smoother_server", "waypoint_follower", "velocity_smoother",
     "collision_monitor", "docking_server", "route_server", "lifecycle_manager",
-    "robot_state_publisher", "recovery_behaviors", "controller_server_rclcpp_node",
+    "robot_state_publisher", "controller_server_rclcpp_node",
     "planner_server_rclcpp_node", "local_costmap_client", "global_costmap_client",
     "local_costmap_rclcpp_node", "global_costmap_rclcpp_node", "observation_sources", "scan",
     "FollowPath.critics", "critics", "loopback_simulator", "opennav_docking",
+    "conservative_reset", "aggressive_reset", "rotate_recovery", "clear_costmap_recovery",
 }
 _IGNORED = {
     "plugins", "plugin", "plugin_names", "plugin_types", "enabled", "global_frame",
@@ -94,9 +100,8 @@ _IGNORED = {
     "vy_samples", "twirling_scale", "stop_time_buffer", "scaling_speed", "max_scaling_factor",
     "prune_plan", "use_dwa", "latch_xy_goal_tolerance", "holonomic_robot", "meter_scoring",
     "publish_cost_grid_pc", "publish_traj_pc", "global_plan_overwrite_orientation",
-    "restore_defaults", "oscillation_timeout", "oscillation_distance", "planner_frequency",
-    "planner_patience", "controller_patience", "conservative_reset_dist", "clearing_rotation_allowed",
-    "recovery_behavior_enabled", "shutdown_costmaps", "max_planning_retries", "base_global_planner",
+    "restore_defaults", "planner_frequency",
+    "conservative_reset_dist", "clearing_rotation_allowed", "shutdown_costmaps", "max_planning_retries", "base_global_planner",
     "base_local_planner", "footprint_padding_topic", "lethal_cost_threshold_topic",
     "stateful", "debug_trajectory_details", "short_circuit_trajectory_evaluation",
     "map_type", "z_voxels", "z_resolution", "origin_z", "unknown_threshold", "mark_threshold",
@@ -117,6 +122,13 @@ def _coerce(where: str, key: str, value: Any, kind: type) -> Any:
         if value in (0, 1) and isinstance(value, int):
             return bool(value)
         raise _bad(where, f"parameter {key!r} must be true or false, got {value!r}")
+    if kind is tuple:  # recovery_behaviors: names or move_base {name, type} entries
+        if not isinstance(value, list):
+            raise _bad(where, f"parameter {key!r} must be a list, got {value!r}")
+        try:
+            return tuple(behavior_name(v) for v in value)
+        except ParamsError as exc:
+            raise _bad(where, f"parameter {key!r}: {exc}") from None
     if kind is int:
         if isinstance(value, int) and not isinstance(value, bool):
             return value
@@ -131,7 +143,7 @@ def _coerce(where: str, key: str, value: Any, kind: type) -> Any:
 def _field_types() -> dict[str, tuple[str, type]]:
     types: dict[str, tuple[str, type]] = {}
     for comp, cls in _COMPONENTS.items():
-        hints = {"bool": bool, "int": int, "float": float}
+        hints = {"bool": bool, "int": int, "float": float, "tuple[str, ...]": tuple}
         for f in dataclasses.fields(cls):
             types[f.name] = (comp, hints[str(f.type)] if isinstance(f.type, str) else f.type)
     return types

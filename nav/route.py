@@ -16,14 +16,14 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import cv2
 import numpy as np
 
 from mapcal.errors import PlanningError
 from mapcal.gridmap import OccupancyMap, map_to_cell_scalar
-from mapcal.nav.bucket_field import pad_costs, traversal_lut
+from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import passable_cells
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
@@ -127,7 +127,9 @@ class RouteResult:
             data["simulation"] = {"arrived": bool(s.arrived), "final_error_m": num(s.final_error_m),
                                   "final_yaw_error": num(s.final_yaw_error), "time_s": num(s.time_s),
                                   "min_clearance_m": num(s.min_clearance_m),
-                                  "collisions": int(s.collisions)}
+                                  "collisions": int(s.collisions), "reason": s.reason,
+                                  "recoveries": [e.to_json_dict() for e in s.recoveries],
+                                  "replans": int(s.replans)}
         return data
 
 
@@ -293,11 +295,44 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     sim = None
     if simulate:
         start_yaw = waypoints[0, 2] if math.isnan(s_pose[2]) else s_pose[2]
+        replan = _replanner(cm, lut, passable, g, (float(xy[-1, 0]), float(xy[-1, 1])), p)
         sim = run_simulation(waypoints, (xy[0, 0], xy[0, 1], start_yaw), tuple(xy[-1]), goal_yaw,
-                             cm, p.dwa, allow_unknown=p.planner.allow_unknown)
+                             cm, p.dwa, allow_unknown=p.planner.allow_unknown,
+                             recovery=p.recovery, replan=replan, progress=progress)
     return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=True,
                        length_m=path_length(xy), cost=float(cost), plan_ms=ms, waypoints=waypoints,
                        simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm)
+
+
+def _replanner(cm: Costmap, lut: np.ndarray, passable: np.ndarray, g: tuple[int, int],
+               goal_xy: tuple[float, float], p: NavParams) -> Callable[[np.ndarray], np.ndarray | None]:
+    """The simulation's replanning: Dijkstra from the robot's pose to the goal cell.
+
+    The goal's whole potential field is computed on the first replan and
+    reused (every later replan is a descent), whichever planner made the first plan.
+    """
+    field: list[np.ndarray] = []
+    padded = pad_costs(cm.costs)
+
+    def replan(pose: np.ndarray) -> np.ndarray | None:
+        try:
+            s = _place((float(pose[0]), float(pose[1])), "start", cm, passable,
+                       p.planner.tolerance, [])
+        except PlanningError:
+            return None
+        if not field:
+            field.append(bucket_potential(padded, lut, g))
+        if not math.isfinite(float(field[0][s[0] + 1, s[1] + 1])):
+            return None
+        cells = descend_padded(field[0], padded, lut, s)
+        xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
+                         cm.resolution, cm.origin)
+        out = np.vstack([np.asarray(pose[:2], dtype=float)[None, :], xy[1:]]) if len(xy) > 1 else xy
+        if map_to_cell_scalar(goal_xy[0], goal_xy[1], cm.resolution, cm.origin) == g:
+            out = np.vstack([out[:-1], np.asarray(goal_xy)[None, :]]) if len(out) > 1 else out
+        return out
+
+    return replan
 
 
 def attach_ends(xy: np.ndarray, s_pose: tuple[float, float, float], g_pose: tuple[float, float, float],

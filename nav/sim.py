@@ -14,6 +14,13 @@ of the goal it stops and rotates in place to the goal heading (as ROS's
 LatchedStopRotateController). Collisions are checked against the map's
 occupied cells after every step.
 
+Above the controller sits move_base's / Nav2's supervision
+(:mod:`mapcal.nav.recovery`): when progress stops (``oscillation_timeout``),
+the local planner has no valid command (``controller_patience``) or no plan
+exists from the pose (``planner_patience``), the next of ``recovery_behaviors``
+(clear_costmap, spin, backup, wait) runs and the robot replans from where it
+stands; every recovery is recorded in :attr:`SimulationResult.recoveries`.
+
 Clearance and collision use costmap_2d's obstacle model: an occupied cell is
 an obstacle point at its centre, and the robot (a disc of ``robot_radius``)
 collides when its centre is closer than ``robot_radius`` to one of them.
@@ -22,7 +29,8 @@ collides when its centre is closer than ``robot_radius`` to one of them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -30,6 +38,8 @@ from mapcal.gridmap import map_to_cell
 from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from mapcal.nav.path import densify
+from mapcal.nav.recovery import Behavior, RecoveryEvent, RecoveryParams, start_behavior
+from mapcal.progress import ProgressFn, report
 
 
 #: Seconds without 5 cm of progress after which the robot turns in place to the plan ahead
@@ -59,7 +69,11 @@ class SimulationResult:
     trajectory : ndarray of shape (N, 3)
         (x, y, yaw) at every control step, map frame.
     reason : str
-        Why the run ended ("arrived", "timeout", "stuck: ...").
+        Why the run ended ("arrived", "timeout ...", "aborted: ...").
+    recoveries : tuple of RecoveryEvent
+        The recovery behaviours that ran, in order (empty when none fired).
+    replans : int
+        Global plans made from the robot's pose during the run (after recoveries).
     """
 
     arrived: bool
@@ -70,6 +84,8 @@ class SimulationResult:
     collisions: int
     trajectory: np.ndarray
     reason: str = ""
+    recoveries: tuple[RecoveryEvent, ...] = ()
+    replans: int = 0
 
 
 def wrap_angle(a: float) -> float:
@@ -239,9 +255,97 @@ def _follow(c: _Controller, pose: np.ndarray, vel: tuple[float, float], t: float
     return v, w
 
 
+#: ``replan(pose) -> plan``: a new global plan (K, 2) from a pose to the goal, or None when none exists.
+ReplanFn = Callable[[np.ndarray], "np.ndarray | None"]
+
+
+@dataclass
+class _Run:
+    """State of one :func:`simulate` call that replans and recovers."""
+
+    path: np.ndarray
+    grid: LocalGrid
+    ctl: _Controller
+    osc_pose: np.ndarray
+    osc_time: float = 0.0
+    plan_failed_since: float | None = None
+    recovery_index: int = 0
+    behavior: Behavior | None = None
+    events: list[RecoveryEvent] = field(default_factory=list)
+    replans: int = 0
+    extra_time: float = 0.0
+
+
+def _new_plan(run: _Run, plan: np.ndarray, costmap: Costmap, allow_unknown: bool,
+              pose: np.ndarray, t: float) -> None:
+    """Drive along a new global plan from the current pose (controller memory reset)."""
+    run.path = densify(np.asarray(plan, dtype=float)[:, :2], costmap.resolution / 4.0)
+    pindex, ps = path_fields(costmap.shape, run.path, costmap.resolution, costmap.origin)
+    run.grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown,
+                         path_xy=run.path, path_index=pindex, path_s=ps)
+    run.ctl = _Controller(lock_pose=pose.copy(), moved_from=pose[:2].copy(), moved_at=t)
+
+
+def _replan(run: _Run, replan: ReplanFn | None, costmap: Costmap, allow_unknown: bool,
+            pose: np.ndarray, t: float) -> bool:
+    """Replan from the current pose (move_base's PLANNING state); False when no plan exists."""
+    if replan is None:
+        run.ctl = _Controller(lock_pose=pose.copy(), moved_from=pose[:2].copy(), moved_at=t,
+                              progress=run.ctl.progress)
+        return True
+    plan = replan(pose)
+    if plan is None or len(plan) < 2:
+        return False
+    run.replans += 1
+    _new_plan(run, plan, costmap, allow_unknown, pose, t)
+    return True
+
+
+def _trigger(run: _Run, pose: np.ndarray, t: float, rp: RecoveryParams) -> str | None:
+    """Which recovery trigger fired this period, if any (move_base's checks)."""
+    if np.hypot(*(pose[:2] - run.osc_pose[:2])) >= rp.oscillation_distance:
+        run.osc_pose, run.osc_time = pose.copy(), t
+        run.recovery_index = 0  # progress: the next recovery starts the sequence again
+    if run.plan_failed_since is not None and t - run.plan_failed_since >= rp.planner_patience:
+        return "planner"
+    if run.ctl.no_valid >= rp.controller_patience:
+        return "controller"
+    if rp.oscillation_timeout > 0 and t - run.osc_time >= rp.oscillation_timeout:
+        return "oscillation"
+    return None
+
+
+def _start_recovery(run: _Run, trigger: str, pose: np.ndarray, t: float, p: DWAParams,
+                    rp: RecoveryParams) -> str | None:
+    """Start the next recovery behaviour; returns an abort reason when none is left."""
+    if not rp.recovery_behavior_enabled:
+        return f"aborted: {trigger} trigger, recovery behaviours disabled"
+    if run.recovery_index >= rp.number_of_retries:
+        tried = ", ".join(e.behavior for e in run.events[len(run.events) - run.recovery_index:]) or "none"
+        return f"aborted: {trigger} trigger after {run.recovery_index} recoveries without progress ({tried})"
+    name = rp.recovery_behaviors[run.recovery_index % len(rp.recovery_behaviors)]
+    run.recovery_index += 1
+    run.events.append(RecoveryEvent(time_s=t, behavior=name, trigger=trigger,
+                                    x=float(pose[0]), y=float(pose[1])))
+    ahead = run.path[min(run.ctl.progress + 20, len(run.path) - 1)]
+    sign = wrap_angle(math.atan2(ahead[1] - pose[1], ahead[0] - pose[0]) - pose[2])
+    grid = run.grid
+    run.behavior = start_behavior(name, rp, p.sim_period, min(p.max_vel_theta, 1.0),
+                                  p.acc_lim_theta, p.acc_lim_x, sign,
+                                  lambda pts: legal_cells(pts, grid))
+    # the time lost before the trigger fired extends the run's limit (as the behaviour's own time)
+    run.extra_time += min(t - run.osc_time, rp.oscillation_timeout if trigger == "oscillation"
+                          else max(rp.controller_patience, rp.planner_patience))
+    run.osc_time = t  # the recovery gets its own time before the progress check fires again
+    run.ctl.no_valid = 0.0
+    return None
+
+
 def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple[float, float],
              goal_yaw: float | None, costmap: Costmap, params: DWAParams | None = None, *,
-             allow_unknown: bool = False, max_time: float | None = None) -> SimulationResult:
+             allow_unknown: bool = False, max_time: float | None = None,
+             recovery: RecoveryParams | None = None, replan: ReplanFn | None = None,
+             progress: ProgressFn | None = None) -> SimulationResult:
     """Drive a differential-drive robot along a global plan with DWA until the goal.
 
     Parameters
@@ -260,28 +364,44 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     allow_unknown : bool
         Whether the local planner may drive through unknown cells.
     max_time : float, optional
-        Time limit, s (default ``30 + 3 * plan length / max_vel_x``).
+        Time limit, s (default ``30 + 3 * plan length / max_vel_x``), extended by
+        the time every recovery took, its trigger's wait included.
+    recovery : RecoveryParams, optional
+        Progress checks and recovery behaviours (:mod:`mapcal.nav.recovery`;
+        defaults: move_base / Nav2).
+    replan : callable, optional
+        ``replan(pose) -> plan or None``: a new global plan from the current
+        pose, used after every recovery (without it the robot keeps the first
+        plan and only its controller memory is reset).
+    progress : callable, optional
+        ``progress("simulate", fraction of the time limit)`` once per simulated second.
 
     Returns
     -------
     SimulationResult
+        With the recoveries that fired (``recoveries``) and the replans made.
     """
     p = params or DWAParams()
+    rp = recovery or RecoveryParams()
     dt = p.sim_period
-    path = densify(np.asarray(plan, dtype=float)[:, :2], costmap.resolution / 4.0)
-    pindex, ps = path_fields(costmap.shape, path, costmap.resolution, costmap.origin)
-    limit = max_time if max_time is not None else 30.0 + 3.0 * float(ps[-1]) / p.max_vel_x
-    grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown,
-                     path_xy=path, path_index=pindex, path_s=ps)
+    pose = np.asarray(start, dtype=float).copy()
+    run = _Run(path=np.empty((0, 2)), grid=LocalGrid(costmap.costs, costmap.resolution, costmap.origin),
+               ctl=_Controller(), osc_pose=pose.copy())
+    _new_plan(run, plan, costmap, allow_unknown, pose, 0.0)
+    assert run.grid.path_s is not None
+    base_limit = max_time if max_time is not None else 30.0 + 3.0 * float(run.grid.path_s[-1]) / p.max_vel_x
     radius = costmap.params.robot_radius
     reach = radius + 0.5
     goal = np.asarray(goal_xy, dtype=float)
-    pose = np.asarray(start, dtype=float).copy()
-    ctl = _Controller(lock_pose=pose.copy(), moved_from=pose[:2].copy())
     vel, t, latched, reason = (0.0, 0.0), 0.0, False, "timeout"
     traj = [pose.copy()]
     min_clear, collisions, in_collision = reach - radius, 0, False
-    while t < limit:
+    steps_per_report = max(1, int(round(1.0 / dt)))
+    step = 0
+    while t < base_limit + run.extra_time:
+        step += 1
+        if step % steps_per_report == 0:
+            report(progress, "simulate", t / (base_limit + run.extra_time))
         dist_goal = float(np.hypot(*(goal - pose[:2])))
         latched = latched or dist_goal <= p.xy_goal_tolerance
         if latched:
@@ -290,11 +410,27 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
             if done:
                 reason = "arrived"
                 break
+        elif run.behavior is not None:
+            v, w, finished = run.behavior.step(pose, vel)
+            run.extra_time += dt
+            if finished:
+                run.behavior = None
+                ok = _replan(run, replan, costmap, allow_unknown, pose, t)
+                run.plan_failed_since = None if ok else t
         else:
-            v, w = _follow(ctl, pose, vel, t, path, grid, dist_goal, p)
-            if ctl.no_valid > 10.0:
-                reason = "stuck: no valid DWA trajectory for 10 s"
-                break
+            trig = _trigger(run, pose, t, rp)
+            if trig is not None:
+                abort = _start_recovery(run, trig, pose, t, p, rp)
+                if abort is not None:
+                    reason = abort
+                    break
+                v, w = math.copysign(max(0.0, abs(vel[0]) - p.acc_lim_x * dt), vel[0]), 0.0
+            elif run.plan_failed_since is not None:
+                ok = _replan(run, replan, costmap, allow_unknown, pose, t)
+                run.plan_failed_since = None if ok else run.plan_failed_since
+                v, w = 0.0, 0.0
+            else:
+                v, w = _follow(run.ctl, pose, vel, t, run.path, run.grid, dist_goal, p)
         pose = _advance(pose, v, w, dt)
         vel, t = (v, w), t + dt
         traj.append(pose.copy())
@@ -309,7 +445,8 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     return SimulationResult(arrived=reason == "arrived", final_error_m=final_err,
                             final_yaw_error=yaw_error, time_s=round(t, 6),
                             min_clearance_m=float(min_clear), collisions=collisions,
-                            trajectory=np.asarray(traj), reason=reason)
+                            trajectory=np.asarray(traj), reason=reason,
+                            recoveries=tuple(run.events), replans=run.replans)
 
 
 def _where(pose: np.ndarray, final_err: float, costmap: Costmap) -> str:

@@ -184,8 +184,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="drive each plan with the DWA local planner on a simulated robot")
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap / planner / DWAPlannerROS parameter file")
-    p.add_argument("--planner", default="dijkstra",
-                   help="global planner: dijkstra (default), astar, or an OMPL planner")
+    from mapcal.nav.planners import planner_help, planner_names
+
+    p.add_argument("--planner", default=planner_names()[0], help=planner_help())
     p.add_argument("--cache", metavar="DIR",
                    help="keep the costmap and each goal's potential field here, across sessions "
                    "(default: a temporary folder for this session, removed at the end)")
@@ -208,10 +209,11 @@ def _make_planner(occ_map: OccupancyMap, args: argparse.Namespace, params: Any, 
 
 def run(args: argparse.Namespace) -> int:
     """Load map and labels, place the robot, then serve stdin line by line."""
-    from mapcal.nav.route import PLANNERS
+    from mapcal.nav.planners import planner_names
 
-    if args.planner not in PLANNERS:
-        raise InputError(f"--planner {args.planner!r} is not a planner; use one of {', '.join(PLANNERS)}")
+    if args.planner not in planner_names():
+        raise InputError(f"--planner {args.planner!r} is not a planner; use one of "
+                         f"{', '.join(planner_names())}")
     occ_map = load_map(args.map)
     labels = load_labels(args.labels)
     if not labels:

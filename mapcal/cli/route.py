@@ -34,7 +34,7 @@ Exit status: 0 routed, 2 bad request or unreachable goal (one 'error:' line).
 
 def register(subparsers: Any) -> None:
     """Add the ``route`` sub-command."""
-    from mapcal.nav.route import PLANNERS
+    from mapcal.nav.planners import planner_help, planner_names
 
     p = subparsers.add_parser("route", help="plan a route to a label or position (Dijkstra + DWA)",
                               description=DESCRIPTION, epilog=_params_epilog(),
@@ -45,8 +45,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame")
     p.add_argument("--to", metavar="X,Y[,YAW]", help="goal position instead of a QUERY")
     p.add_argument("--from", dest="start", metavar="X,Y[,YAW]|LABEL", help="start pose or label")
-    p.add_argument("--planner", default="dijkstra", metavar="NAME",
-                   help=f"global planner: {', '.join(PLANNERS)} (default dijkstra)")
+    p.add_argument("--planner", default=planner_names()[0], metavar="NAME",
+                   help=planner_help())
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap / global_planner / DWAPlannerROS parameter YAML")
     p.add_argument("--simulate", action="store_true", help="drive the plan with DWA in simulation")
@@ -183,10 +183,13 @@ def write_route_files(result: Any, folder: Path, start_info: dict, goal_info: di
 def run(args: argparse.Namespace) -> int:
     """Resolve start and goal, plan, print, write outputs."""
     from mapcal.gridmap import load_map
-    from mapcal.nav.route import PLANNERS, plan_route
+    from mapcal.nav.planners import planner_names
+    from mapcal.nav.route import plan_route
+    from mapcal.progress import cli_progress
 
-    if args.planner not in PLANNERS:
-        raise PlanningError(f"--planner {args.planner!r}: unknown planner; use one of {', '.join(PLANNERS)}")
+    if args.planner not in planner_names():
+        raise PlanningError(f"--planner {args.planner!r}: unknown planner; use one of "
+                            f"{', '.join(planner_names())}")
     if args.out:
         check_output_dir(args.out, args.force)
     if not (args.time_budget > 0 and math.isfinite(args.time_budget)):
@@ -202,10 +205,11 @@ def run(args: argparse.Namespace) -> int:
         from mapcal.nav.ros_params import load_nav_params
 
         params = load_nav_params(args.params)
-    result = plan_route(occ_map, start, goal, params=params, planner=args.planner,
-                        simulate=args.simulate, cache_dir=Path(args.cache) if args.cache else None,
-                        goal_id=goal_info.get("id"), rng_seed=args.seed,
-                        time_budget=args.time_budget)
+    with cli_progress(json_output=args.json, label="mapcal route") as progress:
+        result = plan_route(occ_map, start, goal, params=params, planner=args.planner,
+                            simulate=args.simulate, cache_dir=Path(args.cache) if args.cache else None,
+                            goal_id=goal_info.get("id"), rng_seed=args.seed,
+                            time_budget=args.time_budget, progress=progress)
     if not result.reachable:
         raise PlanningError(f"--map {args.map}: " + "; ".join(result.notes))
     for note in result.notes:
