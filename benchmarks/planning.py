@@ -1,26 +1,39 @@
-"""Planning benchmarks: potential field vs scikit-image MCP and SciPy, A*, DWA step vs a loop.
+"""Planning benchmarks: ``mapcal route`` vs ROS navfn's C++ and scikit-image's MCP, cache, numba, DWA.
 
-One run prints, for office-like grids of 1000^2, 2000^2 and 4000^2 cells (20 %
-obstacles): our full potential field (CSR graph construction + SciPy's
-compiled Dijkstra, from the traversal-cost grid), scikit-image's
-``MCP_Geometric`` (construction + ``find_costs``), SciPy's dijkstra on a CSR
-built the straightforward way (COO edge lists -> CSR), a plain heapq
-Dijkstra (small grids only), and a single-query A*; then one DWA control step
-(20 x 40 samples, 1.7 s horizon at 0.1 s) against a loop-per-sample Python
-DWA with the same critics, checking both choose the same command.
+One run prints, on office-like grids of 1000^2, 2000^2 and 4000^2 cells
+(0.05 m, 5 m rooms with doors, 14 % clutter; start and goal in opposite
+corners):
+
+* ``plan_ms`` of :func:`mapcal.nav.route.plan_route` end to end (costmap,
+  inflation, field, path; in-process, warm), against ROS navfn's own C++
+  full-field propagation (``../shared/reference/navfn``, built with g++ -O2,
+  timing reference only) on the same costmap and against scikit-image's
+  ``MCP_Geometric`` construction + ``find_costs``, interleaved, medians;
+* the path cost against exact 8-connected Dijkstra (SciPy on a CSR graph);
+* ``mapcal route --json`` in a fresh process: its ``plan_ms``, wall time and
+  peak memory (max RSS);
+* numba: install size, a cold compile (empty cache) and a warm cache load, in
+  fresh processes, as ``mapcal route`` runs;
+* the route cache: first query vs repeated queries to one goal;
+* one DWA control step against the loop-per-sample reference
+  (:mod:`mapcal.nav.dwa_reference`).
 
 Usage::
 
-    python benchmarks/planning.py                      # full run
-    python benchmarks/planning.py --sizes 500 --repeat 1 --heapq-max 500   # quick
+    python benchmarks/planning.py                          # full run (~5 min on 2 cores)
+    python benchmarks/planning.py --sizes 500 --repeat 1   # quick
 """
 
 from __future__ import annotations
 
 import argparse
-import heapq
+import json
 import math
+import os
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -29,11 +42,14 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from mapcal.gridmap import OccupancyMap, save_map  # noqa: E402
 from mapcal.nav.costmap import build_costmap  # noqa: E402
-from mapcal.nav.dijkstra import NEIGHBOURS, NavfnParams, astar, build_graph, navfn_potential, traversal_costs  # noqa: E402
+from mapcal.nav.dijkstra import NavfnParams, navfn_potential, traversal_costs  # noqa: E402
 from mapcal.nav.dwa import (DWAParams, LocalGrid, dwa_step, dynamic_window, path_fields,  # noqa: E402
-                     rollout_steps, sample_velocities)
+                            rollout_steps, sample_velocities)
+from mapcal.nav.dwa_reference import loop_dwa_command  # noqa: E402
 from mapcal.nav.path import densify  # noqa: E402
+from mapcal.nav.route import plan_route  # noqa: E402
 
 
 def office_grid(n: int, seed: int = 0) -> np.ndarray:
@@ -64,152 +80,152 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
     return best, out
 
 
-def scipy_naive(trav: np.ndarray, goal: tuple[int, int]) -> np.ndarray:
-    """Reference: edge lists per direction, COO -> CSR, then scipy's dijkstra."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
-
-    h, w = trav.shape
-    idx = np.arange(h * w).reshape(h, w)
-    rows, cols, vals = [], [], []
-    fin = np.isfinite(trav)
-    for dr, dc, step in NEIGHBOURS:
-        r0, r1 = max(0, -dr), h - max(0, dr)
-        c0, c1 = max(0, -dc), w - max(0, dc)
-        a = (slice(r0, r1), slice(c0, c1))
-        b = (slice(r0 + dr, r1 + dr), slice(c0 + dc, c1 + dc))
-        ok = fin[a] & fin[b]
-        if dr and dc:
-            ok &= fin[b[0], a[1]] & fin[a[0], b[1]]
-        rows.append(idx[a][ok])
-        cols.append(idx[b][ok])
-        vals.append(step * 0.5 * (trav[a][ok] + trav[b][ok]))
-    m = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                   shape=(h * w, h * w)).tocsr()
-    return dijkstra(m, directed=True, indices=goal[0] * w + goal[1]).reshape(h, w)
+def shared_dir() -> Path | None:
+    for cand in (REPO.parent / "shared", REPO.parent.parent / "shared"):
+        if (cand / "reference").is_dir():
+            return cand
+    return None
 
 
-def heapq_dijkstra(trav: np.ndarray, goal: tuple[int, int]) -> np.ndarray:
-    """Reference: textbook Dijkstra with heapq, one Python step per cell."""
-    h, w = trav.shape
-    t = trav.tolist()
-    dist = [[math.inf] * w for _ in range(h)]
-    dist[goal[0]][goal[1]] = 0.0
-    pq = [(0.0, goal[0], goal[1])]
-    while pq:
-        d, r, c = heapq.heappop(pq)
-        if d > dist[r][c]:
-            continue
-        for dr, dc, step in NEIGHBOURS:
-            rr, cc = r + dr, c + dc
-            if not (0 <= rr < h and 0 <= cc < w) or t[rr][cc] == math.inf:
-                continue
-            if dr and dc and (t[r + dr][c] == math.inf or t[r][c + dc] == math.inf):
-                continue
-            nd = d + step * 0.5 * (t[r][c] + t[rr][cc])
-            if nd < dist[rr][cc]:
-                dist[rr][cc] = nd
-                heapq.heappush(pq, (nd, rr, cc))
-    return np.array(dist)
+def corner_cells(cm_costs: np.ndarray, n: int) -> tuple[tuple[int, int], tuple[int, int]]:
+    """Free cells nearest to (0.05 n, 0.05 n) and (0.95 n, 0.95 n), as in navfn's office benchmark."""
+    free = np.argwhere(cm_costs == 0)
+    a, b = (free[np.argmin(np.abs(free - round(f * n)).sum(axis=1))] for f in (0.05, 0.95))
+    return (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))
 
 
-def bench_fields(sizes: list[int], repeat: int, heapq_max: int) -> None:
+def fresh_route(yaml_path: Path, start_xy: tuple[float, float], goal_xy: tuple[float, float],
+                env: dict[str, str] | None = None) -> dict:
+    """``mapcal route --json`` in a new process: its plan_ms, wall time and peak memory (wait4's max RSS)."""
+    cmd = [sys.executable, "-m", "mapcal", "route", "--map", str(yaml_path), "--from",
+           f"{start_xy[0]:.3f},{start_xy[1]:.3f}", "--to", f"{goal_xy[0]:.3f},{goal_xy[1]:.3f}", "--json"]
+    full_env = {**os.environ, **(env or {})}
+    t0 = time.perf_counter()
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # child: stdout into the pipe, then become `python -m mapcal route`
+        os.close(r)
+        os.dup2(w, 1)
+        os.chdir("/")
+        os.execve(sys.executable, cmd, full_env)
+    os.close(w)
+    with os.fdopen(r) as f:
+        out = f.read()
+    _, status, usage = os.wait4(pid, 0)
+    if status != 0:
+        raise SystemExit(f"mapcal route failed ({' '.join(cmd)})")
+    return {"plan_ms": json.loads(out)["plan_ms"], "wall_s": time.perf_counter() - t0,
+            "rss_mib": usage.ru_maxrss / 1024}
+
+
+def bench_route(sizes: list[int], repeat: int, exact_max: int) -> None:
+    ref = shared_dir()
+    time_navfn = None
+    if ref is not None:
+        sys.path.insert(0, str(ref / "reference" / "navfn"))
+        time_navfn = __import__("navfn_bench").time_navfn  # the reference's timing helper
+    else:
+        print("../shared/reference/navfn not found: the navfn column is skipped")
     try:
         from skimage.graph import MCP_Geometric
     except ImportError:
         MCP_Geometric = None
-        print("scikit-image is not installed: the MCP_Geometric column is skipped "
-              "(pip install scikit-image in the benchmark environment)")
-    print("\nPotential field, full grid from the goal (best of %d), seconds" % repeat)
-    print(f"{'grid':>10s} {'ours':>7s} {'(graph':>7s} {'+dijk)':>7s} {'MCP':>7s} {'(build':>7s} "
-          f"{'+find)':>7s} {'ours/MCP':>9s} {'scipy':>7s} {'heapq':>7s} {'A* 1q':>7s} {'max|diff|':>10s}")
+        print("scikit-image is not installed: the MCP_Geometric column is skipped")
+    print(f"\nRoute planning end to end, medians of {repeat} interleaved runs, ms")
+    print(f"{'grid':>8s} {'ours':>8s} {'navfn':>8s} {'MCP':>8s} {'ours/navfn':>11s} {'ours/MCP':>9s} "
+          f"{'cost vs exact':>14s} | fresh process: {'plan_ms':>8s} {'wall s':>7s} {'max RSS MiB':>11s}")
     for n in sizes:
         grid = office_grid(n)
+        occ = OccupancyMap.from_occupancy_grid(grid, 0.05, (0.0, 0.0, 0.0))
         cm = build_costmap(grid, 0.05, (0.0, 0.0, 0.0))
-        trav = traversal_costs(cm.costs, NavfnParams())
-        free = np.argwhere(np.isfinite(trav))
-        goal = tuple(int(v) for v in free[np.argmin(np.abs(free - n // 2).sum(axis=1))])
-        start = tuple(int(v) for v in free[np.argmin(np.abs(free - [n // 5, n // 5]).sum(axis=1))])
-        t_graph, graph = best_of(lambda: build_graph(trav), repeat)
-        t_dijk, pot = best_of(lambda: navfn_potential(trav, goal, graph), repeat)
-        ours = t_graph + t_dijk
-        row = f"{n:>5d}^2    {ours:7.3f} {t_graph:7.3f} {t_dijk:7.3f}"
-        diff = 0.0
-        if MCP_Geometric is not None:
-            costs = np.where(np.isfinite(trav), trav, -1.0)
-            t_b, mcp = best_of(lambda: MCP_Geometric(costs, fully_connected=True), repeat)
-            t_f, (mcp_pot, _) = best_of(lambda: mcp.find_costs([goal]), repeat)
-            row += f" {t_b + t_f:7.3f} {t_b:7.3f} {t_f:7.3f} {ours / (t_b + t_f):9.2f}"
+        s, g = corner_cells(cm.costs, n)
+        sxy, gxy = tuple(occ.cell_to_map(np.array(s))), tuple(occ.cell_to_map(np.array(g)))
+        ours, navfn, mcp = [], [], []
+        plan_route(occ, sxy, gxy)  # compile / load the kernels once
+        for _ in range(repeat):
+            r = plan_route(occ, sxy, gxy)
+            ours.append(r.plan_ms)
+            if time_navfn is not None:
+                navfn += time_navfn(cm.costs, s, g, reps=1)
+            if MCP_Geometric is not None:
+                trav = traversal_costs(cm.costs, NavfnParams())
+                costs = np.where(np.isfinite(trav), trav, -1.0)
+                t0 = time.perf_counter()
+                m = MCP_Geometric(costs, fully_connected=True)
+                m.find_costs([g])
+                mcp.append((time.perf_counter() - t0) * 1e3)
+                del m, costs, trav
+        o = statistics.median(ours)
+        nv = statistics.median(navfn) if navfn else math.nan
+        mc = statistics.median(mcp) if mcp else math.nan
+        if n <= exact_max:
+            exact = float(navfn_potential(traversal_costs(cm.costs, NavfnParams()), g)[s])
+            dev = f"{(r.cost - exact) / exact:+.1e}"
         else:
-            row += f" {'-':>7s} {'-':>7s} {'-':>7s} {'-':>9s}"
-        t_s, ref = best_of(lambda: scipy_naive(trav, goal), 1)
-        fin = np.isfinite(ref)
-        diff = float(np.max(np.abs(pot[fin] - ref[fin]))) if fin.any() else 0.0
-        row += f" {t_s:7.3f}"
-        if n <= heapq_max:
-            t_h, ref_h = best_of(lambda: heapq_dijkstra(trav, goal), 1)
-            diff = max(diff, float(np.max(np.abs(pot[fin] - ref_h[fin]))))
-            row += f" {t_h:7.2f}"
-        else:
-            row += f" {'-':>7s}"
-        t_a, (a_cost, _) = best_of(lambda: astar(trav, start, goal, NavfnParams().neutral_cost), 1)
-        assert abs(a_cost - pot[start]) <= 1e-6 * pot[start], "A* cost differs from Dijkstra's"
-        row += f" {t_a:7.3f} {diff:10.2e}"
-        print(row, flush=True)
-        del graph, pot, ref
-    print("ours = build_graph + navfn_potential from the traversal-cost grid; MCP = MCP_Geometric("
-          "costs) + find_costs; scipy = COO->CSR build + scipy dijkstra; heapq = pure Python;\n"
-          "A* 1q = one start-goal query (includes its O(N) graph build); max|diff| = our field vs "
-          "scipy / heapq on the same graph (MCP_Geometric allows corner cutting, so it differs).")
+            dev = "-"
+        with tempfile.TemporaryDirectory() as tmp:
+            save_map(occ, Path(tmp) / "office.yaml")
+            fresh = fresh_route(Path(tmp) / "office.yaml", sxy, gxy)
+        print(f"{n:>6d}^2 {o:8.1f} {nv:8.1f} {mc:8.1f} {o / nv:11.2f} {o / mc:9.3f} {dev:>14s} | "
+              f"{'':15s}{fresh['plan_ms']:8.1f} {fresh['wall_s']:7.2f} {fresh['rss_mib']:11.0f}", flush=True)
+    print("ours = plan_route's plan_ms (occupancy grid -> costmap + inflation -> bucket-queue Dijkstra "
+          "-> path, smoothed);\nnavfn = NavFn::propNavFnDijkstra full field (C++, -O2) on the same "
+          "costmap; MCP = MCP_Geometric(costs) + find_costs([goal]);\ncost vs exact = (ours - exact "
+          "Dijkstra) / exact at the start; fresh process = `mapcal route --json` in a new interpreter.")
 
 
-def loop_dwa(pose, vel, grid: LocalGrid, path: np.ndarray, p: DWAParams):
-    """Reference DWA: one sample at a time, one trajectory point at a time, the same critics
-    and the same look-ups (costmap cell, nearest plan point, arc length along the plan)."""
-    samples = sample_velocities(dynamic_window(vel, p, math.hypot(*(path[-1] - pose[:2]))), p)
-    n = rollout_steps(samples, p)
-    costs, index, plan, s_along = grid.costs, grid.path_index, grid.path_xy, grid.path_s
-    h, w = costs.shape
-    x0, y0, res = grid.origin[0], grid.origin[1], grid.resolution
-    end = plan[-1]
-    d = plan[-1] - plan[-2]
-    front = end + p.forward_point_distance * d / math.hypot(*d)
-    s_goal = s_along[-1]
+def bench_numba() -> None:
+    import importlib.util
 
-    def to_plan(px: float, py: float) -> tuple[float, float]:
-        r = min(max(math.floor((py - y0) / res), 0), h - 1)
-        c = min(max(math.floor((px - x0) / res), 0), w - 1)
-        j = index[r, c]
-        dist = math.hypot(px - plan[j, 0], py - plan[j, 1])
-        return dist, abs(s_goal - s_along[j]) + dist
+    sizes = []
+    for mod in ("numba", "llvmlite"):
+        spec = importlib.util.find_spec(mod)
+        if spec and spec.origin:
+            root = Path(spec.origin).parent
+            sizes.append(sum(f.stat().st_size for f in root.rglob("*") if f.is_file()) / 2**20)
+    print(f"\nnumba: installed size numba + llvmlite {sum(sizes):.0f} MiB "
+          f"({' + '.join(f'{v:.0f}' for v in sizes)})")
+    n = 1000
+    grid = office_grid(n)
+    occ = OccupancyMap.from_occupancy_grid(grid, 0.05, (0.0, 0.0, 0.0))
+    cm = build_costmap(grid, 0.05, (0.0, 0.0, 0.0))
+    s, g = corner_cells(cm.costs, n)
+    sxy, gxy = tuple(occ.cell_to_map(np.array(s))), tuple(occ.cell_to_map(np.array(g)))
+    with tempfile.TemporaryDirectory() as tmp:
+        save_map(occ, Path(tmp) / "office.yaml")
+        # the per-user cache only, as for an installed (read-only) site-packages
+        env = {"NUMBA_CACHE_DIR": str(Path(tmp) / "numba-cache")}
+        cold = fresh_route(Path(tmp) / "office.yaml", sxy, gxy, env)
+        warm = fresh_route(Path(tmp) / "office.yaml", sxy, gxy, env)
+    print(f"  mapcal route at {n}^2 in a fresh process: cold (empty cache, compiles): plan_ms "
+          f"{cold['plan_ms']:.0f}, wall {cold['wall_s']:.2f} s; warm (cache loaded): plan_ms "
+          f"{warm['plan_ms']:.0f}, wall {warm['wall_s']:.2f} s")
 
-    best, best_cost = (0.0, 0.0), math.inf
-    for v, wz in samples.tolist():
-        x, y, th = pose
-        worst, legal = 0, True
-        for k in range(1, n + 1):
-            t = p.sim_time * k / n
-            if abs(wz) < 1e-9:
-                px, py = x + v * t * math.cos(th), y + v * t * math.sin(th)
-            else:
-                px = x + v / wz * (math.sin(th + wz * t) - math.sin(th))
-                py = y - v / wz * (math.cos(th + wz * t) - math.cos(th))
-            c, r = math.floor((px - x0) / res), math.floor((py - y0) / res)
-            if not (0 <= r < h and 0 <= c < w) or costs[r, c] >= 253:
-                legal = False
-                break
-            worst = max(worst, int(costs[r, c]))
-        if not legal:
-            continue
-        eth = th + wz * p.sim_time
-        fx, fy = px + p.forward_point_distance * math.cos(eth), py + p.forward_point_distance * math.sin(eth)
-        pd, gd = to_plan(px, py)
-        pf, _ = to_plan(fx, fy)
-        total = (p.path_distance_bias * (pd + pf) + p.goal_distance_bias * (
-            gd + math.hypot(fx - front[0], fy - front[1])) + p.occdist_scale * worst)
-        if total < best_cost:
-            best, best_cost = (v, wz), total
-    return best, best_cost
+
+def bench_cache(n: int, queries: int) -> None:
+    grid = office_grid(n)
+    occ = OccupancyMap.from_occupancy_grid(grid, 0.05, (0.0, 0.0, 0.0))
+    cm = build_costmap(grid, 0.05, (0.0, 0.0, 0.0))
+    cells = np.argwhere(cm.costs == 0)
+    rng = np.random.default_rng(0)
+    goal = occ.cell_to_map(cells[np.argmin(np.abs(cells - n // 2).sum(axis=1))])
+    starts = occ.cell_to_map(cells[rng.integers(len(cells), size=queries + 1)])
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        plan_route(occ, starts[0], goal, cache_dir=Path(tmp))
+        first = time.perf_counter() - t0
+        times = []
+        for st in starts[1:]:
+            t0 = time.perf_counter()
+            plan_route(occ, st, goal, cache_dir=Path(tmp))
+            times.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    plan_route(occ, starts[1], goal)
+    uncached = time.perf_counter() - t0
+    med = statistics.median(times)
+    print(f"\nRoute cache at {n}^2 ({queries} repeated queries to one goal): first query (field "
+          f"computed and stored) {first * 1e3:.0f} ms, repeated median {med * 1e3:.0f} ms: speed-up "
+          f"{first / med:.1f} x (uncached single query {uncached * 1e3:.0f} ms: {uncached / med:.1f} x)")
 
 
 def bench_dwa(repeat: int) -> None:
@@ -241,7 +257,7 @@ def bench_dwa(repeat: int) -> None:
         samples = sample_velocities(dynamic_window(vel, p, 1.5), p)
         t_v, res_v = best_of(lambda: dwa_step(pose, vel, lg, path, p, goal_index=goal_index),
                              max(repeat, 20))
-        t_l, (cmd, cost) = best_of(lambda: loop_dwa(pose, vel, lg, path, p), repeat)
+        t_l, (cmd, cost) = best_of(lambda: loop_dwa_command(pose, vel, lg, path, p), repeat)
         same = abs(cmd[0] - res_v.v) < 1e-12 and abs(cmd[1] - res_v.w) < 1e-12 \
             and abs(cost - res_v.cost) < 1e-9 * max(1.0, cost)
         print(f"{str(vel):>14s} {len(samples):8d} {rollout_steps(samples, p):6d} {t_v * 1e3:8.2f} "
@@ -252,14 +268,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", type=int, nargs="*", default=[1000, 2000, 4000],
                     help="grid sizes (cells per side)")
-    ap.add_argument("--repeat", type=int, default=3, help="repetitions (best is reported)")
-    ap.add_argument("--heapq-max", type=int, default=1000,
-                    help="largest grid for the pure-Python heapq reference")
-    ap.add_argument("--skip-fields", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3, help="interleaved repetitions (median reported)")
+    ap.add_argument("--exact-max", type=int, default=4000,
+                    help="largest grid for the exact SciPy Dijkstra cost check")
+    ap.add_argument("--cache-size", type=int, default=2000, help="grid size of the route-cache test")
+    ap.add_argument("--skip-numba", action="store_true")
     ap.add_argument("--skip-dwa", action="store_true")
     args = ap.parse_args(argv)
-    if not args.skip_fields:
-        bench_fields(args.sizes, args.repeat, args.heapq_max)
+    bench_route(args.sizes, args.repeat, args.exact_max)
+    if not args.skip_numba:
+        bench_numba()
+    bench_cache(args.cache_size, 5)
     if not args.skip_dwa:
         bench_dwa(args.repeat)
     return 0

@@ -32,10 +32,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from mapcal.nav.costmap import LETHAL_OBSTACLE
 from mapcal.nav.dijkstra import NavfnParams, traversal_costs
+from mapcal.nav.jit import compiled
 
 __all__ = ["bucket_potential", "descend_padded", "pad_costs", "traversal_lut"]
 
@@ -69,7 +69,7 @@ def traversal_lut(params: NavfnParams) -> np.ndarray:
     return traversal_costs(np.arange(256, dtype=np.uint8)[None, :], params)[0]
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.ndarray,
           buf: np.ndarray, cap: int, count: np.ndarray, state: np.ndarray, stop: int,
           delta: float) -> bool:  # pragma: no cover - compiled
@@ -195,7 +195,7 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
     return dist.reshape(cp.shape)
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def _descend(pot: np.ndarray, cp: np.ndarray, lut: np.ndarray,
              start: int) -> np.ndarray:  # pragma: no cover - compiled
     """Steepest descent on flat padded arrays; returns the visited flat indices (-1 on a stall)."""

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from numba import njit
 
 from mapcal.errors import ParamsError
 from mapcal.gridmap import map_to_cell
+from mapcal.nav.jit import compiled
 
 #: costmap_2d cost values (cost_values.h).
 FREE_SPACE = 0
@@ -194,7 +194,7 @@ def lethal_distance_sq(lethal: np.ndarray) -> np.ndarray:
     return np.rint(d, out=d).astype(np.int64)
 
 
-@njit(cache=True, nogil=True)
+@compiled
 def _merge_inflation(static: np.ndarray, dt: np.ndarray, lut: np.ndarray, inflate_unknown: bool,
                      merged: np.ndarray, distance: np.ndarray) -> None:  # pragma: no cover - compiled
     """One pass per cell: squared distance -> cost (lut), merged with the static layer's rules."""

@@ -113,3 +113,21 @@ def test_impassable_goal_is_refused():
     costs = np.full((5, 5), 254, np.uint8)
     with pytest.raises(ValueError, match="impassable"):
         bucket_potential(pad_costs(costs), traversal_lut(NavfnParams()), (2, 2))
+
+
+def test_kernels_compile_without_a_writable_cache(monkeypatch):
+    """No cache folder can be written (read-only install and home): compile per process, still work."""
+    import numba
+    import numba.core.caching as caching
+
+    from mapcal.nav.jit import compiled
+
+    monkeypatch.setattr(caching.CacheImpl, "_locator_classes", [])
+
+    def twice(x):
+        return 2 * x
+
+    with pytest.raises(RuntimeError, match="no locator"):  # what numba itself does then
+        numba.njit(cache=True)(twice)
+    kernel = compiled(twice)
+    assert kernel(21) == 42

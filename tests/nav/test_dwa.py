@@ -10,45 +10,7 @@ import pytest
 from mapcal.errors import ParamsError
 from mapcal.nav.costmap import build_costmap
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, dynamic_window, rollout, rollout_steps, sample_velocities
-
-
-def loop_scores(pose, samples, grid, path, params, n_steps):
-    """One sample at a time, one point at a time: the same critics, written out."""
-    out = []
-    h, w = grid.costs.shape
-    for v, wz in samples:
-        x, y, th = pose
-        worst, legal = 0, True
-        for k in range(1, n_steps + 1):
-            t = params.sim_time * k / n_steps
-            if abs(wz) < 1e-9:
-                px, py = x + v * t * math.cos(th), y + v * t * math.sin(th)
-            else:
-                px = x + v / wz * (math.sin(th + wz * t) - math.sin(th))
-                py = y - v / wz * (math.cos(th + wz * t) - math.cos(th))
-            c = math.floor((px - grid.origin[0]) / grid.resolution)
-            r = math.floor((py - grid.origin[1]) / grid.resolution)
-            if not (0 <= r < h and 0 <= c < w) or grid.costs[r, c] >= 253:
-                legal = False
-                break
-            worst = max(worst, int(grid.costs[r, c]))
-        if not legal:
-            out.append(math.inf)
-            continue
-        end_th = th + wz * params.sim_time
-        fx = px + params.forward_point_distance * math.cos(end_th)
-        fy = py + params.forward_point_distance * math.sin(end_th)
-        pd = min(math.hypot(px - a, py - b) for a, b in path)
-        pf = min(math.hypot(fx - a, fy - b) for a, b in path)
-        gd = math.hypot(px - path[-1][0], py - path[-1][1])
-        ux, uy = path[-1][0] - path[-2][0], path[-1][1] - path[-2][1]
-        n = math.hypot(ux, uy)
-        tx = path[-1][0] + params.forward_point_distance * ux / n
-        ty = path[-1][1] + params.forward_point_distance * uy / n
-        gf = math.hypot(fx - tx, fy - ty)  # goal front: the goal pushed forward along the path
-        out.append(params.path_distance_bias * (pd + pf) + params.goal_distance_bias * (gd + gf)
-                   + params.occdist_scale * worst)
-    return np.array(out)
+from mapcal.nav.dwa_reference import loop_dwa_scores
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -65,7 +27,7 @@ def test_vectorised_dwa_matches_loop(seed):
     lg = LocalGrid(cm.costs, 0.05, cm.origin)
     res = dwa_step(pose, vel, lg, path, p)
     samples = sample_velocities(dynamic_window(vel, p), p)
-    ref = loop_scores(pose, samples, lg, path, p, rollout_steps(samples, p))
+    ref = loop_dwa_scores(pose, samples, lg, path, p, rollout_steps(samples, p))
     if np.isfinite(ref).any():
         best = int(np.argmin(ref))
         assert (res.v, res.w) == pytest.approx(tuple(samples[best]))
