@@ -17,14 +17,14 @@ is at least the smallest passable traversal cost (``neutral_cost``), the
 largest at most ``sqrt(2) * max t``, so a ring of ``ceil(sqrt(2) max t /
 delta) + 2`` buckets holds every pending label (10 with navfn's defaults).
 
-The per-cell work is one bucket pop and eight neighbour look-ups: about 3x
-faster than SciPy's compiled Dijkstra on a prebuilt CSR graph and needing none
-of its memory (the CSR of a 4000^2 grid is ~0.8 GB). ``benchmarks/planning.py``
-times it against ROS navfn's C++ propagation.
+The per-cell work is one bucket pop and eight neighbour look-ups through a
+256-entry cost table on the uint8 costmap (one byte read per neighbour):
+``benchmarks/planning.py`` measured the whole route (costmap included) at
+1.3-1.7x ROS navfn's C++ full-field propagation and 0.15x scikit-image's
+MCP_Geometric on 1000^2-4000^2 office grids, needing none of a CSR graph's
+memory (~0.8 GB at 4000^2).
 
-The kernels are compiled on first use and cached on disk (numba ``cache=True``:
-next to this module, or in numba's per-user cache folder when that is not
-writable; ``NUMBA_CACHE_DIR`` overrides both).
+The kernels are compiled on first use and cached on disk (:func:`mapcal.nav.jit.compiled`).
 """
 
 from __future__ import annotations
@@ -110,9 +110,8 @@ def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.nd
                 tv = lut[c[v]]
                 if tv == np.inf:
                     continue
-                if j >= 4:
-                    if lut[c[u + side_a[j]]] == np.inf or lut[c[u + side_b[j]]] == np.inf:
-                        continue  # no corner cutting
+                if j >= 4 and (lut[c[u + side_a[j]]] == np.inf or lut[c[u + side_b[j]]] == np.inf):
+                    continue  # no corner cutting
                 nd = du + wgt[j] * (tu + tv)
                 old = dist[v]
                 if nd < old:
@@ -176,7 +175,7 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
     if tmin <= 0.0:
         raise ValueError("traversal costs must be > 0 for the bucket queue")
     delta = tmin * _WIDTH_MARGIN
-    nbuckets = int(math.ceil(math.sqrt(2.0) * tmax / delta)) + 2
+    nbuckets = math.ceil(math.sqrt(2.0) * tmax / delta) + 2
     stop = -1 if stop_rc is None else (stop_rc[0] + 1) * wp + stop_rc[1] + 1
     c = cp.reshape(-1)
     dist = np.full(c.size, np.inf)

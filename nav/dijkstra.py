@@ -11,16 +11,13 @@ are symmetric and the potential from the goal is also the cost-to-go of
 every start. Diagonal moves that would cut the corner of an impassable cell
 are not edges.
 
-The potential field is exact Dijkstra, computed by SciPy's compiled
+This module holds the cost model and the reference implementations: the
+potential field here is exact Dijkstra by SciPy's compiled
 ``scipy.sparse.csgraph.dijkstra`` on a CSR matrix built in a few vectorised
 passes (fixed stride, one node per padded cell, each edge stored once and
-searched undirected). ``benchmarks/planning.py`` measured this at 0.8-1.0x
-the time of scikit-image's ``MCP_Geometric`` (construction included) on a
-2000^2 office grid (1.2-1.6x at 4000^2, where SciPy's heap is memory-bound),
-2.4x faster than a straightforward COO->CSR SciPy build and ~10x faster than
-a heapq Dijkstra at 1000^2. A vectorised
-bucket (Dial) wavefront was not pursued: it needs one Python round per
-bucket, thousands on such maps. A* is Dijkstra on reduced costs
+searched undirected). It is the test oracle of the route planner's compiled
+bucket-queue Dijkstra (:mod:`mapcal.nav.bucket_field`, the same costs without
+a graph; ~10x faster and without the CSR's ~0.8 GB at 4000^2). A* is Dijkstra on reduced costs
 ``w(u, v) - h(u) + h(v)`` with the consistent heuristic ``h = neutral_cost *
 euclidean distance`` (cells), which expands exactly A*'s nodes, bounded by
 ``limit`` (doubled until the goal is reached) inside a window around start

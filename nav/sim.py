@@ -215,8 +215,9 @@ def _update_oscillation(c: _Controller, pose: np.ndarray, v: float, w: float, p:
         c.lock, c.lock_pose = rot, pose.copy()
     if rot:
         c.last_rot = rot
-    if c.lock and (np.hypot(*(pose[:2] - c.lock_pose[:2])) > p.oscillation_reset_dist
-                   or abs(wrap_angle(pose[2] - c.lock_pose[2])) > p.oscillation_reset_angle):
+    if c.lock and c.lock_pose is not None and (
+            np.hypot(*(pose[:2] - c.lock_pose[:2])) > p.oscillation_reset_dist
+            or abs(wrap_angle(pose[2] - c.lock_pose[2])) > p.oscillation_reset_angle):
         c.lock = 0
 
 

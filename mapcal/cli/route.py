@@ -66,7 +66,8 @@ def _params_epilog() -> str:
     parts = []
     for title, comp in (("costmap (costmap_2d, inflation layer)", base.costmap),
                         ("global planner (navfn / global_planner)", base.planner),
-                        ("local planner (DWAPlannerROS)", base.dwa)):
+                        ("local planner (DWAPlannerROS)", base.dwa),
+                        ("recoveries (move_base / Nav2, --simulate)", base.recovery)):
         names = ", ".join(f"{f.name}={getattr(comp, f.name)}" for f in dataclasses.fields(comp))
         parts.append(textwrap.fill(f"{title}: {names}", width=88, subsequent_indent="  "))
     return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
