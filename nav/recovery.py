@@ -95,8 +95,10 @@ class RecoveryParams:
         (Nav2's navigate_to_pose RecoveryNode: 6).
     oscillation_timeout : float
         Seconds allowed without moving ``oscillation_distance`` before a
-        recovery (move_base's default 0 disables it; 10 s here, Nav2's
-        progress checker ``movement_time_allowance``).
+        recovery (move_base's default 0 disables it; Nav2's progress checker
+        allows 10 s). 20 s here: on the benchmark maps the DWA frees itself
+        from slow U-turns round wall tips within 20 s, and a recovery after
+        10 s interrupted it there (``benchmarks/nav_success.py``).
     oscillation_distance : float
         Metres the robot must move to count as progress (move_base 0.5).
     controller_patience : float
@@ -116,7 +118,7 @@ class RecoveryParams:
     recovery_behaviors: tuple[str, ...] = ("clear_costmap", "spin", "backup")
     recovery_behavior_enabled: bool = True
     number_of_retries: int = 6
-    oscillation_timeout: float = 10.0
+    oscillation_timeout: float = 20.0
     oscillation_distance: float = 0.5
     controller_patience: float = 15.0
     planner_patience: float = 5.0
