@@ -198,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
         if total:
             print(f"{'all maps':30s} {total:5d} {total_ok:8d} {total_ok / total:7.1%}")
     if args.hard > 0:
-        print("\nHard set (mapcal.synth.nav_scenes, seed %d)" % args.seed)
+        print(f"\nHard set (mapcal.synth.nav_scenes, seed {args.seed})")
         print(header)
         hard_ok = hard_total = 0
         for family, runs in run_hard(args.hard, args.seed, params).items():

@@ -34,6 +34,7 @@ import statistics
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +45,15 @@ sys.path.insert(0, str(REPO))
 from mapcal.gridmap import OccupancyMap, save_map  # noqa: E402
 from mapcal.nav.costmap import build_costmap  # noqa: E402
 from mapcal.nav.dijkstra import NavfnParams, navfn_potential, traversal_costs  # noqa: E402
-from mapcal.nav.dwa import (DWAParams, LocalGrid, dwa_step, dynamic_window, path_fields,  # noqa: E402
-                            rollout_steps, sample_velocities)
+from mapcal.nav.dwa import (  # noqa: E402
+    DWAParams,
+    LocalGrid,
+    dwa_step,
+    dynamic_window,
+    path_fields,
+    rollout_steps,
+    sample_velocities,
+)
 from mapcal.nav.dwa_reference import loop_dwa_command  # noqa: E402
 from mapcal.nav.path import densify  # noqa: E402
 from mapcal.nav.route import plan_route  # noqa: E402
@@ -251,12 +259,13 @@ def bench_dwa(repeat: int) -> None:
     lg = LocalGrid(cm.costs, res, cm.origin, path_xy=path, path_index=index, path_s=s_along)
     goal_index = len(path) - 1
     print(f"\nDWA control step on the {where} (20 x 40 samples, 1.7 s at 0.1 s), best of {repeat}")
-    print(f"{'velocity':>14s} {'samples':>8s} {'steps':>6s} {'ours ms':>8s} {'loop ms':>8s} {'ratio':>6s} same command")
+    print(f"{'velocity':>14s} {'samples':>8s} {'steps':>6s} {'ours ms':>8s} {'loop ms':>8s} {'ratio':>6s} "
+          "same command")
     for vel in [(0.0, 0.0), (0.15, 0.5), (0.22, -1.5)]:
         samples = sample_velocities(dynamic_window(vel, p, 1.5), p)
-        t_v, res_v = best_of(lambda: dwa_step(pose, vel, lg, path, p, goal_index=goal_index),
+        t_v, res_v = best_of(partial(dwa_step, pose, vel, lg, path, p, goal_index=goal_index),
                              max(repeat, 20))
-        t_l, (cmd, cost) = best_of(lambda: loop_dwa_command(pose, vel, lg, path, p), repeat)
+        t_l, (cmd, cost) = best_of(partial(loop_dwa_command, pose, vel, lg, path, p), repeat)
         same = abs(cmd[0] - res_v.v) < 1e-12 and abs(cmd[1] - res_v.w) < 1e-12 \
             and abs(cost - res_v.cost) < 1e-9 * max(1.0, cost)
         print(f"{str(vel):>14s} {len(samples):8d} {rollout_steps(samples, p):6d} {t_v * 1e3:8.2f} "

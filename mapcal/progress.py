@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Callable, Iterator, TextIO
+from typing import TextIO
 
 __all__ = ["ProgressFn", "TerminalProgress", "cli_progress", "report"]
 

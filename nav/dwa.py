@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
@@ -125,7 +124,7 @@ class DWAParams:
                               f"'max_vel_x' ({self.max_vel_x})")
 
     @classmethod
-    def turtlebot3_burger(cls) -> "DWAParams":
+    def turtlebot3_burger(cls) -> DWAParams:
         """The weights TurtleBot3 Burger's ROS DWA configuration ships with.
 
         ``path_distance_bias`` 32, ``goal_distance_bias`` 20, ``occdist_scale``
@@ -229,6 +228,8 @@ def path_fields(shape: tuple[int, int], path_xy: np.ndarray, resolution: float,
     ok = (row >= 0) & (row < h) & (col >= 0) & (col < w)
     mask = np.ones(shape, dtype=np.uint8)
     mask[row[ok], col[ok]] = 0
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     _, labels = cv2.distanceTransformWithLabels(mask, cv2.DIST_L2, 5,
                                                    labelType=cv2.DIST_LABEL_PIXEL)
     cell_index = np.zeros(shape, dtype=np.int32)
@@ -451,7 +452,7 @@ def _goal_distance(points: np.ndarray, near: np.ndarray | None, path_d: np.ndarr
 def _path_distance(points: np.ndarray, near: np.ndarray | None, grid: LocalGrid,
                    local_path: np.ndarray) -> np.ndarray:
     """Distance (m) of points to the plan: to the field's nearest plan point, else searched."""
-    if near is None:
+    if near is None or grid.path_xy is None:
         return _point_segment_distance(points, local_path)
     xy = grid.path_xy[near]
     return np.hypot(points[:, 0] - xy[:, 0], points[:, 1] - xy[:, 1])

@@ -31,8 +31,8 @@ Behaviours (Nav2 behaviour names; move_base's recovery types map onto them):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -14,14 +14,15 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
-import cv2
 import numpy as np
 
-from mapcal.errors import PlanningError
+# The planner errors live in mapcal.errors (the one exception family); importable from here too.
+from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied, StartOutsideMap
 from mapcal.gridmap import OccupancyMap, map_to_cell_scalar
 from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
@@ -30,26 +31,16 @@ from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
 from mapcal.nav.path import cells_to_xy, path_length, smooth_path, with_headings
 from mapcal.nav.planners import PlanRequest, get_planner, planner_names
 from mapcal.nav.ros_params import NavParams
-from mapcal.nav.sim import SimulationResult, simulate as run_simulation
+from mapcal.nav.sim import SimulationResult
+from mapcal.nav.sim import simulate as run_simulation
 from mapcal.progress import ProgressFn, report
 
-__all__ = ["PLANNERS", "RouteResult", "SimulationResult", "attach_ends", "plan_route"]
+__all__ = ["PLANNERS", "GoalOutsideMap", "PoseOccupied", "RouteResult", "SimulationResult", "StartOutsideMap",
+           "attach_ends", "plan_route"]
 
 #: Planner names accepted by :func:`plan_route` and ``mapcal route --planner``
 #: (from the table in :mod:`mapcal.nav.planners`).
 PLANNERS = planner_names()
-
-
-class StartOutsideMap(PlanningError):
-    """The start lies outside the map."""
-
-
-class GoalOutsideMap(PlanningError):
-    """The goal lies outside the map."""
-
-
-class PoseOccupied(PlanningError):
-    """The start or goal is in an obstacle with no passable cell within the tolerance."""
 
 
 @dataclass(frozen=True)
@@ -138,8 +129,9 @@ def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float
     vals = list(value)
     if len(vals) == 3 and vals[2] is None:
         vals = vals[:2]
+    given = [v for v in vals if v is not None]
     try:
-        nums = [float(v) for v in vals]  # type: ignore[arg-type]
+        nums = [float(v) for v in given] if len(given) == len(vals) else []
     except (TypeError, ValueError):
         nums = []
     if len(nums) not in (2, 3) or not all(math.isfinite(v) for v in nums):
@@ -158,7 +150,7 @@ def _costmap(occ_map: OccupancyMap, params: NavParams,
         dist = cache.load("dist", key, grid.shape)
         if costs is not None and dist is not None:
             return Costmap(costs=costs, distance=dist, resolution=float(occ_map.resolution),
-                           origin=tuple(occ_map.origin), params=params.costmap), key
+                           origin=occ_map.origin, params=params.costmap), key
     cm = build_costmap(grid, occ_map.resolution, occ_map.origin, params.costmap)
     if cache is not None:
         cache.save("costs", key, cm.costs)
@@ -174,7 +166,8 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
     row, col = map_to_cell_scalar(xy[0], xy[1], cm.resolution, cm.origin)
     if not (0 <= row < h and 0 <= col < w):
         err = StartOutsideMap if what == "start" else GoalOutsideMap
-        raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map (x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
+        raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map "
+                  f"(x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
                   f"y {y0:.3f}..{y0 + h * cm.resolution:.3f} m); give a position on the map")
     if passable[row, col]:
         return row, col
@@ -197,6 +190,8 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
 
 def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int]) -> str:
     """Explain why no path connects s and g: enclosed, or blocked only by inflation."""
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     free = cm.costs != LETHAL_OBSTACLE
     if not params.planner.allow_unknown:
         free &= cm.costs != NO_INFORMATION
@@ -214,7 +209,7 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
     return "goal unreachable: it is enclosed - no obstacle-free connection joins start and goal"
 
 
-def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[float], *,
+def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Sequence[float | None], *,
                params: NavParams | None = None, planner: str = "dijkstra", simulate: bool = False,
                cache_dir: Path | None = None, goal_id: str | None = None,
                rng_seed: int = 0, time_budget: float = 1.0,
@@ -226,8 +221,8 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     occ_map : OccupancyMap
         The map (its OccupancyGrid is used, row 0 = bottom).
     start, goal : (x, y) or (x, y, yaw)
-        Map-frame positions (m) and optional headings (rad); without a goal
-        yaw there is no heading constraint at the goal.
+        Map-frame positions (m) and optional headings (rad; a yaw of None is
+        no heading); without a goal yaw there is no heading constraint at the goal.
     params : NavParams, optional
         Costmap, planner and DWA parameters (TurtleBot3 Burger / ROS defaults).
     planner : str

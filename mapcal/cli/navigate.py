@@ -35,7 +35,7 @@ Example:  printf '1\\ngo to D50\\njohnny\\n' | mapcal navigate --map m.yaml --la
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``navigate`` sub-command."""
     p = subparsers.add_parser(
         "navigate", help="pick places by number or name and drive there, one per line",
@@ -95,10 +95,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _terminal_lines() -> Iterator[str]:
     """Lines typed at a terminal, with a prompt and (where available) readline editing."""
-    try:
+    with contextlib.suppress(ImportError):  # no readline on Windows
         import readline  # noqa: F401  (line editing and history for input())
-    except ImportError:  # pragma: no cover - Windows
-        pass
     while True:
         try:
             yield input("goal> ")

@@ -60,8 +60,9 @@ def test_report_clips_fractions():
 
 
 def test_route_json_on_a_pipe_has_no_progress(capsys, tmp_path):
-    from mapcal.gridmap import OccupancyMap, save_map
     import numpy as np
+
+    from mapcal.gridmap import OccupancyMap, save_map
 
     g = np.zeros((40, 60), np.int8)
     g[[0, -1], :] = 100

@@ -18,7 +18,7 @@ def test_names_come_from_the_table():
     assert planner_names() == tuple(p.name for p in PLANNERS) == ROUTE_PLANNERS
     assert planner_names()[0] == "dijkstra"
     assert len(set(planner_names())) == len(PLANNERS)
-    assert OMPL_PLANNERS == {p.name: p.ompl_class for p in PLANNERS if p.needs_ompl}
+    assert {p.name: p.ompl_class for p in PLANNERS if p.needs_ompl} == OMPL_PLANNERS
     assert ompl_planner.OMPL_PLANNERS is OMPL_PLANNERS
     assert {"dijkstra", "astar"} <= {p.name for p in PLANNERS if not p.needs_ompl}
     assert get_planner("bogus") is None

@@ -74,7 +74,8 @@ def test_edit_starts_without_the_heavy_libraries(tmp_path):
             "import mapcal.editor.server\n"
             "print(sorted(m for m in ('scipy', 'matplotlib', 'ompl', 'mapcal.calibrate', 'mapcal.nav')"
             " if m in sys.modules))\n")
-    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False)
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                         check=False)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip().splitlines()[-1] == "[]"
 
