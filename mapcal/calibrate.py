@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -94,6 +94,11 @@ class CalibrationOptions:
         scales (2 of them, or collinear / poorly spread), search the plan's
         aspect ratio that best lays its walls onto the sensor map's
         (:func:`map_aspect_fit`).
+    time_offset_auto : bool
+        ``--time-offset auto``: estimate the offset from the streams
+        (:func:`mapcal.time_offset.estimate_time_offset`); ``time_offset`` is then ignored.
+    max_offset : float
+        Half-width of that search (and of the timing diagnosis), seconds.
     """
 
     method: str = "lsq"
@@ -105,8 +110,12 @@ class CalibrationOptions:
     ransac_threshold_m: float = 0.25
     make_maps: bool = True
     map_aspect: bool = True
+    time_offset_auto: bool = False
+    max_offset: float = 5.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.max_offset) and self.max_offset > 0):
+            raise InputError(f"--max-offset must be a number of seconds > 0, got {self.max_offset}")
         for name, value, allowed in (("--method", self.method, METHODS),
                                      ("--model", self.model, MODEL_CHOICES),
                                      ("--warp", self.warp, WARPS)):
@@ -194,6 +203,12 @@ class Calibration:
         The floor plan in the map frame (0 / 254 / 205), when maps were made.
     aligned_sensor : ndarray of shape (H, W), uint8, or None
         The sensor map on the same grid.
+    time_offset_s : float
+        VLP clock minus SLAM clock used, seconds.
+    time_offset_estimated : bool
+        True when it came from ``--time-offset auto``.
+    time_offset_sigma_s : float or None
+        Its 1-sigma uncertainty when estimated, seconds.
     """
 
     method: str
@@ -215,6 +230,9 @@ class Calibration:
     notes: tuple[str, ...] = ()
     calibrated_map: OccupancyMap | None = field(default=None, repr=False)
     aligned_sensor: np.ndarray | None = field(default=None, repr=False)
+    time_offset_s: float = 0.0
+    time_offset_estimated: bool = False
+    time_offset_sigma_s: float | None = None
 
     def slam_to_map_matrix(self) -> np.ndarray:
         """3×3 matrix of :attr:`slam_to_map`."""
@@ -357,6 +375,7 @@ class _Findings:
 
     warnings: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    time_offset_sigma_s: float | None = None     # set by --time-offset auto
 
 
 @dataclass(frozen=True)
@@ -444,10 +463,13 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     step = progress or (lambda _name: None)
     found = _Findings()
 
+    if opt.time_offset_auto:
+        step("estimating the clock offset")
+        opt = _estimate_clock_offset(vlp, slam, opt, found)
     step("associating VLP observations with SLAM poses")
     pairing = _pair_landmarks(layout, vlp, slam, opt, found)
     step("estimating the transform")
-    points = _keypoints_on_maps(layout, sensor, vlp, pairing, opt, found)
+    points = _keypoints_on_maps(layout, sensor, vlp, slam, pairing, opt, found)
     model, reason = _choose_model(opt, sensor, points, pairing.names)
     estimate = _estimate_transform(opt, layout, sensor, points, pairing.names, model, reason, found)
     frames = _map_frames(points.world_to_slam, estimate.layout_to_slam)
@@ -463,6 +485,39 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
                                        resolution, opt.warp)
     return _assemble(opt, sensor, vlp, pairing, estimate, frames, res_m, keypoints, found,
                      resolution, plan_map, aligned)
+
+
+def _estimate_clock_offset(vlp: VlpObservations, slam: SlamTrajectory, opt: CalibrationOptions,
+                           found: _Findings) -> CalibrationOptions:
+    """Step 0 (``--time-offset auto``): the options with the offset estimated from the streams."""
+    from mapcal.time_offset import estimate_time_offset
+
+    est = estimate_time_offset(vlp.t, vlp.xy, slam.t, slam.pose[:, :2], opt.max_offset, opt.max_dt)
+    found.time_offset_sigma_s = est.sigma_s
+    found.notes.append(est.describe())
+    return replace(opt, time_offset=est.offset_s)
+
+
+def _check_timing(vlp: VlpObservations, slam: SlamTrajectory, pairing: _Pairing,
+                  world_to_slam: np.ndarray, opt: CalibrationOptions, found: _Findings) -> None:
+    """Warn when the streams disagree: another clock offset clearly better, or timing not the cause."""
+    from mapcal.time_offset import diagnose_disagreement
+
+    paired = pairing.assoc.paired
+    gap = float(np.median(np.hypot(*(apply(world_to_slam, vlp.xy[pairing.known][paired])
+                                     - pairing.assoc.pose[paired, :2]).T)))
+    if opt.time_offset_auto:
+        if gap > 0.15:
+            found.warnings.append(
+                f"VLP and SLAM positions disagree by {gap:.2f} m (median) after the best rigid fit "
+                "at the estimated clock offset: timing is not the cause; check the landmarks' "
+                "world coordinates and the VLP frame")
+        return
+    timing = diagnose_disagreement(vlp.t, vlp.xy, slam.t, slam.pose[:, :2], opt.time_offset,
+                                   opt.max_offset, opt.max_dt)
+    if timing.better_offset_s is not None or gap > 0.15:
+        found.warnings.append(f"VLP and SLAM positions disagree by {gap:.2f} m (median) after the "
+                              f"best rigid fit: {timing.message}")
 
 
 def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
@@ -520,8 +575,9 @@ def in_layout_spelling(landmark_id: np.ndarray, layout_ids: Sequence[str]) -> np
     return np.array([by_key.get(id_key(u), u) for u in uniq.tolist()], dtype=str)[inverse.reshape(-1)]
 
 
-def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, pairing: _Pairing,
-                       opt: CalibrationOptions, found: _Findings) -> _MapKeyPoints:
+def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations,
+                       slam: SlamTrajectory, pairing: _Pairing, opt: CalibrationOptions,
+                       found: _Findings) -> _MapKeyPoints:
     """Step 2: key points on the sensor map (SLAM position) and the plan (mark + robot offset)."""
     marks = {lm.id: lm for lm in layout.landmarks}
     kps, names = pairing.keypoints, pairing.names
@@ -534,14 +590,7 @@ def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservation
                               "under the light")
     world_to_slam = _world_to_slam(kps) if has_world else None
     if world_to_slam is not None:
-        paired = pairing.assoc.paired
-        gap = np.hypot(*(apply(world_to_slam, vlp.xy[pairing.known][paired])
-                         - pairing.assoc.pose[paired, :2]).T)
-        if float(np.median(gap)) > 0.15:
-            found.warnings.append(
-                f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
-                f"rigid fit: the streams are probably not in step - check --time-offset "
-                f"({opt.time_offset:g} s now) and the landmark world coordinates")
+        _check_timing(vlp, slam, pairing, world_to_slam, opt, found)
     light_xy = [world[:2] for n in names if (world := marks[n].world) is not None]
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array(light_xy)
                if has_world else np.zeros_like(mark_px))
@@ -665,7 +714,9 @@ def _assemble(opt: CalibrationOptions, sensor: OccupancyMap, vlp: VlpObservation
         rms_residual_m=float(np.sqrt(np.mean(res_m[estimate.inliers] ** 2))),
         n_observations=len(vlp), unpaired_observations=pairing.assoc.n_unpaired,
         ignored_observations=pairing.ignored, warnings=tuple(dict.fromkeys(found.warnings)),
-        notes=tuple(found.notes), calibrated_map=plan_map, aligned_sensor=aligned)
+        notes=tuple(found.notes), calibrated_map=plan_map, aligned_sensor=aligned,
+        time_offset_s=float(opt.time_offset), time_offset_estimated=opt.time_offset_auto,
+        time_offset_sigma_s=found.time_offset_sigma_s)
 
 
 def rotation_and_scales(fit: AffineTransform) -> tuple[float, tuple[float, float]]:
