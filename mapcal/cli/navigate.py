@@ -48,8 +48,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                    help="drive each plan with the DWA local planner on a simulated robot")
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap / planner / DWAPlannerROS parameter file")
-    p.add_argument("--planner", default="dijkstra",
-                   help="global planner: dijkstra (default), astar, or an OMPL planner")
+    from mapcal.nav.planners import planner_help, planner_names
+
+    p.add_argument("--planner", default=planner_names()[0], help=planner_help())
     p.add_argument("--cache", metavar="DIR",
                    help="keep the costmap and each goal's potential field here, across sessions "
                    "(default: a temporary folder for this session, removed at the end)")

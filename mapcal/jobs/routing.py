@@ -18,6 +18,7 @@ from typing import Any
 from mapcal.atomic import atomic_output_dir, check_output_dir
 from mapcal.errors import InputError, PlanningError
 from mapcal.nav.route import RouteResult
+from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
 
 #: A pose as the route job takes it: x, y (metres) and an optional yaw (radians).
@@ -146,6 +147,9 @@ def route_summary_lines(result: RouteResult, goal_info: dict[str, str]) -> list[
         lines.append(f"simulation: {state} in {s.time_s:.1f} s, final error {s.final_error_m:.3f} m, "
                      f"yaw error {s.final_yaw_error:.3f} rad, min clearance {s.min_clearance_m:.3f} m, "
                      f"{s.collisions} collisions")
+        if s.recoveries:
+            fired = ", ".join(f"{e.behavior} at {e.time_s:.0f} s ({e.trigger})" for e in s.recoveries)
+            lines.append(f"recoveries: {fired}; {s.replans} replans")
     return lines
 
 
@@ -212,7 +216,7 @@ class RouteRun:
 def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
                   start: str | None = None, labels_path: Path | None = None,
                   options: RouteOptions = RouteOptions(), out: Path | None = None,
-                  force: bool = False) -> RouteRun:
+                  force: bool = False, progress: ProgressFn | None = None) -> RouteRun:
     """The whole ``mapcal route`` job: resolve, plan (and simulate), write.
 
     Parameters
@@ -227,6 +231,8 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         Planner, parameters, simulation, cache.
     out : Path or None
         Folder for route.csv / route.json / route.png (written atomically).
+    progress : callable, optional
+        ``progress(stage, fraction)`` for long work (:mod:`mapcal.progress`).
 
     Raises
     ------
@@ -262,7 +268,8 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
                         planner=options.planner, simulate=options.simulate,
                         cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
-                        rng_seed=options.seed, time_budget=options.time_budget)
+                        rng_seed=options.seed, time_budget=options.time_budget,
+                        progress=progress)
     if not result.reachable:
         raise PlanningError(f"--map {map_path}: " + "; ".join(result.notes))
     if out is not None:
