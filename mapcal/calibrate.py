@@ -27,22 +27,19 @@ called before each step so a caller can report slow ones.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from mapcal import gridmap
-from mapcal.errors import (
-    CalibrationError,
-    DegenerateGeometryError,
-    InputError,
-    SizeLimitError,
-)
+from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
 from mapcal.fusion import FusionSummary, fuse_maps
 from mapcal.gridmap import OccupancyMap
+from mapcal.ids import id_key
 from mapcal.keypoints import (
+    Association,
     KeyPoint,
     SlamTrajectory,
     VlpObservations,
@@ -50,7 +47,7 @@ from mapcal.keypoints import (
     group_keypoints,
     layout_keypoints,
 )
-from mapcal.layout import Layout
+from mapcal.layout import Landmark, Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
 from mapcal.refine import Refinement, plan_wall_points, refine_on_walls
 from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
@@ -66,6 +63,7 @@ from mapcal.transform import (
     se2_from_matrix,
     se2_matrix,
 )
+
 from mapcal.uncertainty import (
     FitNoise,
     LabelUncertainty,
@@ -108,6 +106,11 @@ class CalibrationOptions:
         scales (2 of them, or collinear / poorly spread), search the plan's
         aspect ratio that best lays its walls onto the sensor map's
         (:func:`map_aspect_fit`).
+    time_offset_auto : bool
+        ``--time-offset auto``: estimate the offset from the streams
+        (:func:`mapcal.time_offset.estimate_time_offset`); ``time_offset`` is then ignored.
+    max_offset : float
+        Half-width of that search (and of the timing diagnosis), seconds.
     reject : bool
         ``lsq`` with >= 4 landmarks: leave out a landmark whose leave-one-out
         residual shows it wrong (``--no-reject``: keep all).
@@ -127,11 +130,15 @@ class CalibrationOptions:
     ransac_threshold_m: float = 0.25
     make_maps: bool = True
     map_aspect: bool = True
+    time_offset_auto: bool = False
+    max_offset: float = 5.0
     reject: bool = True
     wall_rule: str = "keep"
     refine: str = "walls"
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.max_offset) and self.max_offset > 0):
+            raise InputError(f"--max-offset must be a number of seconds > 0, got {self.max_offset}")
         for name, value, allowed in (("--method", self.method, METHODS),
                                      ("--model", self.model, MODEL_CHOICES),
                                      ("--warp", self.warp, WARPS),
@@ -221,6 +228,12 @@ class Calibration:
         The floor plan in the map frame (0 / 254 / 205), when maps were made.
     aligned_sensor : ndarray of shape (H, W), uint8, or None
         The sensor map on the same grid.
+    time_offset_s : float
+        VLP clock minus SLAM clock used, seconds.
+    time_offset_estimated : bool
+        True when it came from ``--time-offset auto``.
+    time_offset_sigma_s : float or None
+        Its 1-sigma uncertainty when estimated, seconds.
     fused_map : OccupancyMap or None
         The navigation map of eq. 5-21 on the same grid: plan walls and sensor
         obstacles (:mod:`mapcal.fusion`).
@@ -253,6 +266,9 @@ class Calibration:
     notes: tuple[str, ...] = ()
     calibrated_map: OccupancyMap | None = field(default=None, repr=False)
     aligned_sensor: np.ndarray | None = field(default=None, repr=False)
+    time_offset_s: float = 0.0
+    time_offset_estimated: bool = False
+    time_offset_sigma_s: float | None = None
     fused_map: OccupancyMap | None = field(default=None, repr=False)
     fusion: FusionSummary | None = None
     wall_cells: tuple[int, int] | None = None
@@ -312,7 +328,7 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
 
 def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: list[str],
               threshold_px: float, warnings: list[str], reject_m: float | None = None,
-              resolution: float = 1.0) -> tuple[AffineTransform, np.ndarray, dict]:
+              resolution: float = 1.0) -> tuple[AffineTransform, np.ndarray, dict[str, bool]]:
     """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs.
 
     ``reject_m`` (lsq only): leave out landmarks the leave-one-out residuals show
@@ -321,8 +337,9 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
     """
     inliers = np.ones(len(src), dtype=bool)
     if method == "thesis":
-        kwargs = {"isotropic": model == "similarity"}
-        return ThesisTransform.from_estimate(src, dst, names=names, **kwargs), inliers, kwargs
+        isotropic = model == "similarity"
+        return (ThesisTransform.from_estimate(src, dst, names=names, isotropic=isotropic), inliers,
+                {"isotropic": isotropic})
     cls = MODELS[model]
     if method == "ransac":
         if _ransac_applies(len(src), model):
@@ -341,22 +358,13 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
     return cls.from_estimate(src, dst, names=names), inliers, {}
 
 
-def _slam_to_map(world_to_slam: np.ndarray | None, layout_to_slam: np.ndarray) -> np.ndarray:
-    """SLAM -> map: the inverse of the VLP-to-SLAM fit, else the SLAM frame turned so the
-    plan's u axis is +x."""
-    if world_to_slam is not None:
-        return np.linalg.inv(world_to_slam)
-    u_dir = layout_to_slam[:2, 0]
-    return rotation(-math.atan2(u_dir[1], u_dir[0]))
-
-
 def _loo_among_inliers(cls: Any, src: np.ndarray, dst: np.ndarray, inliers: np.ndarray,
-                       fit: AffineTransform, kwargs: dict) -> tuple[float | None, ...]:
+                       fit: AffineTransform, kwargs: dict[str, bool]) -> tuple[float | None, ...]:
     """Leave-one-out residuals among the inliers; an outlier's is its residual under ``fit``
     (the fit of the others)."""
     out: list[float | None] = [float(r) for r in fit.residuals(src, dst)]
     idx = np.flatnonzero(inliers)
-    for k, r in zip(idx, leave_one_out(cls, src[idx], dst[idx], **kwargs), strict=True):
+    for k, r in zip(idx, leave_one_out(cls, src[idx], dst[idx], None, **kwargs), strict=True):
         out[k] = r
     return tuple(out)
 
@@ -480,12 +488,76 @@ def _wall_warning(layout: Layout, kept: tuple[int, int], plan_m_per_px: float,
 
 
 # --------------------------------------------------------------------------- pipeline
+#
+# calibrate() is the sequence of the steps the module docstring names; each step is one
+# function below, taking what earlier steps produced and appending its findings to the
+# shared _Findings (warnings and notes keep the order in which the steps find them).
+
+
+@dataclass
+class _Findings:
+    """Warnings and notes gathered by the steps, in order (for :class:`Calibration`)."""
+
+    warnings: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    time_offset_sigma_s: float | None = None     # set by --time-offset auto
+    refinement: Refinement | None = None         # set by the wall refinement
+
+
+@dataclass(frozen=True)
+class _Pairing:
+    """Step 1: VLP observations paired with SLAM poses, grouped per landmark."""
+
+    known: np.ndarray          # (N,) bool: the VLP row names a landmark the plan marks
+    ignored: int               # rows naming a landmark the plan lacks
+    assoc: Association         # of the known rows
+    keypoints: tuple[KeyPoint, ...]
+    names: list[str]           # landmark ids, in key-point order
+
+
+@dataclass(frozen=True)
+class _MapKeyPoints:
+    """Step 2: the key points on both maps, and what the frames are built from."""
+
+    sensor_px: np.ndarray                  # (K, 2) sensor-map pixels of the SLAM key points
+    mark_px: np.ndarray                    # (K, 2) the landmarks' marks on the plan
+    offsets: np.ndarray                    # (K, 2) robot minus light, world metres (0 without world)
+    world_to_layout: np.ndarray            # (2, 2) initial world metres -> layout pixels
+    world_to_slam: np.ndarray | None       # (3, 3) rigid VLP -> SLAM fit; None without world coords
+
+
+@dataclass(frozen=True)
+class _Estimate:
+    """Step 4: the fitted layout px -> sensor px model."""
+
+    fit: AffineTransform
+    inliers: np.ndarray                    # (K,) bool
+    loo_kwargs: dict[str, bool]            # from_estimate options for the leave-one-out fits
+    layout_px: np.ndarray                  # (K, 2) layout key points the fit used
+    layout_to_slam: np.ndarray             # (3, 3)
+    model: str                             # the model used (never auto)
+    reason: str
+    aspect_ratio: float | None = None      # v/u ratio fixed by the walls (map-aspect search)
+
+
+@dataclass(frozen=True)
+class _Frames:
+    """Step 5: the map frame."""
+
+    slam_to_map: np.ndarray                # (3, 3)
+    world_to_map: tuple[float, float, float] | None
+    layout_to_map: np.ndarray              # (3, 3)
 
 
 def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: SlamTrajectory,
               options: CalibrationOptions | None = None,
               progress: Callable[[str], None] | None = None) -> Calibration:
     """Calibrate ``layout`` against ``sensor`` from VLP and SLAM streams.
+
+    The steps of the module docstring, in order: :func:`_pair_landmarks` (1),
+    :func:`_keypoints_on_maps` (2), :func:`_choose_model` (3),
+    :func:`_estimate_transform` and :func:`_residuals` (4), :func:`_map_frames`
+    (5), :func:`_make_maps` (6).
 
     Parameters
     ----------
@@ -516,182 +588,344 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     """
     opt = options or CalibrationOptions()
     step = progress or (lambda _name: None)
-    warnings: list[str] = []
-    notes: list[str] = []
-    marks = {lm.id: lm for lm in layout.landmarks}
+    found = _Findings()
 
+    if opt.time_offset_auto:
+        step("estimating the clock offset")
+        opt = _estimate_clock_offset(vlp, slam, opt, found)
     step("associating VLP observations with SLAM poses")
-    known = np.isin(vlp.landmark_id, list(marks))
+    pairing = _pair_landmarks(layout, vlp, slam, opt, found)
+    step("estimating the transform")
+    points = _keypoints_on_maps(layout, sensor, vlp, slam, pairing, opt, found)
+    model, reason = _choose_model(opt, sensor, points, pairing.names)
+    estimate = _estimate_transform(opt, layout, sensor, points, pairing.names, model, reason, found)
+    fit_noise, estimate = _noise_and_refinement(opt, layout, sensor, vlp, pairing, points,
+                                                estimate, found, step)
+    frames = _map_frames(points.world_to_slam, estimate.layout_to_slam)
+    found.notes.append(f"model {estimate.model}: {estimate.reason}")
+
+    step("computing residuals")
+    res_m, keypoints = _residuals(opt, sensor, pairing, points, estimate, frames, found)
+    resolution = opt.resolution or sensor.resolution
+    maps = None
+    if opt.make_maps:
+        step(f"warping the maps ({opt.warp})")
+        maps = _make_maps(layout, sensor, frames.layout_to_map, frames.slam_to_map, resolution,
+                          opt.warp, opt.wall_rule)
+        scales = rotation_and_scales(estimate.fit)[1]
+        plan_m_per_px = float(np.mean(scales)) * sensor.resolution   # layout px -> sensor px
+        lost = _wall_warning(layout, maps.wall_cells, plan_m_per_px, opt.wall_rule)
+        if lost:
+            found.warnings.append(lost)
+        found.notes.append(f"{maps.wall_cells[0]} of the {maps.wall_cells[1]} cells holding plan "
+                           f"wall pixels are walls in calibrated_map (--wall-rule {opt.wall_rule})")
+    cal = _assemble(opt, sensor, vlp, pairing, estimate, frames, res_m, keypoints, found,
+                    resolution, None if maps is None else maps.plan,
+                    None if maps is None else maps.aligned_sensor)
+    return replace(cal, fit_noise=fit_noise, refinement=found.refinement,
+                   fused_map=None if maps is None else OccupancyMap(
+                       image=maps.fused, resolution=resolution, origin=maps.plan.origin),
+                   fusion=None if maps is None else maps.fusion,
+                   wall_cells=None if maps is None else maps.wall_cells)
+
+
+def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: OccupancyMap,
+                          vlp: VlpObservations, pairing: _Pairing, points: _MapKeyPoints,
+                          estimate: _Estimate, found: _Findings,
+                          step: Callable[[str], None]) -> tuple[FitNoise, _Estimate]:
+    """Step 4b: key-point noise from the streams (:mod:`mapcal.uncertainty`), then the wall
+    refinement (:mod:`mapcal.refine`), which may replace the fit."""
+    step("estimating placement uncertainty")
+    known, assoc, kps, names = pairing.known, pairing.assoc, pairing.keypoints, pairing.names
+    paired = assoc.paired
+    use = np.flatnonzero(estimate.inliers)
+    if estimate.aspect_ratio is not None:
+        noise_cls: Any = SimilarityTransform
+        pre: np.ndarray | None = np.diag([1.0, estimate.aspect_ratio, 1.0])
+    else:
+        noise_cls = ThesisTransform if opt.method == "thesis" else MODELS[estimate.model]
+        pre = None
+    p_sensor = _sensor_pixel_to_slam(sensor)
+    seen = in_layout_spelling(vlp.landmark_id, [lm.id for lm in layout.landmarks])
+    fit_noise = fit_noise_from_streams(
+        seen[known][paired], vlp.xy[known][paired], assoc.pose[paired, :2],
+        points.world_to_slam, [names[k] for k in use], np.array([kps[k].vlp_xy for k in use]),
+        np.array([kps[k].slam_xy for k in use]), np.array([kps[k].spread_m for k in use]),
+        np.array([kps[k].n for k in use]), model_class=noise_cls,
+        layout_px=estimate.layout_px[use], sensor_px_to_slam=p_sensor,
+        slam_to_map=_map_frames(points.world_to_slam, estimate.layout_to_slam).slam_to_map,
+        pre=pre, kwargs=estimate.loo_kwargs if pre is None else {},
+        marks_px=points.mark_px[use])
+    if opt.refine != "walls" or opt.method == "thesis":
+        return fit_noise, estimate
+    step("refining the fit on the walls")
+    ref = refine_on_walls(
+        plan_wall_points(layout.image, layout.occupied_thresh, layout.free_thresh),
+        sensor.image, sensor.occupied_thresh, sensor.free_thresh, sensor.negate,
+        sensor.resolution, estimate.fit, estimate.model == "similarity", estimate.layout_px[use],
+        points.sensor_px[use], fit_noise.sigma_slam_m / sensor.resolution)
+    found.refinement = ref
+    found.notes.append(f"wall refinement: {ref.reason}")
+    if ref.applied:
+        estimate = replace(estimate, fit=ref.transform,
+                           layout_to_slam=compose(p_sensor, ref.transform.params))
+    return fit_noise, estimate
+
+
+def _estimate_clock_offset(vlp: VlpObservations, slam: SlamTrajectory, opt: CalibrationOptions,
+                           found: _Findings) -> CalibrationOptions:
+    """Step 0 (``--time-offset auto``): the options with the offset estimated from the streams."""
+    from mapcal.time_offset import estimate_time_offset
+
+    est = estimate_time_offset(vlp.t, vlp.xy, slam.t, slam.pose[:, :2], opt.max_offset, opt.max_dt)
+    found.time_offset_sigma_s = est.sigma_s
+    found.notes.append(est.describe())
+    return replace(opt, time_offset=est.offset_s)
+
+
+def _check_timing(vlp: VlpObservations, slam: SlamTrajectory, pairing: _Pairing,
+                  world_to_slam: np.ndarray, opt: CalibrationOptions, found: _Findings) -> None:
+    """Warn when the streams disagree: another clock offset clearly better, or timing not the cause."""
+    from mapcal.time_offset import diagnose_disagreement
+
+    paired = pairing.assoc.paired
+    gap = float(np.median(np.hypot(*(apply(world_to_slam, vlp.xy[pairing.known][paired])
+                                     - pairing.assoc.pose[paired, :2]).T)))
+    if opt.time_offset_auto:
+        if gap > 0.15:
+            found.warnings.append(
+                f"VLP and SLAM positions disagree by {gap:.2f} m (median) after the best rigid fit "
+                "at the estimated clock offset: timing is not the cause; check the landmarks' "
+                "world coordinates and the VLP frame")
+        return
+    timing = diagnose_disagreement(vlp.t, vlp.xy, slam.t, slam.pose[:, :2], opt.time_offset,
+                                   opt.max_offset, opt.max_dt)
+    if timing.better_offset_s is not None or gap > 0.15:
+        found.warnings.append(f"VLP and SLAM positions disagree by {gap:.2f} m (median) after the "
+                              f"best rigid fit: {timing.message}")
+
+
+def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
+                    opt: CalibrationOptions, found: _Findings) -> _Pairing:
+    """Step 1: associate VLP observations with SLAM poses; one key point per marked landmark."""
+    marks = {lm.id: lm for lm in layout.landmarks}
+    seen = in_layout_spelling(vlp.landmark_id, list(marks))
+    known = np.isin(seen, list(marks))
     ignored = int(np.count_nonzero(~known))
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
-        warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
-                        f"that {layout.path.name} does not mark: ignored")
+        found.warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
+                              f"that {layout.path.name} does not mark: ignored")
     if not known.any():
         raise CalibrationError(
             f"no VLP landmark id ({', '.join(sorted(set(vlp.landmark_id.tolist())))}) is marked in "
             f"{layout.path} (it has {', '.join(marks) or 'none'}); check the ids")
     for what, stream in (("VLP", vlp), ("SLAM", slam)):
         if stream.n_reordered:
-            notes.append(f"{stream.n_reordered} {what} sample(s) were out of time order: sorted")
+            found.notes.append(f"{stream.n_reordered} {what} sample(s) were out of time order: sorted")
         if stream.n_duplicates:
-            notes.append(f"{stream.n_duplicates} {what} sample(s) repeated a timestamp: dropped "
-                         "(first kept)")
+            found.notes.append(f"{stream.n_duplicates} {what} sample(s) repeated a timestamp: dropped "
+                               "(first kept)")
     assoc = associate(vlp.t[known], slam.t, slam.pose, opt.max_dt, opt.time_offset)
     if assoc.n_unpaired:
-        warnings.append(f"{assoc.n_unpaired} of {int(known.sum())} VLP observations have no SLAM "
-                        f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
-    kps = group_keypoints(vlp.landmark_id[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
+        found.warnings.append(f"{assoc.n_unpaired} of {int(known.sum())} VLP observations have no SLAM "
+                              f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
+    kps = group_keypoints(seen[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
     names = [kp.landmark for kp in kps]
     if len(kps) < 2:
         raise DegenerateGeometryError(
             f"calibration needs at least 2 landmarks with paired observations, got {len(kps)} "
             f"({', '.join(names) or 'none'}); record the robot under more landmarks")
     _check_marks_apart([marks[n].pixel for n in names], names)
+    return _Pairing(known=known, ignored=ignored, assoc=assoc, keypoints=kps, names=names)
 
-    step("estimating the transform")
-    slam_xy = np.array([kp.slam_xy for kp in kps])
-    sensor_px = sensor.map_to_pixel(slam_xy)
+
+def in_layout_spelling(landmark_id: np.ndarray, layout_ids: Sequence[str]) -> np.ndarray:
+    """VLP landmark ids written as the layout writes the same id (:mod:`mapcal.ids`: ``b2`` -> ``B2``).
+
+    Parameters
+    ----------
+    landmark_id : ndarray of shape (N,), str
+        Ids as the VLP stream gives them.
+    layout_ids : sequence of str
+        The layout's landmark ids (distinct by the id rule, as the layout reader ensures).
+
+    Returns
+    -------
+    ndarray of shape (N,), str
+        Each id in the layout's spelling when the layout has it, else unchanged.
+    """
+    by_key = {id_key(i): i for i in layout_ids}
+    uniq, inverse = np.unique(np.asarray(landmark_id, dtype=str), return_inverse=True)
+    return np.array([by_key.get(id_key(u), u) for u in uniq.tolist()], dtype=str)[inverse.reshape(-1)]
+
+
+def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations,
+                       slam: SlamTrajectory, pairing: _Pairing, opt: CalibrationOptions,
+                       found: _Findings) -> _MapKeyPoints:
+    """Step 2: key points on the sensor map (SLAM position) and the plan (mark + robot offset)."""
+    marks = {lm.id: lm for lm in layout.landmarks}
+    kps, names = pairing.keypoints, pairing.names
+    sensor_px = sensor.map_to_pixel(np.array([kp.slam_xy for kp in kps]))
     mark_px = np.array([marks[n].pixel for n in names])
     has_world = all(marks[n].world is not None for n in names)
     if not has_world:
-        warnings.append("not every landmark has world coordinates: the map frame is the SLAM frame "
-                        "turned to the plan, and layout key points assume the robot was under the light")
-    p_sensor = _sensor_pixel_to_slam(sensor)
+        found.warnings.append("not every landmark has world coordinates: the map frame is the SLAM "
+                              "frame turned to the plan, and layout key points assume the robot was "
+                              "under the light")
     world_to_slam = _world_to_slam(kps) if has_world else None
     if world_to_slam is not None:
-        paired = assoc.paired
-        gap = np.hypot(*(apply(world_to_slam, vlp.xy[known][paired]) - assoc.pose[paired, :2]).T)
-        if float(np.median(gap)) > 0.15:
-            warnings.append(
-                f"VLP and SLAM positions disagree by {np.median(gap):.2f} m (median) after the best "
-                f"rigid fit: the streams are probably not in step - check --time-offset "
-                f"({opt.time_offset:g} s now) and the landmark world coordinates")
-    offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array([marks[n].world[:2] for n in names])
+        _check_timing(vlp, slam, pairing, world_to_slam, opt, found)
+    light_xy = [world[:2] for n in names if (world := marks[n].world) is not None]
+    offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array(light_xy)
                if has_world else np.zeros_like(mark_px))
     world_to_layout = _initial_world_to_layout(mark_px, marks, names) if has_world else np.eye(2)
     far = [f"{n} ({d:.1f} m)" for n, d in zip(names, np.hypot(*offsets.T), strict=True) if d > 1.5]
     if far:
-        warnings.append(f"the robot's VLP positions are far from the light's world position for "
-                        f"landmark(s) {', '.join(far)}; check their 'world' coordinates")
-    model, reason = (opt.model, "chosen with --model") if opt.model != "auto" else \
-        _auto_model(opt, layout_keypoints(mark_px, offsets, world_to_layout), sensor_px, names,
-                    sensor.resolution)
-    chosen_reason = reason
-    for _ in range(2):   # local plan scale for the robot's offset, refined once from the fit
-        layout_px = layout_keypoints(mark_px, offsets, world_to_layout)
-        fit_warnings: list[str] = []   # the last pass's only
-        fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, sensor_px, names,
-                                             opt.ransac_threshold_m / sensor.resolution,
-                                             fit_warnings,
-                                             opt.ransac_threshold_m if opt.reject else None,
-                                             sensor.resolution)
-        aspect_model, reason, aspect_ratio = None, chosen_reason, None
-        if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
-                and opt.map_aspect and aspect_undetermined(layout_px, sensor_px, names) is not None:
-            aspect = map_aspect_fit(layout, sensor, layout_px[inliers], sensor_px[inliers])
-            if aspect is not None:
-                fit, aspect_model, aspect_ratio = aspect[0], "axis-scale", aspect[1]
-                reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
-                          f"both maps fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
-                          f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
-        layout_to_slam = compose(p_sensor, fit.params)
-        if world_to_slam is None:
+        found.warnings.append(f"the robot's VLP positions are far from the light's world position for "
+                              f"landmark(s) {', '.join(far)}; check their 'world' coordinates")
+    return _MapKeyPoints(sensor_px=sensor_px, mark_px=mark_px, offsets=offsets,
+                         world_to_layout=world_to_layout, world_to_slam=world_to_slam)
+
+
+def _choose_model(opt: CalibrationOptions, sensor: OccupancyMap, points: _MapKeyPoints,
+                  names: list[str]) -> tuple[str, str]:
+    """Step 3: the model and why (``--model``, or ``auto`` judged on the initial key points)."""
+    if opt.model != "auto":
+        return opt.model, "chosen with --model"
+    layout_px = layout_keypoints(points.mark_px, points.offsets, points.world_to_layout)
+    return _auto_model(opt, layout_px, points.sensor_px, names, sensor.resolution)
+
+
+def _estimate_transform(opt: CalibrationOptions, layout: Layout, sensor: OccupancyMap,
+                        points: _MapKeyPoints, names: list[str], model: str, reason: str,
+                        found: _Findings) -> _Estimate:
+    """Step 4: fit layout px -> sensor px, refining the plan's local scale once from the fit.
+
+    The robot's offset from each light is carried onto the plan at the plan's local
+    scale (world metres -> layout pixels); with world coordinates that scale is
+    re-derived from the first fit and the fit repeated once.
+    """
+    p_sensor = _sensor_pixel_to_slam(sensor)
+    world_to_layout = points.world_to_layout
+    for _ in range(2):
+        fit_warnings: list[str] = []     # the last pass's only
+        estimate = _fit_once(opt, layout, sensor, points, names, world_to_layout, p_sensor,
+                             model, reason, fit_warnings)
+        if points.world_to_slam is None:
             break
+        slam_to_map = np.linalg.inv(points.world_to_slam)
+        world_to_layout = np.linalg.inv(compose(slam_to_map, estimate.layout_to_slam)[:2, :2])
+    found.warnings.extend(fit_warnings)
+    return estimate
+
+
+def _fit_once(opt: CalibrationOptions, layout: Layout, sensor: OccupancyMap, points: _MapKeyPoints,
+              names: list[str], world_to_layout: np.ndarray, p_sensor: np.ndarray, model: str,
+              reason: str, warnings: list[str]) -> _Estimate:
+    """One fit at a given plan scale: the estimator, then (``auto``) the map-aspect search."""
+    layout_px = layout_keypoints(points.mark_px, points.offsets, world_to_layout)
+    aspect_ratio: float | None = None
+    fit, inliers, loo_kwargs = _estimate(opt.method, model, layout_px, points.sensor_px, names,
+                                         opt.ransac_threshold_m / sensor.resolution, warnings,
+                                         opt.ransac_threshold_m if opt.reject else None,
+                                         sensor.resolution)
+    used = model
+    if opt.model == "auto" and model == "similarity" and opt.method != "thesis" \
+            and opt.map_aspect and aspect_undetermined(layout_px, points.sensor_px, names) is not None:
+        aspect = map_aspect_fit(layout, sensor, layout_px[inliers], points.sensor_px[inliers])
+        if aspect is not None:
+            fit, used, aspect_ratio = aspect[0], "axis-scale", aspect[1]
+            reason = (f"{len(names)} landmarks cannot fix the plan's aspect ratio; the walls of "
+                      f"both maps fit best at v/u scale ratio {aspect[1]:.3f} (wall distance "
+                      f"{100 * (1 - aspect[2]):.0f} % lower than at 1)")
+    return _Estimate(fit=fit, inliers=inliers, loo_kwargs=loo_kwargs, layout_px=layout_px,
+                     layout_to_slam=compose(p_sensor, fit.params), model=used, reason=reason,
+                     aspect_ratio=aspect_ratio)
+
+
+def _map_frames(world_to_slam: np.ndarray | None, layout_to_slam: np.ndarray) -> _Frames:
+    """Step 5: the map frame: the landmarks' world frame, else the SLAM frame turned to the plan's u."""
+    if world_to_slam is not None:
         slam_to_map = np.linalg.inv(world_to_slam)
-        world_to_layout = np.linalg.inv(compose(slam_to_map, layout_to_slam)[:2, :2])
-    warnings.extend(fit_warnings)
+        world_to_map: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
+    else:
+        u_dir = layout_to_slam[:2, 0]
+        slam_to_map = rotation(-math.atan2(u_dir[1], u_dir[0]))
+        world_to_map = None
+    return _Frames(slam_to_map=slam_to_map, world_to_map=world_to_map,
+                   layout_to_map=compose(slam_to_map, layout_to_slam))
 
-    step("estimating placement uncertainty")
-    paired = assoc.paired
-    use = np.flatnonzero(inliers)
-    noise_cls, pre = ((SimilarityTransform, np.diag([1.0, aspect_ratio, 1.0]))
-                      if aspect_ratio is not None else
-                      (ThesisTransform if opt.method == "thesis" else MODELS[model], None))
-    fit_noise = fit_noise_from_streams(
-        vlp.landmark_id[known][paired], vlp.xy[known][paired], assoc.pose[paired, :2],
-        world_to_slam, [names[k] for k in use], np.array([kps[k].vlp_xy for k in use]),
-        np.array([kps[k].slam_xy for k in use]), np.array([kps[k].spread_m for k in use]),
-        np.array([kps[k].n for k in use]), model_class=noise_cls, layout_px=layout_px[use],
-        sensor_px_to_slam=p_sensor, slam_to_map=_slam_to_map(world_to_slam, layout_to_slam),
-        pre=pre, kwargs=loo_kwargs if aspect_ratio is None else {}, marks_px=mark_px[use])
-    refinement = None
-    if opt.refine == "walls" and opt.method != "thesis":
-        step("refining the fit on the walls")
-        refinement = refine_on_walls(
-            plan_wall_points(layout.image, layout.occupied_thresh, layout.free_thresh),
-            sensor.image, sensor.occupied_thresh, sensor.free_thresh, sensor.negate,
-            sensor.resolution, fit, (aspect_model or model) == "similarity", layout_px[use],
-            sensor_px[use], fit_noise.sigma_slam_m / sensor.resolution)
-        notes.append(f"wall refinement: {refinement.reason}")
-        if refinement.applied:
-            fit = refinement.transform
-            layout_to_slam = compose(p_sensor, fit.params)
-    slam_to_map = _slam_to_map(world_to_slam, layout_to_slam)
-    world_to_map: tuple[float, float, float] | None = \
-        (0.0, 0.0, 0.0) if world_to_slam is not None else None
-    layout_to_map = compose(slam_to_map, layout_to_slam)
-    model = aspect_model or model
-    notes.append(f"model {model}: {reason}")
 
-    step("computing residuals")
-    res_m = fit.residuals(layout_px, sensor_px) * sensor.resolution
+def _residuals(opt: CalibrationOptions, sensor: OccupancyMap, pairing: _Pairing, points: _MapKeyPoints,
+               estimate: _Estimate, frames: _Frames,
+               found: _Findings) -> tuple[np.ndarray, tuple[CalibratedKeyPoint, ...]]:
+    """Step 4 (cont.): residuals in metres, leave-one-out residuals, the calibrated key points."""
+    names, model, layout_px, sensor_px = pairing.names, estimate.model, estimate.layout_px, points.sensor_px
+    res_m = estimate.fit.residuals(layout_px, sensor_px) * sensor.resolution
     loo_cls = ThesisTransform if opt.method == "thesis" else MODELS[model]
-    loo = _loo_among_inliers(loo_cls, layout_px, sensor_px, inliers, fit, loo_kwargs)
+    loo = _loo_among_inliers(loo_cls, layout_px, sensor_px, estimate.inliers, estimate.fit,
+                             estimate.loo_kwargs)
     if model == "axis-scale" and any(v is None for v in loo):
         simple = _loo_among_inliers(
             ThesisTransform if opt.method == "thesis" else SimilarityTransform, layout_px,
-            sensor_px, inliers, fit, {"isotropic": True} if opt.method == "thesis" else {})
+            sensor_px, estimate.inliers, estimate.fit,
+            {"isotropic": True} if opt.method == "thesis" else {})
         loo = tuple(s if v is None else v for v, s in zip(loo, simple, strict=True))
-        notes.append("leave-one-out residuals use the similarity model where the other landmarks "
-                     "cannot determine an axis-scale fit")
-    map_xy = apply(layout_to_map, layout_px)
-    big = [f"{n} ({r:.2f} m)" for n, r, use in zip(names, res_m, inliers, strict=True)
+        found.notes.append("leave-one-out residuals use the similarity model where the other landmarks "
+                           "cannot determine an axis-scale fit")
+    map_xy = apply(frames.layout_to_map, layout_px)
+    big = [f"{n} ({r:.2f} m)" for n, r, use in zip(names, res_m, estimate.inliers, strict=True)
            if r > 0.2 and use]
     if big:
-        warnings.append(f"landmark residual(s) above 0.2 m: {', '.join(big)}; check those marks")
+        found.warnings.append(f"landmark residual(s) above 0.2 m: {', '.join(big)}; check those marks")
     calibrated = tuple(
         CalibratedKeyPoint(
             landmark=kp.landmark, layout_px=_pair(layout_px[k]), slam_xy=kp.slam_xy,
             sensor_px=_pair(sensor_px[k]), map_xy=_pair(map_xy[k]), n=kp.n, spread_m=kp.spread_m,
             residual_m=float(res_m[k]),
-            loo_residual_m=None if loo[k] is None else float(loo[k]) * sensor.resolution,
-            inlier=bool(inliers[k]))
-        for k, kp in enumerate(kps))
-    resolution = opt.resolution or sensor.resolution
-    scales = getattr(fit, "scales", None) or (fit.scale, fit.scale)  # type: ignore[attr-defined]
-    layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
-    sensor_rotation = -fit.rotation  # type: ignore[attr-defined]
+            loo_residual_m=None if loo_k is None else loo_k * sensor.resolution,
+            inlier=bool(estimate.inliers[k]))
+        for k, (kp, loo_k) in enumerate(zip(pairing.keypoints, loo, strict=True)))
+    return res_m, calibrated
 
-    maps = None
-    if opt.make_maps:
-        step(f"warping the maps ({opt.warp})")
-        maps = _make_maps(layout, sensor, layout_to_map, slam_to_map, resolution, opt.warp,
-                          opt.wall_rule)
-        lost = _wall_warning(layout, maps.wall_cells, resolution * float(np.mean(layout_scale)),
-                             opt.wall_rule)
-        if lost:
-            warnings.append(lost)
-        notes.append(f"{maps.wall_cells[0]} of the {maps.wall_cells[1]} cells holding plan wall "
-                     f"pixels are walls in calibrated_map (--wall-rule {opt.wall_rule})")
-    method_used = "lsq" if opt.method == "ransac" and not _ransac_applies(len(names), model) \
-        else opt.method
+
+def _assemble(opt: CalibrationOptions, sensor: OccupancyMap, vlp: VlpObservations, pairing: _Pairing,
+              estimate: _Estimate, frames: _Frames, res_m: np.ndarray,
+              keypoints: tuple[CalibratedKeyPoint, ...], found: _Findings, resolution: float,
+              plan_map: OccupancyMap | None, aligned: np.ndarray | None) -> Calibration:
+    """The :class:`Calibration` of the steps' results (scales at the output resolution)."""
+    fit_rotation, scales = rotation_and_scales(estimate.fit)
+    layout_scale = (scales[0] * sensor.resolution / resolution, scales[1] * sensor.resolution / resolution)
+    fell_back = opt.method == "ransac" and not _ransac_applies(len(pairing.names), estimate.model)
+    method_used = "lsq" if fell_back else opt.method
     return Calibration(
-        method=method_used, model=model, model_reason=reason, resolution=resolution,
-        layout_to_map=_frozen(layout_to_map), layout_to_sensor_px=_frozen(fit.params),
-        slam_to_map=se2_from_matrix(slam_to_map), world_to_map=world_to_map,
-        sensor_rotation_deg=math.degrees(math.remainder(sensor_rotation, 2 * math.pi)),
-        layout_scale=(float(layout_scale[0]), float(layout_scale[1])), keypoints=calibrated,
-        rms_residual_m=float(np.sqrt(np.mean(res_m[inliers] ** 2))),
-        n_observations=len(vlp), unpaired_observations=assoc.n_unpaired,
-        ignored_observations=ignored, warnings=tuple(dict.fromkeys(warnings)), notes=tuple(notes),
-        calibrated_map=None if maps is None else maps.plan,
-        aligned_sensor=None if maps is None else maps.aligned_sensor,
-        fused_map=None if maps is None else OccupancyMap(
-            image=maps.fused, resolution=resolution, origin=maps.plan.origin),
-        fusion=None if maps is None else maps.fusion,
-        wall_cells=None if maps is None else maps.wall_cells, fit_noise=fit_noise,
-        refinement=refinement)
+        method=method_used, model=estimate.model, model_reason=estimate.reason, resolution=resolution,
+        layout_to_map=_frozen(frames.layout_to_map), layout_to_sensor_px=_frozen(estimate.fit.params),
+        slam_to_map=se2_from_matrix(frames.slam_to_map), world_to_map=frames.world_to_map,
+        sensor_rotation_deg=math.degrees(math.remainder(-fit_rotation, 2 * math.pi)),
+        layout_scale=(float(layout_scale[0]), float(layout_scale[1])), keypoints=keypoints,
+        rms_residual_m=float(np.sqrt(np.mean(res_m[estimate.inliers] ** 2))),
+        n_observations=len(vlp), unpaired_observations=pairing.assoc.n_unpaired,
+        ignored_observations=pairing.ignored, warnings=tuple(dict.fromkeys(found.warnings)),
+        notes=tuple(found.notes), calibrated_map=plan_map, aligned_sensor=aligned,
+        time_offset_s=float(opt.time_offset), time_offset_estimated=opt.time_offset_auto,
+        time_offset_sigma_s=found.time_offset_sigma_s)
+
+
+def rotation_and_scales(fit: AffineTransform) -> tuple[float, tuple[float, float]]:
+    """Rotation (radians, +u towards +v) and the two axis scales of a fitted layout -> sensor model.
+
+    Raises
+    ------
+    TypeError
+        For a transform that is none of the calibration models.
+    """
+    if isinstance(fit, SimilarityTransform):
+        return fit.rotation, (fit.scale, fit.scale)
+    if isinstance(fit, AxisScaleTransform | ThesisTransform):
+        return fit.rotation, fit.scales
+    raise TypeError(f"{type(fit).__name__} is not a calibration model")
 
 
 def _pair(v: np.ndarray) -> tuple[float, float]:
@@ -730,13 +964,17 @@ def _world_to_slam(kps: Sequence[KeyPoint]) -> np.ndarray:
             "recording that motion") from exc
 
 
-def _initial_world_to_layout(mark_px: np.ndarray, marks: dict, names: Sequence[str]) -> np.ndarray:
+def _initial_world_to_layout(mark_px: np.ndarray, marks: Mapping[str, Landmark],
+                             names: Sequence[str]) -> np.ndarray:
     """World metres -> layout pixels (2×2) from the marks and their world coordinates."""
     flip = np.diag([1.0, -1.0])
-    world = np.array([marks[n].world[:2] for n in names])
+    world = np.array([w[:2] for n in names if (w := marks[n].world) is not None])
+    if len(world) != len(names):
+        raise ValueError("_initial_world_to_layout needs world coordinates for every landmark")
     if len(names) >= 4:   # a mark at the wrong place must not set the plan's scale
         _, good, _ = consensus_fit(AxisScaleTransform, mark_px @ flip, world, 0.5, names=names)
-        mark_px, world, names = mark_px[good], world[good], [n for n, g in zip(names, good) if g]
+        mark_px, world = mark_px[good], world[good]
+        names = [n for n, g in zip(names, good, strict=True) if g]
     fit = SimilarityTransform.from_estimate(mark_px @ flip, world, names=list(names))
     if len(names) >= 3:
         # pixel v grows downwards, world y upwards: marks that fit their world coordinates far

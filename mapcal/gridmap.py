@@ -137,6 +137,30 @@ def map_to_cell(xy: np.ndarray, resolution: float,
     return np.stack([row, col], axis=-1).astype(np.int64)
 
 
+def map_to_cell_scalar(x: float, y: float, resolution: float,
+                       origin: tuple[float, float, float] | np.ndarray) -> tuple[int, int]:
+    """:func:`map_to_cell` for one position, without numpy overhead (for per-point callbacks).
+
+    Parameters
+    ----------
+    x, y : float
+        Map-frame position, m.
+    resolution : float
+        Metres per cell.
+    origin : (x0, y0, yaw)
+        Map-frame pose of the lower-left corner of cell (0, 0).
+
+    Returns
+    -------
+    (row, col) : tuple of int
+        ``floor((y - y0) / res), floor((x - x0) / res)``: the same cell as
+        :func:`map_to_cell` for every input (the same IEEE operations); may be
+        outside the grid.
+    """
+    return (math.floor((y - float(origin[1])) / resolution),
+            math.floor((x - float(origin[0])) / resolution))
+
+
 # --------------------------------------------------------------------------- the value type
 @dataclass(frozen=True, eq=False)
 class OccupancyMap:
@@ -146,7 +170,8 @@ class OccupancyMap:
     ----------
     image : ndarray of shape (H, W), uint8
         Gray values in image row order (row 0 = top); colour images hold the
-        channel average.
+        channel average. Read-only: a writeable array given to the constructor
+        is copied (the caller's array is left as it was); a read-only one is kept.
     resolution : float
         Metres per pixel.
     origin : tuple of 3 floats
@@ -191,7 +216,10 @@ class OccupancyMap:
             raise InputError(f"OccupancyMap: unknown mode {self.mode!r}; use one of {', '.join(MODES)}")
         if self.dialect not in DIALECTS:
             raise InputError(f"OccupancyMap: unknown dialect {self.dialect!r}; use nav2 or ros1")
-        img.setflags(write=False)
+        if img.flags.writeable:
+            # the map keeps its own read-only copy: the caller's array stays theirs, writeable
+            img = img.copy()
+            img.setflags(write=False)
         object.__setattr__(self, "image", img)
         object.__setattr__(self, "origin", tuple(float(o) for o in self.origin))
 
@@ -236,7 +264,7 @@ class OccupancyMap:
 
     @classmethod
     def from_occupancy_grid(cls, grid: np.ndarray, resolution: float,
-                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> "OccupancyMap":
+                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> OccupancyMap:
         """Build a trinary map from OccupancyGrid values, as map_saver renders them.
 
         Parameters
@@ -255,8 +283,9 @@ class OccupancyMap:
             (map_saver's rendering); thresholds 0.65 / 0.196, trinary, so that
             reloading gives 0 / 100 / -1.
         """
+        x0, y0, yaw = (float(v) for v in origin)
         return cls(image=grid_to_gray(grid)[::-1].copy(), resolution=float(resolution),
-                   origin=tuple(origin))
+                   origin=(x0, y0, yaw))
 
     def pixel_to_map(self, uv: np.ndarray) -> np.ndarray:
         """Map-frame (x, y) in metres of pixel coordinates (u, v); see :func:`pixel_to_map`."""

@@ -64,6 +64,10 @@ def calibration_document(cal: Calibration) -> dict[str, Any]:
     doc["refinement"] = (cal.refinement.document() if cal.refinement is not None
                          else {"method": "none", "applied": False})
     doc["unpaired_observations"] = cal.unpaired_observations
+    doc["time_offset_s"] = _r(cal.time_offset_s, 6)
+    doc["time_offset_estimated"] = cal.time_offset_estimated
+    if cal.time_offset_sigma_s is not None:
+        doc["time_offset_sigma_s"] = _r(cal.time_offset_sigma_s, 6)
     doc["ignored_observations"] = cal.ignored_observations
     if cal.calibrated_map is not None:
         doc["map_origin"] = [_r(v, 6) for v in cal.calibrated_map.origin]

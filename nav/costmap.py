@@ -15,10 +15,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
+from mapcal.gridmap import map_to_cell
+from mapcal.nav.jit import compiled
 
 #: costmap_2d cost values (cost_values.h).
 FREE_SPACE = 0
@@ -106,6 +107,13 @@ class Costmap:
         """(rows, cols)."""
         return (int(self.costs.shape[0]), int(self.costs.shape[1]))
 
+    def cell_of(self, xy: np.ndarray) -> np.ndarray:
+        """Cells (row from the bottom, col) holding map-frame positions (m), int64, shape (..., 2).
+
+        :func:`mapcal.gridmap.map_to_cell` on this costmap's grid; indices may be outside it.
+        """
+        return map_to_cell(xy, self.resolution, self.origin)
+
 
 def compute_cost(distance_cells: np.ndarray, resolution: float,
                  params: InflationParams) -> np.ndarray:
@@ -179,10 +187,30 @@ def lethal_distance_sq(lethal: np.ndarray) -> np.ndarray:
     """
     if not lethal.any():
         return np.full(lethal.shape, np.iinfo(np.int64).max, dtype=np.int64)
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     free = np.ascontiguousarray((~lethal).astype(np.uint8))
     d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
     np.multiply(d, d, out=d)
     return np.rint(d, out=d).astype(np.int64)
+
+
+@compiled
+def _merge_inflation(static: np.ndarray, dt: np.ndarray, lut: np.ndarray, inflate_unknown: bool,
+                     merged: np.ndarray, distance: np.ndarray) -> None:  # pragma: no cover - compiled
+    """One pass per cell: squared distance -> cost (lut), merged with the static layer's rules."""
+    last = lut.shape[0] - 1
+    for i in range(static.shape[0]):
+        d = np.float64(dt[i])
+        d2 = np.int64(np.rint(d * d))  # exact integer squared distance (see lethal_distance_sq)
+        cost = lut[min(d2, last)]
+        s = static[i]
+        if s == NO_INFORMATION:
+            keep = cost == 0 if inflate_unknown else cost < INSCRIBED_INFLATED_OBSTACLE
+            merged[i] = NO_INFORMATION if keep else cost
+        else:
+            merged[i] = max(s, cost)
+        distance[i] = np.float32(math.sqrt(np.float32(d2)))
 
 
 def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> Costmap:
@@ -208,27 +236,27 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     cell take ``max(old, compute_cost(d))``; an unknown cell keeps 255 unless
     the cost is inscribed or lethal, or ``inflate_unknown`` is set and the cost
     is positive (costmap_2d's inflation update rule). Costs come from a lookup
-    table over the integer squared distance, filled by :func:`compute_cost`.
+    table over the integer squared distance (:func:`lethal_distance_sq`'s
+    rounding), filled by :func:`compute_cost`; after OpenCV's distance
+    transform, one compiled pass computes costs, merge and distances.
     """
-    lethal = static == LETHAL_OBSTACLE
-    d2 = lethal_distance_sq(lethal)
+    static = np.ascontiguousarray(static, dtype=np.uint8)
     cell_radius = math.ceil(params.inflation_radius / resolution)
     r2 = cell_radius * cell_radius
     lut = np.zeros(r2 + 2, dtype=np.uint8)
     lut[: r2 + 1] = compute_cost(np.sqrt(np.arange(r2 + 1)), resolution, params)
-    cost = lut[np.minimum(d2, r2 + 1)]
-    unknown = static == NO_INFORMATION
-    merged = np.maximum(static, cost)
-    if unknown.any():
-        if params.inflate_unknown:
-            keep_unknown = unknown & (cost == 0)
-        else:
-            keep_unknown = unknown & (cost < INSCRIBED_INFLATED_OBSTACLE)
-        merged[keep_unknown] = NO_INFORMATION
-        cost_unknown = unknown & ~keep_unknown
-        merged[cost_unknown] = cost[cost_unknown]
-    distance = np.sqrt(d2.astype(np.float32)) if lethal.any() \
-        else np.full(static.shape, np.inf, dtype=np.float32)
+    not_lethal = np.not_equal(static, LETHAL_OBSTACLE)
+    merged = np.empty_like(static)
+    if not_lethal.all():  # no lethal cell: no inflation at all
+        merged[...] = static
+        distance = np.full(static.shape, np.inf, dtype=np.float32)
+    else:
+        import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
+        dt = cv2.distanceTransform(not_lethal.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        distance = np.empty(static.shape, dtype=np.float32)
+        _merge_inflation(static.reshape(-1), dt.reshape(-1), lut, bool(params.inflate_unknown),
+                         merged.reshape(-1), distance.reshape(-1))
     return Costmap(costs=merged, distance=distance,
                    resolution=float(resolution), origin=(0.0, 0.0, 0.0), params=params)
 
@@ -254,5 +282,6 @@ def build_costmap(grid: np.ndarray, resolution: float, origin: tuple[float, floa
     """
     p = params or InflationParams()
     cm = inflate(static_layer(grid, p), resolution, p)
+    x0, y0, yaw = (float(o) for o in origin)
     return Costmap(costs=cm.costs, distance=cm.distance, resolution=cm.resolution,
-                   origin=tuple(float(o) for o in origin), params=p)
+                   origin=(x0, y0, yaw), params=p)

@@ -11,16 +11,13 @@ are symmetric and the potential from the goal is also the cost-to-go of
 every start. Diagonal moves that would cut the corner of an impassable cell
 are not edges.
 
-The potential field is exact Dijkstra, computed by SciPy's compiled
+This module holds the cost model and the reference implementations: the
+potential field here is exact Dijkstra by SciPy's compiled
 ``scipy.sparse.csgraph.dijkstra`` on a CSR matrix built in a few vectorised
 passes (fixed stride, one node per padded cell, each edge stored once and
-searched undirected). ``benchmarks/planning.py`` measured this at 0.8-1.0x
-the time of scikit-image's ``MCP_Geometric`` (construction included) on a
-2000^2 office grid (1.2-1.6x at 4000^2, where SciPy's heap is memory-bound),
-2.4x faster than a straightforward COO->CSR SciPy build and ~10x faster than
-a heapq Dijkstra at 1000^2. A vectorised
-bucket (Dial) wavefront was not pursued: it needs one Python round per
-bucket, thousands on such maps. A* is Dijkstra on reduced costs
+searched undirected). It is the test oracle of the route planner's compiled
+bucket-queue Dijkstra (:mod:`mapcal.nav.bucket_field`, the same costs without
+a graph; ~10x faster and without the CSR's ~0.8 GB at 4000^2). A* is Dijkstra on reduced costs
 ``w(u, v) - h(u) + h(v)`` with the consistent heuristic ``h = neutral_cost *
 euclidean distance`` (cells), which expands exactly A*'s nodes, bounded by
 ``limit`` (doubled until the goal is reached) inside a window around start
@@ -31,13 +28,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from mapcal.errors import ParamsError
 from mapcal.nav.costmap import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 #: navfn's cost of a free cell, per cell step (navfn.h COST_NEUTRAL).
 COST_NEUTRAL = 50.0
@@ -122,6 +121,23 @@ def traversal_costs(costs: np.ndarray, params: NavfnParams) -> np.ndarray:
     return t
 
 
+def passable_cells(costs: np.ndarray, params: NavfnParams) -> np.ndarray:
+    """Cells with a finite traversal cost (``np.isfinite(traversal_costs(costs, params))``), bool.
+
+    Parameters
+    ----------
+    costs : ndarray of shape (H, W), uint8
+        costmap_2d costs.
+    params : NavfnParams
+        ``allow_unknown`` decides whether unknown (255) cells are passable.
+    """
+    c = np.asarray(costs)
+    ok = c < INSCRIBED_INFLATED_OBSTACLE
+    if params.allow_unknown:
+        ok |= c == NO_INFORMATION
+    return ok
+
+
 @dataclass(frozen=True)
 class GridGraph:
     """The 8-connected planning graph as CSR, one node per cell of the padded grid.
@@ -194,6 +210,8 @@ def build_graph(trav: np.ndarray, undirected: bool = True) -> GridGraph:
         np.add(flat, dr * wp + dc, out=targets[:, :, j])
     for edge in (targets[0], targets[-1], targets[:, 0], targets[:, -1]):
         edge[...] = np.clip(edge, 0, n - 1)
+    from scipy.sparse import csr_matrix  # here, not at the top: `mapcal --help` must not load SciPy
+
     indptr = np.arange(0, n * k + 1, k, dtype=np.int32 if n * k < 2**31 else np.int64)
     matrix = csr_matrix((data.reshape(-1), targets.reshape(-1), indptr), shape=(n, n))
     return GridGraph(matrix=matrix, shape=(h, w), undirected=undirected)
@@ -220,6 +238,8 @@ def navfn_potential(trav: np.ndarray, goal_rc: tuple[int, int],
     """
     if not math.isfinite(float(trav[goal_rc])):
         raise ValueError(f"goal cell {goal_rc} is impassable")
+    from scipy.sparse.csgraph import dijkstra
+
     g = graph if graph is not None else build_graph(trav)
     dist = dijkstra(g.matrix, directed=not g.undirected, indices=g.node(goal_rc))
     return np.ascontiguousarray(g.unpad(dist))
@@ -305,6 +325,9 @@ def path_cost(trav: np.ndarray, cells: np.ndarray) -> float:
 def _astar_full(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
                 neutral_cost: float) -> tuple[float, np.ndarray]:
     """A* over the whole grid as Dijkstra on reduced costs, bounded and re-run with a doubled bound."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     g = build_graph(trav, undirected=False)
     s, t = g.node(start_rc), g.node(goal_rc)
     h, w = g.shape

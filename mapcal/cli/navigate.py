@@ -35,7 +35,7 @@ Example:  printf '1\\ngo to D50\\njohnny\\n' | mapcal navigate --map m.yaml --la
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``navigate`` sub-command."""
     p = subparsers.add_parser(
         "navigate", help="pick places by number or name and drive there, one per line",
@@ -48,8 +48,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="drive each plan with the DWA local planner on a simulated robot")
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap / planner / DWAPlannerROS parameter file")
-    p.add_argument("--planner", default="dijkstra",
-                   help="global planner: dijkstra (default), astar, or an OMPL planner")
+    from mapcal.nav.planners import planner_help, planner_names
+
+    p.add_argument("--planner", default=planner_names()[0], help=planner_help())
     p.add_argument("--cache", metavar="DIR",
                    help="keep the costmap and each goal's potential field here, across sessions "
                    "(default: a temporary folder for this session, removed at the end)")
@@ -94,10 +95,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _terminal_lines() -> Iterator[str]:
     """Lines typed at a terminal, with a prompt and (where available) readline editing."""
-    try:
+    with contextlib.suppress(ImportError):  # no readline on Windows
         import readline  # noqa: F401  (line editing and history for input())
-    except ImportError:  # pragma: no cover - Windows
-        pass
     while True:
         try:
             yield input("goal> ")

@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 DESCRIPTION = """\
 Plan a route on a map with an inflated costmap (costmap_2d) and a Dijkstra
@@ -28,9 +27,9 @@ Exit status: 0 routed, 2 bad request or unreachable goal (one 'error:' line).
 """
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``route`` sub-command."""
-    from mapcal.nav.route import PLANNERS
+    from mapcal.nav.planners import planner_help, planner_names
 
     p = subparsers.add_parser("route", help="plan a route to a label or position (Dijkstra + DWA)",
                               description=DESCRIPTION, epilog=_params_epilog(),
@@ -41,8 +40,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame")
     p.add_argument("--to", metavar="X,Y[,YAW]", help="goal position instead of a QUERY")
     p.add_argument("--from", dest="start", metavar="X,Y[,YAW]|LABEL", help="start pose or label")
-    p.add_argument("--planner", default="dijkstra", metavar="NAME",
-                   help=f"global planner: {', '.join(PLANNERS)} (default dijkstra)")
+    p.add_argument("--planner", default=planner_names()[0], metavar="NAME", help=planner_help())
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap / global_planner / DWAPlannerROS parameter YAML")
     p.add_argument("--simulate", action="store_true", help="drive the plan with DWA in simulation")
@@ -67,7 +65,8 @@ def _params_epilog() -> str:
     parts = []
     for title, comp in (("costmap (costmap_2d, inflation layer)", base.costmap),
                         ("global planner (navfn / global_planner)", base.planner),
-                        ("local planner (DWAPlannerROS)", base.dwa)):
+                        ("local planner (DWAPlannerROS)", base.dwa),
+                        ("recoveries (move_base / Nav2, --simulate)", base.recovery)):
         names = ", ".join(f"{f.name}={getattr(comp, f.name)}" for f in dataclasses.fields(comp))
         parts.append(textwrap.fill(f"{title}: {names}", width=88, subsequent_indent="  "))
     return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
@@ -76,12 +75,14 @@ def _params_epilog() -> str:
 def run(args: argparse.Namespace) -> int:
     """Parse the request, run :func:`mapcal.jobs.routing.route_request`, print the result."""
     from mapcal.jobs.routing import RouteOptions, route_request, route_summary_lines
+    from mapcal.progress import cli_progress
 
     options = RouteOptions(planner=args.planner, params=_path(args.params), simulate=args.simulate,
                            cache=_path(args.cache), time_budget=args.time_budget, seed=args.seed)
-    run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
-                         labels_path=_path(args.labels), options=options, out=_path(args.out),
-                         force=args.force)
+    with cli_progress(json_output=args.json, label="mapcal route") as progress:
+        run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
+                             labels_path=_path(args.labels), options=options, out=_path(args.out),
+                             force=args.force, progress=progress)
     for note in run_.result.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.json:

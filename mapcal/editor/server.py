@@ -46,7 +46,7 @@ class _Handler(BaseHTTPRequestHandler):
         headers = {k: v for k, v in self.headers.items()}
         try:
             response = self.server.app.handle(self.command, self.path, headers, self.rfile.read)
-        except Exception as exc:  # noqa: BLE001 - a bug: answer 500 and report it, keep serving
+        except Exception as exc:
             traceback.print_exc(file=sys.stderr)
             response = error_response(500, f"internal error ({type(exc).__name__}); please report it")
         self._send(response)
@@ -140,7 +140,7 @@ def open_editor(layout_path: str | os.PathLike[str], *, image_path: str | os.Pat
     if calibration_dir is not None:
         from mapcal.imageio import load_yaml_mapping
         fields = parse_layout_mapping(load_yaml_mapping(document.path, what="layout"),
-                                      document.path.parent, document.where)
+                                      document.path.parent, document.where, source=document.path)
         calibration = load_calibration_view(calibration_dir, fields)
     return EditorServer(EditorApp(document, calibration, token=token), port)
 

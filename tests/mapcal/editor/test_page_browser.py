@@ -52,7 +52,8 @@ class Page:
         self.page = self.context.new_page()
         self.problems: list[str] = []
         self.requests: list[str] = []
-        self.page.on("console", lambda m: self.problems.append(m.text) if m.type in ("error", "warning") else None)
+        self.page.on("console",
+                     lambda m: self.problems.append(m.text) if m.type in ("error", "warning") else None)
         self.page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         self.page.on("request", lambda r: self.requests.append(r.url))
         self.page.goto(server.url)
@@ -210,7 +211,8 @@ def test_drag_undo_delete_and_zoom(demo_layout, serve, open_page):
     p.mouse.move(cx + 105, cy + 150, steps=4)
     p.mouse.up()
     after = p.evaluate("() => [window.mapcalEditor.state.view.tx, window.mapcalEditor.state.view.ty]")
-    assert after[0] - before[0] == pytest.approx(100, abs=1) and after[1] - before[1] == pytest.approx(-50, abs=1)
+    assert after[0] - before[0] == pytest.approx(100, abs=1)
+    assert after[1] - before[1] == pytest.approx(-50, abs=1)
     assert page.problems == []
 
 
