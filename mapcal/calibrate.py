@@ -63,7 +63,6 @@ from mapcal.transform import (
     se2_from_matrix,
     se2_matrix,
 )
-
 from mapcal.uncertainty import (
     FitNoise,
     LabelUncertainty,

@@ -81,7 +81,8 @@ class _Boxes:
         self.boxes.append(box)
 
 
-def _text(img: np.ndarray, text: str, org: tuple[int, int], scale: float, colour: tuple,
+def _text(img: np.ndarray, text: str, org: tuple[int, int], scale: float,
+          colour: tuple[int, int, int],
           thick: int = 1) -> None:
     """Text on a white box (readable over any map colour); ``org`` is the top-left corner."""
     (tw, th), base = cv2.getTextSize(text, _FONT, scale, thick)
@@ -91,7 +92,7 @@ def _text(img: np.ndarray, text: str, org: tuple[int, int], scale: float, colour
 
 
 def _place_text(img: np.ndarray, used: _Boxes, text: str, anchor: tuple[int, int], gap: int,
-                scale: float, colour: tuple, thick: int = 1) -> None:
+                scale: float, colour: tuple[int, int, int], thick: int = 1) -> None:
     """Write ``text`` beside ``anchor`` at the first of 8 positions that covers nothing drawn."""
     (tw, th), base = cv2.getTextSize(text, _FONT, scale, thick)
     h = th + base

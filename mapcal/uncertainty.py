@@ -25,8 +25,8 @@ positions, times the inflation's square root.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -139,7 +139,7 @@ class FitNoise:
     slam_to_sensor_px: np.ndarray
     sensor_px_to_slam: np.ndarray
     slam_to_map: np.ndarray
-    kwargs: dict
+    kwargs: dict[str, bool]
     pre: np.ndarray
     aspect_sigma: float = 0.0
     mark_sigma_px: np.ndarray | None = None
@@ -228,7 +228,7 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
                            spread_m: np.ndarray, n_obs: np.ndarray, *,
                            model_class: Any, layout_px: np.ndarray,
                            sensor_px_to_slam: np.ndarray, slam_to_map: np.ndarray,
-                           pre: np.ndarray | None = None, kwargs: dict | None = None,
+                           pre: np.ndarray | None = None, kwargs: dict[str, bool] | None = None,
                            marks_px: np.ndarray | None = None) -> FitNoise:
     """The :class:`FitNoise` of a calibration, with the key-point noise measured in the streams.
 

@@ -27,7 +27,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "demo", help="calibrate the embedded demo scenario, route to D49, write plots",
         description="Run mapcal on the embedded demo scenario (maps/demo/): calibrate its floor "
                     "plan against its SLAM map from the recorded VLP and SLAM streams, then plan "
-                    f"'{DEFAULT_QUERY}' from landmark 1 on the fused map (plan walls and sensor obstacles) and drive it with "
+                    f"'{DEFAULT_QUERY}' from landmark 1 on the fused map (plan walls and sensor "
+                    "obstacles) and drive it with "
                     "the DWA local planner in simulation.")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default ./{DEFAULT_OUT}; must be empty or new)")

@@ -142,7 +142,11 @@ def with_uncertainty(labels: list[Label], layout: Layout, cal: Calibration) -> l
                                 .reshape(-1, 2))
     if unc is None:
         return labels
-    extra = {lab.id: (tuple(tuple(round(float(v), 9) for v in row) for row in c), round(float(r), 4))
+    def rounded(c: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+        return ((round(float(c[0, 0]), 9), round(float(c[0, 1]), 9)),
+                (round(float(c[1, 0]), 9), round(float(c[1, 1]), 9)))
+
+    extra = {lab.id: (rounded(c), round(float(r), 4))
              for lab, c, r in zip(have, unc.cov, unc.r95_m, strict=True)}
     return [replace(lab, cov=extra[lab.id][0], r95_m=extra[lab.id][1]) if lab.id in extra else lab
             for lab in labels]

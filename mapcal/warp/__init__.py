@@ -35,8 +35,8 @@ from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
 from mapcal.warp.walls import WALL_RULES, held_cell_indices, wall_cells, wall_cells_kept
 
 __all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod",
-           "classify", "code_lut", "enlarged_canvas", "rotation_about_centre", "wall_cells", "wall_cells_kept",
-           "warp_map"]
+           "classify", "code_lut", "enlarged_canvas", "rotation_about_centre", "wall_cells",
+           "wall_cells_kept", "warp_map"]
 
 WarpMethod = Literal["thesis", "fast"]
 METHODS: tuple[str, ...] = ("thesis", "fast")

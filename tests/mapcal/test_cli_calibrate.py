@@ -14,8 +14,9 @@ from mapcal.cli import main
 from mapcal.gridmap import load_map
 from mapcal.synth import SynthParams, generate, write_scenario
 
-OUTPUTS = {"calibration.yaml", "calibrated_map.yaml", "calibrated_map.pgm", "aligned_sensor_map.yaml",
-           "aligned_sensor_map.pgm", "fused_map.yaml", "fused_map.pgm", "overlay.png", "labels.yaml", "report.md"}
+OUTPUTS = {"calibration.yaml", "calibrated_map.yaml", "calibrated_map.pgm",
+           "aligned_sensor_map.yaml", "aligned_sensor_map.pgm", "fused_map.yaml", "fused_map.pgm",
+           "overlay.png", "labels.yaml", "report.md"}
 CAL_KEYS = ["method", "model", "resolution", "layout_to_map", "slam_to_map", "world_to_map",
             "sensor_rotation_deg", "layout_scale", "keypoints", "rms_residual_m",
             "unpaired_observations"]

@@ -17,7 +17,7 @@ from mapcal.semantic.labels import Label, load_labels, save_labels
 from mapcal.transform import AxisScaleTransform, SimilarityTransform, apply
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_calibrate import scenario, world_to_layout  # noqa: E402
+from test_calibrate import scenario, world_to_layout
 
 FREE, OCC, UNK = 254, 0, 205
 

@@ -250,7 +250,8 @@ def test_thesis_equals_literal_scatter_on_random_affine_maps(h, w, a, b, c, d, m
     mat = np.eye(3)
     mat[:2, :2] = lin
     mat, out_shape = enlarged_canvas((h, w), mat, margin=margin)
-    assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"), literal_thesis(gray, mat, out_shape))
+    assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"),
+                          literal_thesis(gray, mat, out_shape))
 
 
 def test_class_conflicts_also_happen_and_resolve_at_scale_one():
@@ -262,7 +263,8 @@ def test_class_conflicts_also_happen_and_resolve_at_scale_one():
     tv = np.floor(mat[1, 0] * u + mat[1, 1] * v + mat[1, 2] + 0.5)
     _, counts = np.unique(tv * out_shape[1] + tu, return_counts=True)
     assert counts.max() >= 2
-    assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"), literal_thesis(gray, mat, out_shape))
+    assert np.array_equal(warp_map(gray, mat, out_shape, walls="average"),
+                          literal_thesis(gray, mat, out_shape))
 
 
 @pytest.mark.parametrize("angle", [0, 30, -135, 179.9])
