@@ -29,13 +29,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mapcal import gridmap
 from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError, SizeLimitError
-from mapcal.fusion import FusionSummary, fuse_maps
 from mapcal.gridmap import OccupancyMap
 from mapcal.ids import id_key
 from mapcal.keypoints import (
@@ -49,7 +48,6 @@ from mapcal.keypoints import (
 )
 from mapcal.layout import Landmark, Layout
 from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
-from mapcal.refine import Refinement, plan_wall_points, refine_on_walls
 from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
 from mapcal.transform import (
     MODELS,
@@ -69,6 +67,10 @@ from mapcal.uncertainty import (
     fit_noise_from_streams,
     label_covariances,
 )
+
+if TYPE_CHECKING:   # cv2 and SciPy load only when a calibration runs (``mapcal --help`` stays light)
+    from mapcal.fusion import FusionSummary
+    from mapcal.refine import Refinement
 
 METHODS = ("thesis", "lsq", "ransac")
 MODEL_CHOICES = ("auto", "similarity", "axis-scale")
@@ -443,6 +445,7 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
                wall_rule: str = "keep") -> CalibratedMaps:
     import cv2
 
+    from mapcal.fusion import fuse_maps
     from mapcal.warp import code_lut, wall_cells, wall_cells_kept, warp_map
 
     sensor_to_map = compose(slam_to_map, _sensor_pixel_to_slam(sensor))
@@ -657,6 +660,8 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
         marks_px=points.mark_px[use])
     if opt.refine != "walls" or opt.method == "thesis":
         return fit_noise, estimate
+    from mapcal.refine import plan_wall_points, refine_on_walls
+
     step("refining the fit on the walls")
     ref = refine_on_walls(
         plan_wall_points(layout.image, layout.occupied_thresh, layout.free_thresh),
