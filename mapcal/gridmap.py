@@ -448,13 +448,21 @@ def encode_pgm(gray: np.ndarray, resolution: float) -> bytes:
 
 def map_yaml_text(image_name: str, resolution: float, origin: tuple[float, float, float],
                   mode: str | None = "trinary") -> str:
-    """The YAML map_saver writes beside its PGM (thresholds 0.65 / 0.196, negate 0)."""
+    """The YAML map_saver writes beside its PGM (thresholds 0.65 / 0.196, negate 0).
+
+    Numbers are plain decimals (:func:`mapcal.yamlio.plain_float`); the origin
+    is rounded to 1e-9 m, which removes float noise such as
+    ``-0.5500000000000007`` left by arithmetic on it.
+    """
+    from mapcal.yamlio import plain_float
+
+    ox, oy, oyaw = (plain_float(round(float(v), 9) + 0.0) for v in origin)
     lines = [f"image: {image_name}"]
     if mode is not None:
         lines.append(f"mode: {mode}")
     lines += [
-        f"resolution: {resolution!r}",
-        f"origin: [{origin[0]!r}, {origin[1]!r}, {origin[2]!r}]",
+        f"resolution: {plain_float(resolution)}",
+        f"origin: [{ox}, {oy}, {oyaw}]",
         "negate: 0",
         f"occupied_thresh: {SAVER_OCCUPIED_THRESH}",
         f"free_thresh: {SAVER_FREE_THRESH}",

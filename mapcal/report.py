@@ -12,12 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from mapcal.atomic import atomic_write_bytes
 from mapcal.calibrate import Calibration
 from mapcal.errors import OutputError
 from mapcal.gridmap import encode_pgm, save_map
+from mapcal.yamlio import dump_yaml
 
 CALIBRATION_FILE = "calibration.yaml"
 MAP_FILE = "calibrated_map.yaml"
@@ -72,8 +71,8 @@ def calibration_document(cal: Calibration) -> dict[str, Any]:
 def write_calibration_yaml(cal: Calibration, out_dir: Path) -> Path:
     """Write ``calibration.yaml`` into ``out_dir``; returns its path."""
     text = "# mapcal calibration (docs/formats.md): layout pixel -> map metres, SLAM -> map\n"
-    text += yaml.safe_dump(calibration_document(cal), sort_keys=False, default_flow_style=None,
-                           width=110, allow_unicode=True)
+    text += dump_yaml(calibration_document(cal), sort_keys=False, default_flow_style=None,
+                      width=110, allow_unicode=True)
     return atomic_write_bytes(Path(out_dir) / CALIBRATION_FILE, text.encode("utf-8"))
 
 

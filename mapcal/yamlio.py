@@ -7,13 +7,28 @@ rule mapcal applies on reading lives here, in one place.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import yaml
 
+#: YAML 1.2 (core schema) floats that PyYAML's YAML 1.1 resolver leaves as strings: an
+#: exponent without a dot or without a sign (``5e-2``, ``1e5``, ``1.0e3``) and a leading
+#: dot with an exponent (``.5e3``). yaml-cpp (ROS 1 and Nav2) reads these as numbers.
+YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+
+                              |[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?)$""", re.X)
+
 
 class YamlLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, the base of every YAML read in mapcal."""
+    """PyYAML's SafeLoader, the base of every YAML read in mapcal.
+
+    Plain scalars written as YAML 1.2 floats (:data:`YAML12_FLOAT`: ``5e-2``,
+    ``1e-05``, ``+1.0e+3``, ``.5``) are floats, as yaml-cpp reads them; quoted
+    scalars stay strings.
+    """
+
+
+YamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", YAML12_FLOAT, list("-+0123456789."))
 
 
 def parse_yaml(text: str) -> Any:
@@ -23,3 +38,42 @@ def parse_yaml(text: str) -> Any:
     :class:`~mapcal.errors.InputError` naming the file).
     """
     return yaml.load(text, Loader=YamlLoader)  # noqa: S506 - YamlLoader is a SafeLoader
+
+
+def plain_float(value: float) -> str:
+    """A float as a plain decimal every YAML reader takes as a float.
+
+    The shortest digits that read back as the same float, in positional
+    notation (never an exponent: PyYAML's YAML 1.1 resolver reads ``1e-05``
+    as a string) and always with a decimal point (``1.0``, ``0.00001``);
+    ``.inf`` / ``.nan`` for non-finite values.
+
+    >>> [plain_float(v) for v in (1e-05, 0.05, -0.55, 3.0, 1e21)]
+    ['0.00001', '0.05', '-0.55', '3.0', '1000000000000000000000.0']
+    """
+    import math
+
+    import numpy as np
+
+    v = float(value)
+    if math.isnan(v):
+        return ".nan"
+    if math.isinf(v):
+        return ".inf" if v > 0 else "-.inf"
+    return str(np.format_float_positional(v, unique=True, trim="0"))
+
+
+class PlainDumper(yaml.SafeDumper):
+    """PyYAML's SafeDumper writing floats with :func:`plain_float` (no exponents)."""
+
+
+def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:float", plain_float(value))
+
+
+PlainDumper.add_representer(float, _represent_float)
+
+
+def dump_yaml(data: Any, **options: Any) -> str:
+    """``yaml.dump`` with :class:`PlainDumper` (safe types only; floats as plain decimals)."""
+    return yaml.dump(data, Dumper=PlainDumper, **options)

@@ -34,10 +34,15 @@ class InflationParams:
     Attributes
     ----------
     robot_radius : float
-        Metres; radius of the circular footprint (TurtleBot3 Burger 0.105).
+        Metres; radius of the circular footprint (TurtleBot3 Burger 0.105),
+        used when ``footprint`` is empty.
+    footprint : tuple of (x, y) pairs
+        The robot's polygon in its base frame, metres (costmap_2d ``footprint``);
+        empty for a circular robot. It takes precedence over ``robot_radius``.
     footprint_padding : float
-        Metres added to the footprint (costmap_2d default 0.01); the inscribed
-        radius is ``robot_radius + footprint_padding``.
+        Metres added to the footprint (costmap_2d default 0.01): each polygon
+        vertex moves outward by the padding along each axis, as costmap_2d's
+        ``padFootprint``; a circle's radius grows by the padding.
     inflation_radius : float
         Metres; cells farther than this from a lethal cell get no inflation cost (0.55).
     cost_scaling_factor : float
@@ -48,15 +53,27 @@ class InflationParams:
         Static layer: OccupancyGrid values at or above it are lethal (100).
     inflate_unknown : bool
         Inflation layer: whether unknown cells take inflation costs (False).
+    inflation_enabled : bool
+        The inflation layer's ``enabled``: False leaves the static costs alone
+        (no inscribed or decaying costs; the robot plans as a point).
+    inflate_around_unknown : bool
+        Nav2 inflation layer: unknown cells are obstacle sources too (False).
+    trinary_costmap : bool
+        Static layer: True maps OccupancyGrid values below the lethal threshold
+        to free; False scales them to ``value / lethal_cost_threshold * 254``.
     """
 
     robot_radius: float = 0.105
+    footprint: tuple[tuple[float, float], ...] = ()
     footprint_padding: float = 0.01
     inflation_radius: float = 0.55
     cost_scaling_factor: float = 10.0
     track_unknown_space: bool = True
     lethal_cost_threshold: int = 100
     inflate_unknown: bool = False
+    inflation_enabled: bool = True
+    inflate_around_unknown: bool = False
+    trinary_costmap: bool = True
 
     def __post_init__(self) -> None:
         for name in ("robot_radius", "footprint_padding", "inflation_radius",
@@ -69,11 +86,91 @@ class InflationParams:
         if not 1 <= int(self.lethal_cost_threshold) <= 100:
             raise ParamsError("costmap parameter 'lethal_cost_threshold' must be in 1..100, "
                               f"got {self.lethal_cost_threshold!r}")
+        if self.footprint:
+            pts = np.asarray(self.footprint, dtype=float)
+            if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3 or not np.isfinite(pts).all():
+                raise ParamsError("costmap parameter 'footprint' must hold at least 3 [x, y] "
+                                  f"points in metres, got {self.footprint!r}")
+            object.__setattr__(self, "footprint",
+                               tuple((float(x), float(y)) for x, y in pts))
 
     @property
     def inscribed_radius(self) -> float:
-        """Metres: ``robot_radius + footprint_padding``."""
+        """Metres: the padded footprint's inscribed radius (:func:`footprint_radii`).
+
+        A circular robot (no ``footprint``) gives ``robot_radius +
+        footprint_padding``: the exact padded circle. costmap_2d approximates
+        the circle by a 16-gon before padding, whose inscribed radius is a few
+        millimetres smaller (0.1127 instead of 0.115 m for 0.105 + 0.01); the
+        exact circle marks a few more cells INSCRIBED, which is on the safe side.
+        """
+        if self.footprint:
+            return footprint_radii(self.footprint, self.footprint_padding)[0]
         return float(self.robot_radius + self.footprint_padding)
+
+    @property
+    def circumscribed_radius(self) -> float:
+        """Metres: the padded footprint's circumscribed radius (:func:`footprint_radii`)."""
+        if self.footprint:
+            return footprint_radii(self.footprint, self.footprint_padding)[1]
+        return float(self.robot_radius + self.footprint_padding)
+
+
+def pad_footprint(points: np.ndarray, padding: float) -> np.ndarray:
+    """costmap_2d's ``padFootprint``: each vertex moves ``padding`` outward along each axis.
+
+    Parameters
+    ----------
+    points : array_like of shape (N, 2)
+        Polygon vertices in the robot's base frame, metres.
+    padding : float
+        Metres; ``x += sign(x) * padding``, ``y += sign(y) * padding`` (sign 0 for 0).
+
+    Returns
+    -------
+    ndarray of shape (N, 2)
+    """
+    pts = np.asarray(points, dtype=float)
+    return pts + np.sign(pts) * float(padding)
+
+
+def footprint_radii(points: object, padding: float = 0.0) -> tuple[float, float]:
+    """Inscribed and circumscribed radii of a padded footprint, as costmap_2d computes them.
+
+    costmap_2d (``footprint.cpp`` ``calculateMinAndMaxDistances``, applied to
+    the padded polygon in ``Costmap2DROS::setRobotFootprint``): the inscribed
+    radius is the smallest distance from the robot's origin to any edge
+    segment, the circumscribed radius the largest vertex distance.
+
+    Parameters
+    ----------
+    points : array_like of shape (N, 2)
+        Polygon vertices (base frame, metres), N >= 3, in order.
+    padding : float
+        ``footprint_padding``, metres (:func:`pad_footprint`).
+
+    Returns
+    -------
+    (inscribed, circumscribed) : tuple of float
+        Metres.
+
+    Examples
+    --------
+    TurtleBot3 Burger's ROS 1 footprint with the 0.01 m default padding:
+
+    >>> burger = [[-0.105, -0.105], [-0.105, 0.105], [0.041, 0.105], [0.041, -0.105]]
+    >>> [round(r, 4) for r in footprint_radii(burger, 0.01)]
+    [0.051, 0.1626]
+    """
+    a = pad_footprint(np.asarray(points, dtype=float), padding)
+    b = np.roll(a, -1, axis=0)
+    d = b - a
+    length_sq = np.einsum("ij,ij->i", d, d)
+    t = np.clip(-np.einsum("ij,ij->i", a, d) / np.where(length_sq > 0, length_sq, 1.0), 0.0, 1.0)
+    nearest = a + t[:, None] * d
+    inscribed = float(np.min(np.hypot(nearest[:, 0], nearest[:, 1])))
+    circumscribed = float(np.max(np.hypot(a[:, 0], a[:, 1])))
+    return inscribed, circumscribed
 
 
 @dataclass(frozen=True)
@@ -150,11 +247,17 @@ def static_layer(grid: np.ndarray, params: InflationParams) -> np.ndarray:
     Returns
     -------
     ndarray of shape (H, W), uint8
-        254 lethal, 255 unknown (or 0 without ``track_unknown_space``), 0 free.
+        254 lethal, 255 unknown (or 0 without ``track_unknown_space``), 0 free;
+        with ``trinary_costmap: false`` values between scale to
+        ``(uchar)(value / lethal_cost_threshold * 254)`` as costmap_2d's
+        ``interpretValue``.
     """
     g = np.asarray(grid).astype(np.int16)
     unknown = g < 0
     out = np.zeros(g.shape, dtype=np.uint8)
+    if not params.trinary_costmap:
+        known = ~unknown
+        out[known] = (g[known] / params.lethal_cost_threshold * LETHAL_OBSTACLE).astype(np.uint8)
     out[g >= params.lethal_cost_threshold] = LETHAL_OBSTACLE
     if params.track_unknown_space:
         out[unknown] = NO_INFORMATION
@@ -207,11 +310,19 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     Cells within ``ceil(inflation_radius / resolution)`` cells of a lethal
     cell take ``max(old, compute_cost(d))``; an unknown cell keeps 255 unless
     the cost is inscribed or lethal, or ``inflate_unknown`` is set and the cost
-    is positive (costmap_2d's inflation update rule). Costs come from a lookup
+    is positive (costmap_2d's inflation update rule). ``inflate_around_unknown``
+    makes unknown cells sources as well (Nav2; an unknown cell then becomes
+    lethal, as there); ``inflation_enabled=False`` returns the static costs. Costs come from a lookup
     table over the integer squared distance, filled by :func:`compute_cost`.
     """
     lethal = static == LETHAL_OBSTACLE
-    d2 = lethal_distance_sq(lethal)
+    if not params.inflation_enabled:
+        distance = np.sqrt(lethal_distance_sq(lethal).astype(np.float32)) if lethal.any() \
+            else np.full(static.shape, np.inf, dtype=np.float32)
+        return Costmap(costs=static.copy(), distance=distance, resolution=float(resolution),
+                       origin=(0.0, 0.0, 0.0), params=params)
+    sources = lethal | (static == NO_INFORMATION) if params.inflate_around_unknown else lethal
+    d2 = lethal_distance_sq(sources)
     cell_radius = math.ceil(params.inflation_radius / resolution)
     r2 = cell_radius * cell_radius
     lut = np.zeros(r2 + 2, dtype=np.uint8)
@@ -227,6 +338,8 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
         merged[keep_unknown] = NO_INFORMATION
         cost_unknown = unknown & ~keep_unknown
         merged[cost_unknown] = cost[cost_unknown]
+    if sources is not lethal:
+        d2 = lethal_distance_sq(lethal)
     distance = np.sqrt(d2.astype(np.float32)) if lethal.any() \
         else np.full(static.shape, np.inf, dtype=np.float32)
     return Costmap(costs=merged, distance=distance,

@@ -54,13 +54,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
+from mapcal.semantic.labels import Label
+from mapcal.semantic.route_graph import RouteGraph
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError
 from mapcal.gridmap import OccupancyMap, save_map
-from mapcal.semantic.labels import Label
-from mapcal.semantic.route_graph import RouteGraph
+from mapcal.yamlio import dump_yaml
 
 __all__ = [
     "FORMATS",
@@ -158,7 +158,7 @@ def waypoints_document(labels: Sequence[Label]) -> dict[str, Any]:
 
 
 def _dump_yaml(doc: dict[str, Any], header: str) -> bytes:
-    body = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True)
+    body = dump_yaml(doc, sort_keys=False, default_flow_style=None, allow_unicode=True)
     return (header + body).encode("utf-8")
 
 

@@ -11,7 +11,9 @@ frame (:func:`load_labels`, docs/formats.md)::
     labels:
       - {id: D49, name: "Johnny's cubicle", pose: [x, y, yaw], aliases: [johnny]}
 
-``pose`` may have two elements (no heading). :func:`snap_to_free` moves labels
+``pose`` always has three numbers when written; a label without a heading
+is written ``pose: [x, y, 0.0]`` with ``any_heading: true`` (DESIGN 4.7).
+Reading also accepts ``pose: [x, y]`` (no heading). :func:`snap_to_free` moves labels
 that were drawn on furniture (a desk in a cubicle) to the nearest free,
 reachable cell of the calibrated map, with the robot's clearance.
 """
@@ -26,12 +28,12 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-import yaml
 from scipy import ndimage
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, PlanningError
 from mapcal.gridmap import OccupancyMap, load_yaml_mapping
+from mapcal.yamlio import dump_yaml
 
 __all__ = [
     "Label",
@@ -132,10 +134,11 @@ def _wrap(angle: float) -> float:
 def _label_from_entry(entry: Any, where: str) -> Label:
     if not isinstance(entry, Mapping):
         raise InputError(f"{where} must be a mapping with id, pose (and name, aliases), got {entry!r}")
-    unknown = set(entry) - {"id", "name", "pose", "aliases"}
+    unknown = set(entry) - {"id", "name", "pose", "aliases", "any_heading"}
     if unknown:
         raise InputError(
-            f"{where}: unknown key(s) {sorted(map(str, unknown))}; allowed: id, name, pose, aliases"
+            f"{where}: unknown key(s) {sorted(map(str, unknown))}; "
+            "allowed: id, name, pose, aliases, any_heading"
         )
     if "id" not in entry:
         raise InputError(f"{where}: missing 'id'")
@@ -147,8 +150,13 @@ def _label_from_entry(entry: Any, where: str) -> Label:
     x = _finite(pose[0], f"{where}.pose[0] (x)")
     y = _finite(pose[1], f"{where}.pose[1] (y)")
     yaw = None
+    any_heading = entry.get("any_heading", False)
+    if not isinstance(any_heading, bool):
+        raise InputError(f"{where}.any_heading must be true or false, got {any_heading!r}")
     if len(pose) == 3 and pose[2] is not None:
         yaw = _wrap(_finite(pose[2], f"{where}.pose[2] (yaw, radians)"))
+    if any_heading:
+        yaw = None
     aliases = _aliases(entry.get("aliases"), f"{where}.aliases")
     return Label(id=label_id, name=name, x=x, y=y, yaw=yaw, aliases=aliases)
 
@@ -185,7 +193,7 @@ def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
     if not isinstance(entries, list):
         raise InputError(f"{source}: field 'labels' must be a list, got {entries!r}")
     labels = [_label_from_entry(e, f"{source}: labels[{i}]") for i, e in enumerate(entries)]
-    from mapcal.semantic.query import normalise   # query.py imports Label from here
+    from mapcal.semantic.query import normalise  # query.py imports Label from here
 
     seen: dict[str, int] = {}
     for i, lab in enumerate(labels):
@@ -229,8 +237,10 @@ def labels_to_document(labels: Iterable[Label]) -> dict[str, Any]:
     """The ``labels.yaml`` document for ``labels`` (plain dicts and lists, docs/formats.md)."""
     out = []
     for lab in labels:
-        pose = [lab.x, lab.y] if lab.yaw is None else [lab.x, lab.y, lab.yaw]
+        pose = [lab.x, lab.y, 0.0 if lab.yaw is None else lab.yaw]
         entry: dict[str, Any] = {"id": lab.id, "name": lab.name, "pose": pose}
+        if lab.yaw is None:
+            entry["any_heading"] = True
         if lab.aliases:
             entry["aliases"] = list(lab.aliases)
         out.append(entry)
@@ -243,7 +253,7 @@ def save_labels(labels: Iterable[Label], path: str | os.PathLike[str]) -> Path:
     Floats are written with full precision, so :func:`load_labels` gives the
     same labels back. Returns the path written.
     """
-    text = yaml.safe_dump(
+    text = dump_yaml(
         labels_to_document(labels), sort_keys=False, default_flow_style=None, allow_unicode=True
     )
     return atomic_write_bytes(path, text.encode("utf-8"))

@@ -15,7 +15,6 @@ from typing import Any
 
 import cv2
 import numpy as np
-import yaml
 
 from mapcal import __version__
 from mapcal.atomic import atomic_write_bytes
@@ -30,6 +29,7 @@ from mapcal.synth.streams import (SE2, VlpObservations, smooth_drift, vlp_observ
 from mapcal.synth.tour import Trajectory, choose_lights, clearance_map, drive, plan_route
 from mapcal.synth.truth import ground_truth, union_corners
 from mapcal.synth.world import World, build_world, rasterize
+from mapcal.yamlio import dump_yaml
 
 #: SLAM clock at the start of the tour (s), a ROS-like epoch.
 SLAM_T0 = 1_700_000_000.0
@@ -213,8 +213,8 @@ def _layout(world: World, plan: FloorPlan, lights: np.ndarray, z: float) -> dict
 
 
 def _yaml(data: dict[str, Any], header: str) -> bytes:
-    body = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100,
-                          allow_unicode=False)
+    body = dump_yaml(data, sort_keys=False, default_flow_style=None, width=100,
+                     allow_unicode=False)
     return (header + body).encode("utf-8")
 
 

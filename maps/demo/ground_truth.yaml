@@ -715,7 +715,7 @@ tour: {duration_s: 631.731, length_m: 118.557, scans_mapped: 1580, slam_poses: 1
 slam_drift_max_m: 0.0276
 slam_drift_max_yaw: 0.006101
 odometry: {frame: odom = the start pose (= SLAM frame at t0), rate_hz: 10.0, scale_error: -0.003107893,
-  yaw_scale_error: 0.005941142, yaw_bias: 4.3924e-05, drift_max_m: 2.9558, drift_end_m: 0.6861}
+  yaw_scale_error: 0.005941142, yaw_bias: 0.000043924, drift_max_m: 2.9558, drift_end_m: 0.6861}
 generator: mapcal.synth 0.1.0
 params: {seed: 49, width: 20.0, height: 15.0, landmarks: 3, layout_kind: floormap, resolution: 0.05, plan_resolution: 0.03,
   truth_resolution: 0.02, light_height: 2.7, view_radius: 0.6, vlp_sigma: 0.03, vlp_rate: 10.0, slam_rate: 20.0,

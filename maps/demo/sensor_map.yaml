@@ -1,7 +1,7 @@
 image: sensor_map.pgm
 mode: trinary
 resolution: 0.05
-origin: [-18.85, -17.400000000000002, 0.0]
+origin: [-18.85, -17.4, 0.0]
 negate: 0
 occupied_thresh: 0.65
 free_thresh: 0.196

@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import math
+import re
+from pathlib import Path
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mapcal.errors import ParamsError
+from mapcal.nav.costmap import InflationParams, footprint_radii
+from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.dwa import DWAParams
-from mapcal.nav.ros_params import NavParams, load_nav_params, nav_params_from_mapping
+from mapcal.nav.ros_params import NavParams, load_nav_params, nav_params_from_mapping, read_nav_params
 
 ROS1 = """
 move_base:
@@ -90,12 +96,10 @@ def test_defaults_are_turtlebot3_burger():
 
 
 @pytest.mark.parametrize("text,match", [
-    ("robot_radiuss: 0.2\n", "robot_radiuss"),
     ("DWAPlannerROS:\n  sim_time: fast\n", "sim_time"),
     ("DWAPlannerROS:\n  vx_samples: 2.5\n", "vx_samples"),
     ("inflation_radius: -1\n", "inflation_radius"),
     ("NavfnROS:\n  allow_unknown: maybe\n", "allow_unknown"),
-    ("weird_section:\n  a: 1\n", "weird_section"),
     ("- 1\n- 2\n", "mapping"),
     ("a: [1, \n", "bad.yaml"),
 ])
@@ -120,3 +124,253 @@ def test_arbitrary_mappings_never_crash(doc):
         nav_params_from_mapping(doc)
     except ParamsError:
         pass
+
+
+# ------------------------------------------------------------ unknown keys, strict mode, ranges
+
+def test_unknown_keys_are_one_warning_and_strict_makes_them_errors(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("robot_radiuss: 0.2\nweird_section:\n  a: 1\ninflation_layer:\n  inflation_radus: 1.0\n")
+    r = read_nav_params(f)
+    assert len(r.warnings) == 1
+    (w,) = r.warnings
+    assert "robot_radiuss (did you mean 'robot_radius'?)" in w
+    assert "inflation_layer.inflation_radus (did you mean 'inflation_radius'?)" in w
+    assert "weird_section (section)" in w
+    assert r.params == NavParams()  # nothing was mapped from misspelt keys
+    with pytest.raises(ParamsError, match=r"robot_radiuss \(did you mean 'robot_radius'\?\).*strict"):
+        read_nav_params(f, strict=True)
+
+
+@pytest.mark.parametrize("text,key,rule", [
+    ("DWAPlannerROS:\n  vx_samples: 100000\n", "vx_samples", "1..500"),
+    ("DWAPlannerROS:\n  vtheta_samples: 501\n", "vtheta_samples", "1..500"),
+    ("DWAPlannerROS:\n  sim_time: 1000\n", "sim_time", "0.05..10"),
+    ("DWAPlannerROS:\n  sim_granularity: 0.00001\n", "sim_granularity", "0.001..1"),
+    ("controller_frequency: 1e6\n", "controller_frequency", "0.5..100"),
+    ("DWAPlannerROS:\n  max_vel_x: 0.0\n", "max_vel_x", "0.01..10"),
+    ("inflation_layer:\n  inflation_radius: 1000\n", "inflation_radius", "0..10"),
+])
+def test_out_of_range_values_name_key_and_range(tmp_path, text, key, rule):
+    f = tmp_path / "p.yaml"
+    f.write_text(text)
+    with pytest.raises(ParamsError, match=rf"{key}.*out of range: allowed {re.escape(rule)}"):
+        load_nav_params(f)
+
+
+def test_rollout_size_is_bounded(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("DWAPlannerROS:\n  vx_samples: 500\n  vth_samples: 500\n  sim_time: 10\n")
+    with pytest.raises(ParamsError, match="vx_samples x vth_samples"):
+        load_nav_params(f)
+
+
+def test_yaml12_floats_are_numbers(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("inflation_layer:\n  inflation_radius: 5e-1\n  cost_scaling_factor: +1.0e+1\n"
+                 "footprint_padding: 1e-05\n")
+    p = load_nav_params(f)
+    assert p.costmap.inflation_radius == 0.5 and p.costmap.cost_scaling_factor == 10.0
+    assert p.costmap.footprint_padding == 1e-05
+
+
+# ------------------------------------------------------------------ footprints
+
+@pytest.mark.parametrize("footprint,padding,inscribed,circumscribed", [
+    # TurtleBot3 burger (ROS 1 costmap_common_params_burger.yaml; ros_params SOURCE.md facts)
+    ([[-0.105, -0.105], [-0.105, 0.105], [0.041, 0.105], [0.041, -0.105]], 0.01, 0.051,
+     math.hypot(0.115, 0.115)),
+    # Jackal: 0.42 x 0.33 m, padding 0.1
+    ([[-0.21, -0.165], [-0.21, 0.165], [0.21, 0.165], [0.21, -0.165]], 0.1, 0.265,
+     math.hypot(0.31, 0.265)),
+    # Husky: 1.0 x 0.66 m, padding 0.01
+    ([[-0.5, -0.33], [-0.5, 0.33], [0.5, 0.33], [0.5, -0.33]], 0.01, 0.34, math.hypot(0.51, 0.34)),
+    # a triangle whose nearest edge point is a vertex-free foot: distance to the line x = 0.1
+    ([[0.1, -1.0], [0.1, 1.0], [-1.0, 0.0]], 0.0, 0.1, math.hypot(0.1, 1.0)),
+])
+def test_footprint_radii_as_costmap_2d(tmp_path, footprint, padding, inscribed, circumscribed):
+    assert footprint_radii(footprint, padding) == pytest.approx((inscribed, circumscribed), abs=1e-12)
+    as_string = "[" + ", ".join(f"[{x}, {y}]" for x, y in footprint) + "]"
+    for value in (footprint, as_string):  # a YAML list or ROS's string form
+        f = tmp_path / "p.yaml"
+        f.write_text(f"footprint: {value if isinstance(value, list) else repr(value)}\n"
+                     f"footprint_padding: {padding}\nrobot_radius: 0.5\n")
+        c = load_nav_params(f).costmap
+        assert c.inscribed_radius == pytest.approx(inscribed, abs=1e-12)
+        assert c.circumscribed_radius == pytest.approx(circumscribed, abs=1e-12)
+
+
+@pytest.mark.parametrize("value", ["[[0, 0], [1, 1]]", "[[0, 0], [1], [1, 1]]", "'[[a, b]]'", "3"])
+def test_bad_footprint_is_an_error_naming_the_key(tmp_path, value):
+    f = tmp_path / "p.yaml"
+    f.write_text(f"global_costmap:\n  footprint: {value}\n")
+    with pytest.raises(ParamsError, match="global_costmap.footprint"):
+        load_nav_params(f)
+
+
+def test_empty_footprint_string_keeps_the_radius(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("global_costmap:\n  footprint: '[]'\n  robot_radius: 0.3\n  footprint_padding: 0.0\n")
+    assert load_nav_params(f).costmap.inscribed_radius == 0.3
+
+
+# ------------------------------------------------------------------ the real files
+
+REAL = "ros_params"
+
+
+def _real(shared_dir, name):
+    path = shared_dir / "data" / REAL / name
+    if not path.is_file():
+        pytest.skip(f"{path} not present")
+    return path
+
+
+def test_every_real_file_loads(shared_dir):
+    folder = shared_dir / "data" / REAL
+    files = sorted(folder.glob("*.yaml"))
+    assert len(files) >= 15
+    for f in files:
+        r = read_nav_params(f)
+        assert len(r.warnings) <= 1, f.name
+        assert not r.unknown or f.name == "nav2_params.main.yaml", (f.name, r.unknown)
+
+
+def test_nav2_humble_dwb(shared_dir):
+    r = read_nav_params(_real(shared_dir, "nav2_params.humble.yaml"))
+    p = r.params
+    assert p.costmap.robot_radius == 0.22 and p.costmap.inscribed_radius == pytest.approx(0.23)
+    assert p.costmap.cost_scaling_factor == 3.0 and p.costmap.inflation_radius == 0.55
+    assert p.dwa.max_vel_x == 0.26 and p.dwa.max_vel_theta == 1.0 and p.dwa.sim_time == 1.7
+    assert p.dwa.sim_granularity == 0.05 and p.dwa.angular_sim_granularity == 0.025
+    assert p.dwa.min_vel_trans == 0.0 and p.dwa.min_vel_theta == 0.0  # min_speed_xy / _theta
+    assert p.dwa.xy_goal_tolerance == 0.25  # the goal checker's, not DWB's own
+    assert p.planner.tolerance == 0.5 and p.global_planner == "dijkstra"
+    # the local costmap's own inflation (0.55, scaling 3.0) and radius never leak in
+    (w,) = r.warnings
+    assert "PathDist.scale" in w and "decel_lim_x" in w and "unknown" not in w
+    assert any("FollowPath (dwb_core::DWBLocalPlanner)" in n for n in r.notes)
+
+
+@pytest.mark.parametrize("name", ["nav2_params.jazzy.yaml", "nav2_params.main.yaml"])
+def test_nav2_jazzy_main_mppi(shared_dir, name):
+    r = read_nav_params(_real(shared_dir, name))
+    p = r.params
+    assert p.costmap.inflation_radius == 0.7 and p.costmap.inscribed_radius == pytest.approx(0.23)
+    assert (p.dwa.max_vel_x, p.dwa.min_vel_x, p.dwa.max_vel_theta) == (0.5, -0.35, 1.9)
+    assert p.dwa.xy_goal_tolerance == 0.25
+    (w,) = r.warnings
+    assert "MPPIController" in w
+
+
+def test_tb3_nav2_burger_uses_the_goal_checker_tolerance(shared_dir):
+    r = read_nav_params(_real(shared_dir, "tb3_nav2_burger.main.yaml"))
+    p = r.params
+    assert p.dwa.xy_goal_tolerance == 0.25 and p.dwa.yaw_goal_tolerance == 0.25
+    assert p.costmap.robot_radius == 0.1 and p.costmap.inscribed_radius == pytest.approx(0.11)
+    assert p.costmap.inflation_radius == 0.5 and p.costmap.cost_scaling_factor == 5.0
+    assert p.dwa.max_vel_x == 0.3 and p.dwa.vth_samples == 40 and p.dwa.sim_time == 1.5
+    assert "FollowPath.xy_goal_tolerance (the goal checker's tolerance applies)" in r.warnings[0]
+
+
+def test_tb3_ros1_combined(shared_dir):
+    r = read_nav_params(_real(shared_dir, "tb3_ros1_move_base_combined.yaml"))
+    c = r.params.costmap
+    assert c.inscribed_radius == pytest.approx(0.051) and c.circumscribed_radius == pytest.approx(
+        math.hypot(0.115, 0.115))
+    assert c.inflation_radius == 1.0 and c.cost_scaling_factor == 3.0
+    d = r.params.dwa
+    assert (d.max_vel_x, d.min_vel_x, d.max_vel_theta, d.min_vel_theta) == (0.22, -0.22, 2.75, 1.37)
+    assert d.min_vel_trans == 0.11 and d.controller_frequency == 10.0 and d.local_costmap_width == 3
+    (w,) = r.warnings
+    assert "stop_time_buffer" in w and "max_vel_y" not in w.split("model:")[0]
+
+
+@pytest.mark.parametrize("variant,inscribed", [("burger", 0.051), ("waffle", 0.087),
+                                               ("waffle_pi", 0.087)])
+def test_tb3_ros1_costmap_common(shared_dir, variant, inscribed):
+    r = read_nav_params(_real(shared_dir, f"tb3_ros1_costmap_common_params_{variant}.yaml"))
+    assert r.warnings == ()
+    assert r.params.costmap.inscribed_radius == pytest.approx(inscribed)
+
+
+def test_tb3_ros1_base_local_planner_keeps_dwa_min_vel_theta(shared_dir):
+    r = read_nav_params(_real(shared_dir, "tb3_ros1_base_local_planner_params.yaml"))
+    d = r.params.dwa
+    assert d.min_vel_theta == 1.0  # min_in_place_vel_theta; the signed -1.0 is not merged
+    assert (d.max_vel_x, d.min_vel_x, d.vth_samples, d.sim_time) == (0.18, 0.08, 20, 0.8)
+    assert "TrajectoryPlannerROS.min_vel_theta (TrajectoryPlannerROS's signed" in r.warnings[0]
+
+
+# ------------------------------------------------------------------ Jackal- and Husky-style files
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_jackal_style_ros1():
+    r = read_nav_params(DATA / "jackal_style_ros1.yaml")
+    c = r.params.costmap
+    assert c.inscribed_radius == pytest.approx(0.265) and c.inflation_radius == 0.3
+    assert c.circumscribed_radius == pytest.approx(math.hypot(0.31, 0.265))
+    d = r.params.dwa
+    assert (d.max_vel_x, d.min_vel_x, d.max_vel_theta, d.min_vel_theta) == (0.5, 0.1, 1.57, 0.314)
+    assert d.local_costmap_width == 10.0 and d.controller_frequency == 20.0
+    assert r.params.planner.tolerance == 0.1
+    (w,) = r.warnings
+    assert "min_vel_theta (TrajectoryPlannerROS's signed" in w and "escape_vel" in w
+    assert "unknown" in w and "odometry_topic" in w  # TrajectoryPlannerROS has no such parameter
+
+
+def test_husky_style_ros1_reads_only_the_active_local_planner():
+    r = read_nav_params(DATA / "husky_style_ros1.yaml")
+    c = r.params.costmap
+    assert c.inscribed_radius == pytest.approx(0.34) and c.inflation_radius == 1.0
+    assert c.track_unknown_space is True
+    d = r.params.dwa
+    # move_base's default base_local_planner is TrajectoryPlannerROS: DWAPlannerROS is skipped
+    assert (d.max_vel_x, d.min_vel_theta, d.sim_granularity, d.vx_samples) == (1.0, 0.2, 0.02, 6)
+    assert d.path_distance_bias == DWAParams.turtlebot3_burger().path_distance_bias
+    assert d.controller_frequency == 5.0
+    assert any("DWAPlannerROS: not the active local planner" in n for n in r.notes)
+    (w,) = r.warnings
+    assert "recovery_behaviour_enabled (did you mean 'recovery_behavior_enabled'?)" in w
+    assert "pdist_scale" in w
+
+
+def test_jackal_style_nav2_string_footprint_shim_and_astar():
+    r = read_nav_params(DATA / "jackal_style_nav2.yaml")
+    p = r.params
+    assert p.costmap.inscribed_radius == pytest.approx(0.265)  # footprint beats robot_radius
+    assert p.costmap.inflation_radius == 0.5 and p.costmap.cost_scaling_factor == 5.0
+    assert p.costmap.inflate_around_unknown is True
+    assert p.dwa.max_vel_x == 0.4  # max_speed_xy limits it
+    assert p.dwa.angular_dist_threshold == 0.6 and p.dwa.min_vel_theta == 0.2
+    assert p.dwa.sim_granularity == 0.05 and p.dwa.xy_goal_tolerance == 0.2
+    assert p.global_planner == "astar" and p.planner.tolerance == 0.25
+    assert "PathDist.scale" in r.warnings[0]
+
+
+def test_inflation_enabled_false(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("global_costmap:\n  plugins:\n    - {name: inflation_layer, type: "
+                 "'costmap_2d::InflationLayer'}\n  inflation_layer:\n    enabled: false\n")
+    r = read_nav_params(f)
+    assert r.params.costmap.inflation_enabled is False and r.warnings == ()
+
+
+def test_layer_not_in_plugins_is_skipped(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("global_costmap:\n  plugins: [{name: static_layer, type: 'costmap_2d::StaticLayer'}]\n"
+                 "  inflation_layer:\n    inflation_radius: 2.0\n")
+    r = read_nav_params(f)
+    assert r.params.costmap.inflation_radius == InflationParams().inflation_radius
+    assert any("not in 'plugins'" in n for n in r.notes)
+
+
+def test_global_planner_defaults_and_astar(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("base_global_planner: global_planner/GlobalPlanner\nGlobalPlanner:\n"
+                 "  use_dijkstra: false\nNavfnROS:\n  default_tolerance: 3.0\n")
+    r = read_nav_params(f)
+    assert r.params.planner.cost_factor == 3.0 and r.params.global_planner == "astar"
+    assert r.params.planner.tolerance == NavfnParams().tolerance  # NavfnROS is not active
