@@ -21,6 +21,7 @@ in threshold inclusiveness, the scale-mode formula, raw mode and alpha handling
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -165,6 +166,9 @@ class OccupancyMap:
     pixels : ndarray or None
         The image as stored (channels R, G, B, A), kept for exact dialect rules
         on colour images; None for gray images.
+    warnings : tuple of str
+        What a ROS user should know about how the file reads (e.g. a
+        ``free_thresh`` that turns map_saver's unknown gray 205 into free).
     """
 
     image: np.ndarray
@@ -179,6 +183,7 @@ class OccupancyMap:
     image_path: Path | None = None
     dialect: str = "nav2"
     pixels: np.ndarray | None = field(default=None, repr=False)
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         img = np.asarray(self.image)
@@ -338,7 +343,13 @@ def _check_origin(value: Any, where: str) -> tuple[float, float, float]:
     return out[0], out[1], out[2]
 
 
-def _check_negate(value: Any, where: str) -> bool:
+def _check_negate(value: Any, where: str, dialect: str = "nav2") -> bool:
+    if dialect == "ros1" and not (isinstance(value, int) and not isinstance(value, bool)):
+        # ROS 1 map_server reads negate as an int (main.cpp 217-222): true/false is an error there
+        raise InputError(f"{where}: field 'negate' must be 0 or 1 for ROS 1 map_server "
+                         f"(it rejects {value!r}); write negate: {int(value is True)}"
+                         if isinstance(value, bool) else
+                         f"{where}: field 'negate' must be 0 or 1, got {value!r}")
     if isinstance(value, bool):
         return value
     if isinstance(value, int):
@@ -348,20 +359,27 @@ def _check_negate(value: Any, where: str) -> bool:
     raise InputError(f"{where}: field 'negate' must be 0 or 1 (or true/false), got {value!r}")
 
 
-def _check_mode(value: Any, where: str) -> str:
+def _check_mode(value: Any, where: str, dialect: str = "nav2") -> str:
     if value is None:
         return "trinary"
+    if dialect == "ros1" and isinstance(value, str) and value not in MODES:
+        # ROS 1 map_server compares the exact strings (main.cpp 235-252)
+        raise InputError(f"{where}: field 'mode' must be exactly trinary, scale or raw for ROS 1 "
+                         f"map_server (it rejects {value!r})")
     if not isinstance(value, str) or value.strip().lower() not in MODES:
         raise InputError(f"{where}: field 'mode' must be one of {', '.join(MODES)}, got {value!r}")
     return value.strip().lower()
 
 
-def parse_map_yaml(data: dict[str, Any], yaml_path: Path) -> dict[str, Any]:
+def parse_map_yaml(data: dict[str, Any], yaml_path: Path, dialect: str = "nav2") -> dict[str, Any]:
     """Validate a map_server YAML mapping and return its typed fields.
 
     Returns a dict with ``image_path`` (resolved against the YAML's folder),
     ``resolution``, ``origin``, ``negate``, ``occupied_thresh``,
     ``free_thresh`` and ``mode``. Raises :class:`InputError` naming the field.
+    The ros1 dialect refuses what ROS 1 map_server refuses: ``negate: true``
+    (it reads an int) and a ``mode`` not spelt exactly ``trinary`` / ``scale``
+    / ``raw``; Nav2 accepts both.
     """
     where = str(yaml_path)
     missing = [k for k in REQUIRED_KEYS if k not in data]
@@ -379,11 +397,32 @@ def parse_map_yaml(data: dict[str, Any], yaml_path: Path) -> dict[str, Any]:
         "image_path": image_path,
         "resolution": _check_resolution(data["resolution"], where),
         "origin": _check_origin(data["origin"], where),
-        "negate": _check_negate(data["negate"], where),
+        "negate": _check_negate(data["negate"], where, dialect),
         "occupied_thresh": occ,
         "free_thresh": free,
-        "mode": _check_mode(data.get("mode"), where),
+        "mode": _check_mode(data.get("mode"), where, dialect),
     }
+
+
+def unknown_gray_warning(occ_map: "OccupancyMap") -> str | None:
+    """A warning when map_saver's unknown gray 205 reads as free under the map's thresholds.
+
+    Nav2 humble's map_saver wrote ``free_thresh: 0.25`` by default; with it the
+    unknown cells (205) of a trinary map load as free (navigation2#5278).
+    """
+    if occ_map.mode == "raw":
+        return None
+    probe = np.array([[UNKNOWN_GRAY]], dtype=np.uint8)
+    value = occupancy_from_image(probe, mode=occ_map.mode, negate=occ_map.negate,
+                                 occupied_thresh=occ_map.occupied_thresh,
+                                 free_thresh=occ_map.free_thresh, dialect=occ_map.dialect)
+    if int(value[0, 0]) != 0:
+        return None
+    count = int(np.count_nonzero(occ_map.image == UNKNOWN_GRAY))
+    where = occ_map.path if occ_map.path is not None else "map"
+    return (f"{where}: free_thresh {occ_map.free_thresh:g} reads map_saver's unknown gray "
+            f"{UNKNOWN_GRAY} as FREE ({count} such pixels here), as ROS does; if those cells "
+            f"are unknown, set free_thresh: {SAVER_FREE_THRESH} in the YAML")
 
 
 # --------------------------------------------------------------------------- load / save
@@ -415,20 +454,20 @@ def load_map(yaml_path: str | os.PathLike[str], *, dialect: str = "nav2",
 
     Notes
     -----
-    Colour images: the gray value is the rounded channel mean (ROS 1 averages
-    the channels too; Nav2's GraphicsMagick uses a luminance weighting on
-    colour input, which agrees on gray-coloured maps). 16-bit images are
-    converted to 8 bits by rounding v / 257.
+    Colour images: the nav2 dialect takes the Rec. 601 luma of each pixel as
+    Nav2 jazzy+ does (:func:`mapcal.imageio.luminance`); the ros1 dialect the
+    channel mean, as ROS 1 (and Nav2 humble) do. 16-bit images are converted
+    to 8 bits by rounding v / 257.
     """
     if dialect not in DIALECTS:
         raise InputError(f"unknown map dialect {dialect!r}; use one of {', '.join(DIALECTS)}")
     p = Path(os.fspath(yaml_path))
     if str(p).startswith("~/"):
         p = p.expanduser()
-    fields = parse_map_yaml(load_yaml_mapping(p, what="map YAML"), p)
+    fields = parse_map_yaml(load_yaml_mapping(p, what="map YAML"), p, dialect)
     raw = to_8bit(read_image(fields["image_path"], what="map image", max_pixels=max_pixels))
     gray, alpha = gray_and_alpha(raw)
-    return OccupancyMap(
+    occ_map = OccupancyMap(
         image=gray, resolution=fields["resolution"], origin=fields["origin"],
         negate=fields["negate"], occupied_thresh=fields["occupied_thresh"],
         free_thresh=fields["free_thresh"], mode=fields["mode"],
@@ -436,6 +475,10 @@ def load_map(yaml_path: str | os.PathLike[str], *, dialect: str = "nav2",
         path=p, image_path=fields["image_path"], dialect=dialect,
         pixels=None if raw.ndim == 2 else raw,
     )
+    warning = unknown_gray_warning(occ_map)
+    if warning is not None:
+        occ_map = dataclasses.replace(occ_map, warnings=(warning,))
+    return occ_map
 
 
 def encode_pgm(gray: np.ndarray, resolution: float) -> bytes:

@@ -83,6 +83,30 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
     return data
 
 
+#: Leading bytes of the image formats users pass by mistake where a YAML file belongs.
+_IMAGE_MAGIC = ((b"\x89PNG\r\n\x1a\n", "PNG"), (b"P5", "PGM"), (b"P2\n", "PGM"), (b"P6", "PPM"),
+                (b"\xff\xd8\xff", "JPEG"), (b"BM", "BMP"), (b"II*\x00", "TIFF"),
+                (b"MM\x00*", "TIFF"), (b"GIF8", "GIF"))
+
+
+def _image_kind(path: Path) -> str | None:
+    """The image format whose signature ``path`` starts with, or None."""
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(8)
+    except OSError:
+        return None
+    for magic, name in _IMAGE_MAGIC:
+        if not head.startswith(magic):
+            continue
+        if name in ("PGM", "PPM") and not head[2:3].isspace():
+            continue
+        if name == "BMP" and int.from_bytes(head[2:6], "little") != path.stat().st_size:
+            continue  # a BMP header holds the file size; "BM..." text does not
+        return name
+    return None
+
+
 def read_text_file(path: str | os.PathLike[str], *, what: str, max_bytes: int) -> str:
     """Read a UTF-8 text file (a BOM is dropped) after checking it exists and is small enough.
 
@@ -98,6 +122,10 @@ def read_text_file(path: str | os.PathLike[str], *, what: str, max_bytes: int) -
         raise InputError(f"{p}: {what} not found; check the path")
     if not p.is_file():
         raise InputError(f"{p}: {what} is not a file")
+    kind = _image_kind(p)
+    if kind is not None:
+        raise InputError(f"{p}: this is an image ({kind}), not a {what}; pass the YAML that "
+                         "names it (e.g. map.yaml with 'image: " + p.name + "')")
     size = p.stat().st_size
     if size > max_bytes:
         raise SizeLimitError(
@@ -208,7 +236,8 @@ def read_image(path: str | os.PathLike[str], *, what: str = "image",
         if w * h > limit:
             raise SizeLimitError(
                 f"{p}: {what} is {w}x{h} = {w * h} pixels, above the limit of {limit}; "
-                "set MAPCAL_MAX_PIXELS (or --max-pixels) to allow it"
+                f"set MAPCAL_MAX_PIXELS={w * h} (or pass --max-pixels {w * h} to mapcal "
+                "calibrate / info) to allow it"
             )
     try:
         img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
@@ -265,6 +294,24 @@ def gray_and_alpha(px: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     else:
         gray = ((color.astype(np.uint16).sum(axis=2) * 2 + n) // (2 * n)).astype(np.uint8)
     return gray, None if alpha is None else np.ascontiguousarray(alpha)
+
+
+def luminance(px: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """8-bit Rec. 601 luma (and alpha) of a uint8 image, as Nav2 jazzy+ ``map_io`` reads colour.
+
+    Nav2 main / jazzy / kilted convert the image with GraphicsMagick's
+    ``GrayscaleType``, whose intensity is the Rec. 601 luma
+    ``0.299 R + 0.587 G + 0.114 B``; here it is computed in integers as
+    ``(9798 R + 19235 G + 3735 B + 16384) >> 15`` (rounded). Gray images are
+    returned unchanged. (GraphicsMagick's own rounding was not checked
+    bit for bit: at most one gray level of difference is possible.)
+    """
+    color, alpha = split_alpha(px)
+    if color.shape[2] < 3:
+        return gray_and_alpha(px)
+    c = color.astype(np.uint32)
+    gray = ((9798 * c[:, :, 0] + 19235 * c[:, :, 1] + 3735 * c[:, :, 2] + 16384) >> 15)
+    return gray.astype(np.uint8), None if alpha is None else np.ascontiguousarray(alpha)
 
 
 def read_gray_image(path: str | os.PathLike[str], *, what: str = "image",

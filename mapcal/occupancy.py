@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from mapcal.errors import InputError
-from mapcal.imageio import gray_and_alpha, to_8bit
+from mapcal.imageio import luminance, to_8bit
 
 MODES = ("trinary", "scale", "raw")
 DIALECTS = ("nav2", "ros1")
@@ -31,7 +31,8 @@ def occupancy_from_image(pixels: np.ndarray, *, mode: str = "trinary", negate: b
     occupied_thresh, free_thresh : float
         Occupancy probability thresholds in [0, 1].
     dialect : {"nav2", "ros1"}
-        ``"nav2"``: Nav2 main/jazzy ``map_io``: channel average as gray,
+        ``"nav2"``: Nav2 main/jazzy ``map_io``: Rec. 601 luma of colour
+        pixels as gray (:func:`mapcal.imageio.luminance`; humble averaged),
         inclusive thresholds (``>= occ``, ``<= free``; free wins), float32
         arithmetic, scale ``round(100 (p - free) / (occ - free))``, alpha < 255
         unknown in trinary and scale, raw = gray if <= 100 else -1.
@@ -57,7 +58,7 @@ def occupancy_from_image(pixels: np.ndarray, *, mode: str = "trinary", negate: b
 
 def _occupancy_nav2(px: np.ndarray, mode: str, negate: bool, occ_th: float,
                     free_th: float) -> np.ndarray:
-    gray, alpha = gray_and_alpha(px)
+    gray, alpha = luminance(px)
     if mode == "raw":
         out = np.where(gray <= 100, gray, -1).astype(np.int8)
         return out

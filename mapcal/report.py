@@ -15,7 +15,7 @@ from typing import Any
 from mapcal.atomic import atomic_write_bytes
 from mapcal.calibrate import Calibration
 from mapcal.errors import OutputError
-from mapcal.gridmap import encode_pgm, save_map
+from mapcal.gridmap import encode_pgm, map_yaml_text, save_map
 from mapcal.yamlio import dump_yaml
 
 CALIBRATION_FILE = "calibration.yaml"
@@ -77,7 +77,11 @@ def write_calibration_yaml(cal: Calibration, out_dir: Path) -> Path:
 
 
 def write_maps(cal: Calibration, out_dir: Path) -> list[Path]:
-    """Write ``calibrated_map.yaml``/``.pgm`` (map_saver format) and ``aligned_sensor_map.pgm``.
+    """Write ``calibrated_map.yaml``/``.pgm`` and ``aligned_sensor_map.yaml``/``.pgm`` (map_saver format).
+
+    The aligned sensor map shares the calibrated map's grid (resolution,
+    origin), so its YAML differs only in ``image``: ``map_server`` can serve
+    either.
 
     Raises
     ------
@@ -90,7 +94,33 @@ def write_maps(cal: Calibration, out_dir: Path) -> list[Path]:
     yaml_path = save_map(cal.calibrated_map, out / MAP_FILE)
     aligned = atomic_write_bytes(out / ALIGNED_SENSOR_FILE,
                                  encode_pgm(cal.aligned_sensor, cal.resolution))
-    return [yaml_path, yaml_path.with_suffix(".pgm"), aligned]
+    aligned_yaml = atomic_write_bytes(
+        aligned.with_suffix(".yaml"),
+        map_yaml_text(aligned.name, cal.calibrated_map.resolution, cal.calibrated_map.origin).encode())
+    return [yaml_path, yaml_path.with_suffix(".pgm"), aligned, aligned_yaml]
+
+
+def static_transform_commands(slam_to_map: tuple[float, float, float],
+                              child_frame: str = "slam_map") -> tuple[str, str]:
+    """``slam_to_map`` as ready ROS 1 and ROS 2 ``static_transform_publisher`` commands.
+
+    ``slam_to_map`` (x, y in metres, yaw in radians) maps SLAM-frame poses to
+    map-frame poses, i.e. it is the pose of the SLAM frame in the map frame:
+    parent ``map``, child the SLAM map's frame.
+
+    >>> ros1, ros2 = static_transform_commands((1.0, -2.5, 0.5))
+    >>> ros1
+    'rosrun tf static_transform_publisher 1.0 -2.5 0 0.5 0 0 map slam_map 100'
+    >>> ros2
+    'ros2 run tf2_ros static_transform_publisher --x 1.0 --y -2.5 --z 0 --yaw 0.5 --pitch 0 --roll 0 --frame-id map --child-frame-id slam_map'
+    """
+    from mapcal.yamlio import plain_float
+
+    x, y, yaw = (plain_float(round(float(v), 9) + 0.0) for v in slam_to_map)
+    ros1 = f"rosrun tf static_transform_publisher {x} {y} 0 {yaw} 0 0 map {child_frame} 100"
+    ros2 = (f"ros2 run tf2_ros static_transform_publisher --x {x} --y {y} --z 0 --yaw {yaw} "
+            f"--pitch 0 --roll 0 --frame-id map --child-frame-id {child_frame}")
+    return ros1, ros2
 
 
 def _fmt(x: float | None, nd: int = 3) -> str:
@@ -124,6 +154,14 @@ def report_markdown(cal: Calibration, *, inputs: dict[str, str] | None = None,
                      f"[{m.origin[0]:.3f}, {m.origin[1]:.3f}, 0]")
     if n_labels is not None:
         lines.append(f"- labels carried to the map frame: {n_labels}")
+    ros1, ros2 = static_transform_commands(cal.slam_to_map)
+    lines += ["", "## ROS hand-off", "",
+              "Serve `calibrated_map.yaml` (or `aligned_sensor_map.yaml`, the robot's own map on the "
+              "same grid) with map_server, and publish `slam_to_map` as a static transform from "
+              "`map` to the SLAM map's frame (replace `slam_map` with its name, e.g. the "
+              "`map_frame` of slam_toolbox / gmapping):", "",
+              "ROS 1 (x y z yaw pitch roll frame child period_ms):", "", "```sh", ros1, "```", "",
+              "ROS 2:", "", "```sh", ros2, "```"]
     lines += ["", "## Key points", "",
               "| landmark | n | layout px (u, v) | SLAM (x, y) m | spread m | residual m | "
               "leave-one-out m | used |",

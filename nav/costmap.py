@@ -27,6 +27,23 @@ LETHAL_OBSTACLE = 254
 NO_INFORMATION = 255
 
 
+def describe_cost(cost: int) -> str:
+    """A costmap_2d cost value in words, e.g. ``"253 (inscribed: nearer an obstacle than the
+    robot's inscribed radius)"``, for messages."""
+    c = int(cost)
+    if c == NO_INFORMATION:
+        words = "unknown space (no information)"
+    elif c == LETHAL_OBSTACLE:
+        words = "lethal: an obstacle"
+    elif c == INSCRIBED_INFLATED_OBSTACLE:
+        words = "inscribed: nearer an obstacle than the robot's inscribed radius"
+    elif c == FREE_SPACE:
+        words = "free"
+    else:
+        words = "inflated: near an obstacle"
+    return f"{c} ({words})"
+
+
 @dataclass(frozen=True)
 class InflationParams:
     """Static and inflation layer parameters, ROS names and defaults.

@@ -653,7 +653,9 @@ class _Reader:
 
 
 def _fmt(v: float | None) -> str:
-    return "" if v is None else f"{v:g}"
+    if v is None:
+        return ""
+    return str(int(v)) if float(v).is_integer() else f"{v:g}"
 
 
 def _name_list(value: Any, default: list[str]) -> list[str]:
@@ -851,3 +853,33 @@ def load_nav_params(path: str | os.PathLike[str], *, strict: bool = False) -> Na
 def ranges_help() -> str:
     """The allowed ranges of :data:`RANGES`, one line for ``--help``."""
     return ", ".join(f"{k} {_fmt(lo)}..{_fmt(hi)}" for k, (lo, hi) in RANGES.items())
+
+
+#: Where mapcal's defaults differ from an upstream dialect's, and why (``route --help``, docs).
+DEFAULT_DIFFERENCES = (
+    ("ROS 1 navfn", "default_tolerance", "0.0", "0.5",
+     "Nav2 NavFn's default; a label drawn on furniture still gets a route (the move is reported)"),
+    ("ROS 1 global_planner", "cost_factor", "3.0", "0.8 (3.0 when the file selects GlobalPlanner)",
+     "navfn's COST_FACTOR: costs spread over 50..251 instead of saturating beyond cost 68"),
+    ("ROS 1 global_planner / Nav2 NavFn", "use_dijkstra / use_astar", "true / false",
+     "--planner, else the file's choice (use_astar: true -> astar)", "one switch for both"),
+    ("Nav2 costmap (code)", "track_unknown_space", "false", "true",
+     "nav2_bringup's files set true for the global costmap; unknown stays unknown, not free"),
+    ("ROS 1 / Nav2 costmap", "robot_radius", "0.46 / 0.1", "0.105", "TurtleBot3 Burger"),
+    ("ROS 1 / Nav2 circular footprint", "inscribed radius", "16-gon, 0.1127 for 0.105 + 0.01",
+     "exact circle, 0.115", "a few more cells inscribed: the safe side"),
+    ("dwa_local_planner", "path_distance_bias / goal_distance_bias / occdist_scale",
+     "0.6 / 0.8 / 0.01", "32 / 20 / 0.02", "TurtleBot3's DWA file; noetic scaling"),
+    ("dwa_local_planner", "vx_samples / vth_samples", "3 / 20", "20 / 40", "TurtleBot3's DWA file"),
+)
+
+
+def defaults_help() -> str:
+    """:data:`DEFAULT_DIFFERENCES` as text for ``--help`` and the docs."""
+    import textwrap
+
+    lines = ["defaults that differ from upstream (dialect: key upstream -> mapcal; why):"]
+    for dialect, key, upstream, ours, why in DEFAULT_DIFFERENCES:
+        lines.append(textwrap.fill(f"{dialect}: {key} {upstream} -> {ours}; {why}", width=88,
+                                   initial_indent="  ", subsequent_indent="    "))
+    return "\n".join(lines)

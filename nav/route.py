@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from mapcal.errors import PlanningError
-from mapcal.gridmap import OccupancyMap
+from mapcal.gridmap import OccupancyMap, cell_to_map
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
@@ -74,6 +74,9 @@ class RouteResult:
         Label id of the goal, when it came from a label.
     costmap : Costmap or None
         The costmap planned on (for plots).
+    snapped : dict
+        ``{"start": (x, y, distance_m), "goal": ...}``: the free cell centre a
+        start or goal in an impassable cell moved to (map frame, m).
     """
 
     start: tuple[float, float, float]
@@ -88,6 +91,7 @@ class RouteResult:
     notes: tuple[str, ...] = ()
     goal_id: str | None = None
     costmap: Costmap | None = field(default=None, repr=False, compare=False)
+    snapped: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
     def to_json_dict(self, start_info: dict[str, Any] | None = None,
                      goal_info: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -105,12 +109,18 @@ class RouteResult:
             out.update(extra or {})
             return out
 
+        def with_snap(out: dict[str, Any], what: str) -> dict[str, Any]:
+            if what in self.snapped:
+                x, y, d = self.snapped[what]
+                out["snapped"] = {"x": float(x), "y": float(y), "distance_m": float(d)}
+            return out
+
         def num(v: float) -> float | None:
             return float(v) if math.isfinite(v) else None
 
         data: dict[str, Any] = {
-            "start": pose(self.start, start_info, None),
-            "goal": pose(self.goal, goal_info, self.goal_id),
+            "start": with_snap(pose(self.start, start_info, None), "start"),
+            "goal": with_snap(pose(self.goal, goal_info, self.goal_id), "goal"),
             "planner": self.planner,
             "reachable": bool(self.reachable),
             "length_m": num(self.length_m),
@@ -118,12 +128,15 @@ class RouteResult:
             "plan_ms": num(self.plan_ms),
             "waypoints": [[float(a) for a in row] for row in np.asarray(self.waypoints)],
         }
+        if not self.reachable:
+            data["reason"] = self.notes[-1] if self.notes else "goal unreachable"
         if self.simulation is not None:
             s = self.simulation
             data["simulation"] = {"arrived": bool(s.arrived), "final_error_m": num(s.final_error_m),
                                   "final_yaw_error": num(s.final_yaw_error), "time_s": num(s.time_s),
                                   "min_clearance_m": num(s.min_clearance_m),
-                                  "collisions": int(s.collisions)}
+                                  "collisions": int(s.collisions),
+                                  "reason": s.reason}
         return data
 
 
@@ -269,6 +282,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
     notes: list[str] = []
     s = _place(s_pose[:2], "start", cm, passable, p.planner.tolerance, notes)
     g = _place(g_pose[:2], "goal", cm, passable, p.planner.tolerance, notes)
+    snapped = _snapped(cm, {"start": (s_pose, s), "goal": (g_pose, g)})
     xy: np.ndarray | None = None
     if planner == "dijkstra":
         key = f"{key}-{params_digest(p.planner)}"
@@ -296,7 +310,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
                            length_m=0.0, cost=math.inf, plan_ms=ms,
                            waypoints=np.empty((0, 3)), simulation=None, notes=tuple(notes),
-                           goal_id=goal_id, costmap=cm)
+                           goal_id=goal_id, costmap=cm, snapped=snapped)
     if xy is None:
         xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
                          cm.resolution, cm.origin)
@@ -311,7 +325,20 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
                              cm, p.dwa, allow_unknown=p.planner.allow_unknown)
     return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=True,
                        length_m=path_length(xy), cost=float(cost), plan_ms=ms, waypoints=waypoints,
-                       simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm)
+                       simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm,
+                       snapped=snapped)
+
+
+def _snapped(cm: Costmap, ends: dict[str, tuple[tuple[float, float, float], tuple[int, int]]]
+             ) -> dict[str, tuple[float, float, float]]:
+    """Cell centres (x, y) and distances (m) of the ends that moved out of their own cell."""
+    out: dict[str, tuple[float, float, float]] = {}
+    for what, (pose, (row, col)) in ends.items():
+        if (math.floor((pose[1] - cm.origin[1]) / cm.resolution),
+                math.floor((pose[0] - cm.origin[0]) / cm.resolution)) != (row, col):
+            x, y = (float(v) for v in cell_to_map(np.array([row, col]), cm.resolution, cm.origin))
+            out[what] = (x, y, math.hypot(x - pose[0], y - pose[1]))
+    return out
 
 
 def _reachability(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> tuple[float, np.ndarray]:

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap
+from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap, describe_cost
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from mapcal.nav.path import densify
 
@@ -317,4 +317,4 @@ def _where(pose: np.ndarray, final_err: float, costmap: Costmap) -> str:
     here = int(costmap.costs[min(max(cell[1], 0), costmap.shape[0] - 1),
                              min(max(cell[0], 0), costmap.shape[1] - 1)])
     return (f"stalled at ({pose[0]:.2f}, {pose[1]:.2f}), {final_err:.2f} m from the goal, "
-            f"costmap cost {here} there")
+            f"costmap cost {describe_cost(here)} there")

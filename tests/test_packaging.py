@@ -42,3 +42,4 @@ def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
     tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert tops == {"mapcal"}
     assert "mapcal/nav/costmap.py" in names and "mapcal/semantic/labels.py" in names
+    assert "mapcal/docs/formats.md" in names  # `mapcal formats` works from the wheel

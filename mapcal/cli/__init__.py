@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import re
 import sys
 from collections.abc import Sequence
@@ -20,9 +21,36 @@ from mapcal.errors import MapcalError
 
 #: Sub-command modules, in the order ``mapcal --help`` lists them.
 COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "edit", "vlp", "bag_info", "bag_export",
-            "synth", "info")
+            "synth", "info", "formats")
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
+_NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+#: Options whose value is X,Y[,YAW]: a lone number followed by another is a mistyped pair.
+POSE_OPTIONS = ("--from", "--to")
+
+
+def check_split_coordinates(argv: Sequence[str]) -> str | None:
+    """A message for ``--from -1.5 2.0`` (a pose split by a space), else None.
+
+    argparse would take ``-1.5`` as the pose and ``2.0`` as the QUERY; the
+    coordinates of a pose are joined by commas.
+    """
+    args = list(argv)
+    for i, tok in enumerate(args):
+        name, eq, value = tok.partition("=")
+        if name not in POSE_OPTIONS:
+            continue
+        if eq:
+            nxt = args[i + 1] if i + 1 < len(args) else ""
+        else:
+            value = args[i + 1] if i + 1 < len(args) else ""
+            nxt = args[i + 2] if i + 2 < len(args) else ""
+        both = _NUMBER.match(value) and _NUMBER.match(nxt)
+        plain_ids = value.isdigit() and nxt.isdigit()  # --from 101 102: label 101, query "102"
+        if both and not plain_ids:
+            return (f"{name} {value} {nxt}: coordinates are one argument joined by commas; "
+                    f"did you mean {name} {value},{nxt}?")
+    return None
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
@@ -102,11 +130,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     args_in = sys.argv[1:] if argv is None else list(argv)
     _quiet_opencv()
     parser = build_parser()
+    split = check_split_coordinates(args_in)
+    if split is not None:
+        parser.error(split)
     args = parser.parse_args(join_negative_values(args_in))
     try:
         return int(args.func(args) or 0)
     except MapcalError as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
+        if getattr(args, "command", None) == "route" and getattr(args, "json", False):
+            # DESIGN 5: --json prints its object on failure too
+            obj = dict(getattr(exc, "json_object", None) or {})
+            obj.setdefault("reason", message)
+            obj["reachable"] = False
+            print(json.dumps(obj))
         print(f"error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

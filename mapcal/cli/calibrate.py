@@ -13,14 +13,38 @@ from pathlib import Path
 from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
 
 
+INPUT_FORMATS = """\
+input formats (all of them: 'mapcal formats', which prints docs/formats.md):
+  --layout L.yaml     floor plan: image (any 8-bit image, relative to the YAML), landmarks
+                      (id, pixel [u, v] = the light's mark, optional world [x, y, z]),
+                      labels (id, name, pixel [u, v], optional yaw_deg, aliases)
+                        image: floor.png
+                        landmarks:
+                          - {id: 1, pixel: [412.0, 233.5], world: [3.2, 7.9, 2.8]}
+                        labels:
+                          - {id: D49, name: "Johnny's cubicle", pixel: [530, 310], aliases: [johnny]}
+  --sensor-map S.yaml ROS map_server YAML + PGM/PNG (as map_saver writes it)
+  --vlp V.csv         header t,landmark_id,x,y: seconds, landmark id, VLP position (m)
+                        t,landmark_id,x,y
+                        1700000012.25,1,3.18,7.93
+  --slam P.tum        TUM lines 't tx ty tz qx qy qz qw' (evo / rosbag exports) or CSV
+                      t,x,y,yaw (seconds, metres, radians) of the robot in the SLAM map frame
+
+example:
+  mapcal calibrate --layout layout.yaml --sensor-map sensor_map.yaml --vlp vlp.csv \\
+      --slam slam.tum --out calib/
+"""
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``calibrate`` sub-command."""
     p = subparsers.add_parser(
         "calibrate", help="calibrate a floor plan against a SLAM map with VLP landmarks",
         description="Calibrate a floor plan (layout.yaml) against a SLAM sensor map using VLP "
                     "observations and SLAM poses recorded at the same time. Writes "
-                    "calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.pgm, "
-                    "overlay.png, labels.yaml and report.md into --out.")
+                    "calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.yaml/.pgm, "
+                    "overlay.png, labels.yaml and report.md into --out.",
+        epilog=INPUT_FORMATS, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--layout", required=True, metavar="L.yaml", help="floor plan (layout.yaml)")
     p.add_argument("--sensor-map", required=True, metavar="S.yaml", help="SLAM map (map_server YAML)")
     p.add_argument("--vlp", required=True, metavar="V.csv", help="VLP observations: t,landmark_id,x,y")
@@ -28,6 +52,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="SLAM poses: TUM (t tx ty tz qx qy qz qw) or CSV t,x,y,yaw")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--max-pixels", type=int, default=None, metavar="N",
+                   help="refuse plan / map images with more pixels (default 400000000 or "
+                        "$MAPCAL_MAX_PIXELS)")
     add_calibration_arguments(p)
     p.set_defaults(func=run)
 
@@ -39,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     cal, notes = calibrate_to_folder(Path(args.layout), Path(args.sensor_map), Path(args.vlp),
                                      Path(args.slam), out, options_from_args(args),
-                                     force=args.force, progress=Progress())
+                                     force=args.force, progress=Progress(),
+                                     max_pixels=args.max_pixels)
     print_summary(cal, out, notes)
     return 0

@@ -14,7 +14,9 @@ Export a map (and its labels) for ROS navigation stacks.
 
   ros1     map.yaml + map.pgm as ROS 1 map_saver writes them; poses.yaml with --labels
   nav2     the same with 'mode: trinary' (Nav2 map_saver_cli); poses.yaml and
-           waypoints.yaml (Nav2 RViz panel) with --labels
+           waypoints.yaml (Nav2 RViz panel) with --labels. The RViz Nav2 panel
+           loads waypoints.yaml in Jazzy and later (its waypoint mode: "Load
+           WPs"); Humble's panel has no waypoint file loading.
   geojson  route_graph.geojson, a Nav2 Route Server graph: one node per label,
            collision-free straight edges (checked on the inflated costmap) and
            planned connections through via nodes (needs --labels)
@@ -34,8 +36,10 @@ Maps are written trinary (free 254, occupied 0, unknown 205) with
 occupied_thresh 0.65 and free_thresh 0.196 - never 0.25, which would read the
 unknown gray 205 back as free. Labels in or too near an obstacle are moved to
 the nearest reachable free cell outside the costmap's inscribed radius
-(robot_radius + footprint_padding) unless --no-snap;
-each move is reported on stderr.
+(robot_radius + footprint_padding, or a --params footprint polygon's inscribed
+radius as costmap_2d computes it) unless --no-snap; each move is reported on
+stderr. --params keys not used are listed in one warning on stderr
+(--strict-params: unknown keys are errors).
 """
 
 
@@ -54,6 +58,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap parameter file (robot_radius, inflation_radius, "
                    "cost_scaling_factor, ...) for snapping and edge checks")
+    p.add_argument("--strict-params", action="store_true",
+                   help="unknown keys in --params are errors (default: one warning)")
     p.add_argument("--robot-radius", type=float, metavar="M",
                    help="robot_radius in metres, overrides --params "
                    f"(default {InflationParams().robot_radius}, TurtleBot3 Burger)")
@@ -71,12 +77,18 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.jobs.export import export_to_folder, inflation_params
 
     out = Path(args.out)
+    warnings: list[str] = []
     params = inflation_params(Path(args.params) if args.params else None,
-                              robot_radius=args.robot_radius, inflation_radius=args.inflation_radius)
+                              robot_radius=args.robot_radius, inflation_radius=args.inflation_radius,
+                              strict=args.strict_params, warnings=warnings)
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     result = export_to_folder(Path(args.map), args.format, out,
                               labels_path=Path(args.labels) if args.labels else None,
                               inflation=params, dialect=args.dialect, snap=not args.no_snap,
                               straight_only=args.straight_only, force=args.force)
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     for name in result.files:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from mapcal.gridmap import DIALECTS, load_map, occupancy_counts
 
@@ -35,7 +36,10 @@ def run(args: argparse.Namespace) -> int:
         "origin": list(occ_map.origin),
         **counts,
     }
+    for warning in occ_map.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     if args.json:
+        info["warnings"] = list(occ_map.warnings)
         print(json.dumps(info))
         return 0
     x_min, x_max, y_min, y_max = occ_map.extent()

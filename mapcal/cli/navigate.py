@@ -17,6 +17,7 @@ import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TextIO
 
 DESCRIPTION = """\
 Interactive (or scripted) navigation to named places.
@@ -47,13 +48,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--simulate", action="store_true",
                    help="drive each plan with the DWA local planner on a simulated robot")
     p.add_argument("--params", metavar="ros_params.yaml",
-                   help="ROS costmap / planner / DWAPlannerROS parameter file")
-    p.add_argument("--planner", default="dijkstra",
-                   help="global planner: dijkstra (default), astar, or an OMPL planner")
+                   help="ROS 1 move_base / Nav2 parameter file (see 'mapcal route --help'); keys "
+                   "not used are listed in one warning on stderr")
+    p.add_argument("--strict-params", action="store_true",
+                   help="unknown keys in --params are errors (default: one warning)")
+    p.add_argument("--planner", default=None,
+                   help="global planner: dijkstra, astar, or an OMPL planner (default: the "
+                   "--params file's choice, else dijkstra)")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the costmap and each goal's potential field here, across sessions "
                    "(default: a temporary folder for this session, removed at the end)")
-    p.add_argument("--json", action="store_true", help="print one JSON object per goal (JSON lines)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per goal line on stdout and nothing else there "
+                   "(JSON lines); the menu and prompt go to stderr")
     p.add_argument("--no-snap", action="store_true",
                    help="use label positions as given, even in obstacles")
     p.set_defaults(func=run)
@@ -71,9 +78,12 @@ def run(args: argparse.Namespace) -> int:
     labels = load_labels(args.labels)
     params = None
     if args.params:
-        from mapcal.nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import read_nav_params
 
-        params = load_nav_params(args.params)
+        loaded = read_nav_params(args.params, strict=args.strict_params)
+        params = loaded.params
+        for warning in loaded.warnings:
+            print(f"warning: {warning}", file=sys.stderr)
     with contextlib.ExitStack() as stack:
         if args.cache:
             FieldCache(Path(args.cache)).check_writable()
@@ -88,19 +98,20 @@ def run(args: argparse.Namespace) -> int:
         for note in notes:
             print(f"note: {note}", file=sys.stderr)
         if sys.stdin.isatty():
-            return session.run(_terminal_lines())
+            return session.run(_terminal_lines(sys.stderr if args.json else sys.stdout))
         return session.run(sys.stdin)
 
 
-def _terminal_lines() -> Iterator[str]:
-    """Lines typed at a terminal, with a prompt and (where available) readline editing."""
+def _terminal_lines(prompt_to: TextIO) -> Iterator[str]:
+    """Lines typed at a terminal, with a prompt (on ``prompt_to``) and readline editing."""
     try:
         import readline  # noqa: F401  (line editing and history for input())
     except ImportError:  # pragma: no cover - Windows
         pass
     while True:
+        print("goal> ", end="", file=prompt_to, flush=True)
         try:
-            yield input("goal> ")
+            yield input()
         except EOFError:
-            print(file=sys.stdout)
+            print(file=prompt_to)
             return

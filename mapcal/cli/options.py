@@ -65,5 +65,5 @@ def print_summary(cal: Calibration, out: Path, notes: list[str]) -> None:
         print(f"  warning: {w}")
     for n in notes:
         print(f"  label: {n}")
-    print(f"wrote {out}/: calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.pgm, "
+    print(f"wrote {out}/: calibration.yaml, calibrated_map.yaml/.pgm, aligned_sensor_map.yaml/.pgm, "
           "overlay.png, labels.yaml, report.md")

@@ -24,7 +24,20 @@ reported. --out DIR writes route.csv (x,y,yaw), route.png and route.json;
 field of each goal, so repeated queries to one goal are fast (a changed map
 or parameter makes a new entry).
 
-Exit status: 0 routed, 2 bad request or unreachable goal (one 'error:' line).
+--params reads a ROS 1 move_base or Nav2 parameter file (nav2_params.yaml,
+turtlebot3's burger.yaml, costmap_common_params.yaml, ...): the global costmap
+(robot_radius or footprint + footprint_padding, inflation layer), the ACTIVE
+global planner (planner_plugins / base_global_planner) and local planner
+(controller_plugins + goal checker / base_local_planner). Keys not used are
+listed in one warning on stderr (as ROS ignores undeclared parameters);
+--strict-params makes unknown keys errors, with "did you mean" suggestions.
+The planner is --planner, else the file's (NavFn use_astar: true -> astar).
+
+Exit status: 0 routed (with --simulate: and arrived); 2 bad request or
+unreachable goal (one 'error:' line; with --json the object is still printed,
+"reachable": false and "reason"); 3 with --simulate when the plan was found
+but the simulated robot did NOT arrive (the JSON says "arrived": false and the
+simulation's "reason").
 """
 
 
@@ -41,10 +54,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame")
     p.add_argument("--to", metavar="X,Y[,YAW]", help="goal position instead of a QUERY")
     p.add_argument("--from", dest="start", metavar="X,Y[,YAW]|LABEL", help="start pose or label")
-    p.add_argument("--planner", default="dijkstra", metavar="NAME",
-                   help=f"global planner: {', '.join(PLANNERS)} (default dijkstra)")
+    p.add_argument("--planner", default=None, metavar="NAME",
+                   help=f"global planner: {', '.join(PLANNERS)} (default: the --params file's "
+                        "choice, else dijkstra)")
     p.add_argument("--params", metavar="ros_params.yaml",
-                   help="ROS costmap / global_planner / DWAPlannerROS parameter YAML")
+                   help="ROS 1 move_base / Nav2 parameter YAML (costmap, planner, local planner)")
+    p.add_argument("--strict-params", action="store_true",
+                   help="unknown keys in --params are errors (default: one warning)")
     p.add_argument("--simulate", action="store_true", help="drive the plan with DWA in simulation")
     p.add_argument("--out", metavar="DIR", help="write route.csv, route.png, route.json here")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
@@ -61,7 +77,7 @@ def _params_epilog() -> str:
     import dataclasses
     import textwrap
 
-    from mapcal.nav.ros_params import NavParams
+    from mapcal.nav.ros_params import NavParams, defaults_help, ranges_help
 
     base = NavParams()
     parts = []
@@ -70,19 +86,25 @@ def _params_epilog() -> str:
                         ("local planner (DWAPlannerROS)", base.dwa)):
         names = ", ".join(f"{f.name}={getattr(comp, f.name)}" for f in dataclasses.fields(comp))
         parts.append(textwrap.fill(f"{title}: {names}", width=88, subsequent_indent="  "))
-    return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
+    ranges = textwrap.fill("allowed ranges (errors name the key): " + ranges_help(), width=88,
+                           subsequent_indent="  ")
+    return ("--params keys (ROS names, mapcal defaults):\n" + "\n".join(parts) + "\n" + ranges
+            + "\n" + defaults_help())
 
 
 def run(args: argparse.Namespace) -> int:
     """Parse the request, run :func:`mapcal.jobs.routing.route_request`, print the result."""
     from mapcal.jobs.routing import RouteOptions, route_request, route_summary_lines
 
-    options = RouteOptions(planner=args.planner, params=_path(args.params), simulate=args.simulate,
+    options = RouteOptions(planner=args.planner, params=_path(args.params),
+                           strict_params=args.strict_params, simulate=args.simulate,
                            cache=_path(args.cache), time_budget=args.time_budget, seed=args.seed)
     run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
                          labels_path=_path(args.labels), options=options, out=_path(args.out),
                          force=args.force)
-    for note in run_.result.notes:
+    for warning in run_.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    for note in run_.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.json:
         print(json.dumps(run_.to_json_dict()))
@@ -91,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
             print(line)
         if args.out:
             print(f"wrote {args.out}/route.csv, route.png, route.json")
-    return 0
+    sim = run_.result.simulation
+    return 3 if sim is not None and not sim.arrived else 0
 
 
 def _path(text: str | None) -> Path | None:

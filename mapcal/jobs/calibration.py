@@ -67,15 +67,20 @@ class CalibrationRun:
 
 def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
                     options: CalibrationOptions, *,
-                    progress: Progress | None = None) -> CalibrationRun:
-    """Read the inputs, calibrate and carry the layout's labels into the map frame."""
+                    progress: Progress | None = None,
+                    max_pixels: int | None = None) -> CalibrationRun:
+    """Read the inputs, calibrate and carry the layout's labels into the map frame.
+
+    ``max_pixels`` limits the plan and sensor-map images (default
+    :func:`mapcal.imageio.default_max_pixels`).
+    """
     from mapcal.nav.costmap import InflationParams
     from mapcal.semantic.labels import labels_to_map, snap_to_free
 
     step = progress or Progress(min_seconds=float("inf"))
     step("reading inputs")
-    layout = load_layout(layout_path)
-    sensor = load_map(sensor_path)
+    layout = load_layout(layout_path, max_pixels=max_pixels)
+    sensor = load_map(sensor_path, max_pixels=max_pixels)
     vlp = read_vlp_csv(vlp_path)
     slam = read_slam_poses(slam_path)
     cal = calibrate(layout, sensor, vlp, slam, options, progress=step)
@@ -116,7 +121,8 @@ def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> Non
 
 def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
                         out: Path, options: CalibrationOptions, *, force: bool = False,
-                        progress: Progress | None = None) -> tuple[Calibration, list[str]]:
+                        progress: Progress | None = None,
+                        max_pixels: int | None = None) -> tuple[Calibration, list[str]]:
     """Read the inputs, calibrate and write every output into ``out`` atomically.
 
     Returns the calibration and the label notes (moved labels).
@@ -124,7 +130,7 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
     check_inputs_and_out(out, force, {"--layout": layout_path, "--sensor-map": sensor_path,
                                       "--vlp": vlp_path, "--slam": slam_path})
     result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
-                             progress=progress)
+                             progress=progress, max_pixels=max_pixels)
     with atomic_output_dir(out, force=force) as tmp:
         write_calibration_files(result, tmp)
     return result.calibration, result.label_notes

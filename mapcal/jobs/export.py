@@ -16,10 +16,11 @@ from mapcal.nav.costmap import InflationParams
 
 @dataclass(frozen=True)
 class ExportResult:
-    """What an export wrote: the files (their names in the output folder) and notes."""
+    """What an export wrote: the files (their names in the output folder), notes and warnings."""
 
     files: list[str]
     notes: list[str]
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
 
 def _inside(path: Path, folder: Path) -> bool:
@@ -31,16 +32,28 @@ def _inside(path: Path, folder: Path) -> bool:
 
 
 def inflation_params(params_path: Path | None = None, *, robot_radius: float | None = None,
-                     inflation_radius: float | None = None) -> InflationParams:
-    """Costmap parameters: a ROS parameter file, then explicit radii (metres) over it."""
+                     inflation_radius: float | None = None, strict: bool = False,
+                     warnings: list[str] | None = None) -> InflationParams:
+    """Costmap parameters: a ROS parameter file, then explicit radii (metres) over it.
+
+    ``robot_radius`` replaces the file's footprint too (the robot becomes that
+    disc). The file's warning (keys not used) is appended to ``warnings``;
+    ``strict`` makes unknown keys errors (``--strict-params``).
+    """
     base = InflationParams()
     if params_path is not None:
-        from mapcal.nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import read_nav_params
 
-        base = load_nav_params(params_path).costmap
-    changes = {k: v for k, v in (("robot_radius", robot_radius),
-                                 ("inflation_radius", inflation_radius)) if v is not None}
-    return dataclasses.replace(base, **changes)
+        loaded = read_nav_params(params_path, strict=strict)
+        base = loaded.params.costmap
+        if warnings is not None:
+            warnings.extend(loaded.warnings)
+    changes: dict[str, object] = {k: v for k, v in (("robot_radius", robot_radius),
+                                                    ("inflation_radius", inflation_radius))
+                                  if v is not None}
+    if robot_radius is not None:
+        changes["footprint"] = ()
+    return dataclasses.replace(base, **changes)  # type: ignore[arg-type]
 
 
 def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,
@@ -95,4 +108,4 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
                                                    planned=not straight_only)
             notes += graph_notes
             written.append(write_route_graph(graph, tmp / "route_graph.geojson"))
-    return ExportResult([p.name for p in written], notes)
+    return ExportResult([p.name for p in written], notes, list(occ_map.warnings))

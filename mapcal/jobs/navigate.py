@@ -49,16 +49,21 @@ class Session:
     as_json: bool = False
 
     def menu(self) -> None:
-        """Print the numbered label list and the robot's pose."""
+        """Print the numbered label list and the robot's pose (on ``err`` with ``as_json``).
+
+        With ``as_json`` stdout carries JSON objects only, one per line
+        (DESIGN 5), so the menu goes to the error stream.
+        """
+        out = self.err if self.as_json else self.out
         print("labels (type a number, a label or a query such as 'go to D49'; 'q' quits):",
-              file=self.out)
+              file=out)
         width = len(str(len(self.labels)))
         id_width = max((len(lab.id) for lab in self.labels), default=0)
         for i, lab in enumerate(self.labels, 1):
             extra = f" (aka {', '.join(lab.aliases)})" if lab.aliases else ""
             name = "" if lab.name == lab.id else lab.name
-            print(f"  {i:>{width}}  {lab.id:<{id_width}}  {name}{extra}".rstrip(), file=self.out)
-        print(f"robot at {_fmt_pose(self.pose)}", file=self.out)
+            print(f"  {i:>{width}}  {lab.id:<{id_width}}  {name}{extra}".rstrip(), file=out)
+        print(f"robot at {_fmt_pose(self.pose)}", file=out)
 
     def goal_of(self, line: str) -> tuple[Label | None, Label]:
         """(start label or None, goal label) named by an input line.
@@ -139,15 +144,23 @@ class Session:
                 try:
                     self.serve(line)
                 except MapcalError as exc:
-                    print(f"error: {' '.join(str(exc).split())}", file=self.err, flush=True)
+                    message = " ".join(str(exc).split())
+                    if self.as_json:  # one object per goal line, so a script stays in step
+                        print(json.dumps({"input": line, "reachable": False, "error": message}),
+                              file=self.out, flush=True)
+                    print(f"error: {message}", file=self.err, flush=True)
         return 0
 
 
-def make_planner(occ_map: OccupancyMap, *, planner: str = "dijkstra", simulate: bool = False,
+def make_planner(occ_map: OccupancyMap, *, planner: str | None = "dijkstra", simulate: bool = False,
                  params: NavParams | None = None, cache: Path | None = None) -> Planner:
-    """A ``plan(start, goal_label)`` function planning on ``occ_map`` (see ``plan_route``)."""
+    """A ``plan(start, goal_label)`` function planning on ``occ_map`` (see ``plan_route``).
+
+    ``planner`` None takes the parameter file's choice (``params.global_planner``), else dijkstra.
+    """
     from mapcal.nav.route import PLANNERS, plan_route
 
+    planner = planner or (params.global_planner if params is not None else None) or "dijkstra"
     if planner not in PLANNERS:
         raise InputError(f"--planner {planner!r} is not a planner; use one of {', '.join(PLANNERS)}")
 

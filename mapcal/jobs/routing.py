@@ -24,6 +24,14 @@ from mapcal.semantic.labels import Label
 Pose = tuple[float, float, float | None]
 
 
+class UnreachableGoal(PlanningError):
+    """No path joins start and goal; ``json_object`` is the ``--json`` object (``reachable: false``)."""
+
+    def __init__(self, message: str, json_object: dict[str, Any]) -> None:
+        super().__init__(message)
+        self.json_object = json_object
+
+
 def parse_pose(text: str, option: str = "--from") -> Pose | None:
     """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose.
 
@@ -173,10 +181,13 @@ class RouteOptions:
 
     Attributes
     ----------
-    planner : str
-        A name from :data:`mapcal.nav.route.PLANNERS`.
+    planner : str or None
+        A name from :data:`mapcal.nav.route.PLANNERS`; None: what the parameter
+        file selects (NavFn ``use_astar``), else ``dijkstra``.
     params : path or None
         A ROS parameter file (costmap, planner, DWA).
+    strict_params : bool
+        Unknown keys in ``params`` are an error instead of a warning.
     simulate : bool
         Drive the plan with DWA on a simulated robot.
     cache : path or None
@@ -187,8 +198,9 @@ class RouteOptions:
         Random seed of the OMPL planners.
     """
 
-    planner: str = "dijkstra"
+    planner: str | None = None
     params: Path | None = None
+    strict_params: bool = False
     simulate: bool = False
     cache: Path | None = None
     time_budget: float = 1.0
@@ -197,10 +209,22 @@ class RouteOptions:
 
 @dataclass(frozen=True)
 class RouteRun:
-    """A planned request: the endpoints as named and the planner's result."""
+    """A planned request: the endpoints as named, the planner's result, and what to tell.
+
+    Attributes
+    ----------
+    endpoints : Endpoints
+    result : RouteResult
+    warnings : tuple of str
+        The parameter file's warning (keys not used), for stderr.
+    notes : tuple of str
+        What the parameter file chose (active planner, radii), then the planner's notes.
+    """
 
     endpoints: Endpoints
     result: RouteResult
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def to_json_dict(self) -> dict[str, Any]:
         """The ``mapcal route --json`` object (DESIGN 5)."""
@@ -210,7 +234,7 @@ class RouteRun:
 def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
                   start: str | None = None, labels_path: Path | None = None,
                   options: RouteOptions = RouteOptions(), out: Path | None = None,
-                  force: bool = False) -> RouteRun:
+                  force: bool = False, raise_unreachable: bool = True) -> RouteRun:
     """The whole ``mapcal route`` job: resolve, plan (and simulate), write.
 
     Parameters
@@ -225,16 +249,20 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         Planner, parameters, simulation, cache.
     out : Path or None
         Folder for route.csv / route.json / route.png (written atomically).
+    raise_unreachable : bool
+        Raise :class:`UnreachableGoal` for an unreachable goal (else return
+        the run with ``result.reachable`` False and write nothing).
 
     Raises
     ------
-    PlanningError
-        When the goal is unreachable (the message gives the planner's reason).
+    UnreachableGoal
+        When the goal is unreachable (the message gives the planner's reason;
+        ``json_object`` the ``--json`` object).
     """
     from mapcal.gridmap import load_map
     from mapcal.nav.route import PLANNERS, plan_route
 
-    if options.planner not in PLANNERS:
+    if options.planner is not None and options.planner not in PLANNERS:
         raise PlanningError(f"--planner {options.planner!r}: unknown planner; "
                             f"use one of {', '.join(PLANNERS)}")
     if out is not None:
@@ -253,17 +281,25 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     ends = resolve_endpoints(query, to, start, labels)
     occ_map = load_map(map_path)
     params = None
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
     if options.params is not None:
-        from mapcal.nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import read_nav_params
 
-        params = load_nav_params(options.params)
+        loaded = read_nav_params(options.params, strict=options.strict_params)
+        params, warnings, notes = loaded.params, loaded.warnings, loaded.notes
+    planner = options.planner or (params.global_planner if params is not None else None) \
+        or "dijkstra"
     result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
-                        planner=options.planner, simulate=options.simulate,
+                        planner=planner, simulate=options.simulate,
                         cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
                         rng_seed=options.seed, time_budget=options.time_budget)
+    run = RouteRun(ends, result, occ_map.warnings + warnings, notes + tuple(result.notes))
     if not result.reachable:
-        raise PlanningError(f"--map {map_path}: " + "; ".join(result.notes))
+        if raise_unreachable:
+            raise UnreachableGoal(f"--map {map_path}: " + "; ".join(result.notes), run.to_json_dict())
+        return run
     if out is not None:
         with atomic_output_dir(out, force) as tmp:
             write_route_files(result, tmp, ends)
-    return RouteRun(ends, result)
+    return run

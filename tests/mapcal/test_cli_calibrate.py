@@ -15,6 +15,7 @@ from mapcal.gridmap import load_map
 from mapcal.synth import SynthParams, generate, write_scenario
 
 OUTPUTS = {"calibration.yaml", "calibrated_map.yaml", "calibrated_map.pgm", "aligned_sensor_map.pgm",
+           "aligned_sensor_map.yaml",
            "overlay.png", "labels.yaml", "report.md"}
 CAL_KEYS = ["method", "model", "resolution", "layout_to_map", "slam_to_map", "world_to_map",
             "sensor_rotation_deg", "layout_scale", "keypoints", "rms_residual_m",
