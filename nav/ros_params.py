@@ -185,7 +185,9 @@ _INFRA = frozenset({
     "oscillation_timeout", "oscillation_distance", "conservative_reset_dist", "shutdown_costmaps",
     "clearing_rotation_allowed", "recovery_behavior_enabled", "recovery_behaviors",
     "make_plan_clear_costmap", "make_plan_add_unreachable_goal", "base_global_planner",
-    "base_local_planner", "visualize", "transform_timeout",
+    "base_local_planner", "visualize", "transform_timeout", "odom_topic", "origin_z",
+    "z_resolution", "z_voxels", "publish_voxel_map", "unknown_threshold", "mark_threshold",
+    "combination_method", "footprint_padding_topic", "lethal_cost_threshold_topic",
 })
 # Known ROS parameters of the components read whose upstream effect mapcal does not model.
 _NOT_MODELLED = frozenset({

@@ -39,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
     for warning in occ_map.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     if args.json:
-        info["warnings"] = list(occ_map.warnings)
+        if occ_map.warnings:
+            info["warnings"] = list(occ_map.warnings)
         print(json.dumps(info))
         return 0
     x_min, x_max, y_min, y_max = occ_map.extent()

@@ -202,3 +202,45 @@ def test_help(capsys):
     for opt in ("--method", "--model", "--warp", "--max-dt", "--time-offset", "--resolution", "--force"):
         assert opt in text
     assert "VLP clock minus SLAM clock" in text
+
+
+# ------------------------------------------------------------------ the installed tool explains itself
+
+def test_calibrate_accepts_max_pixels_which_the_size_error_suggests(case, tmp_path, capsys):
+    code = main(_args(case, tmp_path / "out", "--max-pixels", "1000"))
+    err = capsys.readouterr().err
+    assert code == 2 and "--max-pixels" in err and "mapcal calibrate" in err
+    n = int(err.split("MAPCAL_MAX_PIXELS=")[1].split()[0])
+    assert main(_args(case, tmp_path / "out2", "--max-pixels", str(n * 4))) == 0
+
+
+def test_calibrate_help_shows_input_formats(capsys):
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--help"])
+    text = capsys.readouterr().out
+    assert "t,landmark_id,x,y" in text and "t tx ty tz qx qy qz qw" in text
+    assert "mapcal calibrate --layout layout.yaml" in text and "mapcal formats" in text
+
+
+def test_formats_command_prints_the_shipped_formats_doc(capsys, repo_dir):
+    assert main(["formats"]) == 0
+    assert capsys.readouterr().out == (repo_dir / "docs" / "formats.md").read_text(encoding="utf-8")
+
+
+def test_ros_hand_off_files(scenario_dir, tmp_path):
+    out = tmp_path / "out"
+    assert main(_args(scenario_dir, out)) == 0
+    aligned = load_map(out / "aligned_sensor_map.yaml")
+    plan = load_map(out / "calibrated_map.yaml")
+    assert aligned.origin == plan.origin and aligned.shape == plan.shape
+    cal = yaml.safe_load((out / "calibration.yaml").read_text())
+    s2m = cal["slam_to_map"]
+    report = (out / "report.md").read_text()
+    ros1 = next(line for line in report.splitlines() if line.startswith("rosrun tf "))
+    parts = ros1.split()
+    assert parts[:3] == ["rosrun", "tf", "static_transform_publisher"]
+    x, y, z, yaw, pitch, roll = map(float, parts[3:9])
+    assert (x, y, yaw) == pytest.approx((s2m["x"], s2m["y"], s2m["yaw"]), abs=1e-6)
+    assert (z, pitch, roll) == (0, 0, 0) and parts[9:] == ["map", "slam_map", "100"]
+    ros2 = next(line for line in report.splitlines() if line.startswith("ros2 run tf2_ros "))
+    assert f"--yaw {parts[6]}" in ros2 and "--frame-id map --child-frame-id slam_map" in ros2

@@ -68,7 +68,8 @@ BAD = [
     (["--to", "1,1"], "no start"),
     (["D49", "--from", "0,-1"], "--labels"),
     (["--from", "B01", "--to", "1,1"], "--labels"),
-    (["--from", "0,-1", "--to", "1,1", "--params", "PARAMS"], "robot_radiuss"),
+    (["--from", "0,-1", "--to", "1,1", "--params", "PARAMS", "--strict-params"],
+     "robot_radiuss (did you mean 'robot_radius'?)"),
     (["--from", "0,-1", "--to", "1,1", "--params", "MISSING"], "not found"),
 ]
 
@@ -94,3 +95,98 @@ def test_unknown_label_and_unknown_planner(capsys, office_files):
     code, _, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
                        "--to", "1,1", "--planner", "bogus")
     assert code == 2 and err.count("\n") == 1 and "unknown planner" in err and "dijkstra" in err
+
+
+# ------------------------------------------------------------------ scripting contracts (issue 11)
+
+def test_json_on_unreachable_goal_prints_the_object_and_exits_2(capsys, office_files):
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", "-0.1,1.1", "--json")
+    assert code == 2 and err.startswith("error: ") and "enclosed" in err
+    doc = json.loads(out)
+    assert doc["reachable"] is False and "enclosed" in doc["reason"]
+    assert doc["goal"]["x"] == pytest.approx(-0.1) and doc["waypoints"] == []
+
+
+def test_json_on_bad_request_still_prints_an_object(capsys, office_files):
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", "30,1", "--json")
+    assert code == 2 and "outside the map" in err
+    doc = json.loads(out)
+    assert doc["reachable"] is False and "outside the map" in doc["reason"]
+
+
+def test_json_gives_the_snapped_goal(capsys, office_files):
+    wall_x = -1 + 60.5 * 0.05
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", f"{wall_x},1.0", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    snap = doc["goal"]["snapped"]
+    assert doc["goal"]["x"] == pytest.approx(wall_x)          # as requested ...
+    assert snap["distance_m"] > 0 and abs(snap["x"] - wall_x) == pytest.approx(snap["distance_m"],
+                                                                            abs=0.08)
+    assert doc["waypoints"][-1][:2] == pytest.approx([snap["x"], snap["y"]])   # ... and where it went
+    assert "snapped" not in doc["start"]
+
+
+def test_simulation_that_does_not_arrive_exits_3(capsys, office_files, tmp_path):
+    slow = tmp_path / "slow.yaml"
+    slow.write_text("DWAPlannerROS:\n  max_vel_theta: 0.05\n  min_vel_theta: 0.0\n"
+                    "  angular_dist_threshold: 0.0\n  acc_lim_theta: 0.05\n")
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1,3.14159",
+                         "--to", "1.5,-1", "--simulate", "--json", "--params", slow)
+    assert code == 3, err
+    sim = json.loads(out)["simulation"]
+    assert sim["arrived"] is False and "costmap cost 0 (free)" in sim["reason"]
+
+
+def test_split_coordinates_are_refused_with_the_fix(capsys, office_files):
+    with pytest.raises(SystemExit) as exc:
+        main(["route", "--map", str(office_files / "map.yaml"), "--from", "-1.5", "2.0", "--to", "1,1"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "did you mean --from -1.5,2.0?" in err and err.count("\n") == 1
+    # a numeric label id followed by a numeric query is not a split pair
+    code, _, err = run(capsys, "route", "102", "--map", office_files / "map.yaml", "--from", "101",
+                       "--labels", office_files / "labels.yaml")
+    assert code == 2 and "did you mean --from" not in err
+
+
+def test_an_image_passed_as_map_says_so(capsys, office_files):
+    code, _, err = run(capsys, "route", "--map", office_files / "map.pgm", "--from", "0,-1",
+                       "--to", "1,1")
+    assert code == 2 and "this is an image (PGM)" in err and "pass the YAML" in err
+
+
+def test_params_warning_goes_to_stderr_and_strict_refuses(capsys, office_files, tmp_path):
+    params = tmp_path / "p.yaml"
+    params.write_text("inflation_layer:\n  inflation_radus: 0.3\n")
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", "1,-1", "--params", params, "--json")
+    assert code == 0 and json.loads(out)["reachable"] is True
+    assert err.count("warning: ") == 1 and "did you mean 'inflation_radius'" in err
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", "1,-1", "--params", params, "--strict-params")
+    assert code == 2 and "inflation_radus" in err and out == ""
+
+
+def test_params_use_astar_selects_astar(capsys, office_files, tmp_path):
+    params = tmp_path / "p.yaml"
+    params.write_text("planner_server:\n  ros__parameters:\n    GridBased:\n"
+                      "      plugin: nav2_navfn_planner::NavfnPlanner\n      use_astar: true\n")
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", "1,-1", "--params", params, "--json")
+    assert code == 0 and json.loads(out)["planner"] == "astar"
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", "1,-1", "--params", params, "--json", "--planner", "dijkstra")
+    assert json.loads(out)["planner"] == "dijkstra"
+
+
+def test_route_help_documents_exit_status_and_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["route", "--help"])
+    text = capsys.readouterr().out
+    assert "3 with --simulate" in text and "--strict-params" in text
+    assert "vx_samples 1..500" in text and "default_tolerance 0.0 -> 0.5" in text
+    assert "track_unknown_space false -> true" in text

@@ -79,3 +79,61 @@ def test_input_not_modified():
 def test_bad_params_name_the_parameter(field, value):
     with pytest.raises(ParamsError, match=field):
         InflationParams(**{field: value})
+
+
+# ------------------------------------------------------------------ layer switches of --params
+
+def _wall_grid() -> np.ndarray:
+    g = np.zeros((30, 30), np.int8)
+    g[:, 15] = 100
+    g[5:10, 3:8] = -1
+    g[20, 3] = 50
+    return g
+
+
+def test_inflation_disabled_leaves_static_costs():
+    g = _wall_grid()
+    off = build_costmap(g, 0.05, (0, 0, 0), InflationParams(inflation_enabled=False))
+    on = build_costmap(g, 0.05, (0, 0, 0), InflationParams())
+    assert set(np.unique(off.costs)) == {0, 254, 255}
+    assert (on.costs == 253).any() and not (off.costs == 253).any()
+    assert np.array_equal(off.costs == 254, g >= 100)
+
+
+def test_inflate_around_unknown_makes_unknown_a_source():
+    g = _wall_grid()
+    p = InflationParams(inflate_around_unknown=True)
+    cm = build_costmap(g, 0.05, (0, 0, 0), p)
+    assert (cm.costs[5:10, 3:8] == 254).all()            # Nav2: the unknown cell gets LETHAL
+    assert cm.costs[7, 9] == 253 and cm.costs[12, 5] > 0  # inflated around it
+    plain = build_costmap(g, 0.05, (0, 0, 0), InflationParams())
+    assert plain.costs[7, 9] < 253 and (plain.costs[5:10, 3:8] == 255).all()
+
+
+def test_trinary_costmap_false_scales_intermediate_values():
+    g = _wall_grid()
+    p = InflationParams(trinary_costmap=False, inflation_enabled=False)
+    cm = build_costmap(g, 0.05, (0, 0, 0), p)
+    assert cm.costs[20, 3] == int(50 / 100 * 254)          # costmap_2d interpretValue
+    assert build_costmap(g, 0.05, (0, 0, 0), InflationParams()).costs[20, 3] < 253
+
+
+def test_footprint_gives_the_inscribed_radius_of_the_costmap():
+    burger = ((-0.105, -0.105), (-0.105, 0.105), (0.041, 0.105), (0.041, -0.105))
+    p = InflationParams(footprint=burger, footprint_padding=0.01)
+    assert p.inscribed_radius == pytest.approx(0.051)
+    g = _wall_grid()
+    cm = build_costmap(g, 0.01, (0, 0, 0), p)
+    # 0.051 m at 0.01 m/cell: cells 1..5 from the wall are inscribed, the 6th is not
+    row = cm.costs[0]
+    assert (row[10:15] == 253).all() and row[9] < 253
+    with pytest.raises(ParamsError, match="footprint"):
+        InflationParams(footprint=((0, 0), (1, 1)))
+
+
+def test_describe_cost_words():
+    from mapcal.nav.costmap import describe_cost
+
+    assert describe_cost(255) == "255 (unknown space (no information))"
+    assert "inscribed" in describe_cost(253) and "lethal" in describe_cost(254)
+    assert describe_cost(0) == "0 (free)" and "inflated" in describe_cost(100)

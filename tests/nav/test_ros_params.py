@@ -318,7 +318,8 @@ def test_jackal_style_ros1():
     assert r.params.planner.tolerance == 0.1
     (w,) = r.warnings
     assert "min_vel_theta (TrajectoryPlannerROS's signed" in w and "escape_vel" in w
-    assert "unknown" in w and "odometry_topic" in w  # TrajectoryPlannerROS has no such parameter
+    assert r.unknown == () and "unknown" not in w   # every key is a ROS name (voxel, odom_topic ...)
+    assert read_nav_params(DATA / "jackal_style_ros1.yaml", strict=True).params == r.params
 
 
 def test_husky_style_ros1_reads_only_the_active_local_planner():

@@ -104,5 +104,6 @@ def test_json_dict_keys(office_map):
     assert d["goal"] == {"id": "D49", "x": 3.5, "y": -1.0, "yaw": 0.5}
     assert d["start"]["id"] == "B01" and d["start"]["yaw"] is None
     assert set(d["simulation"]) == {"arrived", "final_error_m", "final_yaw_error", "time_s",
-                                    "min_clearance_m", "collisions"}
+                                    "min_clearance_m", "collisions", "reason"}
+    assert d["simulation"]["reason"] == "arrived"
     assert d["simulation"]["arrived"] and d["simulation"]["collisions"] == 0

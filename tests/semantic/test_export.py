@@ -380,3 +380,29 @@ def test_random_maps_edges_free_and_connectivity_matches_reachability(seed: int)
             reach = plan_route(occ_map, labels[a].pose[:2], labels[b].pose[:2],
                                params=None).reachable
             assert (comp[a] == comp[b]) == reach, (labels[a].id, labels[b].id)
+
+
+# ------------------------------------------------------------------ --params with a footprint
+
+def test_export_snaps_with_the_footprint_inscribed_radius(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str],
+                                                          office_files: dict[str, Path]) -> None:
+    params = tmp_path / "jackal.yaml"
+    params.write_text("footprint: '[[-0.21, -0.165], [-0.21, 0.165], [0.21, 0.165], [0.21, -0.165]]'\n"
+                      "footprint_padding: 0.1\nodometry_topic: odom\n")
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "nav2", "--labels",
+                      str(office_files["labels"]), "--out", str(tmp_path / "out"), "--params", str(params))
+    assert rc == 0, err
+    assert "with 0.265 m clearance" in err                 # Jackal's inscribed radius, not 0.205
+    assert err.count("warning: ") == 1 and "odometry_topic" in err
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "nav2", "--labels",
+                      str(office_files["labels"]), "--out", str(tmp_path / "out2"), "--params",
+                      str(params), "--strict-params")
+    assert rc == 2 and "odometry_topic" in err and not (tmp_path / "out2").exists()
+
+
+def test_export_help_names_the_nav2_versions_that_load_waypoints(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["export", "--help"])
+    text = capsys.readouterr().out
+    assert "Jazzy and later" in text and "waypoint mode" in text

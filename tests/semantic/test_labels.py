@@ -237,3 +237,25 @@ def test_any_document_gives_labels_or_input_error(doc: object) -> None:
         assert str(exc).startswith("fuzz.yaml")
         return
     assert all(math.isfinite(lab.x) and math.isfinite(lab.y) for lab in labels)
+
+
+def test_written_pose_always_has_three_numbers(tmp_path: Path) -> None:
+    labels = [Label("A", "A", 1.0, 2.0, None), Label("B", "B", 3.0, 4.0, 0.5)]
+    path = save_labels(labels, tmp_path / "labels.yaml")
+    import yaml
+
+    doc = yaml.safe_load(path.read_text())["labels"]
+    assert doc[0]["pose"] == [1.0, 2.0, 0.0] and doc[0]["any_heading"] is True
+    assert doc[1]["pose"] == [3.0, 4.0, 0.5] and "any_heading" not in doc[1]
+    assert load_labels(path) == labels                     # reading gives the heading-less label back
+
+
+def test_any_heading_reads_and_is_checked(tmp_path: Path) -> None:
+    p = tmp_path / "labels.yaml"
+    p.write_text("labels:\n  - {id: A, pose: [1, 2, 0.0], any_heading: true}\n"
+                 "  - {id: B, pose: [1, 2]}\n  - {id: C, pose: [1, 2, 0.3], any_heading: false}\n")
+    a, b, c = load_labels(p)
+    assert a.yaw is None and b.yaw is None and c.yaw == 0.3
+    p.write_text("labels:\n  - {id: A, pose: [1, 2, 0.0], any_heading: maybe}\n")
+    with pytest.raises(InputError, match="any_heading"):
+        load_labels(p)

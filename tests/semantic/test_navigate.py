@@ -32,6 +32,12 @@ def _results(stdout: str) -> list[str]:
     return [line for line in lines[start:] if not line.startswith(("  ", "labels (", "robot at"))]
 
 
+def _json_results(stdout: str) -> list[dict]:
+    """--json: every stdout line is one JSON object (DESIGN 5); the goals' results, errors left out."""
+    docs = [json.loads(line) for line in stdout.splitlines()]
+    return [d for d in docs if "error" not in d]
+
+
 def test_scripted_session_visits_three_labels_in_turn(office_files: dict[str, Path]) -> None:
     script = "2\ngo to the test bench\n\nnowhere in particular\n99\nTake me to Johnny\u2019s cubicle, please\nq\nD50\n"
     proc = _navigate(office_files, script, "--from", "0,1,0", "--json")
@@ -40,7 +46,10 @@ def test_scripted_session_visits_three_labels_in_turn(office_files: dict[str, Pa
     errors = [line for line in proc.stderr.splitlines() if line.startswith("error: ")]
     assert len(errors) == 2
     assert "no label matches 'nowhere in particular'" in errors[0] and "no label number 99" in errors[1]
-    docs = [json.loads(line) for line in _results(proc.stdout)]
+    assert "labels (type a number" in proc.stderr        # the menu goes to stderr with --json
+    every = [json.loads(line) for line in proc.stdout.splitlines()]  # stdout: JSON lines only
+    assert [d.get("input") for d in every if "error" in d] == ["nowhere in particular", "99"]
+    docs = _json_results(proc.stdout)
     assert [d["goal_label"]["id"] for d in docs] == ["D50", "B01", "D49"]   # 'q' ended the session
     occ_map = load_map(office_files["map"])
     costs = build_costmap(occ_map.to_occupancy_grid(), occ_map.resolution, occ_map.origin).costs
@@ -78,7 +87,7 @@ def test_text_session_prints_menu_and_one_line_per_goal(office_files: dict[str, 
 def test_simulated_hop(office_files: dict[str, Path]) -> None:
     proc = _navigate(office_files, "C00\n", "--from", "1.6,1.0,3.14159", "--simulate", "--json")
     assert proc.returncode == 0, proc.stderr
-    (doc,) = [json.loads(line) for line in _results(proc.stdout)]
+    (doc,) = _json_results(proc.stdout)
     sim = doc["simulation"]
     assert sim["arrived"] is True and sim["collisions"] == 0
     assert sim["final_error_m"] < 0.25
@@ -139,7 +148,7 @@ def test_params_and_cache(office_files: dict[str, Path], tmp_path: Path) -> None
                      "--cache", str(cache), "--json")
     assert proc.returncode == 0, proc.stderr
     assert "with 0.200 m clearance" in proc.stderr              # labels snapped for the bigger robot
-    docs = [json.loads(line) for line in _results(proc.stdout)]
+    docs = _json_results(proc.stdout)
     assert [d["reachable"] for d in docs] == [True, True, True]
     assert docs[0]["waypoints"] != docs[2]["waypoints"]          # different starts ...
     assert docs[2]["goal"] == docs[0]["goal"]                   # ... same goal, served from the cache

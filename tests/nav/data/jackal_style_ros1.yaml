@@ -46,7 +46,7 @@ move_base:
     height: 10.0
     resolution: 0.05
   TrajectoryPlannerROS:
-    odometry_topic: odom
+    odom_topic: odom
     holonomic_robot: false
     max_vel_x: 0.5
     min_vel_x: 0.1
