@@ -404,7 +404,7 @@ def parse_map_yaml(data: dict[str, Any], yaml_path: Path, dialect: str = "nav2")
     }
 
 
-def unknown_gray_warning(occ_map: "OccupancyMap") -> str | None:
+def unknown_gray_warning(occ_map: OccupancyMap) -> str | None:
     """A warning when map_saver's unknown gray 205 reads as free under the map's thresholds.
 
     Nav2 humble's map_saver wrote ``free_thresh: 0.25`` by default; with it the

@@ -156,10 +156,10 @@ def report_markdown(cal: Calibration, *, inputs: dict[str, str] | None = None,
         lines.append(f"- labels carried to the map frame: {n_labels}")
     ros1, ros2 = static_transform_commands(cal.slam_to_map)
     lines += ["", "## ROS hand-off", "",
-              "Serve `calibrated_map.yaml` (or `aligned_sensor_map.yaml`, the robot's own map on the "
-              "same grid) with map_server, and publish `slam_to_map` as a static transform from "
-              "`map` to the SLAM map's frame (replace `slam_map` with its name, e.g. the "
-              "`map_frame` of slam_toolbox / gmapping):", "",
+              ("Serve `calibrated_map.yaml` (or `aligned_sensor_map.yaml`, the robot's own map on "
+               "the same grid) with map_server, and publish `slam_to_map` as a static transform "
+               "from `map` to the SLAM map's frame (replace `slam_map` with its name, e.g. the "
+               "`map_frame` of slam_toolbox / gmapping):"), "",
               "ROS 1 (x y z yaw pitch roll frame child period_ms):", "", "```sh", ros1, "```", "",
               "ROS 2:", "", "```sh", ros2, "```"]
     lines += ["", "## Key points", "",

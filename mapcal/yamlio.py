@@ -16,7 +16,7 @@ import yaml
 #: exponent without a dot or without a sign (``5e-2``, ``1e5``, ``1.0e3``) and a leading
 #: dot with an exponent (``.5e3``). yaml-cpp (ROS 1 and Nav2) reads these as numbers.
 YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+
-                              |[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?)$""", re.X)
+                              |[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?)$""", re.VERBOSE)
 
 
 class YamlLoader(yaml.SafeLoader):

@@ -185,7 +185,7 @@ _INFRA = frozenset({
     "oscillation_timeout", "oscillation_distance", "conservative_reset_dist", "shutdown_costmaps",
     "clearing_rotation_allowed", "recovery_behavior_enabled", "recovery_behaviors",
     "make_plan_clear_costmap", "make_plan_add_unreachable_goal", "base_global_planner",
-    "base_local_planner", "visualize", "transform_timeout", "odom_topic", "origin_z",
+    "base_local_planner", "visualize", "transform_timeout", "origin_z",
     "z_resolution", "z_voxels", "publish_voxel_map", "unknown_threshold", "mark_threshold",
     "combination_method", "footprint_padding_topic", "lethal_cost_threshold_topic",
 })
@@ -347,10 +347,10 @@ class _Reader:
             path = f"{prefix}.{key}" if prefix else key
             if isinstance(value, dict):
                 kind = layers.get(key) if layers is not None else _layer_kind_by_name(key)
-                if kind is None and layers is not None and key not in sensors:
-                    if _layer_kind_by_name(key) is not None or "plugin" in value:
-                        self.notes.append(f"{path}: not in 'plugins', skipped as costmap_2d does")
-                        continue
+                if kind is None and layers is not None and key not in sensors \
+                        and (_layer_kind_by_name(key) is not None or "plugin" in value):
+                    self.notes.append(f"{path}: not in 'plugins', skipped as costmap_2d does")
+                    continue
                 if key in sensors or kind == "sensor":
                     continue
                 if kind == "inflation":
@@ -500,9 +500,7 @@ class _Reader:
                     self.classify(path, key, value)
             elif key == checkers[0]:
                 self.read_goal_checker(value, path)
-            elif key in checkers or key in progress:
-                continue
-            elif key == controllers[0]:
+            elif key in checkers or key in progress or key == controllers[0]:
                 continue
             elif key in controllers:
                 self.notes.append(f"{path}: not the active controller ({controllers[0]}), skipped")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 
 def _commands(readme: str) -> list[str]:
-    match = re.search(r"<!-- readme-examples -->\s*```bash\n(.*?)```", readme, re.S)
+    match = re.search(r"<!-- readme-examples -->\s*```bash\n(.*?)```", readme, re.DOTALL)
     assert match, "README.md has no readme-examples block"
     joined = match.group(1).replace("\\\n", " ")
     return [line.strip() for line in joined.splitlines() if line.strip()]

@@ -47,7 +47,7 @@ def test_plain_float_round_trips_in_every_reader(value):
 
 def test_dump_yaml_writes_no_exponents():
     text = dump_yaml({"a": [1e-05, 4.3924e-05, 1e22, -0.0]}, default_flow_style=None)
-    assert re.search(r"\de", text, re.I) is None
+    assert re.search(r"\de", text, re.IGNORECASE) is None
     assert yaml.safe_load(text) == {"a": [1e-05, 4.3924e-05, 1e22, 0.0]}
 
 

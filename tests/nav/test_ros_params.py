@@ -9,12 +9,17 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from mapcal.errors import ParamsError
 from mapcal.nav.costmap import InflationParams, footprint_radii
 from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.dwa import DWAParams
-from mapcal.nav.ros_params import NavParams, load_nav_params, nav_params_from_mapping, read_nav_params
+from mapcal.nav.ros_params import (
+    NavParams,
+    load_nav_params,
+    nav_params_from_mapping,
+    read_nav_params,
+)
+
+from mapcal.errors import ParamsError
 
 ROS1 = """
 move_base:
