@@ -126,6 +126,14 @@ class InflationParams:
         return float(self.robot_radius + self.footprint_padding)
 
     @property
+    def collision_radius(self) -> float:
+        """Metres: the disc a simulated robot collides with - ``robot_radius``, or for a
+        ``footprint`` its unpadded inscribed radius (a polygon's corners are not checked)."""
+        if self.footprint:
+            return footprint_radii(self.footprint, 0.0)[0]
+        return float(self.robot_radius)
+
+    @property
     def circumscribed_radius(self) -> float:
         """Metres: the padded footprint's circumscribed radius (:func:`footprint_radii`)."""
         if self.footprint:

@@ -15,8 +15,9 @@ LatchedStopRotateController). Collisions are checked against the map's
 occupied cells after every step.
 
 Clearance and collision use costmap_2d's obstacle model: an occupied cell is
-an obstacle point at its centre, and the robot (a disc of ``robot_radius``)
-collides when its centre is closer than ``robot_radius`` to one of them.
+an obstacle point at its centre, and the robot (a disc of ``robot_radius``, or
+of a footprint polygon's inscribed radius) collides when its centre is closer
+than that radius to one of them.
 """
 
 from __future__ import annotations
@@ -272,7 +273,7 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     limit = max_time if max_time is not None else 30.0 + 3.0 * float(ps[-1]) / p.max_vel_x
     grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown,
                      path_xy=path, path_index=pindex, path_s=ps)
-    radius = costmap.params.robot_radius
+    radius = costmap.params.collision_radius
     reach = radius + 0.5
     goal = np.asarray(goal_xy, dtype=float)
     pose = np.asarray(start, dtype=float).copy()

@@ -238,7 +238,8 @@ def test_every_real_file_loads(shared_dir):
     for f in files:
         r = read_nav_params(f)
         assert len(r.warnings) <= 1, f.name
-        assert not r.unknown or f.name == "nav2_params.main.yaml", (f.name, r.unknown)
+        assert r.unknown == (), (f.name, r.unknown)   # every key of the stock files is a ROS name
+        assert read_nav_params(f, strict=True).params == r.params  # so --strict-params loads them
 
 
 def test_nav2_humble_dwb(shared_dir):
@@ -341,6 +342,8 @@ def test_husky_style_ros1_reads_only_the_active_local_planner():
     (w,) = r.warnings
     assert "recovery_behaviour_enabled (did you mean 'recovery_behavior_enabled'?)" in w
     assert "pdist_scale" in w
+    with pytest.raises(ParamsError, match="recovery_behaviour_enabled"):
+        read_nav_params(DATA / "husky_style_ros1.yaml", strict=True)
 
 
 def test_jackal_style_nav2_string_footprint_shim_and_astar():
@@ -380,3 +383,17 @@ def test_global_planner_defaults_and_astar(tmp_path):
     r = read_nav_params(f)
     assert r.params.planner.cost_factor == 3.0 and r.params.global_planner == "astar"
     assert r.params.planner.tolerance == NavfnParams().tolerance  # NavfnROS is not active
+
+
+@settings(max_examples=80, deadline=None, derandomize=True)
+@given(st.floats(0.05, 2.0), st.floats(0.05, 2.0), st.floats(0.05, 2.0), st.floats(0.05, 2.0),
+       st.floats(0.0, 0.3))
+def test_rectangle_footprint_radii(front, back, left, right, padding):
+    """A rectangle around the origin: inscribed = nearest side + padding, circumscribed = far corner."""
+    rect = [[front, left], [-back, left], [-back, -right], [front, -right]]
+    inscribed, circumscribed = footprint_radii(rect, padding)
+    assert inscribed == pytest.approx(min(front, back, left, right) + padding, abs=1e-12)
+    assert circumscribed == pytest.approx(
+        math.hypot(max(front, back) + padding, max(left, right) + padding), abs=1e-12)
+    assert InflationParams(footprint=tuple(map(tuple, rect)), footprint_padding=padding
+                           ).collision_radius == pytest.approx(min(front, back, left, right))
