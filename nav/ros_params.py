@@ -131,6 +131,8 @@ RANGES: dict[str, tuple[float | None, float | None]] = {
     "local_costmap_width": (0.5, 100.0), "angular_dist_threshold": (0.0, 3.15),
     "forward_sampling_distance": (0.0, 10.0), "rotate_to_heading_angular_vel": (0.0, 20.0),
 }
+#: Largest |x| or |y| of a footprint point, metres (as ``robot_radius``'s upper bound).
+FOOTPRINT_LIMIT = 5.0
 #: Upper bound of the DWA rollout size: samples x trajectory points per control step.
 MAX_ROLLOUT_POINTS = 5_000_000
 
@@ -264,7 +266,6 @@ class _Reader:
         self.dwa: dict[str, Any] = {}
         self.trans_limits: list[tuple[str, float]] = []
         self.global_planner: str | None = None
-        self.planner_kind = "navfn"
         self.unknown: list[str] = []
         self.unused: list[str] = []
         self.notes: list[str] = []
@@ -321,6 +322,9 @@ class _Reader:
                            f"in metres, e.g. \"[[0.2, 0.15], [0.2, -0.15], [-0.2, -0.15], "
                            f"[-0.2, 0.15]]\", got {value!r}")
         assert isinstance(raw, list)
+        if any(abs(c) > FOOTPRINT_LIMIT for p in raw for c in p):
+            raise self.bad(f"parameter {path!r}: footprint points must lie within "
+                           f"{FOOTPRINT_LIMIT:g} m of the robot's origin, got {value!r}")
         return tuple((float(p[0]), float(p[1])) for p in raw)
 
     def flag_unknown(self, path: str) -> None:
@@ -433,7 +437,6 @@ class _Reader:
     # -- planners ----------------------------------------------------------------------------
     def read_global_planner(self, node: Mapping[str, Any], prefix: str, kind: str) -> None:
         """NavFn (ROS 1 / Nav2), global_planner or Smac 2D parameters."""
-        self.planner_kind = kind
         if kind == "global_planner" and "cost_factor" not in node:
             self.planner["cost_factor"] = 3.0
             self.notes.append(f"{prefix}: global_planner's default cost_factor 3.0 (navfn's is 0.8)")

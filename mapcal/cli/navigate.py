@@ -75,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.semantic.labels import load_labels
 
     occ_map = load_map(args.map)
+    for warning in occ_map.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     labels = load_labels(args.labels)
     params = None
     if args.params:

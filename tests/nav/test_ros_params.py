@@ -205,7 +205,8 @@ def test_footprint_radii_as_costmap_2d(tmp_path, footprint, padding, inscribed, 
         assert c.circumscribed_radius == pytest.approx(circumscribed, abs=1e-12)
 
 
-@pytest.mark.parametrize("value", ["[[0, 0], [1, 1]]", "[[0, 0], [1], [1, 1]]", "'[[a, b]]'", "3"])
+@pytest.mark.parametrize("value", ["[[0, 0], [1, 1]]", "[[0, 0], [1], [1, 1]]", "'[[a, b]]'", "3",
+                                   "'[[0, 0], [1e6, 0], [0, 1]]'"])
 def test_bad_footprint_is_an_error_naming_the_key(tmp_path, value):
     f = tmp_path / "p.yaml"
     f.write_text(f"global_costmap:\n  footprint: {value}\n")
