@@ -8,6 +8,7 @@ folder.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from dataclasses import dataclass
@@ -84,6 +85,8 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
     vlp = read_vlp_csv(vlp_path)
     slam = read_slam_poses(slam_path)
     cal = calibrate(layout, sensor, vlp, slam, options, progress=step)
+    if sensor.warnings:  # e.g. free_thresh 0.25: the sensor map's unknown cells read as free
+        cal = dataclasses.replace(cal, warnings=tuple(sensor.warnings) + tuple(cal.warnings))
     step("carrying labels to the map frame")
     labels = labels_to_map(layout.labels, cal.layout_to_map)
     notes: list[str] = []

@@ -244,3 +244,12 @@ def test_ros_hand_off_files(scenario_dir, tmp_path):
     assert (z, pitch, roll) == (0, 0, 0) and parts[9:] == ["map", "slam_map", "100"]
     ros2 = next(line for line in report.splitlines() if line.startswith("ros2 run tf2_ros "))
     assert f"--yaw {parts[6]}" in ros2 and "--frame-id map --child-frame-id slam_map" in ros2
+
+
+def test_sensor_map_free_thresh_025_is_warned_about(case, tmp_path, capsys):
+    yml = case / "sensor_map.yaml"
+    yml.write_text(yml.read_text().replace("free_thresh: 0.196", "free_thresh: 0.25"))
+    assert main(_args(case, tmp_path / "out")) == 0
+    out = capsys.readouterr().out
+    assert "warning: " in out and "as FREE" in out and "free_thresh: 0.196" in out
+    assert "as FREE" in (tmp_path / "out" / "report.md").read_text()
