@@ -101,9 +101,11 @@ def run(args: argparse.Namespace) -> int:
                            cache=_path(args.cache), time_budget=args.time_budget, seed=args.seed)
     run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
                          labels_path=_path(args.labels), options=options, out=_path(args.out),
-                         force=args.force)
+                         force=args.force, raise_unreachable=False)
     for warning in run_.warnings:
         print(f"warning: {warning}", file=sys.stderr)
+    if not run_.result.reachable:  # main() prints the one error line (with --json: the object)
+        raise run_.unreachable_error(Path(args.map))
     for note in run_.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.json:

@@ -230,6 +230,11 @@ class RouteRun:
         """The ``mapcal route --json`` object (DESIGN 5)."""
         return self.result.to_json_dict(self.endpoints.start_info, self.endpoints.goal_info)
 
+    def unreachable_error(self, map_path: Path) -> UnreachableGoal:
+        """The error of an unreachable goal, carrying the ``--json`` object."""
+        return UnreachableGoal(f"--map {map_path}: " + "; ".join(self.result.notes),
+                               self.to_json_dict())
+
 
 def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
                   start: str | None = None, labels_path: Path | None = None,
@@ -297,7 +302,7 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     run = RouteRun(ends, result, occ_map.warnings + warnings, notes + tuple(result.notes))
     if not result.reachable:
         if raise_unreachable:
-            raise UnreachableGoal(f"--map {map_path}: " + "; ".join(result.notes), run.to_json_dict())
+            raise run.unreachable_error(map_path)
         return run
     if out is not None:
         with atomic_output_dir(out, force) as tmp:

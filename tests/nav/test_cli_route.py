@@ -190,3 +190,13 @@ def test_route_help_documents_exit_status_and_defaults(capsys):
     assert "3 with --simulate" in text and "--strict-params" in text
     assert "vx_samples 1..500" in text and "default_tolerance 0.0 -> 0.5" in text
     assert "track_unknown_space false -> true" in text
+
+
+def test_params_warning_is_shown_when_the_goal_is_unreachable(capsys, office_files, tmp_path):
+    params = tmp_path / "p.yaml"
+    params.write_text("robot_radiuss: 0.3\n")
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", "-0.1,1.1", "--params", params)
+    assert code == 2 and out == ""
+    assert "warning: " in err and "robot_radiuss" in err and err.rstrip().splitlines()[-1].startswith(
+        "error: ") and "enclosed" in err
