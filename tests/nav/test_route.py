@@ -107,3 +107,16 @@ def test_json_dict_keys(office_map):
                                     "min_clearance_m", "collisions", "reason"}
     assert d["simulation"]["reason"] == "arrived"
     assert d["simulation"]["arrived"] and d["simulation"]["collisions"] == 0
+
+
+def test_inflation_layer_disabled_in_params_changes_the_route(office_map, tmp_path):
+    """ROS: `inflation_layer.enabled: false` leaves no inscribed zone - the 0.2 m gap opens."""
+    from mapcal.nav.ros_params import load_nav_params
+
+    f = tmp_path / "p.yaml"
+    f.write_text("global_costmap:\n  inflation_layer:\n    enabled: false\n")
+    off = load_nav_params(f)
+    pocket = (4.3, 1.3)  # reachable only through a 0.2 m gap, narrower than the robot
+    assert not plan_route(office_map, (0.0, -1.0), pocket).reachable
+    r = plan_route(office_map, (0.0, -1.0), pocket, params=off)
+    assert r.reachable and r.costmap is not None and not (r.costmap.costs == 253).any()
