@@ -43,3 +43,6 @@ def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
     assert tops == {"mapcal"}
     assert "mapcal/nav/costmap.py" in names and "mapcal/semantic/labels.py" in names
     assert "mapcal/docs/formats.md" in names  # `mapcal formats` works from the wheel
+    # the editor's page ships as package data (mapcal edit works from a plain `pip install .`)
+    assert {"mapcal/editor/static/index.html", "mapcal/editor/static/editor.js",
+            "mapcal/editor/static/editor.css"} <= set(names)
