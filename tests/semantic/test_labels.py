@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from mapcal.errors import InputError, MapcalError, PlanningError
 from mapcal.gridmap import OccupancyMap
 from mapcal.semantic.labels import Label, labels_to_map, load_labels, save_labels, snap_to_free
+from mapcal.semantic.query import normalise
 
 
 @dataclass(frozen=True)
@@ -47,7 +48,7 @@ _floats = st.floats(-1e6, 1e6, allow_nan=False)
 @given(st.lists(st.tuples(_names, _names, _floats, _floats,
                           st.one_of(st.none(), st.floats(-3.14159, 3.14159)),
                           st.lists(_names, max_size=3)),
-                min_size=0, max_size=5, unique_by=lambda t: t[0]))
+                min_size=0, max_size=5, unique_by=lambda t: normalise(t[0])))
 def test_round_trip_property(tmp_path_factory: pytest.TempPathFactory, rows: list) -> None:
     labels = [Label(i, n, x, y, yaw, tuple(a)) for i, n, x, y, yaw, a in rows]
     path = save_labels(labels, tmp_path_factory.mktemp("rt") / "labels.yaml")
