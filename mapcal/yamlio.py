@@ -64,7 +64,12 @@ def plain_float(value: float) -> str:
 
 
 class PlainDumper(yaml.SafeDumper):
-    """PyYAML's SafeDumper writing floats with :func:`plain_float` (no exponents)."""
+    """PyYAML's SafeDumper writing floats with :func:`plain_float` (no exponents).
+
+    It resolves plain scalars as :class:`YamlLoader` reads them, so a string
+    that :class:`YamlLoader` would take for a YAML 1.2 float (``"1e5"``,
+    ``"0E0"``) is written quoted and reads back as the same string.
+    """
 
 
 def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
@@ -72,6 +77,7 @@ def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
 
 
 PlainDumper.add_representer(float, _represent_float)
+PlainDumper.add_implicit_resolver("tag:yaml.org,2002:float", YAML12_FLOAT, list("-+0123456789."))
 
 
 def dump_yaml(data: Any, **options: Any) -> str:

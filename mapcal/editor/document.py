@@ -18,13 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, LayoutFieldError, OutputError, SizeLimitError
 from mapcal.gridmap import SAVER_FREE_THRESH, SAVER_OCCUPIED_THRESH
 from mapcal.imageio import default_max_pixels, image_size_from_header, load_yaml_mapping, read_gray_image
 from mapcal.layout import LAYOUT_KEYS, LayoutFields, check_on_image, parse_layout_mapping
+from mapcal.yamlio import dump_yaml
 
 #: Image types a browser shows as they are; others (PGM, TIFF, ...) are served converted to PNG.
 BROWSER_IMAGE_TYPES = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg",
@@ -117,27 +116,6 @@ def layout_json(data: Mapping[Any, Any], fields: LayoutFields) -> dict[str, Any]
             "landmarks": landmarks, "labels": labels}
 
 
-class _PlainFloatDumper(yaml.SafeDumper):
-    """A safe dumper that writes floats as plain decimals (``0.00001``, never ``1e-05``).
-
-    PyYAML (YAML 1.1) reads ``1e-05`` as text; plain decimals read as floats everywhere.
-    """
-
-
-def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
-    text = repr(float(value))
-    if "e" in text or "E" in text:
-        text = f"{value:.17f}".rstrip("0")
-        if text.endswith("."):
-            text += "0"
-    elif "." not in text:
-        text += ".0"
-    return dumper.represent_scalar("tag:yaml.org,2002:float", text)
-
-
-_PlainFloatDumper.add_representer(float, _represent_float)
-
-
 def layout_yaml(data: Mapping[str, Any], header: str = "") -> bytes:
     """YAML text of a validated layout mapping, keys in docs/formats.md order.
 
@@ -152,8 +130,8 @@ def layout_yaml(data: Mapping[str, Any], header: str = "") -> bytes:
     for kind, keys in (("landmarks", LANDMARK_KEYS), ("labels", LABEL_KEYS)):
         doc[kind] = [{k: item[k] for k in keys if item.get(k) is not None}
                      for item in doc.get(kind) or []]
-    text = yaml.dump(doc, Dumper=_PlainFloatDumper, sort_keys=False, default_flow_style=None,
-                     allow_unicode=True, width=100)
+    # floats as plain decimals, strings YamlLoader would read as numbers quoted (mapcal.yamlio)
+    text = dump_yaml(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
     return (header + text).encode("utf-8")
 
 

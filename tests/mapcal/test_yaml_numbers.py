@@ -70,3 +70,16 @@ def test_map_yaml_with_yaml12_numbers_loads(tmp_path):
     m = load_map(tmp_path / "m.yaml")
     assert m.resolution == 0.05 and m.origin == (-10.0, 0.5, 0.0)
     assert m.occupied_thresh == 0.65 and math.isclose(m.free_thresh, 0.196)
+
+
+@pytest.mark.parametrize("text", ["0E0", "1e5", "5e-2", ".5e3", "+1.0e+3", "12e", "0.5"])
+def test_strings_that_look_like_yaml12_floats_are_quoted(text):
+    written = dump_yaml({"alias": text})
+    assert parse_yaml(written) == {"alias": text}
+    assert yaml.safe_load(written) == {"alias": text}
+
+
+@settings(max_examples=100, deadline=None, derandomize=True)
+@given(st.text(max_size=8))
+def test_any_string_round_trips_through_our_dumper_and_loader(text):
+    assert parse_yaml(dump_yaml({"s": text})) == {"s": text}
