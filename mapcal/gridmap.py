@@ -147,7 +147,8 @@ class OccupancyMap:
     ----------
     image : ndarray of shape (H, W), uint8
         Gray values in image row order (row 0 = top); colour images hold the
-        channel average.
+        channel average. Read-only: a writeable array given to the constructor
+        is copied (the caller's array is left as it was); a read-only one is kept.
     resolution : float
         Metres per pixel.
     origin : tuple of 3 floats
@@ -196,7 +197,10 @@ class OccupancyMap:
             raise InputError(f"OccupancyMap: unknown mode {self.mode!r}; use one of {', '.join(MODES)}")
         if self.dialect not in DIALECTS:
             raise InputError(f"OccupancyMap: unknown dialect {self.dialect!r}; use nav2 or ros1")
-        img.setflags(write=False)
+        if img.flags.writeable:
+            # the map keeps its own read-only copy: the caller's array stays theirs, writeable
+            img = img.copy()
+            img.setflags(write=False)
         object.__setattr__(self, "image", img)
         object.__setattr__(self, "origin", tuple(float(o) for o in self.origin))
 
@@ -241,7 +245,7 @@ class OccupancyMap:
 
     @classmethod
     def from_occupancy_grid(cls, grid: np.ndarray, resolution: float,
-                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> "OccupancyMap":
+                            origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> OccupancyMap:
         """Build a trinary map from OccupancyGrid values, as map_saver renders them.
 
         Parameters
@@ -260,8 +264,9 @@ class OccupancyMap:
             (map_saver's rendering); thresholds 0.65 / 0.196, trinary, so that
             reloading gives 0 / 100 / -1.
         """
+        x0, y0, yaw = (float(v) for v in origin)
         return cls(image=grid_to_gray(grid)[::-1].copy(), resolution=float(resolution),
-                   origin=tuple(origin))
+                   origin=(x0, y0, yaw))
 
     def pixel_to_map(self, uv: np.ndarray) -> np.ndarray:
         """Map-frame (x, y) in metres of pixel coordinates (u, v); see :func:`pixel_to_map`."""

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
@@ -307,6 +306,8 @@ def lethal_distance_sq(lethal: np.ndarray) -> np.ndarray:
     """
     if not lethal.any():
         return np.full(lethal.shape, np.iinfo(np.int64).max, dtype=np.int64)
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     free = np.ascontiguousarray((~lethal).astype(np.uint8))
     d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
     np.multiply(d, d, out=d)
@@ -392,5 +393,6 @@ def build_costmap(grid: np.ndarray, resolution: float, origin: tuple[float, floa
     """
     p = params or InflationParams()
     cm = inflate(static_layer(grid, p), resolution, p)
+    x0, y0, yaw = (float(o) for o in origin)
     return Costmap(costs=cm.costs, distance=cm.distance, resolution=cm.resolution,
-                   origin=tuple(float(o) for o in origin), params=p)
+                   origin=(x0, y0, yaw), params=p)

@@ -10,7 +10,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
+from mapcal.cli.options import (
+    add_bag_stream_arguments,
+    add_calibration_arguments,
+    bag_options_from_args,
+    options_from_args,
+    print_summary,
+)
+from mapcal.errors import InputError
 
 
 INPUT_FORMATS = """\
@@ -29,6 +36,8 @@ input formats (all of them: 'mapcal formats', which prints docs/formats.md):
                         1700000012.25,1,3.18,7.93
   --slam P.tum        TUM lines 't tx ty tz qx qy qz qw' (evo / rosbag exports) or CSV
                       t,x,y,yaw (seconds, metres, radians) of the robot in the SLAM map frame
+  --bag BAG           a ROS 1 .bag / ROS 2 bag (.db3, .mcap) supplying the VLP and/or pose
+                      streams not given as files ('mapcal bag-info BAG' lists its topics)
 
 example:
   mapcal calibrate --layout layout.yaml --sensor-map sensor_map.yaml --vlp vlp.csv \\
@@ -36,7 +45,7 @@ example:
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``calibrate`` sub-command."""
     p = subparsers.add_parser(
         "calibrate", help="calibrate a floor plan against a SLAM map with VLP landmarks",
@@ -47,15 +56,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         epilog=INPUT_FORMATS, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--layout", required=True, metavar="L.yaml", help="floor plan (layout.yaml)")
     p.add_argument("--sensor-map", required=True, metavar="S.yaml", help="SLAM map (map_server YAML)")
-    p.add_argument("--vlp", required=True, metavar="V.csv", help="VLP observations: t,landmark_id,x,y")
-    p.add_argument("--slam", required=True, metavar="P.tum",
-                   help="SLAM poses: TUM (t tx ty tz qx qy qz qw) or CSV t,x,y,yaw")
+    p.add_argument("--vlp", metavar="V.csv", default=None,
+                   help="VLP observations: t,landmark_id,x,y (or from --bag)")
+    p.add_argument("--slam", metavar="P.tum", default=None,
+                   help="SLAM poses: TUM (t tx ty tz qx qy qz qw) or CSV t,x,y,yaw (or from --bag)")
+    p.add_argument("--bag", metavar="BAG", default=None,
+                   help="ROS 1 .bag, ROS 2 bag folder, .db3 or .mcap supplying whichever of "
+                        "--vlp / --slam is not given")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--max-pixels", type=int, default=None, metavar="N",
                    help="refuse plan / map images with more pixels (default 400000000 or "
                         "$MAPCAL_MAX_PIXELS)")
     add_calibration_arguments(p)
+    add_bag_stream_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -64,9 +78,13 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.jobs.calibration import Progress, calibrate_to_folder
 
     out = Path(args.out)
-    cal, notes = calibrate_to_folder(Path(args.layout), Path(args.sensor_map), Path(args.vlp),
-                                     Path(args.slam), out, options_from_args(args),
-                                     force=args.force, progress=Progress(),
-                                     max_pixels=args.max_pixels)
+    if args.bag is None and (args.vlp is None or args.slam is None):
+        raise InputError("calibrate needs --vlp V.csv and --slam P.tum, or --bag BAG for the "
+                         "stream(s) not given as files")
+    cal, notes = calibrate_to_folder(
+        Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
+        Path(args.slam) if args.slam else None, out, options_from_args(args),
+        force=args.force, progress=Progress(), bag=Path(args.bag) if args.bag else None,
+        bag_options=bag_options_from_args(args), max_pixels=args.max_pixels)
     print_summary(cal, out, notes)
     return 0

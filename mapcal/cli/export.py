@@ -43,7 +43,7 @@ stderr. --params keys not used are listed in one warning on stderr
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``export`` sub-command."""
     p = subparsers.add_parser(
         "export", help="write map_server / Nav2 files, named poses, a Nav2 route graph",

@@ -36,7 +36,7 @@ Example:  printf '1\\ngo to D50\\njohnny\\n' | mapcal navigate --map m.yaml --la
 """
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``navigate`` sub-command."""
     p = subparsers.add_parser(
         "navigate", help="pick places by number or name and drive there, one per line",
@@ -106,10 +106,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _terminal_lines(prompt_to: TextIO) -> Iterator[str]:
     """Lines typed at a terminal, with a prompt (on ``prompt_to``) and readline editing."""
-    try:
+    with contextlib.suppress(ImportError):  # no readline on Windows
         import readline  # noqa: F401  (line editing and history for input())
-    except ImportError:  # pragma: no cover - Windows
-        pass
     while True:
         print("goal> ", end="", file=prompt_to, flush=True)
         try:

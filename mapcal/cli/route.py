@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 DESCRIPTION = """\
 Plan a route on a map with an inflated costmap (costmap_2d) and a Dijkstra
@@ -41,7 +40,7 @@ simulation's "reason").
 """
 
 
-def register(subparsers: Any) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``route`` sub-command."""
     from mapcal.nav.route import PLANNERS
 

@@ -180,7 +180,7 @@ class LayoutDocument:
         self._closed = False
         if self.path.exists():
             data = load_yaml_mapping(self.path, what="layout")
-            fields = parse_layout_mapping(data, self.path.parent, str(self.path))
+            fields = parse_layout_mapping(data, self.path.parent, str(self.path), source=self.path)
             self.image = plan_image(fields.image_path, max_pixels)
             if image_path is not None and not _same_file(Path(image_path), fields.image_path):
                 raise InputError(f"{self.path}: names image {data['image']!r}, not --image {image_path}; "

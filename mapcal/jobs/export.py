@@ -48,12 +48,11 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
         base = loaded.params.costmap
         if warnings is not None:
             warnings.extend(loaded.warnings)
-    changes: dict[str, object] = {k: v for k, v in (("robot_radius", robot_radius),
-                                                    ("inflation_radius", inflation_radius))
-                                  if v is not None}
-    if robot_radius is not None:
-        changes["footprint"] = ()
-    return dataclasses.replace(base, **changes)  # type: ignore[arg-type]
+    if robot_radius is not None:  # the robot becomes that disc: the file's footprint no longer applies
+        base = dataclasses.replace(base, robot_radius=robot_radius, footprint=())
+    if inflation_radius is not None:
+        base = dataclasses.replace(base, inflation_radius=inflation_radius)
+    return base
 
 
 def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,

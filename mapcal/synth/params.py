@@ -48,6 +48,8 @@ class SynthParams:
         Lidar limits and range noise, metres (TurtleBot3 LDS: 0.12, 3.5, ~0.01).
     drift_amplitude : float
         Bound of the SLAM estimate's position drift against the truth, metres.
+    time_offset : float or None
+        VLP clock minus SLAM clock, seconds; None: drawn from the seed (±0.2 s).
     """
 
     seed: int = 0
@@ -69,6 +71,7 @@ class SynthParams:
     range_max: float = 3.5
     range_sigma: float = 0.01
     drift_amplitude: float = 0.03
+    time_offset: float | None = None
 
     def __post_init__(self) -> None:
         _positive("--width", self.width, minimum=8.0, maximum=200.0)
@@ -93,14 +96,22 @@ class SynthParams:
                      "scan_rate", "range_min", "range_max", "range_sigma", "drift_amplitude"):
             _positive(name, getattr(self, name), allow_zero=name in ("vlp_sigma", "range_sigma",
                                                                       "drift_amplitude"))
+        if self.time_offset is not None and not (isinstance(self.time_offset, (int, float))
+                                                 and math.isfinite(self.time_offset)
+                                                 and abs(self.time_offset) <= 60):
+            raise InputError(f"--time-offset must be a number of seconds within ±60, got "
+                             f"{self.time_offset!r}")
         if self.range_min >= self.range_max:
             raise InputError(f"range_min {self.range_min} m must be below range_max {self.range_max} m")
         if not isinstance(self.lidar_beams, int) or not 8 <= self.lidar_beams <= 2000:
             raise InputError(f"lidar_beams must be an integer from 8 to 2000, got {self.lidar_beams!r}")
 
     def as_dict(self) -> dict[str, Any]:
-        """The parameters as a plain dict (for ``ground_truth.yaml``)."""
-        return asdict(self)
+        """The parameters as a plain dict (for ``ground_truth.yaml``; ``time_offset`` only when set)."""
+        out = asdict(self)
+        if out["time_offset"] is None:      # drawn from the seed: the files stay as before
+            del out["time_offset"]
+        return out
 
 
 def _positive(name: str, value: Any, *, minimum: float = 0.0, maximum: float = math.inf,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 from pathlib import Path
@@ -9,6 +10,8 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from mapcal.errors import ParamsError
 from mapcal.nav.costmap import InflationParams, footprint_radii
 from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.dwa import DWAParams
@@ -18,8 +21,6 @@ from mapcal.nav.ros_params import (
     nav_params_from_mapping,
     read_nav_params,
 )
-
-from mapcal.errors import ParamsError
 
 ROS1 = """
 move_base:
@@ -125,10 +126,8 @@ def test_missing_file(tmp_path):
                        st.one_of(st.integers(), st.floats(), st.text(max_size=5), st.booleans(),
                                  st.none()), max_size=4))
 def test_arbitrary_mappings_never_crash(doc):
-    try:
+    with contextlib.suppress(ParamsError):
         nav_params_from_mapping(doc)
-    except ParamsError:
-        pass
 
 
 # ------------------------------------------------------------ unknown keys, strict mode, ranges

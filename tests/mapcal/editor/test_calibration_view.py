@@ -39,8 +39,10 @@ def test_fitted_positions_and_radii_in_plan_pixels(tmp_path):
     for lid, mark in marks.items():
         kp_true = true_light[lid] + offset
         map_xy = (to_map @ [kp_true[0], kp_true[1], 1.0])[:2]
-        keypoints.append({"landmark": int(lid), "layout_px": [float(mark[0] + offset[0]), float(mark[1] + offset[1])],
-                          "slam_xy": _slam_of(map_xy, pose), "n": 10, "residual_m": 0.01 if lid == "1" else 2.5,
+        keypoints.append({"landmark": int(lid),
+                          "layout_px": [float(mark[0] + offset[0]), float(mark[1] + offset[1])],
+                          "slam_xy": _slam_of(map_xy, pose), "n": 10,
+                          "residual_m": 0.01 if lid == "1" else 2.5,
                           "loo_residual_m": 0.02, "inlier": lid == "1"})
     (tmp_path / "calibration.yaml").write_text(yaml.safe_dump({
         "method": "ransac", "model": "similarity", "layout_to_map": to_map.tolist(),
@@ -71,7 +73,8 @@ def test_demo_calibration_is_shown(repo_dir, tmp_path):
     shutil.copytree(demo, plan)
     from mapcal.cli import main
 
-    assert main(["calibrate", "--layout", str(plan / "layout.yaml"), "--sensor-map", str(plan / "sensor_map.yaml"),
+    assert main(["calibrate", "--layout", str(plan / "layout.yaml"),
+                 "--sensor-map", str(plan / "sensor_map.yaml"),
                  "--vlp", str(plan / "vlp.csv"), "--slam", str(plan / "slam.tum"), "--out", str(out)]) == 0
     from mapcal.editor.server import open_editor
 
