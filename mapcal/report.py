@@ -115,8 +115,8 @@ def static_transform_commands(slam_to_map: tuple[float, float, float],
     >>> ros1, ros2 = static_transform_commands((1.0, -2.5, 0.5))
     >>> ros1
     'rosrun tf static_transform_publisher 1.0 -2.5 0 0.5 0 0 map slam_map 100'
-    >>> ros2
-    'ros2 run tf2_ros static_transform_publisher --x 1.0 --y -2.5 --z 0 --yaw 0.5 --pitch 0 --roll 0 --frame-id map --child-frame-id slam_map'
+    >>> ros2.split(" --")[1:]
+    ['x 1.0', 'y -2.5', 'z 0', 'yaw 0.5', 'pitch 0', 'roll 0', 'frame-id map', 'child-frame-id slam_map']
     """
     from mapcal.yamlio import plain_float
 

@@ -55,12 +55,12 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from mapcal.nav.costmap import InflationParams
-from mapcal.nav.dijkstra import NavfnParams
-from mapcal.nav.dwa import DWAParams
 
 from mapcal.errors import InputError, ParamsError
 from mapcal.imageio import load_yaml_mapping
+from mapcal.nav.costmap import InflationParams
+from mapcal.nav.dijkstra import NavfnParams
+from mapcal.nav.dwa import DWAParams
 from mapcal.yamlio import parse_yaml
 
 

@@ -19,7 +19,6 @@ from mapcal.cli.options import (
 )
 from mapcal.errors import InputError
 
-
 INPUT_FORMATS = """\
 input formats (all of them: 'mapcal formats', which prints docs/formats.md):
   --layout L.yaml     floor plan: image (any 8-bit image, relative to the YAML), landmarks

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``formats`` sub-command."""
     p = subparsers.add_parser(
         "formats", help="print the input and output file formats (docs/formats.md)",

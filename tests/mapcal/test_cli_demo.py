@@ -12,7 +12,8 @@ from mapcal.cli import main
 from mapcal.demo_data import demo_scenario_dir
 
 CALIBRATION_FILES = {"calibration.yaml", "calibrated_map.yaml", "calibrated_map.pgm",
-                     "aligned_sensor_map.pgm", "aligned_sensor_map.yaml", "overlay.png", "labels.yaml", "report.md"}
+                     "aligned_sensor_map.pgm", "aligned_sensor_map.yaml", "overlay.png", "labels.yaml",
+                     "report.md"}
 ROUTE_FILES = {"route.csv", "route.json", "route.png"}
 
 
