@@ -61,6 +61,7 @@ from mapcal.imageio import load_yaml_mapping
 from mapcal.nav.costmap import InflationParams
 from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.dwa import DWAParams
+from mapcal.nav.recovery import RecoveryParams, behavior_name
 from mapcal.yamlio import parse_yaml
 
 
@@ -77,6 +78,8 @@ class NavParams:
     dwa : DWAParams
         Defaults: :meth:`DWAParams.turtlebot3_burger` (the robot's own DWA
         weights); a parameter file overrides them key by key.
+    recovery : RecoveryParams
+        move_base's progress checks and recovery behaviours (simulation).
     global_planner : str or None
         The planner the file selects (``"astar"`` for NavFn ``use_astar: true``
         or global_planner ``use_dijkstra: false``, else ``"dijkstra"``); None
@@ -86,6 +89,7 @@ class NavParams:
     costmap: InflationParams = field(default_factory=InflationParams)
     planner: NavfnParams = field(default_factory=NavfnParams)
     dwa: DWAParams = field(default_factory=DWAParams.turtlebot3_burger)
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
     global_planner: str | None = None
 
 
@@ -130,6 +134,10 @@ RANGES: dict[str, tuple[float | None, float | None]] = {
     "theta_stopped_vel": (0.0, 20.0), "controller_frequency": (0.5, 100.0),
     "local_costmap_width": (0.5, 100.0), "angular_dist_threshold": (0.0, 3.15),
     "forward_sampling_distance": (0.0, 10.0), "rotate_to_heading_angular_vel": (0.0, 20.0),
+    "number_of_retries": (0, 100), "oscillation_timeout": (0.0, 3600.0),
+    "oscillation_distance": (0.0, 10.0), "controller_patience": (0.0, 3600.0),
+    "planner_patience": (0.0, 3600.0), "spin_dist": (0.0, 31.5), "backup_dist": (0.0, 10.0),
+    "backup_speed": (0.0, 2.0), "wait_duration": (0.0, 600.0),
 }
 #: Largest |x| or |y| of a footprint point, metres (as ``robot_radius``'s upper bound).
 FOOTPRINT_LIMIT = 5.0
@@ -183,10 +191,8 @@ _INFRA = frozenset({
     "debug_trajectory_details", "publish_traj_pc", "publish_cost_grid_pc", "global_frame_id",
     "publish_evaluation", "publish_global_plan", "publish_transformed_plan", "publish_local_plan",
     "publish_trajectories", "marker_lifetime", "restore_defaults", "short_circuit_trajectory_evaluation",
-    "planner_frequency", "planner_patience", "controller_patience", "max_planning_retries",
-    "oscillation_timeout", "oscillation_distance", "conservative_reset_dist", "shutdown_costmaps",
-    "clearing_rotation_allowed", "recovery_behavior_enabled", "recovery_behaviors",
-    "make_plan_clear_costmap", "make_plan_add_unreachable_goal", "base_global_planner",
+    "planner_frequency", "max_planning_retries", "conservative_reset_dist", "shutdown_costmaps",
+    "clearing_rotation_allowed", "make_plan_clear_costmap", "make_plan_add_unreachable_goal", "base_global_planner",
     "base_local_planner", "visualize", "transform_timeout", "origin_z",
     "z_resolution", "z_voxels", "publish_voxel_map", "unknown_threshold", "mark_threshold",
     "combination_method", "footprint_padding_topic", "lethal_cost_threshold_topic",
@@ -220,6 +226,8 @@ _INFLATION_MAPPED = {"inflation_radius", "cost_scaling_factor", "inflate_unknown
                      "inflate_around_unknown", "enabled"}
 _STATIC_MAPPED = {"lethal_cost_threshold", "trinary_costmap", "track_unknown_space", "enabled"}
 _DWA_FIELDS = {f.name for f in dataclasses.fields(DWAParams)}
+#: move_base's progress checks and recovery behaviours (``mapcal.nav.recovery``): move_base level.
+_RECOVERY_FIELDS = {f.name for f in dataclasses.fields(RecoveryParams)}
 
 # Other nodes / namespaces: skipped without a word (ROS reads them elsewhere).
 _OTHER_NODES = frozenset({
@@ -249,7 +257,7 @@ def _known_names() -> list[str]:
     """Every parameter name we know (for "did you mean" suggestions)."""
     names = set(_INFRA) | set(_NOT_MODELLED) | _COSTMAP_MAPPED | _INFLATION_MAPPED | _STATIC_MAPPED
     names |= _DWA_FIELDS | set(DWB_NAMES) | set(DWA_OLD_NAMES) | set(TRAJECTORY_PLANNER_NAMES)
-    names |= set(MPPI_NAMES) | {f.name for f in dataclasses.fields(NavfnParams)}
+    names |= set(MPPI_NAMES) | {f.name for f in dataclasses.fields(NavfnParams)} | _RECOVERY_FIELDS
     names |= {"default_tolerance", "use_astar", "use_dijkstra", "inflate_around_unknown",
               "min_vel_theta", "angular_dist_threshold"}
     return sorted(names)
@@ -264,6 +272,7 @@ class _Reader:
         self.common: dict[str, Any] = {}
         self.planner: dict[str, Any] = {}
         self.dwa: dict[str, Any] = {}
+        self.recovery: dict[str, Any] = {}
         self.trans_limits: list[tuple[str, float]] = []
         self.global_planner: str | None = None
         self.unknown: list[str] = []
@@ -427,6 +436,22 @@ class _Reader:
                 self.flag_unknown(path + " (section)")
             else:
                 self.classify(path, key, value)
+
+    def recovery_value(self, path: str, key: str, value: Any) -> None:
+        """move_base's progress checks and recovery behaviours (:class:`RecoveryParams`)."""
+        if key == "recovery_behaviors":
+            if not isinstance(value, list):
+                raise self.bad(f"parameter {path!r} must be a list of behaviours, got {value!r}")
+            try:
+                self.recovery[key] = tuple(behavior_name(v) for v in value)
+            except ParamsError as exc:
+                raise self.bad(f"parameter {path!r}: {exc}") from None
+        elif key == "recovery_behavior_enabled":
+            self.recovery[key] = self.boolean(path, value)
+        elif key == "number_of_retries":
+            self.recovery[key] = self.number(path, value, int)
+        else:
+            self.recovery[key] = self.number(path, value)
 
     def read_local_costmap(self, node: Mapping[str, Any], prefix: str) -> None:
         """Only the local window's ``width``; the rest belongs to the robot's live costmap."""
@@ -607,6 +632,8 @@ class _Reader:
             path = f"{prefix}.{key}" if prefix else key
             if key == "controller_frequency" and not isinstance(value, dict):
                 self.dwa[key] = self.number(path, value)
+            elif key in _RECOVERY_FIELDS:
+                self.recovery_value(path, key, value)
             elif isinstance(value, dict) and (key in _SECTIONS or key in _OTHER_NODES
                                               or _node_parameters(key, value) is not None):
                 self.read_section(key, value, path, active_local, active_global)
@@ -743,6 +770,7 @@ def _assemble(reader: _Reader) -> NavParams:
             reader.notes.append("footprint given: robot_radius is not used (as costmap_2d)")
         planner = dataclasses.replace(base.planner, **reader.planner)
         d = dataclasses.replace(base.dwa, **dwa)
+        recovery = dataclasses.replace(base.recovery, **reader.recovery)
         for path, limit in reader.trans_limits:
             if limit < d.max_vel_x:
                 d = dataclasses.replace(d, max_vel_x=limit)
@@ -763,7 +791,8 @@ def _assemble(reader: _Reader) -> NavParams:
                             f"{cm.inscribed_radius:.3f} m, circumscribed {cm.circumscribed_radius:.3f} m")
     if not cm.inflation_enabled:
         reader.notes.append("inflation layer disabled (enabled: false): no inflation costs")
-    return NavParams(costmap=cm, planner=planner, dwa=d, global_planner=reader.global_planner)
+    return NavParams(costmap=cm, planner=planner, dwa=d, recovery=recovery,
+                     global_planner=reader.global_planner)
 
 
 def read_params_mapping(data: Mapping[str, Any], where: str = "params", *,

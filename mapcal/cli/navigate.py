@@ -52,9 +52,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                    "not used are listed in one warning on stderr")
     p.add_argument("--strict-params", action="store_true",
                    help="unknown keys in --params are errors (default: one warning)")
+    from mapcal.nav.planners import planner_help
+
     p.add_argument("--planner", default=None,
-                   help="global planner: dijkstra, astar, or an OMPL planner (default: the "
-                   "--params file's choice, else dijkstra)")
+                   help=planner_help() + "; with --params and no --planner, the file's choice")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the costmap and each goal's potential field here, across sessions "
                    "(default: a temporary folder for this session, removed at the end)")

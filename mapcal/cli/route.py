@@ -42,7 +42,7 @@ simulation's "reason").
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``route`` sub-command."""
-    from mapcal.nav.route import PLANNERS
+    from mapcal.nav.planners import planner_help
 
     p = subparsers.add_parser("route", help="plan a route to a label or position (Dijkstra + DWA)",
                               description=DESCRIPTION, epilog=_params_epilog(),
@@ -54,8 +54,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--to", metavar="X,Y[,YAW]", help="goal position instead of a QUERY")
     p.add_argument("--from", dest="start", metavar="X,Y[,YAW]|LABEL", help="start pose or label")
     p.add_argument("--planner", default=None, metavar="NAME",
-                   help=f"global planner: {', '.join(PLANNERS)} (default: the --params file's "
-                        "choice, else dijkstra)")
+                   help=planner_help() + "; with --params and no --planner, the file's choice "
+                        "(NavFn use_astar: true -> astar)")
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS 1 move_base / Nav2 parameter YAML (costmap, planner, local planner)")
     p.add_argument("--strict-params", action="store_true",
@@ -82,7 +82,8 @@ def _params_epilog() -> str:
     parts = []
     for title, comp in (("costmap (costmap_2d, inflation layer)", base.costmap),
                         ("global planner (navfn / global_planner)", base.planner),
-                        ("local planner (DWAPlannerROS)", base.dwa)):
+                        ("local planner (DWAPlannerROS)", base.dwa),
+                        ("recoveries (move_base / Nav2, --simulate)", base.recovery)):
         names = ", ".join(f"{f.name}={getattr(comp, f.name)}" for f in dataclasses.fields(comp))
         parts.append(textwrap.fill(f"{title}: {names}", width=88, subsequent_indent="  "))
     ranges = textwrap.fill("allowed ranges (errors name the key): " + ranges_help(), width=88,
@@ -94,13 +95,15 @@ def _params_epilog() -> str:
 def run(args: argparse.Namespace) -> int:
     """Parse the request, run :func:`mapcal.jobs.routing.route_request`, print the result."""
     from mapcal.jobs.routing import RouteOptions, route_request, route_summary_lines
+    from mapcal.progress import cli_progress
 
     options = RouteOptions(planner=args.planner, params=_path(args.params),
                            strict_params=args.strict_params, simulate=args.simulate,
                            cache=_path(args.cache), time_budget=args.time_budget, seed=args.seed)
-    run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
-                         labels_path=_path(args.labels), options=options, out=_path(args.out),
-                         force=args.force, raise_unreachable=False)
+    with cli_progress(json_output=args.json, label="mapcal route") as progress:
+        run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
+                             labels_path=_path(args.labels), options=options, out=_path(args.out),
+                             force=args.force, raise_unreachable=False, progress=progress)
     for warning in run_.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     if not run_.result.reachable:  # main() prints the one error line (with --json: the object)

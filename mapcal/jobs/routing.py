@@ -18,6 +18,7 @@ from typing import Any
 from mapcal.atomic import atomic_output_dir, check_output_dir
 from mapcal.errors import InputError, PlanningError
 from mapcal.nav.route import RouteResult
+from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
 
 #: A pose as the route job takes it: x, y (metres) and an optional yaw (radians).
@@ -154,6 +155,9 @@ def route_summary_lines(result: RouteResult, goal_info: dict[str, str]) -> list[
         lines.append(f"simulation: {state} in {s.time_s:.1f} s, final error {s.final_error_m:.3f} m, "
                      f"yaw error {s.final_yaw_error:.3f} rad, min clearance {s.min_clearance_m:.3f} m, "
                      f"{s.collisions} collisions")
+        if s.recoveries:
+            fired = ", ".join(f"{e.behavior} at {e.time_s:.0f} s ({e.trigger})" for e in s.recoveries)
+            lines.append(f"recoveries: {fired}; {s.replans} replans")
     return lines
 
 
@@ -241,7 +245,8 @@ class RouteRun:
 def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
                   start: str | None = None, labels_path: Path | None = None,
                   options: RouteOptions = RouteOptions(), out: Path | None = None,
-                  force: bool = False, raise_unreachable: bool = True) -> RouteRun:
+                  force: bool = False, raise_unreachable: bool = True,
+                  progress: ProgressFn | None = None) -> RouteRun:
     """The whole ``mapcal route`` job: resolve, plan (and simulate), write.
 
     Parameters
@@ -259,6 +264,8 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     raise_unreachable : bool
         Raise :class:`UnreachableGoal` for an unreachable goal (else return
         the run with ``result.reachable`` False and write nothing).
+    progress : callable, optional
+        ``progress(stage, fraction)`` for long work (:mod:`mapcal.progress`).
 
     Raises
     ------
@@ -300,7 +307,8 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
                         planner=planner, simulate=options.simulate,
                         cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
-                        rng_seed=options.seed, time_budget=options.time_budget)
+                        rng_seed=options.seed, time_budget=options.time_budget,
+                        progress=progress)
     run = RouteRun(ends, result, occ_map.warnings + warnings, notes + tuple(result.notes))
     if not result.reachable:
         if raise_unreachable:
