@@ -192,8 +192,8 @@ _INFRA = frozenset({
     "publish_evaluation", "publish_global_plan", "publish_transformed_plan", "publish_local_plan",
     "publish_trajectories", "marker_lifetime", "restore_defaults", "short_circuit_trajectory_evaluation",
     "planner_frequency", "max_planning_retries", "conservative_reset_dist", "shutdown_costmaps",
-    "clearing_rotation_allowed", "make_plan_clear_costmap", "make_plan_add_unreachable_goal", "base_global_planner",
-    "base_local_planner", "visualize", "transform_timeout", "origin_z",
+    "clearing_rotation_allowed", "make_plan_clear_costmap", "make_plan_add_unreachable_goal",
+    "base_global_planner", "base_local_planner", "visualize", "transform_timeout", "origin_z",
     "z_resolution", "z_voxels", "publish_voxel_map", "unknown_threshold", "mark_threshold",
     "combination_method", "footprint_padding_topic", "lethal_cost_threshold_topic",
 })
