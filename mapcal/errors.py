@@ -10,6 +10,8 @@ would fix it, e.g. ``map.yaml: field 'resolution' must be a finite number > 0,
 got -0.05``.
 """
 
+import reprlib
+
 
 class MapcalError(Exception):
     """Base class of every error mapcal reports to the user."""
@@ -53,3 +55,41 @@ class QueryError(MapcalError):
 
 class DependencyError(MapcalError):
     """An optional dependency (e.g. OMPL) needed for the request is not installed."""
+
+
+#: Longest value repr put into a message, in characters.
+MAX_REPR = 80
+
+
+def short_repr(value: object, limit: int = MAX_REPR) -> str:
+    """``repr(value)`` capped at ``limit`` characters, for error messages.
+
+    Never formats more than it shows: strings and bytes are cut before
+    ``repr`` and containers are summarised by type and length, so a huge (or
+    alias-expanded) value costs nothing to describe.
+
+    >>> short_repr("x" * 100_000, limit=20)
+    "'xxxxxxxxxxxxxxxxxxxx...' (100000 characters)"
+    >>> short_repr([1, 2])
+    '[1, 2]'
+    """
+    if isinstance(value, str):
+        if len(value) <= limit:
+            return repr(value)
+        return f"{value[:limit]!r}"[:-1] + f"...' ({len(value)} characters)"
+    if isinstance(value, (bytes, bytearray)):
+        if len(value) <= limit:
+            return repr(value)
+        return f"{bytes(value[:limit])!r}"[:-1] + f"...' ({len(value)} bytes)"
+    if isinstance(value, (list, tuple, dict, set, frozenset)):
+        r = reprlib.Repr()  # bounded: at most 3 levels and 8 items per level are formatted
+        r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 3, 8, 8, 8, 8
+        r.maxstring, r.maxother, r.maxlong = 30, 30, 40
+        text = r.repr(value)
+        return text if len(text) <= limit else text[:limit] + "..."
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value.bit_length() > 4 * limit:
+            return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+

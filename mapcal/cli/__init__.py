@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import re
+import signal
 import sys
 from collections.abc import Sequence
+from types import FrameType
 from typing import NoReturn
 
 from mapcal import __version__
@@ -97,21 +99,67 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    args_in = sys.argv[1:] if argv is None else list(argv)
-    _quiet_opencv()
-    parser = build_parser()
-    args = parser.parse_args(join_negative_values(args_in))
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary outputs) runs."""
+
+
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    raise Terminated()
+
+
+def _on_sigterm() -> None:
+    """Turn SIGTERM into :class:`Terminated` (main thread only; elsewhere leave it alone)."""
     try:
-        return int(args.func(args) or 0)
-    except MapcalError as exc:
-        message = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"error: {message}", file=sys.stderr)
-        return 2
+        signal.signal(signal.SIGTERM, _raise_terminated)
+    except (ValueError, OSError):  # pragma: no cover - not the main thread
+        pass
+
+
+def _one_line(exc: MapcalError) -> str:
+    """The message on one line, capped (a message never echoes a 100 kB value in full)."""
+    message = " ".join(str(exc).split()) or type(exc).__name__
+    return message if len(message) <= 2000 else message[:2000] + " ..."
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status.
+
+    0 success, 2 a :class:`MapcalError` (one ``error:`` line), 130 Ctrl-C,
+    143 SIGTERM (both clean up their temporary outputs first), 1 a bug.
+    """
+    _on_sigterm()
+    try:
+        args_in = sys.argv[1:] if argv is None else list(argv)
+        _quiet_opencv()
+        parser = build_parser()
+        args = parser.parse_args(join_negative_values(args_in))
+        return _run(args)
+    except Terminated:
+        print("error: terminated (SIGTERM); no output was written", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
+        print("error: interrupted; no output was written", file=sys.stderr)
         return 130
+
+
+def _run(args: argparse.Namespace) -> int:
+    import warnings
+
+    import numpy as np
+
+    try:
+        # numpy's floating-point warnings never reach stderr: overflow and invalid values are
+        # checked where they matter and reported as errors
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return int(args.func(args) or 0)
+    except MapcalError as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OverflowError as exc:
+        print(f"error: a number is too large to compute with ({exc}); check the inputs for "
+              "values far outside a map's range", file=sys.stderr)
+        return 2
     except BrokenPipeError:
         return 0
 

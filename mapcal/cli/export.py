@@ -76,7 +76,8 @@ def run(args: argparse.Namespace) -> int:
     result = export_to_folder(Path(args.map), args.format, out,
                               labels_path=Path(args.labels) if args.labels else None,
                               inflation=params, dialect=args.dialect, snap=not args.no_snap,
-                              straight_only=args.straight_only, force=args.force)
+                              straight_only=args.straight_only, force=args.force,
+                              params_path=Path(args.params) if args.params else None)
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     for name in result.files:

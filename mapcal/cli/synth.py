@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.atomic import atomic_output_dir, prepare_output
 from mapcal.synth import SynthParams, generate, write_scenario
 from mapcal.synth.params import LAYOUT_KINDS
 
@@ -50,9 +50,9 @@ def run(args: argparse.Namespace) -> int:
     params = SynthParams(seed=args.seed, width=args.width, height=args.height,
                          landmarks=args.landmarks, layout_kind=args.layout_kind,
                          resolution=args.resolution, plan_resolution=args.plan_resolution)
-    check_output_dir(args.out, args.force)
+    target = prepare_output(args.out, force=args.force)
     scenario = generate(params)
-    with atomic_output_dir(args.out, force=args.force) as tmp:
+    with atomic_output_dir(target) as tmp:
         files = write_scenario(scenario, tmp)
     tour = scenario.truth["tour"]
     summary = {

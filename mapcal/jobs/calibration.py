@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
 from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
 from mapcal.errors import InputError
 from mapcal.gridmap import load_map
@@ -106,12 +106,11 @@ def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
                  n_labels=len(labels))
 
 
-def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> None:
-    """Refuse an --out that cannot be used or that is one of ``inputs`` (name as shown -> path)."""
-    check_output_dir(out, force)
-    for name, path in inputs.items():
-        if Path(path).resolve() == Path(out).resolve():
-            raise InputError(f"{name} {path} is the --out folder; choose another --out")
+def calibration_inputs(layout_path: Path, sensor_path: Path, vlp_path: Path,
+                       slam_path: Path) -> list[tuple[str, Path]]:
+    """Every file ``calibrate`` reads, named as on the command line (YAMLs with their images)."""
+    return [*with_images("--layout", layout_path), *with_images("--sensor-map", sensor_path),
+            ("--vlp", vlp_path), ("--slam", slam_path)]
 
 
 def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
@@ -121,11 +120,11 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
 
     Returns the calibration and the label notes (moved labels).
     """
-    check_inputs_and_out(out, force, {"--layout": layout_path, "--sensor-map": sensor_path,
-                                      "--vlp": vlp_path, "--slam": slam_path})
+    target: OutputTarget = prepare_output(
+        out, inputs=calibration_inputs(layout_path, sensor_path, vlp_path, slam_path), force=force)
     result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
                              progress=progress)
-    with atomic_output_dir(out, force=force) as tmp:
+    with atomic_output_dir(target) as tmp:
         write_calibration_files(result, tmp)
     return result.calibration, result.label_notes
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from mapcal.atomic import atomic_output_dir
+from mapcal.atomic import atomic_output_dir, prepare_output
 from mapcal.calibrate import CalibrationOptions
 from mapcal.demo_data import demo_scenario_dir
 from mapcal.errors import InputError
 from mapcal.imageio import load_yaml_mapping
-from mapcal.jobs.calibration import (CalibrationRun, Progress, check_inputs_and_out,
+from mapcal.jobs.calibration import (CalibrationRun, Progress, calibration_inputs,
                                      run_calibration, write_calibration_files)
 from mapcal.jobs.routing import Endpoints, route_summary_lines, write_route_files
 from mapcal.nav.route import RouteResult
@@ -72,7 +72,10 @@ def run_demo(out: Path, options: CalibrationOptions, *, query: str = DEFAULT_QUE
     from mapcal.semantic.query import parse_route_query
 
     src = scenario if scenario is not None else demo_scenario_dir()
-    check_inputs_and_out(out, force, {"the demo scenario": src})
+    target = prepare_output(out, force=force, inputs=[
+        ("the demo scenario", src),
+        *calibration_inputs(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
+                            src / "slam.tum")])
     step = progress or Progress(min_seconds=float("inf"))
     result = run_calibration(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
                              src / "slam.tum", options, progress=step)
@@ -91,7 +94,7 @@ def run_demo(out: Path, options: CalibrationOptions, *, query: str = DEFAULT_QUE
                      {"id": goal.id, "name": goal.name})
     summary = route_summary_lines(route, ends.goal_info) if route.reachable else \
         [f"not reachable: {'; '.join(route.notes)}"]
-    with atomic_output_dir(out, force=force) as tmp:
+    with atomic_output_dir(target) as tmp:
         write_calibration_files(result, tmp)
         if route.reachable:
             write_route_files(route, tmp, ends)

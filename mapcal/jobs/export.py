@@ -9,8 +9,8 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.errors import InputError, OutputError
+from mapcal.atomic import atomic_output_dir, prepare_output, with_images
+from mapcal.errors import InputError
 from mapcal.nav.costmap import InflationParams
 
 
@@ -20,14 +20,6 @@ class ExportResult:
 
     files: list[str]
     notes: list[str]
-
-
-def _inside(path: Path, folder: Path) -> bool:
-    try:
-        path.resolve().relative_to(folder.resolve())
-    except ValueError:
-        return False
-    return True
 
 
 def inflation_params(params_path: Path | None = None, *, robot_radius: float | None = None,
@@ -46,7 +38,7 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
 def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,
                      inflation: InflationParams | None = None, dialect: str = "nav2",
                      snap: bool = True, straight_only: bool = False,
-                     force: bool = False) -> ExportResult:
+                     force: bool = False, params_path: Path | None = None) -> ExportResult:
     """Write the export of ``fmt`` (``ros1``, ``nav2`` or ``geojson``) into ``out`` atomically.
 
     Parameters
@@ -63,17 +55,17 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
         Move labels in or too near an obstacle to the nearest reachable free cell.
     straight_only : bool
         GeoJSON: only straight label-to-label edges.
+    params_path : Path or None
+        The ROS parameter file ``inflation`` came from (an input: ``--out``
+        may not overlap its folder).
     """
     from mapcal.gridmap import load_map
     from mapcal.semantic.export import export_map, write_poses, write_route_graph, write_waypoints
     from mapcal.semantic.labels import load_labels, snap_to_free
     from mapcal.semantic.route_graph import build_route_graph
 
-    check_output_dir(out, force)
-    inputs = [map_path] + ([labels_path] if labels_path is not None else [])
-    for src in inputs:
-        if out.exists() and _inside(src, out):
-            raise OutputError(f"--out {out}: holds the input {src}; choose another output folder")
+    target = prepare_output(out, force=force, inputs=[
+        *with_images("MAP.yaml", map_path), ("--labels", labels_path), ("--params", params_path)])
     if fmt == "geojson" and labels_path is None:
         raise InputError("--format geojson: the route graph's nodes are labels; pass --labels labels.yaml")
     params = inflation or InflationParams()
@@ -83,7 +75,7 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
     if labels and snap:
         labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
     written: list[Path] = []
-    with atomic_output_dir(out, force) as tmp:
+    with atomic_output_dir(target) as tmp:
         if fmt in ("ros1", "nav2"):
             written += export_map(occ_map, tmp, fmt)
             if labels:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
 from mapcal.errors import InputError, PlanningError
 from mapcal.nav.route import RouteResult
 from mapcal.semantic.labels import Label
@@ -237,8 +237,11 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     if options.planner not in PLANNERS:
         raise PlanningError(f"--planner {options.planner!r}: unknown planner; "
                             f"use one of {', '.join(PLANNERS)}")
+    target: OutputTarget | None = None
     if out is not None:
-        check_output_dir(out, force)
+        target = prepare_output(out, force=force, inputs=[
+            *with_images("--map", map_path), ("--labels", labels_path),
+            ("--params", options.params), ("--cache", options.cache)])
     if not (options.time_budget > 0 and math.isfinite(options.time_budget)):
         raise InputError(f"--time-budget {options.time_budget}: must be a positive number of seconds")
     if options.cache is not None:
@@ -263,7 +266,7 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
                         rng_seed=options.seed, time_budget=options.time_budget)
     if not result.reachable:
         raise PlanningError(f"--map {map_path}: " + "; ".join(result.notes))
-    if out is not None:
-        with atomic_output_dir(out, force) as tmp:
+    if target is not None:
+        with atomic_output_dir(target) as tmp:
             write_route_files(result, tmp, ends)
     return RouteRun(ends, result)

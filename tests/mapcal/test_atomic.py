@@ -7,7 +7,7 @@ import stat
 
 import pytest
 
-from mapcal.atomic import atomic_output_dir, atomic_write_bytes
+from mapcal.atomic import MARKER, atomic_output_dir, atomic_write_bytes
 from mapcal.errors import OutputError
 
 
@@ -36,9 +36,15 @@ def test_non_empty_folder_needs_force(tmp_path):
     with pytest.raises(OutputError, match="--force"):
         with atomic_output_dir(out):
             pass
+    with pytest.raises(OutputError, match="mapcal wrote"):  # not a folder of ours
+        with atomic_output_dir(out, force=True):
+            pass
+    (out / "old.txt").unlink()
+    with atomic_output_dir(out) as tmp:
+        (tmp / "first.txt").write_text("first")
     with atomic_output_dir(out, force=True) as tmp:
         (tmp / "new.txt").write_text("new")
-    assert sorted(p.name for p in out.iterdir()) == ["new.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "new.txt"]
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from mapcal.atomic import MARKER
 from mapcal.cli import main
 from mapcal.gridmap import load_map
 from mapcal.synth import SynthParams, generate, write_scenario
@@ -48,7 +49,7 @@ def test_end_to_end_label_errors_from_the_written_files(scenario_dir, tmp_path, 
     out = tmp_path / "out"
     assert main(_args(scenario_dir, out)) == 0
     assert "wrote" in capsys.readouterr().out
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == OUTPUTS | {MARKER}
     truth = yaml.safe_load((scenario_dir / "ground_truth.yaml").read_text())
     labels = yaml.safe_load((out / "labels.yaml").read_text())
     assert labels["frame"] == "map"
@@ -94,7 +95,7 @@ def _fails(argv: list[str], out: Path, capsys, *needles: str) -> str:
     for needle in needles:
         assert needle in err, err
     assert not out.exists() or not any(out.iterdir())
-    assert not any(p.name.startswith(".out.tmp") for p in out.parent.iterdir())
+    assert not any(p.name.startswith(".mapcal-") for p in out.parent.iterdir())
     return err
 
 
@@ -187,10 +188,15 @@ def test_output_folder_rules(scenario_dir, tmp_path, capsys):
     _fails_keep = main(_args(scenario_dir, out))
     assert _fails_keep == 2 and "--force" in capsys.readouterr().err
     assert (out / "keep.txt").exists()
+    assert main(_args(scenario_dir, out, "--force")) == 2  # not a folder mapcal wrote
+    assert "mapcal wrote" in capsys.readouterr().err and (out / "keep.txt").exists()
+    (out / "keep.txt").unlink()
+    assert main(_args(scenario_dir, out)) == 0  # an empty folder is used
+    (out / "report.md").write_text("edited")
     assert main(_args(scenario_dir, out, "--max-dt", "-1", "--force")) == 2
-    assert "--max-dt" in capsys.readouterr().err and (out / "keep.txt").exists()
+    assert "--max-dt" in capsys.readouterr().err and (out / "report.md").read_text() == "edited"
     assert main(_args(scenario_dir, out, "--force")) == 0
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == OUTPUTS | {MARKER}
 
 
 def test_help(capsys):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from mapcal.atomic import MARKER
 from mapcal.cli import main
 from mapcal.demo_data import demo_scenario_dir
 
@@ -24,7 +25,7 @@ def demo_out(tmp_path_factory):
 
 
 def test_writes_every_output(demo_out):
-    assert {p.name for p in demo_out.iterdir()} == CALIBRATION_FILES | ROUTE_FILES
+    assert {p.name for p in demo_out.iterdir()} == CALIBRATION_FILES | ROUTE_FILES | {MARKER}
 
 
 def test_labels_match_ground_truth(demo_out):

@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from mapcal.atomic import MARKER
 from mapcal.cli import main
 
 KEYS = {"start", "goal", "planner", "reachable", "length_m", "cost", "plan_ms", "waypoints"}
@@ -37,7 +38,8 @@ def test_label_query_with_simulation_and_out(capsys, office_files, tmp_path):
     assert set(doc) == KEYS | {"simulation"}
     assert doc["goal"]["id"] == "D49" and doc["start"]["id"] == "B01"
     assert doc["simulation"]["arrived"] and doc["simulation"]["collisions"] == 0
-    assert sorted(p.name for p in out_dir.iterdir()) == ["route.csv", "route.json", "route.png"]
+    assert sorted(p.name for p in out_dir.iterdir()) == [MARKER, "route.csv", "route.json",
+                                                         "route.png"]
     lines = (out_dir / "route.csv").read_text().splitlines()
     assert lines[0] == "x,y,yaw" and len(lines) == len(doc["waypoints"]) + 1
     assert json.loads((out_dir / "route.json").read_text()) == doc
@@ -75,16 +77,17 @@ BAD = [
 
 @pytest.mark.parametrize("extra,match", BAD)
 def test_bad_requests_exit_2_one_line_nothing_written(capsys, office_files, tmp_path, extra, match):
-    params = tmp_path / "p.yaml"
+    (tmp_path / "params").mkdir()
+    params = tmp_path / "params" / "p.yaml"
     params.write_text("robot_radiuss: 0.3\n")
-    extra = [str(params) if a == "PARAMS" else str(tmp_path / "missing.yaml") if a == "MISSING" else a
-             for a in extra]
+    extra = [str(params) if a == "PARAMS" else str(tmp_path / "params" / "missing.yaml")
+             if a == "MISSING" else a for a in extra]
     out_dir = tmp_path / "out"
     code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--out", out_dir, *extra)
     assert code == 2
     assert err.startswith("error: ") and err.count("\n") == 1 and match in err, err
     assert not out_dir.exists()
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["in", "p.yaml"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["in", "params"])
 
 
 def test_unknown_label_and_unknown_planner(capsys, office_files):

@@ -13,6 +13,7 @@ import yaml
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from mapcal.atomic import MARKER
 from mapcal.cli import main
 from mapcal.errors import InputError
 from mapcal.gridmap import OccupancyMap, load_map
@@ -48,7 +49,7 @@ def test_map_files_follow_map_saver(tmp_path: Path, capsys: pytest.CaptureFixtur
                            "--out", str(out), "--labels", str(office_files["labels"]))
     assert rc == 0, err
     expected = {"map.yaml", "map.pgm", "poses.yaml"} | ({"waypoints.yaml"} if fmt == "nav2" else set())
-    assert {p.name for p in out.iterdir()} == expected
+    assert {p.name for p in out.iterdir()} == expected | {MARKER}
     assert {Path(line).name for line in stdout.split()} == expected
     doc = yaml.safe_load((out / "map.yaml").read_text())
     keys = SAVER_KEYS_ROS1 | ({"mode"} if fmt == "nav2" else set())
@@ -88,7 +89,8 @@ def test_scale_mode_map_is_written_trinary(tmp_path: Path, capsys: pytest.Captur
     src_dir = shared_dir / "data" / "ros_maps" / "nav2_map_server_test"
     doc = yaml.safe_load((src_dir / "testmap.yaml").read_text())
     doc.update(mode="scale", image=str(src_dir / doc["image"]))
-    src = tmp_path / "scale.yaml"
+    (tmp_path / "in").mkdir()
+    src = tmp_path / "in" / "scale.yaml"
     src.write_text(yaml.safe_dump(doc))
     out = tmp_path / "out"
     rc, _, err = _run(capsys, "export", str(src), "--format", "nav2", "--out", str(out))
@@ -237,7 +239,7 @@ def test_label_in_collision_has_no_edges(office_map: OccupancyMap) -> None:
 
 def test_params_file_sets_the_robot_size(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                          office_files: dict[str, Path], office_map: OccupancyMap) -> None:
-    params = tmp_path / "nav2_params.yaml"
+    params = office_files["dir"] / "nav2_params.yaml"
     params.write_text("global_costmap:\n  global_costmap:\n    ros__parameters:\n"
                       "      robot_radius: 0.2\n      footprint_padding: 0.0\n"
                       "      inflation_layer:\n        inflation_radius: 0.6\n")
@@ -267,7 +269,7 @@ def test_params_file_sets_the_robot_size(tmp_path: Path, capsys: pytest.CaptureF
         ("bad labels", "labels[0]"),
         ("geojson without labels", "--labels"),
         ("negative radius", "robot_radius"),
-        ("out holds input", "holds the input"),
+        ("out holds input", "the folder of the input"),
         ("out not empty", "not empty"),
     ],
 )
@@ -277,9 +279,9 @@ def test_bad_input_exit_2_one_line_nothing_written(tmp_path: Path, capsys: pytes
     out = tmp_path / "out"
     args = ["export", str(office_files["map"]), "--format", "nav2", "--out", str(out)]
     if case == "missing map":
-        args[1] = str(tmp_path / "nope.yaml")
+        args[1] = str(office_files["dir"] / "nope.yaml")
     elif case == "bad labels":
-        bad = tmp_path / "bad.yaml"
+        bad = office_files["dir"] / "bad.yaml"
         bad.write_text("frame: map\nlabels:\n  - {id: A, pose: [1]}\n")
         args += ["--labels", str(bad)]
     elif case == "geojson without labels":
@@ -307,8 +309,16 @@ def test_force_replaces_an_existing_export(tmp_path: Path, capsys: pytest.Captur
     (out / "old.txt").write_text("old")
     rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "ros1", "--out", str(out),
                       "--force")
+    assert rc == 2 and "mapcal wrote" in err          # a folder of the user's is never replaced
+    assert {p.name for p in out.iterdir()} == {"old.txt"}
+    (out / "old.txt").unlink()
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "nav2", "--out", str(out))
     assert rc == 0, err
-    assert {p.name for p in out.iterdir()} == {"map.yaml", "map.pgm"}
+    rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "ros1", "--out", str(out),
+                      "--force")
+    assert rc == 0, err
+    assert {p.name for p in out.iterdir()} == {"map.yaml", "map.pgm", MARKER}
+    assert "mode" not in yaml.safe_load((out / "map.yaml").read_text())
 
 
 def test_graph_routes_are_not_long_detours(office_map: OccupancyMap, office_labels: list[Label]) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from mapcal.atomic import MARKER
 from mapcal.cli import main
 from mapcal.synth.scenario import FILES
 
@@ -16,7 +17,7 @@ from .conftest import SMALL, write_scenario
 
 
 def test_writes_every_file(scenario: Path):
-    assert sorted(p.name for p in scenario.iterdir()) == sorted(FILES)
+    assert sorted(p.name for p in scenario.iterdir()) == sorted([*FILES, MARKER])
 
 
 def test_layout_yaml_follows_design_4_2(scenario: Path):
@@ -98,9 +99,15 @@ def test_non_empty_out_needs_force(tmp_path, capsys):
     code, _, err = _run(["synth", "--width", "9", "--height", "7", "--out", str(out)], capsys)
     assert code == 2 and err.count("\n") == 1 and "--force" in err
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
-    code, _, _ = _run(["synth", "--width", "9", "--height", "7", "--out", str(out), "--force"],
+    code, _, err = _run(["synth", "--width", "9", "--height", "7", "--out", str(out), "--force"],
+                        capsys)
+    assert code == 2 and "mapcal wrote" in err  # --force never replaces a folder of the user's
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    (out / "keep.txt").unlink()
+    assert _run(["synth", "--width", "9", "--height", "7", "--out", str(out)], capsys)[0] == 0
+    code, _, _ = _run(["synth", "--width", "9", "--height", "8", "--out", str(out), "--force"],
                       capsys)
-    assert code == 0 and sorted(p.name for p in out.iterdir()) == sorted(FILES)
+    assert code == 0 and sorted(p.name for p in out.iterdir()) == sorted([*FILES, MARKER])
 
 
 def _contents(folder: Path) -> dict[str, object]:
