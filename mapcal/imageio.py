@@ -8,23 +8,30 @@ Both guards run before any parsing or decoding: a YAML file above
 
 from __future__ import annotations
 
+import contextlib
 import os
 import struct
+import sys
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import cv2
 import numpy as np
 import yaml
 
-from mapcal.errors import InputError, SizeLimitError
-from mapcal.yamlio import parse_yaml
+from mapcal.errors import InputError, SizeLimitError, short_repr
+from mapcal.memory import check_memory
+from mapcal.yamlio import AliasBudgetError, parse_yaml
 
 #: Largest YAML file read, in bytes (1 MiB): map and layout files are a few hundred bytes.
 MAX_YAML_BYTES = 1 << 20
 
 #: Default largest image, in pixels (400 megapixels); ``MAPCAL_MAX_PIXELS`` overrides it.
 DEFAULT_MAX_PIXELS = 400_000_000
+
+#: Bytes of memory decoding takes per pixel at most (16-bit RGBA as stored, plus its 8-bit copy).
+DECODE_BYTES_PER_PIXEL = 12
 
 
 def default_max_pixels() -> int:
@@ -68,6 +75,8 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
     text = read_text_file(p, what=what, max_bytes=max_bytes)
     try:
         data = parse_yaml(text)
+    except AliasBudgetError as exc:
+        raise SizeLimitError(f"{p}: {what} is refused: {exc}") from exc
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
@@ -83,6 +92,20 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
     return data
 
 
+def path_exists(path: Path, what: str) -> bool:
+    """``path.exists()``, but a name too long, a permission denied etc. is an :class:`InputError`."""
+    try:
+        os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return False
+    except OSError as exc:
+        raise InputError(f"{short_repr(str(path), 300)}: {what} cannot be opened "
+                         f"({exc.strerror or type(exc).__name__}); check the path") from exc
+    except ValueError as exc:  # embedded NUL
+        raise InputError(f"{short_repr(str(path), 300)}: {what}: not a valid path ({exc})") from exc
+    return True
+
+
 def read_text_file(path: str | os.PathLike[str], *, what: str, max_bytes: int) -> str:
     """Read a UTF-8 text file (a BOM is dropped) after checking it exists and is small enough.
 
@@ -94,7 +117,7 @@ def read_text_file(path: str | os.PathLike[str], *, what: str, max_bytes: int) -
         Larger than ``max_bytes`` (checked before reading).
     """
     p = Path(os.fspath(path))
-    if not p.exists():
+    if not path_exists(p, what):
         raise InputError(f"{p}: {what} not found; check the path")
     if not p.is_file():
         raise InputError(f"{p}: {what} is not a file")
@@ -114,16 +137,27 @@ def read_text_file(path: str | os.PathLike[str], *, what: str, max_bytes: int) -
     return text
 
 
-def image_size_from_header(path: str | os.PathLike[str]) -> tuple[int, int] | None:
-    """Read (width, height) from a PNG, PGM/PPM, BMP or JPEG header without decoding.
+#: Formats whose size :func:`image_size_from_header` reads (every other format is refused).
+HEADER_FORMATS = "PNG, PGM/PPM/PBM/PAM, BMP, JPEG, TIFF, WebP, GIF, Sun raster"
 
-    Returns None for other formats or headers it cannot parse (the caller then
-    lets the decoder decide).
+
+def image_size_from_header(path: str | os.PathLike[str]) -> tuple[int, int] | None:
+    """Read (width, height) from an image header without decoding.
+
+    Knows PNG, PNM (P1-P6, P7 PAM, PF/Pf), BMP, JPEG (segments scanned to the
+    frame header however far it is), TIFF (classic and BigTIFF, first IFD),
+    WebP (VP8, VP8L, VP8X), GIF and Sun raster. Returns None for other formats
+    or headers it cannot parse: :func:`read_image` then refuses the file, so
+    no image is ever decoded before its size is known.
     """
     try:
         with open(path, "rb") as fh:
             head = fh.read(64 * 1024)
-    except OSError:
+            if head[:2] == b"\xff\xd8":
+                return _jpeg_size(fh)
+            if head[:4] in (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+"):
+                return _tiff_size(fh)
+    except (OSError, struct.error, ValueError):
         return None
     if head.startswith(b"\x89PNG\r\n\x1a\n") and head[12:16] == b"IHDR" and len(head) >= 24:
         w, h = struct.unpack(">II", head[16:24])
@@ -131,10 +165,18 @@ def image_size_from_header(path: str | os.PathLike[str]) -> tuple[int, int] | No
     if head[:2] == b"BM" and len(head) >= 26:
         w, h = struct.unpack("<ii", head[18:26])
         return abs(int(w)), abs(int(h))
-    if head[:1] == b"P" and head[1:2] in (b"1", b"2", b"3", b"4", b"5", b"6"):
+    if head[:1] == b"P" and head[1:2] in (b"1", b"2", b"3", b"4", b"5", b"6", b"F", b"f"):
         return _pnm_size(head)
-    if head[:2] == b"\xff\xd8":
-        return _jpeg_size(head)
+    if head[:2] == b"P7":
+        return _pam_size(head)
+    if head[:4] == b"RIFF" and head[8:12] == b"WEBP":
+        return _webp_size(head)
+    if head[:6] in (b"GIF87a", b"GIF89a") and len(head) >= 10:
+        w, h = struct.unpack("<HH", head[6:10])
+        return int(w), int(h)
+    if head[:4] == b"\x59\xa6\x6a\x95" and len(head) >= 12:
+        w, h = struct.unpack(">II", head[4:12])
+        return int(w), int(h)
     return None
 
 
@@ -151,18 +193,134 @@ def _pnm_size(head: bytes) -> tuple[int, int] | None:
         return None
 
 
-def _jpeg_size(head: bytes) -> tuple[int, int] | None:
-    i = 2
-    while i + 9 < len(head):
-        if head[i] != 0xFF:
+def _pam_size(head: bytes) -> tuple[int, int] | None:
+    fields: dict[bytes, bytes] = {}
+    for line in head[3:].split(b"\n"):
+        parts = line.split(b"#", 1)[0].split()
+        if parts == [b"ENDHDR"]:
+            break
+        if len(parts) == 2:
+            fields[parts[0]] = parts[1]
+    try:
+        return int(fields[b"WIDTH"]), int(fields[b"HEIGHT"])
+    except (KeyError, ValueError):
+        return None
+
+
+_SOF_MARKERS = frozenset((0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE,
+                          0xCF))
+
+
+def _jpeg_size(fh: BinaryIO) -> tuple[int, int] | None:
+    """Walk the JPEG segments (each marker, then its 2-byte length) to the frame header."""
+    fh.seek(2)
+    for _ in range(100_000):  # a real file has tens of segments
+        byte = fh.read(1)
+        while byte == b"\xff":  # fill bytes before a marker
+            byte = fh.read(1)
+            if byte != b"\xff":
+                break
+        else:
             return None
-        marker = head[i + 1]
-        if marker in (0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF):
-            h, w = struct.unpack(">HH", head[i + 5:i + 9])
+        if not byte:
+            return None
+        marker = byte[0]
+        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:
+            continue  # no length
+        if marker in (0xD9, 0xDA):
+            return None  # image data before any frame header
+        raw = fh.read(2)
+        if len(raw) < 2:
+            return None
+        (length,) = struct.unpack(">H", raw)
+        if marker in _SOF_MARKERS:
+            frame = fh.read(5)
+            if len(frame) < 5:
+                return None
+            h, w = struct.unpack(">HH", frame[1:5])
             return int(w), int(h)
-        (length,) = struct.unpack(">H", head[i + 2:i + 4])
-        i += 2 + length
+        if length < 2:
+            return None
+        fh.seek(length - 2, os.SEEK_CUR)
+        if fh.read(1) != b"\xff":
+            return None
     return None
+
+
+def _tiff_size(fh: BinaryIO) -> tuple[int, int] | None:
+    """Width and height (tags 256, 257) of a TIFF's first image file directory."""
+    fh.seek(0)
+    head = fh.read(16)
+    order = "<" if head[:2] == b"II" else ">"
+    big = struct.unpack(order + "H", head[2:4])[0] == 43
+    if big:
+        offset = struct.unpack(order + "Q", head[8:16])[0]
+        count_fmt, entry_size, value_at = "Q", 20, 12
+    else:
+        offset = struct.unpack(order + "I", head[4:8])[0]
+        count_fmt, entry_size, value_at = "H", 12, 8
+    fh.seek(offset)
+    raw = fh.read(struct.calcsize(count_fmt))
+    (count,) = struct.unpack(order + count_fmt, raw)
+    entries = fh.read(min(int(count), 4096) * entry_size)
+    sizes: dict[int, int] = {}
+    types = {3: "H", 4: "I", 16: "Q"}
+    for i in range(len(entries) // entry_size):
+        e = entries[i * entry_size:(i + 1) * entry_size]
+        tag, typ = struct.unpack(order + "HH", e[:4])
+        if tag in (256, 257) and typ in types:
+            fmt = order + types[typ]
+            sizes[tag] = struct.unpack(fmt, e[value_at:value_at + struct.calcsize(fmt)])[0]
+    if 256 in sizes and 257 in sizes:
+        return int(sizes[256]), int(sizes[257])
+    return None
+
+
+def _webp_size(head: bytes) -> tuple[int, int] | None:
+    chunk = head[12:16]
+    if chunk == b"VP8 " and len(head) >= 30 and head[23:26] == b"\x9d\x01\x2a":
+        w, h = struct.unpack("<HH", head[26:30])
+        return int(w & 0x3FFF), int(h & 0x3FFF)
+    if chunk == b"VP8L" and len(head) >= 25 and head[20] == 0x2F:
+        bits = int.from_bytes(head[21:25], "little")
+        return int((bits & 0x3FFF) + 1), int(((bits >> 14) & 0x3FFF) + 1)
+    if chunk == b"VP8X" and len(head) >= 30:
+        return (int.from_bytes(head[24:27], "little") + 1, int.from_bytes(head[27:30], "little") + 1)
+    return None
+
+
+def _starts_with(path: Path, magic: bytes) -> bool:
+    with open(path, "rb") as fh:
+        return fh.read(len(magic)) == magic
+
+
+def _jpeg_is_complete(path: Path) -> bool:
+    """True when a JPEG file ends with its end-of-image marker (trailing padding allowed)."""
+    with open(path, "rb") as fh:
+        fh.seek(max(0, os.path.getsize(path) - 4096))
+        tail = fh.read().rstrip(b"\x00\r\n\t ")
+    return tail.endswith(b"\xff\xd9")
+
+
+@contextlib.contextmanager
+def _native_stderr_silenced() -> Iterator[None]:
+    """Discard what native decoders (libpng's "libpng error: ...") print on file descriptor 2.
+
+    mapcal reports a bad image itself, in one line.
+    """
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no usable fd 2 (embedded interpreter)
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def read_image(path: str | os.PathLike[str], *, what: str = "image",
@@ -193,7 +351,7 @@ def read_image(path: str | os.PathLike[str], *, what: str = "image",
     """
     limit = default_max_pixels() if max_pixels is None else int(max_pixels)
     p = Path(path)
-    if not p.exists():
+    if not path_exists(p, what):
         raise InputError(f"{p}: {what} not found; check the path (relative paths are "
                          "relative to the YAML file)")
     if not p.is_file():
@@ -201,21 +359,28 @@ def read_image(path: str | os.PathLike[str], *, what: str = "image",
     if p.stat().st_size == 0:
         raise InputError(f"{p}: {what} is empty (0 bytes)")
     size = image_size_from_header(p)
-    if size is not None:
-        w, h = size
-        if w <= 0 or h <= 0:
-            raise InputError(f"{p}: {what} has zero size ({w}x{h} pixels)")
-        if w * h > limit:
-            raise SizeLimitError(
-                f"{p}: {what} is {w}x{h} = {w * h} pixels, above the limit of {limit}; "
-                "set MAPCAL_MAX_PIXELS (or --max-pixels) to allow it"
-            )
+    if size is None:
+        raise InputError(f"{p}: {what}: the image size cannot be read from the file's header "
+                         f"(not {HEADER_FORMATS}, or a damaged header); convert it to PNG or PGM")
+    w, h = size
+    if w <= 0 or h <= 0:
+        raise InputError(f"{p}: {what} has zero size ({w}x{h} pixels)")
+    if w * h > limit:
+        raise SizeLimitError(
+            f"{p}: {what} is {w}x{h} = {w * h} pixels, above the limit of {limit}; "
+            "set MAPCAL_MAX_PIXELS (or --max-pixels) to allow it"
+        )
+    check_memory(w * h * DECODE_BYTES_PER_PIXEL, f"{p}: decoding the {w}x{h} {what}")
     try:
-        img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+        with _native_stderr_silenced():
+            img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
     except cv2.error as exc:
         raise InputError(f"{p}: {what} cannot be decoded ({exc.msg.strip() or 'corrupt'})") from exc
     if img is None:
         raise InputError(f"{p}: {what} cannot be decoded (corrupt or unsupported format)")
+    if _starts_with(p, b"\xff\xd8") and not _jpeg_is_complete(p):
+        raise InputError(f"{p}: {what} is a truncated JPEG (no end-of-image marker): part of "
+                         "the picture is missing; use the complete file")
     if img.size == 0:
         raise InputError(f"{p}: {what} has zero size")
     if img.shape[0] * img.shape[1] > limit:

@@ -2,7 +2,12 @@
 
 :class:`YamlLoader` is PyYAML's ``SafeLoader`` (no Python objects are ever
 constructed); :func:`parse_yaml` parses a document with it. Every YAML
-rule mapcal applies on reading lives here, in one place.
+rule mapcal applies on reading lives here, in one place:
+
+- alias budget: anchors and aliases (``&a`` / ``*a``) are allowed (ROS
+  parameter files use them), but the nodes they stand for may add up to at
+  most :data:`MAX_ALIAS_NODES` (a "billion laughs" document of a few hundred
+  bytes would otherwise expand to gigabytes).
 """
 
 from __future__ import annotations
@@ -11,15 +16,64 @@ from typing import Any
 
 import yaml
 
+#: Most nodes all aliases of one document may stand for together.
+MAX_ALIAS_NODES = 100_000
+
+
+class AliasBudgetError(yaml.YAMLError):
+    """A document's aliases expand to more than :data:`MAX_ALIAS_NODES` nodes."""
+
+    def __init__(self, line: int, nodes: int) -> None:
+        super().__init__(f"its aliases (*name) expand to more than {nodes} nodes at line {line}; "
+                         "an alias bomb? write the values out instead")
+        self.problem = str(self)
+        self.problem_mark = None
+
 
 class YamlLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, the base of every YAML read in mapcal."""
+    """PyYAML's SafeLoader, the base of every YAML read in mapcal, with an alias budget."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._alias_nodes = 0
+        self._node_sizes: dict[int, int] = {}
+
+    def _size(self, node: yaml.Node) -> int:
+        """Nodes below and including ``node`` as expanded (memoised: linear in distinct nodes)."""
+        stack: list[tuple[yaml.Node, bool]] = [(node, False)]
+        while stack:
+            cur, done = stack.pop()
+            if id(cur) in self._node_sizes:
+                continue
+            if isinstance(cur, yaml.ScalarNode):
+                self._node_sizes[id(cur)] = 1
+                continue
+            children = [c for pair in cur.value for c in pair] if isinstance(cur, yaml.MappingNode) \
+                else list(cur.value)
+            if done:
+                self._node_sizes[id(cur)] = 1 + sum(self._node_sizes.get(id(c), 1) for c in children)
+            else:
+                stack.append((cur, True))
+                stack.extend((c, False) for c in children if id(c) not in self._node_sizes)
+        return self._node_sizes[id(node)]
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            anchored = self.anchors.get(event.anchor)
+            if anchored is not None:
+                self._alias_nodes += self._size(anchored)
+                if self._alias_nodes > MAX_ALIAS_NODES:
+                    raise AliasBudgetError(event.start_mark.line + 1, MAX_ALIAS_NODES)
+        return super().compose_node(parent, index)  # type: ignore[no-any-return]
 
 
 def parse_yaml(text: str) -> Any:
     """Parse one YAML document with :class:`YamlLoader` (safe: plain data only).
 
-    Raises ``yaml.YAMLError`` for malformed text (callers turn it into an
-    :class:`~mapcal.errors.InputError` naming the file).
+    Raises ``yaml.YAMLError`` for malformed text, and :class:`AliasBudgetError`
+    (a ``yaml.YAMLError``) when aliases expand beyond :data:`MAX_ALIAS_NODES`
+    nodes (callers turn both into an :class:`~mapcal.errors.InputError`
+    naming the file).
     """
     return yaml.load(text, Loader=YamlLoader)  # noqa: S506 - YamlLoader is a SafeLoader

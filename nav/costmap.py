@@ -19,12 +19,16 @@ import cv2
 import numpy as np
 
 from mapcal.errors import ParamsError
+from mapcal.memory import check_memory
 
 #: costmap_2d cost values (cost_values.h).
 FREE_SPACE = 0
 INSCRIBED_INFLATED_OBSTACLE = 253
 LETHAL_OBSTACLE = 254
 NO_INFORMATION = 255
+
+#: Peak bytes per cell of :func:`inflate` (squared distances, distance transform, costs, merge).
+COSTMAP_BYTES_PER_CELL = 40
 
 
 @dataclass(frozen=True)
@@ -210,13 +214,23 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     is positive (costmap_2d's inflation update rule). Costs come from a lookup
     table over the integer squared distance, filled by :func:`compute_cost`.
     """
+    check_memory(static.size * COSTMAP_BYTES_PER_CELL,
+                 f"building the costmap of {static.shape[1]} x {static.shape[0]} cells")
     lethal = static == LETHAL_OBSTACLE
     d2 = lethal_distance_sq(lethal)
     cell_radius = math.ceil(params.inflation_radius / resolution)
     r2 = cell_radius * cell_radius
-    lut = np.zeros(r2 + 2, dtype=np.uint8)
-    lut[: r2 + 1] = compute_cost(np.sqrt(np.arange(r2 + 1)), resolution, params)
-    cost = lut[np.minimum(d2, r2 + 1)]
+    # the table only needs the distances this map has: its size is bounded by the map's, not by
+    # inflation_radius / resolution (a 1e-5 m/px map would otherwise need a 22 GiB table)
+    top = min(r2, int(d2.max()) if lethal.any() else 0)
+    if top + 2 <= static.size:
+        lut = np.zeros(top + 2, dtype=np.uint8)
+        lut[: top + 1] = compute_cost(np.sqrt(np.arange(top + 1)), resolution, params)
+        cost = lut[np.minimum(d2, top + 1)]
+    else:  # a few cells far apart: compute each cell's cost directly
+        cost = np.zeros(static.shape, dtype=np.uint8)
+        near = d2 <= r2
+        cost[near] = compute_cost(np.sqrt(d2[near]), resolution, params)
     unknown = static == NO_INFORMATION
     merged = np.maximum(static, cost)
     if unknown.any():

@@ -15,6 +15,7 @@ import hashlib
 import io
 import json
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -38,51 +39,106 @@ def params_digest(*params: object) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+#: Format of an entry's description file (bump when the layout changes).
+ENTRY_VERSION = 1
+
+
 @dataclasses.dataclass(frozen=True)
 class FieldCache:
     """A cache folder.
 
+    Each entry is ``<kind>-<key>.npy`` (the array) plus ``<kind>-<key>.json``
+    (written last: kind, key, the key's inputs, shape, dtype and the SHA-256
+    of the array's bytes). An entry is used only when its description matches
+    the request and the array's checksum matches; a bad entry (zeroed, NaN,
+    random bytes, empty, a folder) is discarded, recomputed and noted in
+    :attr:`notes`.
+
     Attributes
     ----------
     root : Path
-        Folder holding the ``.npy`` entries (created on first write).
+        Folder holding the entries (created on first write).
+    notes : list of str
+        What was discarded, for the route's notes.
     """
 
     root: Path
+    notes: list[str] = dataclasses.field(default_factory=list, compare=False)
 
     def check_writable(self) -> "FieldCache":
         """Create the folder now and check it can be written (so a bad --cache fails up front).
+
+        Folders created here are removed again when the check fails, so a
+        failed run leaves no empty folder behind.
 
         Raises
         ------
         OutputError
             The folder cannot be created or is not writable.
         """
+        missing = [p for p in (self.root, *self.root.parents) if not os.path.lexists(p)]
         try:
             self.root.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
+            _remove_empty(missing)
             raise OutputError(f"--cache {self.root}: cannot create the cache folder "
                               f"({exc.strerror}); choose a writable folder") from exc
         if not os.access(self.root, os.W_OK | os.X_OK):
+            _remove_empty(missing)
             raise OutputError(f"--cache {self.root}: folder is not writable; choose a writable folder")
         return self
 
-    def _file(self, kind: str, key: str) -> Path:
-        return self.root / f"{kind}-{key}.npy"
+    def _file(self, kind: str, key: str, suffix: str = ".npy") -> Path:
+        return self.root / f"{kind}-{key}{suffix}"
 
-    def load(self, kind: str, key: str, shape: tuple[int, ...]) -> np.ndarray | None:
-        """The cached array (read-only, memory-mapped), or None when absent or damaged."""
-        path = self._file(kind, key)
-        if not path.is_file():
+    def _discard(self, kind: str, key: str, why: str) -> None:
+        for suffix in (".json", ".npy"):
+            path = self._file(kind, key, suffix)
+            try:
+                if path.is_dir() and not path.is_symlink():
+                    shutil.rmtree(path)
+                elif os.path.lexists(path):
+                    path.unlink()
+            except OSError:
+                pass
+        self.notes.append(f"cache entry {kind}-{key[:12]}... was {why}: discarded and recomputed")
+
+    def load(self, kind: str, key: str, shape: tuple[int, ...],
+             inputs: dict[str, object] | None = None) -> np.ndarray | None:
+        """The cached array (read-only, memory-mapped), or None when absent or bad.
+
+        Parameters
+        ----------
+        kind, key : str
+            The entry's name.
+        shape : tuple of int
+            The shape the caller expects.
+        inputs : dict, optional
+            What the key was computed from; must equal what was stored.
+        """
+        meta_path, path = self._file(kind, key, ".json"), self._file(kind, key)
+        if not os.path.lexists(meta_path) and not os.path.lexists(path):
             return None
         try:
+            meta = json.loads(meta_path.read_bytes()[:1 << 20])
             arr = np.load(path, mmap_mode="r", allow_pickle=False)
-        except (OSError, ValueError):
+        except (OSError, ValueError, EOFError, TypeError) as exc:
+            self._discard(kind, key, f"unreadable ({type(exc).__name__})")
             return None
-        return arr if tuple(arr.shape) == tuple(shape) else None
+        want = {"version": ENTRY_VERSION, "kind": kind, "key": key, "shape": list(shape),
+                "inputs": _jsonable(inputs or {})}
+        if not isinstance(meta, dict) or any(meta.get(k) != v for k, v in want.items()) \
+                or meta.get("dtype") != str(arr.dtype) or tuple(arr.shape) != tuple(shape):
+            self._discard(kind, key, "for other inputs or of another shape")
+            return None
+        if meta.get("sha256") != _checksum(arr):
+            self._discard(kind, key, "damaged (checksum mismatch)")
+            return None
+        return arr
 
-    def save(self, kind: str, key: str, array: np.ndarray) -> None:
-        """Store an array atomically.
+    def save(self, kind: str, key: str, array: np.ndarray,
+             inputs: dict[str, object] | None = None) -> None:
+        """Store an array and its description atomically (array first, description last).
 
         Raises
         ------
@@ -90,6 +146,36 @@ class FieldCache:
             The cache folder cannot be created or written.
         """
         self.check_writable()
+        arr = np.ascontiguousarray(array)
         buf = io.BytesIO()
-        np.save(buf, np.ascontiguousarray(array), allow_pickle=False)
+        np.save(buf, arr, allow_pickle=False)
+        for suffix in (".json", ".npy"):  # a directory in the way is not ours to keep
+            path = self._file(kind, key, suffix)
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
         atomic_write_bytes(self._file(kind, key), buf.getvalue())
+        meta = {"version": ENTRY_VERSION, "kind": kind, "key": key, "shape": list(arr.shape),
+                "dtype": str(arr.dtype), "sha256": _checksum(arr), "inputs": _jsonable(inputs or {})}
+        atomic_write_bytes(self._file(kind, key, ".json"), json.dumps(meta, sort_keys=True).encode())
+
+
+def _checksum(arr: np.ndarray) -> str:
+    """SHA-256 of the array's bytes, read in 16 MiB slices (the array may be memory-mapped)."""
+    h = hashlib.sha256()
+    flat = np.ascontiguousarray(arr).reshape(-1).view(np.uint8)
+    step = 1 << 24
+    for i in range(0, flat.size, step):
+        h.update(flat[i:i + step].tobytes())
+    return h.hexdigest()
+
+
+def _jsonable(value: dict[str, object]) -> object:
+    return json.loads(json.dumps(value, sort_keys=True, default=str))
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    for folder in folders:  # deepest first
+        try:
+            os.rmdir(folder)
+        except OSError:
+            break

@@ -12,6 +12,7 @@ by the inscribed inflation - then a smaller robot radius would help).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -146,16 +147,17 @@ def _costmap(occ_map: OccupancyMap, params: NavParams,
     grid = occ_map.to_occupancy_grid()
     digest = map_digest(grid, occ_map.resolution, occ_map.origin)
     key = f"{digest[:32]}-{params_digest(params.costmap)}"
+    inputs = {"map_sha256": digest, "costmap": dataclasses.asdict(params.costmap)}
     if cache is not None:
-        costs = cache.load("costs", key, grid.shape)
-        dist = cache.load("dist", key, grid.shape)
+        costs = cache.load("costs", key, grid.shape, inputs)
+        dist = cache.load("dist", key, grid.shape, inputs)
         if costs is not None and dist is not None:
             return Costmap(costs=costs, distance=dist, resolution=float(occ_map.resolution),
                            origin=tuple(occ_map.origin), params=params.costmap), key
     cm = build_costmap(grid, occ_map.resolution, occ_map.origin, params.costmap)
     if cache is not None:
-        cache.save("costs", key, cm.costs)
-        cache.save("dist", key, cm.distance)
+        cache.save("costs", key, cm.costs, inputs)
+        cache.save("dist", key, cm.distance, inputs)
     return cm, key
 
 
@@ -210,11 +212,13 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
 
 def _dijkstra(trav: np.ndarray, s: tuple[int, int], g: tuple[int, int], cache: FieldCache | None,
               key: str) -> tuple[float, np.ndarray]:
-    pot = cache.load("potential", f"{key}-{g[0]}_{g[1]}", trav.shape) if cache is not None else None
+    inputs = {"costmap_key": key, "goal_cell": [int(g[0]), int(g[1])]}
+    pot = cache.load("potential", f"{key}-{g[0]}_{g[1]}", trav.shape, inputs) \
+        if cache is not None else None
     if pot is None:
         pot = navfn_potential(trav, g)
         if cache is not None:
-            cache.save("potential", f"{key}-{g[0]}_{g[1]}", pot)
+            cache.save("potential", f"{key}-{g[0]}_{g[1]}", pot, inputs)
     if not math.isfinite(float(pot[s])):
         return math.inf, np.empty((0, 2), dtype=np.int64)
     return float(pot[s]), descend(pot, trav, s)
@@ -290,6 +294,8 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
                 raise PlanningError(
                     f"--planner {planner}: the OMPL path clips an impassable cell between its "
                     "validity checks; try again with another --seed or use --planner dijkstra")
+    if cache is not None:
+        notes.extend(cache.notes)
     if not math.isfinite(cost):
         notes.append(_unreachable_reason(cm, p, s, g))
         ms = (time.perf_counter() - t0) * 1e3

@@ -35,6 +35,22 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
     return dataclasses.replace(base, **changes)
 
 
+def check_route_graph_size(n_labels: int) -> None:
+    """Refuse, before any work, a route graph whose ids cannot fit Nav2's uint16 request ids.
+
+    A graph joining ``n`` labels has ``n`` nodes and at least ``2 (n - 1)``
+    directed edges in one id space, so ``3 n - 2`` ids; above
+    :data:`~mapcal.semantic.export.MAX_ROUTE_ID` it cannot be exported.
+    """
+    from mapcal.semantic.export import MAX_ROUTE_ID
+
+    if 3 * n_labels - 2 > MAX_ROUTE_ID:
+        raise InputError(f"--labels: {n_labels} labels need at least {3 * n_labels - 2} route "
+                         f"graph ids (a node per label and 2 directed edges to join each one), "
+                         f"more than Nav2's uint16 ids allow ({MAX_ROUTE_ID}); export at most "
+                         f"{(MAX_ROUTE_ID + 2) // 3} labels")
+
+
 def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,
                      inflation: InflationParams | None = None, dialect: str = "nav2",
                      snap: bool = True, straight_only: bool = False,
@@ -69,8 +85,10 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
     if fmt == "geojson" and labels_path is None:
         raise InputError("--format geojson: the route graph's nodes are labels; pass --labels labels.yaml")
     params = inflation or InflationParams()
-    occ_map = load_map(map_path, dialect=dialect)
     labels = load_labels(labels_path) if labels_path is not None else []
+    if fmt == "geojson":
+        check_route_graph_size(len(labels))
+    occ_map = load_map(map_path, dialect=dialect)
     notes: list[str] = []
     if labels and snap:
         labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)

@@ -268,7 +268,7 @@ def test_params_file_sets_the_robot_size(tmp_path: Path, capsys: pytest.CaptureF
         ("missing map", "not found"),
         ("bad labels", "labels[0]"),
         ("geojson without labels", "--labels"),
-        ("negative radius", "robot_radius"),
+        ("negative radius", "--robot-radius"),
         ("out holds input", "the folder of the input"),
         ("out not empty", "not empty"),
     ],
