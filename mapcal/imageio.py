@@ -80,7 +80,10 @@ def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{p}: {what} is not valid YAML{where}") from exc
+        problem = getattr(exc, "problem", None)
+        surrogate = isinstance(problem, str) and "surrogate" in problem
+        why = f": {problem}" if surrogate else ""
+        raise InputError(f"{p}: {what} is not valid YAML{where}{why}") from exc
     except (RecursionError, ValueError, OverflowError) as exc:
         raise InputError(f"{p}: {what} cannot be parsed as YAML ({type(exc).__name__})") from exc
     if data is None:

@@ -8,6 +8,8 @@ rule mapcal applies on reading lives here, in one place:
   parameter files use them), but the nodes they stand for may add up to at
   most :data:`MAX_ALIAS_NODES` (a "billion laughs" document of a few hundred
   bytes would otherwise expand to gigabytes).
+- text is Unicode text: a string holding a lone UTF-16 surrogate (written
+  ``"\\uD800"`` in YAML) cannot be printed or written as UTF-8 and is refused.
 """
 
 from __future__ import annotations
@@ -66,6 +68,21 @@ class YamlLoader(yaml.SafeLoader):
                 if self._alias_nodes > MAX_ALIAS_NODES:
                     raise AliasBudgetError(event.start_mark.line + 1, MAX_ALIAS_NODES)
         return super().compose_node(parent, index)  # type: ignore[no-any-return]
+
+
+def _construct_text(loader: YamlLoader, node: yaml.ScalarNode) -> str:
+    """A YAML string, refused when it holds a lone surrogate (not encodable as UTF-8)."""
+    value = str(loader.construct_scalar(node))
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"the string holds a lone UTF-16 surrogate (U+{ord(value[exc.start]):04X}), "
+            "which is not text; write the character itself", node.start_mark) from None
+    return value
+
+
+YamlLoader.add_constructor("tag:yaml.org,2002:str", _construct_text)
 
 
 def parse_yaml(text: str) -> Any:

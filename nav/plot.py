@@ -62,7 +62,9 @@ def render_route_png(costmap: Costmap, waypoints: np.ndarray,
     ax.set_aspect("equal")
     ax.legend(loc="best", fontsize=8)
     if title:
-        ax.set_title(title.replace("; ", "\n"), fontsize=9)
+        # label ids may hold '$' (matplotlib mathtext) or lone surrogates: draw them literally
+        text = title.encode("utf-8", "replace").decode("utf-8").replace("$", r"\$")
+        ax.set_title(text.replace("; ", "\n"), fontsize=9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight")
     return buf.getvalue()

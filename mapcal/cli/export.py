@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
+from mapcal.jobs.export import MAX_RADIUS_M
 from mapcal.nav.costmap import InflationParams
 from mapcal.semantic.export import FORMATS
 
@@ -40,22 +40,6 @@ each move is reported on stderr.
 """
 
 
-#: Largest --robot-radius / --inflation-radius accepted, metres (a robot, not a building).
-MAX_RADIUS_M = 20.0
-
-
-def _metres(option: str) -> Callable[[str], float]:
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{option} expects metres, got {text[:40]!r}") from None
-        if not 0 <= value <= MAX_RADIUS_M:
-            raise argparse.ArgumentTypeError(f"{option} {value:g}: must be 0..{MAX_RADIUS_M:g} m")
-        return value
-    return parse
-
-
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``export`` sub-command."""
     p = subparsers.add_parser(
@@ -71,10 +55,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--params", metavar="ros_params.yaml",
                    help="ROS costmap parameter file (robot_radius, inflation_radius, "
                    "cost_scaling_factor, ...) for snapping and edge checks")
-    p.add_argument("--robot-radius", type=_metres("--robot-radius"), metavar="M",
-                   help="robot_radius in metres, overrides --params "
+    p.add_argument("--robot-radius", type=float, metavar="M",
+                   help=f"robot_radius in metres (0..{MAX_RADIUS_M:g}), overrides --params "
                    f"(default {InflationParams().robot_radius}, TurtleBot3 Burger)")
-    p.add_argument("--inflation-radius", type=_metres("--inflation-radius"), metavar="M",
+    p.add_argument("--inflation-radius", type=float, metavar="M",
                    help=f"costmap inflation_radius in metres, 0..{MAX_RADIUS_M:g} "
                         f"(default {InflationParams().inflation_radius})")
     p.add_argument("--no-snap", action="store_true",

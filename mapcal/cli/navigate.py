@@ -62,7 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Load map and labels, place the robot, then serve stdin line by line."""
     from mapcal.gridmap import load_map
-    from mapcal.jobs.navigate import make_planner, start_session
+    from mapcal.jobs.navigate import bounded_lines, make_planner, start_session
     from mapcal.nav.costmap import InflationParams
     from mapcal.nav.field_cache import FieldCache
     from mapcal.semantic.labels import load_labels
@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"note: {note}", file=sys.stderr)
         if sys.stdin.isatty():
             return session.run(_terminal_lines())
-        return session.run(sys.stdin)
+        # bytes, not sys.stdin: bounded lines, and binary input cannot crash the decoder
+        return session.run(bounded_lines(sys.stdin.buffer))
 
 
 def _terminal_lines() -> Iterator[str]:

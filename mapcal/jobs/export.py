@@ -14,6 +14,10 @@ from mapcal.errors import InputError
 from mapcal.nav.costmap import InflationParams
 
 
+#: Largest --robot-radius / --inflation-radius accepted, metres (a robot, not a building).
+MAX_RADIUS_M = 20.0
+
+
 @dataclass(frozen=True)
 class ExportResult:
     """What an export wrote: the files (their names in the output folder) and notes."""
@@ -32,6 +36,10 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
         base = load_nav_params(params_path).costmap
     changes = {k: v for k, v in (("robot_radius", robot_radius),
                                  ("inflation_radius", inflation_radius)) if v is not None}
+    for name, value in changes.items():
+        if not 0 <= value <= MAX_RADIUS_M:  # also refuses NaN
+            raise InputError(f"--{name.replace('_', '-')} {value:g}: must be 0..{MAX_RADIUS_M:g} "
+                             f"metres ({name} of a robot's costmap)")
     return dataclasses.replace(base, **changes)
 
 

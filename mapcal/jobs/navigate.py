@@ -9,10 +9,10 @@ builds one from a map, labels and a start, as ``mapcal navigate`` does.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, BinaryIO, TextIO
 
 import numpy as np
 
@@ -30,6 +30,38 @@ Planner = Callable[[Pose, Label], Any]
 QUIT = {"q", "quit", "exit", ":q"}
 LIST = {"?", "l", "list", "ls", "help"}
 
+
+
+#: Longest goal line read, characters (a query is at most a few words).
+MAX_LINE_CHARS = 500
+
+
+class LongLine(str):
+    """Stands for an input line longer than :attr:`limit` characters (its text is not kept)."""
+
+    limit: int = MAX_LINE_CHARS
+
+
+def bounded_lines(stream: BinaryIO, max_chars: int = MAX_LINE_CHARS) -> Iterator[str]:
+    """Lines of a byte stream, decoded as UTF-8 (bad bytes replaced), never more than ``max_chars``.
+
+    Reads at most ``4 * max_chars + 1`` bytes per line before deciding (UTF-8
+    has at most 4 bytes per character); the rest of a longer line is skipped
+    in bounded chunks and the line is yielded as a :class:`LongLine`. Memory
+    stays bounded whatever the input.
+    """
+    limit = 4 * max_chars + 1
+    while True:
+        chunk = stream.readline(limit)
+        if not chunk:
+            return
+        text = chunk.decode("utf-8", errors="replace")
+        if len(text.rstrip("\r\n")) > max_chars or (len(chunk) == limit and not chunk.endswith(b"\n")):
+            while chunk and not chunk.endswith(b"\n"):  # skip the rest of the long line
+                chunk = stream.readline(1 << 16)
+            yield LongLine()
+            continue
+        yield text
 
 
 def _fmt_pose(pose: Pose) -> str:
@@ -127,9 +159,16 @@ class Session:
         return text + f"; robot at {_fmt_pose(self.pose)}"
 
     def run(self, lines: Iterable[str]) -> int:
-        """Serve every line until EOF or a quit word; returns the exit status (0)."""
+        """Serve every line until EOF or a quit word; returns the exit status (0).
+
+        A :class:`LongLine` (from :func:`bounded_lines`) is reported and skipped.
+        """
         self.menu()
         for raw in lines:
+            if isinstance(raw, LongLine):
+                print(f"error: line of more than {raw.limit} characters skipped; type a label, "
+                      "a number or a short query", file=self.err, flush=True)
+                continue
             line = " ".join(raw.split())
             if line.casefold() in QUIT:
                 break

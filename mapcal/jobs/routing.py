@@ -10,15 +10,22 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
-from mapcal.errors import InputError, PlanningError
+from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.nav.route import RouteResult
 from mapcal.semantic.labels import Label
+
+#: Largest |coordinate| accepted in a pose, metres (far beyond any map; keeps arithmetic finite).
+MAX_COORDINATE = 1e7
+
+#: OMPL seeds are unsigned 64-bit integers.
+MAX_SEED = 2**64 - 1
 
 #: A pose as the route job takes it: x, y (metres) and an optional yaw (radians).
 Pose = tuple[float, float, float | None]
@@ -36,16 +43,17 @@ def parse_pose(text: str, option: str = "--from") -> Pose | None:
     >>> parse_pose("D49") is None
     True
     """
-    parts = [t.strip() for t in text.replace(";", ",").split(",")]
+    parts = [t.strip() for t in text[:1000].replace(";", ",").split(",")]
     try:
         vals = [float(t) for t in parts]
     except ValueError:
         return None
     if len(vals) == 1:
         return None
-    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians) "
-                         "or a label")
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE
+                                          for v in vals):
+        raise InputError(f"{option} {short_repr(text)}: give X,Y or X,Y,YAW (metres and radians, "
+                         f"|value| <= {MAX_COORDINATE:g}) or a label")
     return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
 
 
@@ -167,6 +175,10 @@ def write_route_files(result: RouteResult, folder: Path, ends: Endpoints) -> Non
     (folder / "route.png").write_bytes(png)
 
 
+#: Longest --time-budget, seconds (OMPL's PRM grows its roadmap for as long as it is given).
+MAX_TIME_BUDGET_S = 60.0
+
+
 @dataclass(frozen=True)
 class RouteOptions:
     """How to plan a request (see ``mapcal route --help``).
@@ -231,8 +243,7 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     PlanningError
         When the goal is unreachable (the message gives the planner's reason).
     """
-    from mapcal.gridmap import load_map
-    from mapcal.nav.route import PLANNERS, plan_route
+    from mapcal.nav.route import PLANNERS
 
     if options.planner not in PLANNERS:
         raise PlanningError(f"--planner {options.planner!r}: unknown planner; "
@@ -242,12 +253,35 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         target = prepare_output(out, force=force, inputs=[
             *with_images("--map", map_path), ("--labels", labels_path),
             ("--params", options.params), ("--cache", options.cache)])
-    if not (options.time_budget > 0 and math.isfinite(options.time_budget)):
-        raise InputError(f"--time-budget {options.time_budget}: must be a positive number of seconds")
-    if options.cache is not None:
-        from mapcal.nav.field_cache import FieldCache
+    if not 0 < options.time_budget <= MAX_TIME_BUDGET_S:  # also refuses NaN
+        raise InputError(f"--time-budget {options.time_budget:g}: must be a number of seconds in "
+                         f"(0, {MAX_TIME_BUDGET_S:g}]")
+    if not 0 <= options.seed <= MAX_SEED:
+        raise InputError(f"--seed {short_repr(options.seed)}: OMPL seeds are 0..2**64-1")
+    if options.cache is None:
+        return _route(map_path, query, to, start, labels_path, options, target)
+    from mapcal.nav.field_cache import FieldCache
 
-        FieldCache(options.cache).check_writable()
+    new_cache = [p for p in (options.cache, *options.cache.parents) if not os.path.lexists(p)]
+    FieldCache(options.cache).check_writable()
+    try:
+        return _route(map_path, query, to, start, labels_path, options, target)
+    except BaseException:
+        for folder in new_cache:  # a failed run leaves no empty cache folder behind
+            try:
+                os.rmdir(folder)
+            except OSError:
+                break
+        raise
+
+
+def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
+           labels_path: Path | None, options: RouteOptions,
+           target: OutputTarget | None) -> RouteRun:
+    """The part of :func:`route_request` after the checks of the options and of ``--out``."""
+    from mapcal.gridmap import load_map
+    from mapcal.nav.route import plan_route
+
     labels = None
     if labels_path is not None:
         from mapcal.semantic.labels import load_labels
