@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mapcal.errors import AssociationError, InputError
+from mapcal.errors import AssociationError, InputError, short_repr
 from mapcal.imageio import read_text_file
 from mapcal.layout import normalise_id
 
@@ -169,40 +169,86 @@ def _numeric_column(values: Sequence[str], lines: Sequence[int], name: str, path
                 ok = False
             if not ok:
                 raise InputError(f"{path}: {what} line {line}, column '{name}': expected a finite "
-                                 f"number, got {text.strip()!r}")
+                                 f"number, got {short_repr(text.strip())}")
     assert col is not None
     return col
 
 
+#: Rows parsed per chunk: text is turned into arrays chunk by chunk, so memory stays a small
+#: multiple of the file's size (never text + lines + rows + columns of the whole file at once).
+CHUNK_ROWS = 1 << 16
+
+
 def _csv_rows(path: Path, text: str, what: str, required: Sequence[str],
-              optional: Sequence[str]) -> tuple[dict[str, list[str]], list[int]]:
-    """Columns of a CSV file with a header, as text, and each row's line number."""
-    rows = [(n + 1, line) for n, line in enumerate(text.splitlines())
-            if line.strip() and not line.lstrip().startswith("#")]
-    if not rows:
+              optional: Sequence[str], text_columns: Sequence[str] = ()
+              ) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Columns of a CSV file with a header, and each row's line number.
+
+    Numeric columns come back as float arrays (checked finite, the first bad
+    cell named by line), ``text_columns`` as str arrays. Rows are parsed in
+    chunks of :data:`CHUNK_ROWS`. Blank lines and ``#`` comment lines are
+    skipped; a quoted field that spans lines, a row with the wrong number of
+    fields and a field above the csv module's limit (128 KiB) are errors.
+    """
+    reader = csv.reader(io.StringIO(text))
+    header: list[str] | None = None
+    index: dict[str, int] = {}
+    parts: dict[str, list[np.ndarray]] = {}
+    line_parts: list[np.ndarray] = []
+    chunk: list[list[str]] = []
+    chunk_lines: list[int] = []
+    last_line = 0
+
+    def flush() -> None:
+        lines = np.array(chunk_lines, dtype=np.int64)
+        for name, k in index.items():
+            cells = [row[k] for row in chunk]
+            parts[name].append(np.array(cells, dtype=str) if name in text_columns
+                               else _numeric_column(cells, chunk_lines, name, path, what))
+        line_parts.append(lines)
+        chunk.clear()
+        chunk_lines.clear()
+
+    try:
+        for row in reader:
+            line_no = reader.line_num
+            spanned = line_no - last_line
+            last_line = line_no
+            if not row or (len(row) == 1 and not row[0].strip()) or row[0].lstrip().startswith("#"):
+                continue
+            if spanned > 1:
+                raise InputError(f"{path}: {what} line {line_no - spanned + 1}: a quoted field "
+                                 "continues over the next line; CSV rows are one line each")
+            if header is None:
+                header = [h.strip().lower() for h in row]
+                missing = [c for c in required if c not in header]
+                if missing:
+                    raise InputError(
+                        f"{path}: {what} header {short_repr(','.join(header))} lacks column(s) "
+                        f"{', '.join(missing)}; expected '{','.join(required)}'"
+                        + (f" (optional {', '.join(optional)})" if optional else ""))
+                index = {name: header.index(name) for name in (*required, *optional) if name in header}
+                parts = {name: [] for name in index}
+                continue
+            if len(row) != len(header):
+                raise InputError(f"{path}: {what} line {line_no} has {len(row)} fields, the header "
+                                 f"has {len(header)}")
+            chunk.append(row)
+            chunk_lines.append(line_no)
+            if len(chunk) >= CHUNK_ROWS:
+                flush()
+    except csv.Error as exc:
+        raise InputError(f"{path}: {what} line {reader.line_num}: not a CSV row ({exc}); fields "
+                         "are at most 128 KiB, one row per line") from exc
+    if header is None:
         raise InputError(f"{path}: {what} is empty; expected a header "
                          f"'{','.join(required)}' and one row per sample")
-    reader = csv.reader(io.StringIO("\n".join(line for _, line in rows)))
-    parsed = list(reader)
-    header = [h.strip().lower() for h in parsed[0]]
-    missing = [c for c in required if c not in header]
-    if missing:
-        raise InputError(f"{path}: {what} header {','.join(header)!r} lacks column(s) "
-                         f"{', '.join(missing)}; expected '{','.join(required)}'"
-                         + (f" (optional {', '.join(optional)})" if optional else ""))
-    if len(parsed) < 2:
+    if chunk:
+        flush()
+    if not line_parts:
         raise InputError(f"{path}: {what} has a header but no data rows")
-    index = {name: header.index(name) for name in (*required, *optional) if name in header}
-    cols: dict[str, list[str]] = {name: [] for name in index}
-    lines: list[int] = []
-    for (line_no, _), row in zip(rows[1:], parsed[1:], strict=True):
-        if len(row) != len(header):
-            raise InputError(f"{path}: {what} line {line_no} has {len(row)} fields, the header "
-                             f"has {len(header)}")
-        for name, k in index.items():
-            cols[name].append(row[k])
-        lines.append(line_no)
-    return cols, lines
+    return ({name: np.concatenate(arrs) for name, arrs in parts.items()},
+            np.concatenate(line_parts))
 
 
 def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
@@ -226,13 +272,12 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     """
     p = Path(os.fspath(path))
     what = "VLP CSV"
-    cols, lines = _csv_rows(p, _read_text(p, what), what, ("t", "landmark_id", "x", "y"), ("z", "yaw"))
-    t = _numeric_column(cols["t"], lines, "t", p, what)
-    xy = np.stack([_numeric_column(cols[c], lines, c, p, what) for c in ("x", "y")], axis=1)
-    for optional in ("z", "yaw"):   # not used by the calibration, but checked like the rest
-        if optional in cols:
-            _numeric_column(cols[optional], lines, optional, p, what)
-    raw = np.array(cols["landmark_id"], dtype=str)
+    # z and yaw are not used by the calibration, but checked like the rest
+    cols, lines = _csv_rows(p, _read_text(p, what), what, ("t", "landmark_id", "x", "y"), ("z", "yaw"),
+                            text_columns=("landmark_id",))
+    t = cols["t"]
+    xy = np.stack([cols["x"], cols["y"]], axis=1)
+    raw = cols["landmark_id"]
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
     names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
              for v, k in zip(uniq.tolist(), where, strict=True)]       # once per distinct id
@@ -274,15 +319,16 @@ def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
     """
     p = Path(os.fspath(path))
     text = _read_text(p, "SLAM poses")
-    first = next((ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")), None)
+    first = next((ln for ln in io.StringIO(text) if ln.strip() and not ln.lstrip().startswith("#")),
+                 None)
     if first is None:
         raise InputError(f"{p}: SLAM poses file is empty; expected TUM lines "
                          "'t tx ty tz qx qy qz qw' or a CSV with header 't,x,y,yaw'")
     if "," in first:                      # TUM is space separated; CSV needs a header row
         what = "SLAM CSV"
-        cols, lines = _csv_rows(p, text, what, ("t", "x", "y", "yaw"), ())
-        t = _numeric_column(cols["t"], lines, "t", p, what)
-        pose = np.stack([_numeric_column(cols[c], lines, c, p, what) for c in ("x", "y", "yaw")], axis=1)
+        cols, _ = _csv_rows(p, text, what, ("t", "x", "y", "yaw"), ())
+        t = cols["t"]
+        pose = np.stack([cols["x"], cols["y"], cols["yaw"]], axis=1)
     else:
         t, pose = _parse_tum(p, text)
     order = np.argsort(t, kind="stable")
@@ -295,9 +341,20 @@ def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
 
 def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
     names = ("t", "tx", "ty", "tz", "qx", "qy", "qz", "qw")
+    blocks: list[np.ndarray] = []
+    block_lines: list[np.ndarray] = []
     rows: list[list[str]] = []
     lines: list[int] = []
-    for n, line in enumerate(text.splitlines()):
+
+    def flush() -> None:
+        cells = list(zip(*rows, strict=True))
+        blocks.append(np.stack([_numeric_column(list(c), lines, name, p, "TUM")
+                                for c, name in zip(cells, names, strict=True)], axis=1))
+        block_lines.append(np.array(lines, dtype=np.int64))
+        rows.clear()
+        lines.clear()
+
+    for n, line in enumerate(io.StringIO(text)):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
@@ -307,13 +364,18 @@ def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
                              "('t tx ty tz qx qy qz qw', space separated)")
         rows.append(fields)
         lines.append(n + 1)
-    cells = list(zip(*rows, strict=True))
-    t, tx, ty, _, qx, qy, qz, qw = (_numeric_column(list(c), lines, name, p, "TUM")
-                                    for c, name in zip(cells, names, strict=True))
+        if len(rows) >= CHUNK_ROWS:
+            flush()
+    if rows:
+        flush()
+    data = np.concatenate(blocks)
+    t, tx, ty, _, qx, qy, qz, qw = data.T
     norm = np.sqrt(qx**2 + qy**2 + qz**2 + qw**2)
-    if (norm < 1e-9).any():
-        line = lines[int(np.argmax(norm < 1e-9))]
-        raise InputError(f"{p}: TUM line {line}: quaternion (qx, qy, qz, qw) has zero length")
+    bad = (norm < 1e-9) | ~np.isfinite(norm)
+    if bad.any():
+        line = int(np.concatenate(block_lines)[int(np.argmax(bad))])
+        raise InputError(f"{p}: TUM line {line}: quaternion (qx, qy, qz, qw) has zero length "
+                         "(or one too large to normalise)")
     yaw = yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)
     return t, np.stack([tx, ty, yaw], axis=1)
 
