@@ -363,8 +363,8 @@ def read_image(path: str | os.PathLike[str], *, what: str = "image",
         raise InputError(f"{p}: {what} is empty (0 bytes)")
     size = image_size_from_header(p)
     if size is None:
-        raise InputError(f"{p}: {what}: the image size cannot be read from the file's header "
-                         f"(not {HEADER_FORMATS}, or a damaged header); convert it to PNG or PGM")
+        raise InputError(f"{p}: {what} cannot be decoded safely: its size cannot be read from "
+                         f"the header (not {HEADER_FORMATS}, or damaged); convert it to PNG or PGM")
     w, h = size
     if w <= 0 or h <= 0:
         raise InputError(f"{p}: {what} has zero size ({w}x{h} pixels)")

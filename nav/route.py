@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from mapcal.errors import PlanningError
+from mapcal.memory import check_memory
 from mapcal.gridmap import OccupancyMap
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
@@ -127,6 +128,11 @@ class RouteResult:
                                   "collisions": int(s.collisions)}
         return data
 
+
+
+#: Peak bytes per map cell of a route (costmap, traversal costs, the planner's arrays),
+#: measured on 1000^2 and 2000^2 maps (benchmarks/resources.py): A*'s open set is the largest.
+PLAN_BYTES_PER_CELL = {"dijkstra": 150, "astar": 380, "ompl": 80}
 
 def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
     """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw."""
@@ -265,6 +271,9 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float], goal: Sequence[flo
         raise PlanningError(f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
     p = params or NavParams()
     s_pose, g_pose = _pose(start, "start"), _pose(goal, "goal")
+    rows, cols = occ_map.height, occ_map.width
+    check_memory(rows * cols * PLAN_BYTES_PER_CELL.get(planner, PLAN_BYTES_PER_CELL["ompl"]),
+                 f"planning with {planner} on {cols} x {rows} cells")
     cache = FieldCache(Path(cache_dir)) if cache_dir is not None else None
     t0 = time.perf_counter()
     cm, key = _costmap(occ_map, p, cache)

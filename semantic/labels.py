@@ -30,7 +30,7 @@ import yaml
 from scipy import ndimage
 
 from mapcal.atomic import atomic_write_bytes
-from mapcal.errors import InputError, PlanningError
+from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.gridmap import OccupancyMap, load_yaml_mapping
 
 __all__ = [
@@ -93,12 +93,20 @@ class LayoutLabelLike(Protocol):
 # --------------------------------------------------------------------------- reading
 
 
+#: Largest |coordinate| of a label, metres (far beyond any building; keeps arithmetic finite).
+MAX_COORDINATE_M = 1e7
+
+
 def _finite(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{where} must be a number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise InputError(f"{where} must be a finite number, got {value!r}")
+        raise InputError(f"{where} must be a number, got {short_repr(value)}")
+    try:
+        out = float(value)
+    except OverflowError:  # a 400-digit integer
+        out = math.inf
+    if not math.isfinite(out) or abs(out) > MAX_COORDINATE_M:
+        raise InputError(f"{where} must be a finite number of at most {MAX_COORDINATE_M:g} in "
+                         f"size, got {short_repr(value)}")
     return out
 
 

@@ -7,7 +7,7 @@ import json
 
 from mapcal.atomic import atomic_output_dir, prepare_output
 from mapcal.synth import SynthParams, generate, write_scenario
-from mapcal.synth.params import LAYOUT_KINDS
+from mapcal.synth.params import LAYOUT_KINDS, MAX_PLAN_PIXELS
 
 _DEFAULTS = SynthParams()
 
@@ -34,7 +34,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--resolution", type=float, default=_DEFAULTS.resolution, metavar="M",
                    help=f"sensor map resolution, m/cell (default {_DEFAULTS.resolution})")
     p.add_argument("--plan-resolution", type=float, default=_DEFAULTS.plan_resolution,
-                   metavar="M", help="nominal floor-plan resolution, m/px "
+                   metavar="M", help="nominal floor-plan resolution, m/px, up to 0.5; the plan "
+                                     "(width x height / M^2) may have at most "
+                                     f"{MAX_PLAN_PIXELS:,} pixels "
                                      f"(default {_DEFAULTS.plan_resolution})")
     p.add_argument("--width", type=float, default=_DEFAULTS.width, metavar="M",
                    help=f"building width (x), metres, 8..200 (default {_DEFAULTS.width:g})")

@@ -86,6 +86,11 @@ class SynthParams:
         if self.width * self.height / self.truth_resolution ** 2 > 60_000_000:
             raise InputError(f"--width {self.width} x --height {self.height} m is too large for "
                              f"the truth raster at {self.truth_resolution} m; use a smaller building")
+        if self.width * self.height / self.plan_resolution ** 2 > MAX_PLAN_PIXELS:
+            raise InputError(f"--plan-resolution {self.plan_resolution:g} m/px gives a floor plan "
+                             f"of {self.width * self.height / self.plan_resolution ** 2:.3g} pixels "
+                             f"for a {self.width:g} x {self.height:g} m building, more than "
+                             f"{MAX_PLAN_PIXELS:,}; use a coarser --plan-resolution")
         if self.width * self.height / self.resolution ** 2 > 50_000_000:
             raise InputError(f"--resolution {self.resolution} m gives more than 50 million cells "
                              f"for a {self.width} x {self.height} m building; use a coarser resolution")
@@ -101,6 +106,10 @@ class SynthParams:
     def as_dict(self) -> dict[str, Any]:
         """The parameters as a plain dict (for ``ground_truth.yaml``)."""
         return asdict(self)
+
+
+#: Largest floor plan synth renders, pixels (16 M: rendering takes about 25 bytes per pixel).
+MAX_PLAN_PIXELS = 16_000_000
 
 
 def _positive(name: str, value: Any, *, minimum: float = 0.0, maximum: float = math.inf,
