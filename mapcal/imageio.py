@@ -218,13 +218,11 @@ def _jpeg_size(fh: BinaryIO) -> tuple[int, int] | None:
     """Walk the JPEG segments (each marker, then its 2-byte length) to the frame header."""
     fh.seek(2)
     for _ in range(100_000):  # a real file has tens of segments
+        if fh.read(1) != b"\xff":
+            return None
         byte = fh.read(1)
         while byte == b"\xff":  # fill bytes before a marker
             byte = fh.read(1)
-            if byte != b"\xff":
-                break
-        else:
-            return None
         if not byte:
             return None
         marker = byte[0]
@@ -245,8 +243,6 @@ def _jpeg_size(fh: BinaryIO) -> tuple[int, int] | None:
         if length < 2:
             return None
         fh.seek(length - 2, os.SEEK_CUR)
-        if fh.read(1) != b"\xff":
-            return None
     return None
 
 
