@@ -16,17 +16,16 @@ many in the returned object; nothing is dropped silently.
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from mapcal.errors import AssociationError, InputError, short_repr
-from mapcal.imageio import read_text_file
+from mapcal.errors import AssociationError, InputError, SizeLimitError, short_repr
+from mapcal.imageio import path_exists
 from mapcal.layout import normalise_id
 
 #: Largest observation / trajectory file read, in bytes (256 MiB).
@@ -150,8 +149,31 @@ class KeyPoint:
 # --------------------------------------------------------------------------- reading
 
 
-def _read_text(path: Path, what: str) -> str:
-    return read_text_file(path, what=what, max_bytes=MAX_STREAM_BYTES)
+def _stream_lines(path: Path, what: str) -> Iterator[str]:
+    """The file's lines, read lazily (UTF-8, a BOM dropped), after the size check.
+
+    The whole text is never held: readers turn the lines into arrays chunk by
+    chunk. Raises :class:`InputError` for a missing file, non-UTF-8 text or NUL
+    bytes and :class:`SizeLimitError` above :data:`MAX_STREAM_BYTES`.
+    """
+    if not path_exists(path, what):
+        raise InputError(f"{path}: {what} not found; check the path")
+    if not path.is_file():
+        raise InputError(f"{path}: {what} is not a file")
+    size = path.stat().st_size
+    if size > MAX_STREAM_BYTES:
+        raise SizeLimitError(f"{path}: {what} is {size} bytes, above the {MAX_STREAM_BYTES}-byte "
+                             "limit; is this the right file?")
+    try:
+        with open(path, encoding="utf-8-sig", newline="") as fh:
+            for line in fh:
+                if "\x00" in line:
+                    raise InputError(f"{path}: {what} contains NUL bytes; is this a text file?")
+                yield line
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: {what} is not UTF-8 text ({exc.reason})") from exc
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read {what} ({exc.strerror})") from exc
 
 
 def _numeric_column(values: Sequence[str], lines: Sequence[int], name: str, path: Path,
@@ -179,7 +201,7 @@ def _numeric_column(values: Sequence[str], lines: Sequence[int], name: str, path
 CHUNK_ROWS = 1 << 16
 
 
-def _csv_rows(path: Path, text: str, what: str, required: Sequence[str],
+def _csv_rows(path: Path, text: Iterable[str], what: str, required: Sequence[str],
               optional: Sequence[str], text_columns: Sequence[str] = ()
               ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Columns of a CSV file with a header, and each row's line number.
@@ -190,7 +212,7 @@ def _csv_rows(path: Path, text: str, what: str, required: Sequence[str],
     skipped; a quoted field that spans lines, a row with the wrong number of
     fields and a field above the csv module's limit (128 KiB) are errors.
     """
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(text)
     header: list[str] | None = None
     index: dict[str, int] = {}
     parts: dict[str, list[np.ndarray]] = {}
@@ -273,7 +295,7 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     p = Path(os.fspath(path))
     what = "VLP CSV"
     # z and yaw are not used by the calibration, but checked like the rest
-    cols, lines = _csv_rows(p, _read_text(p, what), what, ("t", "landmark_id", "x", "y"), ("z", "yaw"),
+    cols, lines = _csv_rows(p, _stream_lines(p, what), what, ("t", "landmark_id", "x", "y"), ("z", "yaw"),
                             text_columns=("landmark_id",))
     t = cols["t"]
     xy = np.stack([cols["x"], cols["y"]], axis=1)
@@ -318,19 +340,19 @@ def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
         non-numeric / NaN / inf values, a zero-length quaternion.
     """
     p = Path(os.fspath(path))
-    text = _read_text(p, "SLAM poses")
-    first = next((ln for ln in io.StringIO(text) if ln.strip() and not ln.lstrip().startswith("#")),
-                 None)
+    what = "SLAM poses"
+    first = next((ln for ln in _stream_lines(p, what)
+                  if ln.strip() and not ln.lstrip().startswith("#")), None)
     if first is None:
         raise InputError(f"{p}: SLAM poses file is empty; expected TUM lines "
                          "'t tx ty tz qx qy qz qw' or a CSV with header 't,x,y,yaw'")
     if "," in first:                      # TUM is space separated; CSV needs a header row
         what = "SLAM CSV"
-        cols, _ = _csv_rows(p, text, what, ("t", "x", "y", "yaw"), ())
+        cols, _ = _csv_rows(p, _stream_lines(p, what), what, ("t", "x", "y", "yaw"), ())
         t = cols["t"]
         pose = np.stack([cols["x"], cols["y"], cols["yaw"]], axis=1)
     else:
-        t, pose = _parse_tum(p, text)
+        t, pose = _parse_tum(p, _stream_lines(p, what))
     order = np.argsort(t, kind="stable")
     n_reordered = _count_out_of_order(t)
     t, pose = t[order], pose[order]
@@ -339,7 +361,7 @@ def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
                           n_reordered=n_reordered, n_duplicates=int(len(t) - keep.sum()))
 
 
-def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
+def _parse_tum(p: Path, text: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
     names = ("t", "tx", "ty", "tz", "qx", "qy", "qz", "qw")
     blocks: list[np.ndarray] = []
     block_lines: list[np.ndarray] = []
@@ -354,7 +376,7 @@ def _parse_tum(p: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
         rows.clear()
         lines.clear()
 
-    for n, line in enumerate(io.StringIO(text)):
+    for n, line in enumerate(text):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
