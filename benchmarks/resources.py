@@ -198,7 +198,7 @@ CASES = [
     Case("JPEG with frame header after 128 KiB", late_jpeg),
     Case("10 M-row VLP CSV (240 MB)", vlp_10m, expect="completed"),
     Case("navigate: one 500 MB line", navigate_long_line, expect="completed", stdin=long_line_stdin),
-    Case("map resolution 1e-5 m (inflation table)", fine_resolution, expect="completed"),
+    Case("map resolution 1e-5 m (inflation table; the robot fits nowhere)", fine_resolution),
     Case("export --inflation-radius 1000", inflation_1000),
     Case("synth --plan-resolution 0.001", synth_fine_plan),
     Case("prm --time-budget 1e6", prm_budget),
@@ -238,12 +238,13 @@ def main() -> int:
     """Run the cases and print one line each; exit 1 when a case misses its bound."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--big", action="store_true", help="also run the cases needing ~8 GB")
+    ap.add_argument("--only", metavar="TEXT", help="run only the cases whose name contains TEXT")
     args = ap.parse_args()
     bad = 0
     with tempfile.TemporaryDirectory(prefix="mapcal-resources-") as tmp:
         print(f"{'case':46} {'expect':9} {'exit':>4} {'time s':>7} {'peak MB':>8} {'est. MB':>8}  verdict")
         for case in CASES:
-            if case.big and not args.big:
+            if (case.big and not args.big) or (args.only and args.only not in case.name):
                 continue
             code, wall, peak, last = run_case(case, Path(tmp))
             if case.expect == "refused":

@@ -301,19 +301,27 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     xy = np.stack([cols["x"], cols["y"]], axis=1)
     raw = cols["landmark_id"]
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
+    del raw, cols
     names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
              for v, k in zip(uniq.tolist(), where, strict=True)]       # once per distinct id
-    ids = np.array(names, dtype=object)[inverse.reshape(-1)]
+    name_of, codes_of_names = np.unique(np.array(names, dtype=str), return_inverse=True)
+    codes = codes_of_names.reshape(-1)[inverse.reshape(-1)].astype(np.int32)  # normalised id codes
+    del inverse, lines
     order = np.argsort(t, kind="stable")
     n_reordered = _count_out_of_order(t)
-    t, xy, ids = t[order], xy[order], ids[order]
-    _, id_codes = np.unique(ids.astype(str), return_inverse=True)
-    _, first = np.unique(np.column_stack([t, id_codes.astype(float)]), axis=0, return_index=True)
-    keep = np.zeros(len(t), dtype=bool)
-    keep[first] = True
-    return VlpObservations(t=_frozen(t[keep]), landmark_id=_frozen(ids[keep].astype(str)),
+    t, xy, codes = t[order], xy[order], codes[order]
+    del order
+    # a row repeating an earlier row's (time, landmark) is dropped: sort by (time, id) keeping
+    # the time order among equals (stable), then every repeat follows its first occurrence
+    by_key = np.lexsort((codes, t))
+    ts, cs = t[by_key], codes[by_key]
+    repeat = np.zeros(len(t), dtype=bool)
+    repeat[by_key[1:]] = (ts[1:] == ts[:-1]) & (cs[1:] == cs[:-1])
+    del by_key, ts, cs
+    keep = ~repeat
+    return VlpObservations(t=_frozen(t[keep]), landmark_id=_frozen(name_of[codes[keep]]),
                            xy=_frozen(xy[keep]), path=p, n_reordered=n_reordered,
-                           n_duplicates=int(len(t) - keep.sum()))
+                           n_duplicates=int(repeat.sum()))
 
 
 def yaw_from_quaternion(qx: np.ndarray, qy: np.ndarray, qz: np.ndarray, qw: np.ndarray) -> np.ndarray:
