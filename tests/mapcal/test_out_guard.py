@@ -220,7 +220,7 @@ def run(args):
         print("ready", flush=True)
         time.sleep(60)
 
-def build():
+def build(*args):
     p = argparse.ArgumentParser()
     p.set_defaults(func=run)
     return p
@@ -246,7 +246,7 @@ def test_signal_during_a_run_cleans_up_and_is_one_line(tmp_path, sig, code):
 def test_ctrl_c_during_start_up_is_not_a_traceback(monkeypatch, capsys):
     import mapcal.cli as cli
 
-    def interrupted() -> None:
+    def interrupted(*args: object) -> None:
         raise KeyboardInterrupt  # as if Ctrl-C arrived while the commands are imported
 
     monkeypatch.setattr(cli, "build_parser", interrupted)

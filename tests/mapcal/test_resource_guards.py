@@ -255,7 +255,7 @@ def test_numpy_warnings_never_reach_stderr(monkeypatch, capsys):
         np.log(np.array([-1.0]))
         return 0
 
-    def build() -> argparse.ArgumentParser:
+    def build(*args: object) -> argparse.ArgumentParser:
         p = argparse.ArgumentParser()
         p.set_defaults(func=noisy)
         return p
