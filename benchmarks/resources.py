@@ -82,7 +82,7 @@ def tiff_bomb(d: Path) -> list[str]:
 
 def late_jpeg(d: Path) -> list[str]:
     """A JPEG whose frame header (announcing 30000 x 30000) lies after 128 KiB of APP segments."""
-    ok, buf = cv2.imencode(".jpg", np.full((64, 64), 200, np.uint8))
+    _, buf = cv2.imencode(".jpg", np.full((64, 64), 200, np.uint8))
     data = bytearray(buf.tobytes())
     i = 2
     while data[i + 1] not in (0xC0, 0xC2):
@@ -121,8 +121,7 @@ def navigate_long_line(d: Path) -> list[str]:
 def long_line_stdin(d: Path) -> Path:
     p = d / "stdin.txt"
     with open(p, "wb") as fh:
-        for _ in range(500):
-            fh.write(b"a" * (1 << 20))   # one 500 MB line
+        fh.writelines(b"a" * (1 << 20) for _ in range(500))   # one 500 MB line
         fh.write(b"\nA\nq\n")
     return p
 
@@ -219,17 +218,16 @@ def run_case(case: Case, root: Path) -> tuple[int, float, float, str]:
     """Exit status, wall seconds, peak RSS (MB) and the last stderr line of one case."""
     d = Path(tempfile.mkdtemp(dir=root))
     argv = case.build(d)
-    stdin = open(case.stdin(d), "rb") if case.stdin is not None else subprocess.DEVNULL
+    stdin_path = case.stdin(d) if case.stdin is not None else Path(os.devnull)
     t0 = time.perf_counter()
-    proc = subprocess.Popen(argv, stdin=stdin, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            env={**os.environ, **case.env})
-    assert proc.stderr is not None
-    err = proc.stderr.read()
-    _, status, usage = os.wait4(proc.pid, 0)
+    with open(stdin_path, "rb") as stdin:
+        proc = subprocess.Popen(argv, stdin=stdin, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, env={**os.environ, **case.env})
+        assert proc.stderr is not None
+        err = proc.stderr.read()
+        _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.perf_counter() - t0
-    if stdin is not subprocess.DEVNULL:
-        stdin.close()  # type: ignore[union-attr]
     lines = err.decode(errors="replace").strip().splitlines()
     return proc.returncode, wall, usage.ru_maxrss / 1024, (lines[-1] if lines else "")[:150]
 

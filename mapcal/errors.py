@@ -103,9 +103,8 @@ def short_repr(value: object, limit: int = MAX_REPR) -> str:
         r.maxstring, r.maxother, r.maxlong = 30, 30, 40
         text = r.repr(value)
         return text if len(text) <= limit else text[:limit] + "..."
-    if isinstance(value, int) and not isinstance(value, bool):
-        if value.bit_length() > 4 * limit:
-            return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 4 * limit:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
     text = repr(value)
     return text if len(text) <= limit else text[:limit] + "..."
 

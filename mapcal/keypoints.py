@@ -403,8 +403,8 @@ def _parse_tum(p: Path, text: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
     norm = np.sqrt(qx**2 + qy**2 + qz**2 + qw**2)
     bad = (norm < 1e-9) | ~np.isfinite(norm)
     if bad.any():
-        line = int(np.concatenate(block_lines)[int(np.argmax(bad))])
-        raise InputError(f"{p}: TUM line {line}: quaternion (qx, qy, qz, qw) has zero length "
+        bad_line = int(np.concatenate(block_lines)[int(np.argmax(bad))])
+        raise InputError(f"{p}: TUM line {bad_line}: quaternion (qx, qy, qz, qw) has zero length "
                          "(or one too large to normalise)")
     yaw = yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)
     return t, np.stack([tx, ty, yaw], axis=1)

@@ -59,7 +59,7 @@ class YamlLoader(yaml.SafeLoader):
                 stack.extend((c, False) for c in children if id(c) not in self._node_sizes)
         return self._node_sizes[id(node)]
 
-    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             anchored = self.anchors.get(event.anchor)
@@ -93,4 +93,4 @@ def parse_yaml(text: str) -> Any:
     nodes (callers turn both into an :class:`~mapcal.errors.InputError`
     naming the file).
     """
-    return yaml.load(text, Loader=YamlLoader)  # noqa: S506 - YamlLoader is a SafeLoader
+    return yaml.load(text, Loader=YamlLoader)

@@ -65,7 +65,7 @@ class FieldCache:
     root: Path
     notes: list[str] = dataclasses.field(default_factory=list, compare=False)
 
-    def check_writable(self) -> "FieldCache":
+    def check_writable(self) -> FieldCache:
         """Create the folder now and check it can be written (so a bad --cache fails up front).
 
         Folders created here are removed again when the check fails, so a

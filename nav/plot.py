@@ -5,11 +5,10 @@ from __future__ import annotations
 import io
 
 import numpy as np
+from mapcal.nav.costmap import Costmap
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-
-from mapcal.nav.costmap import Costmap
 
 
 def render_route_png(costmap: Costmap, waypoints: np.ndarray,

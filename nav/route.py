@@ -15,22 +15,30 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
-
-from mapcal.errors import PlanningError
-from mapcal.memory import check_memory
-from mapcal.gridmap import OccupancyMap
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import astar, descend, navfn_potential, traversal_costs
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
-from mapcal.nav.path import cells_to_xy, path_length, polyline_cost, smooth_path, with_headings
+from mapcal.nav.path import (
+    cells_to_xy,
+    path_length,
+    polyline_cost,
+    smooth_path,
+    with_headings,
+)
 from mapcal.nav.ros_params import NavParams
-from mapcal.nav.sim import SimulationResult, simulate as run_simulation
+from mapcal.nav.sim import SimulationResult
+from mapcal.nav.sim import simulate as run_simulation
+
+from mapcal.errors import PlanningError
+from mapcal.gridmap import OccupancyMap
+from mapcal.memory import check_memory
 
 __all__ = ["PLANNERS", "RouteResult", "SimulationResult", "plan_route"]
 

@@ -193,7 +193,7 @@ def labels_from_mapping(doc: Any, source: str = "labels") -> list[Label]:
     if not isinstance(entries, list):
         raise InputError(f"{source}: field 'labels' must be a list, got {entries!r}")
     labels = [_label_from_entry(e, f"{source}: labels[{i}]") for i, e in enumerate(entries)]
-    from mapcal.semantic.query import normalise   # query.py imports Label from here
+    from mapcal.semantic.query import normalise  # query.py imports Label from here
 
     seen: dict[str, int] = {}
     for i, lab in enumerate(labels):

@@ -16,7 +16,6 @@ from typing import TextIO
 
 from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
 from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
-from mapcal.errors import InputError
 from mapcal.gridmap import load_map
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import Layout, load_layout

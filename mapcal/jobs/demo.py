@@ -15,8 +15,13 @@ from mapcal.calibrate import CalibrationOptions
 from mapcal.demo_data import demo_scenario_dir
 from mapcal.errors import InputError
 from mapcal.imageio import load_yaml_mapping
-from mapcal.jobs.calibration import (CalibrationRun, Progress, calibration_inputs,
-                                     run_calibration, write_calibration_files)
+from mapcal.jobs.calibration import (
+    CalibrationRun,
+    Progress,
+    calibration_inputs,
+    run_calibration,
+    write_calibration_files,
+)
 from mapcal.jobs.routing import Endpoints, route_summary_lines, write_route_files
 from mapcal.nav.route import RouteResult
 from mapcal.transform import apply

@@ -13,7 +13,6 @@ from mapcal.atomic import atomic_output_dir, prepare_output, with_images
 from mapcal.errors import InputError
 from mapcal.nav.costmap import InflationParams
 
-
 #: Largest --robot-radius / --inflation-radius accepted, metres (a robot, not a building).
 MAX_RADIUS_M = 20.0
 
@@ -84,7 +83,12 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
         may not overlap its folder).
     """
     from mapcal.gridmap import load_map
-    from mapcal.semantic.export import export_map, write_poses, write_route_graph, write_waypoints
+    from mapcal.semantic.export import (
+        export_map,
+        write_poses,
+        write_route_graph,
+        write_waypoints,
+    )
     from mapcal.semantic.labels import load_labels, snap_to_free
     from mapcal.semantic.route_graph import build_route_graph
 

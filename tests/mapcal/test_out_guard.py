@@ -14,7 +14,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -123,9 +122,8 @@ def test_second_run_to_the_same_new_out_does_not_replace_the_first(tmp_path):
     second = prepare_output(out)  # both checked while the folder does not exist yet
     with atomic_output_dir(first) as tmp:
         (tmp / "who").write_text("first")
-    with pytest.raises(OutputError, match="appeared"):
-        with atomic_output_dir(second) as tmp:
-            (tmp / "who").write_text("second")
+    with pytest.raises(OutputError, match="appeared"), atomic_output_dir(second) as tmp:
+        (tmp / "who").write_text("second")
     assert (out / "who").read_text() == "first"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
@@ -135,9 +133,8 @@ def test_empty_folder_filled_meanwhile_is_not_replaced(tmp_path):
     out.mkdir()
     target = prepare_output(out)
     (out / "user.txt").write_text("mine")
-    with pytest.raises(OutputError, match="appeared"):
-        with atomic_output_dir(target) as tmp:
-            (tmp / "x").write_text("x")
+    with pytest.raises(OutputError, match="appeared"), atomic_output_dir(target) as tmp:
+        (tmp / "x").write_text("x")
     assert [p.name for p in out.iterdir()] == ["user.txt"]
 
 
@@ -147,9 +144,8 @@ def test_force_folder_replaced_by_a_user_folder_meanwhile_is_kept(tmp_path):
         (tmp / "x").write_text("1")
     target = prepare_output(out, force=True)
     (out / MARKER).unlink()
-    with pytest.raises(OutputError, match="appeared"):
-        with atomic_output_dir(target):
-            pass
+    with pytest.raises(OutputError, match="appeared"), atomic_output_dir(target):
+        pass
     assert (out / "x").read_text() == "1"
 
 
@@ -174,18 +170,16 @@ def test_read_only_parent_is_one_error_and_leaves_nothing(tmp_path):
     ro.mkdir()
     ro.chmod(0o555)
     try:
-        with pytest.raises(OutputError, match="cannot create"):
-            with atomic_output_dir(ro / "out"):
-                pass
+        with pytest.raises(OutputError, match="cannot create"), atomic_output_dir(ro / "out"):
+            pass
         assert list(ro.iterdir()) == []
     finally:
         ro.chmod(0o755)
 
 
 def test_failure_removes_the_parents_it_created(tmp_path):
-    with pytest.raises(RuntimeError):
-        with atomic_output_dir(tmp_path / "a" / "b" / "out"):
-            raise RuntimeError("boom")
+    with pytest.raises(RuntimeError), atomic_output_dir(tmp_path / "a" / "b" / "out"):
+        raise RuntimeError("boom")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -244,7 +238,7 @@ def test_signal_during_a_run_cleans_up_and_is_one_line(tmp_path, sig, code):
 
 
 def test_ctrl_c_during_start_up_is_not_a_traceback(monkeypatch, capsys):
-    import mapcal.cli as cli
+    from mapcal import cli
 
     def interrupted(*args: object) -> None:
         raise KeyboardInterrupt  # as if Ctrl-C arrived while the commands are imported

@@ -13,7 +13,6 @@ import struct
 import subprocess
 import sys
 import zlib
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -164,7 +163,7 @@ def test_libpng_error_line_is_not_printed_before_ours(tmp_path):
     (tmp_path / "m.png").write_bytes(_png_with_bad_crc())
     (tmp_path / "m.yaml").write_text(MAP_YAML.format(img="m.png"))
     proc = subprocess.run([sys.executable, "-P", "-m", "mapcal", "info", str(tmp_path / "m.yaml")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("error: "), proc.stderr
     assert "libpng error" not in proc.stderr
@@ -248,7 +247,7 @@ def test_400_digit_integer_in_a_map_field_exits_2(tmp_path, capsys):
 def test_numpy_warnings_never_reach_stderr(monkeypatch, capsys):
     import argparse
 
-    import mapcal.cli as cli
+    from mapcal import cli
 
     def noisy(args: argparse.Namespace) -> int:
         np.array([1.0]) / np.array([0.0])

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from mapcal.cli import main
-from mapcal.errors import SizeLimitError
 from mapcal.nav.costmap import InflationParams, compute_cost, inflate
 from mapcal.nav.field_cache import FieldCache
 from mapcal.nav.route import plan_route
+
+from mapcal.cli import main
+from mapcal.errors import SizeLimitError
 
 
 def _route(capsys, *argv):
@@ -115,8 +115,8 @@ def test_route_memory_estimate_refuses_with_the_figure(office_map, monkeypatch):
     (["--to", "1,1", "--planner", "prm", "--time-budget", "1e9"], "--time-budget"),
 ])
 def test_out_of_range_values_exit_2(capsys, office_files, extra, needle):
-    code, out, err = _route(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
-                            *extra)
+    code, _, err = _route(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                          *extra)
     assert code == 2 and err.count("\n") == 1 and needle in err, err
 
 

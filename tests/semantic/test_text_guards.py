@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 
 from mapcal.cli import main
+from mapcal.errors import InputError
 from mapcal.jobs.export import check_route_graph_size
 from mapcal.jobs.navigate import LongLine, bounded_lines
-from mapcal.errors import InputError
 
 SURROGATE_LABELS = 'frame: map\nlabels:\n  - {id: A, name: "bad \\uD800 name", pose: [0.0, 1.0]}\n'
 
@@ -22,7 +22,7 @@ def _navigate(files: dict[str, Path], stdin: bytes, env: dict[str, str] | None =
               ) -> subprocess.CompletedProcess[bytes]:
     cmd = [sys.executable, "-P", "-m", "mapcal", "navigate", "--map", str(files["map"]),
            "--labels", str(files["labels"]), "--from", "0,1"]
-    return subprocess.run(cmd, input=stdin, capture_output=True, timeout=300,
+    return subprocess.run(cmd, input=stdin, capture_output=True, timeout=300, check=False,
                           env={**os.environ, **(env or {})})
 
 
