@@ -149,6 +149,21 @@ class KeyPoint:
 # --------------------------------------------------------------------------- reading
 
 
+#: Largest |x| or |y| of a position in a stream, metres (far beyond any building; larger values
+#: are a unit or format mistake and would overflow the fits).
+MAX_POSITION_M = 1e7
+
+
+def _check_positions(xy: np.ndarray, path: Path, what: str) -> None:
+    """Refuse positions beyond :data:`MAX_POSITION_M`, naming the first (by row)."""
+    far = np.abs(xy) > MAX_POSITION_M
+    if far.any():
+        row = int(np.argmax(far.any(axis=1)))
+        raise InputError(f"{path}: {what} row {row + 1}: position ({short_repr(float(xy[row, 0]))}, "
+                         f"{short_repr(float(xy[row, 1]))}) is more than {MAX_POSITION_M:g} m from "
+                         "the origin; check the units and columns")
+
+
 def _stream_lines(path: Path, what: str) -> Iterator[str]:
     """The file's lines, read lazily (UTF-8, a BOM dropped), after the size check.
 
@@ -299,6 +314,7 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
                             text_columns=("landmark_id",))
     t = cols["t"]
     xy = np.stack([cols["x"], cols["y"]], axis=1)
+    _check_positions(xy, p, what)
     raw = cols["landmark_id"]
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
     del raw, cols
@@ -361,6 +377,7 @@ def read_slam_poses(path: str | os.PathLike[str]) -> SlamTrajectory:
         pose = np.stack([cols["x"], cols["y"], cols["yaw"]], axis=1)
     else:
         t, pose = _parse_tum(p, _stream_lines(p, what))
+    _check_positions(pose[:, :2], p, what)
     order = np.argsort(t, kind="stable")
     n_reordered = _count_out_of_order(t)
     t, pose = t[order], pose[order]

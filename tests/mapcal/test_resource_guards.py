@@ -236,6 +236,17 @@ def test_overflowing_stream_numbers_are_named(tmp_path, cell):
         read_vlp_csv(p)
 
 
+def test_slam_positions_near_1e296_are_refused(tmp_path):
+    p = tmp_path / "s.tum"
+    p.write_text("0.0 1 2 0 0 0 0 1\n0.1 1e296 2 0 0 0 0 1\n")
+    with pytest.raises(InputError, match="row 2.*more than 1e\\+07 m"):
+        read_slam_poses(p)
+    v = tmp_path / "v.csv"
+    v.write_text(VLP_HEAD + "0.0,1,1e296,2.0\n")
+    with pytest.raises(InputError, match="row 1"):
+        read_vlp_csv(v)
+
+
 def test_400_digit_integer_in_a_map_field_exits_2(tmp_path, capsys):
     cv2.imwrite(str(tmp_path / "m.png"), np.full((4, 4), 254, np.uint8))
     (tmp_path / "m.yaml").write_text(MAP_YAML.format(img="m.png").replace("0.05", "1" * 400))
