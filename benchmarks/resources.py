@@ -1,8 +1,10 @@
 """Resource test set of issue 10: each former blow-up, run in a subprocess, with its peak memory.
 
 Not a timed test: it prints, per case, the exit status, the wall time and the
-peak resident memory of the child (``os.wait4``'s ``ru_maxrss``), and for the
-big steps that are allowed to run, the memory mapcal estimated up front. A
+peak resident memory of the child (``VmHWM`` of ``/proc/self/status``, read by a
+small launcher at exit: unlike ``ru_maxrss`` it does not count the parent's
+memory inherited before ``exec``), and for the big steps that are allowed to
+run, the memory mapcal estimated up front. A
 case passes when it is refused (exit 2, one ``error:`` line) within a few
 seconds and a few hundred MB, or completes within its estimate.
 
@@ -26,7 +28,24 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-PY = [sys.executable, "-P"]
+#: Runs ``-m MODULE ARGS`` or ``-c CODE ARGS`` and writes the peak memory (VmHWM, kB) at exit.
+LAUNCHER = """
+import atexit, os, runpy, sys
+def _report():
+    with open("/proc/self/status") as fh:
+        hwm = next(line.split()[1] for line in fh if line.startswith("VmHWM:"))
+    with open(os.environ["MAPCAL_BENCH_HWM"], "w") as out:
+        out.write(hwm)
+atexit.register(_report)
+mode, target, *rest = sys.argv[1:]
+if mode == "-m":
+    sys.argv = [target, *rest]
+    runpy.run_module(target, run_name="__main__", alter_sys=True)
+else:
+    sys.argv = ["-c", *rest]
+    exec(compile(target, "<benchmark>", "exec"), {"__name__": "__main__"})
+"""
+PY = [sys.executable, "-P", "LAUNCHER"]
 MAPCAL = [*PY, "-m", "mapcal"]
 MAP_YAML = ("image: {img}\nresolution: {res}\norigin: [0, 0, 0]\nnegate: 0\n"
             "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
@@ -217,19 +236,20 @@ CASES = [
 def run_case(case: Case, root: Path) -> tuple[int, float, float, str]:
     """Exit status, wall seconds, peak RSS (MB) and the last stderr line of one case."""
     d = Path(tempfile.mkdtemp(dir=root))
-    argv = case.build(d)
+    (d / "launcher.py").write_text(LAUNCHER)
+    argv = [str(d / "launcher.py") if a == "LAUNCHER" else a for a in case.build(d)]
+    hwm = d / "hwm.txt"
     stdin_path = case.stdin(d) if case.stdin is not None else Path(os.devnull)
     t0 = time.perf_counter()
     with open(stdin_path, "rb") as stdin:
         proc = subprocess.Popen(argv, stdin=stdin, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, env={**os.environ, **case.env})
-        assert proc.stderr is not None
-        err = proc.stderr.read()
-        _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
+                                stderr=subprocess.PIPE,
+                                env={**os.environ, **case.env, "MAPCAL_BENCH_HWM": str(hwm)})
+        _, err = proc.communicate()
     wall = time.perf_counter() - t0
+    peak_mb = int(hwm.read_text()) / 1024 if hwm.exists() else float("nan")
     lines = err.decode(errors="replace").strip().splitlines()
-    return proc.returncode, wall, usage.ru_maxrss / 1024, (lines[-1] if lines else "")[:150]
+    return proc.returncode, wall, peak_mb, (lines[-1] if lines else "")[:150]
 
 
 def main() -> int:

@@ -275,6 +275,26 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         raise
 
 
+def check_route_memory(map_path: Path, planner: str) -> None:
+    """Refuse, before the map is decoded, a route whose planner would exceed the memory limit.
+
+    The map's size comes from its image header (:func:`mapcal.imageio.image_size_from_header`);
+    the per-cell figures are :data:`mapcal.nav.route.PLAN_BYTES_PER_CELL`. A map whose size
+    cannot be read here is left to the reader, which reports it.
+    """
+    from mapcal.atomic import referenced_image
+    from mapcal.imageio import image_size_from_header
+    from mapcal.memory import check_memory
+    from mapcal.nav.route import PLAN_BYTES_PER_CELL
+
+    image = referenced_image(map_path)
+    size = image_size_from_header(image) if image is not None else None
+    if size is not None:
+        per_cell = PLAN_BYTES_PER_CELL.get(planner, PLAN_BYTES_PER_CELL["ompl"])
+        check_memory(size[0] * size[1] * per_cell,
+                     f"--map {map_path}: planning with {planner} on {size[0]} x {size[1]} cells")
+
+
 def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
            labels_path: Path | None, options: RouteOptions,
            target: OutputTarget | None) -> RouteRun:
@@ -288,6 +308,7 @@ def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
 
         labels = load_labels(labels_path)
     ends = resolve_endpoints(query, to, start, labels)
+    check_route_memory(map_path, options.planner)
     occ_map = load_map(map_path)
     params = None
     if options.params is not None:
