@@ -38,6 +38,10 @@ from mapcal.errors import InputError, OutputError, short_repr
 #: Marker file written into every output folder; ``--force`` replaces only folders holding it.
 MARKER = ".mapcal-output"
 
+#: The help text of every command's ``--force``.
+FORCE_HELP = (f"replace an existing --out folder, only one that mapcal wrote (it holds a {MARKER} "
+              "marker); any other folder is refused")
+
 #: Inputs as the guard takes them: (name shown in messages, path), or a mapping name -> path.
 Inputs = Mapping[str, "str | os.PathLike[str] | None"] | Iterable[
     "tuple[str, str | os.PathLike[str] | None]"]

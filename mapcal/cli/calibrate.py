@@ -10,7 +10,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
+from mapcal.atomic import FORCE_HELP
+from mapcal.cli.options import (
+    add_calibration_arguments,
+    options_from_args,
+    print_summary,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -27,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--slam", required=True, metavar="P.tum",
                    help="SLAM poses: TUM (t tx ty tz qx qy qz qw) or CSV t,x,y,yaw")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     add_calibration_arguments(p)
     p.set_defaults(func=run)
 

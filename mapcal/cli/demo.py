@@ -15,7 +15,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
+from mapcal.atomic import FORCE_HELP
+from mapcal.cli.options import (
+    add_calibration_arguments,
+    options_from_args,
+    print_summary,
+)
 
 DEFAULT_OUT = "mapcal-demo"
 DEFAULT_QUERY = "go to D49"
@@ -31,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the DWA local planner in simulation.")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default ./{DEFAULT_OUT}; must be empty or new)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--query", default=DEFAULT_QUERY, metavar="QUERY",
                    help=f"where to send the robot (default {DEFAULT_QUERY!r})")
     add_calibration_arguments(p)

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mapcal.atomic import FORCE_HELP
 from mapcal.jobs.export import MAX_RADIUS_M
 from mapcal.nav.costmap import InflationParams
 from mapcal.semantic.export import FORMATS
@@ -49,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--format", required=True, choices=FORMATS, help="what to write")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame (docs/formats.md)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--dialect", choices=("nav2", "ros1"), default="nav2",
                    help="rules for reading MAP.yaml (default nav2: inclusive thresholds)")
     p.add_argument("--params", metavar="ros_params.yaml",

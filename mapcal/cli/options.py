@@ -9,7 +9,13 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from mapcal.calibrate import METHODS, MODEL_CHOICES, WARPS, Calibration, CalibrationOptions
+from mapcal.calibrate import (
+    METHODS,
+    MODEL_CHOICES,
+    WARPS,
+    Calibration,
+    CalibrationOptions,
+)
 
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
                     "(a VLP clock 2 s ahead needs --time-offset 2). Default 0")

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from mapcal.atomic import FORCE_HELP
+
 DESCRIPTION = """\
 Plan a route on a map with an inflated costmap (costmap_2d) and a Dijkstra
 potential field (navfn), or A* / an OMPL planner; --simulate drives it with the
@@ -47,12 +49,14 @@ def register(subparsers: Any) -> None:
                    help="ROS costmap / global_planner / DWAPlannerROS parameter YAML")
     p.add_argument("--simulate", action="store_true", help="drive the plan with DWA in simulation")
     p.add_argument("--out", metavar="DIR", help="write route.csv, route.png, route.json here")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--json", action="store_true", help="print the route as one JSON object")
     p.add_argument("--cache", metavar="DIR", help="cache folder for goal potential fields")
     p.add_argument("--time-budget", type=float, default=1.0, metavar="S",
-                   help="planning time for the OMPL planners, seconds (default 1.0)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the OMPL planners")
+                   help="planning time for the OMPL planners, seconds, at most 60 (PRM's "
+                        "roadmap grows for as long as it is given; default 1.0)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="random seed of the OMPL planners, 0..2**64-1 (default 0)")
     p.set_defaults(func=run)
 
 

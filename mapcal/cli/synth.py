@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from mapcal.atomic import atomic_output_dir, prepare_output
+from mapcal.atomic import FORCE_HELP, atomic_output_dir, prepare_output
 from mapcal.synth import SynthParams, generate, write_scenario
 from mapcal.synth.params import LAYOUT_KINDS, MAX_PLAN_PIXELS
 
@@ -42,7 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"building width (x), metres, 8..200 (default {_DEFAULTS.width:g})")
     p.add_argument("--height", type=float, default=_DEFAULTS.height, metavar="M",
                    help=f"building height (y), metres, 6..200 (default {_DEFAULTS.height:g})")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON summary object")
     p.set_defaults(func=run)
 
