@@ -16,7 +16,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, BinaryIO
 
-import cv2
 import numpy as np
 import yaml
 
@@ -370,6 +369,8 @@ def read_image(path: str | os.PathLike[str], *, what: str = "image",
             "set MAPCAL_MAX_PIXELS (or --max-pixels) to allow it"
         )
     check_memory(w * h * DECODE_BYTES_PER_PIXEL, f"{p}: decoding the {w}x{h} {what}")
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
     try:
         with _native_stderr_silenced():
             img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from mapcal.errors import AssociationError, InputError, SizeLimitError, short_repr
+from mapcal.ids import id_text
 from mapcal.imageio import path_exists
-from mapcal.layout import normalise_id
 
 #: Largest observation / trajectory file read, in bytes (256 MiB).
 MAX_STREAM_BYTES = 256 << 20
@@ -318,7 +318,7 @@ def read_vlp_csv(path: str | os.PathLike[str]) -> VlpObservations:
     raw = cols["landmark_id"]
     uniq, where, inverse = np.unique(raw, return_index=True, return_inverse=True)
     del raw, cols
-    names = [normalise_id(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
+    names = [id_text(v, f"{p}: {what} line {lines[int(k)]}, column 'landmark_id'")
              for v, k in zip(uniq.tolist(), where, strict=True)]       # once per distinct id
     name_of, codes_of_names = np.unique(np.array(names, dtype=str), return_inverse=True)
     codes = codes_of_names.reshape(-1)[inverse.reshape(-1)].astype(np.int32)  # normalised id codes

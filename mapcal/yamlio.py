@@ -67,7 +67,7 @@ class YamlLoader(yaml.SafeLoader):
                 self._alias_nodes += self._size(anchored)
                 if self._alias_nodes > MAX_ALIAS_NODES:
                     raise AliasBudgetError(event.start_mark.line + 1, MAX_ALIAS_NODES)
-        return super().compose_node(parent, index)  # type: ignore[no-any-return]
+        return super().compose_node(parent, index)
 
 
 def _construct_text(loader: YamlLoader, node: yaml.ScalarNode) -> str:
@@ -94,3 +94,27 @@ def parse_yaml(text: str) -> Any:
     naming the file).
     """
     return yaml.load(text, Loader=YamlLoader)
+
+
+def sequence_item_lines(text: str, key: str) -> list[int]:
+    """1-based line of each item of the top-level sequence ``key`` in a YAML document.
+
+    For messages that point at an entry (``layout.yaml line 14: labels[3] ...``).
+    Returns an empty list when the text has no such sequence (or is not YAML).
+
+    Examples
+    --------
+    >>> sequence_item_lines("a: 1\\nlabels:\\n  - {id: A}\\n  - {id: B}\\n", "labels")
+    [3, 4]
+    """
+    try:
+        root = yaml.compose(text, Loader=YamlLoader)
+    except yaml.YAMLError:
+        return []
+    if not isinstance(root, yaml.MappingNode):
+        return []
+    for key_node, value_node in root.value:
+        if isinstance(key_node, yaml.ScalarNode) and key_node.value == key \
+                and isinstance(value_node, yaml.SequenceNode):
+            return [item.start_mark.line + 1 for item in value_node.value]
+    return []

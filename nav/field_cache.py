@@ -16,12 +16,17 @@ import io
 import json
 import os
 import shutil
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import OutputError
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 
 def map_digest(grid: np.ndarray, resolution: float, origin: tuple[float, float, float]) -> str:
@@ -33,9 +38,9 @@ def map_digest(grid: np.ndarray, resolution: float, origin: tuple[float, float, 
     return h.hexdigest()
 
 
-def params_digest(*params: object) -> str:
+def params_digest(*params: DataclassInstance) -> str:
     """Short digest of frozen parameter dataclasses (field names and values)."""
-    text = json.dumps([dataclasses.asdict(p) for p in params], sort_keys=True)  # type: ignore[call-overload]
+    text = json.dumps([dataclasses.asdict(p) for p in params], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -104,7 +109,7 @@ class FieldCache:
         self.notes.append(f"cache entry {kind}-{key[:12]}... was {why}: discarded and recomputed")
 
     def load(self, kind: str, key: str, shape: tuple[int, ...],
-             inputs: dict[str, object] | None = None) -> np.ndarray | None:
+             inputs: Mapping[str, object] | None = None) -> np.ndarray | None:
         """The cached array (read-only, memory-mapped), or None when absent or bad.
 
         Parameters
@@ -137,7 +142,7 @@ class FieldCache:
         return arr
 
     def save(self, kind: str, key: str, array: np.ndarray,
-             inputs: dict[str, object] | None = None) -> None:
+             inputs: Mapping[str, object] | None = None) -> None:
         """Store an array and its description atomically (array first, description last).
 
         Raises
@@ -169,8 +174,8 @@ def _checksum(arr: np.ndarray) -> str:
     return h.hexdigest()
 
 
-def _jsonable(value: dict[str, object]) -> object:
-    return json.loads(json.dumps(value, sort_keys=True, default=str))
+def _jsonable(value: Mapping[str, object]) -> object:
+    return json.loads(json.dumps(dict(value), sort_keys=True, default=str))
 
 
 def _remove_empty(folders: list[Path]) -> None:

@@ -18,7 +18,7 @@ from mapcal.cli.options import (
 )
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``calibrate`` sub-command."""
     p = subparsers.add_parser(
         "calibrate", help="calibrate a floor plan against a SLAM map with VLP landmarks",

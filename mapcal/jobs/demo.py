@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from mapcal.atomic import atomic_output_dir, prepare_output
 from mapcal.calibrate import CalibrationOptions
 from mapcal.demo_data import demo_scenario_dir
@@ -88,7 +90,7 @@ def run_demo(out: Path, options: CalibrationOptions, *, query: str = DEFAULT_QUE
     if cal.calibrated_map is None or not result.layout.landmarks:
         raise InputError(f"{src}: the demo scenario has no landmarks or no map to route on")
     first = result.layout.landmarks[0]
-    start_xy = apply(cal.layout_to_map, [first.pixel])[0]
+    start_xy = apply(cal.layout_to_map, np.array([first.pixel]))[0]
     goal = parse_route_query(query, result.labels).goal
     step(f"routing {query!r} with simulation")
     route = plan_route(cal.calibrated_map, (float(start_xy[0]), float(start_xy[1])),

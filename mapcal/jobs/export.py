@@ -33,13 +33,13 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
         from mapcal.nav.ros_params import load_nav_params
 
         base = load_nav_params(params_path).costmap
-    changes = {k: v for k, v in (("robot_radius", robot_radius),
-                                 ("inflation_radius", inflation_radius)) if v is not None}
-    for name, value in changes.items():
-        if not 0 <= value <= MAX_RADIUS_M:  # also refuses NaN
+    for name, value in (("robot_radius", robot_radius), ("inflation_radius", inflation_radius)):
+        if value is not None and not 0 <= value <= MAX_RADIUS_M:  # also refuses NaN
             raise InputError(f"--{name.replace('_', '-')} {value:g}: must be 0..{MAX_RADIUS_M:g} "
                              f"metres ({name} of a robot's costmap)")
-    return dataclasses.replace(base, **changes)
+    return dataclasses.replace(
+        base, robot_radius=base.robot_radius if robot_radius is None else robot_radius,
+        inflation_radius=base.inflation_radius if inflation_radius is None else inflation_radius)
 
 
 def check_route_graph_size(n_labels: int) -> None:

@@ -212,7 +212,7 @@ def test_chunked_reading_equals_the_row_by_row_result(tmp_path, monkeypatch):
     rng = np.random.default_rng(3)
     t = np.sort(rng.uniform(0, 100, 500))
     rows = [f"{float(ti)!r},{int(i) % 7},{float(x)!r},{float(y)!r}" for ti, i, x, y in
-            zip(t, rng.integers(0, 50, 500), rng.normal(size=500), rng.normal(size=500))]
+            zip(t, rng.integers(0, 50, 500), rng.normal(size=500), rng.normal(size=500), strict=True)]
     p = tmp_path / "v.csv"
     p.write_text(VLP_HEAD + "# a comment\n\n" + "\n".join(rows) + "\n")
     whole = read_vlp_csv(p)

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mapcal.nav.costmap import InflationParams, compute_cost, inflate
-from mapcal.nav.field_cache import FieldCache
-from mapcal.nav.route import plan_route
 
 from mapcal.cli import main
 from mapcal.errors import SizeLimitError
+from mapcal.nav.costmap import InflationParams, compute_cost, inflate
+from mapcal.nav.field_cache import FieldCache
+from mapcal.nav.route import plan_route
 
 
 def _route(capsys, *argv):
