@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TextIO
 
 from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
+from mapcal.bags.streams import BagStreamOptions, landmark_positions, read_bag_streams
 from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
+from mapcal.errors import InputError
 from mapcal.gridmap import load_map
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import Layout, load_layout
@@ -64,10 +66,15 @@ class CalibrationRun:
     inputs: dict[str, str]
 
 
-def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
-                    options: CalibrationOptions, *,
-                    progress: Progress | None = None) -> CalibrationRun:
-    """Read the inputs, calibrate and carry the layout's labels into the map frame."""
+def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
+                    slam_path: Path | None, options: CalibrationOptions, *,
+                    progress: Progress | None = None, bag: Path | None = None,
+                    bag_options: BagStreamOptions | None = None) -> CalibrationRun:
+    """Read the inputs, calibrate and carry the layout's labels into the map frame.
+
+    ``bag`` supplies whichever of the VLP / SLAM streams has no file
+    (``vlp_path`` / ``slam_path`` None), read with ``bag_options`` (DESIGN 4.8).
+    """
     from mapcal.nav.costmap import InflationParams
     from mapcal.semantic.labels import labels_to_map, snap_to_free
 
@@ -75,9 +82,27 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
     step("reading inputs")
     layout = load_layout(layout_path)
     sensor = load_map(sensor_path)
-    vlp = read_vlp_csv(vlp_path)
-    slam = read_slam_poses(slam_path)
+    vlp = read_vlp_csv(vlp_path) if vlp_path is not None else None
+    slam = read_slam_poses(slam_path) if slam_path is not None else None
+    sources = {"VLP": str(vlp_path), "SLAM": str(slam_path)}
+    bag_notes: tuple[str, ...] = ()
+    if vlp is None or slam is None:
+        if bag is None:
+            raise InputError("give --vlp and --slam files, or --bag for the streams they lack")
+        step("reading the bag")
+        streams = read_bag_streams(bag, bag_options, landmarks=landmark_positions(layout.landmarks),
+                                   vlp="required" if vlp is None else "no", slam=slam is None)
+        vlp = vlp if vlp is not None else streams.vlp
+        slam = slam if slam is not None else streams.slam
+        if vlp_path is None:
+            sources["VLP"] = f"{bag}: {streams.vlp_source}"
+        if slam_path is None:
+            sources["SLAM"] = f"{bag}: {streams.slam_source}"
+        bag_notes = streams.notes
+    assert vlp is not None and slam is not None
     cal = calibrate(layout, sensor, vlp, slam, options, progress=step)
+    if bag_notes:
+        cal = replace(cal, notes=cal.notes + bag_notes)
     step("carrying labels to the map frame")
     labels = labels_to_map(layout.labels, cal.layout_to_map)
     notes: list[str] = []
@@ -87,8 +112,8 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_p
         labels, notes = snap_to_free(labels, cal.calibrated_map,
                                      InflationParams().inscribed_radius)
     step(None)
-    inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), "VLP": str(vlp_path),
-              "SLAM": str(slam_path), "options": describe_options(options)}
+    inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), **sources,
+              "options": describe_options(options)}
     return CalibrationRun(cal, layout, labels, notes, inputs)
 
 
@@ -105,24 +130,40 @@ def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
                  n_labels=len(labels))
 
 
-def calibration_inputs(layout_path: Path, sensor_path: Path, vlp_path: Path,
-                       slam_path: Path) -> list[tuple[str, Path]]:
+def calibration_inputs(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
+                       slam_path: Path | None) -> list[tuple[str, Path | None]]:
     """Every file ``calibrate`` reads, named as on the command line (YAMLs with their images)."""
     return [*with_images("--layout", layout_path), *with_images("--sensor-map", sensor_path),
             ("--vlp", vlp_path), ("--slam", slam_path)]
 
 
-def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, slam_path: Path,
-                        out: Path, options: CalibrationOptions, *, force: bool = False,
-                        progress: Progress | None = None) -> tuple[Calibration, list[str]]:
+def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> OutputTarget:
+    """The ``--out`` guard (:func:`mapcal.atomic.prepare_output`) for ``inputs`` (name -> path).
+
+    Map and layout YAMLs among the inputs bring the image they name. Returns
+    the target to pass to :func:`mapcal.atomic.atomic_output_dir`.
+    """
+    expanded: list[tuple[str, Path | None]] = []
+    for name, path in inputs.items():
+        is_yaml = Path(path).suffix.lower() in (".yaml", ".yml") and Path(path).is_file()
+        expanded += with_images(name, path) if is_yaml else [(name, path)]
+    return prepare_output(out, inputs=expanded, force=force)
+
+
+def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
+                        slam_path: Path | None, out: Path, options: CalibrationOptions, *,
+                        force: bool = False, progress: Progress | None = None,
+                        bag: Path | None = None,
+                        bag_options: BagStreamOptions | None = None) -> tuple[Calibration, list[str]]:
     """Read the inputs, calibrate and write every output into ``out`` atomically.
 
+    ``bag`` supplies the VLP / SLAM stream whose file is None (DESIGN 4.8).
     Returns the calibration and the label notes (moved labels).
     """
-    target: OutputTarget = prepare_output(
-        out, inputs=calibration_inputs(layout_path, sensor_path, vlp_path, slam_path), force=force)
+    target: OutputTarget = prepare_output(out, force=force, inputs=[
+        *calibration_inputs(layout_path, sensor_path, vlp_path, slam_path), ("--bag", bag)])
     result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
-                             progress=progress)
+                             progress=progress, bag=bag, bag_options=bag_options)
     with atomic_output_dir(target) as tmp:
         write_calibration_files(result, tmp)
     return result.calibration, result.label_notes
@@ -131,5 +172,6 @@ def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path, sl
 def describe_options(o: CalibrationOptions) -> str:
     """The options as the command line would spell them, for the report."""
     res = "sensor map's" if o.resolution is None else f"{o.resolution:g} m/px"
+    offset = f"auto --max-offset {o.max_offset:g}" if o.time_offset_auto else f"{o.time_offset:g}"
     return (f"--method {o.method} --model {o.model} --warp {o.warp} --max-dt {o.max_dt:g} "
-            f"--time-offset {o.time_offset:g} (resolution: {res})")
+            f"--time-offset {offset} (resolution: {res})")
