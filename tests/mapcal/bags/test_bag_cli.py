@@ -58,11 +58,12 @@ def _custom_bag(folder: Path, topics: dict[str, str], strip_definitions: bool = 
 def test_truncated_and_foreign_files(synth_bag: Path, tmp_path: Path, capsys) -> None:
     src = bag_path(synth_bag)
     data = (src.read_bytes() if src.is_file() else (src / "recording.mcap").read_bytes())
-    cut = tmp_path / ("cut.bag" if src.is_file() else "cut.mcap")
+    (tmp_path / "in").mkdir()  # inputs apart from --out (DESIGN 5)
+    cut = tmp_path / "in" / ("cut.bag" if src.is_file() else "cut.mcap")
     cut.write_bytes(data[: len(data) // 3])
     _fails(capsys, ["bag-info", str(cut)], str(cut), "damaged")
     _fails(capsys, ["bag-export", str(cut), "--out", str(tmp_path / "o")], "damaged")
-    text = tmp_path / "notes.bag"
+    text = tmp_path / "in" / "notes.bag"
     text.write_text("t,x,y\n1,2,3\n")
     _fails(capsys, ["bag-info", str(text)], "not a ROS bag")
     _fails(capsys, ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
@@ -130,7 +131,8 @@ def test_custom_message_needs_its_definition(synth_bag: Path, tmp_path: Path, ca
 
 
 def test_streams_without_overlap_give_both_spans(synth_bag: Path, tmp_path: Path, capsys) -> None:
-    moved = tmp_path / "vlp_late.csv"
+    (tmp_path / "in").mkdir()  # inputs apart from --out (DESIGN 5)
+    moved = tmp_path / "in" / "vlp_late.csv"
     lines = (synth_bag / "vlp.csv").read_text().splitlines()
     rows = [lines[0]] + [",".join([f"{float(r.split(',')[0]) + 5000:.6f}", *r.split(",")[1:]])
                          for r in lines[1:]]
@@ -153,6 +155,6 @@ def test_calibrate_needs_streams(synth_bag: Path, tmp_path: Path, capsys) -> Non
 def test_export_never_writes_into_the_bag(tmp_path: Path, capsys) -> None:
     bag = _custom_bag(tmp_path / "b", {"/vlp": "geometry_msgs/msg/PointStamped"})
     before = sorted(p.name for p in bag.iterdir())
-    _fails(capsys, ["bag-export", str(bag), "--out", str(bag / "streams")], "inside the bag folder")
+    _fails(capsys, ["bag-export", str(bag), "--out", str(bag / "streams")], "inside the folder")
     _fails(capsys, ["bag-export", str(bag), "--out", str(bag), "--force"])   # refused, whatever the words
     assert sorted(p.name for p in bag.iterdir()) == before
