@@ -19,6 +19,7 @@ from typing import Any
 from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
 from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.nav.route import RouteResult
+from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
 
 #: Largest |coordinate| accepted in a pose, metres (far beyond any map; keeps arithmetic finite).
@@ -154,6 +155,9 @@ def route_summary_lines(result: RouteResult, goal_info: dict[str, str]) -> list[
         lines.append(f"simulation: {state} in {s.time_s:.1f} s, final error {s.final_error_m:.3f} m, "
                      f"yaw error {s.final_yaw_error:.3f} rad, min clearance {s.min_clearance_m:.3f} m, "
                      f"{s.collisions} collisions")
+        if s.recoveries:
+            fired = ", ".join(f"{e.behavior} at {e.time_s:.0f} s ({e.trigger})" for e in s.recoveries)
+            lines.append(f"recoveries: {fired}; {s.replans} replans")
     return lines
 
 
@@ -224,7 +228,7 @@ class RouteRun:
 def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
                   start: str | None = None, labels_path: Path | None = None,
                   options: RouteOptions = RouteOptions(), out: Path | None = None,
-                  force: bool = False) -> RouteRun:
+                  force: bool = False, progress: ProgressFn | None = None) -> RouteRun:
     """The whole ``mapcal route`` job: resolve, plan (and simulate), write.
 
     Parameters
@@ -239,6 +243,8 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         Planner, parameters, simulation, cache.
     out : Path or None
         Folder for route.csv / route.json / route.png (written atomically).
+    progress : callable, optional
+        ``progress(stage, fraction)`` for long work (:mod:`mapcal.progress`).
 
     Raises
     ------
@@ -261,13 +267,13 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     if not 0 <= options.seed <= MAX_SEED:
         raise InputError(f"--seed {short_repr(options.seed)}: OMPL seeds are 0..2**64-1")
     if options.cache is None:
-        return _route(map_path, query, to, start, labels_path, options, target)
+        return _route(map_path, query, to, start, labels_path, options, target, progress)
     from mapcal.nav.field_cache import FieldCache
 
     new_cache = [p for p in (options.cache, *options.cache.parents) if not os.path.lexists(p)]
     FieldCache(options.cache).check_writable()
     try:
-        return _route(map_path, query, to, start, labels_path, options, target)
+        return _route(map_path, query, to, start, labels_path, options, target, progress)
     except BaseException:
         for folder in new_cache:  # a failed run leaves no empty cache folder behind
             try:
@@ -299,7 +305,7 @@ def check_route_memory(map_path: Path, planner: str) -> None:
 
 def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
            labels_path: Path | None, options: RouteOptions,
-           target: OutputTarget | None) -> RouteRun:
+           target: OutputTarget | None, progress: ProgressFn | None) -> RouteRun:
     """The part of :func:`route_request` after the checks of the options and of ``--out``."""
     from mapcal.gridmap import load_map
     from mapcal.nav.route import plan_route
@@ -320,7 +326,8 @@ def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
     result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
                         planner=options.planner, simulate=options.simulate,
                         cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
-                        rng_seed=options.seed, time_budget=options.time_budget)
+                        rng_seed=options.seed, time_budget=options.time_budget,
+                        progress=progress)
     if not result.reachable:
         raise PlanningError(f"--map {map_path}: " + "; ".join(result.notes))
     if target is not None:
