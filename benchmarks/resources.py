@@ -224,7 +224,7 @@ CASES = [
     Case("GeoJSON export of 25000 labels", geojson_25000),
     Case("route --out <input folder> --force", force_onto_inputs),
     Case("Dijkstra on 4000^2", planner_4000("dijkstra"), expect="completed",
-         estimate_mb=4000 * 4000 * 150 / 2**20, big=True),
+         estimate_mb=4000 * 4000 * 40 / 2**20, big=True),
     Case("A* on 4000^2", planner_4000("astar"), expect="completed",
          estimate_mb=4000 * 4000 * 380 / 2**20, big=True),
     Case("info on a 400 MP map", map_400mp, expect="completed",

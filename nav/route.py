@@ -128,8 +128,9 @@ class RouteResult:
 
 
 #: Peak bytes per map cell of a route (costmap, traversal costs, the planner's arrays),
-#: measured on 1000^2 and 2000^2 maps (benchmarks/resources.py): A*'s open set is the largest.
-PLAN_BYTES_PER_CELL = {"dijkstra": 150, "astar": 380, "ompl": 80}
+#: measured on 4000^2 maps (benchmarks/resources.py --big: bucket Dijkstra 28 B, A* 340 B per
+#: cell, process included): A*'s open set is the largest.
+PLAN_BYTES_PER_CELL = {"dijkstra": 40, "astar": 380, "ompl": 80}
 
 def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
     """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw."""
