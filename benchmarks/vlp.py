@@ -62,8 +62,15 @@ from mapcal.vlp.camera import CameraModel, rpy_matrix
 from mapcal.vlp.leds import Led, distinct_codes
 from mapcal.vlp.pipeline import VlpOptions, locate_frame
 from mapcal.vlp.pose import PoseParams
-from mapcal.vlp.render import (LedTruth, Occluder, RenderSettings, RobotState, View,
-                               render_dataset, render_frame)
+from mapcal.vlp.render import (
+    LedTruth,
+    Occluder,
+    RenderSettings,
+    RobotState,
+    View,
+    render_dataset,
+    render_frame,
+)
 
 CODE_PERIOD_ROWS = 40.0
 CONFIGS = {"plane/circle": VlpOptions(), "range/circle": VlpOptions(pose=PoseParams(method="range")),

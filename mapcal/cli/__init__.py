@@ -26,10 +26,6 @@ from mapcal.errors import MapcalError
 COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "edit", "vlp", "bag_info", "bag_export",
             "synth", "info")
 
-#: Commands reserved in COMMANDS whose module is still being built: while the module file is
-#: absent the command is left out of ``mapcal --help``. Each name leaves this set when its module
-#: lands. Every other command must import, and one that does not is a broken install: loud.
-PENDING = frozenset({"vlp", "bag_info", "bag_export"})
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
 
@@ -114,9 +110,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 def command_modules(only: str | None = None) -> list[ModuleType]:
     """The modules of :data:`COMMANDS` (or just the module ``only``), imported, in order.
 
-    A :data:`PENDING` name whose module file is absent is skipped (not built yet).
-    Any other command module that is absent or fails to import raises, naming the
-    module and the cause: a broken install must not lose a command silently.
+    A command module that is absent or fails to import raises, naming the module
+    and the cause: a broken install must not lose a command silently.
 
     Raises
     ------
@@ -126,8 +121,6 @@ def command_modules(only: str | None = None) -> list[ModuleType]:
     modules = []
     for name in COMMANDS if only is None else (only,):
         qualified = f"mapcal.cli.{name}"
-        if name in PENDING and importlib.util.find_spec(qualified) is None:
-            continue
         try:
             modules.append(importlib.import_module(qualified))
         except ImportError as exc:

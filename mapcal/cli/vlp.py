@@ -8,7 +8,7 @@ from pathlib import Path
 from mapcal.vlp import OUTLINE_FITS, POSE_METHODS
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``vlp`` sub-command."""
     p = subparsers.add_parser(
         "vlp", help="VLP positions from ceiling-camera frames (rolling-shutter LED ids)",
@@ -54,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``mapcal vlp`` and print what it found."""
-    from mapcal.jobs.vlp import vlp_to_csv       # image code loads only when the command runs
+    from mapcal.jobs.vlp import vlp_to_csv  # image code loads only when the command runs
     from mapcal.vlp.decode import DecodeParams
     from mapcal.vlp.pipeline import VlpOptions
     from mapcal.vlp.pose import PoseParams

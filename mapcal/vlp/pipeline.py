@@ -26,8 +26,14 @@ import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError
-from mapcal.vlp.bagframes import (BagFrame, decode_bag_frame, has_one_imu, is_bag,
-                                  iter_bag_frames, read_bag_tilt)
+from mapcal.vlp.bagframes import (
+    BagFrame,
+    decode_bag_frame,
+    has_one_imu,
+    is_bag,
+    iter_bag_frames,
+    read_bag_tilt,
+)
 from mapcal.vlp.camera import CameraModel, read_camera, rpy_matrix
 from mapcal.vlp.decode import DecodeParams, decode, row_signal
 from mapcal.vlp.detect import edge_points, estimate_background, find_blobs, led_region

@@ -36,8 +36,7 @@ import numpy as np
 from mapcal.errors import InputError
 from mapcal.vlp import OUTLINE_FITS, POSE_METHODS
 from mapcal.vlp.camera import CameraModel
-from mapcal.vlp.fit import (Circle, arc_coverage, conic_geometry, fit_circle, fit_ellipse_direct,
-                            ransac_circle)
+from mapcal.vlp.fit import Circle, arc_coverage, conic_geometry, fit_circle, fit_ellipse_direct, ransac_circle
 from mapcal.vlp.leds import Led
 
 METHODS = POSE_METHODS

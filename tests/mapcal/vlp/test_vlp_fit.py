@@ -12,8 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from mapcal.errors import InputError
 from mapcal.vlp.camera import rpy_matrix
-from mapcal.vlp.fit import (arc_coverage, conic_geometry, fit_circle, fit_ellipse_direct,
-                            ransac_circle)
+from mapcal.vlp.fit import arc_coverage, conic_geometry, fit_circle, fit_ellipse_direct, ransac_circle
 
 
 def _ellipse_points(cx: float, cy: float, a: float, b: float, ang: float, t: np.ndarray) -> np.ndarray:

@@ -21,7 +21,9 @@ def _attitude(rpy: tuple[float, float, float]):  # type: ignore[no-untyped-def]
     return lambda t: np.tile(np.asarray(rpy), (len(t), 1))
 
 
-def _errors(views, opts: VlpOptions = VlpOptions(), settings: RenderSettings = RenderSettings()):  # type: ignore[no-untyped-def]
+def _errors(views, opts: VlpOptions | None = None, settings: RenderSettings | None = None):  # type: ignore[no-untyped-def]
+    opts = VlpOptions() if opts is None else opts
+    settings = RenderSettings() if settings is None else settings
     rng = np.random.default_rng(5)
     errs, wrong, unknown = [], 0, 0
     for v in views:
