@@ -15,9 +15,8 @@ import mapcal.cli as cli
 
 HEAVY = ("cv2", "scipy", "matplotlib")
 
-#: The commands whose module exists in this install (PENDING ones may not yet).
-PRESENT = [name for name in cli.COMMANDS
-           if name not in cli.PENDING or importlib.util.find_spec(f"mapcal.cli.{name}") is not None]
+#: Every listed command (each must exist in the install).
+PRESENT = list(cli.COMMANDS)
 
 
 def _heavy_after_help(tmp_path: Path, argv: list[str]) -> dict[str, object]:
@@ -41,7 +40,6 @@ def test_every_present_command_is_registered():
     parser = cli.build_parser()
     choices = next(a for a in parser._actions if a.dest == "command").choices
     assert len(choices) == len(cli.command_modules()) == len(PRESENT)   # one command per module
-    assert set(cli.COMMANDS) - set(PRESENT) <= cli.PENDING
 
 
 def test_a_command_module_that_fails_to_import_is_loud(monkeypatch):
@@ -58,22 +56,14 @@ def test_a_command_module_that_fails_to_import_is_loud(monkeypatch):
         cli.build_parser()
 
 
-def test_only_pending_commands_may_be_absent(monkeypatch):
-    real_find, real_import = importlib.util.find_spec, importlib.import_module
-    pending = sorted(cli.PENDING)[0]
-
-    def find(name: str, package: str | None = None):
-        return None if name in (f"mapcal.cli.{pending}", "mapcal.cli.route") else real_find(name, package)
+def test_an_absent_command_module_is_loud(monkeypatch):
+    real_import = importlib.import_module
 
     def load(name: str, package: str | None = None):
-        if name in (f"mapcal.cli.{pending}", "mapcal.cli.route"):
+        if name == "mapcal.cli.route":
             raise ModuleNotFoundError(f"No module named {name!r}", name=name)
         return real_import(name, package)
 
-    monkeypatch.setattr(importlib.util, "find_spec", find)
     monkeypatch.setattr(importlib, "import_module", load)
-    with pytest.raises(RuntimeError, match="'route' command"):   # a shipped command: loud
+    with pytest.raises(RuntimeError, match="'route' command"):
         cli.command_modules()
-    monkeypatch.setattr(cli, "COMMANDS", tuple(n for n in cli.COMMANDS if n != "route"))
-    names = [m.__name__ for m in cli.command_modules()]             # a pending one: skipped
-    assert f"mapcal.cli.{pending}" not in names and "mapcal.cli.info" in names
