@@ -48,15 +48,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def run(args: argparse.Namespace) -> int:
     """Run ``mapcal calibrate``."""
     from mapcal.jobs.calibration import Progress, calibrate_to_folder
+    from mapcal.progress import cli_progress
 
     out = Path(args.out)
     if args.bag is None and (args.vlp is None or args.slam is None):
         raise InputError("calibrate needs --vlp V.csv and --slam P.tum, or --bag BAG for the "
                          "stream(s) not given as files")
-    cal, notes = calibrate_to_folder(
-        Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
-        Path(args.slam) if args.slam else None, out, options_from_args(args),
-        force=args.force, progress=Progress(), bag=Path(args.bag) if args.bag else None,
-        bag_options=bag_options_from_args(args))
+    with cli_progress(label="mapcal calibrate") as progress:
+        cal, notes = calibrate_to_folder(
+            Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
+            Path(args.slam) if args.slam else None, out, options_from_args(args),
+            force=args.force, progress=Progress(progress), bag=Path(args.bag) if args.bag else None,
+            bag_options=bag_options_from_args(args))
     print_summary(cal, out, notes)
     return 0

@@ -48,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.demo_data import demo_scenario_dir
     from mapcal.jobs.calibration import Progress
     from mapcal.jobs.demo import recorded_time_offset, run_demo
+    from mapcal.progress import cli_progress
 
     src = demo_scenario_dir()
     print(f"demo scenario: {src}")
@@ -55,8 +56,9 @@ def run(args: argparse.Namespace) -> int:
         args.time_offset = recorded_time_offset(src)
         print(f"clock offset recorded with the demo: --time-offset {args.time_offset:g} s")
     out = Path(args.out)
-    demo = run_demo(out, options_from_args(args), query=args.query, force=args.force,
-                    progress=Progress(), scenario=src)
+    with cli_progress(label="mapcal demo") as progress:
+        demo = run_demo(out, options_from_args(args), query=args.query, force=args.force,
+                        progress=Progress(progress), scenario=src)
     cal_run = demo.calibration
     print_summary(cal_run.calibration, out, cal_run.label_notes)
     for line in demo.summary:

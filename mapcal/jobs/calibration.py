@@ -8,11 +8,8 @@ folder.
 
 from __future__ import annotations
 
-import sys
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TextIO
 
 from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
 from mapcal.bags.streams import BagStreamOptions, landmark_positions, read_bag_streams
@@ -22,24 +19,25 @@ from mapcal.gridmap import load_map
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import Layout, load_layout
 from mapcal.plots import write_overlay
+from mapcal.progress import ProgressFn, report
 from mapcal.report import write_calibration_yaml, write_maps, write_report
 from mapcal.semantic.labels import Label
 
 
 class Progress:
-    """Prints a step on stderr when it took more than ``min_seconds``."""
+    """Calibration's named steps as :mod:`mapcal.progress` calls (``progress(step, None)``).
 
-    def __init__(self, stream: TextIO | None = None, min_seconds: float = 1.0) -> None:
-        self._stream = stream if stream is not None else sys.stderr
-        self._min = min_seconds
-        self._name: str | None = None
-        self._start = 0.0
+    ``Progress(cli_progress_callback)`` shows each step on a terminal (the CLI
+    passes :func:`mapcal.progress.cli_progress`'s callback, None off a
+    terminal); ``Progress()`` is silent. Calling it with None ends the last step.
+    """
+
+    def __init__(self, progress: ProgressFn | None = None) -> None:
+        self._progress = progress
 
     def __call__(self, name: str | None) -> None:
-        now = time.perf_counter()
-        if self._name is not None and now - self._start > self._min:
-            print(f"mapcal: {self._name}: {now - self._start:.1f} s", file=self._stream, flush=True)
-        self._name, self._start = name, now
+        if name is not None:
+            report(self._progress, name, None)
 
 
 @dataclass(frozen=True)
@@ -78,7 +76,7 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
     from mapcal.nav.costmap import InflationParams
     from mapcal.semantic.labels import labels_to_map, snap_to_free
 
-    step = progress or Progress(min_seconds=float("inf"))
+    step = progress or Progress()
     step("reading inputs")
     layout = load_layout(layout_path)
     sensor = load_map(sensor_path)

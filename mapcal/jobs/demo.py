@@ -83,7 +83,7 @@ def run_demo(out: Path, options: CalibrationOptions, *, query: str = DEFAULT_QUE
         ("the demo scenario", src),
         *calibration_inputs(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
                             src / "slam.tum")])
-    step = progress or Progress(min_seconds=float("inf"))
+    step = progress or Progress()
     result = run_calibration(src / "layout.yaml", src / "sensor_map.yaml", src / "vlp.csv",
                              src / "slam.tum", options, progress=step)
     cal = result.calibration
