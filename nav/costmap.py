@@ -19,6 +19,7 @@ import numpy as np
 
 from mapcal.errors import ParamsError
 from mapcal.gridmap import map_to_cell
+from mapcal.memory import check_memory
 from mapcal.nav.jit import compiled
 
 #: costmap_2d cost values (cost_values.h).
@@ -26,6 +27,9 @@ FREE_SPACE = 0
 INSCRIBED_INFLATED_OBSTACLE = 253
 LETHAL_OBSTACLE = 254
 NO_INFORMATION = 255
+
+#: Peak bytes per cell of :func:`inflate` (squared distances, distance transform, costs, merge).
+COSTMAP_BYTES_PER_CELL = 40
 
 
 def describe_cost(cost: int) -> str:
@@ -378,6 +382,8 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     after OpenCV's distance transform, one compiled pass computes costs, merge
     and distances.
     """
+    check_memory(static.size * COSTMAP_BYTES_PER_CELL,
+                 f"building the costmap of {static.shape[1]} x {static.shape[0]} cells")
     static = np.ascontiguousarray(static, dtype=np.uint8)
     lethal = np.equal(static, LETHAL_OBSTACLE)
     if not params.inflation_enabled:
@@ -385,8 +391,6 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
                        resolution=float(resolution), origin=(0.0, 0.0, 0.0), params=params)
     cell_radius = math.ceil(params.inflation_radius / resolution)
     r2 = cell_radius * cell_radius
-    lut = np.zeros(r2 + 2, dtype=np.uint8)
-    lut[: r2 + 1] = compute_cost(np.sqrt(np.arange(r2 + 1)), resolution, params)
     sources = lethal | np.equal(static, NO_INFORMATION) if params.inflate_around_unknown else lethal
     merged = np.empty_like(static)
     if not sources.any():  # no source cell: no inflation at all
@@ -397,6 +401,12 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
 
         not_source = np.ascontiguousarray(~sources)
         dt = cv2.distanceTransform(not_source.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        # the table only needs the distances this map has: its size is bounded by the map's,
+        # not by inflation_radius / resolution (a 1e-5 m/px map would need a 22 GiB table)
+        top = min(r2, int(np.rint(float(dt.max()) ** 2)))
+        check_memory((top + 2) * 40, f"the inflation table of {top + 2} entries")
+        lut = np.zeros(top + 2, dtype=np.uint8)
+        lut[: top + 1] = compute_cost(np.sqrt(np.arange(top + 1)), resolution, params)
         distance = np.empty(static.shape, dtype=np.float32)
         _merge_inflation(static.reshape(-1), dt.reshape(-1), lut, bool(params.inflate_unknown),
                          merged.reshape(-1), distance.reshape(-1))

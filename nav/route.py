@@ -12,6 +12,7 @@ by the inscribed inflation - then a smaller robot radius would help).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -24,6 +25,7 @@ import numpy as np
 # The planner errors live in mapcal.errors (the one exception family); importable from here too.
 from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied, StartOutsideMap
 from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell_scalar
+from mapcal.memory import check_memory
 from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import passable_cells
@@ -136,6 +138,12 @@ class RouteResult:
         return data
 
 
+
+#: Peak bytes per map cell of a route (costmap, traversal costs, the planner's arrays),
+#: measured on 4000^2 maps (benchmarks/resources.py --big: bucket Dijkstra 28 B, A* 340 B per
+#: cell, process included): A*'s open set is the largest.
+PLAN_BYTES_PER_CELL = {"dijkstra": 40, "astar": 380, "ompl": 80}
+
 def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
     """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw."""
     vals = list(value)
@@ -158,15 +166,16 @@ def _costmap(occ_map: OccupancyMap, params: NavParams,
     if cache is not None:  # hashing the map is only needed to find cache entries
         digest = map_digest(grid, occ_map.resolution, occ_map.origin)
         key = f"{digest[:32]}-{params_digest(params.costmap)}"
-        costs = cache.load("costs", key, grid.shape)
-        dist = cache.load("dist", key, grid.shape)
+        inputs = {"map_sha256": digest, "costmap": dataclasses.asdict(params.costmap)}
+        costs = cache.load("costs", key, grid.shape, inputs)
+        dist = cache.load("dist", key, grid.shape, inputs)
         if costs is not None and dist is not None:
             return Costmap(costs=costs, distance=dist, resolution=float(occ_map.resolution),
                            origin=occ_map.origin, params=params.costmap), key
     cm = build_costmap(grid, occ_map.resolution, occ_map.origin, params.costmap)
     if cache is not None:
-        cache.save("costs", key, cm.costs)
-        cache.save("dist", key, cm.distance)
+        cache.save("costs", key, cm.costs, inputs)
+        cache.save("dist", key, cm.distance, inputs)
     return cm, key
 
 
@@ -268,6 +277,9 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
         raise PlanningError(f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
     p = params or NavParams()
     s_pose, g_pose = _pose(start, "start"), _pose(goal, "goal")
+    rows, cols = occ_map.height, occ_map.width
+    check_memory(rows * cols * PLAN_BYTES_PER_CELL.get(planner, PLAN_BYTES_PER_CELL["ompl"]),
+                 f"planning with {planner} on {cols} x {rows} cells")
     cache = FieldCache(Path(cache_dir)) if cache_dir is not None else None
     t0 = time.perf_counter()
     report(progress, "costmap", 0.0)
@@ -285,6 +297,8 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
                                 cache_key=f"{key}-{params_digest(p.planner)}",
                                 rng_seed=rng_seed, time_budget=time_budget))
     cost, xy = out.cost, out.xy
+    if cache is not None:
+        notes.extend(cache.notes)
     if not math.isfinite(cost):
         notes.append(_unreachable_reason(cm, p, s, g))
         ms = (time.perf_counter() - t0) * 1e3

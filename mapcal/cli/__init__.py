@@ -9,13 +9,15 @@ Each sub-command lives in its own module of this package and exposes
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import importlib.util
 import json
 import re
+import signal
 import sys
 from collections.abc import Sequence
-from types import ModuleType
+from types import FrameType, ModuleType
 from typing import NoReturn
 
 from mapcal import __version__
@@ -25,10 +27,6 @@ from mapcal.errors import MapcalError
 COMMANDS = ("demo", "calibrate", "route", "navigate", "export", "edit", "vlp", "bag_info", "bag_export",
             "synth", "info", "formats")
 
-#: Commands reserved in COMMANDS whose module is still being built: while the module file is
-#: absent the command is left out of ``mapcal --help``. Each name leaves this set when its module
-#: lands. Every other command must import, and one that does not is a broken install: loud.
-PENDING = frozenset({"vlp", "bag_info", "bag_export"})
 
 _NEGATIVE_VALUE = re.compile(r"^-\d|^-\.\d")
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
@@ -140,9 +138,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 def command_modules(only: str | None = None) -> list[ModuleType]:
     """The modules of :data:`COMMANDS` (or just the module ``only``), imported, in order.
 
-    A :data:`PENDING` name whose module file is absent is skipped (not built yet).
-    Any other command module that is absent or fails to import raises, naming the
-    module and the cause: a broken install must not lose a command silently.
+    A command module that is absent or fails to import raises, naming the module
+    and the cause: a broken install must not lose a command silently.
 
     Raises
     ------
@@ -152,8 +149,6 @@ def command_modules(only: str | None = None) -> list[ModuleType]:
     modules = []
     for name in COMMANDS if only is None else (only,):
         qualified = f"mapcal.cli.{name}"
-        if name in PENDING and importlib.util.find_spec(qualified) is None:
-            continue
         try:
             modules.append(importlib.import_module(qualified))
         except ImportError as exc:
@@ -163,31 +158,75 @@ def command_modules(only: str | None = None) -> list[ModuleType]:
     return modules
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary outputs) runs."""
+
+
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    raise Terminated()
+
+
+def _on_sigterm() -> None:
+    """Turn SIGTERM into :class:`Terminated` (main thread only; elsewhere leave it alone)."""
+    with contextlib.suppress(ValueError, OSError):  # not the main thread: leave it alone
+        signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def _one_line(exc: MapcalError) -> str:
+    """The message on one line, capped (a message never echoes a 100 kB value in full)."""
+    message = " ".join(str(exc).split()) or type(exc).__name__
+    return message if len(message) <= 2000 else message[:2000] + " ..."
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status."""
-    args_in = sys.argv[1:] if argv is None else list(argv)
-    named = command_module(args_in[0]) if args_in and not args_in[0].startswith("-") else None
-    parser = build_parser(named)
-    split = check_split_coordinates(args_in)
-    if split is not None:
-        parser.error(split)
-    args = parser.parse_args(join_negative_values(args_in))
-    _quiet_opencv()   # after parsing: `--help` and usage errors need no OpenCV
+    """Run ``mapcal`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit status.
+
+    0 success, 2 a :class:`MapcalError` (one ``error:`` line), 130 Ctrl-C,
+    143 SIGTERM (both clean up their temporary outputs first), 1 a bug.
+    """
+    _on_sigterm()
     try:
-        return int(args.func(args) or 0)
+        args_in = sys.argv[1:] if argv is None else list(argv)
+        named = command_module(args_in[0]) if args_in and not args_in[0].startswith("-") else None
+        parser = build_parser(named)
+        split = check_split_coordinates(args_in)
+        if split is not None:
+            parser.error(split)
+        args = parser.parse_args(join_negative_values(args_in))
+        _quiet_opencv()   # after parsing: `--help` and usage errors need no OpenCV
+        return _run(args)
+    except Terminated:
+        print("error: terminated (SIGTERM); no output was written", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("error: interrupted; no output was written", file=sys.stderr)
+        return 130
+
+
+def _run(args: argparse.Namespace) -> int:
+    import warnings
+
+    import numpy as np
+
+    try:
+        # numpy's floating-point warnings never reach stderr: overflow and invalid values are
+        # checked where they matter and reported as errors
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return int(args.func(args) or 0)
     except MapcalError as exc:
-        message = " ".join(str(exc).split()) or type(exc).__name__
         if getattr(args, "command", None) == "route" and getattr(args, "json", False):
             # DESIGN 5: --json prints its object on failure too
             obj = dict(getattr(exc, "json_object", None) or {})
-            obj.setdefault("reason", message)
+            obj.setdefault("reason", _one_line(exc))
             obj["reachable"] = False
             print(json.dumps(obj))
-        print(f"error: {message}", file=sys.stderr)
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
+    except OverflowError as exc:
+        print(f"error: a number is too large to compute with ({exc}); check the inputs for "
+              "values far outside a map's range", file=sys.stderr)
+        return 2
     except BrokenPipeError:
         return 0
 

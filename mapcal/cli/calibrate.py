@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from mapcal.atomic import FORCE_HELP
 from mapcal.cli.options import (
     add_bag_stream_arguments,
     add_calibration_arguments,
@@ -63,7 +64,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                    help="ROS 1 .bag, ROS 2 bag folder, .db3 or .mcap supplying whichever of "
                         "--vlp / --slam is not given")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--max-pixels", type=int, default=None, metavar="N",
                    help="refuse plan / map images with more pixels (default 400000000 or "
                         "$MAPCAL_MAX_PIXELS)")
@@ -75,15 +76,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def run(args: argparse.Namespace) -> int:
     """Run ``mapcal calibrate``."""
     from mapcal.jobs.calibration import Progress, calibrate_to_folder
+    from mapcal.progress import cli_progress
 
     out = Path(args.out)
     if args.bag is None and (args.vlp is None or args.slam is None):
         raise InputError("calibrate needs --vlp V.csv and --slam P.tum, or --bag BAG for the "
                          "stream(s) not given as files")
-    cal, notes = calibrate_to_folder(
-        Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
-        Path(args.slam) if args.slam else None, out, options_from_args(args),
-        force=args.force, progress=Progress(), bag=Path(args.bag) if args.bag else None,
-        bag_options=bag_options_from_args(args), max_pixels=args.max_pixels)
+    with cli_progress(label="mapcal calibrate") as progress:
+        cal, notes = calibrate_to_folder(
+            Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
+            Path(args.slam) if args.slam else None, out, options_from_args(args),
+            force=args.force, progress=Progress(progress), bag=Path(args.bag) if args.bag else None,
+            bag_options=bag_options_from_args(args), max_pixels=args.max_pixels)
     print_summary(cal, out, notes)
     return 0

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from mapcal.atomic import FORCE_HELP
+from mapcal.jobs.export import MAX_RADIUS_M
 from mapcal.nav.costmap import InflationParams
 from mapcal.semantic.export import FORMATS
 
@@ -52,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--format", required=True, choices=FORMATS, help="what to write")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be new or empty)")
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame (docs/formats.md)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--dialect", choices=("nav2", "ros1"), default="nav2",
                    help="rules for reading MAP.yaml (default nav2: inclusive thresholds)")
     p.add_argument("--params", metavar="ros_params.yaml",
@@ -61,10 +63,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--strict-params", action="store_true",
                    help="unknown keys in --params are errors (default: one warning)")
     p.add_argument("--robot-radius", type=float, metavar="M",
-                   help="robot_radius in metres, overrides --params "
+                   help=f"robot_radius in metres (0..{MAX_RADIUS_M:g}), overrides --params "
                    f"(default {InflationParams().robot_radius}, TurtleBot3 Burger)")
     p.add_argument("--inflation-radius", type=float, metavar="M",
-                   help=f"costmap inflation_radius in metres (default {InflationParams().inflation_radius})")
+                   help=f"costmap inflation_radius in metres, 0..{MAX_RADIUS_M:g} "
+                        f"(default {InflationParams().inflation_radius})")
     p.add_argument("--no-snap", action="store_true",
                    help="keep label positions as given, even in obstacles")
     p.add_argument("--straight-only", action="store_true",
@@ -86,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     result = export_to_folder(Path(args.map), args.format, out,
                               labels_path=Path(args.labels) if args.labels else None,
                               inflation=params, dialect=args.dialect, snap=not args.no_snap,
-                              straight_only=args.straight_only, force=args.force)
+                              straight_only=args.straight_only, force=args.force,
+                              params_path=Path(args.params) if args.params else None)
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     for note in result.notes:

@@ -10,7 +10,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mapcal.calibrate import METHODS, MODEL_CHOICES, WARPS, Calibration, CalibrationOptions
+from mapcal.calibrate import (
+    METHODS,
+    MODEL_CHOICES,
+    WARPS,
+    Calibration,
+    CalibrationOptions,
+)
 
 if TYPE_CHECKING:
     from mapcal.bags.streams import BagStreamOptions

@@ -10,16 +10,23 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.errors import InputError, PlanningError
+from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
+from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.nav.route import RouteResult
 from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
+
+#: Largest |coordinate| accepted in a pose, metres (far beyond any map; keeps arithmetic finite).
+MAX_COORDINATE = 1e7
+
+#: OMPL seeds are unsigned 64-bit integers.
+MAX_SEED = 2**64 - 1
 
 #: A pose as the route job takes it: x, y (metres) and an optional yaw (radians).
 Pose = tuple[float, float, float | None]
@@ -45,16 +52,17 @@ def parse_pose(text: str, option: str = "--from") -> Pose | None:
     >>> parse_pose("D49") is None
     True
     """
-    parts = [t.strip() for t in text.replace(";", ",").split(",")]
+    parts = [t.strip() for t in text[:1000].replace(";", ",").split(",")]
     try:
         vals = [float(t) for t in parts]
     except ValueError:
         return None
     if len(vals) == 1:
         return None
-    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians) "
-                         "or a label")
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE
+                                          for v in vals):
+        raise InputError(f"{option} {short_repr(text)}: give X,Y or X,Y,YAW (metres and radians, "
+                         f"|value| <= {MAX_COORDINATE:g}) or a label")
     return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
 
 
@@ -181,6 +189,10 @@ def write_route_files(result: RouteResult, folder: Path, ends: Endpoints) -> Non
     (folder / "route.png").write_bytes(png)
 
 
+#: Longest --time-budget, seconds (OMPL's PRM grows its roadmap for as long as it is given).
+MAX_TIME_BUDGET_S = 60.0
+
+
 @dataclass(frozen=True)
 class RouteOptions:
     """How to plan a request (see ``mapcal route --help``).
@@ -273,26 +285,72 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         When the goal is unreachable (the message gives the planner's reason;
         ``json_object`` the ``--json`` object).
     """
-    from mapcal.gridmap import load_map
-    from mapcal.nav.route import PLANNERS, plan_route
+    from mapcal.nav.route import PLANNERS
 
     if options.planner is not None and options.planner not in PLANNERS:
         raise PlanningError(f"--planner {options.planner!r}: unknown planner; "
                             f"use one of {', '.join(PLANNERS)}")
+    target: OutputTarget | None = None
     if out is not None:
-        check_output_dir(out, force)
-    if not (options.time_budget > 0 and math.isfinite(options.time_budget)):
-        raise InputError(f"--time-budget {options.time_budget}: must be a positive number of seconds")
-    if options.cache is not None:
-        from mapcal.nav.field_cache import FieldCache
+        target = prepare_output(out, force=force, inputs=[
+            *with_images("--map", map_path), ("--labels", labels_path),
+            ("--params", options.params), ("--cache", options.cache)])
+    if not 0 < options.time_budget <= MAX_TIME_BUDGET_S:  # also refuses NaN
+        raise InputError(f"--time-budget {options.time_budget:g}: must be a number of seconds in "
+                         f"(0, {MAX_TIME_BUDGET_S:g}]")
+    if not 0 <= options.seed <= MAX_SEED:
+        raise InputError(f"--seed {short_repr(options.seed)}: OMPL seeds are 0..2**64-1")
+    if options.cache is None:
+        return _route(map_path, query, to, start, labels_path, options, target, progress)
+    from mapcal.nav.field_cache import FieldCache
 
-        FieldCache(options.cache).check_writable()
+    new_cache = [p for p in (options.cache, *options.cache.parents) if not os.path.lexists(p)]
+    FieldCache(options.cache).check_writable()
+    try:
+        return _route(map_path, query, to, start, labels_path, options, target, progress)
+    except BaseException:
+        for folder in new_cache:  # a failed run leaves no empty cache folder behind
+            try:
+                os.rmdir(folder)
+            except OSError:
+                break
+        raise
+
+
+def check_route_memory(map_path: Path, planner: str) -> None:
+    """Refuse, before the map is decoded, a route whose planner would exceed the memory limit.
+
+    The map's size comes from its image header (:func:`mapcal.imageio.image_size_from_header`);
+    the per-cell figures are :data:`mapcal.nav.route.PLAN_BYTES_PER_CELL`. A map whose size
+    cannot be read here is left to the reader, which reports it.
+    """
+    from mapcal.atomic import referenced_image
+    from mapcal.imageio import image_size_from_header
+    from mapcal.memory import check_memory
+    from mapcal.nav.route import PLAN_BYTES_PER_CELL
+
+    image = referenced_image(map_path)
+    size = image_size_from_header(image) if image is not None else None
+    if size is not None:
+        per_cell = PLAN_BYTES_PER_CELL.get(planner, PLAN_BYTES_PER_CELL["ompl"])
+        check_memory(size[0] * size[1] * per_cell,
+                     f"--map {map_path}: planning with {planner} on {size[0]} x {size[1]} cells")
+
+
+def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
+           labels_path: Path | None, options: RouteOptions,
+           target: OutputTarget | None, progress: ProgressFn | None) -> RouteRun:
+    """The part of :func:`route_request` after the checks of the options and of ``--out``."""
+    from mapcal.gridmap import load_map
+    from mapcal.nav.route import plan_route
+
     labels = None
     if labels_path is not None:
         from mapcal.semantic.labels import load_labels
 
         labels = load_labels(labels_path)
     ends = resolve_endpoints(query, to, start, labels)
+    check_route_memory(map_path, options.planner)
     occ_map = load_map(map_path)
     params = None
     warnings: tuple[str, ...] = ()
@@ -314,7 +372,7 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         if raise_unreachable:
             raise run.unreachable_error(map_path)
         return run
-    if out is not None:
-        with atomic_output_dir(out, force) as tmp:
+    if target is not None:
+        with atomic_output_dir(target) as tmp:
             write_route_files(result, tmp, ends)
     return run
