@@ -301,13 +301,15 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
     if not 0 <= options.seed <= MAX_SEED:
         raise InputError(f"--seed {short_repr(options.seed)}: OMPL seeds are 0..2**64-1")
     if options.cache is None:
-        return _route(map_path, query, to, start, labels_path, options, target, progress)
+        return _route(map_path, query, to, start, labels_path, options, target, progress,
+                      raise_unreachable)
     from mapcal.nav.field_cache import FieldCache
 
     new_cache = [p for p in (options.cache, *options.cache.parents) if not os.path.lexists(p)]
     FieldCache(options.cache).check_writable()
     try:
-        return _route(map_path, query, to, start, labels_path, options, target, progress)
+        return _route(map_path, query, to, start, labels_path, options, target, progress,
+                      raise_unreachable)
     except BaseException:
         for folder in new_cache:  # a failed run leaves no empty cache folder behind
             try:
@@ -339,7 +341,8 @@ def check_route_memory(map_path: Path, planner: str) -> None:
 
 def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
            labels_path: Path | None, options: RouteOptions,
-           target: OutputTarget | None, progress: ProgressFn | None) -> RouteRun:
+           target: OutputTarget | None, progress: ProgressFn | None,
+           raise_unreachable: bool = True) -> RouteRun:
     """The part of :func:`route_request` after the checks of the options and of ``--out``."""
     from mapcal.gridmap import load_map
     from mapcal.nav.route import plan_route
@@ -350,7 +353,7 @@ def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
 
         labels = load_labels(labels_path)
     ends = resolve_endpoints(query, to, start, labels)
-    check_route_memory(map_path, options.planner)
+    check_route_memory(map_path, options.planner or "dijkstra")
     occ_map = load_map(map_path)
     params = None
     warnings: tuple[str, ...] = ()
