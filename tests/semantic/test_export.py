@@ -397,7 +397,8 @@ def test_random_maps_edges_free_and_connectivity_matches_reachability(seed: int)
 def test_export_snaps_with_the_footprint_inscribed_radius(tmp_path: Path,
                                                           capsys: pytest.CaptureFixture[str],
                                                           office_files: dict[str, Path]) -> None:
-    params = tmp_path / "jackal.yaml"
+    (tmp_path / "params").mkdir()
+    params = tmp_path / "params" / "jackal.yaml"   # outside --out's folder (the --out guard)
     params.write_text("footprint: '[[-0.21, -0.165], [-0.21, 0.165], [0.21, 0.165], [0.21, -0.165]]'\n"
                       "footprint_padding: 0.1\nodometry_topic: odom\n")
     rc, _, err = _run(capsys, "export", str(office_files["map"]), "--format", "nav2", "--labels",
