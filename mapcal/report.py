@@ -12,12 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from mapcal.atomic import atomic_write_bytes
 from mapcal.calibrate import Calibration
 from mapcal.errors import OutputError
 from mapcal.gridmap import OccupancyMap, save_map
+from mapcal.yamlio import dump_yaml
 
 CALIBRATION_FILE = "calibration.yaml"
 MAP_FILE = "calibrated_map.yaml"
@@ -79,8 +78,8 @@ def calibration_document(cal: Calibration) -> dict[str, Any]:
 def write_calibration_yaml(cal: Calibration, out_dir: Path) -> Path:
     """Write ``calibration.yaml`` into ``out_dir``; returns its path."""
     text = "# mapcal calibration (docs/formats.md): layout pixel -> map metres, SLAM -> map\n"
-    text += yaml.safe_dump(calibration_document(cal), sort_keys=False, default_flow_style=None,
-                           width=110, allow_unicode=True)
+    text += dump_yaml(calibration_document(cal), sort_keys=False, default_flow_style=None,
+                      width=110, allow_unicode=True)
     return atomic_write_bytes(Path(out_dir) / CALIBRATION_FILE, text.encode("utf-8"))
 
 
@@ -105,6 +104,29 @@ def write_maps(cal: Calibration, out_dir: Path) -> list[Path]:
         yaml_path = save_map(occ_map, out / name)
         paths += [yaml_path, yaml_path.with_suffix(".pgm")]
     return paths
+
+
+def static_transform_commands(slam_to_map: tuple[float, float, float],
+                              child_frame: str = "slam_map") -> tuple[str, str]:
+    """``slam_to_map`` as ready ROS 1 and ROS 2 ``static_transform_publisher`` commands.
+
+    ``slam_to_map`` (x, y in metres, yaw in radians) maps SLAM-frame poses to
+    map-frame poses, i.e. it is the pose of the SLAM frame in the map frame:
+    parent ``map``, child the SLAM map's frame.
+
+    >>> ros1, ros2 = static_transform_commands((1.0, -2.5, 0.5))
+    >>> ros1
+    'rosrun tf static_transform_publisher 1.0 -2.5 0 0.5 0 0 map slam_map 100'
+    >>> ros2.split(" --")[1:]
+    ['x 1.0', 'y -2.5', 'z 0', 'yaw 0.5', 'pitch 0', 'roll 0', 'frame-id map', 'child-frame-id slam_map']
+    """
+    from mapcal.yamlio import plain_float
+
+    x, y, yaw = (plain_float(round(float(v), 9) + 0.0) for v in slam_to_map)
+    ros1 = f"rosrun tf static_transform_publisher {x} {y} 0 {yaw} 0 0 map {child_frame} 100"
+    ros2 = (f"ros2 run tf2_ros static_transform_publisher --x {x} --y {y} --z 0 --yaw {yaw} "
+            f"--pitch 0 --roll 0 --frame-id map --child-frame-id {child_frame}")
+    return ros1, ros2
 
 
 def _fmt(x: float | None, nd: int = 3) -> str:
@@ -138,6 +160,14 @@ def report_markdown(cal: Calibration, *, inputs: dict[str, str] | None = None,
                      f"[{m.origin[0]:.3f}, {m.origin[1]:.3f}, 0]")
     if n_labels is not None:
         lines.append(f"- labels carried to the map frame: {n_labels}")
+    ros1, ros2 = static_transform_commands(cal.slam_to_map)
+    lines += ["", "## ROS hand-off", "",
+              ("Serve `calibrated_map.yaml` (or `aligned_sensor_map.yaml`, the robot's own map on "
+               "the same grid) with map_server, and publish `slam_to_map` as a static transform "
+               "from `map` to the SLAM map's frame (replace `slam_map` with its name, e.g. the "
+               "`map_frame` of slam_toolbox / gmapping):"), "",
+              "ROS 1 (x y z yaw pitch roll frame child period_ms):", "", "```sh", ros1, "```", "",
+              "ROS 2:", "", "```sh", ros2, "```"]
     lines += ["", "## Key points", "",
               "| landmark | n | layout px (u, v) | SLAM (x, y) m | spread m | residual m | "
               "leave-one-out m | used |",

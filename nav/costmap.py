@@ -19,6 +19,7 @@ import numpy as np
 
 from mapcal.errors import ParamsError
 from mapcal.gridmap import map_to_cell
+from mapcal.memory import check_memory
 from mapcal.nav.jit import compiled
 
 #: costmap_2d cost values (cost_values.h).
@@ -26,6 +27,26 @@ FREE_SPACE = 0
 INSCRIBED_INFLATED_OBSTACLE = 253
 LETHAL_OBSTACLE = 254
 NO_INFORMATION = 255
+
+#: Peak bytes per cell of :func:`inflate` (squared distances, distance transform, costs, merge).
+COSTMAP_BYTES_PER_CELL = 40
+
+
+def describe_cost(cost: int) -> str:
+    """A costmap_2d cost value in words, e.g. ``"253 (inscribed: nearer an obstacle than the
+    robot's inscribed radius)"``, for messages."""
+    c = int(cost)
+    if c == NO_INFORMATION:
+        words = "unknown space (no information)"
+    elif c == LETHAL_OBSTACLE:
+        words = "lethal: an obstacle"
+    elif c == INSCRIBED_INFLATED_OBSTACLE:
+        words = "inscribed: nearer an obstacle than the robot's inscribed radius"
+    elif c == FREE_SPACE:
+        words = "free"
+    else:
+        words = "inflated: near an obstacle"
+    return f"{c} ({words})"
 
 
 @dataclass(frozen=True)
@@ -35,10 +56,15 @@ class InflationParams:
     Attributes
     ----------
     robot_radius : float
-        Metres; radius of the circular footprint (TurtleBot3 Burger 0.105).
+        Metres; radius of the circular footprint (TurtleBot3 Burger 0.105),
+        used when ``footprint`` is empty.
+    footprint : tuple of (x, y) pairs
+        The robot's polygon in its base frame, metres (costmap_2d ``footprint``);
+        empty for a circular robot. It takes precedence over ``robot_radius``.
     footprint_padding : float
-        Metres added to the footprint (costmap_2d default 0.01); the inscribed
-        radius is ``robot_radius + footprint_padding``.
+        Metres added to the footprint (costmap_2d default 0.01): each polygon
+        vertex moves outward by the padding along each axis, as costmap_2d's
+        ``padFootprint``; a circle's radius grows by the padding.
     inflation_radius : float
         Metres; cells farther than this from a lethal cell get no inflation cost (0.55).
     cost_scaling_factor : float
@@ -49,15 +75,27 @@ class InflationParams:
         Static layer: OccupancyGrid values at or above it are lethal (100).
     inflate_unknown : bool
         Inflation layer: whether unknown cells take inflation costs (False).
+    inflation_enabled : bool
+        The inflation layer's ``enabled``: False leaves the static costs alone
+        (no inscribed or decaying costs; the robot plans as a point).
+    inflate_around_unknown : bool
+        Nav2 inflation layer: unknown cells are obstacle sources too (False).
+    trinary_costmap : bool
+        Static layer: True maps OccupancyGrid values below the lethal threshold
+        to free; False scales them to ``value / lethal_cost_threshold * 254``.
     """
 
     robot_radius: float = 0.105
+    footprint: tuple[tuple[float, float], ...] = ()
     footprint_padding: float = 0.01
     inflation_radius: float = 0.55
     cost_scaling_factor: float = 10.0
     track_unknown_space: bool = True
     lethal_cost_threshold: int = 100
     inflate_unknown: bool = False
+    inflation_enabled: bool = True
+    inflate_around_unknown: bool = False
+    trinary_costmap: bool = True
 
     def __post_init__(self) -> None:
         for name in ("robot_radius", "footprint_padding", "inflation_radius",
@@ -70,11 +108,99 @@ class InflationParams:
         if not 1 <= int(self.lethal_cost_threshold) <= 100:
             raise ParamsError("costmap parameter 'lethal_cost_threshold' must be in 1..100, "
                               f"got {self.lethal_cost_threshold!r}")
+        if self.footprint:
+            pts = np.asarray(self.footprint, dtype=float)
+            if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3 or not np.isfinite(pts).all():
+                raise ParamsError("costmap parameter 'footprint' must hold at least 3 [x, y] "
+                                  f"points in metres, got {self.footprint!r}")
+            object.__setattr__(self, "footprint",
+                               tuple((float(x), float(y)) for x, y in pts))
 
     @property
     def inscribed_radius(self) -> float:
-        """Metres: ``robot_radius + footprint_padding``."""
+        """Metres: the padded footprint's inscribed radius (:func:`footprint_radii`).
+
+        A circular robot (no ``footprint``) gives ``robot_radius +
+        footprint_padding``: the exact padded circle. costmap_2d approximates
+        the circle by a 16-gon before padding, whose inscribed radius is a few
+        millimetres smaller (0.1127 instead of 0.115 m for 0.105 + 0.01); the
+        exact circle marks a few more cells INSCRIBED, which is on the safe side.
+        """
+        if self.footprint:
+            return footprint_radii(self.footprint, self.footprint_padding)[0]
         return float(self.robot_radius + self.footprint_padding)
+
+    @property
+    def collision_radius(self) -> float:
+        """Metres: the disc a simulated robot collides with - ``robot_radius``, or for a
+        ``footprint`` its unpadded inscribed radius (a polygon's corners are not checked)."""
+        if self.footprint:
+            return footprint_radii(self.footprint, 0.0)[0]
+        return float(self.robot_radius)
+
+    @property
+    def circumscribed_radius(self) -> float:
+        """Metres: the padded footprint's circumscribed radius (:func:`footprint_radii`)."""
+        if self.footprint:
+            return footprint_radii(self.footprint, self.footprint_padding)[1]
+        return float(self.robot_radius + self.footprint_padding)
+
+
+def pad_footprint(points: np.ndarray, padding: float) -> np.ndarray:
+    """costmap_2d's ``padFootprint``: each vertex moves ``padding`` outward along each axis.
+
+    Parameters
+    ----------
+    points : array_like of shape (N, 2)
+        Polygon vertices in the robot's base frame, metres.
+    padding : float
+        Metres; ``x += sign(x) * padding``, ``y += sign(y) * padding`` (sign 0 for 0).
+
+    Returns
+    -------
+    ndarray of shape (N, 2)
+    """
+    pts = np.asarray(points, dtype=float)
+    return pts + np.sign(pts) * float(padding)
+
+
+def footprint_radii(points: object, padding: float = 0.0) -> tuple[float, float]:
+    """Inscribed and circumscribed radii of a padded footprint, as costmap_2d computes them.
+
+    costmap_2d (``footprint.cpp`` ``calculateMinAndMaxDistances``, applied to
+    the padded polygon in ``Costmap2DROS::setRobotFootprint``): the inscribed
+    radius is the smallest distance from the robot's origin to any edge
+    segment, the circumscribed radius the largest vertex distance.
+
+    Parameters
+    ----------
+    points : array_like of shape (N, 2)
+        Polygon vertices (base frame, metres), N >= 3, in order.
+    padding : float
+        ``footprint_padding``, metres (:func:`pad_footprint`).
+
+    Returns
+    -------
+    (inscribed, circumscribed) : tuple of float
+        Metres.
+
+    Examples
+    --------
+    TurtleBot3 Burger's ROS 1 footprint with the 0.01 m default padding:
+
+    >>> burger = [[-0.105, -0.105], [-0.105, 0.105], [0.041, 0.105], [0.041, -0.105]]
+    >>> [round(r, 4) for r in footprint_radii(burger, 0.01)]
+    [0.051, 0.1626]
+    """
+    a = pad_footprint(np.asarray(points, dtype=float), padding)
+    b = np.roll(a, -1, axis=0)
+    d = b - a
+    length_sq = np.einsum("ij,ij->i", d, d)
+    t = np.clip(-np.einsum("ij,ij->i", a, d) / np.where(length_sq > 0, length_sq, 1.0), 0.0, 1.0)
+    nearest = a + t[:, None] * d
+    inscribed = float(np.min(np.hypot(nearest[:, 0], nearest[:, 1])))
+    circumscribed = float(np.max(np.hypot(a[:, 0], a[:, 1])))
+    return inscribed, circumscribed
 
 
 @dataclass(frozen=True)
@@ -158,11 +284,17 @@ def static_layer(grid: np.ndarray, params: InflationParams) -> np.ndarray:
     Returns
     -------
     ndarray of shape (H, W), uint8
-        254 lethal, 255 unknown (or 0 without ``track_unknown_space``), 0 free.
+        254 lethal, 255 unknown (or 0 without ``track_unknown_space``), 0 free;
+        with ``trinary_costmap: false`` values between scale to
+        ``(uchar)(value / lethal_cost_threshold * 254)`` as costmap_2d's
+        ``interpretValue``.
     """
     g = np.asarray(grid).astype(np.int16)
     unknown = g < 0
     out = np.zeros(g.shape, dtype=np.uint8)
+    if not params.trinary_costmap:
+        known = ~unknown
+        out[known] = (g[known] / params.lethal_cost_threshold * LETHAL_OBSTACLE).astype(np.uint8)
     out[g >= params.lethal_cost_threshold] = LETHAL_OBSTACLE
     if params.track_unknown_space:
         out[unknown] = NO_INFORMATION
@@ -213,6 +345,13 @@ def _merge_inflation(static: np.ndarray, dt: np.ndarray, lut: np.ndarray, inflat
         distance[i] = np.float32(math.sqrt(np.float32(d2)))
 
 
+def _lethal_distance(lethal: np.ndarray) -> np.ndarray:
+    """Distance in cells from every cell centre to the nearest lethal cell (inf without one)."""
+    if not lethal.any():
+        return np.full(lethal.shape, np.inf, dtype=np.float32)
+    return np.sqrt(lethal_distance_sq(lethal).astype(np.float32))
+
+
 def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> Costmap:
     """Add the inflation layer to static costs.
 
@@ -235,28 +374,44 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     Cells within ``ceil(inflation_radius / resolution)`` cells of a lethal
     cell take ``max(old, compute_cost(d))``; an unknown cell keeps 255 unless
     the cost is inscribed or lethal, or ``inflate_unknown`` is set and the cost
-    is positive (costmap_2d's inflation update rule). Costs come from a lookup
-    table over the integer squared distance (:func:`lethal_distance_sq`'s
-    rounding), filled by :func:`compute_cost`; after OpenCV's distance
-    transform, one compiled pass computes costs, merge and distances.
+    is positive (costmap_2d's inflation update rule). ``inflate_around_unknown``
+    makes unknown cells sources as well (Nav2; an unknown cell then becomes
+    lethal, as there); ``inflation_enabled=False`` returns the static costs.
+    Costs come from a lookup table over the integer squared distance
+    (:func:`lethal_distance_sq`'s rounding), filled by :func:`compute_cost`;
+    after OpenCV's distance transform, one compiled pass computes costs, merge
+    and distances.
     """
+    check_memory(static.size * COSTMAP_BYTES_PER_CELL,
+                 f"building the costmap of {static.shape[1]} x {static.shape[0]} cells")
     static = np.ascontiguousarray(static, dtype=np.uint8)
+    lethal = np.equal(static, LETHAL_OBSTACLE)
+    if not params.inflation_enabled:
+        return Costmap(costs=static.copy(), distance=_lethal_distance(lethal),
+                       resolution=float(resolution), origin=(0.0, 0.0, 0.0), params=params)
     cell_radius = math.ceil(params.inflation_radius / resolution)
     r2 = cell_radius * cell_radius
-    lut = np.zeros(r2 + 2, dtype=np.uint8)
-    lut[: r2 + 1] = compute_cost(np.sqrt(np.arange(r2 + 1)), resolution, params)
-    not_lethal = np.not_equal(static, LETHAL_OBSTACLE)
+    sources = lethal | np.equal(static, NO_INFORMATION) if params.inflate_around_unknown else lethal
     merged = np.empty_like(static)
-    if not_lethal.all():  # no lethal cell: no inflation at all
+    if not sources.any():  # no source cell: no inflation at all
         merged[...] = static
         distance = np.full(static.shape, np.inf, dtype=np.float32)
     else:
         import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
 
-        dt = cv2.distanceTransform(not_lethal.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        not_source = np.ascontiguousarray(~sources)
+        dt = cv2.distanceTransform(not_source.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        # the table only needs the distances this map has: its size is bounded by the map's,
+        # not by inflation_radius / resolution (a 1e-5 m/px map would need a 22 GiB table)
+        top = min(r2, int(np.rint(float(dt.max()) ** 2)))
+        check_memory((top + 2) * 40, f"the inflation table of {top + 2} entries")
+        lut = np.zeros(top + 2, dtype=np.uint8)
+        lut[: top + 1] = compute_cost(np.sqrt(np.arange(top + 1)), resolution, params)
         distance = np.empty(static.shape, dtype=np.float32)
         _merge_inflation(static.reshape(-1), dt.reshape(-1), lut, bool(params.inflate_unknown),
                          merged.reshape(-1), distance.reshape(-1))
+        if sources is not lethal:  # Costmap.distance is to lethal cells only
+            distance = _lethal_distance(lethal)
     return Costmap(costs=merged, distance=distance,
                    resolution=float(resolution), origin=(0.0, 0.0, 0.0), params=params)
 

@@ -131,12 +131,13 @@ def _plan_dijkstra(req: PlanRequest) -> PlanOutput:
     shape = req.costs_padded.shape
     pot: np.ndarray | None = None
     name = f"{req.cache_key}-{g[0]}_{g[1]}"
+    inputs = {"costmap_key": req.cache_key, "goal_cell": [int(g[0]), int(g[1])]}
     if req.cache is not None:
-        pot = req.cache.load("potential", name, shape)
+        pot = req.cache.load("potential", name, shape, inputs)
     if pot is None:
         pot = bucket_potential(req.costs_padded, req.lut, g, None if req.cache is not None else s)
         if req.cache is not None:
-            req.cache.save("potential", name, pot)
+            req.cache.save("potential", name, pot, inputs)
     cost = float(pot[s[0] + 1, s[1] + 1])
     if not math.isfinite(cost):
         return PlanOutput(cost=math.inf)

@@ -12,6 +12,7 @@ by the inscribed inflation - then a smaller robot radius would help).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -23,7 +24,8 @@ import numpy as np
 
 # The planner errors live in mapcal.errors (the one exception family); importable from here too.
 from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied, StartOutsideMap
-from mapcal.gridmap import OccupancyMap, map_to_cell_scalar
+from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell_scalar
+from mapcal.memory import check_memory
 from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
 from mapcal.nav.dijkstra import passable_cells
@@ -69,6 +71,9 @@ class RouteResult:
         Label id of the goal, when it came from a label.
     costmap : Costmap or None
         The costmap planned on (for plots).
+    snapped : dict
+        ``{"start": (x, y, distance_m), "goal": ...}``: the free cell centre a
+        start or goal in an impassable cell moved to (map frame, m).
     """
 
     start: tuple[float, float, float]
@@ -83,6 +88,7 @@ class RouteResult:
     notes: tuple[str, ...] = ()
     goal_id: str | None = None
     costmap: Costmap | None = field(default=None, repr=False, compare=False)
+    snapped: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
     def to_json_dict(self, start_info: dict[str, Any] | None = None,
                      goal_info: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -100,12 +106,18 @@ class RouteResult:
             out.update(extra or {})
             return out
 
+        def with_snap(out: dict[str, Any], what: str) -> dict[str, Any]:
+            if what in self.snapped:
+                x, y, d = self.snapped[what]
+                out["snapped"] = {"x": float(x), "y": float(y), "distance_m": float(d)}
+            return out
+
         def num(v: float) -> float | None:
             return float(v) if math.isfinite(v) else None
 
         data: dict[str, Any] = {
-            "start": pose(self.start, start_info, None),
-            "goal": pose(self.goal, goal_info, self.goal_id),
+            "start": with_snap(pose(self.start, start_info, None), "start"),
+            "goal": with_snap(pose(self.goal, goal_info, self.goal_id), "goal"),
             "planner": self.planner,
             "reachable": bool(self.reachable),
             "length_m": num(self.length_m),
@@ -113,6 +125,8 @@ class RouteResult:
             "plan_ms": num(self.plan_ms),
             "waypoints": [[float(a) for a in row] for row in np.asarray(self.waypoints)],
         }
+        if not self.reachable:
+            data["reason"] = self.notes[-1] if self.notes else "goal unreachable"
         if self.simulation is not None:
             s = self.simulation
             data["simulation"] = {"arrived": bool(s.arrived), "final_error_m": num(s.final_error_m),
@@ -123,6 +137,12 @@ class RouteResult:
                                   "replans": int(s.replans)}
         return data
 
+
+
+#: Peak bytes per map cell of a route (costmap, traversal costs, the planner's arrays),
+#: measured on 4000^2 maps (benchmarks/resources.py --big: bucket Dijkstra 28 B, A* 340 B per
+#: cell, process included): A*'s open set is the largest.
+PLAN_BYTES_PER_CELL = {"dijkstra": 40, "astar": 380, "ompl": 80}
 
 def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
     """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw."""
@@ -146,15 +166,16 @@ def _costmap(occ_map: OccupancyMap, params: NavParams,
     if cache is not None:  # hashing the map is only needed to find cache entries
         digest = map_digest(grid, occ_map.resolution, occ_map.origin)
         key = f"{digest[:32]}-{params_digest(params.costmap)}"
-        costs = cache.load("costs", key, grid.shape)
-        dist = cache.load("dist", key, grid.shape)
+        inputs = {"map_sha256": digest, "costmap": dataclasses.asdict(params.costmap)}
+        costs = cache.load("costs", key, grid.shape, inputs)
+        dist = cache.load("dist", key, grid.shape, inputs)
         if costs is not None and dist is not None:
             return Costmap(costs=costs, distance=dist, resolution=float(occ_map.resolution),
                            origin=occ_map.origin, params=params.costmap), key
     cm = build_costmap(grid, occ_map.resolution, occ_map.origin, params.costmap)
     if cache is not None:
-        cache.save("costs", key, cm.costs)
-        cache.save("dist", key, cm.distance)
+        cache.save("costs", key, cm.costs, inputs)
+        cache.save("dist", key, cm.distance, inputs)
     return cm, key
 
 
@@ -256,6 +277,9 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
         raise PlanningError(f"unknown planner {planner!r}; use one of {', '.join(PLANNERS)}")
     p = params or NavParams()
     s_pose, g_pose = _pose(start, "start"), _pose(goal, "goal")
+    rows, cols = occ_map.height, occ_map.width
+    check_memory(rows * cols * PLAN_BYTES_PER_CELL.get(planner, PLAN_BYTES_PER_CELL["ompl"]),
+                 f"planning with {planner} on {cols} x {rows} cells")
     cache = FieldCache(Path(cache_dir)) if cache_dir is not None else None
     t0 = time.perf_counter()
     report(progress, "costmap", 0.0)
@@ -265,6 +289,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     notes: list[str] = []
     s = _place(s_pose[:2], "start", cm, passable, p.planner.tolerance, notes)
     g = _place(g_pose[:2], "goal", cm, passable, p.planner.tolerance, notes)
+    snapped = _snapped(cm, {"start": (s_pose, s), "goal": (g_pose, g)})
     report(progress, "plan", 0.0)
     out = spec.plan(PlanRequest(costmap=cm, costs_padded=pad_costs(cm.costs), lut=lut,
                                 passable=passable, start_rc=s, goal_rc=g, start_pose=s_pose,
@@ -272,13 +297,15 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
                                 cache_key=f"{key}-{params_digest(p.planner)}",
                                 rng_seed=rng_seed, time_budget=time_budget))
     cost, xy = out.cost, out.xy
+    if cache is not None:
+        notes.extend(cache.notes)
     if not math.isfinite(cost):
         notes.append(_unreachable_reason(cm, p, s, g))
         ms = (time.perf_counter() - t0) * 1e3
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
                            length_m=0.0, cost=math.inf, plan_ms=ms,
                            waypoints=np.empty((0, 3)), simulation=None, notes=tuple(notes),
-                           goal_id=goal_id, costmap=cm)
+                           goal_id=goal_id, costmap=cm, snapped=snapped)
     if xy is None:
         assert out.cells is not None  # a reachable grid plan has cells
         xy = smooth_path(cells_to_xy(out.cells, cm.resolution, cm.origin), passable,
@@ -296,7 +323,19 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
                              recovery=p.recovery, replan=replan, progress=progress)
     return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=True,
                        length_m=path_length(xy), cost=float(cost), plan_ms=ms, waypoints=waypoints,
-                       simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm)
+                       simulation=sim, notes=tuple(notes), goal_id=goal_id, costmap=cm,
+                       snapped=snapped)
+
+
+def _snapped(cm: Costmap, ends: dict[str, tuple[tuple[float, float, float], tuple[int, int]]]
+             ) -> dict[str, tuple[float, float, float]]:
+    """Cell centres (x, y) and distances (m) of the ends that moved out of their own cell."""
+    out: dict[str, tuple[float, float, float]] = {}
+    for what, (pose, (row, col)) in ends.items():
+        if map_to_cell_scalar(pose[0], pose[1], cm.resolution, cm.origin) != (row, col):
+            x, y = (float(v) for v in cell_to_map(np.array([row, col]), cm.resolution, cm.origin))
+            out[what] = (x, y, math.hypot(x - pose[0], y - pose[1]))
+    return out
 
 
 def _replanner(cm: Costmap, lut: np.ndarray, passable: np.ndarray, g: tuple[int, int],

@@ -22,8 +22,9 @@ exists from the pose (``planner_patience``), the next of ``recovery_behaviors``
 stands; every recovery is recorded in :attr:`SimulationResult.recoveries`.
 
 Clearance and collision use costmap_2d's obstacle model: an occupied cell is
-an obstacle point at its centre, and the robot (a disc of ``robot_radius``)
-collides when its centre is closer than ``robot_radius`` to one of them.
+an obstacle point at its centre, and the robot (a disc of ``robot_radius``, or
+of a footprint polygon's inscribed radius) collides when its centre is closer
+than that radius to one of them.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mapcal.gridmap import map_to_cell
-from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap
+from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap, describe_cost
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from mapcal.nav.path import densify
 from mapcal.nav.recovery import Behavior, RecoveryEvent, RecoveryParams, start_behavior
@@ -393,7 +394,7 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     _new_plan(run, plan, costmap, allow_unknown, pose, 0.0)
     assert run.grid.path_s is not None
     base_limit = max_time if max_time is not None else 30.0 + 3.0 * float(run.grid.path_s[-1]) / p.max_vel_x
-    radius = costmap.params.robot_radius
+    radius = costmap.params.collision_radius
     reach = radius + 0.5
     goal = np.asarray(goal_xy, dtype=float)
     vel, t, latched, reason = (0.0, 0.0), 0.0, False, "timeout"
@@ -458,4 +459,4 @@ def _where(pose: np.ndarray, final_err: float, costmap: Costmap) -> str:
     here = int(costmap.costs[min(max(row, 0), costmap.shape[0] - 1),
                              min(max(col, 0), costmap.shape[1] - 1)])
     return (f"stalled at ({pose[0]:.2f}, {pose[1]:.2f}), {final_err:.2f} m from the goal, "
-            f"costmap cost {here} there")
+            f"costmap cost {describe_cost(here)} there")

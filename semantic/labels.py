@@ -11,7 +11,9 @@ frame (:func:`load_labels`, docs/formats.md)::
     labels:
       - {id: D49, name: "Johnny's cubicle", pose: [x, y, yaw], aliases: [johnny]}
 
-``pose`` may have two elements (no heading). :func:`snap_to_free` moves labels
+``pose`` always has three numbers when written; a label without a heading
+is written ``pose: [x, y, 0.0]`` with ``any_heading: true`` (DESIGN 4.7).
+Reading also accepts ``pose: [x, y]`` (no heading). :func:`snap_to_free` moves labels
 that were drawn on furniture (a desk in a cubicle) to the nearest free,
 reachable cell of the calibrated map, with the robot's clearance.
 """
@@ -26,12 +28,12 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-import yaml
 
 from mapcal.atomic import atomic_write_bytes
-from mapcal.errors import InputError, PlanningError
+from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.gridmap import OccupancyMap, load_yaml_mapping
 from mapcal.ids import duplicate_ids, id_text
+from mapcal.yamlio import dump_yaml
 
 __all__ = [
     "Label",
@@ -107,12 +109,20 @@ class LayoutLabelLike(Protocol):
 # --------------------------------------------------------------------------- reading
 
 
+#: Largest |coordinate| of a label, metres (far beyond any building; keeps arithmetic finite).
+MAX_COORDINATE_M = 1e7
+
+
 def _finite(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{where} must be a number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise InputError(f"{where} must be a finite number, got {value!r}")
+        raise InputError(f"{where} must be a number, got {short_repr(value)}")
+    try:
+        out = float(value)
+    except OverflowError:  # a 400-digit integer
+        out = math.inf
+    if not math.isfinite(out) or abs(out) > MAX_COORDINATE_M:
+        raise InputError(f"{where} must be a finite number of at most {MAX_COORDINATE_M:g} in "
+                         f"size, got {short_repr(value)}")
     return out
 
 
@@ -153,11 +163,11 @@ def _wrap(angle: float) -> float:
 def _label_from_entry(entry: Any, where: str) -> Label:
     if not isinstance(entry, Mapping):
         raise InputError(f"{where} must be a mapping with id, pose (and name, aliases), got {entry!r}")
-    unknown = set(entry) - {"id", "name", "pose", "aliases", "cov", "r95_m"}
+    unknown = set(entry) - {"id", "name", "pose", "aliases", "any_heading", "cov", "r95_m"}
     if unknown:
         raise InputError(
-            f"{where}: unknown key(s) {sorted(map(str, unknown))}; allowed: id, name, pose, "
-            "aliases, cov, r95_m"
+            f"{where}: unknown key(s) {sorted(map(str, unknown))}; "
+            "allowed: id, name, pose, aliases, any_heading, cov, r95_m"
         )
     if "id" not in entry:
         raise InputError(f"{where}: missing 'id'")
@@ -169,8 +179,13 @@ def _label_from_entry(entry: Any, where: str) -> Label:
     x = _finite(pose[0], f"{where}.pose[0] (x)")
     y = _finite(pose[1], f"{where}.pose[1] (y)")
     yaw = None
+    any_heading = entry.get("any_heading", False)
+    if not isinstance(any_heading, bool):
+        raise InputError(f"{where}.any_heading must be true or false, got {any_heading!r}")
     if len(pose) == 3 and pose[2] is not None:
         yaw = _wrap(_finite(pose[2], f"{where}.pose[2] (yaw, radians)"))
+    if any_heading:
+        yaw = None
     aliases = _aliases(entry.get("aliases"), f"{where}.aliases")
     cov, r95 = _uncertainty(entry, where)
     return Label(id=label_id, name=name, x=x, y=y, yaw=yaw, aliases=aliases, cov=cov, r95_m=r95)
@@ -267,8 +282,10 @@ def labels_to_document(labels: Iterable[Label]) -> dict[str, Any]:
     """The ``labels.yaml`` document for ``labels`` (plain dicts and lists, docs/formats.md)."""
     out = []
     for lab in labels:
-        pose = [lab.x, lab.y] if lab.yaw is None else [lab.x, lab.y, lab.yaw]
+        pose = [lab.x, lab.y, 0.0 if lab.yaw is None else lab.yaw]
         entry: dict[str, Any] = {"id": lab.id, "name": lab.name, "pose": pose}
+        if lab.yaw is None:
+            entry["any_heading"] = True
         if lab.aliases:
             entry["aliases"] = list(lab.aliases)
         if lab.cov is not None:
@@ -294,7 +311,7 @@ def save_labels(labels: Iterable[Label], path: str | os.PathLike[str]) -> Path:
     """
     doc = labels_to_document(labels)
     labels_from_mapping(doc, source=f"{os.fspath(path)} (not written)")   # the reader's rules, first
-    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True)
+    text = dump_yaml(doc, sort_keys=False, default_flow_style=None, allow_unicode=True)
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 

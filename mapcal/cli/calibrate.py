@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from mapcal.atomic import FORCE_HELP
 from mapcal.cli.options import (
     add_bag_stream_arguments,
     add_calibration_arguments,
@@ -18,6 +19,30 @@ from mapcal.cli.options import (
     print_summary,
 )
 from mapcal.errors import InputError
+
+INPUT_FORMATS = """\
+input formats (all of them: 'mapcal formats', which prints docs/formats.md):
+  --layout L.yaml     floor plan: image (any 8-bit image, relative to the YAML), landmarks
+                      (id, pixel [u, v] = the light's mark, optional world [x, y, z]),
+                      labels (id, name, pixel [u, v], optional yaw_deg, aliases)
+                        image: floor.png
+                        landmarks:
+                          - {id: 1, pixel: [412.0, 233.5], world: [3.2, 7.9, 2.8]}
+                        labels:
+                          - {id: D49, name: "Johnny's cubicle", pixel: [530, 310], aliases: [johnny]}
+  --sensor-map S.yaml ROS map_server YAML + PGM/PNG (as map_saver writes it)
+  --vlp V.csv         header t,landmark_id,x,y: seconds, landmark id, VLP position (m)
+                        t,landmark_id,x,y
+                        1700000012.25,1,3.18,7.93
+  --slam P.tum        TUM lines 't tx ty tz qx qy qz qw' (evo / rosbag exports) or CSV
+                      t,x,y,yaw (seconds, metres, radians) of the robot in the SLAM map frame
+  --bag BAG           a ROS 1 .bag / ROS 2 bag (.db3, .mcap) supplying the VLP and/or pose
+                      streams not given as files ('mapcal bag-info BAG' lists its topics)
+
+example:
+  mapcal calibrate --layout layout.yaml --sensor-map sensor_map.yaml --vlp vlp.csv \\
+      --slam slam.tum --out calib/
+"""
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -28,7 +53,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                     "observations and SLAM poses recorded at the same time. Writes "
                     "calibration.yaml, calibrated_map, aligned_sensor_map and fused_map "
                     "(.yaml/.pgm; fused_map is the one to navigate on), overlay.png, labels.yaml "
-                    "and report.md into --out.")
+                    "and report.md into --out.",
+        epilog=INPUT_FORMATS, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--layout", required=True, metavar="L.yaml", help="floor plan (layout.yaml)")
     p.add_argument("--sensor-map", required=True, metavar="S.yaml", help="SLAM map (map_server YAML)")
     p.add_argument("--vlp", metavar="V.csv", default=None,
@@ -39,7 +65,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                    help="ROS 1 .bag, ROS 2 bag folder, .db3 or .mcap supplying whichever of "
                         "--vlp / --slam is not given")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
+    p.add_argument("--max-pixels", type=int, default=None, metavar="N",
+                   help="refuse plan / map images with more pixels (default 400000000 or "
+                        "$MAPCAL_MAX_PIXELS)")
     add_calibration_arguments(p)
     add_bag_stream_arguments(p)
     p.set_defaults(func=run)
@@ -48,15 +77,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def run(args: argparse.Namespace) -> int:
     """Run ``mapcal calibrate``."""
     from mapcal.jobs.calibration import Progress, calibrate_to_folder
+    from mapcal.progress import cli_progress
 
     out = Path(args.out)
     if args.bag is None and (args.vlp is None or args.slam is None):
         raise InputError("calibrate needs --vlp V.csv and --slam P.tum, or --bag BAG for the "
                          "stream(s) not given as files")
-    cal, notes = calibrate_to_folder(
-        Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
-        Path(args.slam) if args.slam else None, out, options_from_args(args),
-        force=args.force, progress=Progress(), bag=Path(args.bag) if args.bag else None,
-        bag_options=bag_options_from_args(args))
+    with cli_progress(label="mapcal calibrate") as progress:
+        cal, notes = calibrate_to_folder(
+            Path(args.layout), Path(args.sensor_map), Path(args.vlp) if args.vlp else None,
+            Path(args.slam) if args.slam else None, out, options_from_args(args),
+            force=args.force, progress=Progress(progress), bag=Path(args.bag) if args.bag else None,
+            bag_options=bag_options_from_args(args), max_pixels=args.max_pixels)
     print_summary(cal, out, notes)
     return 0

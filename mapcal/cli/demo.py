@@ -15,7 +15,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mapcal.cli.options import add_calibration_arguments, options_from_args, print_summary
+from mapcal.atomic import FORCE_HELP
+from mapcal.cli.options import (
+    add_calibration_arguments,
+    options_from_args,
+    print_summary,
+)
 
 DEFAULT_OUT = "mapcal-demo"
 DEFAULT_QUERY = "go to D49"
@@ -32,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                     "the DWA local planner in simulation.")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default ./{DEFAULT_OUT}; must be empty or new)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--query", default=DEFAULT_QUERY, metavar="QUERY",
                    help=f"where to send the robot (default {DEFAULT_QUERY!r})")
     add_calibration_arguments(p)
@@ -44,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.demo_data import demo_scenario_dir
     from mapcal.jobs.calibration import Progress
     from mapcal.jobs.demo import recorded_time_offset, run_demo
+    from mapcal.progress import cli_progress
 
     src = demo_scenario_dir()
     print(f"demo scenario: {src}")
@@ -51,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
         args.time_offset = recorded_time_offset(src)
         print(f"clock offset recorded with the demo: --time-offset {args.time_offset:g} s")
     out = Path(args.out)
-    demo = run_demo(out, options_from_args(args), query=args.query, force=args.force,
-                    progress=Progress(), scenario=src)
+    with cli_progress(label="mapcal demo") as progress:
+        demo = run_demo(out, options_from_args(args), query=args.query, force=args.force,
+                        progress=Progress(progress), scenario=src)
     cal_run = demo.calibration
     print_summary(cal_run.calibration, out, cal_run.label_notes)
     for line in demo.summary:

@@ -17,6 +17,7 @@ import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TextIO
 
 DESCRIPTION = """\
 Interactive (or scripted) navigation to named places.
@@ -47,14 +48,20 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--simulate", action="store_true",
                    help="drive each plan with the DWA local planner on a simulated robot")
     p.add_argument("--params", metavar="ros_params.yaml",
-                   help="ROS costmap / planner / DWAPlannerROS parameter file")
-    from mapcal.nav.planners import planner_help, planner_names
+                   help="ROS 1 move_base / Nav2 parameter file (see 'mapcal route --help'); keys "
+                   "not used are listed in one warning on stderr")
+    p.add_argument("--strict-params", action="store_true",
+                   help="unknown keys in --params are errors (default: one warning)")
+    from mapcal.nav.planners import planner_help
 
-    p.add_argument("--planner", default=planner_names()[0], help=planner_help())
+    p.add_argument("--planner", default=None,
+                   help=planner_help() + "; with --params and no --planner, the file's choice")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the costmap and each goal's potential field here, across sessions "
                    "(default: a temporary folder for this session, removed at the end)")
-    p.add_argument("--json", action="store_true", help="print one JSON object per goal (JSON lines)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per goal line on stdout and nothing else there "
+                   "(JSON lines); the menu and prompt go to stderr")
     p.add_argument("--no-snap", action="store_true",
                    help="use label positions as given, even in obstacles")
     p.set_defaults(func=run)
@@ -63,18 +70,23 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def run(args: argparse.Namespace) -> int:
     """Load map and labels, place the robot, then serve stdin line by line."""
     from mapcal.gridmap import load_map
-    from mapcal.jobs.navigate import make_planner, start_session
+    from mapcal.jobs.navigate import bounded_lines, make_planner, start_session
     from mapcal.nav.costmap import InflationParams
     from mapcal.nav.field_cache import FieldCache
     from mapcal.semantic.labels import load_labels
 
     occ_map = load_map(args.map)
+    for warning in occ_map.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     labels = load_labels(args.labels)
     params = None
     if args.params:
-        from mapcal.nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import read_nav_params
 
-        params = load_nav_params(args.params)
+        loaded = read_nav_params(args.params, strict=args.strict_params)
+        params = loaded.params
+        for warning in loaded.warnings:
+            print(f"warning: {warning}", file=sys.stderr)
     with contextlib.ExitStack() as stack:
         if args.cache:
             FieldCache(Path(args.cache)).check_writable()
@@ -89,17 +101,19 @@ def run(args: argparse.Namespace) -> int:
         for note in notes:
             print(f"note: {note}", file=sys.stderr)
         if sys.stdin.isatty():
-            return session.run(_terminal_lines())
-        return session.run(sys.stdin)
+            return session.run(_terminal_lines(sys.stderr if args.json else sys.stdout))
+        # bytes, not sys.stdin: bounded lines, and binary input cannot crash the decoder
+        return session.run(bounded_lines(sys.stdin.buffer))
 
 
-def _terminal_lines() -> Iterator[str]:
-    """Lines typed at a terminal, with a prompt and (where available) readline editing."""
+def _terminal_lines(prompt_to: TextIO) -> Iterator[str]:
+    """Lines typed at a terminal, with a prompt (on ``prompt_to``) and readline editing."""
     with contextlib.suppress(ImportError):  # no readline on Windows
         import readline  # noqa: F401  (line editing and history for input())
     while True:
+        print("goal> ", end="", file=prompt_to, flush=True)
         try:
-            yield input("goal> ")
+            yield input()
         except EOFError:
-            print(file=sys.stdout)
+            print(file=prompt_to)
             return

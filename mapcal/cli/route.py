@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from mapcal.atomic import FORCE_HELP
+
 DESCRIPTION = """\
 Plan a route on a map with an inflated costmap (costmap_2d) and a Dijkstra
 potential field (navfn), or A* / an OMPL planner; --simulate drives it with the
@@ -23,13 +25,26 @@ reported. --out DIR writes route.csv (x,y,yaw), route.png and route.json;
 field of each goal, so repeated queries to one goal are fast (a changed map
 or parameter makes a new entry).
 
-Exit status: 0 routed, 2 bad request or unreachable goal (one 'error:' line).
+--params reads a ROS 1 move_base or Nav2 parameter file (nav2_params.yaml,
+turtlebot3's burger.yaml, costmap_common_params.yaml, ...): the global costmap
+(robot_radius or footprint + footprint_padding, inflation layer), the ACTIVE
+global planner (planner_plugins / base_global_planner) and local planner
+(controller_plugins + goal checker / base_local_planner). Keys not used are
+listed in one warning on stderr (as ROS ignores undeclared parameters);
+--strict-params makes unknown keys errors, with "did you mean" suggestions.
+The planner is --planner, else the file's (NavFn use_astar: true -> astar).
+
+Exit status: 0 routed (with --simulate: and arrived); 2 bad request or
+unreachable goal (one 'error:' line; with --json the object is still printed,
+"reachable": false and "reason"); 3 with --simulate when the plan was found
+but the simulated robot did NOT arrive (the JSON says "arrived": false and the
+simulation's "reason").
 """
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``route`` sub-command."""
-    from mapcal.nav.planners import planner_help, planner_names
+    from mapcal.nav.planners import planner_help
 
     p = subparsers.add_parser("route", help="plan a route to a label or position (Dijkstra + DWA)",
                               description=DESCRIPTION, epilog=_params_epilog(),
@@ -40,17 +55,23 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--labels", metavar="labels.yaml", help="labels in the map frame")
     p.add_argument("--to", metavar="X,Y[,YAW]", help="goal position instead of a QUERY")
     p.add_argument("--from", dest="start", metavar="X,Y[,YAW]|LABEL", help="start pose or label")
-    p.add_argument("--planner", default=planner_names()[0], metavar="NAME", help=planner_help())
+    p.add_argument("--planner", default=None, metavar="NAME",
+                   help=planner_help() + "; with --params and no --planner, the file's choice "
+                        "(NavFn use_astar: true -> astar)")
     p.add_argument("--params", metavar="ros_params.yaml",
-                   help="ROS costmap / global_planner / DWAPlannerROS parameter YAML")
+                   help="ROS 1 move_base / Nav2 parameter YAML (costmap, planner, local planner)")
+    p.add_argument("--strict-params", action="store_true",
+                   help="unknown keys in --params are errors (default: one warning)")
     p.add_argument("--simulate", action="store_true", help="drive the plan with DWA in simulation")
     p.add_argument("--out", metavar="DIR", help="write route.csv, route.png, route.json here")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--json", action="store_true", help="print the route as one JSON object")
     p.add_argument("--cache", metavar="DIR", help="cache folder for goal potential fields")
     p.add_argument("--time-budget", type=float, default=1.0, metavar="S",
-                   help="planning time for the OMPL planners, seconds (default 1.0)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the OMPL planners")
+                   help="planning time for the OMPL planners, seconds, at most 60 (PRM's "
+                        "roadmap grows for as long as it is given; default 1.0)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="random seed of the OMPL planners, 0..2**64-1 (default 0)")
     p.set_defaults(func=run)
 
 
@@ -59,7 +80,7 @@ def _params_epilog() -> str:
     import dataclasses
     import textwrap
 
-    from mapcal.nav.ros_params import NavParams
+    from mapcal.nav.ros_params import NavParams, defaults_help, ranges_help
 
     base = NavParams()
     parts = []
@@ -69,7 +90,10 @@ def _params_epilog() -> str:
                         ("recoveries (move_base / Nav2, --simulate)", base.recovery)):
         names = ", ".join(f"{f.name}={getattr(comp, f.name)}" for f in dataclasses.fields(comp))
         parts.append(textwrap.fill(f"{title}: {names}", width=88, subsequent_indent="  "))
-    return "--params keys (ROS names, defaults):\n" + "\n".join(parts)
+    ranges = textwrap.fill("allowed ranges (errors name the key): " + ranges_help(), width=88,
+                           subsequent_indent="  ")
+    return ("--params keys (ROS names, mapcal defaults):\n" + "\n".join(parts) + "\n" + ranges
+            + "\n" + defaults_help())
 
 
 def run(args: argparse.Namespace) -> int:
@@ -77,13 +101,18 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.jobs.routing import RouteOptions, route_request, route_summary_lines
     from mapcal.progress import cli_progress
 
-    options = RouteOptions(planner=args.planner, params=_path(args.params), simulate=args.simulate,
+    options = RouteOptions(planner=args.planner, params=_path(args.params),
+                           strict_params=args.strict_params, simulate=args.simulate,
                            cache=_path(args.cache), time_budget=args.time_budget, seed=args.seed)
     with cli_progress(json_output=args.json, label="mapcal route") as progress:
         run_ = route_request(Path(args.map), query=args.query, to=args.to, start=args.start,
                              labels_path=_path(args.labels), options=options, out=_path(args.out),
-                             force=args.force, progress=progress)
-    for note in run_.result.notes:
+                             force=args.force, raise_unreachable=False, progress=progress)
+    for warning in run_.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    if not run_.result.reachable:  # main() prints the one error line (with --json: the object)
+        raise run_.unreachable_error(Path(args.map))
+    for note in run_.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.json:
         print(json.dumps(run_.to_json_dict()))
@@ -92,7 +121,8 @@ def run(args: argparse.Namespace) -> int:
             print(line)
         if args.out:
             print(f"wrote {args.out}/route.csv, route.png, route.json")
-    return 0
+    sim = run_.result.simulation
+    return 3 if sim is not None and not sim.arrived else 0
 
 
 def _path(text: str | None) -> Path | None:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.atomic import FORCE_HELP, atomic_output_dir, prepare_output
 from mapcal.synth import SynthParams
-from mapcal.synth.params import LAYOUT_KINDS
+from mapcal.synth.params import LAYOUT_KINDS, MAX_PLAN_PIXELS
 
 _DEFAULTS = SynthParams()
 
@@ -34,7 +34,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--resolution", type=float, default=_DEFAULTS.resolution, metavar="M",
                    help=f"sensor map resolution, m/cell (default {_DEFAULTS.resolution})")
     p.add_argument("--plan-resolution", type=float, default=_DEFAULTS.plan_resolution,
-                   metavar="M", help="nominal floor-plan resolution, m/px "
+                   metavar="M", help="nominal floor-plan resolution, m/px, up to 0.5; the plan "
+                                     "(width x height / M^2) may have at most "
+                                     f"{MAX_PLAN_PIXELS:,} pixels "
                                      f"(default {_DEFAULTS.plan_resolution})")
     p.add_argument("--width", type=float, default=_DEFAULTS.width, metavar="M",
                    help=f"building width (x), metres, 8..200 (default {_DEFAULTS.width:g})")
@@ -47,7 +49,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--time-offset", type=float, default=None, metavar="S",
                    help="VLP clock minus SLAM clock, seconds (default: drawn from the seed, "
                         "within ±0.2 s)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
+    p.add_argument("--force", action="store_true", help=FORCE_HELP)
     p.add_argument("--json", action="store_true", help="print one JSON summary object")
     p.set_defaults(func=run)
 
@@ -59,9 +61,9 @@ def run(args: argparse.Namespace) -> int:
                          landmarks=args.landmarks, layout_kind=args.layout_kind,
                          resolution=args.resolution, plan_resolution=args.plan_resolution,
                          time_offset=args.time_offset)
-    check_output_dir(args.out, args.force)
+    target = prepare_output(args.out, force=args.force)
     scenario = generate(params)
-    with atomic_output_dir(args.out, force=args.force) as tmp:
+    with atomic_output_dir(target) as tmp:
         files = write_scenario(scenario, tmp, bag_format=args.bag_format)
     tour = scenario.truth["tour"]
     summary = {

@@ -12,7 +12,6 @@ from mapcal.bags.streams import (
     landmark_positions,
     read_bag_streams,
 )
-from mapcal.errors import InputError
 from mapcal.jobs.calibration import check_inputs_and_out
 from mapcal.layout import load_layout
 
@@ -30,14 +29,11 @@ def export_bag(bag: Path, out: Path, options: BagStreamOptions, *, layout_path: 
         The streams and the files written.
     """
     inputs = {"the bag": bag, **({"--layout": layout_path} if layout_path else {})}
-    check_inputs_and_out(out, force, inputs)
-    where, folder = Path(out).resolve(), Path(bag).resolve()
-    if folder.is_dir() and folder in where.parents:
-        raise InputError(f"--out {out} lies inside the bag folder {bag}; choose another --out")
+    target = check_inputs_and_out(out, force, inputs)  # also: not inside a ROS 2 bag folder
     landmarks = landmark_positions(load_layout(layout_path).landmarks) if layout_path else None
     streams = read_bag_streams(bag, options, landmarks=landmarks, vlp="optional")
     files: list[Path] = []
-    with atomic_output_dir(out, force=force) as tmp:
+    with atomic_output_dir(target) as tmp:
         assert streams.slam is not None
         atomic_write_bytes(tmp / "slam.tum", tum_bytes(streams.slam, streams.slam_source))
         files.append(Path(out) / "slam.tum")

@@ -8,15 +8,12 @@ folder.
 
 from __future__ import annotations
 
-import sys
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TextIO
 
 import numpy as np
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
+from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
 from mapcal.bags.streams import BagStreamOptions, landmark_positions, read_bag_streams
 from mapcal.calibrate import Calibration, CalibrationOptions, calibrate
 from mapcal.errors import InputError
@@ -24,32 +21,25 @@ from mapcal.gridmap import load_map
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import Layout, load_layout
 from mapcal.plots import write_overlay
+from mapcal.progress import ProgressFn, report
 from mapcal.report import write_calibration_yaml, write_maps, write_report
 from mapcal.semantic.labels import Label
 
 
 class Progress:
-    """Prints a step on stderr when it took more than ``min_seconds`` and stderr is a terminal
-    (docs: long steps show progress on a terminal; scripts and pipes get only the result)."""
+    """Calibration's named steps as :mod:`mapcal.progress` calls (``progress(step, None)``).
 
-    def __init__(self, stream: TextIO | None = None, min_seconds: float = 2.0) -> None:
-        self._stream = stream if stream is not None else sys.stderr
-        self._min = min_seconds
-        self._name: str | None = None
-        self._start = 0.0
+    ``Progress(cli_progress_callback)`` shows each step on a terminal (the CLI
+    passes :func:`mapcal.progress.cli_progress`'s callback, None off a
+    terminal); ``Progress()`` is silent. Calling it with None ends the last step.
+    """
+
+    def __init__(self, progress: ProgressFn | None = None) -> None:
+        self._progress = progress
 
     def __call__(self, name: str | None) -> None:
-        now = time.perf_counter()
-        if self._name is not None and now - self._start > self._min and _is_terminal(self._stream):
-            print(f"mapcal: {self._name}: {now - self._start:.1f} s", file=self._stream, flush=True)
-        self._name, self._start = name, now
-
-
-def _is_terminal(stream: TextIO) -> bool:
-    try:
-        return bool(stream.isatty())
-    except (AttributeError, ValueError):
-        return False
+        if name is not None:
+            report(self._progress, name, None)
 
 
 @dataclass(frozen=True)
@@ -79,19 +69,22 @@ class CalibrationRun:
 def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
                     slam_path: Path | None, options: CalibrationOptions, *,
                     progress: Progress | None = None, bag: Path | None = None,
-                    bag_options: BagStreamOptions | None = None) -> CalibrationRun:
+                    bag_options: BagStreamOptions | None = None,
+                    max_pixels: int | None = None) -> CalibrationRun:
     """Read the inputs, calibrate and carry the layout's labels into the map frame.
 
     ``bag`` supplies whichever of the VLP / SLAM streams has no file
     (``vlp_path`` / ``slam_path`` None), read with ``bag_options`` (DESIGN 4.8).
+    ``max_pixels`` limits the plan and sensor-map images (default
+    :func:`mapcal.imageio.default_max_pixels`).
     """
     from mapcal.nav.costmap import InflationParams
     from mapcal.semantic.labels import labels_to_map, snap_to_free
 
-    step = progress or Progress(min_seconds=float("inf"))
+    step = progress or Progress()
     step("reading inputs")
-    layout = load_layout(layout_path)
-    sensor = load_map(sensor_path)
+    layout = load_layout(layout_path, max_pixels=max_pixels)
+    sensor = load_map(sensor_path, max_pixels=max_pixels)
     vlp = read_vlp_csv(vlp_path) if vlp_path is not None else None
     slam = read_slam_poses(slam_path) if slam_path is not None else None
     sources = {"VLP": str(vlp_path), "SLAM": str(slam_path)}
@@ -113,6 +106,8 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
     cal = calibrate(layout, sensor, vlp, slam, options, progress=step)
     if bag_notes:
         cal = replace(cal, notes=cal.notes + bag_notes)
+    if sensor.warnings:  # e.g. free_thresh 0.25: the sensor map's unknown cells read as free
+        cal = replace(cal, warnings=tuple(sensor.warnings) + tuple(cal.warnings))
     step("carrying labels to the map frame")
     labels = labels_to_map(layout.labels, cal.layout_to_map)
     notes: list[str] = []
@@ -166,30 +161,43 @@ def write_calibration_files(result: CalibrationRun, folder: Path) -> None:
                  n_labels=len(labels))
 
 
-def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> None:
-    """Refuse an --out that cannot be used or that is one of ``inputs`` (name as shown -> path)."""
-    check_output_dir(out, force)
+def calibration_inputs(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
+                       slam_path: Path | None) -> list[tuple[str, Path | None]]:
+    """Every file ``calibrate`` reads, named as on the command line (YAMLs with their images)."""
+    return [*with_images("--layout", layout_path), *with_images("--sensor-map", sensor_path),
+            ("--vlp", vlp_path), ("--slam", slam_path)]
+
+
+def check_inputs_and_out(out: Path, force: bool, inputs: dict[str, Path]) -> OutputTarget:
+    """The ``--out`` guard (:func:`mapcal.atomic.prepare_output`) for ``inputs`` (name -> path).
+
+    Map and layout YAMLs among the inputs bring the image they name. Returns
+    the target to pass to :func:`mapcal.atomic.atomic_output_dir`.
+    """
+    expanded: list[tuple[str, Path | None]] = []
     for name, path in inputs.items():
-        if Path(path).resolve() == Path(out).resolve():
-            raise InputError(f"{name} {path} is the --out folder; choose another --out")
+        is_yaml = Path(path).suffix.lower() in (".yaml", ".yml") and Path(path).is_file()
+        expanded += with_images(name, path) if is_yaml else [(name, path)]
+    return prepare_output(out, inputs=expanded, force=force)
 
 
 def calibrate_to_folder(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
                         slam_path: Path | None, out: Path, options: CalibrationOptions, *,
                         force: bool = False, progress: Progress | None = None,
                         bag: Path | None = None,
-                        bag_options: BagStreamOptions | None = None) -> tuple[Calibration, list[str]]:
+                        bag_options: BagStreamOptions | None = None,
+                        max_pixels: int | None = None) -> tuple[Calibration, list[str]]:
     """Read the inputs, calibrate and write every output into ``out`` atomically.
 
     ``bag`` supplies the VLP / SLAM stream whose file is None (DESIGN 4.8).
     Returns the calibration and the label notes (moved labels).
     """
-    named = {"--layout": layout_path, "--sensor-map": sensor_path, "--vlp": vlp_path,
-             "--slam": slam_path, "--bag": bag}
-    check_inputs_and_out(out, force, {k: v for k, v in named.items() if v is not None})
+    target: OutputTarget = prepare_output(out, force=force, inputs=[
+        *calibration_inputs(layout_path, sensor_path, vlp_path, slam_path), ("--bag", bag)])
     result = run_calibration(layout_path, sensor_path, vlp_path, slam_path, options,
-                             progress=progress, bag=bag, bag_options=bag_options)
-    with atomic_output_dir(out, force=force) as tmp:
+                             progress=progress, bag=bag, bag_options=bag_options,
+                             max_pixels=max_pixels)
+    with atomic_output_dir(target) as tmp:
         write_calibration_files(result, tmp)
     return result.calibration, result.label_notes
 

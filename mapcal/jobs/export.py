@@ -9,44 +9,71 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.errors import InputError, OutputError
+from mapcal.atomic import atomic_output_dir, prepare_output, with_images
+from mapcal.errors import InputError
 from mapcal.nav.costmap import InflationParams
+
+#: Largest --robot-radius / --inflation-radius accepted, metres (a robot, not a building).
+MAX_RADIUS_M = 20.0
 
 
 @dataclass(frozen=True)
 class ExportResult:
-    """What an export wrote: the files (their names in the output folder) and notes."""
+    """What an export wrote: the files (their names in the output folder), notes and warnings."""
 
     files: list[str]
     notes: list[str]
-
-
-def _inside(path: Path, folder: Path) -> bool:
-    try:
-        path.resolve().relative_to(folder.resolve())
-    except ValueError:
-        return False
-    return True
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
 
 def inflation_params(params_path: Path | None = None, *, robot_radius: float | None = None,
-                     inflation_radius: float | None = None) -> InflationParams:
-    """Costmap parameters: a ROS parameter file, then explicit radii (metres) over it."""
+                     inflation_radius: float | None = None, strict: bool = False,
+                     warnings: list[str] | None = None) -> InflationParams:
+    """Costmap parameters: a ROS parameter file, then explicit radii (metres) over it.
+
+    ``robot_radius`` replaces the file's footprint too (the robot becomes that
+    disc). The file's warning (keys not used) is appended to ``warnings``;
+    ``strict`` makes unknown keys errors (``--strict-params``).
+    """
     base = InflationParams()
     if params_path is not None:
-        from mapcal.nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import read_nav_params
 
-        base = load_nav_params(params_path).costmap
-    return dataclasses.replace(
-        base, robot_radius=base.robot_radius if robot_radius is None else robot_radius,
-        inflation_radius=base.inflation_radius if inflation_radius is None else inflation_radius)
+        loaded = read_nav_params(params_path, strict=strict)
+        base = loaded.params.costmap
+        if warnings is not None:
+            warnings.extend(loaded.warnings)
+    for name, value in (("robot_radius", robot_radius), ("inflation_radius", inflation_radius)):
+        if value is not None and not 0 <= value <= MAX_RADIUS_M:  # also refuses NaN
+            raise InputError(f"--{name.replace('_', '-')} {value:g}: must be 0..{MAX_RADIUS_M:g} "
+                             f"metres ({name} of a robot's costmap)")
+    if robot_radius is not None:  # the robot becomes that disc: the file's footprint no longer applies
+        base = dataclasses.replace(base, robot_radius=robot_radius, footprint=())
+    if inflation_radius is not None:
+        base = dataclasses.replace(base, inflation_radius=inflation_radius)
+    return base
+
+
+def check_route_graph_size(n_labels: int) -> None:
+    """Refuse, before any work, a route graph whose ids cannot fit Nav2's uint16 request ids.
+
+    A graph joining ``n`` labels has ``n`` nodes and at least ``2 (n - 1)``
+    directed edges in one id space, so ``3 n - 2`` ids; above
+    :data:`~mapcal.semantic.export.MAX_ROUTE_ID` it cannot be exported.
+    """
+    from mapcal.semantic.export import MAX_ROUTE_ID
+
+    if 3 * n_labels - 2 > MAX_ROUTE_ID:
+        raise InputError(f"--labels: {n_labels} labels need at least {3 * n_labels - 2} route "
+                         f"graph ids (a node per label and 2 directed edges to join each one), "
+                         f"more than Nav2's uint16 ids allow ({MAX_ROUTE_ID}); export at most "
+                         f"{(MAX_ROUTE_ID + 2) // 3} labels")
 
 
 def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path | None = None,
                      inflation: InflationParams | None = None, dialect: str = "nav2",
                      snap: bool = True, straight_only: bool = False,
-                     force: bool = False) -> ExportResult:
+                     force: bool = False, params_path: Path | None = None) -> ExportResult:
     """Write the export of ``fmt`` (``ros1``, ``nav2`` or ``geojson``) into ``out`` atomically.
 
     Parameters
@@ -63,27 +90,34 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
         Move labels in or too near an obstacle to the nearest reachable free cell.
     straight_only : bool
         GeoJSON: only straight label-to-label edges.
+    params_path : Path or None
+        The ROS parameter file ``inflation`` came from (an input: ``--out``
+        may not overlap its folder).
     """
     from mapcal.gridmap import load_map
-    from mapcal.semantic.export import export_map, write_poses, write_route_graph, write_waypoints
+    from mapcal.semantic.export import (
+        export_map,
+        write_poses,
+        write_route_graph,
+        write_waypoints,
+    )
     from mapcal.semantic.labels import load_labels, snap_to_free
     from mapcal.semantic.route_graph import build_route_graph
 
-    check_output_dir(out, force)
-    inputs = [map_path] + ([labels_path] if labels_path is not None else [])
-    for src in inputs:
-        if out.exists() and _inside(src, out):
-            raise OutputError(f"--out {out}: holds the input {src}; choose another output folder")
+    target = prepare_output(out, force=force, inputs=[
+        *with_images("MAP.yaml", map_path), ("--labels", labels_path), ("--params", params_path)])
     if fmt == "geojson" and labels_path is None:
         raise InputError("--format geojson: the route graph's nodes are labels; pass --labels labels.yaml")
     params = inflation or InflationParams()
-    occ_map = load_map(map_path, dialect=dialect)
     labels = load_labels(labels_path) if labels_path is not None else []
+    if fmt == "geojson":
+        check_route_graph_size(len(labels))
+    occ_map = load_map(map_path, dialect=dialect)
     notes: list[str] = []
     if labels and snap:
         labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
     written: list[Path] = []
-    with atomic_output_dir(out, force) as tmp:
+    with atomic_output_dir(target) as tmp:
         if fmt in ("ros1", "nav2"):
             written += export_map(occ_map, tmp, fmt)
             if labels:
@@ -95,4 +129,4 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
                                                    planned=not straight_only)
             notes += graph_notes
             written.append(write_route_graph(graph, tmp / "route_graph.geojson"))
-    return ExportResult([p.name for p in written], notes)
+    return ExportResult([p.name for p in written], notes, list(occ_map.warnings))

@@ -9,10 +9,10 @@ builds one from a map, labels and a start, as ``mapcal navigate`` does.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, BinaryIO, TextIO
 
 import numpy as np
 
@@ -32,6 +32,38 @@ LIST = {"?", "l", "list", "ls", "help"}
 
 
 
+#: Longest goal line read, characters (a query is at most a few words).
+MAX_LINE_CHARS = 500
+
+
+class LongLine(str):
+    """Stands for an input line longer than :attr:`limit` characters (its text is not kept)."""
+
+    limit: int = MAX_LINE_CHARS
+
+
+def bounded_lines(stream: BinaryIO, max_chars: int = MAX_LINE_CHARS) -> Iterator[str]:
+    """Lines of a byte stream, decoded as UTF-8 (bad bytes replaced), never more than ``max_chars``.
+
+    Reads at most ``4 * max_chars + 1`` bytes per line before deciding (UTF-8
+    has at most 4 bytes per character); the rest of a longer line is skipped
+    in bounded chunks and the line is yielded as a :class:`LongLine`. Memory
+    stays bounded whatever the input.
+    """
+    limit = 4 * max_chars + 1
+    while True:
+        chunk = stream.readline(limit)
+        if not chunk:
+            return
+        text = chunk.decode("utf-8", errors="replace")
+        if len(text.rstrip("\r\n")) > max_chars or (len(chunk) == limit and not chunk.endswith(b"\n")):
+            while chunk and not chunk.endswith(b"\n"):  # skip the rest of the long line
+                chunk = stream.readline(1 << 16)
+            yield LongLine()
+            continue
+        yield text
+
+
 def _fmt_pose(pose: Pose) -> str:
     x, y, yaw = pose
     return f"({x:.3f}, {y:.3f}" + (f", yaw {yaw:.3f})" if yaw is not None else ")")
@@ -49,16 +81,21 @@ class Session:
     as_json: bool = False
 
     def menu(self) -> None:
-        """Print the numbered label list and the robot's pose."""
+        """Print the numbered label list and the robot's pose (on ``err`` with ``as_json``).
+
+        With ``as_json`` stdout carries JSON objects only, one per line
+        (DESIGN 5), so the menu goes to the error stream.
+        """
+        out = self.err if self.as_json else self.out
         print("labels (type a number, a label or a query such as 'go to D49'; 'q' quits):",
-              file=self.out)
+              file=out)
         width = len(str(len(self.labels)))
         id_width = max((len(lab.id) for lab in self.labels), default=0)
         for i, lab in enumerate(self.labels, 1):
             extra = f" (aka {', '.join(lab.aliases)})" if lab.aliases else ""
             name = "" if lab.name == lab.id else lab.name
-            print(f"  {i:>{width}}  {lab.id:<{id_width}}  {name}{extra}".rstrip(), file=self.out)
-        print(f"robot at {_fmt_pose(self.pose)}", file=self.out)
+            print(f"  {i:>{width}}  {lab.id:<{id_width}}  {name}{extra}".rstrip(), file=out)
+        print(f"robot at {_fmt_pose(self.pose)}", file=out)
 
     def goal_of(self, line: str) -> tuple[Label | None, Label]:
         """(start label or None, goal label) named by an input line.
@@ -128,9 +165,16 @@ class Session:
         return text + f"; robot at {_fmt_pose(self.pose)}"
 
     def run(self, lines: Iterable[str]) -> int:
-        """Serve every line until EOF or a quit word; returns the exit status (0)."""
+        """Serve every line until EOF or a quit word; returns the exit status (0).
+
+        A :class:`LongLine` (from :func:`bounded_lines`) is reported and skipped.
+        """
         self.menu()
         for raw in lines:
+            if isinstance(raw, LongLine):
+                print(f"error: line of more than {raw.limit} characters skipped; type a label, "
+                      "a number or a short query", file=self.err, flush=True)
+                continue
             line = " ".join(raw.split())
             if line.casefold() in QUIT:
                 break
@@ -140,15 +184,23 @@ class Session:
                 try:
                     self.serve(line)
                 except MapcalError as exc:
-                    print(f"error: {' '.join(str(exc).split())}", file=self.err, flush=True)
+                    message = " ".join(str(exc).split())
+                    if self.as_json:  # one object per goal line, so a script stays in step
+                        print(json.dumps({"input": line, "reachable": False, "error": message}),
+                              file=self.out, flush=True)
+                    print(f"error: {message}", file=self.err, flush=True)
         return 0
 
 
-def make_planner(occ_map: OccupancyMap, *, planner: str = "dijkstra", simulate: bool = False,
+def make_planner(occ_map: OccupancyMap, *, planner: str | None = "dijkstra", simulate: bool = False,
                  params: NavParams | None = None, cache: Path | None = None) -> Planner:
-    """A ``plan(start, goal_label)`` function planning on ``occ_map`` (see ``plan_route``)."""
+    """A ``plan(start, goal_label)`` function planning on ``occ_map`` (see ``plan_route``).
+
+    ``planner`` None takes the parameter file's choice (``params.global_planner``), else dijkstra.
+    """
     from mapcal.nav.route import PLANNERS, plan_route
 
+    planner = planner or (params.global_planner if params is not None else None) or "dijkstra"
     if planner not in PLANNERS:
         raise InputError(f"--planner {planner!r} is not a planner; use one of {', '.join(PLANNERS)}")
 

@@ -10,19 +10,34 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mapcal.atomic import atomic_output_dir, check_output_dir
-from mapcal.errors import InputError, PlanningError
+from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
+from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.nav.route import RouteResult
 from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
 
+#: Largest |coordinate| accepted in a pose, metres (far beyond any map; keeps arithmetic finite).
+MAX_COORDINATE = 1e7
+
+#: OMPL seeds are unsigned 64-bit integers.
+MAX_SEED = 2**64 - 1
+
 #: A pose as the route job takes it: x, y (metres) and an optional yaw (radians).
 Pose = tuple[float, float, float | None]
+
+
+class UnreachableGoal(PlanningError):
+    """No path joins start and goal; ``json_object`` is the ``--json`` object (``reachable: false``)."""
+
+    def __init__(self, message: str, json_object: dict[str, Any]) -> None:
+        super().__init__(message)
+        self.json_object = json_object
 
 
 def parse_pose(text: str, option: str = "--from") -> Pose | None:
@@ -37,16 +52,17 @@ def parse_pose(text: str, option: str = "--from") -> Pose | None:
     >>> parse_pose("D49") is None
     True
     """
-    parts = [t.strip() for t in text.replace(";", ",").split(",")]
+    parts = [t.strip() for t in text[:1000].replace(";", ",").split(",")]
     try:
         vals = [float(t) for t in parts]
     except ValueError:
         return None
     if len(vals) == 1:
         return None
-    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{option} {text!r}: give X,Y or X,Y,YAW (finite metres, radians) "
-                         "or a label")
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE
+                                          for v in vals):
+        raise InputError(f"{option} {short_repr(text)}: give X,Y or X,Y,YAW (metres and radians, "
+                         f"|value| <= {MAX_COORDINATE:g}) or a label")
     return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
 
 
@@ -173,16 +189,23 @@ def write_route_files(result: RouteResult, folder: Path, ends: Endpoints) -> Non
     (folder / "route.png").write_bytes(png)
 
 
+#: Longest --time-budget, seconds (OMPL's PRM grows its roadmap for as long as it is given).
+MAX_TIME_BUDGET_S = 60.0
+
+
 @dataclass(frozen=True)
 class RouteOptions:
     """How to plan a request (see ``mapcal route --help``).
 
     Attributes
     ----------
-    planner : str
-        A name from :data:`mapcal.nav.route.PLANNERS`.
+    planner : str or None
+        A name from :data:`mapcal.nav.route.PLANNERS`; None: what the parameter
+        file selects (NavFn ``use_astar``), else ``dijkstra``.
     params : path or None
         A ROS parameter file (costmap, planner, DWA).
+    strict_params : bool
+        Unknown keys in ``params`` are an error instead of a warning.
     simulate : bool
         Drive the plan with DWA on a simulated robot.
     cache : path or None
@@ -193,8 +216,9 @@ class RouteOptions:
         Random seed of the OMPL planners.
     """
 
-    planner: str = "dijkstra"
+    planner: str | None = None
     params: Path | None = None
+    strict_params: bool = False
     simulate: bool = False
     cache: Path | None = None
     time_budget: float = 1.0
@@ -203,20 +227,38 @@ class RouteOptions:
 
 @dataclass(frozen=True)
 class RouteRun:
-    """A planned request: the endpoints as named and the planner's result."""
+    """A planned request: the endpoints as named, the planner's result, and what to tell.
+
+    Attributes
+    ----------
+    endpoints : Endpoints
+    result : RouteResult
+    warnings : tuple of str
+        The parameter file's warning (keys not used), for stderr.
+    notes : tuple of str
+        What the parameter file chose (active planner, radii), then the planner's notes.
+    """
 
     endpoints: Endpoints
     result: RouteResult
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def to_json_dict(self) -> dict[str, Any]:
         """The ``mapcal route --json`` object (DESIGN 5)."""
         return self.result.to_json_dict(self.endpoints.start_info, self.endpoints.goal_info)
 
+    def unreachable_error(self, map_path: Path) -> UnreachableGoal:
+        """The error of an unreachable goal, carrying the ``--json`` object."""
+        return UnreachableGoal(f"--map {map_path}: " + "; ".join(self.result.notes),
+                               self.to_json_dict())
+
 
 def route_request(map_path: Path, *, query: str | None = None, to: str | None = None,
                   start: str | None = None, labels_path: Path | None = None,
                   options: RouteOptions = RouteOptions(), out: Path | None = None,
-                  force: bool = False, progress: ProgressFn | None = None) -> RouteRun:
+                  force: bool = False, raise_unreachable: bool = True,
+                  progress: ProgressFn | None = None) -> RouteRun:
     """The whole ``mapcal route`` job: resolve, plan (and simulate), write.
 
     Parameters
@@ -231,48 +273,109 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         Planner, parameters, simulation, cache.
     out : Path or None
         Folder for route.csv / route.json / route.png (written atomically).
+    raise_unreachable : bool
+        Raise :class:`UnreachableGoal` for an unreachable goal (else return
+        the run with ``result.reachable`` False and write nothing).
     progress : callable, optional
         ``progress(stage, fraction)`` for long work (:mod:`mapcal.progress`).
 
     Raises
     ------
-    PlanningError
-        When the goal is unreachable (the message gives the planner's reason).
+    UnreachableGoal
+        When the goal is unreachable (the message gives the planner's reason;
+        ``json_object`` the ``--json`` object).
     """
-    from mapcal.gridmap import load_map
-    from mapcal.nav.route import PLANNERS, plan_route
+    from mapcal.nav.route import PLANNERS
 
-    if options.planner not in PLANNERS:
+    if options.planner is not None and options.planner not in PLANNERS:
         raise PlanningError(f"--planner {options.planner!r}: unknown planner; "
                             f"use one of {', '.join(PLANNERS)}")
+    target: OutputTarget | None = None
     if out is not None:
-        check_output_dir(out, force)
-    if not (options.time_budget > 0 and math.isfinite(options.time_budget)):
-        raise InputError(f"--time-budget {options.time_budget}: must be a positive number of seconds")
-    if options.cache is not None:
-        from mapcal.nav.field_cache import FieldCache
+        target = prepare_output(out, force=force, inputs=[
+            *with_images("--map", map_path), ("--labels", labels_path),
+            ("--params", options.params), ("--cache", options.cache)])
+    if not 0 < options.time_budget <= MAX_TIME_BUDGET_S:  # also refuses NaN
+        raise InputError(f"--time-budget {options.time_budget:g}: must be a number of seconds in "
+                         f"(0, {MAX_TIME_BUDGET_S:g}]")
+    if not 0 <= options.seed <= MAX_SEED:
+        raise InputError(f"--seed {short_repr(options.seed)}: OMPL seeds are 0..2**64-1")
+    if options.cache is None:
+        return _route(map_path, query, to, start, labels_path, options, target, progress,
+                      raise_unreachable)
+    from mapcal.nav.field_cache import FieldCache
 
-        FieldCache(options.cache).check_writable()
+    new_cache = [p for p in (options.cache, *options.cache.parents) if not os.path.lexists(p)]
+    FieldCache(options.cache).check_writable()
+    try:
+        return _route(map_path, query, to, start, labels_path, options, target, progress,
+                      raise_unreachable)
+    except BaseException:
+        for folder in new_cache:  # a failed run leaves no empty cache folder behind
+            try:
+                os.rmdir(folder)
+            except OSError:
+                break
+        raise
+
+
+def check_route_memory(map_path: Path, planner: str) -> None:
+    """Refuse, before the map is decoded, a route whose planner would exceed the memory limit.
+
+    The map's size comes from its image header (:func:`mapcal.imageio.image_size_from_header`);
+    the per-cell figures are :data:`mapcal.nav.route.PLAN_BYTES_PER_CELL`. A map whose size
+    cannot be read here is left to the reader, which reports it.
+    """
+    from mapcal.atomic import referenced_image
+    from mapcal.imageio import image_size_from_header
+    from mapcal.memory import check_memory
+    from mapcal.nav.route import PLAN_BYTES_PER_CELL
+
+    image = referenced_image(map_path)
+    size = image_size_from_header(image) if image is not None else None
+    if size is not None:
+        per_cell = PLAN_BYTES_PER_CELL.get(planner, PLAN_BYTES_PER_CELL["ompl"])
+        check_memory(size[0] * size[1] * per_cell,
+                     f"--map {map_path}: planning with {planner} on {size[0]} x {size[1]} cells")
+
+
+def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
+           labels_path: Path | None, options: RouteOptions,
+           target: OutputTarget | None, progress: ProgressFn | None,
+           raise_unreachable: bool = True) -> RouteRun:
+    """The part of :func:`route_request` after the checks of the options and of ``--out``."""
+    from mapcal.gridmap import load_map
+    from mapcal.nav.route import plan_route
+
     labels = None
     if labels_path is not None:
         from mapcal.semantic.labels import load_labels
 
         labels = load_labels(labels_path)
     ends = resolve_endpoints(query, to, start, labels)
+    check_route_memory(map_path, options.planner or "dijkstra")
     occ_map = load_map(map_path)
     params = None
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
     if options.params is not None:
-        from mapcal.nav.ros_params import load_nav_params
+        from mapcal.nav.ros_params import read_nav_params
 
-        params = load_nav_params(options.params)
+        loaded = read_nav_params(options.params, strict=options.strict_params)
+        params, warnings, notes = loaded.params, loaded.warnings, loaded.notes
+    planner = options.planner or (params.global_planner if params is not None else None) \
+        or "dijkstra"
     result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
-                        planner=options.planner, simulate=options.simulate,
+                        planner=planner, simulate=options.simulate,
                         cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
                         rng_seed=options.seed, time_budget=options.time_budget,
                         progress=progress)
+    run = RouteRun(ends, result, occ_map.warnings + warnings, notes + tuple(result.notes))
     if not result.reachable:
-        raise PlanningError(f"--map {map_path}: " + "; ".join(result.notes))
-    if out is not None:
-        with atomic_output_dir(out, force) as tmp:
+        if raise_unreachable:
+            raise run.unreachable_error(map_path)
+        return run
+    if target is not None:
+        with atomic_output_dir(target) as tmp:
             write_route_files(result, tmp, ends)
-    return RouteRun(ends, result)
+    return run

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from mapcal.atomic import MARKER
 from mapcal.cli import main
 from mapcal.gridmap import load_map
 from mapcal.synth import SynthParams, generate, write_scenario
@@ -49,7 +50,7 @@ def test_end_to_end_label_errors_from_the_written_files(scenario_dir, tmp_path, 
     out = tmp_path / "out"
     assert main(_args(scenario_dir, out)) == 0
     assert "wrote" in capsys.readouterr().out
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == OUTPUTS | {MARKER}
     truth = yaml.safe_load((scenario_dir / "ground_truth.yaml").read_text())
     labels = yaml.safe_load((out / "labels.yaml").read_text())
     assert labels["frame"] == "map"
@@ -95,7 +96,7 @@ def _fails(argv: list[str], out: Path, capsys, *needles: str) -> str:
     for needle in needles:
         assert needle in err, err
     assert not out.exists() or not any(out.iterdir())
-    assert not any(p.name.startswith(".out.tmp") for p in out.parent.iterdir())
+    assert not any(p.name.startswith(".mapcal-") for p in out.parent.iterdir())
     return err
 
 
@@ -188,10 +189,15 @@ def test_output_folder_rules(scenario_dir, tmp_path, capsys):
     _fails_keep = main(_args(scenario_dir, out))
     assert _fails_keep == 2 and "--force" in capsys.readouterr().err
     assert (out / "keep.txt").exists()
+    assert main(_args(scenario_dir, out, "--force")) == 2  # not a folder mapcal wrote
+    assert "mapcal wrote" in capsys.readouterr().err and (out / "keep.txt").exists()
+    (out / "keep.txt").unlink()
+    assert main(_args(scenario_dir, out)) == 0  # an empty folder is used
+    (out / "report.md").write_text("edited")
     assert main(_args(scenario_dir, out, "--max-dt", "-1", "--force")) == 2
-    assert "--max-dt" in capsys.readouterr().err and (out / "keep.txt").exists()
+    assert "--max-dt" in capsys.readouterr().err and (out / "report.md").read_text() == "edited"
     assert main(_args(scenario_dir, out, "--force")) == 0
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == OUTPUTS | {MARKER}
 
 
 def test_help(capsys):
@@ -202,3 +208,54 @@ def test_help(capsys):
     for opt in ("--method", "--model", "--warp", "--max-dt", "--time-offset", "--resolution", "--force"):
         assert opt in text
     assert "VLP clock minus SLAM clock" in text
+
+
+# ------------------------------------------------------------------ the installed tool explains itself
+
+def test_calibrate_accepts_max_pixels_which_the_size_error_suggests(case, tmp_path, capsys):
+    code = main(_args(case, tmp_path / "out", "--max-pixels", "1000"))
+    err = capsys.readouterr().err
+    assert code == 2 and "--max-pixels" in err and "mapcal calibrate" in err
+    n = int(err.split("MAPCAL_MAX_PIXELS=")[1].split()[0])
+    assert main(_args(case, tmp_path / "out2", "--max-pixels", str(n * 4))) == 0
+
+
+def test_calibrate_help_shows_input_formats(capsys):
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--help"])
+    text = capsys.readouterr().out
+    assert "t,landmark_id,x,y" in text and "t tx ty tz qx qy qz qw" in text
+    assert "mapcal calibrate --layout layout.yaml" in text and "mapcal formats" in text
+
+
+def test_formats_command_prints_the_shipped_formats_doc(capsys, repo_dir):
+    assert main(["formats"]) == 0
+    assert capsys.readouterr().out == (repo_dir / "docs" / "formats.md").read_text(encoding="utf-8")
+
+
+def test_ros_hand_off_files(scenario_dir, tmp_path):
+    out = tmp_path / "out"
+    assert main(_args(scenario_dir, out)) == 0
+    aligned = load_map(out / "aligned_sensor_map.yaml")
+    plan = load_map(out / "calibrated_map.yaml")
+    assert aligned.origin == plan.origin and aligned.shape == plan.shape
+    cal = yaml.safe_load((out / "calibration.yaml").read_text())
+    s2m = cal["slam_to_map"]
+    report = (out / "report.md").read_text()
+    ros1 = next(line for line in report.splitlines() if line.startswith("rosrun tf "))
+    parts = ros1.split()
+    assert parts[:3] == ["rosrun", "tf", "static_transform_publisher"]
+    x, y, z, yaw, pitch, roll = map(float, parts[3:9])
+    assert (x, y, yaw) == pytest.approx((s2m["x"], s2m["y"], s2m["yaw"]), abs=1e-6)
+    assert (z, pitch, roll) == (0, 0, 0) and parts[9:] == ["map", "slam_map", "100"]
+    ros2 = next(line for line in report.splitlines() if line.startswith("ros2 run tf2_ros "))
+    assert f"--yaw {parts[6]}" in ros2 and "--frame-id map --child-frame-id slam_map" in ros2
+
+
+def test_sensor_map_free_thresh_025_is_warned_about(case, tmp_path, capsys):
+    yml = case / "sensor_map.yaml"
+    yml.write_text(yml.read_text().replace("free_thresh: 0.196", "free_thresh: 0.25"))
+    assert main(_args(case, tmp_path / "out")) == 0
+    out = capsys.readouterr().out
+    assert "warning: " in out and "as FREE" in out and "free_thresh: 0.196" in out
+    assert "as FREE" in (tmp_path / "out" / "report.md").read_text()
