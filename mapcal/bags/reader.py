@@ -42,6 +42,29 @@ def _library_errors() -> tuple[type[BaseException], ...]:
             sqlite3.Error, EOFError, OSError, ValueError, KeyError, IndexError, UnicodeDecodeError)
 
 
+def bag_source(path: str | os.PathLike[str]) -> Path:
+    """What to open for ``path``: the path itself, or the one data file of a folder without metadata.
+
+    A folder that holds a single ``.db3`` / ``.mcap`` file but no ``metadata.yaml``
+    (a bare recording copied into a folder) is read as that file.
+
+    Raises
+    ------
+    BagError
+        A folder without ``metadata.yaml`` that holds several data files.
+    """
+    p = Path(os.fspath(path))
+    if p.is_dir() and not (p / "metadata.yaml").is_file():
+        files = sorted(f for f in p.iterdir() if f.suffix in (".db3", ".mcap") and f.is_file())
+        if len(files) == 1:
+            return files[0]
+        if len(files) > 1:
+            names = ", ".join(f.name for f in files[:5])
+            raise BagError(f"{p}: folder has no metadata.yaml and several data files ({names}); "
+                           "pass one of them")
+    return p
+
+
 def detect_storage(path: str | os.PathLike[str]) -> str:
     """Storage of a bag from its bytes: ``rosbag1``, ``sqlite3`` or ``mcap``.
 
@@ -61,8 +84,11 @@ def detect_storage(path: str | os.PathLike[str]) -> str:
         files = sorted(f for f in p.iterdir() if f.suffix in (".db3", ".mcap"))
         meta = p / "metadata.yaml"
         if not meta.is_file() and not files:
+            inside = sorted(f.name for f in p.iterdir()
+                            if f.suffix == ".bag" or (f / "metadata.yaml").is_file())
+            hint = f"; it holds {', '.join(inside[:5])}: pass one of them" if inside else ""
             raise BagError(f"{p}: folder is not a ROS 2 bag (no metadata.yaml, no .db3 or .mcap "
-                           "file); pass the bag folder, a .bag, .db3 or .mcap file")
+                           f"file); pass the bag folder, a .bag, .db3 or .mcap file{hint}")
         if files:
             return detect_storage(files[0])
         raise BagError(f"{p}: metadata.yaml names no data file beside it; the bag is incomplete")
@@ -253,15 +279,15 @@ def open_bag(path: str | os.PathLike[str],
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
-    p = Path(os.fspath(path))
+    p = bag_source(path)
     storage = detect_storage(p)
     extra = msg_types_from_files(msg_defs)
     default = get_typestore(Stores.ROS2_HUMBLE)
     if extra:
         default.register(extra)
     errors = _library_errors()
-    reader = AnyReader([p], default_typestore=default)
     try:
+        reader = AnyReader([p], default_typestore=default)
         reader.open()
     except errors as exc:
         raise BagError(f"{p}: cannot read the {storage} bag ({exc}); the file is damaged, "

@@ -142,3 +142,20 @@ def test_empty_connection_selection_yields_nothing(bags_dir: Path) -> None:
     with open_bag(bags_dir / NAV2) as bag:
         assert list(bag.messages([])) == []
         assert list(bag.messages(bag.connections("/no_such_topic"))) == []
+
+
+def test_a_folder_holding_one_bare_mcap_reads_as_that_file(bags_dir: Path) -> None:
+    """Users pass the folder a recording was copied into: same info as the file itself, no traceback."""
+    folder = bags_dir / NAV2.split("/")[0]
+    assert not (folder / "metadata.yaml").exists()
+    by_folder, by_file = bag_info(folder), bag_info(bags_dir / NAV2)
+    assert by_folder["storage"] == by_file["storage"] == "mcap"
+    assert by_folder["topics"] == by_file["topics"] and by_folder["tf"] == by_file["tf"]
+
+
+def test_a_folder_of_bags_names_them(bags_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from mapcal.cli import main
+
+    assert main(["bag-info", str(bags_dir / "evo_tf_example")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "tf_example.bag" in err
