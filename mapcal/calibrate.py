@@ -323,6 +323,13 @@ def _auto_model(opt: CalibrationOptions, layout_px: np.ndarray, sensor_px: np.nd
                             opt.ransac_threshold_m / resolution, max_trials=2000, rng=0, names=names)
         except CalibrationError:
             use = np.ones(len(names), dtype=bool)
+        if opt.reject and int(use.sum()) >= 4:
+            idx = np.flatnonzero(use)
+            _, keep, _ = consensus_fit(AxisScaleTransform, layout_px[idx], sensor_px[idx],
+                                       opt.ransac_threshold_m / resolution,
+                                       names=[names[k] for k in idx])
+            use = use.copy()
+            use[idx[~keep]] = False
     return choose_model(layout_px[use], sensor_px[use], [n for n, u in zip(names, use, strict=True) if u],
                         0.02 / resolution)
 
@@ -332,9 +339,9 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
               resolution: float = 1.0) -> tuple[AffineTransform, np.ndarray, dict[str, bool]]:
     """Fit layout px -> sensor px; returns the model, the inlier mask and LOO kwargs.
 
-    ``reject_m`` (lsq only): leave out landmarks the leave-one-out residuals show
-    wrong by more than this many metres (:func:`mapcal.robust.consensus_fit`);
-    None keeps every landmark (``--no-reject``).
+    ``reject_m`` (lsq, and ransac on its consensus set): leave out landmarks the
+    leave-one-out residuals show wrong by more than this many metres
+    (:func:`mapcal.robust.consensus_fit`); None keeps every landmark (``--no-reject``).
     """
     inliers = np.ones(len(src), dtype=bool)
     if method == "thesis":
@@ -349,6 +356,15 @@ def _estimate(method: str, model: str, src: np.ndarray, dst: np.ndarray, names: 
             out = [names[k] for k in np.flatnonzero(~inliers)]
             if out:
                 warnings.append(f"RANSAC rejected landmark(s) {', '.join(out)} as outliers")
+            if reject_m is not None and int(inliers.sum()) >= 4:
+                # the consensus the threshold admitted can still hold a mark wrong by less than
+                # the threshold plus what the all-in fit absorbs: check it as lsq does
+                idx = np.flatnonzero(inliers)
+                fit, keep, _ = consensus_fit_checked(cls, src[idx], dst[idx],
+                                                     [names[k] for k in idx], reject_m, resolution,
+                                                     warnings)
+                inliers = inliers.copy()
+                inliers[idx[~keep]] = False
             return fit, inliers, {}
         warnings.append(f"--method ransac needs at least 4 landmarks, got {len(src)}: "
                         "used least squares (method: lsq)")

@@ -123,6 +123,34 @@ def test_ransac_rejects_a_misplaced_mark():
     assert any("5" in w and "residual" in w for w in kept.warnings)
 
 
+def test_ransac_also_checks_its_consensus_for_a_mark_within_the_threshold(tmp_path):
+    """A plan pixel typed with u and v swapped (0.36 m off) passes RANSAC's 0.25 m consensus,
+    because the all-in fit absorbs part of it; the leave-one-out check lsq makes must still
+    find it (a user's report: synth seed 7, 5 landmarks, landmark 3 swapped)."""
+    import yaml
+
+    from mapcal.gridmap import load_map
+    from mapcal.keypoints import read_slam_poses, read_vlp_csv
+    from mapcal.layout import load_layout
+    from mapcal.synth import SynthParams, generate, write_scenario
+
+    write_scenario(generate(SynthParams(seed=7, landmarks=5)), tmp_path)
+    doc = yaml.safe_load((tmp_path / "layout.yaml").read_text())
+    mark = doc["landmarks"][2]["pixel"]
+    doc["landmarks"][2]["pixel"] = [mark[1], mark[0]]
+    (tmp_path / "layout.yaml").write_text(yaml.safe_dump(doc))
+    truth = yaml.safe_load((tmp_path / "ground_truth.yaml").read_text())
+    inputs = (load_layout(tmp_path / "layout.yaml"), load_map(tmp_path / "sensor_map.yaml"),
+              read_vlp_csv(tmp_path / "vlp.csv"), read_slam_poses(tmp_path / "slam.tum"))
+    opts = {"time_offset": float(truth["time_offset"]), "make_maps": False}
+    cal = calibrate(*inputs, CalibrationOptions(method="ransac", **opts))
+    assert [kp.inlier for kp in cal.keypoints] == [True, True, False, True, True]
+    assert any(w.startswith("landmark 3 looks misplaced") for w in cal.warnings)
+    assert cal.rms_residual_m < 0.05
+    kept = calibrate(*inputs, CalibrationOptions(method="ransac", reject=False, **opts))
+    assert all(kp.inlier for kp in kept.keypoints) and kept.rms_residual_m > 0.08
+
+
 @pytest.mark.parametrize("n", [4, 5, 6])
 def test_default_lsq_leaves_out_a_misplaced_mark_and_names_it(n):
     layout, sensor, vlp, slam = scenario(n=n, moved_mark=n - 2)
