@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from mapcal.errors import OutputError
+from mapcal.errors import InputError, OutputError
 from mapcal.vlp.pipeline import VlpOptions, VlpRun, run_vlp, write_vlp_csv
 
 
@@ -68,5 +68,11 @@ def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLik
                                     "--leds": leds_path, "--tilt": tilt_path})
     result = run_vlp(frames_dir, camera_path, leds_path, tilt_path, opts or VlpOptions(),
                      image_topic=image_topic, imu_topic=imu_topic)
+    if not result.fixes:
+        # an empty stream would only fail later, in calibrate ("no data rows"): say why here
+        why = ", ".join(f"{k}: {v}" for k, v in sorted(result.counts.items())) or "no LED blob found"
+        raise InputError(f"--frames {frames_dir}: no LED was decoded in any of the "
+                         f"{result.n_frames} frames ({why}); nothing written - check --camera "
+                         "(row_time_s), --leds (codes, bit_rate_hz) and the exposure")
     write_vlp_csv(result.fixes, o)
     return result

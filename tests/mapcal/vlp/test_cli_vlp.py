@@ -132,3 +132,18 @@ def test_out_is_never_an_input_nor_overwritten(dataset: Path, tmp_path: Path,
     existing.write_text("keep\n")
     _fails(_args(d, existing), capsys, "--force")
     assert existing.read_text() == "keep\n"
+
+
+def test_no_led_decoded_in_any_frame_is_an_error_and_writes_nothing(
+        dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Frames of LEDs whose codes are not the database's: an empty stream is refused here, not
+    written for calibrate to refuse later."""
+    d = _copy(dataset, tmp_path)
+    frames = sorted((d / "frames").iterdir())
+    for f in frames:                      # black frames: nothing to detect, nothing to decode
+        import cv2
+
+        cv2.imwrite(str(f), np.zeros((small_camera().height, small_camera().width), np.uint8))
+    out = tmp_path / "vlp.csv"
+    _fails(_args(d, out), capsys, "no LED was decoded", f"{len(frames)} frames")
+    assert not out.exists()
