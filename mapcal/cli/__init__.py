@@ -217,8 +217,14 @@ def _run(args: argparse.Namespace) -> int:
     except MapcalError as exc:
         if getattr(args, "command", None) == "route" and getattr(args, "json", False):
             # DESIGN 5: --json prints its object on failure too
-            obj = dict(getattr(exc, "json_object", None) or {})
+            # failures before planning (an unknown label, a bad pose) carry no route: the same
+            # keys, empty, so a script can read d["planner"] or d["waypoints"] either way
+            obj = dict(getattr(exc, "json_object", None)
+                       or {"start": None, "goal": None, "planner": getattr(args, "planner", None),
+                           "length_m": None, "cost": None, "plan_ms": None, "waypoints": []})
             obj.setdefault("reason", _one_line(exc))
+            if obj.get("planner") is None:
+                obj["planner"] = getattr(args, "planner", None)
             obj["reachable"] = False
             print(json.dumps(obj))
         print(f"error: {_one_line(exc)}", file=sys.stderr)

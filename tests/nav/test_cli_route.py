@@ -117,6 +117,20 @@ def test_json_on_bad_request_still_prints_an_object(capsys, office_files):
     assert code == 2 and "outside the map" in err
     doc = json.loads(out)
     assert doc["reachable"] is False and "outside the map" in doc["reason"]
+    # the same keys as a planned route (DESIGN 5), empty where nothing was planned
+    assert {"start", "goal", "planner", "length_m", "cost", "plan_ms", "waypoints"} <= set(doc)
+    assert doc["planner"] == "dijkstra" and doc["waypoints"] == []
+
+
+def test_json_on_an_unknown_label_has_every_key(capsys, office_files, tmp_path):
+    labels = tmp_path / "labels.yaml"
+    labels.write_text("frame: map\nlabels:\n  - {id: D49, name: desk, pose: [0.0, -1.0, 0.0]}\n")
+    code, out, err = run(capsys, "route", "go to D99", "--map", office_files / "map.yaml",
+                         "--labels", labels, "--from", "0,-1", "--json")
+    assert code == 2 and err.count("\n") == 1
+    doc = json.loads(out)
+    assert doc["reachable"] is False and "D99" in doc["reason"].upper()
+    assert {"start", "goal", "planner", "length_m", "cost", "plan_ms", "waypoints"} <= set(doc)
 
 
 def test_json_gives_the_snapped_goal(capsys, office_files):
