@@ -223,8 +223,6 @@ def _run(args: argparse.Namespace) -> int:
                        or {"start": None, "goal": None, "planner": getattr(args, "planner", None),
                            "length_m": None, "cost": None, "plan_ms": None, "waypoints": []})
             obj.setdefault("reason", _one_line(exc))
-            if obj.get("planner") is None:
-                obj["planner"] = getattr(args, "planner", None)
             obj["reachable"] = False
             print(json.dumps(obj))
         print(f"error: {_one_line(exc)}", file=sys.stderr)

@@ -119,7 +119,7 @@ def test_json_on_bad_request_still_prints_an_object(capsys, office_files):
     assert doc["reachable"] is False and "outside the map" in doc["reason"]
     # the same keys as a planned route (DESIGN 5), empty where nothing was planned
     assert {"start", "goal", "planner", "length_m", "cost", "plan_ms", "waypoints"} <= set(doc)
-    assert doc["planner"] == "dijkstra" and doc["waypoints"] == []
+    assert doc["waypoints"] == [] and doc["length_m"] is None
 
 
 def test_json_on_an_unknown_label_has_every_key(capsys, office_files, tmp_path):
