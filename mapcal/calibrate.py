@@ -752,6 +752,14 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
                               f"pose within --max-dt {opt.max_dt:g} s on both sides: not used")
     kps = group_keypoints(seen[known], vlp.xy[known], assoc.pose[:, :2], assoc.paired)
     names = [kp.landmark for kp in kps]
+    lost = sorted(set(seen[known].tolist()) - set(names))
+    if lost:
+        found.warnings.append(
+            f"landmark(s) {', '.join(lost)} seen by VLP but with no observation paired to a SLAM "
+            f"pose: left out, so the fit rests on {len(names)} landmark(s)"
+            + (" and its residual cannot show an error (2 points always fit exactly)"
+               if len(names) == 2 else "")
+            + "; check --time-offset and --max-dt")
     if len(kps) < 2:
         raise DegenerateGeometryError(
             f"calibration needs at least 2 landmarks with paired observations, got {len(kps)} "

@@ -257,3 +257,20 @@ def test_streams_out_of_step_are_flagged():
     auto = calibrate(layout, sensor, shifted, slam, CalibrationOptions(time_offset_auto=True, **OPTS))
     assert auto.time_offset_estimated and abs(auto.time_offset_s - 3.0) < 0.05
     assert not any("disagree" in w for w in auto.warnings)
+
+
+def test_a_landmark_lost_to_association_is_named():
+    """A clock offset that leaves a landmark without paired observations: the fit rests on the
+    others, which the user is told (with 2 left, an RMS of 0 says nothing)."""
+    from mapcal.demo_data import demo_scenario_dir
+    from mapcal.gridmap import load_map
+    from mapcal.keypoints import read_slam_poses, read_vlp_csv
+    from mapcal.layout import load_layout
+
+    src = demo_scenario_dir()
+    cal = calibrate(load_layout(src / "layout.yaml"), load_map(src / "sensor_map.yaml"),
+                    read_vlp_csv(src / "vlp.csv"), read_slam_poses(src / "slam.tum"),
+                    CalibrationOptions(time_offset=50.0, make_maps=False))
+    assert len(cal.keypoints) == 2
+    lost = [w for w in cal.warnings if "seen by VLP but with no observation paired" in w]
+    assert len(lost) == 1 and lost[0].startswith("landmark(s) 1 ") and "2 points" in lost[0]
