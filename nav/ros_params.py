@@ -454,10 +454,19 @@ class _Reader:
             self.recovery[key] = self.number(path, value)
 
     def read_local_costmap(self, node: Mapping[str, Any], prefix: str) -> None:
-        """Only the local window's ``width``; the rest belongs to the robot's live costmap."""
+        """Only the local window's ``width``; the rest belongs to the robot's live costmap.
+
+        The other keys are listed as not used (the global costmap's values are the ones
+        mapcal plans and simulates with), so a value set only here is not silently lost.
+        """
         if "width" in node:
             self.dwa["local_costmap_width"] = self.number(f"{prefix}.width", node["width"],
                                                           name="local_costmap_width")
+        rest = [str(k) for k in node if str(k) != "width"]
+        if rest:
+            shown = ", ".join(rest[:8]) + (f", ... ({len(rest)} in all)" if len(rest) > 8 else "")
+            self.unused.append(f"{prefix}: {shown} (the local costmap's own values; mapcal plans "
+                               "and simulates with the global costmap's)")
 
     # -- planners ----------------------------------------------------------------------------
     def read_global_planner(self, node: Mapping[str, Any], prefix: str, kind: str) -> None:

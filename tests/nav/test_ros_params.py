@@ -132,6 +132,19 @@ def test_arbitrary_mappings_never_crash(doc):
 
 # ------------------------------------------------------------ unknown keys, strict mode, ranges
 
+def test_local_costmap_values_are_named_as_not_used(tmp_path):
+    """Only the global costmap is planned with; a robot_radius set only in local_costmap is named in
+    the warning rather than lost silently (a fresh-eyes review)."""
+    f = tmp_path / "p.yaml"
+    f.write_text("local_costmap:\n  local_costmap:\n    ros__parameters:\n"
+                 "      robot_radius: -1\n      width: 3\n")
+    r = read_nav_params(f)
+    assert r.params.costmap.robot_radius == NavParams().costmap.robot_radius
+    (w,) = r.warnings
+    assert "local_costmap" in w and "robot_radius" in w and "width" not in w
+
+
+
 def test_unknown_keys_are_one_warning_and_strict_makes_them_errors(tmp_path):
     f = tmp_path / "p.yaml"
     f.write_text("robot_radiuss: 0.2\nweird_section:\n  a: 1\ninflation_layer:\n  inflation_radus: 1.0\n")
