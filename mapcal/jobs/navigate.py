@@ -79,6 +79,8 @@ class Session:
     out: TextIO
     err: TextIO
     as_json: bool = False
+    #: The label the robot stands at (the ``--from`` label, then each goal reached), else None.
+    at_label: Label | None = None
 
     def menu(self) -> None:
         """Print the numbered label list and the robot's pose (on ``err`` with ``as_json``).
@@ -124,10 +126,15 @@ class Session:
         """Plan (and drive) to the goal named by ``line``; print one result line."""
         start_label, goal = self.goal_of(line)
         start = self.pose if start_label is None else (start_label.x, start_label.y, start_label.yaw)
+        from_label = start_label if start_label is not None else self.at_label
         result = self.plan(start, goal)
         self.pose = self._next_pose(result, goal, start)
+        if result.reachable:
+            sim = getattr(result, "simulation", None)
+            self.at_label = goal if sim is None or sim.arrived else None
         if self.as_json:
-            doc = result.to_json_dict()
+            info = None if from_label is None else {"id": from_label.id, "name": from_label.name}
+            doc = result.to_json_dict(info)
             doc["goal_label"] = {"id": goal.id, "name": goal.name}
             if start_label is not None:
                 doc["start_label"] = {"id": start_label.id, "name": start_label.name}
@@ -225,12 +232,13 @@ def start_session(occ_map: OccupancyMap, labels: list[Label], start: str, plan: 
     if snap:
         labels, notes = snap_to_free(labels, occ_map, radius)
     pose = parse_pose(start)
+    at_label = None
     if pose is None:
-        lab = resolve_label(start, labels)
-        pose = (lab.x, lab.y, lab.yaw)
+        at_label = resolve_label(start, labels)
+        pose = (at_label.x, at_label.y, at_label.yaw)
     x_min, x_max, y_min, y_max = occ_map.extent()
     if not (x_min <= pose[0] < x_max and y_min <= pose[1] < y_max):
         raise InputError(f"--from {start}: {_fmt_pose(pose)} is outside the map "
                          f"(x {x_min:.3f}..{x_max:.3f}, y {y_min:.3f}..{y_max:.3f} m); "
                          "give a start on the map")
-    return Session(labels, pose, plan, out, err, as_json), notes
+    return Session(labels, pose, plan, out, err, as_json, at_label), notes

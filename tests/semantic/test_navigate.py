@@ -72,6 +72,17 @@ def test_scripted_session_visits_three_labels_in_turn(office_files: dict[str, Pa
     assert docs[2]["goal"]["y"] < 4.275
 
 
+def test_json_start_names_the_label_the_robot_stands_at(office_files: dict[str, Path]) -> None:
+    """--from LABEL, then each goal reached: the next object's start carries that label's id, as
+    route --json does for --from LABEL (a fresh-eyes review found id null)."""
+    proc = _navigate(office_files, "D50\nD49\n", "--from", "B01", "--json")
+    assert proc.returncode == 0, proc.stderr
+    first, second = _json_results(proc.stdout)
+    assert first["start"]["id"] == "B01" and second["start"]["id"] == "D50"
+    coords = _json_results(_navigate(office_files, "D50\n", "--from", "0,1,0", "--json").stdout)
+    assert coords[0]["start"]["id"] is None
+
+
 def test_text_session_prints_menu_and_one_line_per_goal(office_files: dict[str, Path]) -> None:
     proc = _navigate(office_files, "1\nfrom C00 to D50\nlist\nfred\n", "--from", "C00")
     assert proc.returncode == 0, proc.stderr
