@@ -244,6 +244,45 @@ def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
     return OutputTarget(path=path, given=str(given), option=option, state=state)
 
 
+def check_output_file(out: str | os.PathLike[str], force: bool,
+                      inputs: dict[str, str | os.PathLike[str] | None]) -> Path:
+    """The ``--out`` guard for a command that writes one file (``mapcal vlp``'s CSV).
+
+    Refuses an output file that is an input or lies inside an input folder, is a folder,
+    exists (unless ``force``), or whose folder does not exist. Paths are resolved as
+    :func:`prepare_output` resolves them (empty names and unresolvable paths are errors).
+
+    Parameters
+    ----------
+    out : path-like
+        The file to write.
+    force : bool
+        Allow replacing an existing file (never an input).
+    inputs : dict
+        Option name -> path of each input (None entries are skipped).
+
+    Raises
+    ------
+    OutputError
+    """
+    o = Path(out)
+    ro = _resolve(out, "--out")
+    for name, path in inputs.items():
+        if path is None:
+            continue
+        rp = _resolve(path, name)
+        if ro == rp or (rp.is_dir() and _is_within(ro, rp)):
+            raise OutputError(f"--out {o}: is or lies inside the input {name} {path}; write the "
+                              "file elsewhere")
+    if ro.is_dir():
+        raise OutputError(f"--out {o}: is a folder; give the file to write, e.g. vlp.csv")
+    if _exists(ro, "--out") and not force:
+        raise OutputError(f"--out {o}: exists; choose another path or pass --force")
+    if not ro.parent.is_dir():
+        raise OutputError(f"--out {o}: folder {o.parent} does not exist")
+    return o
+
+
 def check_output_dir(out_dir: str | os.PathLike[str], force: bool = False) -> Path:
     """Check ``out_dir`` with :func:`prepare_output` (no inputs) and return it resolved."""
     return prepare_output(out_dir, force=force).path

@@ -7,45 +7,10 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
-from mapcal.errors import InputError, OutputError
+from mapcal.atomic import check_output_file
+from mapcal.errors import InputError
 from mapcal.vlp.pipeline import VlpOptions, VlpRun, run_vlp, write_vlp_csv
-
-
-def check_out_file(out: str | os.PathLike[str], force: bool,
-                   inputs: dict[str, str | os.PathLike[str] | None]) -> Path:
-    """Refuse an output file that exists (unless ``force``), is an input or lies in an input folder.
-
-    Parameters
-    ----------
-    out : path-like
-        The CSV to write.
-    force : bool
-        Allow replacing an existing file (never an input).
-    inputs : dict
-        Option name -> path of each input (None entries are skipped).
-
-    Raises
-    ------
-    OutputError
-    """
-    o = Path(out)
-    ro = o.resolve()
-    for name, path in inputs.items():
-        if path is None:
-            continue
-        rp = Path(path).resolve()
-        if ro == rp or (rp.is_dir() and rp in ro.parents):
-            raise OutputError(f"--out {o}: is or lies inside the input {name} {path}; write the "
-                              "CSV elsewhere")
-    if o.is_dir():
-        raise OutputError(f"--out {o}: is a folder; give the CSV file to write, e.g. vlp.csv")
-    if o.exists() and not force:
-        raise OutputError(f"--out {o}: exists; choose another path or pass --force")
-    if not o.parent.is_dir():
-        raise OutputError(f"--out {o}: folder {o.parent} does not exist")
-    return o
 
 
 def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLike[str],
@@ -64,7 +29,7 @@ def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLik
     InputError, OutputError
         Nothing is written when either is raised.
     """
-    o = check_out_file(out, force, {"--frames": frames_dir, "--camera": camera_path,
+    o = check_output_file(out, force, {"--frames": frames_dir, "--camera": camera_path,
                                     "--leds": leds_path, "--tilt": tilt_path})
     result = run_vlp(frames_dir, camera_path, leds_path, tilt_path, opts or VlpOptions(),
                      image_topic=image_topic, imu_topic=imu_topic)
