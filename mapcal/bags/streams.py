@@ -28,7 +28,7 @@ import numpy as np
 
 from mapcal.bags.reader import Bag, open_bag, stamp_ns, strip_frame
 from mapcal.bags.tf import TfBuffer, TfCollector, yaw_of
-from mapcal.errors import BagError, InputError
+from mapcal.errors import BagError, InputError, short_repr
 from mapcal.keypoints import SlamTrajectory, VlpObservations
 from mapcal.layout import normalise_id
 
@@ -166,7 +166,7 @@ def _as_ns(value: Any, what: str) -> int:
         return int(round(float(value) * NS))
     except (TypeError, ValueError):
         raise BagError(f"{what}: expected a time (builtin_interfaces/Time or seconds), got "
-                       f"{value!r}") from None
+                       f"{short_repr(value)}") from None
 
 
 def _seconds(t_ns: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from mapcal.errors import InputError
+from mapcal.errors import InputError, short_repr
 from mapcal.imageio import load_yaml_mapping
 
 #: Default mount (DESIGN.md 4.10): base centre, 0.2 m up, looking up, image top = robot front.
@@ -65,13 +65,13 @@ def yaml_number(value: Any, where: str) -> float:
         Booleans, non-numbers, NaN and infinities.
     """
     if isinstance(value, bool) or value is None:
-        raise InputError(f"{where}: expected a number, got {value!r}")
+        raise InputError(f"{where}: expected a number, got {short_repr(value)}")
     try:
         num = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{where}: expected a number, got {value!r}") from None
+        raise InputError(f"{where}: expected a number, got {short_repr(value)}") from None
     if not math.isfinite(num):
-        raise InputError(f"{where}: expected a finite number, got {value!r}")
+        raise InputError(f"{where}: expected a finite number, got {short_repr(value)}")
     return num
 
 
@@ -185,7 +185,7 @@ def _mount(value: Any, where: str) -> tuple[np.ndarray, tuple[float, float, floa
     if value is not None:
         if not isinstance(value, dict):
             raise InputError(f"{where}: 'mount' must be a mapping {{x, y, z, roll, pitch, yaw}} "
-                             f"(metres, radians), got {value!r}")
+                             f"(metres, radians), got {short_repr(value)}")
         unknown = sorted(set(value) - set(DEFAULT_MOUNT))
         if unknown:
             raise InputError(f"{where}: 'mount' has unknown key(s) {', '.join(map(str, unknown))}; "

@@ -15,12 +15,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from mapcal.errors import InputError
 from mapcal.imageio import load_yaml_mapping
 from mapcal.layout import normalise_id
 from mapcal.vlp.camera import yaml_number
+from mapcal.yamlio import dump_yaml
 
 #: Longest code accepted, bits.
 MAX_CODE_BITS = 64
@@ -173,7 +173,7 @@ def leds_yaml(leds: list[Led]) -> str:
                 "world": [round(float(v), 4) for v in led.world],
                 "diameter_m": round(led.diameter_m, 4), "code": led.code,
                 "bit_rate_hz": float(led.bit_rate_hz)} for led in leds]
-    return yaml.safe_dump({"leds": entries}, sort_keys=False, default_flow_style=None)
+    return dump_yaml({"leds": entries}, sort_keys=False, default_flow_style=None)
 
 
 def longest_off_run_s(leds: list[Led]) -> float:
