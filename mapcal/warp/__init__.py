@@ -29,10 +29,11 @@ import cv2
 import numpy as np
 
 from mapcal.errors import InputError, SizeLimitError
-from mapcal.gridmap import OCCUPIED_GRAY, UNKNOWN_GRAY
+from mapcal.gridmap import UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_TO_GRAY, CODE_UNKNOWN, check_gray, classify, code_lut
+from mapcal.warp.keep import held_mask, warp_thesis_keep
 from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
-from mapcal.warp.walls import WALL_RULES, held_cell_indices, wall_cells, wall_cells_kept
+from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
 
 __all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod",
            "classify", "code_lut", "enlarged_canvas", "rotation_about_centre", "wall_cells",
@@ -248,13 +249,14 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         raise SizeLimitError(f"warp: the map image is {src.shape[0]} x {src.shape[1]} pixels; "
                              f"sides over {_CV2_MAX_SIDE} are not supported (cv2 limit); crop it")
     lut = code_lut(occupied_thresh, free_thresh, negate)
+    if walls == "keep" and method == "thesis":
+        return warp_thesis_keep(src, mat, (height, width), lut)
     if method == "fast":
         out = _warp_fast(src, mat, (height, width), lut)
     else:
         out = warp_thesis(src, mat, (height, width), lut)
-    if walls == "keep":
-        out.reshape(-1)[held_cell_indices(cv2.LUT(src, lut), mat, (height, width),
-                                          near_other_classes=True)] = OCCUPIED_GRAY
+    if walls == "keep":   # held cells are 255 in the mask: a saturating subtract makes them 0
+        cv2.subtract(out, held_mask(src, lut, mat, (height, width)), dst=out)
     return out
 
 

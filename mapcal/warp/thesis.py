@@ -147,14 +147,24 @@ def _candidate_range(inverse: np.ndarray, row: int) -> _Axis:
     return _Axis(0.0, low, high, (min(low - 1, -1), max(high, 1)))
 
 
-def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Source:
-    inverse = np.linalg.inv(mat)
-    axis_u, axis_v = _candidate_range(inverse, 0), _candidate_range(inverse, 1)
+def claimer_axes(inverse: np.ndarray) -> tuple[_Axis, _Axis]:
+    """Candidate claimers of an output pixel along u and v (:func:`_candidate_range`)."""
+    return _candidate_range(inverse, 0), _candidate_range(inverse, 1)
+
+
+def check_downscale(mat: np.ndarray, axis_u: _Axis, axis_v: _Axis) -> None:
+    """InputError when the candidate window is over :data:`_MAX_CANDIDATE_SIDE` (about 1/16)."""
     side = max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1)
     if side > _MAX_CANDIDATE_SIDE:
         scale = float(np.sqrt(abs(np.linalg.det(mat[:2, :2]))))
         raise InputError(f"warp: the thesis warp supports downscaling to about 1/16, got a "
                          f"scale of {scale:.3g}; use --warp fast (method='fast') for this map")
+
+
+def _prepare_source(src: np.ndarray, mat: np.ndarray, lut: np.ndarray) -> _Source:
+    inverse = np.linalg.inv(mat)
+    axis_u, axis_v = claimer_axes(inverse)
+    check_downscale(mat, axis_u, axis_v)
     # R = reach of the windows around the nearest source pixel; the exact solver
     # reads candidates of the 3x3 neighbours of pixels flagged up to R outside
     # the image, up to 4 R + 2 out

@@ -1,0 +1,202 @@
+"""The keep wall rule at the speed of cv2.warpAffine, exactly (no cell gained or lost).
+
+:func:`held_mask` is :func:`mapcal.warp.walls.wall_cells` in one compiled
+pass over the source (:func:`mapcal.warp.kernels.scan_source`); both warps
+write its cells as occupied.
+
+:func:`warp_thesis_keep` is ``warp_thesis`` followed by the keep rule, for
+downscales where no output cell can lack a claimer. Its shortcut: a cell whose
+claimers (and bilinear neighbours) all lie in a window holding one class X of
+free / unknown plus occupied pixels is X by the thesis rule when none of its
+claimers is occupied, and occupied by the keep rule when one is - so only the
+held mask decides it, and the thesis solver (3x3 conflict means, holes) runs
+only where free meets unknown or near the image edge. The windows are judged
+on 8 x 8 pixel blocks (the class bits of each block, from the same pass),
+which flags a few more cells than pixel windows would - cost, never a
+different result. Why no cell can lack a claimer: a cell's claimers are the
+pixel centres in the parallelogram ``A^-1 (t + [-1/2, 1/2)^2)``, which holds
+a disc of diameter its smaller height; a disc of diameter over sqrt(2) always
+holds a pixel centre (the farthest a point lies from the lattice is half the
+diagonal of a pixel). A similarity satisfies this for scales below 0.707; at
+larger scales (holes appear, e.g. at 0.9 rotated by 45 degrees) ``warp_map``
+uses ``warp_thesis`` and then :func:`held_mask`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+import cv2
+import numpy as np
+
+from mapcal.gridmap import FREE_GRAY, UNKNOWN_GRAY
+from mapcal.warp.classes import CODE_FREE, CODE_OCCUPIED, CODE_TO_GRAY, CODE_UNKNOWN
+from mapcal.warp.thesis import check_downscale, claimer_axes
+
+#: Margin on the no-hole condition (pixels), far above float64 noise.
+_HOLE_MARGIN = 1e-6
+#: Block side of the class summary (pixels): one uint64 word of 8 pixels.
+_BLOCK = 8
+
+
+def covers_every_cell(matrix: np.ndarray) -> bool:
+    """Whether every output cell's preimage holds a source pixel centre (no holes).
+
+    True when both heights of the parallelogram ``A^-1 [-1/2, 1/2)^2`` exceed
+    sqrt(2) (module docstring), e.g. a similarity with scale below 0.707.
+    """
+    inv = np.linalg.inv(np.asarray(matrix, dtype=float)[:2, :2])
+    area = abs(float(np.linalg.det(inv)))
+    heights = area / np.hypot(inv[0], inv[1])   # the columns of A^-1 are the sides
+    return bool(min(heights) > math.sqrt(2.0) + _HOLE_MARGIN)
+
+
+def _bands(rows: int, step: int) -> list[tuple[int, int]]:
+    return [(r, min(r + step, rows)) for r in range(0, rows, step)]
+
+
+def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, int]]) -> None:
+    """Run ``work`` on each band, on the threads cv2 would use (the kernels release the GIL)."""
+    workers = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1, len(bands)))
+    if workers == 1:
+        for band in bands:
+            work(band)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(work, bands))
+
+
+def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int],
+         coverage: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Held cells and 8 x 8 block class bits of a source image, in one pass.
+
+    Parameters
+    ----------
+    src : ndarray of shape (h, w), uint8
+        Source gray image.
+    lut : ndarray of shape (256,), uint8
+        Class code of each gray (:func:`mapcal.warp.classes.code_lut`).
+    matrix : ndarray of shape (3, 3)
+        Forward affine map, source pixel -> output pixel (centres).
+    out_shape : (int, int)
+        Output shape (H, W).
+    coverage : bool
+        Also mark the cells any pixel's centre rounds into.
+
+    Returns
+    -------
+    held : ndarray of shape out_shape, uint8
+        255 where an occupied pixel's centre rounds into the cell (the cells of
+        :func:`mapcal.warp.walls.wall_cells`), else 0.
+    covered : ndarray of shape out_shape (or (0, 0) without ``coverage``), uint8
+        255 where any pixel's centre rounds into the cell.
+    blocks : ndarray of shape (ceil(h / 8), ceil(w / 8)), uint8
+        OR of the class bits (:mod:`mapcal.warp.kernels`) of each 8 x 8 block;
+        blocks cut by the image edge also carry the outside bit.
+    """
+    from mapcal.warp import kernels
+
+    src = np.ascontiguousarray(src)
+    height, width = src.shape
+    padded_width = -(-width // _BLOCK) * _BLOCK
+    padded = src if padded_width == width else cv2.copyMakeBorder(
+        src, 0, 0, 0, padded_width - width, cv2.BORDER_REPLICATE)
+    words = padded.view(np.uint64)
+    bits = np.zeros(256, np.uint8)
+    for code_value, bit in ((CODE_FREE, kernels.BIT_FREE), (CODE_OCCUPIED, kernels.BIT_OCCUPIED),
+                            (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
+        bits[lut == code_value] = bit
+    blocks = np.zeros((-(-height // _BLOCK), padded_width // _BLOCK), np.uint8)
+    held = np.zeros(out_shape, np.uint8)
+    covered = np.zeros(out_shape if coverage else (0, 0), np.uint8)
+    fwd = np.ascontiguousarray(matrix, dtype=np.float64)
+
+    def work(band: tuple[int, int]) -> None:
+        kernels.scan_source(words, width, bits, fwd, band[0], band[1], blocks, held, covered)
+
+    _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
+    if padded_width != width:
+        blocks[:, -1] |= kernels.BIT_OUTSIDE
+    if height % _BLOCK:
+        blocks[-1] |= kernels.BIT_OUTSIDE
+    return held, covered, blocks
+
+
+def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
+              out_shape: tuple[int, int]) -> np.ndarray:
+    """Held cells as 0 / 255 (uint8): ``cv2.subtract(image, held)`` writes them as occupied."""
+    held, _, _ = scan(src, lut, matrix, out_shape)
+    return held
+
+
+def _flag_table() -> np.ndarray:
+    """Gather value of each OR of block class bits within a cell's reach (module docstring)."""
+    from mapcal.warp import kernels as k
+
+    table = np.full(256, k.MARK_SOLVE, np.uint8)
+    for nb in range(16):
+        if nb & k.BIT_OUTSIDE:
+            table[nb] = UNKNOWN_GRAY if nb == k.BIT_OUTSIDE else k.MARK_SOLVE
+            continue
+        wall = bool(nb & k.BIT_OCCUPIED)
+        other = nb & (k.BIT_FREE | k.BIT_UNKNOWN)
+        if other == k.BIT_FREE:
+            table[nb] = k.MARK_FREE_OR_WALL if wall else FREE_GRAY
+        elif other == k.BIT_UNKNOWN:
+            table[nb] = k.MARK_UNKNOWN_OR_WALL if wall else UNKNOWN_GRAY
+    return table
+
+
+def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
+                     lut: np.ndarray) -> np.ndarray:
+    """``warp_thesis`` then the keep rule, for a ``mat`` with :func:`covers_every_cell`.
+
+    Same arguments and result as ``warp_thesis(src, mat, out_shape, lut)`` with
+    the :func:`held_mask` cells written as occupied (a test checks equality).
+    """
+    from mapcal.warp import kernels
+
+    inverse = np.linalg.inv(mat)
+    axis_u, axis_v = claimer_axes(inverse)
+    check_downscale(mat, axis_u, axis_v)
+    held, covered, blocks = scan(src, lut, mat, out_shape,
+                                 coverage=not covers_every_cell(mat))
+    # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
+    # in blocks around the block cv2 gathers: with q = (p - 3.5) / 8 that block j is
+    # floor(q) or round(q) (cv2 rounds its fixed-point coordinates either way), so
+    # p - 8 j lies in [-0.5, 11.5] (plus cv2's 1/1024 block steps)
+    reach = max(-axis_u.low, axis_u.high, -axis_v.low, axis_v.high) + 1
+    pad = max(math.ceil((reach + 0.6) / _BLOCK), math.floor((reach + 11.6) / _BLOCK))
+    padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
+                                value=kernels.BIT_OUTSIDE)
+    kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
+    near = np.zeros(padded.shape, np.uint8)   # OR of the bits within reach of each block
+    for bit in (kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN, kernels.BIT_OUTSIDE):
+        plane = np.bitwise_and(padded, np.uint8(bit))
+        np.bitwise_or(near, cv2.dilate(plane, kernel, borderType=cv2.BORDER_CONSTANT,
+                                       borderValue=0), out=near)
+    flags = cv2.LUT(near, _flag_table())
+    # output pixel t -> block coordinates (A^-1 t - 3.5) / 8 + pad (block centres on integers)
+    to_block = np.array([[1.0 / _BLOCK, 0.0, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
+                         [0.0, 1.0 / _BLOCK, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
+                         [0.0, 0.0, 1.0]]) @ inverse
+    height, width = out_shape
+    out = cv2.warpAffine(flags, to_block[:2], (width, height),
+                         flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
+                     [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
+    gray = np.ascontiguousarray(src)
+    gray_of_gray = np.ascontiguousarray(CODE_TO_GRAY[lut])
+    fwd = np.ascontiguousarray(mat, dtype=np.float64)
+    inv = np.ascontiguousarray(inverse, dtype=np.float64)
+
+    def work(band: tuple[int, int]) -> None:
+        kernels.finish_cells(out, held, covered, gray, lut, gray_of_gray, fwd, inv, axes,
+                             band[0], band[1])
+
+    _run_bands(work, _bands(height, max(1, -(-height // 16))))
+    return out

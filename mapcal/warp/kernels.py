@@ -1,0 +1,225 @@
+"""Compiled kernels of the keep wall rule: one pass over the source, and the exact per-cell rule.
+
+Both warps spend most of their time, when they shrink a map strongly, on
+pixels that cannot change the result: a 4000 x 4000 px plan shrunk to 0.1
+gives 275 000 cells, and the thesis rule and the wall scatter would otherwise
+visit the 16 M source pixels several times in numpy. These numba kernels
+(numba, cached on disk like :mod:`mapcal.nav.jit`; this module is imported
+only when a warp runs, so ``mapcal --help`` does not load numba; the GIL is
+released so that row bands run on the threads cv2 uses) make one pass instead:
+
+- :func:`scan_source` reads the source image eight pixels at a time (a
+  ``uint64`` word; a word of eight equal grays, the common case on paper and
+  in free space, costs one table look-up), ORs the class bits of every 8 x 8
+  block and scatters every occupied pixel to the cell its centre rounds into
+  (the keep rule's "held" cells, same arithmetic as
+  :func:`mapcal.warp.walls.held_cell_indices`).
+- :func:`finish_cells` resolves the output cells the block gather left open
+  by the thesis rule itself (claimers, holes, 3x3 conflict mean: the same
+  float64 operations, in the same order, as the numpy solver in
+  :mod:`mapcal.warp.thesis`), and writes the held cells as occupied.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numpy as np
+from numba import njit
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def compiled(fn: F) -> F:
+    """``numba.njit(cache=True, nogil=True)``, or without the cache when none can be written."""
+    try:
+        return cast(F, njit(cache=True, nogil=True)(fn))
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        return cast(F, njit(nogil=True)(fn))
+
+
+def inlined(fn: F) -> F:
+    """A helper compiled into its callers (no call, no array reference counting per call)."""
+    return cast(F, njit(inline="always", nogil=True)(fn))
+
+#: Class bits of the block summary: free, occupied, unknown, outside the image.
+BIT_FREE, BIT_OCCUPIED, BIT_UNKNOWN, BIT_OUTSIDE = 1, 2, 4, 8
+#: Gather markers (output grays 0, 205, 254 are final): resolve by the rule, or
+#: "free/unknown unless held" (the window holds that class and occupied pixels only).
+MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL = 1, 2, 3
+_OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
+_ONES = np.uint64(0x0101010101010101)
+#: Lowest and highest set bit of each byte (8 for 0), tables instead of branches.
+_LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)], np.int64)
+_HIGHEST_BIT = np.array([-1] + [b.bit_length() - 1 for b in range(1, 256)], np.int64)
+_BYTE = np.uint64(0xFF)
+
+
+@compiled
+def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, fwd: np.ndarray,
+                row0: int, row1: int, blocks: np.ndarray, held: np.ndarray,
+                covered: np.ndarray) -> None:
+    """Block class bits and held cells of source rows ``[row0, row1)`` (in place).
+
+    ``words`` is the source (its width padded to a multiple of 8 by repeating the
+    last column) viewed as ``uint64``; ``bits_of_gray`` the class bit of each gray;
+    ``fwd`` the 3x3 forward matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the
+    bits of each 8 x 8 block; ``held`` (H, W) output cells get 255 where an occupied
+    pixel's centre rounds into them, and ``covered`` (same shape, or (0, 0) to skip
+    it) where any pixel's does. Bands must start on multiples of 8 so that no two
+    threads share a block row (held and covered cells are only ever set to 255).
+    """
+    cover = covered.shape[0] > 0
+    n_words = words.shape[1]
+    cu = fwd[0, 2] + 0.5 + 1e-9
+    cv = fwd[1, 2] + 0.5 + 1e-9
+    for v in range(row0, row1):
+        by = v >> 3
+        ru = fwd[0, 1] * float(v) + cu
+        rv = fwd[1, 1] * float(v) + cv
+        row = words[v]
+        block_row = blocks[by]
+        for k in range(n_words):
+            x = row[k]
+            first = x & _BYTE
+            if x == first * _ONES:
+                acc = bits_of_gray[first]
+                occupied = 0xFF if acc & BIT_OCCUPIED else 0
+            else:
+                acc = 0
+                occupied = 0
+                for j in range(8):   # branch-free: wall edges are unpredictable
+                    bit = bits_of_gray[(x >> np.uint64(8 * j)) & _BYTE]
+                    acc |= bit
+                    occupied |= ((bit >> 1) & 1) << j   # BIT_OCCUPIED is bit 1
+            block_row[k] |= acc
+            if occupied:
+                _hold_word(held, 8 * k, occupied, width, ru, rv, fwd)
+            if cover:
+                _hold_word(covered, 8 * k, 0xFF, width, ru, rv, fwd)
+
+
+@inlined
+def _hold_word(held: np.ndarray, u0: int, occupied: int, width: int, ru: float, rv: float,
+               fwd: np.ndarray) -> None:
+    """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``) of a row.
+
+    The cell of pixel u, ``floor(fwd00 u + ru), floor(fwd10 u + rv)``, is monotone
+    in u along each axis (float rounding is monotone), so when the first and the
+    last occupied pixel fall in one cell all the pixels between do too.
+    """
+    out_h, out_w = held.shape
+    lo = _LOWEST_BIT[occupied]
+    hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
+    if hi < lo:
+        return
+    tu0 = math.floor(fwd[0, 0] * float(u0 + lo) + ru)
+    tv0 = math.floor(fwd[1, 0] * float(u0 + lo) + rv)
+    tu1 = math.floor(fwd[0, 0] * float(u0 + hi) + ru)
+    tv1 = math.floor(fwd[1, 0] * float(u0 + hi) + rv)
+    if tu0 == tu1 and tv0 == tv1:
+        if 0 <= tu0 < out_w and 0 <= tv0 < out_h:
+            held[int(tv0), int(tu0)] = 255
+        return
+    for j in range(lo, hi + 1):
+        if occupied >> j & 1:
+            tu = math.floor(fwd[0, 0] * float(u0 + j) + ru)
+            tv = math.floor(fwd[1, 0] * float(u0 + j) + rv)
+            if 0 <= tu < out_w and 0 <= tv < out_h:
+                held[int(tv), int(tu)] = 255
+
+
+@compiled
+def finish_cells(out: np.ndarray, held: np.ndarray, covered: np.ndarray, gray: np.ndarray,
+                 code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
+                 inv: np.ndarray, axes: np.ndarray, row0: int, row1: int) -> None:
+    """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
+
+    Held cells become occupied; :data:`MARK_SOLVE` cells get the thesis rule
+    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class, when the
+    cell has a claimer (``covered``; shape (0, 0): every cell has one), else
+    the rule (a hole: bilinear). ``axes`` is ``[[offset, low, high] for u, for
+    v]`` of the candidate claimers.
+    """
+    width = out.shape[1]
+    every = covered.shape[0] == 0
+    for tv in range(row0, row1):
+        for tu in range(width):
+            if held[tv, tu]:
+                out[tv, tu] = _OCCUPIED
+                continue
+            mark = out[tv, tu]
+            if mark == MARK_FREE_OR_WALL and (every or covered[tv, tu]):
+                out[tv, tu] = _FREE
+            elif mark == MARK_UNKNOWN_OR_WALL and (every or covered[tv, tu]):
+                out[tv, tu] = _UNKNOWN
+            elif mark <= MARK_UNKNOWN_OR_WALL:
+                out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
+                                           gray_of_gray, fwd, inv, axes)
+
+
+@compiled
+def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
+            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, float, float]:
+    """Class bits (1 << code), count and gray sum of the claimers of cell (tu, tv); A^-1 t."""
+    height, width = gray.shape
+    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+    base_u = math.floor(pu + axes[0, 0])
+    base_v = math.floor(pv + axes[1, 0])
+    du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + 1e-9) - tu
+    dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + 1e-9) - tv
+    classes = 0
+    count = 0
+    total = 0
+    bu, bv = int(base_u), int(base_v)
+    # candidates inside the image only (outside pixels claim nothing)
+    for ky in range(max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv) + 1):
+        for kx in range(max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu) + 1):
+            du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
+            dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
+            if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
+                g = gray[bv + ky, bu + kx]
+                classes |= 1 << code_of_gray[g]
+                count += 1
+                total += g
+    return classes, count, total, pu, pv
+
+
+@compiled
+def _thesis_cell(out_h: int, out_w: int, tu: int, tv: int, gray: np.ndarray,
+                 code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
+                 inv: np.ndarray, axes: np.ndarray) -> int:
+    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`)."""
+    height, width = gray.shape
+    classes, _, _, pu, pv = _claims(float(tu), float(tv), gray, code_of_gray, fwd, inv, axes)
+    if classes == 1:
+        return _FREE
+    if classes == 2:
+        return _OCCUPIED
+    if classes == 4:
+        return _UNKNOWN
+    if classes == 0:   # a hole inside the footprint: bilinear, edges replicated
+        if not (-0.5 <= pu <= width - 0.5 and -0.5 <= pv <= height - 0.5):
+            return _UNKNOWN
+        u0, v0 = math.floor(pu), math.floor(pv)
+        wu, wv = pu - u0, pv - v0
+        ua, ub = min(max(int(u0), 0), width - 1), min(max(int(u0) + 1, 0), width - 1)
+        va, vb = min(max(int(v0), 0), height - 1), min(max(int(v0) + 1, 0), height - 1)
+        top = (1.0 - wu) * float(gray[va, ua]) + wu * float(gray[va, ub])
+        bottom = (1.0 - wu) * float(gray[vb, ua]) + wu * float(gray[vb, ub])
+        value = (1.0 - wv) * top + wv * bottom
+        return gray_of_gray[min(max(int(math.floor(value + 0.5)), 0), 255)]
+    total = 0   # a conflict: mean gray of the claimers of the 3x3 block
+    number = 0
+    for dv in range(-1, 2):
+        for du in range(-1, 2):
+            nu, nv = tu + du, tv + dv
+            if 0 <= nu < out_w and 0 <= nv < out_h:
+                _, n, s, _, _ = _claims(float(nu), float(nv), gray, code_of_gray, fwd, inv,
+                                        axes)
+                total += s
+                number += n
+    return gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]

@@ -1,0 +1,133 @@
+"""The fast keep wall rule against simple exact references, on small random plans.
+
+``warp_map(walls="keep")`` must equal the method's own rule
+(``walls="average"``) with every cell that holds an occupied pixel written as
+occupied, the held cells found here by a literal forward scatter of the
+occupied pixels. Both are exact: no cell gained, none lost. The random plans
+have thin lines at any angle, unknown blobs, text-like noise and any gray;
+the matrices shrink strongly (the 8 x 8 block path), mildly (holes possible)
+and enlarge. Hypothesis runs derandomised (the same examples every run).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mapcal.warp import code_lut, enlarged_canvas, rotation_about_centre, wall_cells, warp_map
+from mapcal.warp.keep import covers_every_cell, held_mask
+
+GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
+
+
+def held_literal(gray: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
+                 negate: bool = False) -> np.ndarray:
+    """Cells an occupied pixel's centre rounds into (half up), by a plain forward scatter."""
+    occupied = code_lut(0.65, 0.196, negate)[gray] == 1
+    v, u = np.nonzero(occupied)
+    tu = np.floor(mat[0, 0] * u + (mat[0, 1] * v + (mat[0, 2] + 0.5 + 1e-9))).astype(int)
+    tv = np.floor(mat[1, 0] * u + (mat[1, 1] * v + (mat[1, 2] + 0.5 + 1e-9))).astype(int)
+    inside = (tu >= 0) & (tu < out_shape[1]) & (tv >= 0) & (tv < out_shape[0])
+    out = np.zeros(out_shape, bool)
+    out[tv[inside], tu[inside]] = True
+    return out
+
+
+def random_plan(h: int, w: int, seed: int, background: int = 254) -> np.ndarray:
+    """Paper (or free space) with 1-3 px lines at any angle, unknown blobs and gray noise."""
+    rng = np.random.default_rng(seed)
+    img = np.full((h, w), background, np.uint8)
+    for _ in range(int(rng.integers(0, 6))):
+        x0, y0, x1, y1 = (int(x) for x in rng.integers(-5, max(h, w) + 5, 4))
+        cv2.line(img, (x0, y0), (x1, y1), int(rng.choice([0, 30, 89])), int(rng.integers(1, 4)))
+    for _ in range(int(rng.integers(0, 3))):
+        x, y = (int(c) for c in rng.integers(0, max(h, w), 2))
+        cv2.circle(img, (x, y), int(rng.integers(1, 2 + max(h, w) // 4)), 205, -1)
+    noise = rng.random((h, w)) < rng.choice([0.0, 0.01, 0.1])
+    img[noise] = rng.choice(GRAYS, int(noise.sum()))
+    return img
+
+
+def check_keep(gray: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
+               negate: bool = False) -> None:
+    held = held_literal(gray, mat, out_shape, negate)
+    for method in ("thesis", "fast"):
+        expected = warp_map(gray, mat, out_shape, method=method, walls="average", negate=negate)
+        expected[held] = 0
+        got = warp_map(gray, mat, out_shape, method=method, negate=negate)
+        assert np.array_equal(got, expected), (method, np.argwhere(got != expected)[:5])
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(h=st.integers(1, 90), w=st.integers(1, 90), scale=st.floats(0.07, 0.7),
+       angle=st.floats(-180, 180), shear=st.floats(-0.3, 0.3), margin=st.integers(0, 3),
+       negate=st.booleans(), paper=st.booleans(), seed=st.integers(0, 2**31))
+def test_keep_is_exact_when_shrinking_strongly(h, w, scale, angle, shear, margin, negate,
+                                               paper, seed):
+    gray = random_plan(h, w, seed, 255 if paper else 254)
+    lin = np.array([[1.0, shear], [0.0, 1.0]]) * scale
+    mat = np.eye(3)
+    mat[:2, :2] = lin
+    mat, out_shape = enlarged_canvas((h, w), mat @ rotation_about_centre((h, w),
+                                                                          np.radians(angle)),
+                                     margin=margin)
+    check_keep(gray, mat, out_shape, negate)
+
+
+# matrix entries on a 1e-4 grid (as in test_warp): no forward coordinate within float
+# noise of a rounding tie, where two correct evaluations may round apart
+ENTRY = st.floats(-2.5, 2.5).map(lambda x: round(x, 4))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(h=st.integers(1, 40), w=st.integers(1, 40), a=ENTRY, b=ENTRY, c=ENTRY, d=ENTRY,
+       margin=st.integers(0, 2), seed=st.integers(0, 2**31))
+def test_keep_is_exact_on_random_affine_maps(h, w, a, b, c, d, margin, seed):
+    lin = np.array([[a, b], [c, d]])
+    if abs(np.linalg.det(lin)) < 0.1 or np.abs(np.linalg.inv(lin)).sum(axis=1).max() > 12:
+        return   # nearly singular, or beyond the thesis warp's 1/16 (test_warp checks both)
+    gray = random_plan(h, w, seed)
+    mat = np.eye(3)
+    mat[:2, :2] = lin
+    mat, out_shape = enlarged_canvas((h, w), mat, margin=margin)
+    check_keep(gray, mat, out_shape)
+
+
+@pytest.mark.parametrize("scale,angle", [(0.1, 23.0), (0.17, -40.0), (0.5, 90.0), (0.9, 45.0),
+                                         (1.0, 0.0), (1.37, 23.0), (2.0, 180.0)])
+def test_keep_is_exact_on_a_larger_plan(scale, angle):
+    # 203 x 301 px: the width is not a multiple of the 8-pixel words
+    gray = random_plan(203, 301, 7, 255)
+    mat = np.diag([scale, scale, 1.0]) @ rotation_about_centre(gray.shape, np.radians(angle))
+    mat, out_shape = enlarged_canvas(gray.shape, mat, margin=1)
+    check_keep(gray, mat, out_shape)
+
+
+def test_held_mask_equals_wall_cells_on_strided_input():
+    gray = random_plan(120, 160, 3)[::-1, ::2]   # a flipped, strided view
+    mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.3, 0.45, 1.0]))
+    lut = code_lut(0.65, 0.196, False)
+    assert np.array_equal(held_mask(gray, lut, mat, out_shape) == 255,
+                          wall_cells(lut[gray], mat, out_shape))
+    assert np.array_equal(wall_cells(lut[gray], mat, out_shape),
+                          held_literal(np.ascontiguousarray(gray), mat, out_shape))
+
+
+@pytest.mark.parametrize("scale,angle,expected", [(0.7, 45.0, True), (0.71, 45.0, False),
+                                                  (0.7, 0.0, True), (0.9, 10.0, False)])
+def test_covers_every_cell_holds_a_pixel_centre_in_every_cell(scale, angle, expected):
+    # the claim behind the shortcut: where it says so, no output cell lacks a claimer
+    mat = np.diag([scale, scale, 1.0]) @ rotation_about_centre((2, 2), np.radians(angle))
+    assert covers_every_cell(mat) is expected
+    gray = np.full((200, 200), 254, np.uint8)
+    mat, out_shape = enlarged_canvas(gray.shape, mat)
+    claimed = held_literal(np.zeros_like(gray), mat, out_shape)   # every pixel "occupied"
+    tv, tu = np.indices(out_shape)
+    inv = np.linalg.inv(mat)
+    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+    inner = (pu > 3) & (pu < 196) & (pv > 3) & (pv < 196)   # away from the footprint's edge
+    assert claimed[inner].all() == expected   # and where it says no, some cell lacks one
