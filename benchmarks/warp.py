@@ -13,10 +13,16 @@ of 23 degrees and a scale of 1.37 onto the enlarged canvas, and reports
   the warp (tracemalloc does not see cv2's allocations);
 - the agreement with the reference ``classify(cv2.warpAffine(gray,
   INTER_LINEAR, borderValue=205))``: same class among cells known in both,
-  among cells the reference knows, and the overlap of the known sets.
+  among cells the reference knows, and the overlap of the known sets;
+- the wall rule against its plain definition (``walls="average"`` with every
+  cell that :func:`mapcal.warp.wall_cells` finds written as occupied): wall
+  cells lost and cells made occupied beyond it (both must be 0: the fast keep
+  rule is exact).
 
 Run: ``python benchmarks/warp.py`` (sizes 1000 2000 4000) or
-``python benchmarks/warp.py --sizes 500 1000`` for a quick run.
+``python benchmarks/warp.py --sizes 500 1000`` for a quick run;
+``python benchmarks/warp.py --map thin --sizes 4000 --scales 0.1 0.17 0.3 0.5 0.7 0.9``
+for the thin-wall plan shrunk at several scales.
 """
 
 from __future__ import annotations
@@ -188,7 +194,7 @@ def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE,
     ``ref``: % of the cells the reference knows that get the same class;
     ``overlap``: % of cells known in either result that are known in both.
     """
-    from mapcal.warp import classify, wall_cells
+    from mapcal.warp import classify, wall_cells, warp_map
     from mapcal.warp.classes import code_lut
 
     gray, impl = _implementations(size, angle_deg, scale, kind)
@@ -205,6 +211,13 @@ def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE,
         result[f"{method}_ref"] = 100.0 * float(np.mean(got[known_ref] == ref[known_ref]))
         result[f"{method}_overlap"] = 100.0 * np.count_nonzero(both) / np.count_nonzero(either)
         result[f"{method}_walls"] = 100.0 * float(np.mean(got[held] == 1))
+        # the keep rule against its definition: the method's average with held cells occupied
+        exact = warp_map(gray, mat, out_shape, method=method, walls="average")
+        exact[held] = 0
+        keep = impl[method]()
+        result[f"{method}_lost"] = float(np.count_nonzero((exact == 0) & (keep != 0)))
+        result[f"{method}_extra"] = float(np.count_nonzero((exact != 0) & (keep == 0)))
+        result[f"{method}_other"] = float(np.count_nonzero(exact != keep))
     result["cv2_walls"] = 100.0 * float(np.mean(ref[held] == 1))
     return result
 
@@ -224,34 +237,42 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="timed runs per case (best kept)")
     parser.add_argument("--angle", type=float, default=ANGLE_DEG, help="rotation, degrees (23)")
     parser.add_argument("--scale", type=float, default=SCALE, help="scale factor (1.37)")
+    parser.add_argument("--scales", type=float, nargs="+", default=None,
+                        help="several scale factors, one table row each (overrides --scale)")
     parser.add_argument("--map", choices=["office", "thin"], default="office",
                         help="office: SLAM-like trinary map; thin: a drawn plan with 1-3 px walls "
                              "and text (use with --scale 0.17: shrinking keeps every wall cell)")
     args = parser.parse_args(argv)
-    print(f"warp benchmark: {args.map} map N x N, rotation {args.angle} deg, scale {args.scale}, "
-          f"cv2 {cv2.__version__}, cv2 threads {cv2.getNumThreads()}")
-    header = (f"{'N':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
+    scales = args.scales or [args.scale]
+    print(f"warp benchmark: {args.map} map N x N, rotation {args.angle} deg, scale "
+          f"{' '.join(str(x) for x in scales)}, cv2 {cv2.__version__}, "
+          f"cv2 threads {cv2.getNumThreads()}")
+    header = (f"{'N':>5} {'scale':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
               f"{'fast ms':>7} {'ratio':>6} {'cpu ratio t/f':>13} {'cv2 MiB':>7} "
               f"{'thesis MiB':>10} {'fast MiB':>8} {'thesis both/ref/overlap %':>25} "
               f"{'fast both/ref/overlap %':>23}")
     print(header)
-    for size in args.sizes:
-        mem = {w: _subprocess(size, w, args.angle, args.scale, args.map)
+    for size, scale in ((n, x) for n in args.sizes for x in scales):
+        mem = {w: _subprocess(size, w, args.angle, scale, args.map)
                for w in ("cv2", "thesis", "fast")}
-        ms = timings(size, args.repeat, args.angle, args.scale, args.map)
-        agree = agreement(size, args.angle, args.scale, args.map)
-        _, out_shape = case_matrix(size, args.angle, args.scale)
+        ms = timings(size, args.repeat, args.angle, scale, args.map)
+        agree = agreement(size, args.angle, scale, args.map)
+        _, out_shape = case_matrix(size, args.angle, scale)
         ref, ref_cpu = ms["cv2"], ms["cv2_cpu"]
         cpu = f"{ms['thesis_cpu'] / ref_cpu:.2f}/{ms['fast_cpu'] / ref_cpu:.2f}"
         t_agree = "/".join(f"{agree['thesis_' + k]:.2f}" for k in ("both", "ref", "overlap"))
         f_agree = "/".join(f"{agree['fast_' + k]:.2f}" for k in ("both", "ref", "overlap"))
-        print(f"{size:>5} {out_shape[0]:>5}x{out_shape[1]:<5} {ref:>7.1f} "
+        print(f"{size:>5} {scale:>5.2f} {out_shape[0]:>5}x{out_shape[1]:<5} {ref:>7.1f} "
               f"{ms['thesis']:>9.1f} {ms['thesis'] / ref:>6.2f} "
               f"{ms['fast']:>7.1f} {ms['fast'] / ref:>6.2f} {cpu:>13} "
               f"{mem['cv2']:>7.0f} {mem['thesis']:>10.0f} {mem['fast']:>8.0f} "
               f"{t_agree:>25} {f_agree:>23}", flush=True)
         print(f"      wall-holding cells kept as walls: thesis {agree['thesis_walls']:.1f} %, "
-              f"fast {agree['fast_walls']:.1f} %, plain cv2 {agree['cv2_walls']:.1f} %", flush=True)
+              f"fast {agree['fast_walls']:.1f} %, plain cv2 {agree['cv2_walls']:.1f} %; keep rule vs "
+              f"its definition: thesis {agree['thesis_lost']:.0f} lost / "
+              f"{agree['thesis_extra']:.0f} extra / {agree['thesis_other']:.0f} differing cells, "
+              f"fast {agree['fast_lost']:.0f} / {agree['fast_extra']:.0f} / "
+              f"{agree['fast_other']:.0f}", flush=True)
     print("ratio = wall time / cv2.warpAffine(INTER_LINEAR) on the same canvas (best of "
           f"{args.repeat}); cpu ratio = the same for process CPU time (thesis/fast);\n"
           "MiB = peak RSS growth of one call in a fresh process; agreement with cv2 re-thresholded:"

@@ -31,7 +31,7 @@ import numpy as np
 from mapcal.errors import InputError, SizeLimitError
 from mapcal.gridmap import UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_TO_GRAY, CODE_UNKNOWN, check_gray, classify, code_lut
-from mapcal.warp.keep import held_mask, warp_thesis_keep
+from mapcal.warp.keep import covers_every_cell, held_mask, warp_thesis_keep
 from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
 from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
 
@@ -249,7 +249,7 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         raise SizeLimitError(f"warp: the map image is {src.shape[0]} x {src.shape[1]} pixels; "
                              f"sides over {_CV2_MAX_SIDE} are not supported (cv2 limit); crop it")
     lut = code_lut(occupied_thresh, free_thresh, negate)
-    if walls == "keep" and method == "thesis":
+    if walls == "keep" and method == "thesis" and covers_every_cell(mat):
         return warp_thesis_keep(src, mat, (height, width), lut)
     if method == "fast":
         out = _warp_fast(src, mat, (height, width), lut)

@@ -69,8 +69,8 @@ def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, i
             list(pool.map(work, bands))
 
 
-def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int],
-         coverage: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int]
+         ) -> tuple[np.ndarray, np.ndarray]:
     """Held cells and 8 x 8 block class bits of a source image, in one pass.
 
     Parameters
@@ -83,16 +83,12 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
         Forward affine map, source pixel -> output pixel (centres).
     out_shape : (int, int)
         Output shape (H, W).
-    coverage : bool
-        Also mark the cells any pixel's centre rounds into.
 
     Returns
     -------
     held : ndarray of shape out_shape, uint8
         255 where an occupied pixel's centre rounds into the cell (the cells of
         :func:`mapcal.warp.walls.wall_cells`), else 0.
-    covered : ndarray of shape out_shape (or (0, 0) without ``coverage``), uint8
-        255 where any pixel's centre rounds into the cell.
     blocks : ndarray of shape (ceil(h / 8), ceil(w / 8)), uint8
         OR of the class bits (:mod:`mapcal.warp.kernels`) of each 8 x 8 block;
         blocks cut by the image edge also carry the outside bit.
@@ -110,25 +106,25 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
                             (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
         bits[lut == code_value] = bit
     blocks = np.zeros((-(-height // _BLOCK), padded_width // _BLOCK), np.uint8)
-    held = np.zeros(out_shape, np.uint8)
-    covered = np.zeros(out_shape if coverage else (0, 0), np.uint8)
+    held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
     fwd = np.ascontiguousarray(matrix, dtype=np.float64)
 
     def work(band: tuple[int, int]) -> None:
-        kernels.scan_source(words, width, bits, fwd, band[0], band[1], blocks, held, covered)
+        kernels.scan_source(words, width, bits, fwd, band[0], band[1], blocks, held_flat,
+                            out_shape[1])
 
     _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
     if padded_width != width:
         blocks[:, -1] |= kernels.BIT_OUTSIDE
     if height % _BLOCK:
         blocks[-1] |= kernels.BIT_OUTSIDE
-    return held, covered, blocks
+    return held_flat[:-1].reshape(out_shape), blocks
 
 
 def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
               out_shape: tuple[int, int]) -> np.ndarray:
     """Held cells as 0 / 255 (uint8): ``cv2.subtract(image, held)`` writes them as occupied."""
-    held, _, _ = scan(src, lut, matrix, out_shape)
+    held, _ = scan(src, lut, matrix, out_shape)
     return held
 
 
@@ -162,14 +158,12 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     inverse = np.linalg.inv(mat)
     axis_u, axis_v = claimer_axes(inverse)
     check_downscale(mat, axis_u, axis_v)
-    held, covered, blocks = scan(src, lut, mat, out_shape,
-                                 coverage=not covers_every_cell(mat))
+    held, blocks = scan(src, lut, mat, out_shape)
     # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
-    # in blocks around the block cv2 gathers: with q = (p - 3.5) / 8 that block j is
-    # floor(q) or round(q) (cv2 rounds its fixed-point coordinates either way), so
-    # p - 8 j lies in [-0.5, 11.5] (plus cv2's 1/1024 block steps)
+    # in blocks around the block a cell reads: j = round(q), q = (p - 3.5) / 8, so
+    # p - 8 j lies in [-0.5, 7.5] (plus float noise)
     reach = max(-axis_u.low, axis_u.high, -axis_v.low, axis_v.high) + 1
-    pad = max(math.ceil((reach + 0.6) / _BLOCK), math.floor((reach + 11.6) / _BLOCK))
+    pad = max(math.ceil((reach + 0.51) / _BLOCK), math.floor((reach + 7.51) / _BLOCK))
     padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                                 value=kernels.BIT_OUTSIDE)
     kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
@@ -184,9 +178,8 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
                          [0.0, 1.0 / _BLOCK, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
                          [0.0, 0.0, 1.0]]) @ inverse
     height, width = out_shape
-    out = cv2.warpAffine(flags, to_block[:2], (width, height),
-                         flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-                         borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    out = np.empty(out_shape, np.uint8)
+    to_block = np.ascontiguousarray(to_block[:2])
     axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
                      [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
     gray = np.ascontiguousarray(src)
@@ -195,8 +188,8 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
 
     def work(band: tuple[int, int]) -> None:
-        kernels.finish_cells(out, held, covered, gray, lut, gray_of_gray, fwd, inv, axes,
-                             band[0], band[1])
+        kernels.finish_cells(out, held, flags, to_block, gray, lut, gray_of_gray, fwd, inv,
+                             axes, band[0], band[1])
 
     _run_bands(work, _bands(height, max(1, -(-height // 16))))
     return out

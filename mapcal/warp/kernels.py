@@ -59,105 +59,124 @@ _BYTE = np.uint64(0xFF)
 
 @compiled
 def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, fwd: np.ndarray,
-                row0: int, row1: int, blocks: np.ndarray, held: np.ndarray,
-                covered: np.ndarray) -> None:
+                row0: int, row1: int, blocks: np.ndarray, held: np.ndarray, out_w: int) -> None:
     """Block class bits and held cells of source rows ``[row0, row1)`` (in place).
 
     ``words`` is the source (its width padded to a multiple of 8 by repeating the
     last column) viewed as ``uint64``; ``bits_of_gray`` the class bit of each gray;
     ``fwd`` the 3x3 forward matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the
-    bits of each 8 x 8 block; ``held`` (H, W) output cells get 255 where an occupied
-    pixel's centre rounds into them, and ``covered`` (same shape, or (0, 0) to skip
-    it) where any pixel's does. Bands must start on multiples of 8 so that no two
-    threads share a block row (held and covered cells are only ever set to 255).
+    bits of each 8 x 8 block; ``held``, the (H, W) output cells flattened plus one
+    spare element, gets 255 where an occupied pixel's centre rounds into a cell. Bands must start on multiples of 8 so that no
+    two threads share a block row (held cells are only ever set to 255).
     """
-    cover = covered.shape[0] > 0
     n_words = words.shape[1]
+    a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
-    for v in range(row0, row1):
-        by = v >> 3
-        ru = fwd[0, 1] * float(v) + cu
-        rv = fwd[1, 1] * float(v) + cv
-        row = words[v]
-        block_row = blocks[by]
+    ru = np.empty(8)
+    rv = np.empty(8)
+    for v0 in range(row0, row1, 8):
+        rows = min(8, row1 - v0)
+        for r in range(rows):
+            ru[r] = fwd[0, 1] * float(v0 + r) + cu
+            rv[r] = fwd[1, 1] * float(v0 + r) + cv
+        block_row = blocks[v0 >> 3]
         for k in range(n_words):
-            x = row[k]
-            first = x & _BYTE
-            if x == first * _ONES:
-                acc = bits_of_gray[first]
-                occupied = 0xFF if acc & BIT_OCCUPIED else 0
+            x = words[v0, k]
+            pattern = (x & _BYTE) * _ONES
+            same = x == pattern
+            for r in range(1, rows):   # one test for a block of one gray (paper, free space)
+                same &= words[v0 + r, k] == pattern
+            if same:
+                acc = bits_of_gray[x & _BYTE]
+                if acc & BIT_OCCUPIED:
+                    for r in range(rows):
+                        _hold_word(held, out_w, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
             else:
                 acc = 0
-                occupied = 0
-                for j in range(8):   # branch-free: wall edges are unpredictable
-                    bit = bits_of_gray[(x >> np.uint64(8 * j)) & _BYTE]
-                    acc |= bit
-                    occupied |= ((bit >> 1) & 1) << j   # BIT_OCCUPIED is bit 1
-            block_row[k] |= acc
-            if occupied:
-                _hold_word(held, 8 * k, occupied, width, ru, rv, fwd)
-            if cover:
-                _hold_word(covered, 8 * k, 0xFF, width, ru, rv, fwd)
+                for r in range(rows):
+                    y = words[v0 + r, k]
+                    occupied = 0
+                    for j in range(8):   # branch-free: wall edges are unpredictable
+                        bit = bits_of_gray[(y >> np.uint64(8 * j)) & _BYTE]
+                        acc |= bit
+                        occupied |= ((bit >> 1) & 1) << j   # BIT_OCCUPIED is bit 1
+                    if occupied:
+                        _hold_word(held, out_w, 8 * k, occupied, width, ru[r], rv[r], a, c)
+            block_row[k] = acc
 
 
 @inlined
-def _hold_word(held: np.ndarray, u0: int, occupied: int, width: int, ru: float, rv: float,
-               fwd: np.ndarray) -> None:
+def _hold_word(held: np.ndarray, out_w: int, u0: int, occupied: int, width: int, ru: float,
+               rv: float, a: float, c: float) -> None:
     """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``) of a row.
 
-    The cell of pixel u, ``floor(fwd00 u + ru), floor(fwd10 u + rv)``, is monotone
-    in u along each axis (float rounding is monotone), so when the first and the
-    last occupied pixel fall in one cell all the pixels between do too.
+    ``held`` is the output cells flattened plus a spare element. The cell of
+    pixel u, ``floor(a u + ru), floor(c u + rv)``, is monotone in u along each
+    axis (float rounding is monotone), so when the first and the last occupied
+    pixel fall in one cell all the pixels between do too (one store).
     """
-    out_h, out_w = held.shape
+    out_h = (held.shape[0] - 1) // out_w
     lo = _LOWEST_BIT[occupied]
     hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
     if hi < lo:
         return
-    tu0 = math.floor(fwd[0, 0] * float(u0 + lo) + ru)
-    tv0 = math.floor(fwd[1, 0] * float(u0 + lo) + rv)
-    tu1 = math.floor(fwd[0, 0] * float(u0 + hi) + ru)
-    tv1 = math.floor(fwd[1, 0] * float(u0 + hi) + rv)
+    tu0 = math.floor(a * float(u0 + lo) + ru)
+    tv0 = math.floor(c * float(u0 + lo) + rv)
+    tu1 = math.floor(a * float(u0 + hi) + ru)
+    tv1 = math.floor(c * float(u0 + hi) + rv)
     if tu0 == tu1 and tv0 == tv1:
         if 0 <= tu0 < out_w and 0 <= tv0 < out_h:
-            held[int(tv0), int(tu0)] = 255
+            held[tv0 * out_w + tu0] = 255
         return
     for j in range(lo, hi + 1):
         if occupied >> j & 1:
-            tu = math.floor(fwd[0, 0] * float(u0 + j) + ru)
-            tv = math.floor(fwd[1, 0] * float(u0 + j) + rv)
+            tu = math.floor(a * float(u0 + j) + ru)
+            tv = math.floor(c * float(u0 + j) + rv)
             if 0 <= tu < out_w and 0 <= tv < out_h:
-                held[int(tv), int(tu)] = 255
+                held[tv * out_w + tu] = 255
 
 
 @compiled
-def finish_cells(out: np.ndarray, held: np.ndarray, covered: np.ndarray, gray: np.ndarray,
-                 code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                 inv: np.ndarray, axes: np.ndarray, row0: int, row1: int) -> None:
-    """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
+def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block: np.ndarray,
+                 gray: np.ndarray, code_of_gray: np.ndarray, gray_of_gray: np.ndarray,
+                 fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray, row0: int,
+                 row1: int) -> None:
+    """Final gray of output rows ``[row0, row1)`` of ``out`` (in place).
 
-    Held cells become occupied; :data:`MARK_SOLVE` cells get the thesis rule
-    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class, when the
-    cell has a claimer (``covered``; shape (0, 0): every cell has one), else
-    the rule (a hole: bilinear). ``axes`` is ``[[offset, low, high] for u, for
-    v]`` of the candidate claimers.
+    Each cell reads the ``flags`` value of the block nearest to ``to_block @ t``
+    (rounded half up; outside ``flags``: unknown). Held cells become occupied;
+    :data:`MARK_SOLVE` cells get the thesis rule
+    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class (every cell
+    has a claimer: :func:`mapcal.warp.keep.covers_every_cell`). ``axes`` is
+    ``[[offset, low, high] for u, for v]`` of the candidate claimers.
     """
     width = out.shape[1]
-    every = covered.shape[0] == 0
+    # claimer count and gray sum of the cells of rows row0 - 1 .. row1 (-1: not yet
+    # counted), shared by the 3x3 blocks of neighbouring conflicts
+    memo = np.full((row1 - row0 + 2, width, 2), -1, np.int64)
+    flag_h, flag_w = flags.shape
     for tv in range(row0, row1):
+        qu0 = to_block[0, 1] * float(tv) + to_block[0, 2] + 0.5
+        qv0 = to_block[1, 1] * float(tv) + to_block[1, 2] + 0.5
         for tu in range(width):
             if held[tv, tu]:
                 out[tv, tu] = _OCCUPIED
                 continue
-            mark = out[tv, tu]
-            if mark == MARK_FREE_OR_WALL and (every or covered[tv, tu]):
+            ju = math.floor(to_block[0, 0] * float(tu) + qu0)
+            jv = math.floor(to_block[1, 0] * float(tu) + qv0)
+            if 0 <= ju < flag_w and 0 <= jv < flag_h:
+                mark = flags[jv, ju]
+            else:
+                mark = _UNKNOWN
+            out[tv, tu] = mark
+            if mark == MARK_FREE_OR_WALL:
                 out[tv, tu] = _FREE
-            elif mark == MARK_UNKNOWN_OR_WALL and (every or covered[tv, tu]):
+            elif mark == MARK_UNKNOWN_OR_WALL:
                 out[tv, tu] = _UNKNOWN
-            elif mark <= MARK_UNKNOWN_OR_WALL:
+            elif mark == MARK_SOLVE:
                 out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
-                                           gray_of_gray, fwd, inv, axes)
+                                           gray_of_gray, fwd, inv, axes, memo, row0 - 1)
 
 
 @compiled
@@ -191,10 +210,16 @@ def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fw
 @compiled
 def _thesis_cell(out_h: int, out_w: int, tu: int, tv: int, gray: np.ndarray,
                  code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                 inv: np.ndarray, axes: np.ndarray) -> int:
-    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`)."""
+                 inv: np.ndarray, axes: np.ndarray, memo: np.ndarray, memo_row0: int) -> int:
+    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`).
+
+    ``memo[v - memo_row0, u]`` caches (count, gray sum) of cell (u, v)'s claimers.
+    """
     height, width = gray.shape
-    classes, _, _, pu, pv = _claims(float(tu), float(tv), gray, code_of_gray, fwd, inv, axes)
+    classes, count, total, pu, pv = _claims(float(tu), float(tv), gray, code_of_gray, fwd,
+                                            inv, axes)
+    memo[tv - memo_row0, tu, 0] = count
+    memo[tv - memo_row0, tu, 1] = total
     if classes == 1:
         return _FREE
     if classes == 2:
@@ -214,12 +239,15 @@ def _thesis_cell(out_h: int, out_w: int, tu: int, tv: int, gray: np.ndarray,
         return gray_of_gray[min(max(int(math.floor(value + 0.5)), 0), 255)]
     total = 0   # a conflict: mean gray of the claimers of the 3x3 block
     number = 0
+    # (the centre's own count and sum are in the memo already)
     for dv in range(-1, 2):
         for du in range(-1, 2):
             nu, nv = tu + du, tv + dv
             if 0 <= nu < out_w and 0 <= nv < out_h:
-                _, n, s, _, _ = _claims(float(nu), float(nv), gray, code_of_gray, fwd, inv,
-                                        axes)
-                total += s
-                number += n
+                slot = memo[nv - memo_row0, nu]
+                if slot[0] < 0:
+                    _, slot[0], slot[1], _, _ = _claims(float(nu), float(nv), gray,
+                                                        code_of_gray, fwd, inv, axes)
+                total += slot[1]
+                number += slot[0]
     return gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
