@@ -31,7 +31,7 @@ import numpy as np
 from mapcal.errors import InputError, SizeLimitError
 from mapcal.gridmap import UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_TO_GRAY, CODE_UNKNOWN, check_gray, classify, code_lut
-from mapcal.warp.keep import covers_every_cell, held_mask, warp_thesis_keep
+from mapcal.warp.keep import held_mask, shrinks, warp_thesis_keep
 from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
 from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
 
@@ -207,8 +207,12 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         ``"keep"`` (default): an output cell that holds an occupied source
         pixel (its centre rounds into the cell) is occupied, whatever the
         method's rule gives - thin walls survive shrinking, as in Nav2's
-        costmap downsampler (:mod:`mapcal.warp.walls`). ``"average"``: the
-        method's rule alone (the thesis' plain 8-neighbourhood average).
+        costmap downsampler (:mod:`mapcal.warp.walls`). Exactly the
+        ``"average"`` result with those cells occupied, computed faster
+        (:mod:`mapcal.warp.keep`: one compiled pass over the source; when
+        shrinking below about 0.7 the thesis rule itself runs only where
+        free meets unknown). ``"average"``: the method's rule alone (the
+        thesis' plain 8-neighbourhood average).
 
     Returns
     -------
@@ -249,7 +253,7 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         raise SizeLimitError(f"warp: the map image is {src.shape[0]} x {src.shape[1]} pixels; "
                              f"sides over {_CV2_MAX_SIDE} are not supported (cv2 limit); crop it")
     lut = code_lut(occupied_thresh, free_thresh, negate)
-    if walls == "keep" and method == "thesis" and covers_every_cell(mat):
+    if walls == "keep" and method == "thesis" and shrinks(mat):
         return warp_thesis_keep(src, mat, (height, width), lut)
     if method == "fast":
         out = _warp_fast(src, mat, (height, width), lut)

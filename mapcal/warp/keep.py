@@ -42,6 +42,16 @@ _HOLE_MARGIN = 1e-6
 _BLOCK = 8
 
 
+def shrinks(matrix: np.ndarray) -> bool:
+    """Whether the warp shrinks along every direction (largest singular value below 1).
+
+    ``warp_map`` uses :func:`warp_thesis_keep` for such warps; when enlarging,
+    most cells are holes (no claimer) and ``warp_thesis`` then the held cells is faster.
+    """
+    return bool(np.linalg.svd(np.asarray(matrix, dtype=float)[:2, :2], compute_uv=False)[0]
+                < 1.0)
+
+
 def covers_every_cell(matrix: np.ndarray) -> bool:
     """Whether every output cell's preimage holds a source pixel centre (no holes).
 
@@ -148,7 +158,7 @@ def _flag_table() -> np.ndarray:
 
 def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
                      lut: np.ndarray) -> np.ndarray:
-    """``warp_thesis`` then the keep rule, for a ``mat`` with :func:`covers_every_cell`.
+    """``warp_thesis`` then the keep rule (meant for a ``mat`` that :func:`shrinks`).
 
     Same arguments and result as ``warp_thesis(src, mat, out_shape, lut)`` with
     the :func:`held_mask` cells written as occupied (a test checks equality).
@@ -158,6 +168,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     inverse = np.linalg.inv(mat)
     axis_u, axis_v = claimer_axes(inverse)
     check_downscale(mat, axis_u, axis_v)
+    holes = not covers_every_cell(mat)
     held, blocks = scan(src, lut, mat, out_shape)
     # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
     # in blocks around the block a cell reads: j = round(q), q = (p - 3.5) / 8, so
@@ -189,7 +200,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
 
     def work(band: tuple[int, int]) -> None:
         kernels.finish_cells(out, held, flags, to_block, gray, lut, gray_of_gray, fwd, inv,
-                             axes, band[0], band[1])
+                             axes, holes, band[0], band[1])
 
     _run_bands(work, _bands(height, max(1, -(-height // 16))))
     return out

@@ -66,8 +66,9 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, fwd: np
     last column) viewed as ``uint64``; ``bits_of_gray`` the class bit of each gray;
     ``fwd`` the 3x3 forward matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the
     bits of each 8 x 8 block; ``held``, the (H, W) output cells flattened plus one
-    spare element, gets 255 where an occupied pixel's centre rounds into a cell. Bands must start on multiples of 8 so that no
-    two threads share a block row (held cells are only ever set to 255).
+    spare element, gets 255 where an occupied pixel's centre rounds into a cell.
+    Bands must start on multiples of 8 so that no two threads share a block row
+    (held cells are only ever set to 255).
     """
     n_words = words.shape[1]
     a, c = fwd[0, 0], fwd[1, 0]
@@ -140,16 +141,18 @@ def _hold_word(held: np.ndarray, out_w: int, u0: int, occupied: int, width: int,
 @compiled
 def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block: np.ndarray,
                  gray: np.ndarray, code_of_gray: np.ndarray, gray_of_gray: np.ndarray,
-                 fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray, row0: int,
+                 fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray, holes: bool, row0: int,
                  row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of ``out`` (in place).
 
     Each cell reads the ``flags`` value of the block nearest to ``to_block @ t``
     (rounded half up; outside ``flags``: unknown). Held cells become occupied;
     :data:`MARK_SOLVE` cells get the thesis rule
-    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class (every cell
-    has a claimer: :func:`mapcal.warp.keep.covers_every_cell`). ``axes`` is
-    ``[[offset, low, high] for u, for v]`` of the candidate claimers.
+    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class when the
+    cell has a claimer - always unless ``holes`` (see
+    :func:`mapcal.warp.keep.covers_every_cell`), else the rule (a hole:
+    bilinear). ``axes`` is ``[[offset, low, high] for u, for v]`` of the
+    candidate claimers.
     """
     width = out.shape[1]
     # claimer count and gray sum of the cells of rows row0 - 1 .. row1 (-1: not yet
@@ -165,18 +168,17 @@ def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block:
                 continue
             ju = math.floor(to_block[0, 0] * float(tu) + qu0)
             jv = math.floor(to_block[1, 0] * float(tu) + qv0)
-            if 0 <= ju < flag_w and 0 <= jv < flag_h:
-                mark = flags[jv, ju]
-            else:
-                mark = _UNKNOWN
+            mark = flags[jv, ju] if 0 <= ju < flag_w and 0 <= jv < flag_h else _UNKNOWN
             out[tv, tu] = mark
-            if mark == MARK_FREE_OR_WALL:
+            if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
+                                      and not _has_claimer(float(tu), float(tv), gray, fwd,
+                                                           inv, axes)):
+                out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
+                                           gray_of_gray, fwd, inv, axes, memo, row0 - 1)
+            elif mark == MARK_FREE_OR_WALL:
                 out[tv, tu] = _FREE
             elif mark == MARK_UNKNOWN_OR_WALL:
                 out[tv, tu] = _UNKNOWN
-            elif mark == MARK_SOLVE:
-                out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
-                                           gray_of_gray, fwd, inv, axes, memo, row0 - 1)
 
 
 @compiled
@@ -205,6 +207,27 @@ def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fw
                 count += 1
                 total += g
     return classes, count, total, pu, pv
+
+
+@compiled
+def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
+                 axes: np.ndarray) -> bool:
+    """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`, stopping early)."""
+    height, width = gray.shape
+    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+    base_u = math.floor(pu + axes[0, 0])
+    base_v = math.floor(pv + axes[1, 0])
+    du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + 1e-9) - tu
+    dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + 1e-9) - tv
+    bu, bv = int(base_u), int(base_v)
+    for ky in range(max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv) + 1):
+        for kx in range(max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu) + 1):
+            du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
+            dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
+            if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
+                return True
+    return False
 
 
 @compiled

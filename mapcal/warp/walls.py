@@ -9,8 +9,12 @@ Nav2's costmap downsampler takes the maximum cost for the same reason. The
 occupied source pixel - the pixel's centre maps into it, the thesis' own
 claim rule ``floor(A s + 1/2) = t`` - is occupied, whatever else it holds.
 
-The scatter runs over the occupied pixels only, in chunks, so its memory is
-bounded (about 100 MB of temporaries) whatever the map's size.
+This module is the rule's plain numpy definition (:func:`wall_cells`, also
+used for the counts in the calibration report): the scatter runs over the
+occupied pixels only, in chunks, so its memory is bounded (about 100 MB of
+temporaries) whatever the map's size. ``warp_map`` computes the same cells
+in one compiled pass over the source (:mod:`mapcal.warp.keep`); the tests and
+``benchmarks/warp.py`` check that both give the same cells.
 """
 
 from __future__ import annotations

@@ -96,7 +96,7 @@ def test_keep_is_exact_on_random_affine_maps(h, w, a, b, c, d, margin, seed):
     check_keep(gray, mat, out_shape)
 
 
-@pytest.mark.parametrize("scale,angle", [(0.1, 23.0), (0.17, -40.0), (0.5, 90.0), (0.9, 45.0),
+@pytest.mark.parametrize("scale,angle", [(0.1, 23.0), (0.17, -40.0), (0.5, 90.0), (0.8, 23.0), (0.9, 45.0),
                                          (1.0, 0.0), (1.37, 23.0), (2.0, 180.0)])
 def test_keep_is_exact_on_a_larger_plan(scale, angle):
     # 203 x 301 px: the width is not a multiple of the 8-pixel words
