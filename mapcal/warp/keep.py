@@ -198,9 +198,16 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     fwd = np.ascontiguousarray(mat, dtype=np.float64)
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
 
+    covered = np.zeros(height * width + 1 if holes else 0, np.uint8)
+    if holes:   # the cells surely claimed (cells left out are tested exactly)
+        def cover(band: tuple[int, int]) -> None:
+            kernels.cover_cells(src.shape[1], fwd, band[0], band[1], covered, width)
+
+        _run_bands(cover, _bands(src.shape[0], max(1, -(-src.shape[0] // 8))))
+
     def work(band: tuple[int, int]) -> None:
         kernels.finish_cells(out, held, flags, to_block, gray, lut, gray_of_gray, fwd, inv,
-                             axes, holes, band[0], band[1])
+                             axes, covered, band[0], band[1])
 
     _run_bands(work, _bands(height, max(1, -(-height // 16))))
     return out

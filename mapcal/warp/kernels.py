@@ -139,25 +139,53 @@ def _hold_word(held: np.ndarray, out_w: int, u0: int, occupied: int, width: int,
 
 
 @compiled
+def cover_cells(width: int, fwd: np.ndarray, row0: int, row1: int, covered: np.ndarray,
+                out_w: int) -> None:
+    """Mark the cells that source rows ``[row0, row1)`` surely claim (in place).
+
+    ``covered`` is the (H, W) output cells flattened plus a spare element; a cell
+    gets 255 when a pixel centre ``(u, v)`` maps into it more than 1e-8 px from
+    its edges. That margin is far above the float64 rounding of either way of
+    evaluating the map (here per pixel, in :func:`_claims` per cell: a few 1e-12
+    px at 32000 px), so both agree that the pixel claims the cell; a cell left
+    at 0 is tested exactly by :func:`finish_cells`.
+    """
+    sink = covered.shape[0] - 1
+    out_h = sink // out_w
+    a, c = fwd[0, 0], fwd[1, 0]
+    for v in range(row0, row1):
+        ru = fwd[0, 1] * float(v) + (fwd[0, 2] + 0.5 + 1e-9)
+        rv = fwd[1, 1] * float(v) + (fwd[1, 2] + 0.5 + 1e-9)
+        for u in range(width):
+            x = a * float(u) + ru
+            y = c * float(u) + rv
+            tu = math.floor(x)
+            tv = math.floor(y)
+            fu = x - tu
+            fv = y - tv
+            ok = (fu > 1e-8) & (fu < 1.0 - 1e-8) & (fv > 1e-8) & (fv < 1.0 - 1e-8) \
+                & (tu >= 0) & (tu < out_w) & (tv >= 0) & (tv < out_h)
+            covered[sink + ok * (tv * out_w + tu - sink)] = 255
+
+
+@compiled
 def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block: np.ndarray,
                  gray: np.ndarray, code_of_gray: np.ndarray, gray_of_gray: np.ndarray,
-                 fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray, holes: bool, row0: int,
-                 row1: int) -> None:
+                 fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray, covered: np.ndarray,
+                 row0: int, row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of ``out`` (in place).
 
     Each cell reads the ``flags`` value of the block nearest to ``to_block @ t``
     (rounded half up; outside ``flags``: unknown). Held cells become occupied;
     :data:`MARK_SOLVE` cells get the thesis rule
     (:mod:`mapcal.warp.thesis`); the "or wall" markers their class when the
-    cell has a claimer - always unless ``holes`` (see
-    :func:`mapcal.warp.keep.covers_every_cell`), else the rule (a hole:
-    bilinear). ``axes`` is ``[[offset, low, high] for u, for v]`` of the
-    candidate claimers.
+    cell has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
+    :func:`cover_cells`) marks cells surely claimed; shape (0,): every cell is
+    (:func:`mapcal.warp.keep.covers_every_cell`). ``axes`` is ``[[offset, low,
+    high] for u, for v]`` of the candidate claimers.
     """
     width = out.shape[1]
-    # claimer count and gray sum of the cells of rows row0 - 1 .. row1 (-1: not yet
-    # counted), shared by the 3x3 blocks of neighbouring conflicts
-    memo = np.full((row1 - row0 + 2, width, 2), -1, np.int64)
+    holes = covered.shape[0] > 0
     flag_h, flag_w = flags.shape
     for tv in range(row0, row1):
         qu0 = to_block[0, 1] * float(tv) + to_block[0, 2] + 0.5
@@ -171,10 +199,11 @@ def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block:
             mark = flags[jv, ju] if 0 <= ju < flag_w and 0 <= jv < flag_h else _UNKNOWN
             out[tv, tu] = mark
             if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
+                                      and not covered[tv * width + tu]
                                       and not _has_claimer(float(tu), float(tv), gray, fwd,
                                                            inv, axes)):
                 out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
-                                           gray_of_gray, fwd, inv, axes, memo, row0 - 1)
+                                           gray_of_gray, fwd, inv, axes)
             elif mark == MARK_FREE_OR_WALL:
                 out[tv, tu] = _FREE
             elif mark == MARK_UNKNOWN_OR_WALL:
@@ -233,16 +262,10 @@ def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: n
 @compiled
 def _thesis_cell(out_h: int, out_w: int, tu: int, tv: int, gray: np.ndarray,
                  code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                 inv: np.ndarray, axes: np.ndarray, memo: np.ndarray, memo_row0: int) -> int:
-    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`).
-
-    ``memo[v - memo_row0, u]`` caches (count, gray sum) of cell (u, v)'s claimers.
-    """
+                 inv: np.ndarray, axes: np.ndarray) -> int:
+    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`)."""
     height, width = gray.shape
-    classes, count, total, pu, pv = _claims(float(tu), float(tv), gray, code_of_gray, fwd,
-                                            inv, axes)
-    memo[tv - memo_row0, tu, 0] = count
-    memo[tv - memo_row0, tu, 1] = total
+    classes, _, _, pu, pv = _claims(float(tu), float(tv), gray, code_of_gray, fwd, inv, axes)
     if classes == 1:
         return _FREE
     if classes == 2:
@@ -262,15 +285,12 @@ def _thesis_cell(out_h: int, out_w: int, tu: int, tv: int, gray: np.ndarray,
         return gray_of_gray[min(max(int(math.floor(value + 0.5)), 0), 255)]
     total = 0   # a conflict: mean gray of the claimers of the 3x3 block
     number = 0
-    # (the centre's own count and sum are in the memo already)
     for dv in range(-1, 2):
         for du in range(-1, 2):
             nu, nv = tu + du, tv + dv
             if 0 <= nu < out_w and 0 <= nv < out_h:
-                slot = memo[nv - memo_row0, nu]
-                if slot[0] < 0:
-                    _, slot[0], slot[1], _, _ = _claims(float(nu), float(nv), gray,
-                                                        code_of_gray, fwd, inv, axes)
-                total += slot[1]
-                number += slot[0]
+                _, n, s, _, _ = _claims(float(nu), float(nv), gray, code_of_gray, fwd, inv,
+                                        axes)
+                total += s
+                number += n
     return gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
