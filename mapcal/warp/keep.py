@@ -24,6 +24,7 @@ uses ``warp_thesis`` and then :func:`held_mask`.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Callable
@@ -138,6 +139,24 @@ def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
     return held
 
 
+@functools.cache
+def _nearest_slack() -> float:
+    """How far (in source pixels) cv2's INTER_NEAREST warpAffine strays from the exact
+    coordinate, measured once on a probe: 1/2 when it rounds (OpenCV 4.x-5.x), up to 1
+    when it truncates; plus 1/32 for its fixed-point steps."""
+    probe = np.arange(256, dtype=np.uint8).reshape(1, 256)
+    worst = 0.0
+    for scale in (0.0123, 0.1, 0.37, 0.77):
+        for offset in np.linspace(0.0, 1.0, 41):
+            mat = np.array([[scale, 0.0, 8.0 + offset], [0.0, 1.0, 0.0]])
+            got = cv2.warpAffine(probe, mat, (256, 1),
+                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                                 borderMode=cv2.BORDER_REPLICATE)[0].astype(float)
+            exact = scale * np.arange(256) + 8.0 + offset
+            worst = max(worst, float(np.abs(got - exact).max()))
+    return max(worst, 0.5) + 1.0 / 32.0
+
+
 def _flag_table() -> np.ndarray:
     """Gather value of each OR of block class bits within a cell's reach (module docstring)."""
     from mapcal.warp import kernels as k
@@ -171,10 +190,12 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     holes = not covers_every_cell(mat)
     held, blocks = scan(src, lut, mat, out_shape)
     # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
-    # in blocks around the block a cell reads: j = round(q), q = (p - 3.5) / 8, so
-    # p - 8 j lies in [-0.5, 7.5] (plus float noise)
+    # in blocks around the block cv2's nearest gather reads: j within ``slack`` blocks of
+    # q = (p - 3.5) / 8, so p - 8 j lies within 3.5 -+ 8 slack
     reach = max(-axis_u.low, axis_u.high, -axis_v.low, axis_v.high) + 1
-    pad = max(math.ceil((reach + 0.51) / _BLOCK), math.floor((reach + 7.51) / _BLOCK))
+    slack = _BLOCK * _nearest_slack()
+    pad = max(-math.floor((3.5 - slack - reach) / _BLOCK),
+              math.floor((3.5 + slack + reach) / _BLOCK))
     padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                                 value=kernels.BIT_OUTSIDE)
     kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
@@ -189,8 +210,9 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
                          [0.0, 1.0 / _BLOCK, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
                          [0.0, 0.0, 1.0]]) @ inverse
     height, width = out_shape
-    out = np.empty(out_shape, np.uint8)
-    to_block = np.ascontiguousarray(to_block[:2])
+    out = cv2.warpAffine(flags, to_block[:2], (width, height),
+                         flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
     axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
                      [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
     gray = np.ascontiguousarray(src)
@@ -206,8 +228,8 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
         _run_bands(cover, _bands(src.shape[0], max(1, -(-src.shape[0] // 8))))
 
     def work(band: tuple[int, int]) -> None:
-        kernels.finish_cells(out, held, flags, to_block, gray, lut, gray_of_gray, fwd, inv,
-                             axes, covered, band[0], band[1])
+        kernels.finish_cells(out, held, gray, lut, gray_of_gray, fwd, inv, axes, covered,
+                             band[0], band[1])
 
     _run_bands(work, _bands(height, max(1, -(-height // 16))))
     return out

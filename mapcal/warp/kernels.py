@@ -169,14 +169,12 @@ def cover_cells(width: int, fwd: np.ndarray, row0: int, row1: int, covered: np.n
 
 
 @compiled
-def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block: np.ndarray,
-                 gray: np.ndarray, code_of_gray: np.ndarray, gray_of_gray: np.ndarray,
-                 fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray, covered: np.ndarray,
-                 row0: int, row1: int) -> None:
-    """Final gray of output rows ``[row0, row1)`` of ``out`` (in place).
+def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gray: np.ndarray,
+                 gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray,
+                 covered: np.ndarray, row0: int, row1: int) -> None:
+    """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
-    Each cell reads the ``flags`` value of the block nearest to ``to_block @ t``
-    (rounded half up; outside ``flags``: unknown). Held cells become occupied;
+    Held cells become occupied;
     :data:`MARK_SOLVE` cells get the thesis rule
     (:mod:`mapcal.warp.thesis`); the "or wall" markers their class when the
     cell has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
@@ -186,18 +184,12 @@ def finish_cells(out: np.ndarray, held: np.ndarray, flags: np.ndarray, to_block:
     """
     width = out.shape[1]
     holes = covered.shape[0] > 0
-    flag_h, flag_w = flags.shape
     for tv in range(row0, row1):
-        qu0 = to_block[0, 1] * float(tv) + to_block[0, 2] + 0.5
-        qv0 = to_block[1, 1] * float(tv) + to_block[1, 2] + 0.5
         for tu in range(width):
             if held[tv, tu]:
                 out[tv, tu] = _OCCUPIED
                 continue
-            ju = math.floor(to_block[0, 0] * float(tu) + qu0)
-            jv = math.floor(to_block[1, 0] * float(tu) + qv0)
-            mark = flags[jv, ju] if 0 <= ju < flag_w and 0 <= jv < flag_h else _UNKNOWN
-            out[tv, tu] = mark
+            mark = out[tv, tu]
             if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
                                       and not covered[tv * width + tu]
                                       and not _has_claimer(float(tu), float(tv), gray, fwd,
