@@ -5,21 +5,23 @@ pass over the source (:func:`mapcal.warp.kernels.scan_source`); both warps
 write its cells as occupied.
 
 :func:`warp_thesis_keep` is ``warp_thesis`` followed by the keep rule, for
-downscales where no output cell can lack a claimer. Its shortcut: a cell whose
-claimers (and bilinear neighbours) all lie in a window holding one class X of
-free / unknown plus occupied pixels is X by the thesis rule when none of its
-claimers is occupied, and occupied by the keep rule when one is - so only the
-held mask decides it, and the thesis solver (3x3 conflict means, holes) runs
-only where free meets unknown or near the image edge. The windows are judged
-on 8 x 8 pixel blocks (the class bits of each block, from the same pass),
-which flags a few more cells than pixel windows would - cost, never a
-different result. Why no cell can lack a claimer: a cell's claimers are the
-pixel centres in the parallelogram ``A^-1 (t + [-1/2, 1/2)^2)``, which holds
-a disc of diameter its smaller height; a disc of diameter over sqrt(2) always
-holds a pixel centre (the farthest a point lies from the lattice is half the
-diagonal of a pixel). A similarity satisfies this for scales below 0.707; at
-larger scales (holes appear, e.g. at 0.9 rotated by 45 degrees) ``warp_map``
-uses ``warp_thesis`` and then :func:`held_mask`.
+warps that shrink (``warp_map`` uses it when :func:`shrinks`; when enlarging,
+most cells are holes and ``warp_thesis`` then :func:`held_mask` is faster).
+Its shortcut: a cell whose claimers (and bilinear neighbours) all lie in a
+window holding one class X of free / unknown plus occupied pixels is X by
+the thesis rule when it has a claimer and none of them is occupied, and
+occupied by the keep rule when one is - so only the held mask decides it,
+and the thesis solver (3x3 conflict means, holes) runs only where free meets
+unknown, near the image edge, or in a cell without a claimer. The windows
+are judged on 8 x 8 pixel blocks (the class bits of each block, from the same
+pass), which flags a few more cells than pixel windows would - cost, never a
+different result. Whether a cell has a claimer: below a scale of about 0.7
+always (:func:`covers_every_cell`: the parallelogram
+``A^-1 (t + [-1/2, 1/2)^2)`` holding a cell's claimers holds a disc of
+diameter its smaller height, and a disc of diameter over sqrt(2) always holds
+a pixel centre); above, a per-pixel pass marks the cells surely claimed
+(:func:`mapcal.warp.kernels.cover_cells`) and the others get the exact claim
+test.
 """
 
 from __future__ import annotations
