@@ -13,7 +13,8 @@ the run given the true offset.
 
 Run::
 
-    python benchmarks/time_offset.py              # 10 seeds
+    python benchmarks/time_offset.py              # 10 seeds (0-9)
+    python benchmarks/time_offset.py --first-seed 100 --offset-seed 1012   # 10 other seeds
     python benchmarks/time_offset.py --seeds 20 --landmarks 5
 """
 
@@ -43,11 +44,13 @@ def label_errors(cal_layout_to_map: np.ndarray, truth: dict) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=0, help="scenario seeds start here")
+    ap.add_argument("--offset-seed", type=int, default=12, help="seed of the clock offsets drawn")
     ap.add_argument("--landmarks", type=int, default=3)
     args = ap.parse_args()
-    rng = np.random.default_rng(12)
+    rng = np.random.default_rng(args.offset_seed)
     rows = []
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         offset = round(float(rng.uniform(-3, 3)), 3)
         sc = generate(SynthParams(seed=seed, landmarks=args.landmarks, time_offset=offset))
         with tempfile.TemporaryDirectory() as tmp:

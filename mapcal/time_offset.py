@@ -8,14 +8,19 @@ motion makes the score depend on δ: at the true offset the two streams move
 together, at a wrong one they disagree by about speed · error.
 
 :func:`estimate_time_offset` scans ±``max_offset`` at the SLAM sample period
-(at most 0.05 s), then refines around the best candidate on a fine grid
-that step and takes the vertex of a parabola fitted to the mean-square score
-over ±max(6 SLAM periods, 0.3 s) (the score is jagged at the sample period,
-as each shift interpolates other samples of the SLAM jitter). The
-uncertainty is the larger of the curvature estimate (Gauss-Newton, with the
-observation count reduced by the residuals' correlation in time) and a
-delete-a-block jackknife over ten stretches of the drive (errors that persist
-over a stretch, such as SLAM drift, show only there). It refuses
+(at most 0.05 s), then refines the best candidate continuously (below the
+sample period) by Gauss-Newton on the offset jointly with the rigid
+transform: a timing error δ shows as a displacement ``v · δ`` along the
+robot's velocity ``v``, so the offset's derivative is the SLAM velocity and
+observations count by their speed squared. SLAM drift that is nearly
+constant during one pass under a light would look like a time shift there
+(it biases a plain rigid fit by a few hundredths of a second on the
+synthetic drives), so the refinement treats it as a random translation per
+pass, with its variance measured from the per-pass mean residuals
+(generalised least squares, :func:`_gn_step`). The uncertainty is the larger
+of the Gauss-Newton covariance (observation count reduced by the residuals'
+correlation in time) and a delete-a-block jackknife over ten stretches of the
+drive. It refuses
 (with the reason) when too few observations pair at any offset, when the
 robot hardly moved while the VLP observed, when the best offset is at the
 edge of the scan, and when the score is too flat to fix it.
@@ -42,11 +47,20 @@ MIN_PAIRS = 10
 MIN_SPEED = 0.01
 #: Largest uncertainty (s, 1 sigma) of an estimate that is still reported.
 MAX_SIGMA = 0.25
-#: The refining parabola is fitted over ±max(FIT_PERIODS SLAM periods, FIT_MIN_S) seconds.
-FIT_PERIODS = 6
-FIT_MIN_S = 0.3
+#: The refinement may move at most ±max(REFINE_PERIODS SLAM periods, REFINE_MIN_S) seconds
+#: from the scan's best candidate (farther: the score has no clear minimum there).
+REFINE_PERIODS = 6
+REFINE_MIN_S = 0.3
 #: Stretches of the drive left out one at a time for the jackknife uncertainty.
 JACKKNIFE_BLOCKS = 10
+#: VLP observations further apart than this (s) belong to different passes under the lights.
+PASS_GAP_S = 1.0
+#: A pass is cut after this long (s): SLAM drift changes over about a minute.
+PASS_MAX_S = 60.0
+#: SLAM velocity (for the Gauss-Newton offset derivative) by central difference over ±this (s).
+VELOCITY_HALF_S = 0.2
+#: Gauss-Newton iterations per stage.
+GN_ITERATIONS = 20
 _CHUNK = 2_000_000   # candidates x observations per vectorised block
 
 
@@ -252,6 +266,9 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
         raise InputError(f"--max-offset must be a number of seconds > 0, got {max_offset}")
     vt, vxy = np.asarray(vlp_t, float), np.asarray(vlp_xy, float)
     st, sxy = np.asarray(slam_t, float), np.asarray(slam_xy, float)
+    _check(vt, vxy, st, sxy, max_dt)
+    order = np.argsort(vt, kind="stable")          # passes are found along the VLP time
+    vt, vxy = vt[order], vxy[order]
     h = coarse_step(st)
     n_steps = int(math.ceil(max_offset / h))
     coarse = scan_offsets(vt, vxy, st, sxy, np.linspace(-n_steps * h, n_steps * h, 2 * n_steps + 1),
@@ -278,45 +295,188 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
             f"the streams agree best at the edge of the search (offset {coarse.offsets[k]:+.2f} s "
             f"of ±{max_offset:g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "
             "inside it; widen --max-offset or give --time-offset S")
-    offset, curvature = float(coarse.offsets[k]), 0.0
-    window = max(FIT_PERIODS * h, FIT_MIN_S)
-    for _ in range(2):      # fit, then fit again centred on the first vertex
-        fine = scan_offsets(vt, vxy, st, sxy, offset + np.linspace(-window, window, 61), max_dt)
-        offset, curvature = _parabola_vertex(fine)
-    rms, n, resid = _score_block(vt, vxy, st, sxy, np.array([offset]), max_dt)
-    n_eff = _effective_count(resid[0], _pair_mask(vt, st, offset, max_dt))
-    score_min = float(rms[0] ** 2)
-    sigma = math.sqrt(score_min / (n_eff * curvature)) if curvature > 0 else math.inf
+    limit = max(REFINE_PERIODS * h, REFINE_MIN_S)
+    fit = _refine(vt, vxy, st, sxy, float(coarse.offsets[k]), max_dt, limit)
+    sigma = fit.sigma_s
     if math.isfinite(sigma):
-        sigma = max(sigma, _jackknife_sigma(vt, vxy, st, sxy, offset, window, max_dt))
+        sigma = max(sigma, _jackknife_sigma(vt, vxy, st, sxy, fit, max_dt, limit))
     if not sigma <= MAX_SIGMA:
+        shown = f"±{sigma:.2f} s" if math.isfinite(sigma) else "no minimum"
         raise CalibrationError(
-            f"the VLP/SLAM agreement hardly changes with the clock offset (±{sigma:.2f} s around "
-            f"{offset:+.3f} s, RMS speed {speed:.3f} m/s): the drive does not determine it; give "
-            "--time-offset S")
-    return OffsetEstimate(offset_s=float(offset), sigma_s=float(sigma), rms_m=float(rms[0]),
+            f"the VLP/SLAM agreement hardly changes with the clock offset ({shown} around "
+            f"{fit.offset_s:+.3f} s, RMS speed {speed:.3f} m/s): the drive does not determine it; "
+            "give --time-offset S")
+    rms, n, _ = _score_block(vt, vxy, st, sxy, np.array([fit.offset_s]), max_dt)
+    return OffsetEstimate(offset_s=float(fit.offset_s), sigma_s=float(sigma), rms_m=float(rms[0]),
                           n_paired=int(n[0]), speed_rms=speed, step_s=h)
 
 
+@dataclass(frozen=True)
+class _Refined:
+    """Result of :func:`_refine`: the offset, its curvature sigma and the drift model used."""
+
+    offset_s: float
+    sigma_s: float
+    theta: float          # world -> SLAM rotation, rad
+    lam: float            # noise variance / per-pass drift variance (random-effects weight)
+
+
+def _interp(st: np.ndarray, sxy: np.ndarray, tq: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(tq, st, sxy[:, 0]), np.interp(tq, st, sxy[:, 1])])
+
+
+def _passes(t: np.ndarray) -> np.ndarray:
+    """Pass index (0, 1, ...) of each VLP time (sorted): a new pass after a gap > PASS_GAP_S,
+    and every PASS_MAX_S seconds within a longer stretch."""
+    if t.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    stretch = np.concatenate([[0], np.cumsum(np.diff(t) > PASS_GAP_S)])
+    first = t[np.concatenate([[0], np.flatnonzero(np.diff(stretch)) + 1])][stretch]
+    chunk = np.floor((t - first) / PASS_MAX_S).astype(np.int64)
+    key = stretch * (int(chunk.max()) + 1) + chunk
+    return np.unique(key, return_inverse=True)[1].astype(np.int64)
+
+
+def _group_mean(x: np.ndarray, g: np.ndarray, ng: int) -> np.ndarray:
+    """Per-pass mean of rows of ``x`` (N, D) -> (ng, D)."""
+    cnt = np.maximum(np.bincount(g, minlength=ng), 1)
+    return np.stack([np.bincount(g, x[:, j], minlength=ng) for j in range(x.shape[1])], 1) / cnt[:, None]
+
+
+def _gn_step(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
+             theta: float, max_dt: float, lam: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One Gauss-Newton step for (rotation, translation, offset) with per-pass random translations.
+
+    The model: SLAM(t_vlp - offset) = R(theta) VLP + t + c_pass + noise, with
+    c_pass ~ N(0, noise variance / lam) per axis (SLAM drift, nearly constant
+    during one pass under a light). Eliminating c_pass turns the generalised
+    least squares into ordinary least squares on partially centred rows:
+    x_i - alpha_pass * mean_pass(x), alpha = 1 - sqrt(lam / (n_pass + lam)).
+    lam = inf is the plain rigid fit. Returns the step (dtheta, dtx, dty,
+    doffset), the transformed residuals, the transformed Jacobian, the pass
+    index of each paired observation and the raw residuals.
+    """
+    m = _pair_mask(vt, st, offset, max_dt)
+    tq = vt[m] - offset
+    b = _interp(st, sxy, tq)
+    half = VELOCITY_HALF_S
+    vel = (_interp(st, sxy, tq + half) - _interp(st, sxy, tq - half)) / (2 * half)
+    c, s = math.cos(theta), math.sin(theta)
+    ra = vxy[m] @ np.array([[c, s], [-s, c]])
+    n = ra.shape[0]
+    raw = b - ra
+    cols = np.stack([np.column_stack([-ra[:, 1], ra[:, 0]]), np.tile([1.0, 0.0], (n, 1)),
+                     np.tile([0.0, 1.0], (n, 1)), vel], axis=0)           # (4, n, 2)
+    g = _passes(vt[m])
+    ng = int(g.max()) + 1 if n else 0
+    if math.isfinite(lam) and n:
+        cnt = np.bincount(g, minlength=ng).astype(float)
+        alpha = (1.0 - np.sqrt(lam / (cnt + lam)))[g][:, None]
+        r = raw - alpha * _group_mean(raw, g, ng)[g]
+        cols = np.stack([x - alpha * _group_mean(x, g, ng)[g] for x in cols], axis=0)
+    else:
+        r = raw
+    jac = cols.reshape(4, -1).T                                         # (2n, 4)
+    step = np.linalg.lstsq(jac, r.reshape(-1), rcond=None)[0]
+    return step, r.reshape(-1) - jac @ step, jac, g, raw
+
+
+def _refine(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset0: float,
+            max_dt: float, limit: float, lam: float | None = None) -> _Refined:
+    """Continuous refinement of the offset from a coarse one (Gauss-Newton, below the sample period).
+
+    First the rigid fit of the whole drive with the offset free; then the SLAM
+    drift is modelled as a random translation per pass under a light (its
+    variance estimated from the per-pass mean residuals: the part of the drift
+    that a time shift could mimic during a pass) and the offset refined by
+    generalised least squares (:func:`_gn_step`). A given ``lam`` (the
+    jackknife's) skips the first stage and fixes the drift weight. The
+    1-sigma is the Gauss-Newton covariance with the observation count reduced
+    by the residuals' correlation in time; inf when the offset moves more than
+    ``limit`` seconds from ``offset0`` (no clear minimum) or the normal
+    equations are singular.
+    """
+    offset, theta = offset0, _procrustes_theta(vt, vxy, st, sxy, offset0, max_dt)
+    if lam is None:
+        offset, theta = _iterate(vt, vxy, st, sxy, offset, theta, max_dt, math.inf, limit)
+        if not abs(offset - offset0) <= limit:
+            return _Refined(offset, math.inf, theta, math.inf)
+        lam = _drift_weight(vt, vxy, st, sxy, offset, theta, max_dt)
+    if math.isfinite(lam):
+        offset, theta = _iterate(vt, vxy, st, sxy, offset, theta, max_dt, lam, limit)
+    if not abs(offset - offset0) <= limit:
+        return _Refined(offset, math.inf, theta, lam)
+    _, r, jac, g, _ = _gn_step(vt, vxy, st, sxy, offset, theta, max_dt, lam)
+    n_passes = int(g.max()) + 1 if g.size and math.isfinite(lam) else 0
+    s2 = float(r @ r) / max(r.size - 4 - 2 * n_passes, 1)
+    normal = jac.T @ jac
+    if r.size < 8 or np.linalg.cond(normal) > 1e12:
+        return _Refined(offset, math.inf, theta, lam)
+    var = float(np.linalg.inv(normal)[3, 3]) * s2
+    n_obs = r.size // 2
+    n_eff = _effective_count(r.reshape(-1, 2), np.ones(n_obs, bool))
+    return _Refined(offset, math.sqrt(max(var, 0.0) * n_obs / n_eff), theta, lam)
+
+
+def _iterate(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
+             theta: float, max_dt: float, lam: float, limit: float) -> tuple[float, float]:
+    """Gauss-Newton iterations of :func:`_gn_step` until the offset moves < 0.1 µs (or leaves
+    ±``limit`` s of where it started)."""
+    start = offset
+    for _ in range(GN_ITERATIONS):
+        step = _gn_step(vt, vxy, st, sxy, offset, theta, max_dt, lam)[0]
+        theta, offset = theta + float(step[0]), offset + float(step[3])
+        if not abs(offset - start) <= limit or abs(step[3]) < 1e-7:
+            break
+    return offset, theta
+
+
+def _procrustes_theta(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
+                      offset: float, max_dt: float) -> float:
+    """World -> SLAM rotation of the best rigid fit at ``offset`` (rad)."""
+    m = _pair_mask(vt, st, offset, max_dt)
+    a = vxy[m] - vxy[m].mean(axis=0)
+    b = _interp(st, sxy, vt[m] - offset)
+    b = b - b.mean(axis=0)
+    return math.atan2(float((a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum()), float((a * b).sum()))
+
+
+def _drift_weight(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
+                  offset: float, theta: float, max_dt: float) -> float:
+    """Noise variance over per-pass drift variance (moment estimates from the rigid-fit residuals)."""
+    step, r, jac, g, raw = _gn_step(vt, vxy, st, sxy, offset, theta, max_dt, math.inf)
+    res = r.reshape(-1, 2)
+    ng = int(g.max()) + 1 if g.size else 0
+    if ng < 2:
+        return math.inf
+    cnt = np.bincount(g, minlength=ng).astype(float)
+    mean = _group_mean(res, g, ng)
+    s2 = float(((res - mean[g]) ** 2).sum()) / max(2 * (res.shape[0] - ng), 1)
+    sc2 = float(((mean ** 2).sum(axis=1) / 2 - s2 / cnt).mean())
+    return s2 / sc2 if sc2 > 0 else math.inf
+
+
 def _jackknife_sigma(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
-                     offset: float, window: float, max_dt: float) -> float:
+                     fit: _Refined, max_dt: float, limit: float) -> float:
     """Delete-a-block jackknife of the refined offset over JACKKNIFE_BLOCKS stretches of the drive.
 
     Errors that persist over a stretch (SLAM drift while the robot passes a
-    light) are missed by the curvature formula; dropping one stretch at a time
-    shows them.
+    light) that the drift model underrates are missed by the curvature
+    formula; dropping one stretch at a time shows them. The drift weight of
+    the whole drive is kept.
     """
     order = np.argsort(vt, kind="stable")
-    blocks = np.array_split(order, JACKKNIFE_BLOCKS)
     est = []
-    grid = offset + np.linspace(-window, window, 61)
-    for b in blocks:
+    for b in np.array_split(order, JACKKNIFE_BLOCKS):
         keep = np.ones(vt.size, bool)
         keep[b] = False
-        fine = scan_offsets(vt[keep], vxy[keep], st, sxy, grid, max_dt)
-        if not np.isfinite(fine.rms_m).any():
+        if keep.sum() < MIN_PAIRS:
             return math.inf
-        est.append(_parabola_vertex(fine)[0])
+        part = _refine(vt[keep], vxy[keep], st, sxy, fit.offset_s, max_dt, limit, lam=fit.lam)
+        if not math.isfinite(part.sigma_s):
+            return math.inf
+        est.append(part.offset_s)
     e = np.asarray(est)
     return float(math.sqrt((e.size - 1) / e.size * float(((e - e.mean()) ** 2).sum())))
 
@@ -329,25 +489,6 @@ def _pair_mask(vt: np.ndarray, st: np.ndarray, offset: float, max_dt: float) -> 
     exact = (hi < st.size) & (np.abs(st[hic] - tq) <= 1e-6)
     return exact | ((lo >= 0) & (hi < st.size) & (tq - st[loc] <= max_dt + 1e-6)
                     & (st[hic] - tq <= max_dt + 1e-6))
-
-
-def _parabola_vertex(fine: OffsetScan) -> tuple[float, float]:
-    """Vertex (s) and second derivative (m²/s²) of a parabola fitted to the mean-square score.
-
-    The score is jagged at the scale of the SLAM sample period (each shift
-    interpolates other samples of the SLAM jitter), so the parabola is fitted
-    over the whole window, not three points.
-    """
-    ok = np.isfinite(fine.rms_m)
-    if ok.sum() < 5:
-        return float(fine.offsets[fine.best()]), 0.0
-    x0 = float(fine.offsets[fine.best()])
-    x = fine.offsets[ok] - x0
-    a, b, _ = np.polyfit(x, fine.rms_m[ok] ** 2, 2)
-    if a <= 0:
-        return x0, 0.0
-    vertex = float(np.clip(-b / (2 * a), x.min(), x.max()))
-    return x0 + vertex, float(2 * a)
 
 
 def _effective_count(resid: np.ndarray, mask: np.ndarray) -> float:

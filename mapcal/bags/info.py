@@ -27,11 +27,13 @@ def bag_info(path: str | os.PathLike[str],
     -------
     dict
         ``path``, ``storage`` (rosbag1 | sqlite3 | mcap), ``start``, ``end``,
-        ``duration_s`` (receive times, seconds), ``topics`` (``name``, ``type``,
-        ``count``), ``tf`` (``parent``, ``child``, ``count``, ``static``; frames
-        from the transforms' headers), and ``cannot_decode``: the topics whose
-        type the bag does not define (listed, not decoded), and
-        ``embedded_definitions``.
+        ``duration_s`` (the bag's receive times, seconds, as ``ros2 bag info``
+        and ``rosbag info`` report them), ``topics`` (``name``, ``type``,
+        ``count``), ``tf`` (``parent``, ``child``, ``count``, ``static``, and
+        ``start`` / ``end``: the span of the edge's header stamps in seconds,
+        the clock the streams use; frames from the transforms' headers), and
+        beyond DESIGN 4.8: ``cannot_decode``, the topics whose type the bag does
+        not define (listed, not decoded), and ``embedded_definitions``.
 
     Raises
     ------
@@ -61,17 +63,19 @@ def format_bag_info(info: dict[str, Any]) -> list[str]:
     """``bag-info``'s text lines (the same facts as the JSON object)."""
     lines = [f"path:      {info['path']}",
              f"storage:   {info['storage']}",
-             f"time:      {info['start']:.3f} ... {info['end']:.3f} s (receive times), "
+             f"time:      {info['start']:.3f} ... {info['end']:.3f} s (bag receive times), "
              f"{info['duration_s']:.1f} s",
              f"topics:    {len(info['topics'])}"]
     width = max((len(t["name"]) for t in info["topics"]), default=0)
     for t in info["topics"]:
         lines.append(f"  {t['name']:<{width}}  {t['count']:>8}  {t['type']}")
     if info["tf"]:
-        lines.append(f"tf edges:  {len(info['tf'])} (parent -> child, transforms)")
+        lines.append(f"tf edges:  {len(info['tf'])} (parent -> child, transforms, header "
+                     "stamps)")
         for e in info["tf"]:
-            lines.append(f"  {e['parent']} -> {e['child']}  {e['count']}"
-                         + ("  (static)" if e["static"] else ""))
+            span = ("(static)" if e["static"]
+                    else f"stamps {e['start']:.3f} ... {e['end']:.3f} s")
+            lines.append(f"  {e['parent']} -> {e['child']}  {e['count']}  {span}")
     else:
         lines.append("tf edges:  none")
     if not info["embedded_definitions"]:

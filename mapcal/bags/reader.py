@@ -191,8 +191,8 @@ class Bag:
 
     @property
     def end_ns(self) -> int:
-        """Last receive time, nanoseconds."""
-        return int(self.reader.end_time) if self.reader.message_count else 0
+        """Last receive time, nanoseconds (rosbags' ``end_time`` is one past it)."""
+        return int(self.reader.end_time) - 1 if self.reader.message_count else 0
 
     @property
     def embedded_definitions(self) -> bool:

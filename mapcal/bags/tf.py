@@ -331,6 +331,12 @@ def read_tf(bag: Bag) -> TfBuffer:
 
 
 def tf_edge_counts(buffer: TfBuffer) -> list[dict[str, object]]:
-    """``bag-info``'s ``tf`` list: ``{parent, child, count, static}`` per edge read, sorted."""
-    return [{"parent": e.parent, "child": e.child, "count": e.n_messages, "static": e.static}
+    """``bag-info``'s ``tf`` list, sorted (static last).
+
+    Per edge read: ``parent``, ``child``, ``count`` (transforms, repeated
+    stamps included), ``static`` and ``start`` / ``end``: the first and last
+    header stamp, seconds (the recording's clock, not the bag's receive time).
+    """
+    return [{"parent": e.parent, "child": e.child, "count": e.n_messages, "static": e.static,
+             "start": int(e.t_ns[0]) / 10**9, "end": int(e.t_ns[-1]) / 10**9}
             for e in sorted(buffer.all_edges, key=lambda e: (e.static, e.parent, e.child))]

@@ -1,6 +1,9 @@
-"""Options and printing shared by the command modules (``calibrate`` and ``demo``).
+"""Options and printing shared by the command modules (``calibrate``, ``demo``, ``bag-info``,
+``bag-export``).
 
-Command modules import this helper module, never each other.
+Command modules import this helper module, never each other. The calibration
+library is imported only by the functions that need it, so that ``bag-info``
+starts quickly.
 """
 
 from __future__ import annotations
@@ -10,18 +13,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mapcal.calibrate import (
-    METHODS,
-    MODEL_CHOICES,
-    REFINE_CHOICES,
-    WALL_RULES,
-    WARPS,
-    Calibration,
-    CalibrationOptions,
-)
-
 if TYPE_CHECKING:
     from mapcal.bags.streams import BagStreamOptions
+    from mapcal.calibrate import Calibration, CalibrationOptions
 
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
                     "(a VLP clock 2 s ahead needs --time-offset 2), or 'auto' to estimate it "
@@ -48,6 +42,8 @@ def _float(name: str) -> Callable[[str], float]:
 def add_calibration_arguments(p: argparse.ArgumentParser, *,
                               time_offset_help: str = TIME_OFFSET_HELP) -> None:
     """The calibration options shared by ``calibrate`` (and ``demo``)."""
+    from mapcal.calibrate import METHODS, MODEL_CHOICES, REFINE_CHOICES, WALL_RULES, WARPS
+
     p.add_argument("--method", choices=METHODS, default="lsq",
                    help="thesis (chapter-5 pairwise method), lsq (least squares, default) or "
                         "ransac (robust, needs >= 4 landmarks)")
@@ -82,6 +78,8 @@ def add_calibration_arguments(p: argparse.ArgumentParser, *,
 
 def options_from_args(args: argparse.Namespace) -> CalibrationOptions:
     """CalibrationOptions from parsed arguments (validated there)."""
+    from mapcal.calibrate import CalibrationOptions
+
     auto = args.time_offset == "auto"
     return CalibrationOptions(method=args.method, model=args.model, warp=args.warp,
                               max_dt=args.max_dt, time_offset=0.0 if auto else args.time_offset,
@@ -130,9 +128,19 @@ def add_bag_stream_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--transform-tolerance", type=_float("--transform-tolerance"), default=0.0,
                    metavar="S", help="seconds by which the localiser future-dates the PARENT "
                                      "edge (AMCL's transform_tolerance, e.g. 1.0); default 0")
-    g.add_argument("--msg-def", action="append", default=[], metavar="FILE_OR_DIR",
+    add_msg_def_argument(g)
+
+
+def add_msg_def_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--msg-def`` (DESIGN 4.8), the same for ``bag-info``, ``bag-export`` and ``calibrate``."""
+    p.add_argument("--msg-def", action="append", default=[], metavar="FILE_OR_DIR",
                    help=".msg file (laid out as pkg/msg/Name.msg) or folder, for bags without "
                         "embedded message definitions; repeatable")
+
+
+def msg_defs_from_args(args: argparse.Namespace) -> tuple[Path, ...]:
+    """The ``--msg-def`` files and folders given, in order."""
+    return tuple(Path(p) for p in args.msg_def)
 
 
 def bag_options_from_args(args: argparse.Namespace) -> BagStreamOptions:
@@ -145,4 +153,4 @@ def bag_options_from_args(args: argparse.Namespace) -> BagStreamOptions:
         vlp_radius=args.vlp_radius, slam_topic=args.slam_topic,
         slam_frames=parse_slam_frames(args.slam_frames) if args.slam_frames else None,
         transform_tolerance=args.transform_tolerance,
-        msg_defs=tuple(Path(p) for p in args.msg_def))
+        msg_defs=msg_defs_from_args(args))

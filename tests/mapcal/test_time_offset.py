@@ -75,3 +75,43 @@ def test_diagnosis_names_the_better_offset_or_clears_timing() -> None:
     still = diagnose_disagreement(1.7e9 + vt, np.repeat(vxy[:1], vt.size, 0), st,
                                   np.repeat(sxy[:1], st.size, 0), 0.0)
     assert still.better_offset_s is None and "hardly moved" in still.message
+
+
+def _passes_with_drift(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Passes under 8 lights: in straight at 0.2 m/s, 3 s still, out another way; the SLAM pose
+    carries a different constant 3 cm drift on every pass (what SLAM drift looks like over seconds)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 8 * 20.0, 0.05)
+    pos = np.zeros((t.size, 2))
+    drift = np.zeros((t.size, 2))
+    for k in range(8):
+        light = rng.uniform(-5, 5, 2)
+        a_in, a_out = rng.uniform(0, 2 * np.pi, 2)
+        u = t - 20.0 * k
+        sel = (u >= 0) & (u < 20.0)
+        s_in = np.clip(0.2 * (u - 5.0), -1.0, 0.0)       # arrive at 5 s, 1 m from afar
+        s_out = np.clip(0.2 * (u - 8.0), 0.0, 1.0)       # leave at 8 s
+        path = (light + s_in[:, None] * [np.cos(a_in), np.sin(a_in)]
+                + s_out[:, None] * [np.cos(a_out), np.sin(a_out)])
+        pos[sel] = path[sel]
+        drift[sel] = rng.normal(0, 0.03, 2)
+    vt = t[::2]
+    near = ((vt % 20.0) > 0.5) & ((vt % 20.0) < 12.5)       # the VLP sees the light near it only
+    vxy = pos[::2][near] + rng.normal(0, 0.005, (int(near.sum()), 2))
+    return vt[near], vxy, 1.7e9 + t, pos + drift + rng.normal(0, 0.002, pos.shape)
+
+
+@pytest.mark.parametrize("seed", [2, 4, 5])
+def test_drift_constant_during_a_pass_does_not_bias_the_offset(seed: int) -> None:
+    """A constant drift during a straight pass looks like a time shift; it is modelled per pass.
+
+    On these drives a plain rigid fit of the whole drive (the scan's minimum)
+    is off by more than 0.02 s; the estimate must be within 0.01 s."""
+    vt, vxy, st, sxy = _passes_with_drift(seed)
+    true_offset = 0.8
+    est = estimate_time_offset(1.7e9 + vt + true_offset, vxy, st, sxy)
+    assert abs(est.offset_s - true_offset) < 0.01
+    assert abs(est.offset_s - true_offset) < 3 * est.sigma_s + 0.002
+    scan = scan_offsets(1.7e9 + vt + true_offset, vxy, st, sxy,
+                        true_offset + np.linspace(-0.3, 0.3, 121))
+    assert abs(scan.offsets[scan.best()] - true_offset) > 0.02

@@ -81,6 +81,20 @@ def test_bag_info_json_keys(synth_bag: Path, capsys) -> None:
         ("map", "odom", False), ("odom", "base_link", False), ("base_link", "laser", True)}
 
 
+def test_msg_def_option_is_the_same_everywhere() -> None:
+    """bag-info, bag-export and calibrate share one --msg-def (help and parsing)."""
+    import argparse
+
+    from mapcal.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    found = {}
+    for cmd in ("bag-info", "bag-export", "calibrate"):
+        act = next(a for a in sub.choices[cmd]._actions if "--msg-def" in a.option_strings)
+        found[cmd] = (act.help, act.metavar, tuple(act.default), type(act))
+    assert len(set(found.values())) == 1, found
+
+
 def test_vlp_topic_missing_or_ambiguous(synth_bag: Path, tmp_path: Path, capsys) -> None:
     base = ["calibrate", "--layout", str(synth_bag / "layout.yaml"), "--sensor-map",
             str(synth_bag / "sensor_map.yaml"), "--out", str(tmp_path / "o")]

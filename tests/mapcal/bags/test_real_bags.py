@@ -135,6 +135,26 @@ def test_bag_info_contract_on_nav2(bags_dir: Path) -> None:
     assert edges[("base_link", "base_footprint")]["static"]
     assert len(info["tf"]) == 33
     assert all(set(t) == {"name", "type", "count"} for t in info["topics"])
+    assert all({"parent", "child", "count", "static"} <= set(e) for e in info["tf"])
+
+
+def test_bag_info_times_receive_for_the_bag_header_stamps_for_tf(bags_dir: Path) -> None:
+    """start/end: the bag's receive times (as ros2 bag info); tf start/end: header stamps
+    (sim time here), both against rosbags' own read."""
+    receive, stamps = [], []
+    with AnyReader([bags_dir / NAV2]) as r:
+        for c, t_ns, raw in r.messages(connections=r.connections):
+            receive.append(t_ns)
+            if c.topic == "/tf":
+                stamps += [tr.header.stamp.sec * 10**9 + tr.header.stamp.nanosec
+                           for tr in r.deserialize(raw, c.msgtype).transforms
+                           if tr.header.frame_id.lstrip("/") == "map"]
+    info = bag_info(bags_dir / NAV2)
+    assert info["start"] == min(receive) / 10**9 and info["end"] == max(receive) / 10**9
+    assert info["start"] > 1.7e9                                       # wall clock
+    edge = next(e for e in info["tf"] if (e["parent"], e["child"]) == ("map", "odom"))
+    assert edge["start"] == min(stamps) / 10**9 and edge["end"] == max(stamps) / 10**9
+    assert edge["start"] < 1000                                        # sim time
 
 
 def test_empty_connection_selection_yields_nothing(bags_dir: Path) -> None:
