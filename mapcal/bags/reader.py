@@ -17,6 +17,7 @@ import os
 import re
 import sqlite3
 import struct
+from collections import Counter
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -238,21 +239,33 @@ class Bag:
                                f"(laid out as {c.msgtype}.msg) or a folder holding it")
         deserialize = self.reader.deserialize
         it = self.reader.messages(connections=conns)
+        read: Counter[int] = Counter()
         while True:
             try:
                 item = next(it)
             except StopIteration:
+                self._check_counts(conns, read)
                 return
             except self.errors as exc:
                 raise BagError(f"{self.path}: damaged bag while reading {conns[0].topic} "
                                f"({type(exc).__name__}: {exc})") from None
             conn, _, raw = item
+            read[id(conn)] += 1
             try:
                 msg = deserialize(raw, conn.msgtype)
             except self.errors as exc:
                 raise BagError(f"{self.path}: cannot decode a {conn.msgtype} message on "
                                f"{conn.topic} ({type(exc).__name__}: {exc})") from None
             yield conn, msg
+
+
+    def _check_counts(self, conns: list[Any], read: Counter[int]) -> None:
+        """Refuse a bag whose data ended before its index said (a damaged chunk read as its end)."""
+        for c in conns:
+            if read[id(c)] < int(c.msgcount):
+                raise BagError(f"{self.path}: damaged bag: {read[id(c)]} of the {int(c.msgcount)} "
+                               f"messages its index lists on {c.topic} could be read; the file is "
+                               "damaged or was cut while recording")
 
 
 @contextlib.contextmanager

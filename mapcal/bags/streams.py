@@ -146,12 +146,15 @@ def _getter(path: str, topic: str, msgtype: str) -> Callable[[Any], Any]:
 
     def get(msg: Any) -> Any:
         value = msg
-        for name in names:
+        for k, name in enumerate(names):
             try:
                 value = getattr(value, name)
             except AttributeError:
-                raise BagError(f"topic {topic} ({msgtype}) has no field '{path}' (no '{name}'); "
-                               "check --vlp-fields") from None
+                fields = [f for f in getattr(value, "__dataclass_fields__", {})
+                          if not f.startswith("_")]
+                where = f"'{'.'.join(names[:k])}'" if k else "the message"
+                raise BagError(f"topic {topic} ({msgtype}) has no field '{path}': {where} has "
+                               f"fields {', '.join(fields) or 'none'}; check --vlp-fields") from None
         return value
     return get
 

@@ -72,6 +72,39 @@ def test_truncated_and_foreign_files(synth_bag: Path, tmp_path: Path, capsys) ->
     assert not (tmp_path / "o").exists()
 
 
+def _second_mcap_chunk(data: bytes) -> int:
+    """Offset of the second Chunk record (opcode 0x06) of an MCAP file."""
+    pos, seen = 8, 0
+    while pos + 9 <= len(data):
+        op, length = data[pos], int.from_bytes(data[pos + 1:pos + 9], "little")
+        if op == 0x06:
+            seen += 1
+            if seen == 2:
+                return pos
+        pos += 9 + length
+    raise AssertionError("the test recording has fewer than 2 chunks")
+
+
+def test_damage_inside_the_data_is_refused(synth_bag: Path, tmp_path: Path, capsys) -> None:
+    """Garbled bytes inside a chunk: rosbags' mcap reader then ends the chunk early without an
+    error, which must not pass as a shorter drive (the index's counts are checked)."""
+    src = bag_path(synth_bag)
+    (tmp_path / "in").mkdir()
+    if src.is_file():
+        data = bytearray(src.read_bytes())
+        at, bad = int(len(data) * 0.6), tmp_path / "in" / "bad.bag"
+    else:
+        data = bytearray((src / "recording.mcap").read_bytes())
+        at, bad = _second_mcap_chunk(bytes(data)) + 2000, tmp_path / "in" / "bad.mcap"
+    data[at:at + 3000] = bytes((b * 7 + 13) % 256 for b in data[at:at + 3000])
+    bad.write_bytes(bytes(data))
+    out = tmp_path / "o"
+    err = _fails(capsys, ["bag-export", str(bad), "--layout", str(synth_bag / "layout.yaml"),
+                          "--out", str(out)], str(bad))
+    assert "damaged" in err or "cannot decode" in err, err
+    assert not out.exists()
+
+
 def test_bag_info_json_keys(synth_bag: Path, capsys) -> None:
     assert main(["bag-info", str(bag_path(synth_bag)), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
@@ -142,6 +175,12 @@ def test_custom_message_needs_its_definition(synth_bag: Path, tmp_path: Path, ca
                          slam=False)
     assert s.vlp is not None and np.array_equal(s.vlp.t, 10.0 + np.arange(5))
     assert set(s.vlp.landmark_id.tolist()) == {"3"}
+    # a wrong field path names the fields that exist where it went wrong
+    wrong = [*base[:-4], "--vlp-fields", "landmark_id=led,x=x,y=y", "--msg-def",
+             str(tmp_path / "defs"), "--out", str(tmp_path / "o")]
+    _fails(capsys, wrong, "no field 'led'", "the message has fields header, led_id, x, y")
+    wrong[wrong.index("landmark_id=led,x=x,y=y")] = "landmark_id=led_id,x=header.q,y=y"
+    _fails(capsys, wrong, "no field 'header.q'", "'header' has fields stamp, frame_id")
 
 
 def test_streams_without_overlap_give_both_spans(synth_bag: Path, tmp_path: Path, capsys) -> None:
