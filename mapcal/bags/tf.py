@@ -287,12 +287,17 @@ class TfCollector:
                             if c.msgtype in TF_TYPES]
         self._stamps: dict[tuple[str, str, bool], list[int]] = defaultdict(list)
         self._values: dict[tuple[str, str, bool], list[tuple[float, ...]]] = defaultdict(list)
+        self._keys: dict[tuple[str, str, bool], tuple[str, str, bool]] = {}
 
     def add(self, conn: Any, msg: Any) -> None:
         """Take one decoded TFMessage / tfMessage of ``conn``."""
         static = TF_TOPICS[conn.topic]
+        keys = self._keys
         for tr in msg.transforms:
-            key = (strip_frame(tr.header.frame_id), strip_frame(tr.child_frame_id), static)
+            ids = (tr.header.frame_id, tr.child_frame_id, static)
+            key = keys.get(ids)
+            if key is None:            # frame ids repeat in every message: strip them once
+                key = keys[ids] = (strip_frame(ids[0]), strip_frame(ids[1]), static)
             self._stamps[key].append(stamp_ns(tr.header))
             r, q = tr.transform.translation, tr.transform.rotation
             self._values[key].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))

@@ -115,3 +115,15 @@ def test_drift_constant_during_a_pass_does_not_bias_the_offset(seed: int) -> Non
     scan = scan_offsets(1.7e9 + vt + true_offset, vxy, st, sxy,
                         true_offset + np.linspace(-0.3, 0.3, 121))
     assert abs(scan.offsets[scan.best()] - true_offset) > 0.02
+
+
+def test_straight_constant_speed_drive_is_refused_as_flat() -> None:
+    """At constant velocity on a straight line a clock offset is just a shift along the line,
+    which the rigid fit absorbs: the score is flat and the estimate must be refused."""
+    rng = np.random.default_rng(4)
+    t = np.arange(0.0, 60.0, 0.05)
+    world = np.column_stack([0.2 * t, np.full(t.size, 1.0)])
+    vt = t[20:-20:2]
+    vxy = np.column_stack([0.2 * vt, np.full(vt.size, 1.0)]) + rng.normal(0, 0.02, (vt.size, 2))
+    with pytest.raises(CalibrationError, match="hardly changes|edge of the search"):
+        estimate_time_offset(1.7e9 + vt + 0.5, vxy, 1.7e9 + t, world + [3.0, -1.0])
