@@ -93,5 +93,8 @@ def test_bag_export_round_trip(synth_bag: Path, tmp_path: Path) -> None:
     s = read_bag_streams(bag_path(synth_bag), landmarks=marks)
     slam, vlp = read_slam_poses(out / "slam.tum"), read_vlp_csv(out / "vlp.csv")
     assert s.slam is not None and s.vlp is not None
-    assert np.allclose(slam.t, s.slam.t, atol=1e-9) and np.allclose(slam.pose, s.slam.pose, atol=2e-6)
-    assert np.allclose(vlp.t, s.vlp.t, atol=1e-9) and np.array_equal(vlp.landmark_id, s.vlp.landmark_id)
+    # the same floats: calibrate gives the same result from the files as from the bag
+    assert np.array_equal(slam.t, s.slam.t) and np.array_equal(slam.pose[:, :2], s.slam.pose[:, :2])
+    assert np.allclose(slam.pose[:, 2], s.slam.pose[:, 2], rtol=0, atol=1e-12)
+    assert np.array_equal(vlp.t, s.vlp.t) and np.array_equal(vlp.xy, s.vlp.xy)
+    assert np.array_equal(vlp.landmark_id, s.vlp.landmark_id)
