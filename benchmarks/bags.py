@@ -11,7 +11,8 @@ ROS 1 bag and as a ROS 2 mcap bag. For each, in the same run:
   landmarks, the ``map -> base_link`` trajectory composed from /tf) plus
   :func:`mapcal.keypoints.associate`.
 
-The printed ratios are mapcal's time over the reference's (best of ``--repeat``):
+The printed ratios are mapcal's CPU time over the reference's (best of ``--repeat``, the
+three measured in turn):
 over the raw read of the whole bag, and over the raw read of just the topics
 mapcal decodes (/tf, /tf_static, /vlp/pose; about 60 % of the messages here)
 -- the second shows what the tf composition and association add on top of
@@ -78,20 +79,26 @@ def ours(path: Path, lights: np.ndarray) -> int:
     return a.n_paired
 
 
-def best(fn, repeat: int) -> float:
-    times = []
+def best_interleaved(fns: list, repeat: int) -> list[float]:
+    """Best CPU time (s) of each function, the functions run in turn ``repeat`` times.
+
+    CPU time of this process (``time.process_time``: all three are single-threaded Python), and
+    interleaved, so that other work on a shared machine slows none of them more than the others.
+    """
+    times: list[list[float]] = [[] for _ in fns]
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        for k, fn in enumerate(fns):
+            t0 = time.process_time()
+            fn()
+            times[k].append(time.process_time() - t0)
+    return [min(t) for t in times]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=2200.0,
                     help="drive length, s (2200 s gives ~100k messages)")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     d = drive(args.seconds)
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,9 +110,9 @@ def main() -> None:
             n = raw_read(path)
             paired = ours(path, d["lights"])
             n_used = raw_read(path, USED)
-            t_ref = best(lambda p=path: raw_read(p), args.repeat)
-            t_used = best(lambda p=path: raw_read(p, USED), args.repeat)
-            t_ours = best(lambda p=path: ours(p, d["lights"]), args.repeat)
+            t_ref, t_used, t_ours = best_interleaved(
+                [lambda p=path: raw_read(p), lambda p=path: raw_read(p, USED),
+                 lambda p=path: ours(p, d["lights"])], args.repeat)
             print(f"{fmt:5s} {n} messages: rosbags raw read of all {t_ref:.2f} s "
                   f"({n / t_ref / 1000:.0f}k msg/s), of the {n_used} on {', '.join(USED)} "
                   f"{t_used:.2f} s; mapcal read + compose + associate {t_ours:.2f} s "

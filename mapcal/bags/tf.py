@@ -287,20 +287,25 @@ class TfCollector:
                             if c.msgtype in TF_TYPES]
         self._stamps: dict[tuple[str, str, bool], list[int]] = defaultdict(list)
         self._values: dict[tuple[str, str, bool], list[tuple[float, ...]]] = defaultdict(list)
-        self._keys: dict[tuple[str, str, bool], tuple[str, str, bool]] = {}
+        # raw (frame_id, child_frame_id, static) -> the edge's two lists: frame ids repeat in
+        # every message, so they are stripped and looked up once (this loop runs per transform)
+        self._lists: dict[tuple[str, str, bool],
+                          tuple[list[int], list[tuple[float, ...]]]] = {}
 
     def add(self, conn: Any, msg: Any) -> None:
         """Take one decoded TFMessage / tfMessage of ``conn``."""
         static = TF_TOPICS[conn.topic]
-        keys = self._keys
+        lists = self._lists
         for tr in msg.transforms:
-            ids = (tr.header.frame_id, tr.child_frame_id, static)
-            key = keys.get(ids)
-            if key is None:            # frame ids repeat in every message: strip them once
-                key = keys[ids] = (strip_frame(ids[0]), strip_frame(ids[1]), static)
-            self._stamps[key].append(stamp_ns(tr.header))
+            h = tr.header
+            ids = (h.frame_id, tr.child_frame_id, static)
+            pair = lists.get(ids)
+            if pair is None:
+                key = (strip_frame(ids[0]), strip_frame(ids[1]), static)
+                pair = lists[ids] = (self._stamps[key], self._values[key])
+            pair[0].append(stamp_ns(h))
             r, q = tr.transform.translation, tr.transform.rotation
-            self._values[key].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))
+            pair[1].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))
 
     def buffer(self) -> TfBuffer:
         """The tree: one parent per child (the edge with most samples; the others noted)."""
