@@ -60,7 +60,7 @@ from mapcal.synth import SynthParams, generate, write_scenario
 from mapcal.transform import apply
 from mapcal.vlp.camera import CameraModel, rpy_matrix
 from mapcal.vlp.leds import Led, distinct_codes
-from mapcal.vlp.pipeline import VlpOptions, locate_frame
+from mapcal.vlp.pipeline import VlpOptions, apply_tracking, locate_frame
 from mapcal.vlp.pose import PoseParams
 from mapcal.vlp.render import (
     LedTruth,
@@ -75,6 +75,8 @@ from mapcal.vlp.render import (
 CODE_PERIOD_ROWS = 40.0
 CONFIGS = {"plane/circle": VlpOptions(), "range/circle": VlpOptions(pose=PoseParams(method="range")),
            "plane/ellipse": VlpOptions(pose=PoseParams(fit="ellipse"))}
+#: The default config with ids carried from the frame 0.1 s before (``partial`` and ``low``).
+TRACKED = "plane/circle + track"
 
 
 def camera() -> CameraModel:
@@ -201,8 +203,24 @@ def run_cases(args: argparse.Namespace, cam: CameraModel, leds: list[Led]):  # t
             for name, opts in CONFIGS.items():
                 res = locate_frame(img, t, told_cam, told, att, opts, np.random.default_rng(k))
                 rec[name].append(_score(case, tgt, by_id, res))
+                if name == "plane/circle" and case in ("partial", "low"):
+                    before = _frame_before(cam, leds, view,
+                                           np.random.default_rng([args.seed, k, 7]), phases)
+                    prev = locate_frame(before, t - 0.1, told_cam, told, att, opts,
+                                        np.random.default_rng([k, 1]))
+                    both = apply_tracking([prev, res], told_cam, told, opts)
+                    rec[TRACKED].append(_score(case, tgt, by_id, both[1]))
         print(f"  {case}: {args.frames} frames", file=sys.stderr, flush=True)
     return rec, pngs
+
+
+def _frame_before(cam: CameraModel, leds: list[Led], view: View, rng: np.random.Generator,
+                  phases: dict[str, float]) -> np.ndarray:
+    """The frame 0.1 s before ``view``: the robot 0.1 s back along its velocity, no occluder
+    (it moved in since; an LED cut by the image border is cut there too)."""
+    r = view.robot
+    robot = RobotState(r.xyz - 0.1 * r.velocity, r.rpy, r.velocity)
+    return render_frame(cam, leds, view.t0 - 0.1, robot, rng, RenderSettings(), (), phases)[0]
 
 
 def _score(case: str, tgt: LedTruth, by_id: dict[str, LedTruth], res) -> dict:  # type: ignore[no-untyped-def]
@@ -276,6 +294,38 @@ def _verdicts(v: list[tuple]) -> list[str]:  # type: ignore[type-arg]
         else:
             out.append(f"wrong ids + gross errors: {dec:.2%} of answers (<= 0.5%) -- "
                        f"{'met' if dec <= 0.005 else 'MISSED'}")
+    return out
+
+
+def report_tracking(rec: dict[str, list[dict]]) -> list[str]:
+    """Decoded fractions of the partial/low frames without and with ids carried across frames."""
+    base = [r for r in rec["plane/circle"] if r["case"] in ("partial", "low")]
+    tracked = rec.get(TRACKED, [])
+    if not base or len(base) != len(tracked):
+        return []
+    out = []
+    for cname, lo, hi in (("40-90%", 0.4, 0.9), ("20-40%", 0.2, 0.4)):
+        pick = [i for i, r in enumerate(base) if lo <= r["fraction"] < hi]
+        if not pick:
+            continue
+        parts = []
+        for label, sel in (("all", lambda r: True),
+                           (">= 1.5 periods", lambda r: r["rows"] >= 1.5 * CODE_PERIOD_ROWS),
+                           ("< 1.5 periods", lambda r: r["rows"] < 1.5 * CODE_PERIOD_ROWS)):
+            ids = [i for i in pick if sel(base[i])]
+            if ids:
+                b = np.mean([base[i]["decoded"] for i in ids])
+                a = np.mean([tracked[i]["decoded"] for i in ids])
+                parts.append(f"{label} {b:.1%} -> {a:.1%} ({len(ids)})")
+        e = np.array([tracked[i]["err"] for i in pick if tracked[i]["decoded"]]) * 100
+        med = f"{float(np.median(e)):.2f}" if len(e) else "nan"
+        out.append(f"tracking, {cname} visible: decoded {'; '.join(parts)}; median {med} cm "
+                   "with tracking")
+    answers = sum(r["answers"] for r in tracked)
+    bad = sum(r["wrong"] + r["gross"] for r in tracked)
+    wrong = sum(r["wrong"] for r in tracked)
+    out.append(f"tracking: wrong ids {wrong}, wrong + gross {bad} of {answers} answers "
+               f"({bad / max(answers, 1):.2%}, <= 0.5%) -- {'met' if bad <= 0.005 * answers else 'MISSED'}")
     return out
 
 
@@ -389,6 +439,7 @@ def main(argv: list[str] | None = None) -> int:
           f"row time {cam.row_time_s * 1e6:g} us, {len(leds)} LEDs of 0.175 m at 2.70-2.85 m, "
           f"IMU noise {args.imu_sigma_deg:g} deg; errors = horizontal base position, cm\n")
     verdicts = report_cases(rec)
+    verdicts += report_tracking(rec)
     print()
     if pngs:
         verdicts += timing(cam, leds, pngs)

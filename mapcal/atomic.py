@@ -249,7 +249,9 @@ def check_output_file(out: str | os.PathLike[str], force: bool,
     """The ``--out`` guard for a command that writes one file (``mapcal vlp``'s CSV).
 
     Refuses an output file that is an input or lies inside an input folder, is a folder,
-    exists (unless ``force``), or whose folder does not exist. Paths are resolved as
+    exists (unless ``force``), or whose path has a file where a folder would be. A
+    missing folder is fine: :func:`write_output_file` creates it (as
+    :func:`atomic_output_dir` creates an output folder's parents). Paths are resolved as
     :func:`prepare_output` resolves them (empty names and unresolvable paths are errors).
 
     Parameters
@@ -278,9 +280,40 @@ def check_output_file(out: str | os.PathLike[str], force: bool,
         raise OutputError(f"--out {o}: is a folder; give the file to write, e.g. vlp.csv")
     if _exists(ro, "--out") and not force:
         raise OutputError(f"--out {o}: exists; choose another path or pass --force")
-    if not ro.parent.is_dir():
-        raise OutputError(f"--out {o}: folder {o.parent} does not exist")
+    for parent in ro.parents:
+        if os.path.lexists(parent):
+            if not parent.is_dir():
+                raise OutputError(f"--out {o}: {parent} is a file, not a folder; choose another "
+                                  "path")
+            break
     return o
+
+
+def write_output_file(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write a command's output file atomically, creating its missing folders.
+
+    The folders created are removed again when the write fails, as
+    :func:`atomic_output_dir` does for an output folder's parents.
+
+    Raises
+    ------
+    OutputError
+        A folder cannot be created or the file cannot be written.
+    """
+    target = Path(path)
+    created = _missing_parents(target.absolute())
+    try:
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"--out {short_repr(str(target), 300)}: cannot create the folder "
+                              f"{target.parent} ({_strerror(exc)}); choose a writable "
+                              "location") from exc
+        atomic_write_bytes(target, data)
+        created = []
+    finally:
+        _remove_created(created)
+    return target
 
 
 def check_output_dir(out_dir: str | os.PathLike[str], force: bool = False) -> Path:

@@ -14,9 +14,11 @@ from mapcal.atomic import FORCE_HELP
 from mapcal.cli.options import (
     add_bag_stream_arguments,
     add_calibration_arguments,
+    add_camera_vlp_arguments,
     bag_options_from_args,
     options_from_args,
     print_summary,
+    vlp_options_from_args,
 )
 from mapcal.errors import InputError
 
@@ -38,9 +40,14 @@ input formats (all of them: 'mapcal formats', which prints docs/formats.md):
                       t,x,y,yaw (seconds, metres, radians) of the robot in the SLAM map frame
   --bag BAG           a ROS 1 .bag / ROS 2 bag (.db3, .mcap) supplying the VLP and/or pose
                       streams not given as files ('mapcal bag-info BAG' lists its topics)
+  --frames DIR|BAG    instead of --vlp: ceiling-camera frames, with --camera C.yaml --leds
+                      L.yaml [--tilt T.csv] as `mapcal vlp` takes them (DESIGN 4.10)
 
 example:
   mapcal calibrate --layout layout.yaml --sensor-map sensor_map.yaml --vlp vlp.csv \\
+      --slam slam.tum --out calib/
+  mapcal calibrate --layout layout.yaml --sensor-map sensor_map.yaml --frames camera/frames \\
+      --camera camera/camera.yaml --leds camera/leds.yaml --tilt camera/tilt.csv \\
       --slam slam.tum --out calib/
 """
 
@@ -71,6 +78,13 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         "$MAPCAL_MAX_PIXELS)")
     add_calibration_arguments(p)
     add_bag_stream_arguments(p)
+    g = p.add_argument_group(
+        "camera VLP (DESIGN 4.10): --frames instead of --vlp runs `mapcal vlp` on the frames and "
+        "calibrates with its stream (also written as vlp.csv into --out)")
+    g.add_argument("--frames", metavar="DIR|BAG", default=None,
+                   help="folder of <t>.png ceiling-camera frames, or a bag with an image topic")
+    add_camera_vlp_arguments(g, required=False, method_flag="--vlp-method",
+                             fit_flag="--vlp-fit")
     p.set_defaults(func=run)
 
 
@@ -80,6 +94,13 @@ def run(args: argparse.Namespace) -> int:
     from mapcal.progress import cli_progress
 
     out = Path(args.out)
+    if args.frames is not None:
+        return _run_from_frames(args, out)
+    camera_only = [f for f, v in (("--camera", args.camera), ("--leds", args.leds),
+                                  ("--tilt", args.tilt)) if v is not None]
+    if camera_only:
+        raise InputError(f"{camera_only[0]} is a camera VLP input: give --frames DIR|BAG with it "
+                         "(or leave it out and give --vlp V.csv)")
     if args.bag is None and (args.vlp is None or args.slam is None):
         raise InputError("calibrate needs --vlp V.csv and --slam P.tum, or --bag BAG for the "
                          "stream(s) not given as files")
@@ -89,5 +110,36 @@ def run(args: argparse.Namespace) -> int:
             Path(args.slam) if args.slam else None, out, options_from_args(args),
             force=args.force, progress=Progress(progress), bag=Path(args.bag) if args.bag else None,
             bag_options=bag_options_from_args(args), max_pixels=args.max_pixels)
+    print_summary(cal, out, notes)
+    return 0
+
+
+def _run_from_frames(args: argparse.Namespace, out: Path) -> int:
+    """``calibrate --frames``: camera VLP straight into the calibration."""
+    from mapcal.jobs.calibration import Progress
+    from mapcal.jobs.camera_calibration import CameraSources, calibrate_from_frames
+    from mapcal.progress import cli_progress
+
+    if args.vlp is not None:
+        raise InputError("give either --vlp V.csv or --frames DIR|BAG (camera VLP), not both")
+    if args.camera is None or args.leds is None:
+        raise InputError("--frames needs --camera CAMERA.yaml and --leds LEDS.yaml (as mapcal vlp)")
+    if args.slam is None and args.bag is None:
+        raise InputError("calibrate --frames needs --slam P.tum, or --bag BAG for the SLAM poses")
+    camera = CameraSources(Path(args.frames), Path(args.camera), Path(args.leds),
+                           Path(args.tilt) if args.tilt else None, args.image_topic,
+                           args.imu_topic)
+    with cli_progress(label="mapcal calibrate") as progress:
+        cal, notes, vlp = calibrate_from_frames(
+            Path(args.layout), Path(args.sensor_map), camera,
+            Path(args.slam) if args.slam else None, out, options_from_args(args),
+            vlp_options_from_args(args), force=args.force, progress=Progress(progress),
+            bag=Path(args.bag) if args.bag else None, bag_options=bag_options_from_args(args),
+            max_pixels=args.max_pixels)
+    tracked = sum(f.tracked for f in vlp.fixes)
+    print(f"camera VLP: {vlp.n_frames} frames -> {len(vlp.fixes)} fixes"
+          f"{f' ({tracked} by tracking)' if tracked else ''}, "
+          f"{vlp.n_frames_without_fix} frames without a decodable LED; attitude: "
+          f"{vlp.tilt_source}; wrote {out}/vlp.csv")
     print_summary(cal, out, notes)
     return 0

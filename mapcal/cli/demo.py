@@ -38,6 +38,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default ./{DEFAULT_OUT}; must be empty or new)")
     p.add_argument("--force", action="store_true", help=FORCE_HELP)
+    p.add_argument("--from-frames", action="store_true",
+                   help="start from the demo's ceiling-camera frames (maps/demo/camera/: 24 "
+                        "frames of 320x240): camera VLP (mapcal vlp) instead of the recorded "
+                        "vlp.csv, then the same calibration and route; writes its vlp.csv too")
     p.add_argument("--query", default=DEFAULT_QUERY, metavar="QUERY",
                    help=f"where to send the robot (default {DEFAULT_QUERY!r})")
     add_calibration_arguments(p)
@@ -59,7 +63,11 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     with cli_progress(label="mapcal demo") as progress:
         demo = run_demo(out, options_from_args(args), query=args.query, force=args.force,
-                        progress=Progress(progress), scenario=src)
+                        progress=Progress(progress), scenario=src, from_frames=args.from_frames)
+    if demo.camera_vlp is not None:
+        v = demo.camera_vlp
+        print(f"camera VLP: {v.n_frames} frames of {src}/camera/frames -> {len(v.fixes)} fixes "
+              f"({v.n_frames_without_fix} frames without a decodable LED); wrote {out}/vlp.csv")
     cal_run = demo.calibration
     print_summary(cal_run.calibration, out, cal_run.label_notes)
     for line in demo.summary:

@@ -19,9 +19,11 @@ from mapcal.calibrate import (
     Calibration,
     CalibrationOptions,
 )
+from mapcal.vlp import OUTLINE_FITS, POSE_METHODS, TRACK_MAX_DT_S, TRACK_MAX_SPEED
 
 if TYPE_CHECKING:
     from mapcal.bags.streams import BagStreamOptions
+    from mapcal.vlp.pipeline import VlpOptions
 
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
                     "(a VLP clock 2 s ahead needs --time-offset 2), or 'auto' to estimate it "
@@ -146,3 +148,58 @@ def bag_options_from_args(args: argparse.Namespace) -> BagStreamOptions:
         slam_frames=parse_slam_frames(args.slam_frames) if args.slam_frames else None,
         transform_tolerance=args.transform_tolerance,
         msg_defs=tuple(Path(p) for p in args.msg_def))
+
+
+def add_camera_vlp_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup, *,
+                             required: bool, method_flag: str = "--method",
+                             fit_flag: str = "--fit") -> None:
+    """Camera VLP inputs and settings (DESIGN 4.10), shared by ``vlp`` and ``calibrate --frames``.
+
+    ``method_flag`` / ``fit_flag`` name the pose method and outline fit options
+    (``calibrate`` has its own ``--method``, so it passes ``--vlp-method``); their
+    values land in ``args.vlp_method`` and ``args.vlp_fit``.
+    """
+    p.add_argument("--image-topic", metavar="T",
+                   help="bag image topic (default: the bag's only Image/CompressedImage topic)")
+    p.add_argument("--imu-topic", metavar="T",
+                   help="bag sensor_msgs/Imu topic for the attitude when --tilt is not given "
+                        "(default: the bag's only Imu topic, if any)")
+    p.add_argument("--camera", required=required, metavar="CAMERA.yaml",
+                   help="ROS camera_info YAML plus row_time_s and mount")
+    p.add_argument("--leds", required=required, metavar="LEDS.yaml",
+                   help="LED database: id, world [x, y, z], diameter_m, code, bit_rate_hz")
+    p.add_argument("--tilt", metavar="TILT.csv",
+                   help="robot attitude t,roll,pitch,yaw (radians, R = Rz Ry Rx); without it "
+                        "the robot is level and the yaw must come from frames with >= 2 LEDs")
+    p.add_argument("--tilt-max-dt", type=_float("--tilt-max-dt"), default=0.1, metavar="S",
+                   help="tilt samples needed within S seconds before and after each frame "
+                        "(default 0.1)")
+    p.add_argument(method_flag, dest="vlp_method", choices=POSE_METHODS, default="plane",
+                   help="camera height from the known LED and mount heights (plane, default, "
+                        "more accurate) or from the LED's apparent size (range, eq. 3-6)")
+    p.add_argument(fit_flag, dest="vlp_fit", choices=OUTLINE_FITS, default="circle",
+                   help="outline model in tilt-rectified coordinates (default circle)")
+    p.add_argument("--min-periods", type=_float("--min-periods"), default=1.5, metavar="P",
+                   help="answer unknown when the LED spans fewer than P code periods of rows "
+                        "(default 1.5)")
+    p.add_argument("--track-max-dt", type=_float("--track-max-dt"), default=TRACK_MAX_DT_S,
+                   metavar="S",
+                   help="with an attitude: a blob too short to decode takes the id of an LED "
+                        "decoded within S seconds, when it is where that LED must be and no other "
+                        f"LED can be (robot at most {TRACK_MAX_SPEED:g} m/s); 0 turns it off "
+                        f"(default {TRACK_MAX_DT_S:g})")
+    p.add_argument("--workers", type=int, default=2, metavar="N",
+                   help="frames processed in parallel (default 2)")
+
+
+def vlp_options_from_args(args: argparse.Namespace) -> VlpOptions:
+    """VlpOptions from :func:`add_camera_vlp_arguments`'s arguments (validated there)."""
+    from mapcal.vlp.decode import DecodeParams
+    from mapcal.vlp.pipeline import VlpOptions
+    from mapcal.vlp.pose import PoseParams
+    from mapcal.vlp.track import TrackParams
+
+    return VlpOptions(decode=DecodeParams(min_periods=args.min_periods),
+                      pose=PoseParams(method=args.vlp_method, fit=args.vlp_fit),
+                      tilt_max_gap_s=args.tilt_max_dt, workers=args.workers,
+                      track=TrackParams(max_dt_s=args.track_max_dt))

@@ -33,11 +33,21 @@ def vlp_to_csv(frames_dir: str | os.PathLike[str], camera_path: str | os.PathLik
                                     "--leds": leds_path, "--tilt": tilt_path})
     result = run_vlp(frames_dir, camera_path, leds_path, tilt_path, opts or VlpOptions(),
                      image_topic=image_topic, imu_topic=imu_topic)
+    require_fixes(result, frames_dir)
+    write_vlp_csv(result.fixes, o)
+    return result
+
+
+def require_fixes(result: VlpRun, frames_dir: str | os.PathLike[str]) -> None:
+    """Refuse a run without a single fix, saying why (an empty stream would only fail later,
+    in calibrate, with "no data rows").
+
+    Raises
+    ------
+    InputError
+    """
     if not result.fixes:
-        # an empty stream would only fail later, in calibrate ("no data rows"): say why here
         why = ", ".join(f"{k}: {v}" for k, v in sorted(result.counts.items())) or "no LED blob found"
         raise InputError(f"--frames {frames_dir}: no LED was decoded in any of the "
                          f"{result.n_frames} frames ({why}); nothing written - check --camera "
                          "(row_time_s), --leds (codes, bit_rate_hz) and the exposure")
-    write_vlp_csv(result.fixes, o)
-    return result

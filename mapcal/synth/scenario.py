@@ -21,6 +21,7 @@ from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import OutputError
 from mapcal.gridmap import OccupancyMap, save_map
 from mapcal.synth import lidar
+from mapcal.synth.camera_params import CameraFrameParams
 from mapcal.synth.floorplan import FloorPlan, render_plan
 from mapcal.synth.params import SynthParams
 from mapcal.synth.streams import (
@@ -229,19 +230,26 @@ def _yaml(data: dict[str, Any], header: str) -> bytes:
     return (header + body).encode("utf-8")
 
 
-def write_scenario(sc: Scenario, folder: str | Path, bag_format: str = "none") -> list[Path]:
+def write_scenario(sc: Scenario, folder: str | Path, bag_format: str = "none",
+                   camera: CameraFrameParams | None = None) -> list[Path]:
     """Write the scenario's files into an existing folder (use inside ``atomic_output_dir``).
 
     ``bag_format`` ``ros1`` / ``mcap`` also writes the streams as a robot
     recording (:data:`BAG_FILES`, :func:`mapcal.bags.write.write_drive_bag`).
+    ``camera`` also renders the tour's ceiling-camera frames into ``camera/``
+    (:func:`mapcal.synth.camera.write_camera_frames`).
 
     Returns
     -------
     list of Path
-        The files written (:data:`FILES`, plus the bag).
+        The files written (:data:`FILES`, plus the bag and the ``camera/`` folder).
     """
     out = Path(folder)
     extra: list[Path] = []
+    if camera is not None:
+        from mapcal.synth.camera import write_camera_frames
+
+        extra.append(write_camera_frames(sc, out, camera).folder)
     if bag_format != "none":
         from mapcal.bags.write import write_drive_bag
 

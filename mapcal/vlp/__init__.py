@@ -12,7 +12,8 @@ Modules: :mod:`~mapcal.vlp.camera` (camera model, rotations), :mod:`~mapcal.vlp.
 (image folders and bags), :mod:`~mapcal.vlp.detect` (blobs and outlines),
 :mod:`~mapcal.vlp.decode` (OOK ids), :mod:`~mapcal.vlp.fit` (ellipse and circle fits),
 :mod:`~mapcal.vlp.pose` (camera and robot position), :mod:`~mapcal.vlp.pipeline`
-(the whole job) and :mod:`~mapcal.vlp.render` (ground-truth frames).
+(the whole job), :mod:`~mapcal.vlp.track` (ids across frames) and
+:mod:`~mapcal.vlp.render` (ground-truth frames).
 
 This package module stays light (no OpenCV): the command line reads the choices
 below without loading the image code.
@@ -22,3 +23,7 @@ below without loading the image code.
 POSE_METHODS = ("plane", "range")
 #: Outline models in rectified coordinates (:mod:`~mapcal.vlp.pose`).
 OUTLINE_FITS = ("circle", "ellipse")
+#: Ids carried across frames (:mod:`~mapcal.vlp.track`): largest time to a decoded fix, seconds,
+#: and the fastest the robot is taken to move, m/s.
+TRACK_MAX_DT_S = 0.5
+TRACK_MAX_SPEED = 1.0

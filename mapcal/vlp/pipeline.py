@@ -9,6 +9,10 @@ Yaw: from ``tilt.csv`` when given. Without it the robot is taken as level and
 the yaw comes from the LED geometry where a frame shows two or more decoded
 LEDs (the direction between them); a frame with a single LED cannot give the
 yaw (a circle looks the same from every heading) and is counted, not guessed.
+
+IDs across frames (with an attitude only): a blob that decoding leaves unknown
+takes the id of an LED decoded in a nearby frame when it is where that LED must
+be and no other LED can be (:mod:`~mapcal.vlp.track`, :func:`apply_tracking`).
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from mapcal.atomic import atomic_write_bytes
+from mapcal.atomic import write_output_file
 from mapcal.errors import InputError
 from mapcal.vlp.bagframes import (
     BagFrame,
@@ -41,6 +45,7 @@ from mapcal.vlp.frames import list_frames, read_frame
 from mapcal.vlp.leds import Led, longest_off_run_s, read_leds
 from mapcal.vlp.pose import CameraFix, PoseParams, locate_camera
 from mapcal.vlp.tilt import Tilt, read_tilt
+from mapcal.vlp.track import Anchors, PendingBlob, TrackParams, identify_by_track
 
 _T = TypeVar("_T")
 
@@ -58,6 +63,8 @@ class VlpOptions:
     pose : PoseParams
     tilt_max_gap_s : float
         Each fix needs tilt samples within this many seconds before and after it.
+    track : TrackParams
+        Carrying ids across frames (``max_dt_s`` 0: off).
     workers : int
         Frames processed in parallel (threads; OpenCV and numpy release the GIL).
     seed : int
@@ -67,6 +74,7 @@ class VlpOptions:
     decode: DecodeParams = field(default_factory=DecodeParams)
     pose: PoseParams = field(default_factory=PoseParams)
     tilt_max_gap_s: float = 0.1
+    track: TrackParams = field(default_factory=TrackParams)
     workers: int = 2
     seed: int = 0
 
@@ -85,8 +93,10 @@ class Fix:
     frame_t : float
         The frame's row-0 time.
     score : float
-        Decoding correlation.
+        Decoding correlation (0 for a tracked id).
     detail : CameraFix
+    tracked : bool
+        The id was carried from nearby frames (:mod:`~mapcal.vlp.track`), not decoded.
     """
 
     t: float
@@ -95,14 +105,20 @@ class Fix:
     frame_t: float
     score: float
     detail: CameraFix
+    tracked: bool = False
 
 
 @dataclass
 class FrameResult:
-    """What one frame gave: fixes and counts of blobs by outcome."""
+    """What one frame gave: fixes, counts of blobs by outcome, and the unknown blobs.
+
+    ``pending`` holds the blobs decoding left unknown (with an outline to fit and an
+    attitude), for :func:`apply_tracking`.
+    """
 
     fixes: list[Fix]
     counts: Counter[str]
+    pending: list[PendingBlob] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -117,8 +133,9 @@ class VlpRun:
     n_frames_without_fix : int
         Frames in which no LED was decoded and located.
     counts : Counter
-        Blobs by outcome: ``decoded``, ``unknown: too few rows``, ``unknown: weak match``,
-        ``unknown: ambiguous``, ``no fit``, ``duplicate``, ``no yaw``.
+        Blobs by outcome: ``decoded``, ``tracked`` (id carried from nearby frames),
+        ``unknown: too few rows``, ``unknown: weak match``, ``unknown: ambiguous``,
+        ``no fit``, ``duplicate``, ``no yaw``.
     n_ignored_files : int
     tilt_source : str
         Where the attitude came from (tilt.csv, a bag's Imu topic, or none).
@@ -147,10 +164,13 @@ def check_camera_leds(cam: CameraModel, leds: list[Led]) -> None:
                 "stripes: check bit_rate_hz and row_time_s")
 
 
+_Region = tuple[int | None, float, np.ndarray, np.ndarray, float, str]
+
+
 def _decoded_regions(gray: np.ndarray, cam: CameraModel, leds: list[Led],
-                     opts: VlpOptions, counts: Counter[str]) -> list[tuple[int, float, np.ndarray,
-                                                                          np.ndarray, float]]:
-    """(led index, score, outline uv, keep mask, mean outline row) of every decoded blob."""
+                     opts: VlpOptions, counts: Counter[str]) -> list[_Region]:
+    """(led index or None, score, outline uv, keep mask, mean outline row, unknown reason) of
+    every blob with an outline to fit; unknown blobs are counted here."""
     bg = estimate_background(gray)
     close = _close_rows(leds, cam)
     out = []
@@ -165,12 +185,12 @@ def _decoded_regions(gray: np.ndarray, cam: CameraModel, leds: list[Led],
                      span_rows=float(mask_rows[-1] - mask_rows[0] + 1))
         if dec.index is None:
             counts[f"unknown: {dec.reason}"] += 1
-            continue
         uv, keep = edge_points(region.mask, (blob.r0, blob.c0), gray.shape)
         if keep.sum() < 5:
-            counts["no fit"] += 1
+            if dec.index is not None:
+                counts["no fit"] += 1
             continue
-        out.append((dec.index, dec.score, uv, keep, float(uv[keep, 1].mean())))
+        out.append((dec.index, dec.score, uv, keep, float(uv[keep, 1].mean()), dec.reason))
     return out
 
 
@@ -214,9 +234,14 @@ def locate_frame(gray: np.ndarray, t0: float, cam: CameraModel, leds: list[Led],
     counts: Counter[str] = Counter()
     found = _decoded_regions(gray, cam, leds, opts, counts)
     located: list[tuple[int, float, float, np.ndarray, np.ndarray, CameraFix]] = []
-    for idx, score, uv, keep, row in found:
+    pending: list[PendingBlob] = []
+    for idx, score, uv, keep, row, reason in found:
         t = t0 + row * cam.row_time_s
         rpy = attitude(np.array([t]))[0] if attitude is not None else np.zeros(3)
+        if idx is None:
+            if attitude is not None:
+                pending.append(PendingBlob(t, t0, uv, keep, np.asarray(rpy, dtype=float), reason))
+            continue
         fix = locate_camera(uv, keep, cam, leds[idx], rpy_matrix(*rpy), rng, opts.pose)
         if fix is None:
             counts["no fit"] += 1
@@ -249,7 +274,57 @@ def locate_frame(gray: np.ndarray, t0: float, cam: CameraModel, leds: list[Led],
     fixes = [Fix(t, leds[idx].id, fix.base_xyz, t0, score, fix)
              for idx, score, t, _, _, fix in chosen]
     counts["decoded"] += len(fixes)
-    return FrameResult(fixes, counts)
+    return FrameResult(fixes, counts, pending)
+
+
+def apply_tracking(results: list[FrameResult], cam: CameraModel, leds: list[Led],
+                   opts: VlpOptions = VlpOptions()) -> list[FrameResult]:
+    """Give unknown blobs the id of an LED decoded nearby in time, where only it can be.
+
+    Every frame's ``pending`` blobs are offered to
+    :func:`mapcal.vlp.track.identify_by_track` with the *decoded* fixes of all
+    frames as anchors (tracked ids never anchor others). An identified blob
+    becomes a fix with ``tracked=True``; its count moves from ``unknown: ...`` to
+    ``tracked``. One row per LED per frame still holds.
+
+    Parameters
+    ----------
+    results : list of FrameResult
+        One per frame, from :func:`locate_frame` with an attitude.
+    cam : CameraModel
+    leds : list of Led
+    opts : VlpOptions
+        ``opts.track`` (rules), ``opts.pose``, ``opts.seed``.
+
+    Returns
+    -------
+    list of FrameResult
+        New results (inputs unchanged), ``pending`` emptied.
+    """
+    index = {led.id: k for k, led in enumerate(leds)}
+    anchors = Anchors.from_fixes([(f.t, index[f.landmark_id], f.base_xyz)
+                                  for r in results for f in r.fixes if not f.tracked])
+    out: list[FrameResult] = []
+    for k, r in enumerate(results):
+        counts = Counter(r.counts)
+        fixes = list(r.fixes)
+        have = {index[f.landmark_id] for f in fixes}
+        found: dict[int, list[tuple[PendingBlob, CameraFix]]] = {}
+        rng = np.random.default_rng([opts.seed, k, 1])
+        for blob in r.pending:
+            hit = identify_by_track(blob, anchors, cam, leds, have, rng, opts.pose, opts.track)
+            if hit is not None:
+                found.setdefault(hit[0], []).append((blob, hit[1]))
+        for idx, hits in found.items():
+            if len(hits) != 1:       # two blobs where one LED must be: neither is taken
+                continue
+            blob, fix = hits[0]
+            fixes.append(Fix(blob.t, leds[idx].id, fix.base_xyz, blob.frame_t, 0.0, fix,
+                             tracked=True))
+            counts[f"unknown: {blob.reason}"] -= 1
+            counts["tracked"] += 1
+        out.append(FrameResult(sorted(fixes, key=lambda f: f.t), +counts, []))
+    return out
 
 
 def tilt_attitude(tilt: Tilt, max_gap_s: float) -> AttitudeFn:
@@ -340,6 +415,8 @@ def run_vlp(frames_path: str | os.PathLike[str], camera_path: str | os.PathLike[
                 return locate(k, float(frames.t[k]), read_frame(frames.paths[k], cam))
 
             results = list(_bounded(pool, one_file, range(len(frames.t)), 2 * workers))
+    if attitude is not None and opts.track.max_dt_s > 0:
+        results = apply_tracking(results, cam, leds, opts)
     fixes = sorted((f for r in results for f in r.fixes), key=lambda f: (f.t, f.landmark_id))
     counts: Counter[str] = Counter()
     for r in results:
@@ -365,5 +442,5 @@ def vlp_csv(fixes: list[Fix]) -> bytes:
 
 
 def write_vlp_csv(fixes: list[Fix], out: str | os.PathLike[str]) -> Path:
-    """Write :func:`vlp_csv` atomically to ``out``."""
-    return atomic_write_bytes(out, vlp_csv(fixes))
+    """Write :func:`vlp_csv` atomically to ``out``, creating its missing folders."""
+    return write_output_file(out, vlp_csv(fixes))

@@ -75,3 +75,26 @@ def test_installed_command_finds_the_demo_from_any_folder(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "out" / "route.json").is_file() and "arrived" in proc.stdout
+
+
+def test_from_frames_starts_from_the_demo_camera_frames(tmp_path, capsys):
+    """`mapcal demo --from-frames`: camera VLP on maps/demo/camera, then the same job."""
+    out = tmp_path / "out"
+    assert main(["demo", "--from-frames", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "camera VLP: 24 frames" in printed
+    assert {p.name for p in out.iterdir()} == CALIBRATION_FILES | ROUTE_FILES | {MARKER, "vlp.csv"}
+    truth = yaml.safe_load((demo_scenario_dir() / "ground_truth.yaml").read_text())
+    fixes = np.genfromtxt(out / "vlp.csv", delimiter=",", names=True, dtype=None, encoding="ascii")
+    lights = {str(lm["id"]): lm["world"] for lm in
+              yaml.safe_load((demo_scenario_dir() / "layout.yaml").read_text())["landmarks"]}
+    assert len(fixes) >= 20
+    for row in fixes:   # the robot is under the light it names (within the camera's view)
+        assert np.hypot(row["x"] - lights[str(row["landmark_id"])][0],
+                        row["y"] - lights[str(row["landmark_id"])][1]) < 0.6
+    labels = yaml.safe_load((out / "labels.yaml").read_text())["labels"]
+    errors = [np.hypot(*(np.array(lab["pose"][:2]) - truth["labels"][str(lab["id"])]["world"]))
+              for lab in labels]
+    assert np.median(errors) <= 0.05 and max(errors) <= 0.15
+    route = json.loads((out / "route.json").read_text())
+    assert route["reachable"] and route["simulation"]["arrived"]

@@ -33,11 +33,20 @@ def test_demo_is_reproduced_by_the_documented_command(repo_dir: Path, tmp_path: 
                                           err_msg=name)
         else:
             assert (out / name).read_bytes() == (demo / name).read_bytes(), name
+    cam, cam_demo = out / "camera", demo / "camera"          # the ceiling-camera frames
+    for name in ("camera.yaml", "leds.yaml", "tilt.csv", "truth.csv"):
+        assert (cam / name).read_bytes() == (cam_demo / name).read_bytes(), name
+    frames = sorted(p.name for p in (cam / "frames").iterdir())
+    assert frames == sorted(p.name for p in (cam_demo / "frames").iterdir()) and frames
+    for name in frames:
+        np.testing.assert_array_equal(cv2.imread(str(cam / "frames" / name), cv2.IMREAD_UNCHANGED),
+                                      cv2.imread(str(cam_demo / "frames" / name),
+                                                 cv2.IMREAD_UNCHANGED), err_msg=name)
 
 
 def test_demo_is_small_and_a_floormap(repo_dir: Path):
     demo = repo_dir / "maps" / "demo"
-    assert sum(p.stat().st_size for p in demo.iterdir()) < 4_000_000
+    assert sum(p.stat().st_size for p in demo.rglob("*") if p.is_file()) < 4_000_000
     args = _documented_command(repo_dir)
     assert args[args.index("--layout-kind") + 1] == "floormap"
     assert "D49" in (demo / "layout.yaml").read_text()

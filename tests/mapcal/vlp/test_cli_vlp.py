@@ -147,3 +147,19 @@ def test_no_led_decoded_in_any_frame_is_an_error_and_writes_nothing(
     out = tmp_path / "vlp.csv"
     _fails(_args(d, out), capsys, "no LED was decoded", f"{len(frames)} frames")
     assert not out.exists()
+
+
+def test_out_in_a_missing_folder_is_created(dataset: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """Like every other output: missing folders are made, and removed again on failure."""
+    out = tmp_path / "new" / "deeper" / "vlp.csv"
+    assert main(_args(dataset, out)) == 0
+    assert out.read_text().startswith("t,landmark_id,x,y,z\n")
+    d = _copy(dataset, tmp_path)
+    (d / "frames" / "1000.100000.png").write_text("not a picture\n")
+    failed = tmp_path / "other" / "vlp.csv"
+    _fails(_args(d, failed), capsys, "cannot be decoded")
+    assert not (tmp_path / "other").exists()
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("x")
+    _fails(_args(dataset, blocker / "vlp.csv"), capsys, "is a file")
