@@ -23,11 +23,18 @@ method (eq. 3-6 made exact) and the ellipse fit, on the same image.
 Speed: PNG-decode + locate per frame on 1 and 2 worker threads, next to PNG
 decoding alone (the floor any frame reader pays), as frames per second and a ratio.
 
-End to end (``--e2e-seeds``): a ``mapcal synth`` scenario's tour is rendered as
-frames at 10 Hz while the robot is within 0.6 m of a light, with a smooth 0-2
-degree roll/pitch wobble; ``mapcal vlp`` turns them into vlp.csv and the
-calibration's label errors are compared with calibrating with the scenario's own
-vlp.csv (true positions + N(0, 3 cm) noise, the thesis's few-cm VLP).
+Tracking (``plane/circle + track``): each ``partial`` / ``low`` frame is preceded by
+the frame 0.1 s earlier (robot 0.1 s back along its velocity, the occluder not yet
+there; a border-clipped LED is clipped there too); ids carried from it
+(:func:`mapcal.vlp.pipeline.apply_tracking`) are scored on the same frames.
+
+End to end (``--e2e-seeds``): ``mapcal synth --camera-frames`` renders a scenario's
+tour (4 lights) as frames of a ``--e2e-size`` crop of the camera at most
+``--e2e-rate`` Hz, only with a light in view, with a smooth 0-2 degree roll/pitch
+wobble; ``mapcal calibrate --frames`` calibrates from them and its label errors are
+compared with calibrating with the scenario's own vlp.csv (true positions + N(0,
+3 cm) noise, the thesis's few-cm VLP); its fixes are checked against the frames'
+truth (wrong = LED not in the frame or > 0.5 m off).
 
 Run::
 
@@ -57,6 +64,7 @@ from mapcal.gridmap import load_map, load_yaml_mapping
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.layout import load_layout
 from mapcal.synth import SynthParams, generate, write_scenario
+from mapcal.synth.camera_params import CameraFrameParams
 from mapcal.transform import apply
 from mapcal.vlp.camera import CameraModel, rpy_matrix
 from mapcal.vlp.leds import Led, distinct_codes
@@ -68,7 +76,6 @@ from mapcal.vlp.render import (
     RenderSettings,
     RobotState,
     View,
-    render_dataset,
     render_frame,
 )
 
@@ -379,42 +386,48 @@ def _label_errors(folder: Path, vlp: Path) -> np.ndarray:
     return np.hypot(*(apply(cal.layout_to_map, px) - w).T)
 
 
-def end_to_end(seed: int, cam: CameraModel, imu_sigma: float, tmp: Path) -> tuple[float, float, str]:
-    """(median label error with camera VLP, with the scenario's vlp.csv, summary) in metres."""
+def _tracked_wrong(cam_dir: Path, fixes_csv: Path) -> tuple[int, int]:
+    """(fixes, wrong ones: LED not in its frame or > 0.5 m off the truth) of a vlp.csv."""
+    truth = np.genfromtxt(cam_dir / "truth.csv", delimiter=",", names=True, dtype=None,
+                          encoding="ascii")
+    obs = read_vlp_csv(fixes_csv)
+    wrong = 0
+    for t, lid, xy in zip(obs.t, obs.landmark_id, obs.xy, strict=True):
+        rows = truth[(truth["landmark_id"].astype(str) == lid) & (np.abs(truth["t"] - t) < 0.005)]
+        if len(rows) != 1 or rows["visible_fraction"][0] <= 0 or \
+                np.hypot(rows["x"][0] - xy[0], rows["y"][0] - xy[1]) > 0.5:
+            wrong += 1
+    return len(obs.t), wrong
+
+
+def end_to_end(seed: int, size: tuple[int, int], rate: float, tmp: Path) -> tuple[float, float, str]:
+    """(median label error with camera VLP, with the scenario's vlp.csv, summary) in metres.
+
+    ``mapcal synth --camera-frames`` writes the scenario with its tour's frames (a ``size``
+    crop of the thesis camera, at most ``rate`` Hz, only with a light in view);
+    ``mapcal calibrate --frames`` calibrates from them.
+    """
     sc = generate(SynthParams(seed=seed, landmarks=4))
     folder = tmp / f"scenario{seed}"
     folder.mkdir()
-    write_scenario(sc, folder)
-    rng = np.random.default_rng(seed + 100)
-    z = sc.params.light_height
-    codes = distinct_codes(len(sc.lights))
-    leds = [Led(str(i + 1), np.array([x, y, z]), 0.175, codes[i], 10_000.0)
-            for i, (x, y) in enumerate(sc.lights)]
-    t0_vlp = float(sc.truth["slam_clock_t0"]) + float(sc.truth["time_offset"])
-    inst = np.arange(0.0, sc.truth_traj.duration, 0.1)
-    pose = sc.truth_traj.at(inst)
-    near = np.linalg.norm(pose[:, None, :2] - sc.lights[None], axis=2).min(axis=1) <= 0.6
-    w1, w2 = rng.uniform(0.3, 0.8, 2)
-    views = []
-    for ti, p in zip(inst[near], pose[near], strict=True):
-        vel = (sc.truth_traj.at(np.array([ti + 0.05]))[0] - sc.truth_traj.at(np.array([ti - 0.05]))[0]) / 0.1
-        roll = math.radians(2.0) * math.sin(w1 * ti)
-        pitch = math.radians(2.0) * math.sin(w2 * ti + 1.0)
-        views.append(View(t0_vlp + ti, RobotState(np.array([p[0], p[1], 0.0]), (roll, pitch, p[2]),
-                                                  np.array([vel[0], vel[1], 0.0]))))
-    data = tmp / f"frames{seed}"
-    data.mkdir()
-    render_dataset(data, cam, leds, views, seed=seed, tilt_sigma=imu_sigma)
-    out = tmp / f"vlp{seed}.csv"
-    code = mapcal_main(["vlp", "--frames", str(data / "frames"), "--camera", str(data / "camera.yaml"),
-                        "--leds", str(data / "leds.yaml"), "--tilt", str(data / "tilt.csv"),
-                        "--out", str(out)])
+    write_scenario(sc, folder, camera=CameraFrameParams(width=size[0], height=size[1],
+                                                        rate_hz=rate))
+    cam_dir = folder / "camera"
+    out = tmp / f"cal{seed}"
+    code = mapcal_main(["calibrate", "--layout", str(folder / "layout.yaml"), "--sensor-map",
+                        str(folder / "sensor_map.yaml"), "--slam", str(folder / "slam.tum"),
+                        "--time-offset", str(sc.truth["time_offset"]),
+                        "--frames", str(cam_dir / "frames"), "--camera",
+                        str(cam_dir / "camera.yaml"), "--leds", str(cam_dir / "leds.yaml"),
+                        "--tilt", str(cam_dir / "tilt.csv"), "--out", str(out)])
     if code != 0:
-        raise RuntimeError(f"mapcal vlp failed on seed {seed}")
-    ours = _label_errors(folder, out)
+        raise RuntimeError(f"mapcal calibrate --frames failed on seed {seed}")
+    ours = _label_errors(folder, out / "vlp.csv")
     base = _label_errors(folder, folder / "vlp.csv")
-    n = len(read_vlp_csv(out).t)
-    return float(np.median(ours)), float(np.median(base)), f"{len(views)} frames -> {n} fixes"
+    n_frames = len(list((cam_dir / "frames").glob("*.png")))
+    n, wrong = _tracked_wrong(cam_dir, out / "vlp.csv")
+    return float(np.median(ours)), float(np.median(base)), \
+        f"{n_frames} frames -> {n} fixes, {wrong} wrong"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -431,6 +444,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="relative error of the focal length given to the pipeline (default 0)")
     ap.add_argument("--timing-frames", type=int, default=60)
     ap.add_argument("--e2e-seeds", type=int, default=2)
+    ap.add_argument("--e2e-size", default="1024x768", metavar="WxH",
+                    help="end to end: crop of the thesis camera (default 1024x768)")
+    ap.add_argument("--e2e-rate", type=float, default=5.0, metavar="HZ",
+                    help="end to end: frame-rate cap (default 5)")
     args = ap.parse_args(argv)
     cam = camera()
     leds = led_grid(np.random.default_rng(args.seed + 1))
@@ -446,10 +463,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.e2e_seeds:
         with tempfile.TemporaryDirectory(prefix="mapcal-vlp-") as tmp:
             for seed in range(args.e2e_seeds):
-                ours, base, what = end_to_end(seed, cam, math.radians(args.imu_sigma_deg), Path(tmp))
+                size = tuple(int(v) for v in args.e2e_size.lower().split("x"))
+                ours, base, what = end_to_end(seed, (size[0], size[1]), args.e2e_rate, Path(tmp))
                 ok = ours <= 1.2 * base
                 verdicts.append(f"end to end seed {seed} ({what}): median label error {ours:.3f} m "
-                                f"with mapcal vlp vs {base:.3f} m with true VLP + 3 cm noise "
+                                f"with calibrate --frames vs {base:.3f} m with true VLP + 3 cm noise "
                                 f"(ratio {ours / base:.2f}, <= 1.2) -- {'met' if ok else 'MISSED'}")
                 print(f"  e2e seed {seed} done", file=sys.stderr, flush=True)
     print()

@@ -45,3 +45,8 @@ def test_wheel_has_one_top_level_name(repo_dir, tmp_path):
     # the editor's page ships as package data (mapcal edit works from a plain `pip install .`)
     assert {"mapcal/editor/static/index.html", "mapcal/editor/static/editor.js",
             "mapcal/editor/static/editor.css"} <= set(names)
+    # the demo's ceiling-camera frames ship too (`mapcal demo --from-frames` from a wheel)
+    assert {"mapcal/demo_scenario/camera/camera.yaml", "mapcal/demo_scenario/camera/leds.yaml",
+            "mapcal/demo_scenario/camera/tilt.csv"} <= set(names)
+    assert sum(n.startswith("mapcal/demo_scenario/camera/frames/") and n.endswith(".png")
+               for n in names) == 24
