@@ -8,6 +8,7 @@ ground truth.
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -97,4 +98,46 @@ def test_bad_camera_input_is_one_line_and_writes_nothing(tmp_path: Path,
     _fails([*_base(out), "--vlp", str(DEMO / "vlp.csv"), "--camera", str(CAM / "camera.yaml")],
            capsys, "--camera", "--frames")
     _fails([*_base(CAM / "x"), *_camera()], capsys, "--out")       # never inside an input
+    assert not out.exists()
+
+
+def _drop_key(cam: Path) -> None:
+    lines = (cam / "camera.yaml").read_text().splitlines()
+    (cam / "camera.yaml").write_text("\n".join(x for x in lines if not x.startswith("image_width")))
+
+
+def _cyclic_twin(cam: Path) -> None:
+    data = yaml.safe_load((cam / "leds.yaml").read_text())
+    code = data["leds"][0]["code"]
+    data["leds"][1]["code"] = code[2:] + code[:2]
+    (cam / "leds.yaml").write_text(yaml.safe_dump(data))
+
+
+def _no_diameter(cam: Path) -> None:
+    lines = (cam / "leds.yaml").read_text().splitlines()
+    k = next(i for i, x in enumerate(lines) if "diameter_m" in x)
+    (cam / "leds.yaml").write_text("\n".join(lines[:k] + lines[k + 1:]) + "\n")
+
+
+def _not_an_image(cam: Path) -> None:
+    first = sorted((cam / "frames").iterdir())[0]
+    first.write_text("not a picture\n")
+
+
+def _short_tilt(cam: Path) -> None:
+    lines = (cam / "tilt.csv").read_text().splitlines()
+    (cam / "tilt.csv").write_text("\n".join(lines[:-4]) + "\n")
+
+
+@pytest.mark.parametrize(("spoil", "word"), [
+    (_drop_key, "image_width"), (_cyclic_twin, "cyclic shift"), (_no_diameter, "diameter_m"),
+    (_not_an_image, "cannot be decoded"), (_short_tilt, "tilt does not cover")])
+def test_the_issue_s_bad_inputs_through_calibrate_frames(
+        tmp_path: Path, spoil: Callable[[Path], None], word: str,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    cam = tmp_path / "cam"
+    shutil.copytree(CAM, cam)
+    spoil(cam)
+    out = tmp_path / "out"
+    _fails([*_base(out), *_camera(cam)], capsys, word)
     assert not out.exists()
