@@ -1,6 +1,9 @@
-"""Options and printing shared by the command modules (``calibrate`` and ``demo``).
+"""Options and printing shared by the command modules (``calibrate``, ``demo``, ``bag-info``,
+``bag-export``).
 
-Command modules import this helper module, never each other.
+Command modules import this helper module, never each other. The calibration
+library is imported only by the functions that need it, so that ``bag-info``
+starts quickly.
 """
 
 from __future__ import annotations
@@ -10,18 +13,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mapcal.calibrate import (
-    METHODS,
-    MODEL_CHOICES,
-    REFINE_CHOICES,
-    WALL_RULES,
-    WARPS,
-    Calibration,
-    CalibrationOptions,
-)
+from mapcal.vlp import OUTLINE_FITS, POSE_METHODS, TRACK_MAX_DT_S, TRACK_MAX_SPEED
 
 if TYPE_CHECKING:
     from mapcal.bags.streams import BagStreamOptions
+    from mapcal.calibrate import Calibration, CalibrationOptions
+    from mapcal.vlp.pipeline import VlpOptions
 
 TIME_OFFSET_HELP = ("VLP clock minus SLAM clock, seconds; subtracted from VLP times "
                     "(a VLP clock 2 s ahead needs --time-offset 2), or 'auto' to estimate it "
@@ -48,6 +45,8 @@ def _float(name: str) -> Callable[[str], float]:
 def add_calibration_arguments(p: argparse.ArgumentParser, *,
                               time_offset_help: str = TIME_OFFSET_HELP) -> None:
     """The calibration options shared by ``calibrate`` (and ``demo``)."""
+    from mapcal.calibrate import METHODS, MODEL_CHOICES, REFINE_CHOICES, WALL_RULES, WARPS
+
     p.add_argument("--method", choices=METHODS, default="lsq",
                    help="thesis (chapter-5 pairwise method), lsq (least squares, default) or "
                         "ransac (robust, needs >= 4 landmarks)")
@@ -82,6 +81,8 @@ def add_calibration_arguments(p: argparse.ArgumentParser, *,
 
 def options_from_args(args: argparse.Namespace) -> CalibrationOptions:
     """CalibrationOptions from parsed arguments (validated there)."""
+    from mapcal.calibrate import CalibrationOptions
+
     auto = args.time_offset == "auto"
     return CalibrationOptions(method=args.method, model=args.model, warp=args.warp,
                               max_dt=args.max_dt, time_offset=0.0 if auto else args.time_offset,
@@ -130,9 +131,19 @@ def add_bag_stream_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--transform-tolerance", type=_float("--transform-tolerance"), default=0.0,
                    metavar="S", help="seconds by which the localiser future-dates the PARENT "
                                      "edge (AMCL's transform_tolerance, e.g. 1.0); default 0")
-    g.add_argument("--msg-def", action="append", default=[], metavar="FILE_OR_DIR",
+    add_msg_def_argument(g)
+
+
+def add_msg_def_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--msg-def`` (DESIGN 4.8), the same for ``bag-info``, ``bag-export`` and ``calibrate``."""
+    p.add_argument("--msg-def", action="append", default=[], metavar="FILE_OR_DIR",
                    help=".msg file (laid out as pkg/msg/Name.msg) or folder, for bags without "
                         "embedded message definitions; repeatable")
+
+
+def msg_defs_from_args(args: argparse.Namespace) -> tuple[Path, ...]:
+    """The ``--msg-def`` files and folders given, in order."""
+    return tuple(Path(p) for p in args.msg_def)
 
 
 def bag_options_from_args(args: argparse.Namespace) -> BagStreamOptions:
@@ -145,4 +156,59 @@ def bag_options_from_args(args: argparse.Namespace) -> BagStreamOptions:
         vlp_radius=args.vlp_radius, slam_topic=args.slam_topic,
         slam_frames=parse_slam_frames(args.slam_frames) if args.slam_frames else None,
         transform_tolerance=args.transform_tolerance,
-        msg_defs=tuple(Path(p) for p in args.msg_def))
+        msg_defs=msg_defs_from_args(args))
+
+
+def add_camera_vlp_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup, *,
+                             required: bool, method_flag: str = "--method",
+                             fit_flag: str = "--fit") -> None:
+    """Camera VLP inputs and settings (DESIGN 4.10), shared by ``vlp`` and ``calibrate --frames``.
+
+    ``method_flag`` / ``fit_flag`` name the pose method and outline fit options
+    (``calibrate`` has its own ``--method``, so it passes ``--vlp-method``); their
+    values land in ``args.vlp_method`` and ``args.vlp_fit``.
+    """
+    p.add_argument("--image-topic", metavar="T",
+                   help="bag image topic (default: the bag's only Image/CompressedImage topic)")
+    p.add_argument("--imu-topic", metavar="T",
+                   help="bag sensor_msgs/Imu topic for the attitude when --tilt is not given "
+                        "(default: the bag's only Imu topic, if any)")
+    p.add_argument("--camera", required=required, metavar="CAMERA.yaml",
+                   help="ROS camera_info YAML plus row_time_s and mount")
+    p.add_argument("--leds", required=required, metavar="LEDS.yaml",
+                   help="LED database: id, world [x, y, z], diameter_m, code, bit_rate_hz")
+    p.add_argument("--tilt", metavar="TILT.csv",
+                   help="robot attitude t,roll,pitch,yaw (radians, R = Rz Ry Rx); without it "
+                        "the robot is level and the yaw must come from frames with >= 2 LEDs")
+    p.add_argument("--tilt-max-dt", type=_float("--tilt-max-dt"), default=0.1, metavar="S",
+                   help="tilt samples needed within S seconds before and after each frame "
+                        "(default 0.1)")
+    p.add_argument(method_flag, dest="vlp_method", choices=POSE_METHODS, default="plane",
+                   help="camera height from the known LED and mount heights (plane, default, "
+                        "more accurate) or from the LED's apparent size (range, eq. 3-6)")
+    p.add_argument(fit_flag, dest="vlp_fit", choices=OUTLINE_FITS, default="circle",
+                   help="outline model in tilt-rectified coordinates (default circle)")
+    p.add_argument("--min-periods", type=_float("--min-periods"), default=1.5, metavar="P",
+                   help="answer unknown when the LED spans fewer than P code periods of rows "
+                        "(default 1.5)")
+    p.add_argument("--track-max-dt", type=_float("--track-max-dt"), default=TRACK_MAX_DT_S,
+                   metavar="S",
+                   help="with an attitude: a blob too short to decode takes the id of an LED "
+                        "decoded within S seconds, when it is where that LED must be and no other "
+                        f"LED can be (robot at most {TRACK_MAX_SPEED:g} m/s); 0 turns it off "
+                        f"(default {TRACK_MAX_DT_S:g})")
+    p.add_argument("--workers", type=int, default=2, metavar="N",
+                   help="frames processed in parallel (default 2)")
+
+
+def vlp_options_from_args(args: argparse.Namespace) -> VlpOptions:
+    """VlpOptions from :func:`add_camera_vlp_arguments`'s arguments (validated there)."""
+    from mapcal.vlp.decode import DecodeParams
+    from mapcal.vlp.pipeline import VlpOptions
+    from mapcal.vlp.pose import PoseParams
+    from mapcal.vlp.track import TrackParams
+
+    return VlpOptions(decode=DecodeParams(min_periods=args.min_periods),
+                      pose=PoseParams(method=args.vlp_method, fit=args.vlp_fit),
+                      tilt_max_gap_s=args.tilt_max_dt, workers=args.workers,
+                      track=TrackParams(max_dt_s=args.track_max_dt))
