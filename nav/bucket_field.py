@@ -35,7 +35,7 @@ import numpy as np
 
 from mapcal.nav.costmap import LETHAL_OBSTACLE
 from mapcal.nav.dijkstra import NavfnParams, traversal_costs
-from mapcal.nav.jit import compiled
+from mapcal.nav.jit import compiled, numba_loaded
 
 __all__ = ["bucket_potential", "descend_padded", "pad_costs", "traversal_lut"]
 
@@ -238,8 +238,44 @@ def _descend(pot: np.ndarray, cp: np.ndarray, lut: np.ndarray,
     return out[:m]
 
 
+def _descend_python(p: np.ndarray, c: np.ndarray, lut: np.ndarray, wp: int,
+                    start: int) -> np.ndarray:
+    """:func:`_descend` in plain Python: touches only the path's cells and their neighbours.
+
+    For fields memory-mapped from the route cache (read-only arrays would make
+    numba compile a new specialisation) and processes that have not loaded numba.
+    """
+    sq2h = 0.5 * math.sqrt(2.0)
+    steps = ((1, 0, 0, 0.5), (wp, 0, 0, 0.5), (-1, 0, 0, 0.5), (-wp, 0, 0, 0.5),
+             (wp + 1, wp, 1, sq2h), (wp - 1, wp, -1, sq2h), (-wp + 1, -wp, 1, sq2h),
+             (-wp - 1, -wp, -1, sq2h))
+    table = [float(v) for v in lut]
+    out = [start]
+    cur = start
+    while p.item(cur) != 0.0:
+        best, best_val = -1, math.inf
+        tc = table[c.item(cur)]
+        for off, side_a, side_b, weight in steps:
+            v = cur + off
+            tv = table[c.item(v)]
+            if tv == math.inf:
+                continue
+            if side_a and (table[c.item(cur + side_a)] == math.inf
+                           or table[c.item(cur + side_b)] == math.inf):
+                continue  # no corner cutting
+            val = p.item(v) + weight * (tc + tv)
+            if val < best_val:
+                best, best_val = v, val
+        if best < 0 or p.item(best) >= p.item(cur):
+            out.append(-1)
+            break
+        cur = best
+        out.append(cur)
+    return np.asarray(out, dtype=np.int64)
+
+
 def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.ndarray,
-                   start_rc: tuple[int, int]) -> np.ndarray:
+                   start_rc: tuple[int, int], use_kernel: bool | None = None) -> np.ndarray:
     """Back-track the cheapest path from a start cell down a padded potential to the goal.
 
     The compiled counterpart of :func:`mapcal.nav.dijkstra.descend` (same
@@ -252,6 +288,13 @@ def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.nda
     lut : ndarray of shape (256,), float64
     start_rc : (row, col)
         Start cell, unpadded indices.
+    use_kernel : bool, optional
+        Trace with the numba kernel (True) or in plain Python (False, the same
+        steps; a few ms per 1000 path cells). Default: the kernel when numba is
+        already loaded in this process and the field is a writeable array, so
+        that a route from a cached (memory-mapped, read-only) field neither
+        imports numba (~1.3 s in a fresh process) nor compiles a read-only
+        specialisation.
 
     Returns
     -------
@@ -268,9 +311,16 @@ def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.nda
     start = (start_rc[0] + 1) * wp + start_rc[1] + 1
     if not math.isfinite(float(pot_padded.flat[start])):
         raise ValueError(f"start cell {start_rc} has no path to the goal")
-    flat = _descend(np.ascontiguousarray(pot_padded, dtype=np.float64),
-                    np.ascontiguousarray(costs_padded, dtype=np.uint8),
-                    np.ascontiguousarray(lut, dtype=np.float64), start)
+    if use_kernel is None:
+        use_kernel = numba_loaded() and bool(pot_padded.flags.writeable)
+    if use_kernel:
+        flat = _descend(np.ascontiguousarray(pot_padded, dtype=np.float64),
+                        np.ascontiguousarray(costs_padded, dtype=np.uint8),
+                        np.ascontiguousarray(lut, dtype=np.float64), start)
+    else:
+        flat = _descend_python(np.asarray(pot_padded, dtype=np.float64).reshape(-1),
+                               np.asarray(costs_padded, dtype=np.uint8).reshape(-1),
+                               np.asarray(lut, dtype=np.float64), wp, start)
     if flat[-1] < 0:
         r, c = divmod(int(flat[-2]), wp)
         raise ValueError(f"descent stalled at cell {(r - 1, c - 1)} (potential not exact)")

@@ -126,7 +126,7 @@ class FieldCache:
             return None
         try:
             meta = json.loads(meta_path.read_bytes()[:1 << 20])
-            arr = np.load(path, mmap_mode="r", allow_pickle=False)
+            arr = np.load(path, mmap_mode="c", allow_pickle=False)  # copy-on-write: writeable, never written back
         except (OSError, ValueError, EOFError, TypeError) as exc:
             self._discard(kind, key, f"unreadable ({type(exc).__name__})")
             return None

@@ -5,20 +5,34 @@ that folder is read-only (an installed site-packages), in the per-user cache
 folder (``~/.cache/numba``; ``NUMBA_CACHE_DIR`` overrides both). When no
 writable place exists, numba refuses ``cache=True`` at decoration time;
 :func:`compiled` then falls back to compiling once per process (a few seconds
-on first use) instead of failing. numba itself is imported on the first call
-of a kernel, so importing a nav module (e.g. for ``mapcal --help``) does not
-load it. ``benchmarks/planning.py`` measures the compile and cache-load times.
+on first use) instead of failing.
+
+numba is imported on the first call of a kernel, so importing a nav module
+(e.g. for ``mapcal --help``) does not load it. That first call costs about
+1.3 s in a fresh process whatever the kernel (numba's import ~0.4 s and its
+first dispatch ~0.9 s, measured on a trivial cached function; each further
+kernel loads from the cache in ~0.01 s, so merging kernels would not help).
+Paths that do not need a kernel avoid it: a route from a cached potential
+field traces its path without numba (:func:`mapcal.nav.bucket_field.descend_padded`),
+and :func:`preload_in_background` pays the cost in a thread while the main
+thread reads the map (``mapcal navigate`` starts it at start-up, ``mapcal
+route`` without ``--cache`` at its start). ``benchmarks/planning.py``
+measures the compile and cache-load times.
 """
 
 from __future__ import annotations
 
 import functools
+import sys
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-__all__ = ["compiled"]
+__all__ = ["compiled", "numba_loaded", "preload_in_background"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+_LOCK = threading.Lock()  # one thread compiles / loads a kernel at a time
 
 
 def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -48,7 +62,54 @@ def compiled(fn: F) -> F:
     @functools.wraps(fn)
     def call(*args: Any) -> Any:
         if not kernel:
-            kernel.append(_jit(fn))
+            with _LOCK:
+                if not kernel:
+                    kernel.append(_jit(fn))
         return kernel[0](*args)
 
     return cast(F, call)
+
+
+def numba_loaded() -> bool:
+    """Whether numba is already imported in this process (a kernel call then costs no start-up)."""
+    return "numba" in sys.modules
+
+
+def _preload() -> None:
+    """Import numba and load the route's kernels (inflation merge, bucket Dijkstra, descent)."""
+    try:
+        import numpy as np
+
+        from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
+        from mapcal.nav.costmap import InflationParams, inflate
+        from mapcal.nav.dijkstra import NavfnParams
+
+        static = np.zeros((6, 6), dtype=np.uint8)
+        static[0, 0] = 254
+        cm = inflate(static, 0.05, InflationParams())
+        padded = pad_costs(cm.costs)
+        lut = traversal_lut(NavfnParams())
+        pot = bucket_potential(padded, lut, (5, 5))
+        descend_padded(pot, padded, lut, (5, 4), use_kernel=True)
+    except Exception:  # noqa: BLE001 - a warm-up only: the real call reports any problem
+        pass
+
+
+def preload_in_background() -> threading.Thread | None:
+    """Start loading numba and the route kernels in a daemon thread; None when already loaded.
+
+    The kernels' first call then finds them ready (or waits for the thread's
+    lock instead of loading them a second time). numba's import and cache
+    load run mostly in C (llvmlite) and overlap with the main thread's map
+    reading and hashing.
+
+    Returns
+    -------
+    threading.Thread or None
+        The started thread (join it to wait), or None when numba is already loaded.
+    """
+    if numba_loaded():
+        return None
+    thread = threading.Thread(target=_preload, name="mapcal-numba-preload", daemon=True)
+    thread.start()
+    return thread

@@ -33,12 +33,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mapcal.errors import ParamsError
+from mapcal.gridmap import cell_to_map
 
-__all__ = ["BEHAVIORS", "Behavior", "RecoveryEvent", "RecoveryParams", "behavior_name", "start_behavior"]
+if TYPE_CHECKING:
+    from mapcal.nav.costmap import Costmap
+
+__all__ = ["BEHAVIORS", "Behavior", "RecoveryEvent", "RecoveryParams", "behavior_name", "blocked_passage",
+           "start_behavior"]
 
 #: Behaviour names accepted in ``recovery_behaviors``.
 BEHAVIORS = ("clear_costmap", "spin", "backup", "wait")
@@ -94,13 +100,18 @@ class RecoveryParams:
         Recoveries in a row without progress before the run is aborted
         (Nav2's navigate_to_pose RecoveryNode: 6).
     oscillation_timeout : float
-        Seconds allowed without moving ``oscillation_distance`` before a
-        recovery (move_base's default 0 disables it; Nav2's progress checker
-        allows 10 s). 20 s here: on the benchmark maps the DWA frees itself
-        from slow U-turns round wall tips within 20 s, and a recovery after
-        10 s interrupted it there (``benchmarks/nav_success.py``).
+        Seconds allowed without progress before a recovery: Nav2's progress
+        checker ``movement_time_allowance`` (10 s; read from Nav2 files under that
+        name). move_base's own default 0 switches the check off (a stalled robot
+        then stands until the run times out); set it so to reproduce move_base.
     oscillation_distance : float
-        Metres the robot must move to count as progress (move_base 0.5).
+        Metres the robot must move to count as progress (move_base
+        ``oscillation_distance`` and Nav2 ``required_movement_radius``, both 0.5).
+    required_movement_angle : float
+        Radians of turning that also count as progress (Nav2's PoseProgressChecker
+        uses 0.5); 0, the default, counts distance only, as Nav2's default
+        SimpleProgressChecker and move_base do (a robot turning back and forth
+        in front of a wall would otherwise count as progressing).
     controller_patience : float
         Seconds without a valid local-planner command before a recovery (move_base 15).
     planner_patience : float
@@ -118,8 +129,9 @@ class RecoveryParams:
     recovery_behaviors: tuple[str, ...] = ("clear_costmap", "spin", "backup")
     recovery_behavior_enabled: bool = True
     number_of_retries: int = 6
-    oscillation_timeout: float = 20.0
+    oscillation_timeout: float = 10.0
     oscillation_distance: float = 0.5
+    required_movement_angle: float = 0.0
     controller_patience: float = 15.0
     planner_patience: float = 5.0
     spin_dist: float = 1.57
@@ -130,7 +142,8 @@ class RecoveryParams:
     def __post_init__(self) -> None:
         names = tuple(behavior_name(b) for b in self.recovery_behaviors)
         object.__setattr__(self, "recovery_behaviors", names)
-        for name in ("oscillation_timeout", "oscillation_distance", "controller_patience",
+        for name in ("oscillation_timeout", "oscillation_distance", "required_movement_angle",
+                     "controller_patience",
                      "planner_patience", "spin_dist", "backup_dist", "backup_speed", "wait_duration"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) \
@@ -252,3 +265,77 @@ def start_behavior(name: str, params: RecoveryParams, dt: float, max_w: float, a
                    acc_v: float, turn_sign: float, legal: LegalFn) -> Behavior:
     """A new :class:`Behavior` (see its parameters)."""
     return Behavior(name, params, dt, max_w, acc_w, acc_v, turn_sign, legal)
+
+
+#: A passage counts as narrow when it leaves the robot's inscribed circle at most this much
+#: room on either side, m: two cells at 0.05 m, where no DWA arc but the exact centre line fits
+#: (``benchmarks/nav_success.py``: doors 1-3 cells wider than the robot).
+NARROW_PASSAGE_SLACK = 0.1
+#: How far along the plan ahead of the robot a blocking passage is looked for, m
+#: (half the default 3 m local costmap).
+BLOCKED_LOOKAHEAD = 1.5
+
+
+def blocked_passage(path: np.ndarray, path_s: np.ndarray, progress: int, pose: np.ndarray,
+                    costmap: Costmap) -> tuple[np.ndarray, tuple[float, float]] | None:
+    """The narrow passage ahead that the robot failed to pass, as cells to keep out of.
+
+    Called when recoveries in a row have not restored progress: the narrowest
+    point of the plan within :data:`BLOCKED_LOOKAHEAD` metres ahead of the
+    robot's progress point, when it is narrow (clearance to the nearest lethal
+    cell at most the inscribed radius plus :data:`NARROW_PASSAGE_SLACK`), is
+    closed by a disc reaching the obstacles on both sides (radius: its
+    clearance plus one cell). The robot's own surroundings (its radius plus a
+    cell) stay open. The replan then avoids the passage as if an obstacle
+    layer had marked it.
+
+    Parameters
+    ----------
+    path : ndarray of shape (K, 2)
+        The current (densified) plan, map frame (m).
+    path_s : ndarray of shape (K,)
+        Its arc length, m.
+    progress : int
+        Index of the plan point the robot has reached.
+    pose : (x, y, yaw)
+        The robot, map frame.
+    costmap : Costmap
+
+    Returns
+    -------
+    (mask, (x, y)) or None
+        Cells to close (bool, the costmap's shape) and the passage's centre (m);
+        None when no narrow passage lies ahead.
+    """
+    h, w = costmap.shape
+    s0 = float(path_s[min(progress, len(path_s) - 1)])
+    idx = np.flatnonzero((path_s >= s0) & (path_s <= s0 + BLOCKED_LOOKAHEAD))
+    if len(idx) == 0:
+        return None
+    rc = costmap.cell_of(path[idx])
+    inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+    rc = rc[inside]
+    if len(rc) == 0:
+        return None
+    d = costmap.distance[rc[:, 0], rc[:, 1]].astype(float)
+    k = int(np.argmin(d))
+    res = costmap.resolution
+    if not math.isfinite(d[k]) or d[k] * res > costmap.params.inscribed_radius + NARROW_PASSAGE_SLACK:
+        return None
+    radius = d[k] + 1.0
+    r = int(math.ceil(radius))
+    (row, col) = (int(rc[k, 0]), int(rc[k, 1]))
+    rows = np.arange(max(0, row - r), min(h, row + r + 1))
+    cols = np.arange(max(0, col - r), min(w, col + r + 1))
+    rr, cc = np.meshgrid(rows, cols, indexing="ij")
+    disc = np.hypot(rr - row, cc - col) <= radius
+    # keep the robot's own surroundings open (it must be able to leave)
+    robot = costmap.cell_of(np.asarray(pose[:2], dtype=float))
+    keep = costmap.params.collision_radius / res + 1.0
+    disc &= np.hypot(rr - robot[0], cc - robot[1]) > keep
+    if not disc.any():
+        return None
+    mask = np.zeros((h, w), dtype=bool)
+    mask[rr[disc], cc[disc]] = True
+    x, y = (float(v) for v in cell_to_map(np.array([row, col]), res, costmap.origin))
+    return mask, (x, y)

@@ -135,7 +135,8 @@ RANGES: dict[str, tuple[float | None, float | None]] = {
     "local_costmap_width": (0.5, 100.0), "angular_dist_threshold": (0.0, 3.15),
     "forward_sampling_distance": (0.0, 10.0), "rotate_to_heading_angular_vel": (0.0, 20.0),
     "number_of_retries": (0, 100), "oscillation_timeout": (0.0, 3600.0),
-    "oscillation_distance": (0.0, 10.0), "controller_patience": (0.0, 3600.0),
+    "oscillation_distance": (0.0, 10.0), "required_movement_angle": (0.0, 6.3),
+    "controller_patience": (0.0, 3600.0),
     "planner_patience": (0.0, 3600.0), "spin_dist": (0.0, 31.5), "backup_dist": (0.0, 10.0),
     "backup_speed": (0.0, 2.0), "wait_duration": (0.0, 600.0),
 }
@@ -451,7 +452,7 @@ class _Reader:
         elif key == "number_of_retries":
             self.recovery[key] = self.number(path, value, int)
         else:
-            self.recovery[key] = self.number(path, value)
+            self.recovery[key] = self.number(path, value, name=key)
 
     def read_local_costmap(self, node: Mapping[str, Any], prefix: str) -> None:
         """Only the local window's ``width``; the rest belongs to the robot's live costmap.
@@ -524,8 +525,9 @@ class _Reader:
         controllers = _name_list(node.get("controller_plugins"), ["FollowPath"])
         checkers = _name_list(node.get("goal_checker_plugins", node.get("goal_checker_plugin")),
                               ["goal_checker"])
-        progress = set(_name_list(node.get("progress_checker_plugins",
-                                           node.get("progress_checker_plugin")), ["progress_checker"]))
+        progress_names = _name_list(node.get("progress_checker_plugins",
+                                             node.get("progress_checker_plugin")), ["progress_checker"])
+        progress = set(progress_names)
         progress |= set(_name_list(node.get("path_handler_plugins"), []))
         # read the goal checker first: its tolerances beat DWB's own xy_goal_tolerance
         for raw_key, value in node.items():
@@ -537,6 +539,8 @@ class _Reader:
                     self.classify(path, key, value)
             elif key == checkers[0]:
                 self.read_goal_checker(value, path)
+            elif key == progress_names[0]:
+                self.read_progress_checker(value, path)
             elif key in checkers or key in progress or key == controllers[0]:
                 continue
             elif key in controllers:
@@ -546,6 +550,21 @@ class _Reader:
         active = node.get(controllers[0])
         if isinstance(active, dict):
             self.read_nav2_controller(active, f"{prefix}.{controllers[0]}")
+
+    def read_progress_checker(self, node: Mapping[str, Any], prefix: str) -> None:
+        """Nav2's progress checker: its allowance and radius are move_base's oscillation check."""
+        self.notes.append(f"progress checker: {prefix} ({node.get('plugin', 'no plugin type')})")
+        names = {"movement_time_allowance": "oscillation_timeout",
+                 "required_movement_radius": "oscillation_distance",
+                 "required_movement_angle": "required_movement_angle"}
+        if "PoseProgressChecker" in str(node.get("plugin", "")):
+            self.recovery["required_movement_angle"] = 0.5  # its default; distance or angle
+        for raw_key, value in node.items():
+            key, path = str(raw_key), f"{prefix}.{raw_key}"
+            if key in names:
+                self.recovery_value(path, names[key], value)
+            elif key != "plugin":
+                self.classify(path, key, value)
 
     def read_goal_checker(self, node: Mapping[str, Any], prefix: str) -> None:
         self.goal_checker_read = True

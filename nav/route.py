@@ -31,7 +31,7 @@ from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_c
 from mapcal.nav.dijkstra import passable_cells
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
 from mapcal.nav.path import cells_to_xy, path_length, smooth_path, with_headings
-from mapcal.nav.planners import PlanRequest, get_planner, planner_names
+from mapcal.nav.planners import PlannerSpec, PlanRequest, get_planner, planner_names
 from mapcal.nav.ros_params import NavParams
 from mapcal.nav.sim import SimulationResult
 from mapcal.nav.sim import simulate as run_simulation
@@ -134,7 +134,9 @@ class RouteResult:
                                   "min_clearance_m": num(s.min_clearance_m),
                                   "collisions": int(s.collisions), "reason": s.reason,
                                   "recoveries": [e.to_json_dict() for e in s.recoveries],
-                                  "replans": int(s.replans)}
+                                  "replans": int(s.replans),
+                                  "blocked_passages": [[round(x, 4), round(y, 4)]
+                                                       for x, y in s.blocked_passages]}
         return data
 
 
@@ -210,7 +212,13 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
 
 
 def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int]) -> str:
-    """Explain why no path connects s and g: enclosed, or blocked only by inflation."""
+    """Explain why no path connects s and g: enclosed, or blocked only by inflation.
+
+    When the two ends lie in different obstacle-free regions, the message names
+    the end whose region is enclosed: the smaller one (a start outside the
+    building, in a closed room or in a pocket of an obstacle is the start's fault,
+    not the goal's).
+    """
     import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
 
     free = cm.costs != LETHAL_OBSTACLE
@@ -227,7 +235,21 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
         if lab2[s] == lab2[g]:
             return ("goal unreachable: the only connections cross unknown space; "
                     "set allow_unknown: true in --params to plan through it")
-    return "goal unreachable: it is enclosed - no obstacle-free connection joins start and goal"
+    return _enclosed_end(labels, cm, s, g)
+
+
+def _enclosed_end(labels: np.ndarray, cm: Costmap, s: tuple[int, int], g: tuple[int, int]) -> str:
+    """The 'enclosed' message naming the end (start or goal) whose free region is the smaller."""
+    area_s, area_g = (int(np.count_nonzero(labels == labels[c])) for c in (s, g))
+    cell_m2 = cm.resolution ** 2
+    if area_s < area_g:
+        x, y = (float(v) for v in cell_to_map(np.array(s), cm.resolution, cm.origin))
+        return (f"goal unreachable: the start ({x:.2f}, {y:.2f}) is enclosed - its obstacle-free "
+                f"region ({area_s * cell_m2:.2f} m^2) does not reach the goal's "
+                f"({area_g * cell_m2:.2f} m^2); is the start outside the building or inside an "
+                "obstacle? give a start in the goal's region")
+    return (f"goal unreachable: it is enclosed - no obstacle-free connection joins start and goal "
+            f"(the goal's region is {area_g * cell_m2:.2f} m^2, the start's {area_s * cell_m2:.2f} m^2)")
 
 
 def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Sequence[float | None], *,
@@ -291,11 +313,12 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     g = _place(g_pose[:2], "goal", cm, passable, p.planner.tolerance, notes)
     snapped = _snapped(cm, {"start": (s_pose, s), "goal": (g_pose, g)})
     report(progress, "plan", 0.0)
-    out = spec.plan(PlanRequest(costmap=cm, costs_padded=pad_costs(cm.costs), lut=lut,
-                                passable=passable, start_rc=s, goal_rc=g, start_pose=s_pose,
-                                goal_pose=g_pose, params=p, cache=cache,
-                                cache_key=f"{key}-{params_digest(p.planner)}",
-                                rng_seed=rng_seed, time_budget=time_budget))
+    req = PlanRequest(costmap=cm, costs_padded=pad_costs(cm.costs), lut=lut,
+                      passable=passable, start_rc=s, goal_rc=g, start_pose=s_pose,
+                      goal_pose=g_pose, params=p, cache=cache,
+                      cache_key=f"{key}-{params_digest(p.planner)}",
+                      rng_seed=rng_seed, time_budget=time_budget)
+    out = spec.plan(req)
     cost, xy = out.cost, out.xy
     if cache is not None:
         notes.extend(cache.notes)
@@ -317,7 +340,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     sim = None
     if simulate:
         start_yaw = waypoints[0, 2] if math.isnan(s_pose[2]) else s_pose[2]
-        replan = _replanner(cm, lut, passable, g, (float(xy[-1, 0]), float(xy[-1, 1])), p)
+        replan = _replanner(spec, req, (float(xy[-1, 0]), float(xy[-1, 1])), p)
         sim = run_simulation(waypoints, (xy[0, 0], xy[0, 1], start_yaw), tuple(xy[-1]), goal_yaw,
                              cm, p.dwa, allow_unknown=p.planner.allow_unknown,
                              recovery=p.recovery, replan=replan, progress=progress)
@@ -338,33 +361,55 @@ def _snapped(cm: Costmap, ends: dict[str, tuple[tuple[float, float, float], tupl
     return out
 
 
-def _replanner(cm: Costmap, lut: np.ndarray, passable: np.ndarray, g: tuple[int, int],
-               goal_xy: tuple[float, float], p: NavParams) -> Callable[[np.ndarray], np.ndarray | None]:
-    """The simulation's replanning: Dijkstra from the robot's pose to the goal cell.
+def _replanner(spec: PlannerSpec, req: PlanRequest, goal_xy: tuple[float, float],
+               p: NavParams) -> Callable[[np.ndarray, np.ndarray | None], np.ndarray | None]:
+    """The simulation's replanning: the planner that made the first plan, from the robot's pose.
 
-    The goal's whole potential field is computed on the first replan and
-    reused (every later replan is a descent), whichever planner made the first plan.
+    ``req`` is the first plan's request; each replan swaps in the robot's cell
+    and pose, and closes the ``blocked`` cells (lethal) in a copy of the
+    costmap. Dijkstra on the unchanged costmap computes the goal's whole
+    potential field once and descends it on every later replan.
     """
     field: list[np.ndarray] = []
-    padded = pad_costs(cm.costs)
+    g = req.goal_rc
 
-    def replan(pose: np.ndarray) -> np.ndarray | None:
+    def replan(pose: np.ndarray, blocked: np.ndarray | None = None) -> np.ndarray | None:
+        cm, padded, passable = req.costmap, req.costs_padded, req.passable
+        if blocked is not None and blocked.any():
+            costs = cm.costs.copy()
+            costs[blocked] = LETHAL_OBSTACLE
+            cm = dataclasses.replace(cm, costs=costs)
+            padded, passable = pad_costs(costs), passable_cells(costs, p.planner)
+            if not passable[g]:
+                return None
         try:
             s = _place((float(pose[0]), float(pose[1])), "start", cm, passable,
                        p.planner.tolerance, [])
         except PlanningError:
             return None
-        if not field:
-            field.append(bucket_potential(padded, lut, g))
-        if not math.isfinite(float(field[0][s[0] + 1, s[1] + 1])):
-            return None
-        cells = descend_padded(field[0], padded, lut, s)
-        xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
-                         cm.resolution, cm.origin)
-        out = np.vstack([np.asarray(pose[:2], dtype=float)[None, :], xy[1:]]) if len(xy) > 1 else xy
+        if spec.name == "dijkstra" and cm is req.costmap:
+            if not field:
+                field.append(bucket_potential(padded, req.lut, g))
+            if not math.isfinite(float(field[0][s[0] + 1, s[1] + 1])):
+                return None
+            cells: np.ndarray | None = descend_padded(field[0], padded, req.lut, s)
+            xy = None
+        else:
+            yaw = float(pose[2]) if len(pose) > 2 else math.nan
+            out = spec.plan(dataclasses.replace(
+                req, costmap=cm, costs_padded=padded, passable=passable, start_rc=s,
+                start_pose=(float(pose[0]), float(pose[1]), yaw), cache=None))
+            if not math.isfinite(out.cost):
+                return None
+            cells, xy = out.cells, out.xy
+        if xy is None:
+            assert cells is not None  # a reachable grid plan has cells
+            xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
+                             cm.resolution, cm.origin)
+        path = np.vstack([np.asarray(pose[:2], dtype=float)[None, :], xy[1:]]) if len(xy) > 1 else xy
         if map_to_cell_scalar(goal_xy[0], goal_xy[1], cm.resolution, cm.origin) == g:
-            out = np.vstack([out[:-1], np.asarray(goal_xy)[None, :]]) if len(out) > 1 else out
-        return out
+            path = np.vstack([path[:-1], np.asarray(goal_xy)[None, :]]) if len(path) > 1 else path
+        return path
 
     return replan
 

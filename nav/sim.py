@@ -39,7 +39,7 @@ from mapcal.gridmap import map_to_cell
 from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap, describe_cost
 from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
 from mapcal.nav.path import densify
-from mapcal.nav.recovery import Behavior, RecoveryEvent, RecoveryParams, start_behavior
+from mapcal.nav.recovery import Behavior, RecoveryEvent, RecoveryParams, blocked_passage, start_behavior
 from mapcal.progress import ProgressFn, report
 
 #: Seconds without 5 cm of progress after which the robot turns in place to the plan ahead
@@ -74,6 +74,9 @@ class SimulationResult:
         The recovery behaviours that ran, in order (empty when none fired).
     replans : int
         Global plans made from the robot's pose during the run (after recoveries).
+    blocked_passages : tuple of (x, y)
+        Centres (map frame, m) of the narrow passages the robot failed to pass and
+        that later plans kept out of (:func:`mapcal.nav.recovery.blocked_passage`).
     """
 
     arrived: bool
@@ -86,6 +89,7 @@ class SimulationResult:
     reason: str = ""
     recoveries: tuple[RecoveryEvent, ...] = ()
     replans: int = 0
+    blocked_passages: tuple[tuple[float, float], ...] = ()
 
 
 def wrap_angle(a: float) -> float:
@@ -259,8 +263,9 @@ def _follow(c: _Controller, pose: np.ndarray, vel: tuple[float, float], t: float
     return v, w
 
 
-#: ``replan(pose) -> plan``: a new global plan (K, 2) from a pose to the goal, or None when none exists.
-ReplanFn = Callable[[np.ndarray], "np.ndarray | None"]
+#: ``replan(pose, blocked) -> plan``: a new global plan (K, 2) from a pose to the goal, or None
+#: when none exists; ``blocked`` (bool (H, W) or None) are cells the plan must keep out of.
+ReplanFn = Callable[[np.ndarray, "np.ndarray | None"], "np.ndarray | None"]
 
 
 @dataclass
@@ -278,36 +283,87 @@ class _Run:
     events: list[RecoveryEvent] = field(default_factory=list)
     replans: int = 0
     extra_time: float = 0.0
+    limit: float = 0.0  # time limit of the current plan, s (before extra_time)
+    fixed_limit: bool = False  # simulate(max_time=...): new plans do not extend it
+    blocked: np.ndarray | None = None  # cells closed after failed passages (planner and DWA)
+    blocked_at: list[tuple[float, float]] = field(default_factory=list)
+
+
+def _time_limit(path_s: np.ndarray, p: DWAParams) -> float:
+    """Seconds a plan may take: 30 s plus three times its length at full speed."""
+    return 30.0 + 3.0 * float(path_s[-1]) / p.max_vel_x
 
 
 def _new_plan(run: _Run, plan: np.ndarray, costmap: Costmap, allow_unknown: bool,
-              pose: np.ndarray, t: float) -> None:
-    """Drive along a new global plan from the current pose (controller memory reset)."""
+              pose: np.ndarray, t: float, p: DWAParams) -> None:
+    """Drive along a new global plan from the current pose (controller memory reset).
+
+    The run's time limit grows when the new plan needs more time than is left
+    (a detour round a passage the robot could not pass).
+    """
     run.path = densify(np.asarray(plan, dtype=float)[:, :2], costmap.resolution / 4.0)
     pindex, ps = path_fields(costmap.shape, run.path, costmap.resolution, costmap.origin)
-    run.grid = LocalGrid(costmap.costs, costmap.resolution, costmap.origin, allow_unknown,
+    costs = costmap.costs
+    if run.blocked is not None:
+        costs = costs.copy()
+        costs[run.blocked] = LETHAL_OBSTACLE
+    run.grid = LocalGrid(costs, costmap.resolution, costmap.origin, allow_unknown,
                          path_xy=run.path, path_index=pindex, path_s=ps)
     run.ctl = _Controller(lock_pose=pose.copy(), moved_from=pose[:2].copy(), moved_at=t)
+    if not run.fixed_limit:
+        run.limit = max(run.limit, t + _time_limit(ps, p))
 
 
 def _replan(run: _Run, replan: ReplanFn | None, costmap: Costmap, allow_unknown: bool,
-            pose: np.ndarray, t: float) -> bool:
-    """Replan from the current pose (move_base's PLANNING state); False when no plan exists."""
+            pose: np.ndarray, t: float, p: DWAParams) -> bool:
+    """Replan from the current pose (move_base's PLANNING state); False when no plan exists.
+
+    With closed passages (``run.blocked``) the plan keeps out of them; when
+    that leaves no plan, they are opened again and the plan may use them.
+    """
     if replan is None:
         run.ctl = _Controller(lock_pose=pose.copy(), moved_from=pose[:2].copy(), moved_at=t,
                               progress=run.ctl.progress)
         return True
-    plan = replan(pose)
+    plan = replan(pose, run.blocked)
+    if (plan is None or len(plan) < 2) and run.blocked is not None:
+        run.blocked = None  # the closed passages were the only way: try them again
+        plan = replan(pose, None)
     if plan is None or len(plan) < 2:
         return False
     run.replans += 1
-    _new_plan(run, plan, costmap, allow_unknown, pose, t)
+    _new_plan(run, plan, costmap, allow_unknown, pose, t, p)
     return True
+
+
+def _close_failed_passage(run: _Run, pose: np.ndarray, costmap: Costmap,
+                          oscillation_distance: float) -> None:
+    """After a second recovery at the same place, close the narrow passage ahead.
+
+    The robot is within ``oscillation_distance`` of where the previous recovery
+    started: that recovery and its replan gave the same way back. :func:`mapcal.nav.recovery.blocked_passage` closes it for
+    the planner and the local planner for the rest of the run (kept through
+    ``clear_costmap``: the map has no sensor marks to clear, this is the run's
+    memory of where the robot could not pass).
+    """
+    if len(run.events) < 2 or run.events[-1].trigger == "planner" or run.grid.path_s is None:
+        return
+    last, before = run.events[-1], run.events[-2]
+    if math.hypot(last.x - before.x, last.y - before.y) >= oscillation_distance:
+        return  # the robot got elsewhere between the two recoveries
+    found = blocked_passage(run.path, run.grid.path_s, run.ctl.progress, pose, costmap)
+    if found is None:
+        return
+    mask, where = found
+    run.blocked = mask if run.blocked is None else run.blocked | mask
+    run.blocked_at.append(where)
 
 
 def _trigger(run: _Run, pose: np.ndarray, t: float, rp: RecoveryParams) -> str | None:
     """Which recovery trigger fired this period, if any (move_base's checks)."""
-    if np.hypot(*(pose[:2] - run.osc_pose[:2])) >= rp.oscillation_distance:
+    turned = rp.required_movement_angle > 0 and \
+        abs(wrap_angle(pose[2] - run.osc_pose[2])) >= rp.required_movement_angle
+    if np.hypot(*(pose[:2] - run.osc_pose[:2])) >= rp.oscillation_distance or turned:
         run.osc_pose, run.osc_time = pose.copy(), t
         run.recovery_index = 0  # progress: the next recovery starts the sequence again
     if run.plan_failed_since is not None and t - run.plan_failed_since >= rp.planner_patience:
@@ -368,15 +424,20 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     allow_unknown : bool
         Whether the local planner may drive through unknown cells.
     max_time : float, optional
-        Time limit, s (default ``30 + 3 * plan length / max_vel_x``), extended by
-        the time every recovery took, its trigger's wait included.
+        Time limit, s (default ``30 + 3 * plan length / max_vel_x``, renewed from
+        the replan's time for a longer plan), extended by the time every recovery
+        took, its trigger's wait included.
     recovery : RecoveryParams, optional
         Progress checks and recovery behaviours (:mod:`mapcal.nav.recovery`;
         defaults: move_base / Nav2).
     replan : callable, optional
-        ``replan(pose) -> plan or None``: a new global plan from the current
-        pose, used after every recovery (without it the robot keeps the first
-        plan and only its controller memory is reset).
+        ``replan(pose, blocked) -> plan or None``: a new global plan from the
+        current pose keeping out of the ``blocked`` cells (bool (H, W) or None),
+        used after every recovery (without it the robot keeps the first plan and
+        only its controller memory is reset). After the second recovery in a row
+        without progress the narrow passage ahead is closed
+        (:func:`mapcal.nav.recovery.blocked_passage`) and the robot looks for
+        another way; when there is none, the passage opens again.
     progress : callable, optional
         ``progress("simulate", fraction of the time limit)`` once per simulated second.
 
@@ -391,9 +452,9 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     pose = np.asarray(start, dtype=float).copy()
     run = _Run(path=np.empty((0, 2)), grid=LocalGrid(costmap.costs, costmap.resolution, costmap.origin),
                ctl=_Controller(), osc_pose=pose.copy())
-    _new_plan(run, plan, costmap, allow_unknown, pose, 0.0)
-    assert run.grid.path_s is not None
-    base_limit = max_time if max_time is not None else 30.0 + 3.0 * float(run.grid.path_s[-1]) / p.max_vel_x
+    if max_time is not None:
+        run.limit, run.fixed_limit = float(max_time), True
+    _new_plan(run, plan, costmap, allow_unknown, pose, 0.0, p)
     radius = costmap.params.collision_radius
     reach = radius + 0.5
     goal = np.asarray(goal_xy, dtype=float)
@@ -402,10 +463,10 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     min_clear, collisions, in_collision = reach - radius, 0, False
     steps_per_report = max(1, int(round(1.0 / dt)))
     step = 0
-    while t < base_limit + run.extra_time:
+    while t < run.limit + run.extra_time:
         step += 1
         if step % steps_per_report == 0:
-            report(progress, "simulate", t / (base_limit + run.extra_time))
+            report(progress, "simulate", t / (run.limit + run.extra_time))
         dist_goal = float(np.hypot(*(goal - pose[:2])))
         latched = latched or dist_goal <= p.xy_goal_tolerance
         if latched:
@@ -419,7 +480,11 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
             run.extra_time += dt
             if finished:
                 run.behavior = None
-                ok = _replan(run, replan, costmap, allow_unknown, pose, t)
+                # the progress check starts afresh (Nav2 resets its progress checker for the
+                # new FollowPath): the behaviour's own turning and backing up is no progress
+                run.osc_pose, run.osc_time = pose.copy(), t
+                _close_failed_passage(run, pose, costmap, rp.oscillation_distance)
+                ok = _replan(run, replan, costmap, allow_unknown, pose, t, p)
                 run.plan_failed_since = None if ok else t
         else:
             trig = _trigger(run, pose, t, rp)
@@ -430,7 +495,7 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
                     break
                 v, w = math.copysign(max(0.0, abs(vel[0]) - p.acc_lim_x * dt), vel[0]), 0.0
             elif run.plan_failed_since is not None:
-                ok = _replan(run, replan, costmap, allow_unknown, pose, t)
+                ok = _replan(run, replan, costmap, allow_unknown, pose, t, p)
                 run.plan_failed_since = None if ok else run.plan_failed_since
                 v, w = 0.0, 0.0
             else:
@@ -450,7 +515,8 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
                             final_yaw_error=yaw_error, time_s=round(t, 6),
                             min_clearance_m=float(min_clear), collisions=collisions,
                             trajectory=np.asarray(traj), reason=reason,
-                            recoveries=tuple(run.events), replans=run.replans)
+                            recoveries=tuple(run.events), replans=run.replans,
+                            blocked_passages=tuple(run.blocked_at))
 
 
 def _where(pose: np.ndarray, final_err: float, costmap: Costmap) -> str:

@@ -204,12 +204,16 @@ def make_planner(occ_map: OccupancyMap, *, planner: str | None = "dijkstra", sim
     """A ``plan(start, goal_label)`` function planning on ``occ_map`` (see ``plan_route``).
 
     ``planner`` None takes the parameter file's choice (``params.global_planner``), else dijkstra.
+    numba and the route kernels start loading in a background thread here, so the
+    session's first query does not wait for them (:func:`mapcal.nav.jit.preload_in_background`).
     """
+    from mapcal.nav.jit import preload_in_background
     from mapcal.nav.route import PLANNERS, plan_route
 
     planner = planner or (params.global_planner if params is not None else None) or "dijkstra"
     if planner not in PLANNERS:
         raise InputError(f"--planner {planner!r} is not a planner; use one of {', '.join(PLANNERS)}")
+    preload_in_background()
 
     def plan(start: Pose, goal: Label) -> Any:
         return plan_route(occ_map, as_plan_pose(start), as_plan_pose(goal.pose), params=params,

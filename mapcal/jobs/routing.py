@@ -347,6 +347,10 @@ def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
     from mapcal.gridmap import load_map
     from mapcal.nav.route import plan_route
 
+    if options.cache is None:  # every route then builds a costmap: load numba while the map is read
+        from mapcal.nav.jit import preload_in_background
+
+        preload_in_background()
     labels = None
     if labels_path is not None:
         from mapcal.semantic.labels import load_labels

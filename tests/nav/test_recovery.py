@@ -39,7 +39,7 @@ def test_replanning_after_a_recovery_reaches_the_goal(office_map):
     cm = good.costmap
     calls = []
 
-    def replan(pose: np.ndarray) -> np.ndarray:
+    def replan(pose: np.ndarray, blocked: np.ndarray | None = None) -> np.ndarray:
         calls.append(pose.copy())
         return plan_route(office_map, tuple(pose[:2]), (3.5, -1.0)).waypoints[:, :2]
 

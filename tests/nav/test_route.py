@@ -105,7 +105,7 @@ def test_json_dict_keys(office_map):
     assert d["start"]["id"] == "B01" and d["start"]["yaw"] is None
     assert set(d["simulation"]) == {"arrived", "final_error_m", "final_yaw_error", "time_s",
                                     "min_clearance_m", "collisions", "reason", "recoveries",
-                                    "replans"}
+                                    "replans", "blocked_passages"}
     assert d["simulation"]["recoveries"] == [] and d["simulation"]["replans"] == 0
     assert d["simulation"]["reason"] == "arrived"
     assert d["simulation"]["arrived"] and d["simulation"]["collisions"] == 0
