@@ -5,15 +5,21 @@ pose chosen to stress the local planner and the recovery behaviours:
 
 ``door``
     Two rooms joined by a door 1, 2 or 3 cells wider than the robot's
-    diameter (TurtleBot3 Burger: 0.21 m, i.e. 5, 6 or 7 free cells).
+    diameter (TurtleBot3 Burger: 0.21 m, i.e. 5, 6 or 7 free cells) in a wall
+    1-5 cells thick; in half the scenes the door sits next to a room corner
+    (2-6 cells from the outer wall), so the robot must turn hard before and
+    after it.
 ``uturn``
     A wall (1-3 cells thick) standing from the bottom wall; start and goal on
-    either side of its base, so the robot must go round its tip and turn back.
+    either side of its base, so the robot must go round its tip and turn back
+    - through a gap between the tip and the top wall 4-11 cells (0.2-0.55 m)
+    wider than the robot's diameter (narrower gaps: see the README).
 ``deadend``
-    The start deep in a dead-end corridor, facing its closed end; the goal in
-    the room outside.
+    The start deep in a dead-end corridor 0.30-0.50 m wide, facing its closed
+    end; the goal in the room outside.
 ``facing_wall``
-    The start 0.18-0.30 m from a wall, facing it; the goal behind the robot.
+    The start 0.18-0.26 m from a wall, facing it, with a second wall closing
+    one side (the robot faces a corner); the goal behind the robot.
 
 :func:`hard_scenes` draws them reproducibly from a seed. Poses are map-frame
 (x, y, yaw), metres and radians; every start and goal lies at least
@@ -77,9 +83,13 @@ def _xy(col: float, row: float) -> tuple[float, float]:
 def _door(rng: np.random.Generator, extra: int) -> _Drawn:
     g = _room(6.0, 4.0)
     wall = int(rng.integers(55, 65))
-    thick = int(rng.integers(1, 4))
+    thick = int(rng.integers(1, 6))
     width = ROBOT_DIAMETER_CELLS + extra
-    lo = int(rng.integers(20, 80 - 20 - width))
+    if rng.random() < 0.5:  # next to a corner: top or bottom of the wall
+        gap = int(rng.integers(2, 7))
+        lo = 3 + gap if rng.random() < 0.5 else 80 - 3 - gap - width
+    else:
+        lo = int(rng.integers(20, 80 - 20 - width))
     g[:, wall:wall + thick] = 100
     g[lo:lo + width, wall:wall + thick] = 0
     sx, sy = _xy(rng.uniform(14, wall - 14), rng.uniform(12, 68))
@@ -92,7 +102,7 @@ def _uturn(rng: np.random.Generator) -> _Drawn:
     g = _room(4.0, 4.0)
     wall = int(rng.integers(36, 44))
     thick = int(rng.integers(1, 4))
-    gap = int(rng.integers(10, 24))  # cells between the tip and the top wall
+    gap = ROBOT_DIAMETER_CELLS + int(rng.integers(4, 12))  # cells between the tip and the top wall
     g[:80 - 3 - gap, wall:wall + thick] = 100
     row = rng.uniform(10, 30)
     sx, sy = _xy(wall - rng.uniform(6, 12), row)
@@ -103,13 +113,13 @@ def _uturn(rng: np.random.Generator) -> _Drawn:
 
 def _deadend(rng: np.random.Generator) -> _Drawn:
     g = _room(6.0, 4.0)
-    width = int(rng.integers(9, 14))  # corridor, free cells
+    width = int(rng.integers(6, 11))  # corridor, free cells (0.30-0.50 m)
     mid = 40
     lo, hi = mid - width // 2, mid - width // 2 + width
     x0 = 70  # the corridor runs from x0 to the right wall
     g[3:lo, x0:] = 100
     g[hi:-3, x0:] = 100
-    sx, sy = _xy(rng.uniform(108, 112), rng.uniform(lo + 3.5, hi - 4.5))
+    sx, sy = _xy(rng.uniform(108, 112), rng.uniform(lo + 2.5, hi - 3.5))
     gx, gy = _xy(rng.uniform(12, 50), rng.uniform(12, 68))
     yaw = rng.uniform(-0.4, 0.4)  # facing the closed end (+x)
     return g, (sx, sy, yaw), (gx, gy, rng.uniform(-math.pi, math.pi)), \
@@ -120,8 +130,11 @@ def _facing_wall(rng: np.random.Generator) -> _Drawn:
     g = _room(5.0, 4.0)
     wall = int(rng.integers(55, 70))
     g[20:60, wall:wall + 3] = 100  # a free-standing wall segment
-    dist = rng.uniform(0.18, 0.30)
+    dist = rng.uniform(0.18, 0.26)
     row = rng.uniform(28, 52)
+    side = int(rng.integers(0, 2))  # a second wall closing one side: the robot faces a corner
+    arm = round(row + (0.25 if side else -0.25) / RES) + (0 if side else -2)
+    g[arm:arm + 3, wall - 12:wall] = 100
     sx, sy = wall * RES - dist, (row + 0.5) * RES
     yaw = rng.uniform(-0.25, 0.25)  # facing the wall (+x)
     gx, gy = _xy(rng.uniform(12, wall - 30), rng.uniform(12, 68))
