@@ -126,7 +126,8 @@ class FieldCache:
             return None
         try:
             meta = json.loads(meta_path.read_bytes()[:1 << 20])
-            arr = np.load(path, mmap_mode="c", allow_pickle=False)  # copy-on-write: writeable, never written back
+            # copy-on-write: a writeable array (the compiled descent takes it as it is), never written back
+            arr = np.load(path, mmap_mode="c", allow_pickle=False)
         except (OSError, ValueError, EOFError, TypeError) as exc:
             self._discard(kind, key, f"unreadable ({type(exc).__name__})")
             return None

@@ -91,7 +91,7 @@ def _preload() -> None:
         lut = traversal_lut(NavfnParams())
         pot = bucket_potential(padded, lut, (5, 5))
         descend_padded(pot, padded, lut, (5, 4), use_kernel=True)
-    except Exception:  # noqa: BLE001 - a warm-up only: the real call reports any problem
+    except Exception:  # a warm-up only: the real call reports any problem
         pass
 
 

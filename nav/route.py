@@ -211,7 +211,8 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
                        "in --params")
 
 
-def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int]) -> str:
+def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int],
+                        start_xy: tuple[float, float] | None = None) -> str:
     """Explain why no path connects s and g: enclosed, or blocked only by inflation.
 
     When the two ends lie in different obstacle-free regions, the message names
@@ -235,15 +236,17 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
         if lab2[s] == lab2[g]:
             return ("goal unreachable: the only connections cross unknown space; "
                     "set allow_unknown: true in --params to plan through it")
-    return _enclosed_end(labels, cm, s, g)
+    return _enclosed_end(labels, cm, s, g, start_xy)
 
 
-def _enclosed_end(labels: np.ndarray, cm: Costmap, s: tuple[int, int], g: tuple[int, int]) -> str:
+def _enclosed_end(labels: np.ndarray, cm: Costmap, s: tuple[int, int], g: tuple[int, int],
+                  start_xy: tuple[float, float] | None) -> str:
     """The 'enclosed' message naming the end (start or goal) whose free region is the smaller."""
     area_s, area_g = (int(np.count_nonzero(labels == labels[c])) for c in (s, g))
     cell_m2 = cm.resolution ** 2
     if area_s < area_g:
-        x, y = (float(v) for v in cell_to_map(np.array(s), cm.resolution, cm.origin))
+        x, y = start_xy if start_xy is not None else \
+            (float(v) for v in cell_to_map(np.array(s), cm.resolution, cm.origin))
         return (f"goal unreachable: the start ({x:.2f}, {y:.2f}) is enclosed - its obstacle-free "
                 f"region ({area_s * cell_m2:.2f} m^2) does not reach the goal's "
                 f"({area_g * cell_m2:.2f} m^2); is the start outside the building or inside an "
@@ -323,7 +326,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     if cache is not None:
         notes.extend(cache.notes)
     if not math.isfinite(cost):
-        notes.append(_unreachable_reason(cm, p, s, g))
+        notes.append(_unreachable_reason(cm, p, s, g, s_pose[:2]))
         ms = (time.perf_counter() - t0) * 1e3
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
                            length_m=0.0, cost=math.inf, plan_ms=ms,

@@ -341,8 +341,9 @@ def _close_failed_passage(run: _Run, pose: np.ndarray, costmap: Costmap,
     """After a second recovery at the same place, close the narrow passage ahead.
 
     The robot is within ``oscillation_distance`` of where the previous recovery
-    started: that recovery and its replan gave the same way back. :func:`mapcal.nav.recovery.blocked_passage` closes it for
-    the planner and the local planner for the rest of the run (kept through
+    started: that recovery and its replan gave the same way back.
+    :func:`mapcal.nav.recovery.blocked_passage` closes it for the planner and
+    the local planner for the rest of the run (kept through
     ``clear_costmap``: the map has no sensor marks to clear, this is the run's
     memory of where the robot could not pass).
     """

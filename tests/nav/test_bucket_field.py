@@ -131,3 +131,27 @@ def test_kernels_compile_without_a_writable_cache(monkeypatch):
         numba.njit(cache=True)(twice)
     kernel = compiled(twice)
     assert kernel(21) == 42
+
+
+@settings(max_examples=15, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), density=st.floats(0.0, 0.3))
+def test_python_descent_takes_the_kernels_cells(seed, density):
+    """The numba-free descent (cache hits in a fresh process) is the kernel's, step for step."""
+    costs = random_costs(seed, density=density)
+    params = NavfnParams()
+    ends = pick(costs, params, np.random.default_rng(seed))
+    if not ends:
+        return
+    goal, start = ends
+    padded, lut = pad_costs(costs), traversal_lut(params)
+    pot = bucket_potential(padded, lut, goal)
+    if not math.isfinite(pot[start[0] + 1, start[1] + 1]):
+        return
+    kernel = descend_padded(pot, padded, lut, start, use_kernel=True)
+    plain = descend_padded(pot, padded, lut, start, use_kernel=False)
+    np.testing.assert_array_equal(plain, kernel)
+    stalled = pot.copy()
+    stalled[tuple(np.array(kernel[len(kernel) // 2]) + 1)] = np.inf  # break the field mid-way
+    if len(kernel) > 2:
+        with pytest.raises(ValueError, match="stalled|no path"):
+            descend_padded(stalled, padded, lut, start, use_kernel=False)

@@ -4,14 +4,20 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 
 from mapcal.errors import ParamsError
+from mapcal.gridmap import OccupancyMap
+from mapcal.nav import planners
+from mapcal.nav.bucket_field import pad_costs, traversal_lut
 from mapcal.nav.costmap import build_costmap
-from mapcal.nav.recovery import RecoveryParams, behavior_name, start_behavior
+from mapcal.nav.dijkstra import passable_cells
+from mapcal.nav.planners import PlanRequest
+from mapcal.nav.recovery import RecoveryParams, behavior_name, blocked_passage, start_behavior
 from mapcal.nav.ros_params import NavParams, nav_params_from_mapping
-from mapcal.nav.route import plan_route
+from mapcal.nav.route import _replanner, plan_route  # _replanner: the simulation's replanning
 from mapcal.nav.sim import simulate
 
 FAST = RecoveryParams(oscillation_timeout=4.0, oscillation_distance=0.3, number_of_retries=3)
@@ -98,3 +104,82 @@ def test_ros_names_of_the_behaviours():
     assert behavior_name("BackUp".lower().replace("backup", "back_up")) == "backup"
     with pytest.raises(ParamsError, match="recovery_behaviors.*dance"):
         nav_params_from_mapping({"recovery_behaviors": ["dance"]})
+
+
+def two_door_map() -> OccupancyMap:
+    """6 x 4 m, a wall at col 60 with a narrow door (5 cells, one passable column) near the
+    start and a wide door (20 cells) far away."""
+    g = np.zeros((80, 120), np.int8)
+    g[[0, 1, 2, -3, -2, -1], :] = 100
+    g[:, [0, 1, 2, -3, -2, -1]] = 100
+    g[:, 60:62] = 100
+    g[20:25, 60:62] = 0   # narrow door
+    g[55:75, 60:62] = 0   # wide door
+    return OccupancyMap.from_occupancy_grid(g, 0.05, (0.0, 0.0, 0.0))
+
+
+def test_blocked_passage_closes_the_narrow_door_ahead_and_keeps_the_robot_free():
+    occ = two_door_map()
+    r = plan_route(occ, (2.0, 1.1), (4.0, 1.1))
+    cm = r.costmap
+    assert r.reachable
+    path = r.waypoints[:, :2]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+    pose = np.array([2.5, 1.1, 0.0])
+    progress = int(np.argmin(np.hypot(*(path - pose[:2]).T)))
+    mask, (x, y) = blocked_passage(path, s, progress, pose, cm)
+    assert 3.0 <= x <= 3.1 and 1.0 <= y <= 1.25  # the narrow door (cols 60-61, rows 20-24)
+    robot = cm.cell_of(pose[:2])
+    assert not mask[robot[0], robot[1]]
+    closed = cm.costs.copy()
+    closed[mask] = 254
+    open_cells = passable_cells(closed, NavParams().planner)
+    _, lab = cv2.connectedComponents(open_cells.astype(np.uint8))
+    a, b = cm.cell_of(np.array([2.0, 1.1])), cm.cell_of(np.array([4.0, 1.1]))
+    assert lab[a[0], a[1]] == lab[b[0], b[1]]  # still connected: through the wide door
+    assert not open_cells[20:25, 60:62].any()  # the narrow door is closed
+
+
+def test_replan_keeps_out_of_blocked_cells_with_the_chosen_planner(monkeypatch):
+    """After a recovery the simulation replans with the user's planner, round closed passages."""
+    occ = two_door_map()
+    used = []
+    real = planners.get_planner("astar")
+    spec = planners.PlannerSpec("astar", real.description,
+                                lambda req: (used.append(req.start_rc), real.plan(req))[1])
+    monkeypatch.setattr("mapcal.nav.route.get_planner", lambda name: spec)
+    r = plan_route(occ, (2.0, 1.1), (4.0, 1.1), planner="astar")
+    cm, p = r.costmap, NavParams()
+    passable = passable_cells(cm.costs, p.planner)
+    g = tuple(cm.cell_of(np.array([4.0, 1.1])))
+    req = PlanRequest(costmap=cm, costs_padded=pad_costs(cm.costs), lut=traversal_lut(p.planner),
+                      passable=passable, start_rc=tuple(cm.cell_of(np.array([2.0, 1.1]))), goal_rc=g,
+                      start_pose=(2.0, 1.1, math.nan), goal_pose=(4.0, 1.1, math.nan), params=p)
+    replan = _replanner(spec, req, (4.0, 1.1), p)
+    n = len(used)
+    pose = np.array([2.5, 1.1, 0.0])
+    direct = replan(pose, None)
+    path = r.waypoints[:, :2]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+    mask, _ = blocked_passage(path, s, int(np.argmin(np.hypot(*(path - pose[:2]).T))), pose, cm)
+    detour = replan(pose, mask)
+    assert len(used) == n + 2  # both replans went through the chosen planner (A*)
+    assert direct[:, 1].max() < 1.6 and detour[:, 1].max() > 2.7  # the detour takes the wide door
+    cells = cm.cell_of(detour)
+    assert not mask[cells[:, 0], cells[:, 1]].any()
+    np.testing.assert_allclose(detour[0], pose[:2])
+    np.testing.assert_allclose(detour[-1], [4.0, 1.1])
+
+
+def test_nav2_progress_checker_is_the_oscillation_check():
+    """Nav2's progress checker keys land on move_base's names; the defaults are Nav2's."""
+    assert (RecoveryParams().oscillation_timeout, RecoveryParams().oscillation_distance) == (10.0, 0.5)
+    doc = {"controller_server": {"ros__parameters": {
+        "progress_checker_plugins": ["progress_checker"],
+        "progress_checker": {"plugin": "nav2_controller::PoseProgressChecker",
+                             "required_movement_radius": 0.4, "movement_time_allowance": 12.0}}}}
+    p = nav_params_from_mapping(doc).recovery
+    assert (p.oscillation_timeout, p.oscillation_distance, p.required_movement_angle) == (12.0, 0.4, 0.5)
+    doc["controller_server"]["ros__parameters"]["progress_checker"]["movement_time_allowance"] = -1.0
+    with pytest.raises(ParamsError, match="movement_time_allowance"):
+        nav_params_from_mapping(doc)

@@ -131,3 +131,12 @@ def test_planner_errors_are_one_family_and_still_importable_from_route():
     for name in ("StartOutsideMap", "GoalOutsideMap", "PoseOccupied"):
         cls = getattr(errors, name)
         assert getattr(route, name) is cls and issubclass(cls, errors.PlanningError)
+
+
+def test_enclosed_start_is_named_not_the_goal(office_map):
+    """A start inside the closed box (as a start outside the building): the message blames the start."""
+    r = plan_route(office_map, (-0.1, 1.1), (0.0, -1.0))
+    assert not r.reachable and "enclosed" in r.notes[-1]
+    assert "the start (-0.1" in r.notes[-1] and "outside the building" in r.notes[-1]
+    goal_side = plan_route(office_map, (0.0, -1.0), (-0.1, 1.1))
+    assert "the start (" not in goal_side.notes[-1] and "the goal's region" in goal_side.notes[-1]

@@ -1,0 +1,39 @@
+"""numba start-up: a route from the cache needs no kernel; the preload thread loads them."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+from mapcal.gridmap import save_map
+from mapcal.nav.route import plan_route
+
+
+def test_cache_hit_in_a_fresh_process_does_not_import_numba(tmp_path, office_map):
+    save_map(office_map, tmp_path / "map.yaml")
+    first = plan_route(office_map, (0.0, -1.0), (3.5, -1.0), cache_dir=tmp_path / "cache")
+    script = textwrap.dedent(f"""
+        import sys
+        from mapcal.gridmap import load_map
+        from mapcal.nav.route import plan_route
+        r = plan_route(load_map({str(tmp_path / 'map.yaml')!r}), (0.0, -1.0), (3.5, -1.0),
+                       cache_dir={str(tmp_path / 'cache')!r})
+        print(r.cost, "numba" in sys.modules)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=tmp_path, check=True).stdout.split()
+    assert float(out[0]) == first.cost and out[1] == "False"
+
+
+def test_preload_thread_loads_numba_in_a_fresh_process(tmp_path):
+    script = textwrap.dedent("""
+        import sys
+        from mapcal.nav.jit import preload_in_background
+        thread = preload_in_background()
+        thread.join()
+        print("numba" in sys.modules, preload_in_background() is None)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=tmp_path, check=True).stdout.split()
+    assert out == ["True", "True"]
