@@ -102,10 +102,11 @@ def corner_cells(cm_costs: np.ndarray, n: int) -> tuple[tuple[int, int], tuple[i
 
 
 def fresh_route(yaml_path: Path, start_xy: tuple[float, float], goal_xy: tuple[float, float],
-                env: dict[str, str] | None = None) -> dict:
+                env: dict[str, str] | None = None, extra: tuple[str, ...] = ()) -> dict:
     """``mapcal route --json`` in a new process: its plan_ms, wall time and peak memory (wait4's max RSS)."""
     cmd = [sys.executable, "-m", "mapcal", "route", "--map", str(yaml_path), "--from",
-           f"{start_xy[0]:.3f},{start_xy[1]:.3f}", "--to", f"{goal_xy[0]:.3f},{goal_xy[1]:.3f}", "--json"]
+           f"{start_xy[0]:.3f},{start_xy[1]:.3f}", "--to", f"{goal_xy[0]:.3f},{goal_xy[1]:.3f}", "--json",
+           *extra]
     full_env = {**os.environ, **(env or {})}
     t0 = time.perf_counter()
     r, w = os.pipe()
@@ -204,9 +205,15 @@ def bench_numba() -> None:
         env = {"NUMBA_CACHE_DIR": str(Path(tmp) / "numba-cache")}
         cold = fresh_route(Path(tmp) / "office.yaml", sxy, gxy, env)
         warm = fresh_route(Path(tmp) / "office.yaml", sxy, gxy, env)
+        cache = ("--cache", str(Path(tmp) / "route-cache"))
+        miss = fresh_route(Path(tmp) / "office.yaml", sxy, gxy, env, cache)
+        hit = fresh_route(Path(tmp) / "office.yaml", sxy, gxy, env, cache)
     print(f"  mapcal route at {n}^2 in a fresh process: cold (empty cache, compiles): plan_ms "
           f"{cold['plan_ms']:.0f}, wall {cold['wall_s']:.2f} s; warm (cache loaded): plan_ms "
           f"{warm['plan_ms']:.0f}, wall {warm['wall_s']:.2f} s")
+    print(f"  with --cache: first query (fills it) plan_ms {miss['plan_ms']:.0f}, wall "
+          f"{miss['wall_s']:.2f} s; repeated query (route cache hit, no numba) plan_ms "
+          f"{hit['plan_ms']:.0f}, wall {hit['wall_s']:.2f} s")
 
 
 def bench_cache(n: int, queries: int) -> None:

@@ -26,6 +26,19 @@ Behaviours (Nav2 behaviour names; move_base's recovery types map onto them):
 ``wait``
     Nav2 Wait: stand still for ``wait_duration`` seconds (useful with moving
     obstacles; in the static simulation it only lets time pass).
+
+Progress is Nav2's progress checker (``movement_time_allowance`` 10 s,
+``required_movement_radius`` 0.5 m, read into move_base's names
+``oscillation_timeout`` / ``oscillation_distance``); it restarts after every
+recovery, so a behaviour's own turning or backing up is not progress.
+
+A place the robot cannot get past: when a recovery starts within
+``oscillation_distance`` of where the previous one started, the replan after
+it closes the narrowest passage of the plan ahead (:func:`blocked_passage`,
+only when it is narrow: a passage one or two cells wider than the robot's
+inscribed circle, which a global planner takes but no DWA arc may follow, as
+the one-cell channel of unknown cells between inscribed ones on intel_lab) and
+the robot takes another way; when no other way exists the passage opens again.
 """
 
 from __future__ import annotations

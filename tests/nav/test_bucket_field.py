@@ -150,8 +150,13 @@ def test_python_descent_takes_the_kernels_cells(seed, density):
     kernel = descend_padded(pot, padded, lut, start, use_kernel=True)
     plain = descend_padded(pot, padded, lut, start, use_kernel=False)
     np.testing.assert_array_equal(plain, kernel)
-    stalled = pot.copy()
-    stalled[tuple(np.array(kernel[len(kernel) // 2]) + 1)] = np.inf  # break the field mid-way
-    if len(kernel) > 2:
-        with pytest.raises(ValueError, match="stalled|no path"):
-            descend_padded(stalled, padded, lut, start, use_kernel=False)
+    broken = pot.copy()  # a field that is not exact: both stall (or detour) alike
+    broken[tuple(np.array(kernel[len(kernel) // 2]) + 1)] += 1e6
+
+    def outcome(use_kernel: bool) -> str:
+        try:
+            return repr(descend_padded(broken, padded, lut, start, use_kernel=use_kernel).tolist())
+        except ValueError as exc:
+            return str(exc)
+
+    assert outcome(False) == outcome(True)
