@@ -171,7 +171,7 @@ def _checksum(arr: np.ndarray) -> str:
     flat = np.ascontiguousarray(arr).reshape(-1).view(np.uint8)
     step = 1 << 24
     for i in range(0, flat.size, step):
-        h.update(memoryview(flat[i:i + step]))  # no copy of the slice
+        h.update(flat[i:i + step].data)  # the slice's buffer, no copy
     return h.hexdigest()
 
 
