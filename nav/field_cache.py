@@ -126,7 +126,8 @@ class FieldCache:
             return None
         try:
             meta = json.loads(meta_path.read_bytes()[:1 << 20])
-            arr = np.load(path, mmap_mode="r", allow_pickle=False)
+            # copy-on-write: a writeable array (the compiled descent takes it as it is), never written back
+            arr = np.load(path, mmap_mode="c", allow_pickle=False)
         except (OSError, ValueError, EOFError, TypeError) as exc:
             self._discard(kind, key, f"unreadable ({type(exc).__name__})")
             return None
@@ -170,7 +171,7 @@ def _checksum(arr: np.ndarray) -> str:
     flat = np.ascontiguousarray(arr).reshape(-1).view(np.uint8)
     step = 1 << 24
     for i in range(0, flat.size, step):
-        h.update(flat[i:i + step].tobytes())
+        h.update(flat[i:i + step].data)  # the slice's buffer, no copy
     return h.hexdigest()
 
 

@@ -131,3 +131,32 @@ def test_kernels_compile_without_a_writable_cache(monkeypatch):
         numba.njit(cache=True)(twice)
     kernel = compiled(twice)
     assert kernel(21) == 42
+
+
+@settings(max_examples=15, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), density=st.floats(0.0, 0.3))
+def test_python_descent_takes_the_kernels_cells(seed, density):
+    """The numba-free descent (cache hits in a fresh process) is the kernel's, step for step."""
+    costs = random_costs(seed, density=density)
+    params = NavfnParams()
+    ends = pick(costs, params, np.random.default_rng(seed))
+    if not ends:
+        return
+    goal, start = ends
+    padded, lut = pad_costs(costs), traversal_lut(params)
+    pot = bucket_potential(padded, lut, goal)
+    if not math.isfinite(pot[start[0] + 1, start[1] + 1]):
+        return
+    kernel = descend_padded(pot, padded, lut, start, use_kernel=True)
+    plain = descend_padded(pot, padded, lut, start, use_kernel=False)
+    np.testing.assert_array_equal(plain, kernel)
+    broken = pot.copy()  # a field that is not exact: both stall (or detour) alike
+    broken[tuple(np.array(kernel[len(kernel) // 2]) + 1)] += 1e6
+
+    def outcome(use_kernel: bool) -> str:
+        try:
+            return repr(descend_padded(broken, padded, lut, start, use_kernel=use_kernel).tolist())
+        except ValueError as exc:
+            return str(exc)
+
+    assert outcome(False) == outcome(True)
