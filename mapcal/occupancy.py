@@ -7,6 +7,7 @@ images) both use it.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from mapcal.errors import InputError
@@ -59,9 +60,22 @@ def occupancy_from_image(pixels: np.ndarray, *, mode: str = "trinary", negate: b
 def _occupancy_nav2(px: np.ndarray, mode: str, negate: bool, occ_th: float,
                     free_th: float) -> np.ndarray:
     gray, alpha = luminance(px)
+    # the value depends on the gray level alone: apply the rule to the 256 levels, then look up
+    levels = _nav2_levels(mode, negate, occ_th, free_th)
+    if gray.size == 0:
+        out = levels[gray]
+    else:  # cv2's table look-up: several times numpy's fancy indexing on a map
+        out = cv2.LUT(np.ascontiguousarray(gray), levels.view(np.uint8)).view(np.int8)
+    if alpha is not None and mode != "raw":
+        out[alpha < 255] = -1
+    return out
+
+
+def _nav2_levels(mode: str, negate: bool, occ_th: float, free_th: float) -> np.ndarray:
+    """Nav2 ``map_io``'s OccupancyGrid value of each gray level 0..255 (int8, shape (256,))."""
+    gray = np.arange(256, dtype=np.uint8)
     if mode == "raw":
-        out = np.where(gray <= 100, gray, -1).astype(np.int8)
-        return out
+        return np.where(gray <= 100, gray, -1).astype(np.int8)
     norm = gray.astype(np.float32) / np.float32(255.0)
     if not negate:
         norm = np.float32(1.0) - norm
@@ -75,8 +89,6 @@ def _occupancy_nav2(px: np.ndarray, mode: str, negate: bool, occ_th: float,
         mid = ~occupied & ~free
         ratio = (norm[mid] - free_f) / (occ_f - free_f)
         out[mid] = np.floor(ratio * np.float32(100.0) + np.float32(0.5)).astype(np.int8)
-    if alpha is not None:
-        out[alpha < 255] = -1
     return out
 
 

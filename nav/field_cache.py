@@ -5,7 +5,10 @@ keyed by a SHA-256 of the map's content (OccupancyGrid values, resolution,
 origin), the parameters that shape them and, for fields, the goal cell, so a
 changed map or parameter never reuses a stale entry. Files are ``.npy``
 written atomically and read memory-mapped (path extraction touches only the
-cells along the path). A damaged entry is ignored and recomputed.
+cells along the path). A damaged entry is ignored and recomputed: each entry
+carries CRC-32s of its bytes, checked on every load. They guard against
+damage (a truncated, zeroed or overwritten file), not against someone who can
+write the cache folder, who could as well change the map itself.
 """
 
 from __future__ import annotations
@@ -16,7 +19,9 @@ import io
 import json
 import os
 import shutil
+import zlib
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -45,7 +50,10 @@ def params_digest(*params: DataclassInstance) -> str:
 
 
 #: Format of an entry's description file (bump when the layout changes).
-ENTRY_VERSION = 1
+ENTRY_VERSION = 2
+
+#: Bytes per CRC-32 of an entry (slices are checked in parallel threads).
+CHECKSUM_SLICE = 1 << 22
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,8 +61,8 @@ class FieldCache:
     """A cache folder.
 
     Each entry is ``<kind>-<key>.npy`` (the array) plus ``<kind>-<key>.json``
-    (written last: kind, key, the key's inputs, shape, dtype and the SHA-256
-    of the array's bytes). An entry is used only when its description matches
+    (written last: kind, key, the key's inputs, shape, dtype and the CRC-32
+    of each 4 MiB slice of the array's bytes). An entry is used only when its description matches
     the request and the array's checksum matches; a bad entry (zeroed, NaN,
     random bytes, empty, a folder) is discarded, recomputed and noted in
     :attr:`notes`.
@@ -137,7 +145,7 @@ class FieldCache:
                 or meta.get("dtype") != str(arr.dtype) or tuple(arr.shape) != tuple(shape):
             self._discard(kind, key, "for other inputs or of another shape")
             return None
-        if meta.get("sha256") != _checksum(arr):
+        if meta.get("crc32") != _checksum(arr):
             self._discard(kind, key, "damaged (checksum mismatch)")
             return None
         return arr
@@ -161,18 +169,23 @@ class FieldCache:
                 shutil.rmtree(path, ignore_errors=True)
         atomic_write_bytes(self._file(kind, key), buf.getvalue())
         meta = {"version": ENTRY_VERSION, "kind": kind, "key": key, "shape": list(arr.shape),
-                "dtype": str(arr.dtype), "sha256": _checksum(arr), "inputs": _jsonable(inputs or {})}
+                "dtype": str(arr.dtype), "crc32": _checksum(arr), "inputs": _jsonable(inputs or {})}
         atomic_write_bytes(self._file(kind, key, ".json"), json.dumps(meta, sort_keys=True).encode())
 
 
-def _checksum(arr: np.ndarray) -> str:
-    """SHA-256 of the array's bytes, read in 16 MiB slices (the array may be memory-mapped)."""
-    h = hashlib.sha256()
+def _checksum(arr: np.ndarray) -> list[int]:
+    """CRC-32 of each :data:`CHECKSUM_SLICE`-byte slice of the array's bytes.
+
+    The slices are summed in up to four threads (``zlib.crc32`` releases the
+    GIL), straight from the array's buffer: a memory-mapped entry is read
+    once, without a copy.
+    """
     flat = np.ascontiguousarray(arr).reshape(-1).view(np.uint8)
-    step = 1 << 24
-    for i in range(0, flat.size, step):
-        h.update(flat[i:i + step].data)  # the slice's buffer, no copy
-    return h.hexdigest()
+    slices = [flat[i:i + CHECKSUM_SLICE].data for i in range(0, flat.size, CHECKSUM_SLICE)]
+    if len(slices) < 2:
+        return [zlib.crc32(s) for s in slices]
+    with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1, len(slices))) as pool:
+        return list(pool.map(zlib.crc32, slices))
 
 
 def _jsonable(value: Mapping[str, object]) -> object:

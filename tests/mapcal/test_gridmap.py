@@ -304,3 +304,36 @@ def test_the_callers_array_stays_writeable_and_the_map_does_not_change_with_it()
     assert m.image[0, 0] == 254
     frozen = m.image                    # a read-only array is kept as it is, without a copy
     assert OccupancyMap(image=frozen, resolution=0.05).image is frozen
+
+
+@given(st.integers(0, 2), st.booleans(), st.floats(0.3, 0.99), st.floats(0.0, 0.29),
+       st.booleans(), st.integers(0, 2**32 - 1))
+@settings(max_examples=60, deadline=None, derandomize=True)
+def test_nav2_table_lookup_matches_the_rule_per_pixel(mode_i: int, negate: bool, occ: float,
+                                                      free: float, with_alpha: bool,
+                                                      seed: int) -> None:
+    """The 256-level table gives what map_io's per-pixel arithmetic gives (float32, as Nav2)."""
+    mode = ("trinary", "scale", "raw")[mode_i]
+    rng = np.random.default_rng(seed)
+    gray = rng.integers(0, 256, (7, 9), dtype=np.uint8)
+    alpha = rng.choice(np.array([0, 128, 255], dtype=np.uint8), (7, 9))
+    px = np.dstack([gray, alpha]) if with_alpha else gray
+    got = occupancy_from_image(px, mode=mode, negate=negate, occupied_thresh=occ,
+                               free_thresh=free, dialect="nav2")
+    norm = gray.astype(np.float32) / np.float32(255.0)
+    if not negate:
+        norm = np.float32(1.0) - norm
+    occ_f, free_f = np.float32(occ), np.float32(free)
+    want = np.full(gray.shape, -1, dtype=np.int8)
+    if mode == "raw":
+        want = np.where(gray <= 100, gray, -1).astype(np.int8)
+    else:
+        want[norm >= occ_f] = 100
+        want[norm <= free_f] = 0
+        if mode == "scale":
+            mid = (norm < occ_f) & (norm > free_f)
+            want[mid] = np.floor((norm[mid] - free_f) / (occ_f - free_f) * np.float32(100.0)
+                                 + np.float32(0.5)).astype(np.int8)
+        if with_alpha:
+            want[alpha < 255] = -1
+    np.testing.assert_array_equal(got, want)
