@@ -7,7 +7,6 @@ images) both use it.
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from mapcal.errors import InputError
@@ -65,6 +64,8 @@ def _occupancy_nav2(px: np.ndarray, mode: str, negate: bool, occ_th: float,
     if gray.size == 0:
         out = levels[gray]
     else:  # cv2's table look-up: several times numpy's fancy indexing on a map
+        import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
         out = cv2.LUT(np.ascontiguousarray(gray), levels.view(np.uint8)).view(np.int8)
     if alpha is not None and mode != "raw":
         out[alpha < 255] = -1
