@@ -18,6 +18,34 @@ are radians, counter-clockwise as seen on screen.
 
 The rule itself (claimers, holes, conflicts) is documented, and implemented,
 in :mod:`mapcal.warp.thesis`; the occupancy classes in :mod:`mapcal.warp.classes`.
+
+Engines
+-------
+The keep wall rule (``walls="keep"``) runs on one of two engines that give
+identical images (tests/mapcal/test_warp_engines.py): ``"numpy"``, the method's
+rule then the numpy scatter of the occupied pixels (:mod:`mapcal.warp.walls`),
+and ``"compiled"``, numba kernels (:mod:`mapcal.warp.keep`): one pass over the
+source and, for a shrinking thesis warp, the thesis solver only where free
+meets unknown. The compiled engine is 5-20x faster in a process that has
+numba loaded, but loading it costs a fresh process 1.1-1.2 s (numba's import
+~0.5 s plus its first dispatch and cache load; 7 s once per install while the
+cache is written), more than the whole numpy warp of an ordinary plan.
+``engine="auto"`` (default, :func:`compiled_pays`) therefore takes the
+compiled engine when numba is already loaded, or when the saving it would
+bring, estimated from the source's pixel count, exceeds that load cost:
+
+- a shrinking thesis warp (the numpy solver visits every source pixel): the
+  compiled engine saved 35-50 ns per source pixel at 3000^2, 30-100 ns at
+  4000^2 and 42-69 ns at 6000^2 (thin-wall and office plans of
+  ``benchmarks/warp.py``, 23 deg, scales 0.1-0.8, 2 loaded cores), so it
+  pays from :data:`COMPILED_MIN_PIXELS_SOLVER` = 25 M source pixels
+  (1.2 s / ~48 ns; a 5000 x 5000 px plan);
+- any other keep warp (the kernels replace only the wall scatter): it saved
+  5-20 ns per source pixel (4000^2, scales 0.1-1.37), so it pays from
+  :data:`COMPILED_MIN_PIXELS_SCATTER` = 150 M (1.2 s / 8 ns).
+
+``mapcal calibrate`` on ordinary plans thus never loads numba; its second
+warp (the sensor map) follows the first, numba being loaded or not.
 """
 
 from __future__ import annotations
@@ -29,18 +57,26 @@ import cv2
 import numpy as np
 
 from mapcal.errors import InputError, SizeLimitError
-from mapcal.gridmap import UNKNOWN_GRAY
+from mapcal.gridmap import OCCUPIED_GRAY, UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_TO_GRAY, CODE_UNKNOWN, check_gray, classify, code_lut
 from mapcal.warp.keep import held_mask, shrinks, warp_thesis_keep
 from mapcal.warp.thesis import TIE_TOLERANCE, warp_thesis
-from mapcal.warp.walls import WALL_RULES, wall_cells, wall_cells_kept
+from mapcal.warp.walls import WALL_RULES, held_cell_indices, wall_cells, wall_cells_kept
 
-__all__ = ["METHODS", "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod",
-           "classify", "code_lut", "enlarged_canvas", "rotation_about_centre", "wall_cells",
+__all__ = ["COMPILED_MIN_PIXELS_SCATTER", "COMPILED_MIN_PIXELS_SOLVER", "ENGINES", "METHODS",
+           "MAX_OUTPUT_PIXELS", "TIE_TOLERANCE", "WALL_RULES", "WarpMethod", "classify",
+           "code_lut", "compiled_pays", "enlarged_canvas", "rotation_about_centre", "wall_cells",
            "wall_cells_kept", "warp_map"]
 
 WarpMethod = Literal["thesis", "fast"]
 METHODS: tuple[str, ...] = ("thesis", "fast")
+#: How the keep wall rule runs: ``auto`` (:func:`compiled_pays` decides), ``compiled``
+#: (numba kernels, :mod:`mapcal.warp.keep`) or ``numpy`` (:mod:`mapcal.warp.walls`).
+ENGINES: tuple[str, ...] = ("auto", "compiled", "numpy")
+#: Source pixels from which a shrinking thesis warp loads numba (module docstring, Engines).
+COMPILED_MIN_PIXELS_SOLVER = 25_000_000
+#: Source pixels from which the other keep warps load numba (module docstring, Engines).
+COMPILED_MIN_PIXELS_SCATTER = 150_000_000
 
 #: Largest output image (pixels) warp_map will allocate.
 MAX_OUTPUT_PIXELS = 400_000_000
@@ -177,9 +213,41 @@ def _check_matrix(matrix: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- entry point
+def compiled_pays(src_shape: tuple[int, int], matrix: np.ndarray, method: str) -> bool:
+    """Whether the keep wall rule should run on the compiled kernels (``engine="auto"``).
+
+    Parameters
+    ----------
+    src_shape : (int, int)
+        Source image shape (h, w) in pixels.
+    matrix : ndarray of shape (3, 3)
+        Forward affine map, source pixel -> output pixel.
+    method : {"thesis", "fast"}
+        The warp method.
+
+    Returns
+    -------
+    bool
+        True when numba is already loaded in this process (a kernel call then
+        costs no start-up), or when the source has at least
+        :data:`COMPILED_MIN_PIXELS_SOLVER` pixels (a shrinking thesis warp,
+        whose numpy solver the kernels replace) or
+        :data:`COMPILED_MIN_PIXELS_SCATTER` pixels (otherwise: the kernels
+        replace only the wall scatter); module docstring, Engines.
+    """
+    from mapcal.nav.jit import numba_loaded
+
+    if numba_loaded():
+        return True
+    pixels = int(src_shape[0]) * int(src_shape[1])
+    if method == "thesis" and shrinks(matrix):
+        return pixels >= COMPILED_MIN_PIXELS_SOLVER
+    return pixels >= COMPILED_MIN_PIXELS_SCATTER
+
+
 def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *,
              method: str = "thesis", occupied_thresh: float = 0.65, free_thresh: float = 0.196,
-             negate: bool = False, walls: str = "keep") -> np.ndarray:
+             negate: bool = False, walls: str = "keep", engine: str = "auto") -> np.ndarray:
     """Warp an 8-bit map image by a forward affine matrix into a trinary map image.
 
     Parameters
@@ -208,11 +276,14 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         pixel (its centre rounds into the cell) is occupied, whatever the
         method's rule gives - thin walls survive shrinking, as in Nav2's
         costmap downsampler (:mod:`mapcal.warp.walls`). Exactly the
-        ``"average"`` result with those cells occupied, computed faster
-        (:mod:`mapcal.warp.keep`: one compiled pass over the source; when
-        shrinking below about 0.7 the thesis rule itself runs only where
-        free meets unknown). ``"average"``: the method's rule alone (the
+        ``"average"`` result with those cells occupied (on large plans
+        computed by compiled kernels, ``engine``). ``"average"``: the method's rule alone (the
         thesis' plain 8-neighbourhood average).
+    engine : {"auto", "compiled", "numpy"}
+        How the keep rule runs (module docstring, Engines): the same image
+        either way. ``"auto"`` (default) takes the compiled kernels when numba
+        is loaded or the plan is large enough that they repay loading it
+        (:func:`compiled_pays`). Ignored for ``walls="average"``.
 
     Returns
     -------
@@ -226,7 +297,7 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     ------
     InputError
         Non-2-D or non-uint8 image, bad shape, non-finite, non-affine or
-        singular matrix, unknown method or wall rule, thresholds outside [0, 1], a
+        singular matrix, unknown method, wall rule or engine, thresholds outside [0, 1], a
         downscale stronger than about 1/16 for ``"thesis"``.
     SizeLimitError
         Output over :data:`MAX_OUTPUT_PIXELS` or a source side over 32000 px.
@@ -243,6 +314,8 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
     if walls not in WALL_RULES:
         raise InputError(f"warp: unknown wall rule {walls!r} (--wall-rule); use one of "
                          f"{', '.join(WALL_RULES)}")
+    if engine not in ENGINES:
+        raise InputError(f"warp: unknown engine {engine!r}; use one of {', '.join(ENGINES)}")
     src = check_gray(gray)
     mat = _check_matrix(matrix)
     height, width = _check_shape(out_shape, "out_shape")
@@ -253,14 +326,20 @@ def warp_map(gray: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int], *
         raise SizeLimitError(f"warp: the map image is {src.shape[0]} x {src.shape[1]} pixels; "
                              f"sides over {_CV2_MAX_SIDE} are not supported (cv2 limit); crop it")
     lut = code_lut(occupied_thresh, free_thresh, negate)
-    if walls == "keep" and method == "thesis" and shrinks(mat):
+    compiled = walls == "keep" and (
+        engine == "compiled"
+        or (engine == "auto" and compiled_pays(src.shape, mat, method)))
+    if compiled and method == "thesis" and shrinks(mat):
         return warp_thesis_keep(src, mat, (height, width), lut)
     if method == "fast":
         out = _warp_fast(src, mat, (height, width), lut)
     else:
         out = warp_thesis(src, mat, (height, width), lut)
-    if walls == "keep":   # held cells are 255 in the mask: a saturating subtract makes them 0
+    if compiled:   # held cells are 255 in the mask: a saturating subtract makes them 0
         cv2.subtract(out, held_mask(src, lut, mat, (height, width)), dst=out)
+    elif walls == "keep":
+        out.reshape(-1)[held_cell_indices(cv2.LUT(src, lut), mat, (height, width),
+                                          near_other_classes=True)] = OCCUPIED_GRAY
     return out
 
 

@@ -3,7 +3,7 @@
 ``warp_map(walls="keep")`` must equal the method's own rule
 (``walls="average"``) with every cell that holds an occupied pixel written as
 occupied, the held cells found here by a literal forward scatter of the
-occupied pixels. Both are exact: no cell gained, none lost. The random plans
+occupied pixels, on either engine (compiled kernels and numpy). Both are exact: no cell gained, none lost. The random plans
 have thin lines at any angle, unknown blobs, text-like noise and any gray;
 the matrices shrink strongly (the 8 x 8 block path), mildly (holes possible)
 and enlarge. Hypothesis runs derandomised (the same examples every run).
@@ -57,8 +57,10 @@ def check_keep(gray: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
     for method in ("thesis", "fast"):
         expected = warp_map(gray, mat, out_shape, method=method, walls="average", negate=negate)
         expected[held] = 0
-        got = warp_map(gray, mat, out_shape, method=method, negate=negate)
-        assert np.array_equal(got, expected), (method, np.argwhere(got != expected)[:5])
+        for engine in ("compiled", "numpy"):
+            got = warp_map(gray, mat, out_shape, method=method, negate=negate, engine=engine)
+            assert np.array_equal(got, expected), (method, engine,
+                                                   np.argwhere(got != expected)[:5])
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
