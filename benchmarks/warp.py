@@ -7,7 +7,11 @@ of 23 degrees and a scale of 1.37 onto the enlarged canvas, and reports
 - the time of ``warp_map(method="thesis")``, ``warp_map(method="fast")`` and
   the reference ``cv2.warpAffine(INTER_LINEAR)`` (same canvas, default cv2
   threads), best of ``--repeat`` runs taken round-robin in one process, and
-  the ratios to the reference;
+  the ratios to the reference. ``thesis`` / ``fast`` run the keep wall rule
+  on the compiled engine (``engine="compiled"``, numba loaded by the warm-up);
+  ``thesis np`` / ``fast np`` on the numpy engine (``engine="numpy"``), which
+  ``engine="auto"`` takes in a fresh process on plans under
+  ``mapcal.warp.COMPILED_MIN_PIXELS_SOLVER`` / ``_SCATTER`` source pixels;
 - the peak memory of each, as the resident-set high-water mark of a fresh
   subprocess per case minus the same process's high-water mark just before
   the warp (tracemalloc does not see cv2's allocations);
@@ -17,7 +21,7 @@ of 23 degrees and a scale of 1.37 onto the enlarged canvas, and reports
 - the wall rule against its plain definition (``walls="average"`` with every
   cell that :func:`mapcal.warp.wall_cells` finds written as occupied): wall
   cells lost and cells made occupied beyond it (both must be 0: the fast keep
-  rule is exact).
+  rule is exact), and the cells where the two engines differ (must be 0).
 
 Run: ``python benchmarks/warp.py`` (sizes 1000 2000 4000) or
 ``python benchmarks/warp.py --sizes 500 1000`` for a quick run;
@@ -147,8 +151,10 @@ def _implementations(size: int, angle_deg: float, scale: float, kind: str = "off
 
     return gray, {
         "cv2": reference,
-        "thesis": lambda: warp_map(gray, mat, out_shape, method="thesis"),
-        "fast": lambda: warp_map(gray, mat, out_shape, method="fast"),
+        "thesis": lambda: warp_map(gray, mat, out_shape, method="thesis", engine="compiled"),
+        "fast": lambda: warp_map(gray, mat, out_shape, method="fast", engine="compiled"),
+        "thesis_np": lambda: warp_map(gray, mat, out_shape, method="thesis", engine="numpy"),
+        "fast_np": lambda: warp_map(gray, mat, out_shape, method="fast", engine="numpy"),
     }
 
 
@@ -218,6 +224,7 @@ def agreement(size: int, angle_deg: float = ANGLE_DEG, scale: float = SCALE,
         result[f"{method}_lost"] = float(np.count_nonzero((exact == 0) & (keep != 0)))
         result[f"{method}_extra"] = float(np.count_nonzero((exact != 0) & (keep == 0)))
         result[f"{method}_other"] = float(np.count_nonzero(exact != keep))
+        result[f"{method}_engines"] = float(np.count_nonzero(impl[f"{method}_np"]() != keep))
     result["cv2_walls"] = 100.0 * float(np.mean(ref[held] == 1))
     return result
 
@@ -248,13 +255,14 @@ def main(argv: list[str] | None = None) -> int:
           f"{' '.join(str(x) for x in scales)}, cv2 {cv2.__version__}, "
           f"cv2 threads {cv2.getNumThreads()}")
     header = (f"{'N':>5} {'scale':>5} {'canvas':>11} {'cv2 ms':>7} {'thesis ms':>9} {'ratio':>6} "
-              f"{'fast ms':>7} {'ratio':>6} {'cpu ratio t/f':>13} {'cv2 MiB':>7} "
-              f"{'thesis MiB':>10} {'fast MiB':>8} {'thesis both/ref/overlap %':>25} "
-              f"{'fast both/ref/overlap %':>23}")
+              f"{'fast ms':>7} {'ratio':>6} {'cpu ratio t/f':>13} {'thesis np ms':>12} "
+              f"{'ratio':>6} {'fast np ms':>10} {'ratio':>6} {'cv2 MiB':>7} "
+              f"{'thesis MiB':>10} {'fast MiB':>8} {'np t/f MiB':>10} "
+              f"{'thesis both/ref/overlap %':>25} {'fast both/ref/overlap %':>23}")
     print(header)
     for size, scale in ((n, x) for n in args.sizes for x in scales):
         mem = {w: _subprocess(size, w, args.angle, scale, args.map)
-               for w in ("cv2", "thesis", "fast")}
+               for w in ("cv2", "thesis", "fast", "thesis_np", "fast_np")}
         ms = timings(size, args.repeat, args.angle, scale, args.map)
         agree = agreement(size, args.angle, scale, args.map)
         _, out_shape = case_matrix(size, args.angle, scale)
@@ -265,16 +273,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{size:>5} {scale:>5.2f} {out_shape[0]:>5}x{out_shape[1]:<5} {ref:>7.1f} "
               f"{ms['thesis']:>9.1f} {ms['thesis'] / ref:>6.2f} "
               f"{ms['fast']:>7.1f} {ms['fast'] / ref:>6.2f} {cpu:>13} "
+              f"{ms['thesis_np']:>12.1f} {ms['thesis_np'] / ref:>6.2f} "
+              f"{ms['fast_np']:>10.1f} {ms['fast_np'] / ref:>6.2f} "
               f"{mem['cv2']:>7.0f} {mem['thesis']:>10.0f} {mem['fast']:>8.0f} "
+              f"{mem['thesis_np']:>4.0f}/{mem['fast_np']:<5.0f} "
               f"{t_agree:>25} {f_agree:>23}", flush=True)
         print(f"      wall-holding cells kept as walls: thesis {agree['thesis_walls']:.1f} %, "
               f"fast {agree['fast_walls']:.1f} %, plain cv2 {agree['cv2_walls']:.1f} %; keep rule vs "
               f"its definition: thesis {agree['thesis_lost']:.0f} lost / "
               f"{agree['thesis_extra']:.0f} extra / {agree['thesis_other']:.0f} differing cells, "
               f"fast {agree['fast_lost']:.0f} / {agree['fast_extra']:.0f} / "
-              f"{agree['fast_other']:.0f}", flush=True)
-    print("ratio = wall time / cv2.warpAffine(INTER_LINEAR) on the same canvas (best of "
-          f"{args.repeat}); cpu ratio = the same for process CPU time (thesis/fast);\n"
+              f"{agree['fast_other']:.0f}; numpy vs compiled engine: thesis "
+              f"{agree['thesis_engines']:.0f}, fast {agree['fast_engines']:.0f} differing cells",
+              flush=True)
+    print("thesis / fast = the keep rule on the compiled engine (numba, loaded before timing); "
+          "thesis np / fast np = the numpy engine (what engine='auto' runs in a fresh process "
+          "below mapcal.warp.COMPILED_MIN_PIXELS_*);\n"
+          "ratio = wall time / cv2.warpAffine(INTER_LINEAR) on the same canvas (best of "
+          f"{args.repeat}); cpu ratio = the same for process CPU time (thesis/fast, compiled);\n"
           "MiB = peak RSS growth of one call in a fresh process; agreement with cv2 re-thresholded:"
           " 'both' = same class among cells known in both, 'ref' = among cells cv2 knows,\n"
           "'overlap' = cells known in both / known in either")
