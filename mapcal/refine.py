@@ -5,8 +5,8 @@ plan's walls carry far more information. After the key-point fit,
 :func:`refine_on_walls` refines the same model (similarity or axis-scale,
 layout pixels -> sensor pixels) by robust chamfer matching:
 
-- **plan wall points**: occupied plan pixels that face free plan space (the
-  lidar sees wall faces, not their inside), at most ``max_points`` of them;
+- **plan wall points**: occupied plan pixels within 2 px of free plan space
+  (the lidar sees wall faces, not their inside), at most ``max_points`` of them;
 - **distance**: the sensor map's distance transform to its occupied cells,
   truncated at ``tau`` (points farther away - furniture drawn elsewhere,
   text, walls the robot never saw - weigh alike, so they cannot pull), read
@@ -44,6 +44,9 @@ from mapcal.warp.classes import classify
 
 #: Wall points used (a regular subsample of the plan's wall faces).
 MAX_POINTS = 20_000
+#: Points per direction the optimisation uses (a regular subsample; 5 or 6 parameters
+#: need far fewer than the misfit measure).
+FIT_POINTS = 4_000
 #: Fewest plan wall points near sensor obstacles for the walls to say anything.
 MIN_SUPPORT = 200
 #: How many independent key points the walls weigh as, together.
@@ -98,7 +101,11 @@ class Refinement:
 
 def plan_wall_points(gray: np.ndarray, occupied_thresh: float, free_thresh: float,
                      max_points: int = MAX_POINTS) -> np.ndarray:
-    """Occupied plan pixels next to free plan pixels (wall faces), layout pixels (u, v).
+    """Occupied plan pixels within 2 px of free plan pixels (wall faces), layout pixels (u, v).
+
+    Two pixels, not one: anti-aliased drawings put a gray (unknown) pixel between
+    a wall's ink and the floor, and a 1-px test would drop exactly those walls
+    (on the Halmstad apartment plans, all outer walls).
 
     Parameters
     ----------
@@ -112,7 +119,7 @@ def plan_wall_points(gray: np.ndarray, occupied_thresh: float, free_thresh: floa
     ndarray of shape (N, 2), float
     """
     cls = classify(gray, occupied_thresh, free_thresh)
-    free = cv2.dilate((cls == 0).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    free = cv2.dilate((cls == 0).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
     v, u = np.nonzero((cls == 1) & free)
     step = max(1, int(math.ceil(u.size / max_points)))
     return np.column_stack([u[::step], v[::step]]).astype(float)
@@ -139,10 +146,30 @@ def _matrix_of(x: np.ndarray, isotropic: bool, centre: np.ndarray) -> np.ndarray
     return out
 
 
-def _misfit(dist: np.ndarray, pts: np.ndarray, matrix: np.ndarray, cap: float) -> float:
+class _PlanDistance:
+    """Distance (layout px) from any layout pixel to the nearest plan wall point."""
+
+    def __init__(self, plan_points: np.ndarray) -> None:
+        self.lo = np.floor(plan_points.min(axis=0)).astype(int) - 2
+        size = np.ceil(plan_points.max(axis=0)).astype(int) - self.lo + 3
+        img = np.full((int(size[1]), int(size[0])), 255, np.uint8)
+        uv = np.rint(plan_points - self.lo).astype(int)
+        img[uv[:, 1], uv[:, 0]] = 0
+        self.dist = cv2.distanceTransform(img, cv2.DIST_L2, 5)
+
+    def at(self, matrix: np.ndarray, sensor_points: np.ndarray, cap: float) -> np.ndarray:
+        """Distance, sensor px, of each sensor point to the plan walls placed by ``matrix``
+        (layout px -> sensor px), truncated at ``cap`` sensor px."""
+        scale = math.sqrt(abs(np.linalg.det(matrix[:2, :2])))     # sensor px per plan px
+        q = apply(np.linalg.inv(matrix), sensor_points) - self.lo
+        d = map_coordinates(self.dist, [q[:, 1], q[:, 0]], order=1, mode="constant", cval=1e9)
+        return np.minimum(d * scale, cap)
+
+
+def _sample(dist: np.ndarray, matrix: np.ndarray, pts: np.ndarray, cap: float) -> np.ndarray:
     q = apply(matrix, pts)
     d = map_coordinates(dist, [q[:, 1], q[:, 0]], order=1, mode="constant", cval=cap)
-    return float(np.mean(np.minimum(d, cap)))
+    return np.minimum(d, cap)
 
 
 def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_thresh: float,
@@ -186,44 +213,55 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
     pts = plan_points[seen]
     sigma = np.maximum(np.asarray(sigma_px, dtype=float), 0.25)
     tau = max(cap0, 3.0 * float(np.sqrt(np.mean(sigma ** 2))))
-    near = map_coordinates(dist, [apply(fit.params, pts)[:, 1], apply(fit.params, pts)[:, 0]],
-                           order=1) < tau
-    before = _misfit(dist, pts, fit.params, cap0) * resolution if len(pts) else math.nan
-    base = _with(unchanged, "", before=before, after=before, points=len(pts))
+    near = _sample(dist, fit.params, pts, 2.0 * tau) < tau
     if int(near.sum()) < MIN_SUPPORT:
-        return _with(base, f"only {int(near.sum())} plan wall points lie near sensor obstacles "
-                           f"(need {MIN_SUPPORT}): kept the landmark fit")
+        before = float(np.mean(_sample(dist, fit.params, pts, cap0))) * resolution \
+            if len(pts) else math.nan
+        return _with(unchanged, f"only {int(near.sum())} plan wall points lie near sensor "
+                                f"obstacles (need {MIN_SUPPORT}): kept the landmark fit",
+                     before=before, after=before, points=len(pts))
+    plan_dist = _PlanDistance(plan_points)
+    obstacles = _sensor_wall_points(cls)
+    obstacles = obstacles[plan_dist.at(fit.params, obstacles, 2.0 * tau) < 2.0 * tau]
+
+    def misfit(matrix: np.ndarray) -> float:
+        """Symmetric truncated chamfer distance, metres."""
+        there = float(np.mean(_sample(dist, matrix, pts, cap0)))
+        back = float(np.mean(plan_dist.at(matrix, obstacles, cap0))) if len(obstacles) else there
+        return 0.5 * (there + back) * resolution
+
+    before = misfit(fit.params)
     centre = pts.mean(axis=0)
     x = _params_of(fit, isotropic, centre)
-    w_wall = math.sqrt(WALL_WEIGHT / len(pts))
-    for cap in (tau, max(tau / 2.0, cap0)):   # coarse to fine
+    fit_pts = pts[::max(1, int(math.ceil(len(pts) / FIT_POINTS)))]
+    fit_obs = obstacles[::max(1, int(math.ceil(len(obstacles) / FIT_POINTS)))]
+    w_there = math.sqrt(0.5 * WALL_WEIGHT / len(fit_pts))
+    w_back = math.sqrt(0.5 * WALL_WEIGHT / max(len(fit_obs), 1))
+    caps = [tau]
+    while caps[-1] > 1.5 * cap0:            # coarse to fine, ending at the misfit's truncation
+        caps.append(max(caps[-1] / 2.0, cap0))
+    for cap in caps:
         trunc = np.minimum(dist, cap).astype(np.float32)
         scale = cap / 3.0
 
         def residuals(p: np.ndarray, trunc: np.ndarray = trunc, cap: float = cap,
                       scale: float = scale) -> np.ndarray:
             m = _matrix_of(p, isotropic, centre)
-            qq = apply(m, pts)
-            d = map_coordinates(trunc, [qq[:, 1], qq[:, 0]], order=1, mode="constant", cval=cap)
+            there = _sample(trunc, m, fit_pts, cap)
+            back = plan_dist.at(m, fit_obs, cap)
             k = (apply(m, kp_layout) - kp_sensor) / sigma[:, None]
-            return np.concatenate([w_wall * d / scale, k.reshape(-1)])
+            return np.concatenate([w_there * there / scale, w_back * back / scale,
+                                   k.reshape(-1)])
 
         x = least_squares(residuals, x, loss="soft_l1", f_scale=1.0, x_scale="jac",
                           max_nfev=60).x
     refined = _matrix_of(x, isotropic, centre)
-    after = _misfit(dist, pts, refined, cap0) * resolution
+    after = misfit(refined)
     shift = np.hypot(*(apply(refined, kp_layout) - apply(fit.params, kp_layout)).T)
     shifts = tuple(float(s) * resolution for s in shift)
     transform: AffineTransform = (SimilarityTransform(refined) if isotropic
                                   else AxisScaleTransform(refined))
     moved = shift > KEYPOINT_SLACK * sigma
-    back_before, back_after = _back_misfit(plan_points, occ, fit.params, refined, cap0)
-    if after <= (1.0 - MIN_GAIN) * before and back_after > back_before:
-        return Refinement(False, f"the plan's walls fit the sensor map better ({before:.3f} m -> "
-                                 f"{after:.3f} m) but the sensor's obstacles fit the plan worse "
-                                 f"({back_before * resolution:.3f} m -> "
-                                 f"{back_after * resolution:.3f} m): kept the landmark fit",
-                          before, after, shifts, fit, len(pts))
     if after > (1.0 - MIN_GAIN) * before:
         return Refinement(False, f"walls did not fit better (misfit {before:.3f} m -> "
                                  f"{after:.3f} m): kept the landmark fit", before, after, shifts,
@@ -237,35 +275,12 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
                       before, after, shifts, transform, len(pts))
 
 
-def _back_misfit(plan_points: np.ndarray, occ: np.ndarray, before: np.ndarray,
-                 after: np.ndarray, cap: float) -> tuple[float, float]:
-    """Mean truncated distance (sensor px) of sensor obstacles to the plan's walls, both fits.
-
-    The other direction of the chamfer: a refinement that slides plan walls onto
-    clutter lowers the plan-to-sensor misfit but leaves real sensor walls farther
-    from any plan wall. Only sensor obstacles within ``4 cap`` of a plan wall under
-    the landmark fit count (the rest is furniture or space the plan does not draw).
-    """
-    lo = np.floor(plan_points.min(axis=0)).astype(int) - 2
-    size = np.ceil(plan_points.max(axis=0)).astype(int) - lo + 3
-    img = np.full((int(size[1]), int(size[0])), 255, np.uint8)
-    uv = np.rint(plan_points - lo).astype(int)
-    img[uv[:, 1], uv[:, 0]] = 0
-    dist = cv2.distanceTransform(img, cv2.DIST_L2, 5)
-    v, u = np.nonzero(occ)
-    step = max(1, u.size // MAX_POINTS)
-    obstacles = np.column_stack([u[::step], v[::step]]).astype(float)
-    out = []
-    for matrix in (before, after):
-        scale = math.sqrt(abs(np.linalg.det(matrix[:2, :2])))     # sensor px per plan px
-        q = apply(np.linalg.inv(matrix), obstacles) - lo
-        d = map_coordinates(dist, [q[:, 1], q[:, 0]], order=1, mode="constant", cval=1e9) * scale
-        out.append(d)
-    keep = out[0] < 4 * cap
-    if not keep.any():
-        return 0.0, 0.0
-    return (float(np.mean(np.minimum(out[0][keep], cap))),
-            float(np.mean(np.minimum(out[1][keep], cap))))
+def _sensor_wall_points(cls: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Occupied sensor pixels within 2 px of free space (obstacle faces), sensor px (u, v)."""
+    free = cv2.dilate((cls == 0).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    v, u = np.nonzero((cls == 1) & free)
+    step = max(1, int(math.ceil(u.size / max_points)))
+    return np.column_stack([u[::step], v[::step]]).astype(float)
 
 
 def _with(r: Refinement, reason: str, *, before: float | None = None, after: float | None = None,
