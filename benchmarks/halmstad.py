@@ -106,25 +106,33 @@ def aspect_rows(root: Path, pairs: dict, ks: list[int], draws: int, rng: np.rand
 
 
 def refine_rows(root: Path, pairs: dict, k: int, draws: int, noise_px: float,
-                rng: np.random.Generator) -> None:
+                rng: np.random.Generator, smooth: bool = False) -> None:
     """Held-out error of lsq (landmarks only) against lsq + wall refinement, same subsets.
 
     The refinement is mapcal's (:func:`mapcal.refine.refine_on_walls`): the plan's wall faces
-    laid on the sensor map's obstacles, regularised by the k landmarks at ``noise_px``.
+    laid on the sensor map's obstacles, regularised by the k landmarks at ``noise_px``. With
+    ``smooth``, also the smooth non-rigid stage (:class:`mapcal.refine.SmoothTransform`), kept
+    only when held-out walls support it. Reference columns: a similarity and a quadratic
+    (6 + 6 parameters) fitted to all of the pair's labelled points, scored on the same
+    held-out points (in-sample for them, so the best such a model can do).
     """
     from mapcal.refine import plan_wall_points, refine_on_walls
 
     print(f"\nWall refinement (lsq, auto, k = {k}; key-point noise {noise_px:g} px), same subsets "
-          "for both columns:\n")
-    print("| pair | subsets | applied | landmarks only median px | refined median px | ratio |")
-    print("|---|---|---|---|---|---|")
-    all_a, all_b, worse = [], [], []
+          "for all columns:\n")
+    extra = " smooth applied | smooth median px |" if smooth else ""
+    print(f"| pair | subsets | applied | landmarks only median px | refined median px | ratio |"
+          f"{extra} all-point similarity px | all-point quadratic px |")
+    print("|---|---|---|---|---|---|" + ("---|---|" if smooth else "") + "---|---|")
+    all_a, all_b, all_s, all_sim, all_q, worse, worse_s = [], [], [], [], [], [], []
     for name, pair in pairs.items():
         layout_img, sensor_map = load_maps(root, pair)
         walls = plan_wall_points(layout_img.image, 0.65, 0.196)
         lay = np.asarray(pair["layout_col_row"], dtype=float)
         sen = np.asarray(pair["sensor_col_row"], dtype=float)
-        e_a, e_b, used = [], [], 0
+        sim_all = SimilarityTransform.from_estimate(lay, sen)
+        quad_all = _quadratic_residuals(lay, sen)
+        e_a, e_b, e_s, e_sim, e_q, used, used_s = [], [], [], [], [], 0, 0
         for _ in range(draws):
             pick = rng.choice(len(lay), size=k, replace=False)
             held = np.setdiff1d(np.arange(len(lay)), pick)
@@ -134,24 +142,53 @@ def refine_rows(root: Path, pairs: dict, k: int, draws: int, noise_px: float,
                 continue
             ref = refine_on_walls(walls, sensor_map.image, 0.65, 0.196, False, 0.05, t,
                                   model == "similarity", lay[pick], sen[pick],
-                                  np.full(k, noise_px))
+                                  np.full(k, noise_px), smooth=smooth)
             used += ref.applied
             e_a.append(t.residuals(lay[held], sen[held]))
             e_b.append(ref.transform.residuals(lay[held], sen[held]))
+            final = ref.smooth if ref.smooth is not None else ref.transform
+            used_s += ref.smooth is not None
+            e_s.append(final.residuals(lay[held], sen[held]))
+            e_sim.append(sim_all.residuals(lay[held], sen[held]))
+            e_q.append(quad_all[held])
         if not e_a:
             continue
-        a, b = np.concatenate(e_a), np.concatenate(e_b)
+        a, b, sm = np.concatenate(e_a), np.concatenate(e_b), np.concatenate(e_s)
         all_a.append(a)
         all_b.append(b)
+        all_s.append(sm)
+        all_sim.append(np.concatenate(e_sim))
+        all_q.append(np.concatenate(e_q))
         ratio = float(np.median(b) / np.median(a))
         if ratio > 1.0:
             worse.append(name)
+        if np.median(sm) > np.median(a):
+            worse_s.append(name)
+        cols = f" {used_s} | {np.median(sm):.1f} |" if smooth else ""
         print(f"| {name} | {len(e_a)} | {used} | {np.median(a):.1f} | {np.median(b):.1f} | "
-              f"{ratio:.2f} |")
+              f"{ratio:.2f} |{cols} {np.median(all_sim[-1]):.1f} | {np.median(all_q[-1]):.1f} |")
     a, b = np.concatenate(all_a), np.concatenate(all_b)
     print(f"\nall pairs: landmarks only {np.median(a):.1f} px, refined {np.median(b):.1f} px "
           f"(ratio {np.median(b) / np.median(a):.2f}, target <= 0.8); buildings worse: "
           f"{', '.join(worse) or 'none'}")
+    if smooth:
+        sm = np.concatenate(all_s)
+        print(f"with the smooth stage: {np.median(sm):.1f} px (ratio "
+              f"{np.median(sm) / np.median(a):.2f}); buildings worse than landmarks only: "
+              f"{', '.join(worse_s) or 'none'}")
+    print(f"references on the same held-out points: similarity fitted to all points "
+          f"{np.median(np.concatenate(all_sim)):.1f} px, quadratic fitted to all points "
+          f"{np.median(np.concatenate(all_q)):.1f} px")
+
+
+def _quadratic_residuals(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Residual (px) of each point under a full quadratic (1, u, v, u^2, uv, v^2 per axis)
+    least-squares fit to all points; the coordinates are centred and scaled first."""
+    c, h = src.mean(axis=0), max(float(np.ptp(src, axis=0).max()) / 2.0, 1.0)
+    u, v = ((src - c) / h).T
+    basis = np.column_stack([np.ones_like(u), u, v, u * u, u * v, v * v])
+    coef, *_ = np.linalg.lstsq(basis, dst, rcond=None)
+    return np.hypot(*(basis @ coef - dst).T)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -166,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--refine-draws", type=int, default=5,
                     help="subsets per pair for the wall-refinement rows, k = 3 (0 = skip)")
     ap.add_argument("--refine-only", action="store_true", help="only the wall-refinement rows")
+    ap.add_argument("--smooth", action="store_true",
+                    help="wall-refinement rows also with the smooth non-rigid stage (slower)")
     ap.add_argument("--aspect-draws", type=int, default=3,
                     help="subsets per pair for the map-content aspect rows (0 = skip; slower)")
     args = ap.parse_args(argv)
@@ -177,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     pairs = json.loads(src_json.read_text())["pairs"]
     rng = np.random.default_rng(args.seed)
     if args.refine_only:
-        refine_rows(args.data, pairs, 3, args.refine_draws, args.noise_px, rng)
+        refine_rows(args.data, pairs, 3, args.refine_draws, args.noise_px, rng, args.smooth)
         return 0
     methods = ("thesis", "lsq", "ransac")
     models = ("similarity", "axis-scale", "auto")
@@ -237,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.aspect_draws > 0:
         aspect_rows(args.data, pairs, [k for k in args.landmarks if k <= 3], args.aspect_draws, rng)
     if args.refine_draws > 0:
-        refine_rows(args.data, pairs, 3, args.refine_draws, args.noise_px, rng)
+        refine_rows(args.data, pairs, 3, args.refine_draws, args.noise_px, rng, args.smooth)
     print(f"\ntime {time.perf_counter() - start:.1f} s")
     return 0
 

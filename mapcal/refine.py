@@ -6,28 +6,44 @@ plan's walls carry far more information. After the key-point fit,
 layout pixels -> sensor pixels) by robust chamfer matching:
 
 - **plan wall points**: occupied plan pixels within 2 px of free plan space
-  (the lidar sees wall faces, not their inside), at most ``max_points`` of them;
-- **distance**: the sensor map's distance transform to its occupied cells,
-  truncated at ``tau`` (points farther away - furniture drawn elsewhere,
-  text, walls the robot never saw - weigh alike, so they cannot pull), read
-  bilinearly; a soft-L1 loss down-weights the rest of the clutter;
+  (the lidar sees wall faces, not their inside; anti-aliased drawings put a gray
+  pixel between ink and floor), at most ``max_points`` of them;
+- **both directions**: the distance of each plan wall point to the sensor
+  map's obstacles, and of each sensor obstacle face to the plan's walls (only
+  faces near a plan wall under the landmark fit). Sliding the plan's walls
+  onto clutter lowers the first but leaves the real walls the robot saw far
+  from any plan wall, so the second holds the fit on the walls both maps share;
+- **truncated** at ``tau`` (points farther away - furniture, text, walls the
+  robot never saw - weigh alike, so they cannot pull), read bilinearly; a
+  soft-L1 loss down-weights the rest of the clutter;
 - **regularised by the key points**: each key point's residual, in units of
   its measured noise, is part of the same least-squares problem, so the fit
   stays where the landmarks say within their spread;
-- coarse to fine: ``tau`` = max(0.3 m, 3 x key-point noise), then half.
+- coarse to fine: ``tau`` = max(0.3 m, 3 x key-point noise), halved down to the
+  misfit's 0.3 m truncation.
 
-The refinement is kept only when it lowers the wall misfit (mean truncated
-distance of the wall points, metres, at a fixed 0.3 m truncation) by at least
-3 % and moves no key point by more than 2.5 times its noise; the report and
-``calibration.yaml`` give the misfit before and after either way. A smooth
-non-rigid term is not fitted: ``layout_to_map`` is one affine matrix, and the
-maps are warped with it.
+The refinement is kept only when it lowers the wall misfit (the mean of both
+directions' truncated distances, metres, at 0.3 m) by at least 3 % and moves
+no key point by more than 2.5 times its noise; the report and
+``calibration.yaml`` give the misfit before and after either way. (A
+leave-one-out test on the key points was tried as a further check and
+dropped: with 3 landmarks on the Halmstad maps it vetoed 13 of 136 accepted
+refinements, every one of which had lowered the held-out error, by 15 px in
+the median.)
+
+With ``smooth=True`` a smooth non-rigid stage follows
+(:class:`SmoothTransform`: the affine fit plus a quadratic displacement, 6
+parameters under a Gaussian prior of 2 key-point noises each), kept only when,
+fitted to either half of the walls (a checkerboard of blocks), it fits the
+other half at least 1 % better than an affine fit to the same half. It is a
+library and benchmark option: ``layout_to_map`` is one affine matrix and the
+maps are warped with it, so ``mapcal calibrate`` does not use it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -47,6 +63,8 @@ MAX_POINTS = 20_000
 #: Points per direction the optimisation uses (a regular subsample; 5 or 6 parameters
 #: need far fewer than the misfit measure).
 FIT_POINTS = 4_000
+#: Points per direction the smooth stage uses (its 11-parameter fits are run five times).
+SMOOTH_POINTS = 1_500
 #: Fewest plan wall points near sensor obstacles for the walls to say anything.
 MIN_SUPPORT = 200
 #: How many independent key points the walls weigh as, together.
@@ -57,6 +75,11 @@ MISFIT_TRUNCATION_M = 0.3
 MIN_GAIN = 0.03
 #: A key point may move this many times its noise.
 KEYPOINT_SLACK = 2.5
+#: Relative held-out misfit decrease (on each half of the walls) needed to keep a smooth
+#: correction.
+SMOOTH_MIN_GAIN = 0.01
+#: Prior spread of each smooth-correction coefficient, in key-point noises.
+SMOOTH_PRIOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -78,6 +101,11 @@ class Refinement:
         The transform to use (refined, or the key-point fit unchanged).
     wall_points : int
         Plan wall points that lie on known sensor-map space.
+    smooth : SmoothTransform or None
+        The affine-plus-smooth placement to use instead of ``transform`` when it was
+        asked for and the held-out walls supported it, else None.
+    smooth_reason : str
+        What the smooth stage did or why not ('' when it was not asked for).
     """
 
     applied: bool
@@ -87,6 +115,8 @@ class Refinement:
     keypoint_shift_m: tuple[float, ...]
     transform: AffineTransform
     wall_points: int
+    smooth: SmoothTransform | None = None
+    smooth_reason: str = ""
 
     def document(self) -> dict[str, object]:
         """The ``refinement`` mapping of calibration.yaml."""
@@ -146,6 +176,76 @@ def _matrix_of(x: np.ndarray, isotropic: bool, centre: np.ndarray) -> np.ndarray
     return out
 
 
+@dataclass(frozen=True)
+class SmoothTransform:
+    """An affine fit plus a smooth non-rigid correction: ``q = A p + D(p)``, sensor px.
+
+    ``D(p) = [x^2, x y, y^2] @ coeffs`` with ``(x, y) = (p - centre) / half`` the layout
+    pixel normalised to about [-1, 1] over the plan's walls: a quadratic displacement
+    (6 parameters) that bends the plan as a whole, e.g. a drawing stretched more at
+    one end than the other.
+
+    Attributes
+    ----------
+    params : ndarray of shape (3, 3)
+        The affine part ``A``, layout px -> sensor px.
+    centre : ndarray of shape (2,)
+        Layout px the basis is centred on.
+    half : float
+        Half the plan walls' extent, layout px.
+    coeffs : ndarray of shape (3, 2)
+        Displacement, sensor px, of each basis term at ``x = 1`` / ``y = 1``.
+    """
+
+    params: np.ndarray
+    centre: np.ndarray
+    half: float
+    coeffs: np.ndarray
+
+    def displacement(self, layout_px: np.ndarray) -> np.ndarray:
+        """D(p), sensor px, for layout points of shape (N, 2)."""
+        x, y = ((np.asarray(layout_px, dtype=float) - self.centre) / self.half).T
+        return np.column_stack([x * x, x * y, y * y]) @ self.coeffs
+
+    def __call__(self, layout_px: np.ndarray) -> np.ndarray:
+        """Sensor px of layout points of shape (N, 2)."""
+        return apply(self.params, layout_px) + self.displacement(layout_px)
+
+    def inverse_points(self, sensor_px: np.ndarray) -> np.ndarray:
+        """Layout px of sensor points (fixed-point inverse; the displacement is small)."""
+        inv = np.linalg.inv(self.params)
+        p = apply(inv, sensor_px)
+        for _ in range(6):                  # contracts by |dD/dp| / scale per step
+            p = apply(inv, sensor_px - self.displacement(p))
+        return p
+
+    def residuals(self, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+        """Distance, sensor px, of each mapped layout point from its sensor point."""
+        d = self(src) - np.asarray(dst, dtype=float)
+        return np.hypot(d[:, 0], d[:, 1])
+
+    def max_displacement(self) -> float:
+        """Largest |D| over the normalised square [-1, 1]^2, sensor px (on a 9 x 9 grid)."""
+        g = np.linspace(-1.0, 1.0, 9)
+        x, y = (a.ravel() for a in np.meshgrid(g, g))
+        d = np.column_stack([x * x, x * y, y * y]) @ self.coeffs
+        return float(np.max(np.hypot(d[:, 0], d[:, 1])))
+
+
+def _forward(placed: np.ndarray | SmoothTransform, pts: np.ndarray) -> np.ndarray:
+    return placed(pts) if isinstance(placed, SmoothTransform) else apply(placed, pts)
+
+
+def _backward(placed: np.ndarray | SmoothTransform, pts: np.ndarray) -> np.ndarray:
+    if isinstance(placed, SmoothTransform):
+        return placed.inverse_points(pts)
+    return apply(np.linalg.inv(placed), pts)
+
+
+def _linear(placed: np.ndarray | SmoothTransform) -> np.ndarray:
+    return placed.params if isinstance(placed, SmoothTransform) else placed
+
+
 class _PlanDistance:
     """Distance (layout px) from any layout pixel to the nearest plan wall point."""
 
@@ -157,17 +257,20 @@ class _PlanDistance:
         img[uv[:, 1], uv[:, 0]] = 0
         self.dist = cv2.distanceTransform(img, cv2.DIST_L2, 5)
 
-    def at(self, matrix: np.ndarray, sensor_points: np.ndarray, cap: float) -> np.ndarray:
-        """Distance, sensor px, of each sensor point to the plan walls placed by ``matrix``
-        (layout px -> sensor px), truncated at ``cap`` sensor px."""
-        scale = math.sqrt(abs(np.linalg.det(matrix[:2, :2])))     # sensor px per plan px
-        q = apply(np.linalg.inv(matrix), sensor_points) - self.lo
+    def at(self, placed: np.ndarray | SmoothTransform, sensor_points: np.ndarray,
+           cap: float) -> np.ndarray:
+        """Distance, sensor px, of each sensor point to the plan walls as ``placed`` puts them
+        (a layout px -> sensor px matrix or smooth transform), truncated at ``cap`` sensor px."""
+        a = _linear(placed)[:2, :2]
+        scale = math.sqrt(abs(np.linalg.det(a)))     # sensor px per plan px
+        q = _backward(placed, sensor_points) - self.lo
         d = map_coordinates(self.dist, [q[:, 1], q[:, 0]], order=1, mode="constant", cval=1e9)
         return np.minimum(d * scale, cap)
 
 
-def _sample(dist: np.ndarray, matrix: np.ndarray, pts: np.ndarray, cap: float) -> np.ndarray:
-    q = apply(matrix, pts)
+def _sample(dist: np.ndarray, placed: np.ndarray | SmoothTransform, pts: np.ndarray,
+            cap: float) -> np.ndarray:
+    q = _forward(placed, pts)
     d = map_coordinates(dist, [q[:, 1], q[:, 0]], order=1, mode="constant", cval=cap)
     return np.minimum(d, cap)
 
@@ -175,7 +278,7 @@ def _sample(dist: np.ndarray, matrix: np.ndarray, pts: np.ndarray, cap: float) -
 def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_thresh: float,
                     free_thresh: float, negate: bool, resolution: float, fit: AffineTransform,
                     isotropic: bool, kp_layout: np.ndarray, kp_sensor: np.ndarray,
-                    sigma_px: np.ndarray) -> Refinement:
+                    sigma_px: np.ndarray, smooth: bool = False) -> Refinement:
     """Refine a layout-px -> sensor-px fit on the maps' walls, regularised by the key points.
 
     Parameters
@@ -194,17 +297,67 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
         The key points the fit used, layout and sensor pixels.
     sigma_px : ndarray of shape (K,)
         Their noise, sensor pixels per axis.
+    smooth : bool
+        Also try a :class:`SmoothTransform` starting from the (refined or landmark) fit,
+        kept only when it lowers the wall misfit on walls it was not fitted to.
 
     Returns
     -------
     Refinement
     """
+    rigid = _refine_rigid(plan_points, sensor_gray, occupied_thresh, free_thresh, negate,
+                          resolution, fit, isotropic, kp_layout, kp_sensor, sigma_px)
+    ref, problem = rigid
+    if not smooth or problem is None:
+        return ref
+    corr, why = _smooth_stage(problem, ref.transform.params, kp_layout, kp_sensor,
+                              np.maximum(np.asarray(sigma_px, dtype=float), 0.25), resolution)
+    return replace(ref, smooth=corr, smooth_reason=why)
+
+
+def _smooth_stage(problem: _WallProblem, matrix: np.ndarray, kp_layout: np.ndarray,
+                  kp_sensor: np.ndarray, sigma: np.ndarray,
+                  resolution: float) -> tuple[SmoothTransform | None, str]:
+    """Fit affine and smooth placements on each half of the walls and score both on the
+    other half; keep the smooth one fitted to all walls when both halves say it helps
+    and it moves no key point beyond its noise."""
+    start = AffineTransform(matrix)
+    problem = problem.thinned(SMOOTH_POINTS)
+    gains = []
+    for fold in (0, 1):
+        train, test = problem.split(fold), problem.split(1 - fold)
+        if len(train.pts) < MIN_SUPPORT or len(test.pts) < MIN_SUPPORT:
+            return None, "too few wall points for a held-out check of a smooth correction"
+        affine = train.solve(start, kp_layout, kp_sensor, sigma, fine_only=True)
+        bent = train.solve(start, kp_layout, kp_sensor, sigma, smooth=True, fine_only=True)
+        gains.append(1.0 - test.misfit(bent) / max(test.misfit(affine), 1e-9))
+    change = f"{-100 * gains[0]:+.1f} % / {-100 * gains[1]:+.1f} %"
+    if min(gains) < SMOOTH_MIN_GAIN:
+        return None, (f"a smooth correction did not fit held-out walls better than an affine "
+                      f"fit (misfit {change} on the two halves): kept the affine fit")
+    placed = problem.solve(start, kp_layout, kp_sensor, sigma, smooth=True, fine_only=True)
+    assert isinstance(placed, SmoothTransform)
+    shift = np.hypot(*(placed(kp_layout) - apply(matrix, kp_layout)).T)
+    if np.any(shift > KEYPOINT_SLACK * sigma):
+        return None, (f"a smooth correction would move key point(s) beyond {KEYPOINT_SLACK:g} x "
+                      "their noise: kept the affine fit")
+    return placed, (f"a smooth correction fits held-out walls better than an affine fit "
+                    f"(misfit {change} on the two halves), bending the plan by up to "
+                    f"{placed.max_displacement() * resolution:.3f} m")
+
+
+def _refine_rigid(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_thresh: float,
+                  free_thresh: float, negate: bool, resolution: float, fit: AffineTransform,
+                  isotropic: bool, kp_layout: np.ndarray, kp_sensor: np.ndarray,
+                  sigma_px: np.ndarray) -> tuple[Refinement, _WallProblem | None]:
+    """The affine wall refinement of :func:`refine_on_walls` and its problem (None when the
+    walls could not be used)."""
     cls = classify(sensor_gray, occupied_thresh, free_thresh, negate)
     occ = cls == 1
     cap0 = MISFIT_TRUNCATION_M / resolution
     unchanged = Refinement(False, "", math.nan, math.nan, tuple(0.0 for _ in kp_layout), fit, 0)
     if occ.sum() < 50 or len(plan_points) < MIN_SUPPORT:
-        return _with(unchanged, "too few walls on the plan or obstacles in the sensor map")
+        return _with(unchanged, "too few walls on the plan or obstacles in the sensor map"), None
     dist = cv2.distanceTransform(np.where(occ, 0, 255).astype(np.uint8), cv2.DIST_L2, 5)
     q = np.rint(apply(fit.params, plan_points)).astype(np.int64)
     inside = (q[:, 0] >= 0) & (q[:, 0] < occ.shape[1]) & (q[:, 1] >= 0) & (q[:, 1] < occ.shape[0])
@@ -219,7 +372,7 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
             if len(pts) else math.nan
         return _with(unchanged, f"only {int(near.sum())} plan wall points lie near sensor "
                                 f"obstacles (need {MIN_SUPPORT}): kept the landmark fit",
-                     before=before, after=before, points=len(pts))
+                     before=before, after=before, points=len(pts)), None
     plan_dist = _PlanDistance(plan_points)
     obstacles = _sensor_wall_points(cls)
     obstacles = obstacles[plan_dist.at(fit.params, obstacles, 2.0 * tau) < 2.0 * tau]
@@ -231,31 +384,10 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
         return 0.5 * (there + back) * resolution
 
     before = misfit(fit.params)
-    centre = pts.mean(axis=0)
-    x = _params_of(fit, isotropic, centre)
-    fit_pts = pts[::max(1, int(math.ceil(len(pts) / FIT_POINTS)))]
-    fit_obs = obstacles[::max(1, int(math.ceil(len(obstacles) / FIT_POINTS)))]
-    w_there = math.sqrt(0.5 * WALL_WEIGHT / len(fit_pts))
-    w_back = math.sqrt(0.5 * WALL_WEIGHT / max(len(fit_obs), 1))
-    caps = [tau]
-    while caps[-1] > 1.5 * cap0:            # coarse to fine, ending at the misfit's truncation
-        caps.append(max(caps[-1] / 2.0, cap0))
-    for cap in caps:
-        trunc = np.minimum(dist, cap).astype(np.float32)
-        scale = cap / 3.0
-
-        def residuals(p: np.ndarray, trunc: np.ndarray = trunc, cap: float = cap,
-                      scale: float = scale) -> np.ndarray:
-            m = _matrix_of(p, isotropic, centre)
-            there = _sample(trunc, m, fit_pts, cap)
-            back = plan_dist.at(m, fit_obs, cap)
-            k = (apply(m, kp_layout) - kp_sensor) / sigma[:, None]
-            return np.concatenate([w_there * there / scale, w_back * back / scale,
-                                   k.reshape(-1)])
-
-        x = least_squares(residuals, x, loss="soft_l1", f_scale=1.0, x_scale="jac",
-                          max_nfev=60).x
-    refined = _matrix_of(x, isotropic, centre)
+    problem = _WallProblem.build(dist, plan_dist, pts, obstacles, tau, cap0, isotropic,
+                                 fit.params)
+    refined = problem.solve(fit, kp_layout, kp_sensor, sigma)
+    assert isinstance(refined, np.ndarray)
     after = misfit(refined)
     shift = np.hypot(*(apply(refined, kp_layout) - apply(fit.params, kp_layout)).T)
     shifts = tuple(float(s) * resolution for s in shift)
@@ -265,14 +397,108 @@ def refine_on_walls(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_t
     if after > (1.0 - MIN_GAIN) * before:
         return Refinement(False, f"walls did not fit better (misfit {before:.3f} m -> "
                                  f"{after:.3f} m): kept the landmark fit", before, after, shifts,
-                          fit, len(pts))
+                          fit, len(pts)), problem
     if moved.any():
         return Refinement(False, f"the wall fit would move key point(s) beyond "
                                  f"{KEYPOINT_SLACK:g} x their noise (up to {max(shifts):.3f} m): "
-                                 "kept the landmark fit", before, after, shifts, fit, len(pts))
+                                 "kept the landmark fit", before, after, shifts, fit,
+                          len(pts)), problem
     return Refinement(True, f"walls refined the fit: misfit {before:.3f} m -> {after:.3f} m, key "
                             f"points moved at most {max(shifts):.3f} m (within their noise)",
-                      before, after, shifts, transform, len(pts))
+                      before, after, shifts, transform, len(pts)), problem
+
+
+@dataclass(frozen=True)
+class _WallProblem:
+    """The robust chamfer problem of one plan / sensor pair, ready to solve from any start."""
+
+    dist: np.ndarray            # sensor px to the nearest sensor obstacle
+    plan_dist: _PlanDistance
+    pts: np.ndarray             # plan wall points (layout px), optimisation subsample
+    obstacles: np.ndarray       # sensor obstacle faces (sensor px), optimisation subsample
+    obstacles_layout: np.ndarray  # the same under the start fit, layout px
+    caps: tuple[float, ...]     # truncations, coarse to fine, sensor px
+    isotropic: bool
+    centre: np.ndarray          # layout px the parameters turn about
+    half: float                 # half the plan walls' extent, layout px
+
+    @classmethod
+    def build(cls, dist: np.ndarray, plan_dist: _PlanDistance, pts: np.ndarray,
+              obstacles: np.ndarray, tau: float, cap0: float, isotropic: bool,
+              start: np.ndarray) -> _WallProblem:
+        caps = [tau]
+        while caps[-1] > 1.5 * cap0:        # coarse to fine, ending at the misfit's truncation
+            caps.append(max(caps[-1] / 2.0, cap0))
+        obs = obstacles[::max(1, int(math.ceil(len(obstacles) / FIT_POINTS)))]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        return cls(dist, plan_dist, pts[::max(1, int(math.ceil(len(pts) / FIT_POINTS)))], obs,
+                   apply(np.linalg.inv(start), obs), tuple(caps), isotropic, (lo + hi) / 2.0,
+                   max(float(np.max(hi - lo)) / 2.0, 1.0))
+
+    def solve(self, start: AffineTransform, kp_layout: np.ndarray, kp_sensor: np.ndarray,
+              sigma: np.ndarray, smooth: bool = False,
+              fine_only: bool = False) -> np.ndarray | SmoothTransform:
+        """The refined placement from ``start``, key points as regulariser: a layout px ->
+        sensor px matrix, or with ``smooth`` a :class:`SmoothTransform` fitted jointly,
+        each coefficient of its displacement held to about ``SMOOTH_PRIOR`` key-point
+        noises by a Gaussian prior. ``fine_only``: the last two truncations only (from a
+        start the walls already refined)."""
+        x = _params_of(start, self.isotropic, self.centre)
+        n_rigid = len(x)
+        prior = SMOOTH_PRIOR * float(np.sqrt(np.mean(sigma ** 2)))
+        if smooth:
+            x = np.concatenate([x, np.zeros(6)])
+        w_there = math.sqrt(0.5 * WALL_WEIGHT / len(self.pts))
+        w_back = math.sqrt(0.5 * WALL_WEIGHT / max(len(self.obstacles), 1))
+
+        def placed(p: np.ndarray) -> np.ndarray | SmoothTransform:
+            m = _matrix_of(p[:n_rigid], self.isotropic, self.centre)
+            return (SmoothTransform(m, self.centre, self.half, p[n_rigid:].reshape(3, 2))
+                    if smooth else m)
+
+        for cap in self.caps[-2:] if fine_only else self.caps:
+            trunc = np.minimum(self.dist, cap).astype(np.float32)
+            scale = cap / 3.0
+
+            def residuals(p: np.ndarray, trunc: np.ndarray = trunc, cap: float = cap,
+                          scale: float = scale) -> np.ndarray:
+                m = placed(p)
+                there = _sample(trunc, m, self.pts, cap)
+                back = self.plan_dist.at(m, self.obstacles, cap)
+                k = (_forward(m, kp_layout) - kp_sensor) / sigma[:, None]
+                return np.concatenate([w_there * there / scale, w_back * back / scale,
+                                       k.reshape(-1), p[n_rigid:] / prior])
+
+            x = least_squares(residuals, x, loss="soft_l1", f_scale=1.0, x_scale="jac", tr_solver="lsmr",
+                              max_nfev=60 if not smooth else 100).x
+        return placed(x)
+
+    def thinned(self, n: int) -> _WallProblem:
+        """The same problem on at most ``n`` points per direction (a regular subsample)."""
+        step_p = max(1, int(math.ceil(len(self.pts) / n)))
+        step_o = max(1, int(math.ceil(len(self.obstacles) / n)))
+        return replace(self, pts=self.pts[::step_p], obstacles=self.obstacles[::step_o],
+                       obstacles_layout=self.obstacles_layout[::step_o])
+
+    def split(self, fold: int) -> _WallProblem:
+        """The same problem on one of two spatial folds of its points (a checkerboard of
+        blocks a quarter of the plan's extent wide; obstacles by where the start puts them
+        on the plan)."""
+        def block(p: np.ndarray) -> np.ndarray:
+            b = np.floor((p - self.centre) / (self.half / 2.0)).astype(int)
+            return (b[:, 0] + b[:, 1]) % 2 == fold
+
+        return replace(self, pts=self.pts[block(self.pts)],
+                       obstacles=self.obstacles[block(self.obstacles_layout)],
+                       obstacles_layout=self.obstacles_layout[block(self.obstacles_layout)])
+
+    def misfit(self, placed: np.ndarray | SmoothTransform) -> float:
+        """Symmetric chamfer distance at the finest truncation, sensor px."""
+        cap = self.caps[-1]
+        there = float(np.mean(_sample(self.dist, placed, self.pts, cap)))
+        if not len(self.obstacles):
+            return there
+        return 0.5 * (there + float(np.mean(self.plan_dist.at(placed, self.obstacles, cap))))
 
 
 def _sensor_wall_points(cls: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
