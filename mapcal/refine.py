@@ -93,8 +93,10 @@ class Refinement:
     reason : str
         One sentence: what was done or why not.
     misfit_before_m, misfit_after_m : float
-        Mean truncated distance of plan wall points to sensor obstacles, metres
-        (NaN when it could not be measured).
+        Symmetric wall misfit, metres: the mean of (plan wall points to sensor obstacles)
+        and (sensor obstacle faces near a plan wall to the plan's walls), each distance
+        capped at 0.3 m; with too few walls to refine, the first term alone (NaN when it
+        could not be measured).
     keypoint_shift_m : tuple of float
         How far each key point's mapped position moved, metres.
     transform : AffineTransform

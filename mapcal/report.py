@@ -185,7 +185,8 @@ def report_markdown(cal: Calibration, *, inputs: dict[str, str] | None = None,
         lines += ["## Wall refinement", "",
                   f"- {ref.reason}",
                   f"- wall misfit (mean distance of {ref.wall_points} plan wall points to sensor "
-                  f"obstacles, capped at 0.3 m): before {_fmt(ref.misfit_before_m)} m, after "
+                  "obstacles and of the sensor's obstacle faces to the plan's walls, capped at "
+                  f"0.3 m): before {_fmt(ref.misfit_before_m)} m, after "
                   f"{_fmt(ref.misfit_after_m)} m; applied: {'yes' if ref.applied else 'no'}", ""]
     if cal.fusion is not None:
         f = cal.fusion
