@@ -287,15 +287,25 @@ class TfCollector:
                             if c.msgtype in TF_TYPES]
         self._stamps: dict[tuple[str, str, bool], list[int]] = defaultdict(list)
         self._values: dict[tuple[str, str, bool], list[tuple[float, ...]]] = defaultdict(list)
+        # raw (frame_id, child_frame_id, static) -> the edge's two lists: frame ids repeat in
+        # every message, so they are stripped and looked up once (this loop runs per transform)
+        self._lists: dict[tuple[str, str, bool],
+                          tuple[list[int], list[tuple[float, ...]]]] = {}
 
     def add(self, conn: Any, msg: Any) -> None:
         """Take one decoded TFMessage / tfMessage of ``conn``."""
         static = TF_TOPICS[conn.topic]
+        lists = self._lists
         for tr in msg.transforms:
-            key = (strip_frame(tr.header.frame_id), strip_frame(tr.child_frame_id), static)
-            self._stamps[key].append(stamp_ns(tr.header))
+            h = tr.header
+            ids = (h.frame_id, tr.child_frame_id, static)
+            pair = lists.get(ids)
+            if pair is None:
+                key = (strip_frame(ids[0]), strip_frame(ids[1]), static)
+                pair = lists[ids] = (self._stamps[key], self._values[key])
+            pair[0].append(stamp_ns(h))
             r, q = tr.transform.translation, tr.transform.rotation
-            self._values[key].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))
+            pair[1].append((r.x, r.y, r.z, q.x, q.y, q.z, q.w))
 
     def buffer(self) -> TfBuffer:
         """The tree: one parent per child (the edge with most samples; the others noted)."""
@@ -331,6 +341,12 @@ def read_tf(bag: Bag) -> TfBuffer:
 
 
 def tf_edge_counts(buffer: TfBuffer) -> list[dict[str, object]]:
-    """``bag-info``'s ``tf`` list: ``{parent, child, count, static}`` per edge read, sorted."""
-    return [{"parent": e.parent, "child": e.child, "count": e.n_messages, "static": e.static}
+    """``bag-info``'s ``tf`` list, sorted (static last).
+
+    Per edge read: ``parent``, ``child``, ``count`` (transforms, repeated
+    stamps included), ``static`` and ``start`` / ``end``: the first and last
+    header stamp, seconds (the recording's clock, not the bag's receive time).
+    """
+    return [{"parent": e.parent, "child": e.child, "count": e.n_messages, "static": e.static,
+             "start": int(e.t_ns[0]) / 10**9, "end": int(e.t_ns[-1]) / 10**9}
             for e in sorted(buffer.all_edges, key=lambda e: (e.static, e.parent, e.child))]
