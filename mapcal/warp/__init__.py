@@ -27,10 +27,12 @@ rule then the numpy scatter of the occupied pixels (:mod:`mapcal.warp.walls`),
 and ``"compiled"``, numba kernels (:mod:`mapcal.warp.keep`): one pass over the
 source and, for a shrinking thesis warp, the thesis solver only where free
 meets unknown. The compiled engine is 5-20x faster in a process that has
-numba loaded, but loading it costs a fresh process 1.1-1.2 s (numba's import
-~0.5 s plus its first dispatch and cache load; 7 s once per install while the
-cache is written), more than the whole numpy warp of an ordinary plan.
-``engine="auto"`` (default, :func:`compiled_pays`) therefore takes the
+numba loaded, but loading it costs a fresh process 0.5-1.2 s (numba's import
+0.15-0.5 s plus its first dispatch and cache load; 0.55-0.86 s on this
+project's 2-core machine at load 3, 1.1-1.2 s at load 4-7, 0.43-0.55 s inside
+``mapcal calibrate``, which has SciPy loaded already; 7 s once per install
+while the cache is written), more than the whole numpy warp of an ordinary
+plan. ``engine="auto"`` (default, :func:`compiled_pays`) therefore takes the
 compiled engine when numba is already loaded, or when the saving it would
 bring, estimated from the source's pixel count, exceeds that load cost:
 
@@ -39,13 +41,17 @@ bring, estimated from the source's pixel count, exceeds that load cost:
   4000^2 and 42-69 ns at 6000^2 (thin-wall and office plans of
   ``benchmarks/warp.py``, 23 deg, scales 0.1-0.8, 2 loaded cores), so it
   pays from :data:`COMPILED_MIN_PIXELS_SOLVER` = 25 M source pixels
-  (1.2 s / ~48 ns; a 5000 x 5000 px plan);
+  (about 1.2 s / 48 ns; a 5000 x 5000 px plan). In fresh ``mapcal
+  calibrate`` runs on the demo plan scaled up, the plan warp took (numpy /
+  compiled including numba's load) 0.21-0.32 / 0.36 s at 17.6 M pixels,
+  0.73-0.80 / 0.43-0.56 s at 29 M and 0.49-0.95 / 0.36-0.45 s at 52 M: the
+  break-even lies between the first two;
 - any other keep warp (the kernels replace only the wall scatter): it saved
   5-20 ns per source pixel (4000^2, scales 0.1-1.37), so it pays from
-  :data:`COMPILED_MIN_PIXELS_SCATTER` = 150 M (1.2 s / 8 ns).
+  :data:`COMPILED_MIN_PIXELS_SCATTER` = 150 M (about 1.2 s / 8 ns).
 
-``mapcal calibrate`` on ordinary plans thus never loads numba; its second
-warp (the sensor map) follows the first, numba being loaded or not.
+``mapcal calibrate`` on ordinary plans thus never loads numba; once a large
+plan's warp has loaded it, the sensor map's warp takes the kernels too.
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ pixels that cannot change the result: a 4000 x 4000 px plan shrunk to 0.1
 gives 275 000 cells, and the thesis rule and the wall scatter would otherwise
 visit the 16 M source pixels several times in numpy. These numba kernels
 (numba, cached on disk like :mod:`mapcal.nav.jit`; this module is imported
-only when a warp runs, so ``mapcal --help`` does not load numba; the GIL is
+only when the compiled engine runs, see :mod:`mapcal.warp`, Engines, so
+``mapcal --help`` and ordinary plans do not load numba; the GIL is
 released so that row bands run on the threads cv2 uses) make one pass instead:
 
 - :func:`scan_source` reads the source image eight pixels at a time (a

@@ -12,9 +12,10 @@ claim rule ``floor(A s + 1/2) = t`` - is occupied, whatever else it holds.
 This module is the rule's plain numpy definition (:func:`wall_cells`, also
 used for the counts in the calibration report): the scatter runs over the
 occupied pixels only, in chunks, so its memory is bounded (about 100 MB of
-temporaries) whatever the map's size. ``warp_map`` computes the same cells
-in one compiled pass over the source (:mod:`mapcal.warp.keep`); the tests and
-``benchmarks/warp.py`` check that both give the same cells.
+temporaries) whatever the map's size; ``warp_map(engine="numpy")`` uses it.
+The compiled engine computes the same cells in one pass over the source
+(:mod:`mapcal.warp.keep`); the tests and ``benchmarks/warp.py`` check that
+both give the same cells.
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 ``warp_map(walls="keep")`` must equal the method's own rule
 (``walls="average"``) with every cell that holds an occupied pixel written as
 occupied, the held cells found here by a literal forward scatter of the
-occupied pixels, on either engine (compiled kernels and numpy). Both are exact: no cell gained, none lost. The random plans
-have thin lines at any angle, unknown blobs, text-like noise and any gray;
+occupied pixels, on either engine (compiled kernels and numpy). Both are
+exact: no cell gained, none lost. The random plans have thin lines at any
+angle, unknown blobs, text-like noise and any gray;
 the matrices shrink strongly (the 8 x 8 block path), mildly (holes possible)
 and enlarge. Hypothesis runs derandomised (the same examples every run).
 """
