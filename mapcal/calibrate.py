@@ -47,7 +47,12 @@ from mapcal.keypoints import (
     layout_keypoints,
 )
 from mapcal.layout import Landmark, Layout
-from mapcal.model_choice import aspect_undetermined, choose_model, map_aspect_fit
+from mapcal.model_choice import (
+    aspect_undetermined,
+    axis_scale_ratio,
+    choose_model,
+    map_aspect_fit,
+)
 from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
 from mapcal.transform import (
     MODELS,
@@ -62,6 +67,8 @@ from mapcal.transform import (
     se2_matrix,
 )
 from mapcal.uncertainty import (
+    ASPECT_PRIOR,
+    ASPECT_SIGMA,
     FitNoise,
     LabelUncertainty,
     fit_noise_from_streams,
@@ -665,6 +672,10 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
         pre = None
     p_sensor = _sensor_pixel_to_slam(sensor)
     seen = in_layout_spelling(vlp.landmark_id, [lm.id for lm in layout.landmarks])
+    aspect_sigma = ASPECT_SIGMA if pre is not None else 0.0
+    if estimate.model == "similarity":
+        aspect_sigma = _unmodelled_aspect(sensor, estimate.layout_px[use],
+                                          points.sensor_px[use], [names[k] for k in use])
     fit_noise = fit_noise_from_streams(
         seen[known][paired], vlp.xy[known][paired], assoc.pose[paired, :2],
         points.world_to_slam, [names[k] for k in use], np.array([kps[k].vlp_xy for k in use]),
@@ -673,7 +684,7 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
         layout_px=estimate.layout_px[use], sensor_px_to_slam=p_sensor,
         slam_to_map=_map_frames(points.world_to_slam, estimate.layout_to_slam).slam_to_map,
         pre=pre, kwargs=estimate.loo_kwargs if pre is None else {},
-        marks_px=points.mark_px[use])
+        marks_px=points.mark_px[use], aspect_sigma=aspect_sigma)
     if opt.refine != "walls" or opt.method == "thesis":
         return fit_noise, estimate
     from mapcal.refine import plan_wall_points, refine_on_walls
@@ -690,6 +701,21 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
         estimate = replace(estimate, fit=ref.transform,
                            layout_to_slam=compose(p_sensor, ref.transform.params))
     return fit_noise, estimate
+
+
+def _unmodelled_aspect(sensor: OccupancyMap, layout_px: np.ndarray, sensor_px: np.ndarray,
+                       names: list[str]) -> float:
+    """Relative uncertainty of the aspect ratio a similarity fit takes to be 1 (6.6).
+
+    With >= 3 well-spread key points, the ratio their axis-scale fit shows and its
+    standard error (the similarity was kept because the ratio is not significant,
+    not because it is 0): ``hypot(ratio, se)``. Else nothing measures it (the walls
+    did not show a clearly better ratio): the prior :data:`~mapcal.uncertainty.ASPECT_PRIOR`.
+    """
+    if aspect_undetermined(layout_px, sensor_px, names) is None:
+        ratio, se = axis_scale_ratio(layout_px, sensor_px, 0.02 / sensor.resolution)
+        return float(math.hypot(ratio, se))
+    return ASPECT_PRIOR
 
 
 def _estimate_clock_offset(vlp: VlpObservations, slam: SlamTrajectory, opt: CalibrationOptions,

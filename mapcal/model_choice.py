@@ -64,20 +64,37 @@ def choose_model(layout_px: np.ndarray, sensor_px: np.ndarray, names: Sequence[s
     why_not = aspect_undetermined(layout_px, sensor_px, names)
     if why_not is not None:
         return "similarity", why_not
-    a = np.asarray(layout_px, dtype=float)
-    ext = np.sqrt(np.mean((a - a.mean(axis=0)) ** 2, axis=0))
-    axis = AxisScaleTransform.from_estimate(layout_px, sensor_px, names=names)
-    sx, sy = axis.scales
-    dof = 2 * n - 5
-    rss = float(np.sum(axis.residuals(a, sensor_px) ** 2))
-    sigma = max(math.sqrt(rss / dof) if dof > 0 else 0.0, noise_floor_px)
-    se = math.sqrt((sigma**2 / (n * ext[0] ** 2)) / sx**2 + (sigma**2 / (n * ext[1] ** 2)) / sy**2)
-    ratio = sx / sy - 1.0
+    ratio, se = axis_scale_ratio(layout_px, sensor_px, noise_floor_px)
     if abs(ratio) > max(3.0 * se, 0.005):
         return "axis-scale", (f"{n} well-spread landmarks; plan axis scales differ by "
                               f"{100 * ratio:+.1f} % (standard error {100 * se:.1f} %)")
     return "similarity", (f"plan axis scales agree within noise ({100 * ratio:+.1f} %, standard "
                           f"error {100 * se:.1f} %): a per-axis scale would fit noise")
+
+
+def axis_scale_ratio(layout_px: np.ndarray, sensor_px: np.ndarray,
+                     noise_floor_px: float) -> tuple[float, float]:
+    """The plan's axis-scale ratio the key points show, ``s_u / s_v - 1``, and its standard error.
+
+    From the axis-scale fit of at least 3 key points: the noise per axis is the
+    residual RMS over the degrees of freedom (at least ``noise_floor_px``, sensor
+    pixels), propagated to each scale through the key points' extent along that axis.
+
+    Raises
+    ------
+    DegenerateGeometryError
+        When the key points cannot fix an axis-scale fit.
+    """
+    a = np.asarray(layout_px, dtype=float)
+    n = len(a)
+    ext = np.sqrt(np.mean((a - a.mean(axis=0)) ** 2, axis=0))
+    axis = AxisScaleTransform.from_estimate(a, sensor_px)
+    sx, sy = axis.scales
+    dof = 2 * n - 5
+    rss = float(np.sum(axis.residuals(a, sensor_px) ** 2))
+    sigma = max(math.sqrt(rss / dof) if dof > 0 else 0.0, noise_floor_px)
+    se = math.sqrt((sigma**2 / (n * ext[0] ** 2)) / sx**2 + (sigma**2 / (n * ext[1] ** 2)) / sy**2)
+    return float(sx / sy - 1.0), float(se)
 
 
 def map_aspect_fit(layout: Layout, sensor: OccupancyMap, src: np.ndarray, dst: np.ndarray,

@@ -41,6 +41,11 @@ MARK_NOISE_PX = 1.0 / np.sqrt(12.0)
 #: Relative uncertainty of a plan aspect ratio fitted to the walls (the search's
 #: step is 0.1 %; walls drawn a pixel off over a room give about 1 %).
 ASPECT_SIGMA = 0.01
+#: Prior relative uncertainty (1 sigma) of the aspect ratio of a plan that a similarity fit
+#: takes as drawn to scale, when neither the landmarks (fewer than 3 well spread) nor the walls
+#: measure it: a drawing to scale holds its aspect ratio to about 0.5 % (a plan stretched more
+#: shows it in the walls, and the map-aspect search then fits it).
+ASPECT_PRIOR = 0.005
 
 
 def keypoint_noise(landmark_id: np.ndarray, mismatch: np.ndarray, names: Sequence[str],
@@ -57,7 +62,8 @@ def keypoint_noise(landmark_id: np.ndarray, mismatch: np.ndarray, names: Sequenc
         The key points' landmarks, in the order wanted.
     rigid_residuals : ndarray of shape (K,), optional
         Residuals (metres) of the rigid VLP-to-SLAM fit of the key points; with
-        K > 2 they give a floor for errors common to one visit (drift).
+        K >= 2 (2K - 3 degrees of freedom) they give a floor for errors common to one
+        visit (drift).
 
     Returns
     -------
@@ -67,7 +73,7 @@ def keypoint_noise(landmark_id: np.ndarray, mismatch: np.ndarray, names: Sequenc
     ids = np.asarray(landmark_id).astype(str)
     out = np.zeros(len(names))
     floor2 = 0.0
-    if rigid_residuals is not None and len(rigid_residuals) > 2:
+    if rigid_residuals is not None and len(rigid_residuals) >= 2:
         dof = 2 * len(rigid_residuals) - 3
         floor2 = float(np.sum(np.asarray(rigid_residuals) ** 2)) / dof / 2.0
     for k, name in enumerate(names):    # one iteration per landmark
@@ -216,8 +222,16 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
     cov = np.einsum("bni,bnj->nij", dev, dev) / (len(p) - 1)
     observed = float(np.sum((apply(noise.layout_to_map(src, noise.slam_xy, noise.vlp_xy), src)
                              - noise.target()) ** 2))
-    expected = float(np.mean(misfit))
-    factor = max(1.0, observed / expected) if expected > 0 else 1.0
+    # the draws perturb data that already hold the observed misfit: for a least-squares fit
+    # their mean misfit is the observed one plus what the assumed noise alone would leave
+    # (floored at a twentieth of the mean: the difference of two Monte-Carlo sums)
+    mean_misfit = float(np.mean(misfit))
+    expected = max(mean_misfit - observed, 0.05 * mean_misfit)
+    noise_only = np.asarray(misfit) - observed
+    # model error only when the misfit is beyond what the measured noise gives 19 times in 20
+    # (a chi-square test by the draws); then the covariance is scaled by observed / expected
+    shown = expected > 1e-12 and observed > float(np.percentile(noise_only, 95))
+    factor = max(1.0, observed / expected) if shown else 1.0
     r95 = np.sqrt(factor) * np.percentile(np.hypot(dev[..., 0], dev[..., 1]), 95, axis=0)
     return LabelUncertainty(cov=cov * factor, r95_m=r95, inflation=factor)
 
@@ -229,7 +243,8 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
                            model_class: Any, layout_px: np.ndarray,
                            sensor_px_to_slam: np.ndarray, slam_to_map: np.ndarray,
                            pre: np.ndarray | None = None, kwargs: dict[str, bool] | None = None,
-                           marks_px: np.ndarray | None = None) -> FitNoise:
+                           marks_px: np.ndarray | None = None,
+                           aspect_sigma: float | None = None) -> FitNoise:
     """The :class:`FitNoise` of a calibration, with the key-point noise measured in the streams.
 
     Parameters
@@ -255,6 +270,9 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
         Applied to layout pixels before the fit (a plan aspect ratio fixed by walls).
     marks_px : ndarray of shape (K, 2), optional
         The landmarks' marks as given; whole-pixel marks get :data:`MARK_NOISE_PX`.
+    aspect_sigma : float, optional
+        Relative uncertainty of the plan's aspect ratio the fit does not determine
+        (drawn in the bootstrap); default :data:`ASPECT_SIGMA` with ``pre``, else 0.
     """
     pre_m = np.eye(3) if pre is None else np.asarray(pre, dtype=float)
     if world_to_slam is not None:
@@ -274,7 +292,8 @@ def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy:
                     slam_to_sensor_px=np.linalg.inv(sensor_px_to_slam),
                     sensor_px_to_slam=np.asarray(sensor_px_to_slam, dtype=float),
                     slam_to_map=np.asarray(slam_to_map, dtype=float), kwargs=dict(kwargs or {}),
-                    pre=pre_m, aspect_sigma=ASPECT_SIGMA if pre is not None else 0.0,
+                    pre=pre_m, aspect_sigma=(aspect_sigma if aspect_sigma is not None
+                                             else ASPECT_SIGMA if pre is not None else 0.0),
                     mark_sigma_px=None if marks_px is None else np.where(
                         np.all(np.asarray(marks_px) == np.round(marks_px), axis=1),
                         MARK_NOISE_PX, 0.0))
