@@ -160,6 +160,13 @@ class Rejection:
     rms_without: float
 
 
+def n_params(model_class: Any) -> int:
+    """Free parameters of an estimator class (similarity 4, axis-scale 5, affine 6)."""
+    known = {"SimilarityTransform": 4, "ThesisTransform": 4, "AxisScaleTransform": 5,
+             "AffineTransform": 6}
+    return known.get(getattr(model_class, "__name__", ""), 2 * int(model_class.min_samples))
+
+
 def consensus_fit(model_class: Any, src: np.ndarray, dst: np.ndarray, threshold: float,
                   noise: float = 0.0, names: Sequence[str] | None = None,
                   min_pairs: int = 4) -> tuple[AffineTransform, np.ndarray, tuple[Rejection, ...]]:
@@ -167,10 +174,12 @@ def consensus_fit(model_class: Any, src: np.ndarray, dst: np.ndarray, threshold:
 
     While at least ``min_pairs`` pairs remain, the pair with the largest
     leave-one-out residual ``r`` is left out when the fit of the others holds
-    them well and it does not: ``r > max(threshold, 4 · max(rms_without, noise),
-    3 · r_others)``, ``rms_without`` the RMS residual of the others under their
-    own fit and ``r_others`` the largest leave-one-out residual among them
-    (where they determine the model). With
+    them well and it does not: ``r > max(threshold, 4 · max(s, noise), 3 · r_others)``,
+    ``s`` the others' scatter per pair under their own fit (root of twice the
+    residual sum of squares over its degrees of freedom, 2 m - parameters) and
+    ``r_others`` the largest leave-one-out residual among them (only where each
+    of their own leave-one-out fits keeps more pairs than the model's minimum:
+    a prediction from a bare minimum swings with the geometry). With
     fewer pairs nothing can be told apart (a wrong pair bends the fit of any
     other subset as much), so nothing is left out.
 
@@ -211,27 +220,50 @@ def consensus_fit(model_class: Any, src: np.ndarray, dst: np.ndarray, threshold:
     rejected: list[Rejection] = []
     while keep.sum() >= max(min_pairs, model_class.min_samples + 1):
         idx = np.flatnonzero(keep)
-        loo = leave_one_out(model_class, a[idx], b[idx])
-        known = [(r, k) for k, r in zip(idx, loo, strict=True) if r is not None]
-        if not known:
+        # the candidate is the pair whose removal leaves the others most consistent (smallest
+        # residual sum of squares), not the largest leave-one-out distance: a good pair of
+        # high leverage can be farther from a fit the wrong pair bent than the wrong pair is
+        fits = _fits_without_each(model_class, a[idx], b[idx])
+        if not fits:
             break
-        worst_r, worst = max(known)
+        _, pos, fit = min(fits, key=lambda f: f[0])
+        worst = int(idx[pos])
         rest = idx[idx != worst]
-        try:
-            fit = model_class.from_estimate(a[rest], b[rest])
-        except DegenerateGeometryError:
-            break
-        rms = float(np.sqrt(np.mean(fit.residuals(a[rest], b[rest]) ** 2)))
+        worst_r = float(fit.residuals(a[worst:worst + 1], b[worst:worst + 1])[0])
+        res2 = fit.residuals(a[rest], b[rest]) ** 2
+        rms = float(np.sqrt(np.mean(res2)))
+        # their scatter per pair, corrected for the parameters the fit spent on them
+        dof = 2 * len(rest) - n_params(model_class)
+        scatter = float(np.sqrt(2.0 * np.sum(res2) / dof)) if dof > 0 else rms
         # the others must predict each other well: under model error (a rough plan) every
-        # landmark is far from the fit of the rest, and none is singled out
-        others = [r for r in leave_one_out(model_class, a[rest], b[rest]) if r is not None]
-        spread = 3.0 * max(others) if others else 0.0
-        if not worst_r > max(threshold, 4.0 * max(rms, noise), spread):
+        # landmark is far from the fit of the rest, and none is singled out. Only where their
+        # own leave-one-out fits keep redundancy: with as few pairs as the model needs plus one
+        # a prediction swings with the geometry, not with the error
+        spread = 0.0
+        if len(rest) - 1 > model_class.min_samples:
+            others = [r for r in leave_one_out(model_class, a[rest], b[rest]) if r is not None]
+            spread = 3.0 * max(others) if others else 0.0
+        if not worst_r > max(threshold, 4.0 * max(scatter, noise), spread):
             break
         keep[worst] = False
         rejected.append(Rejection(int(worst), nm[worst], float(worst_r), rms))
     model = model_class.from_estimate(a[keep], b[keep], names=[nm[k] for k in np.flatnonzero(keep)])
     return model, keep, tuple(rejected)
+
+
+def _fits_without_each(model_class: Any, a: np.ndarray,
+                       b: np.ndarray) -> list[tuple[float, int, AffineTransform]]:
+    """(residual sum of squares of the others, position, fit of the others) for each pair
+    whose others determine the model."""
+    out = []
+    for k in range(len(a)):      # one small fit per pair
+        rest = np.arange(len(a)) != k
+        try:
+            fit = model_class.from_estimate(a[rest], b[rest])
+        except DegenerateGeometryError:
+            continue
+        out.append((float(np.sum(fit.residuals(a[rest], b[rest]) ** 2)), k, fit))
+    return out
 
 
 def consensus_fit_checked(model_class: Any, src: np.ndarray, dst: np.ndarray,
