@@ -1,25 +1,40 @@
-"""Placement uncertainty of labels (docs/method.md 6.6): key-point noise through the fit.
+"""Placement uncertainty of labels (docs/method.md 6.6): key-point noise and model error through the fit.
+
+Everything comes from what a user has (the streams, the marks, the fit's
+residuals); the same code runs for every plan.
 
 1. **Key-point noise, measured in the streams** (:func:`keypoint_noise`). Each
    paired observation gives the mismatch between the VLP fix carried into the
    SLAM frame and the SLAM pose at the same time; its scatter under one light
    (VLP noise plus SLAM jitter) over the number of fixes is the noise of that
    landmark's centre. What repeats within one visit (drift) does not average
-   out: where the fit has no redundancy to show it, the residuals of the rigid
-   VLP-to-SLAM fit over all lights are added as a floor. A mark given in whole
+   out: the residuals of the rigid VLP-to-SLAM fit over all lights (2K - 3
+   degrees of freedom, K >= 2) are added as a floor. A mark given in whole
    pixels adds the quantisation (1/sqrt(12) px); finer marks are taken as exact.
-2. **Through the fit** (:func:`label_covariances`): a parametric bootstrap.
-   The key points are perturbed by their noise, the same model is refitted
-   and the labels mapped; the spread of the labels is their covariance.
-3. **Inflated by the model error**: when the fit has redundancy (more
-   equations than parameters), the residuals show how well the model holds
-   the landmarks; the a-posteriori variance factor (residual sum of squares
-   over degrees of freedom, against the noise the bootstrap assumed) scales
-   the covariance up when the plan is worse than the noise (a rough plan,
-   a non-rigid drawing, a misplaced mark the consensus kept).
+2. **The plan's unmodelled aspect ratio** (``FitNoise.aspect_sigma``). A
+   similarity takes the plan as drawn to scale; its error away from the
+   landmarks is then the aspect ratio it cannot fit, which no stream shows.
+   Its uncertainty is the ratio (and its standard error) the axis-scale fit of
+   >= 3 well-spread landmarks shows; with fewer, the prior
+   :data:`ASPECT_PRIOR` (0.5 %); an aspect fitted to the walls gets
+   :data:`ASPECT_SIGMA` (1 %). An axis-scale fit leaves only shear, not modelled
+   a priori (with redundancy it shows in the misfit, step 4).
+3. **Through the fit** (:func:`label_covariances`): a parametric bootstrap.
+   The key points are perturbed by their noise, the plan stretched by a drawn
+   aspect error, the same model refitted and the labels mapped; the spread of
+   the labels is their covariance.
+4. **Inflated by the model error** the misfit shows: when the fit has
+   redundancy, the key points' observed misfit (mapped mark against VLP
+   position, sum of squares) is compared with what the assumed noise alone
+   leaves (the draws' mean misfit minus the observed one: the draws perturb
+   data that already hold it). When it exceeds the 95th percentile of the
+   noise-only misfit (a chi-square test by the draws), the covariance is scaled
+   by observed / expected: a rough plan, shear, drift, a misplaced mark the
+   consensus kept.
 
 ``r95_m`` is the radius about the label holding 95 % of the bootstrap's
-positions, times the inflation's square root.
+positions, times the inflation's square root. Measured coverage (true label
+within ``r95_m``) is in the README's accuracy table (``benchmarks/accuracy.py``).
 """
 
 from __future__ import annotations
@@ -155,12 +170,14 @@ class FitNoise:
         """Layout px -> map metres (3×3) fitted to these key points, as :func:`calibrate` does."""
         sensor = apply(self.slam_to_sensor_px, slam)
         fit = self.model_class.from_estimate(src, sensor, **self.kwargs)
+        return self.slam_to_map_of(slam, vlp) @ self.sensor_px_to_slam @ fit.params
+
+    def slam_to_map_of(self, slam: np.ndarray, vlp: np.ndarray | None) -> np.ndarray:
+        """SLAM -> map (3×3) as :meth:`layout_to_map` takes it for these centres."""
         if vlp is None:
-            s2m = self.slam_to_map
-        else:
-            w2s = SimilarityTransform.from_estimate(vlp, slam, estimate_scale=False).params
-            s2m = np.linalg.inv(w2s)
-        return s2m @ self.sensor_px_to_slam @ fit.params
+            return self.slam_to_map
+        w2s = SimilarityTransform.from_estimate(vlp, slam, estimate_scale=False).params
+        return np.linalg.inv(w2s)
 
     def target(self) -> np.ndarray:
         """Where the key points belong in the map frame: their VLP positions (or SLAM ones)."""
@@ -176,9 +193,11 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
     Each draw perturbs the key points' SLAM and VLP centres (and the marks by
     :data:`MARK_NOISE_PX`) by their noise and refits both the VLP-to-SLAM frame
     and the plan fit, so errors the two fits share cancel as they do in the
-    calibration. The covariance is inflated by the ratio of the key points'
-    observed misfit (mapped mark against VLP position) to the misfit the draws
-    show, when that is above 1: the model error.
+    calibration; with ``aspect_sigma`` the plan (key points and labels) is
+    stretched along v by a drawn aspect error. The covariance is inflated by
+    the ratio of the key points' observed misfit (mapped mark against VLP
+    position) to the misfit the noise alone leaves, when a chi-square test by
+    the draws shows it (above their 95th percentile): the model error.
 
     Parameters
     ----------
@@ -198,36 +217,39 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
     rng = np.random.default_rng(seed)
     src, k = noise.layout_px, len(noise.layout_px)
     mark = np.zeros(k) if noise.mark_sigma_px is None else noise.mark_sigma_px
-    positions, misfit = [], []
-    for _ in range(draws):   # one small fit per draw
-        d_src, d_uv = src + rng.normal(0.0, 1.0, src.shape) * mark[:, None], uv
-        if noise.aspect_sigma > 0:   # an aspect ratio the walls fixed: its own uncertainty
-            stretch = [1.0, 1.0 + rng.normal(0.0, noise.aspect_sigma)]
-            d_src, d_uv = d_src * stretch, uv * stretch
-        slam = noise.slam_xy + rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_slam_m[:, None]
-        vlp = None if noise.vlp_xy is None else \
-            noise.vlp_xy + rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_vlp_m[:, None]
+    fitted = noise.layout_to_map(src, noise.slam_xy, noise.vlp_xy)
+    observed = float(np.sum((apply(fitted, src) - noise.target()) ** 2))
+    # the same key points where the fit puts them (no misfit): their draws show the misfit
+    # the assumed noise alone leaves
+    map_c = apply(fitted, src)
+    slam_c = apply(np.linalg.inv(noise.slam_to_map_of(noise.slam_xy, noise.vlp_xy)), map_c)
+    vlp_c = None if noise.vlp_xy is None else map_c
+    positions, noise_only = [], []
+    for _ in range(draws):   # two small fits per draw
+        d_mark = rng.normal(0.0, 1.0, src.shape) * mark[:, None]
+        stretch = np.ones(2)
+        if noise.aspect_sigma > 0:   # an aspect ratio nothing fixes exactly: its own uncertainty
+            stretch[1] += rng.normal(0.0, noise.aspect_sigma)
+        e_slam = rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_slam_m[:, None]
+        e_vlp = rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_vlp_m[:, None]
+        d_src, d_uv = (src + d_mark) * stretch, uv * stretch
         try:
-            m = noise.layout_to_map(d_src, slam, vlp)
+            m = noise.layout_to_map(d_src, noise.slam_xy + e_slam,
+                                    None if noise.vlp_xy is None else noise.vlp_xy + e_vlp)
+            vlp = None if vlp_c is None else vlp_c + e_vlp
+            m_c = noise.layout_to_map(d_src, slam_c + e_slam, vlp)
         except DegenerateGeometryError:
             continue
         positions.append(apply(m, d_uv))
-        target = apply(noise.slam_to_map, slam) if vlp is None else vlp
-        misfit.append(float(np.sum((apply(m, d_src) - target) ** 2)))
+        target = apply(noise.slam_to_map, slam_c + e_slam) if vlp is None else vlp
+        noise_only.append(float(np.sum((apply(m_c, d_src) - target) ** 2)))
     if len(positions) < draws // 2:
         raise DegenerateGeometryError("the key points cannot be refitted under their noise "
                                       "(degenerate geometry): no label uncertainty")
     p = np.stack(positions)                      # (B, N, 2)
     dev = p - p.mean(axis=0)
     cov = np.einsum("bni,bnj->nij", dev, dev) / (len(p) - 1)
-    observed = float(np.sum((apply(noise.layout_to_map(src, noise.slam_xy, noise.vlp_xy), src)
-                             - noise.target()) ** 2))
-    # the draws perturb data that already hold the observed misfit: for a least-squares fit
-    # their mean misfit is the observed one plus what the assumed noise alone would leave
-    # (floored at a twentieth of the mean: the difference of two Monte-Carlo sums)
-    mean_misfit = float(np.mean(misfit))
-    expected = max(mean_misfit - observed, 0.05 * mean_misfit)
-    noise_only = np.asarray(misfit) - observed
+    expected = float(np.mean(noise_only))
     # model error only when the misfit is beyond what the measured noise gives 19 times in 20
     # (a chi-square test by the draws); then the covariance is scaled by observed / expected
     shown = expected > 1e-12 and observed > float(np.percentile(noise_only, 95))
