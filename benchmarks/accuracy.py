@@ -65,6 +65,15 @@ def swap_mark(folder: Path, index: int = 2) -> str:
     return str(lm["id"])
 
 
+def drop_landmark(folder: Path, landmark_id: str) -> None:
+    """Remove one landmark from layout.yaml (the run without it, to compare the consensus with)."""
+    import yaml
+
+    doc = load_yaml_mapping(folder / "layout.yaml", what="layout")
+    doc["landmarks"] = [lm for lm in doc["landmarks"] if str(lm["id"]) != landmark_id]
+    (folder / "layout.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
 def score(folder: Path, method: str, model: str, zero_offset: bool,
           refine: str = "walls") -> dict[str, np.ndarray | str]:
     """Calibrate one scenario folder and return its errors (m) and the model used."""
@@ -101,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--refine", choices=["walls", "none"], default="walls",
                     help="wall refinement (default walls; none = the landmark fit alone)")
     ap.add_argument("--no-wrong", action="store_true",
-                    help="skip the row with one wrong landmark among 5 (u and v of its pixel swapped)")
+                    help="skip the rows with one wrong landmark among 5 (u and v of its pixel "
+                         "swapped) and with that landmark removed")
     ap.add_argument("--zero-offset", action="store_true",
                     help="calibrate with --time-offset 0 instead of the true clock offset")
     args = ap.parse_args(argv)
@@ -132,13 +142,16 @@ def main(argv: list[str] | None = None) -> int:
                             errors[key][part].append(res[part])
                         models[key][str(res["model"])] += 1
                     if n == 5 and "lsq" in args.methods and not args.no_wrong:
-                        swap_mark(folder)       # one wrong landmark among 5
-                        key = (kind, "5, one wrong", "lsq")
-                        try:
-                            res = score(folder, "lsq", args.model, args.zero_offset, args.refine)
-                        except MapcalError as exc:
-                            failures[key].append(f"seed {seed}: {exc}")
-                        else:
+                        wrong = swap_mark(folder)       # one wrong landmark among 5
+                        for row in ("5, one wrong", "5, the wrong one removed"):
+                            if row != "5, one wrong":
+                                drop_landmark(folder, wrong)   # what the consensus can reach
+                            key = (kind, row, "lsq")
+                            try:
+                                res = score(folder, "lsq", args.model, args.zero_offset, args.refine)
+                            except MapcalError as exc:
+                                failures[key].append(f"seed {seed}: {exc}")
+                                continue
                             for part in ("label", "corner", "slam", "r95"):
                                 errors[key][part].append(res[part])
                             models[key][str(res["model"])] += 1
@@ -155,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     verdicts = []
     rows = [(kind, n, method) for kind in args.kinds for n in args.landmarks for method in args.methods]
-    rows += [(kind, "5, one wrong", "lsq") for kind in args.kinds
+    rows += [(kind, row, "lsq") for kind in args.kinds
+             for row in ("5, one wrong", "5, the wrong one removed")
              if 5 in args.landmarks and "lsq" in args.methods and not args.no_wrong]
     for kind, n, method in rows:
                 key = (kind, n, method)
@@ -182,6 +196,15 @@ def main(argv: list[str] | None = None) -> int:
                                     + (f", 95th {p95:.3f} (target ≤ {t_95})" if t_95 else "")
                                     + (" — met" if ok else " — MISSED"))
     print("\nThesis (real robot, blueprint): 0.85 m with 2 key points, 0.275 m with 3.")
+    for kind in args.kinds:    # the consensus against the run without the wrong landmark
+        got = [np.concatenate(errors[(kind, row, "lsq")]["label"] + errors[(kind, row, "lsq")]["corner"])
+               for row in ("5, one wrong", "5, the wrong one removed")
+               if errors[(kind, row, "lsq")]["label"]]
+        if len(got) == 2:
+            ratio = float(np.median(got[0]) / np.median(got[1]))
+            verdicts.append(f"{kind}, one wrong landmark among 5: median {np.median(got[0]):.4f} = "
+                            f"{ratio:.2f} x the run without it (target <= 1.25)"
+                            + (" — met" if ratio <= 1.25 else " — MISSED"))
     for v in verdicts:
         print(v)
     for key, msgs in failures.items():

@@ -624,6 +624,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     points = _keypoints_on_maps(layout, sensor, vlp, slam, pairing, opt, found)
     model, reason = _choose_model(opt, sensor, points, pairing.names)
     estimate = _estimate_transform(opt, layout, sensor, points, pairing.names, model, reason, found)
+    points = _frame_from_inliers(points, pairing, estimate)
     fit_noise, estimate = _noise_and_refinement(opt, layout, sensor, vlp, pairing, points,
                                                 estimate, found, step)
     frames = _map_frames(points.world_to_slam, estimate.layout_to_slam)
@@ -701,6 +702,20 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
         estimate = replace(estimate, fit=ref.transform,
                            layout_to_slam=compose(p_sensor, ref.transform.params))
     return fit_noise, estimate
+
+
+def _frame_from_inliers(points: _MapKeyPoints, pairing: _Pairing,
+                        estimate: _Estimate) -> _MapKeyPoints:
+    """The VLP-to-SLAM frame refitted on the landmarks the plan fit kept, when it left some out.
+
+    A label reaches the map frame through both fits (plan -> SLAM, SLAM -> world); on the same
+    landmarks the SLAM drift at them cancels, as it does when the user removes a wrong mark.
+    """
+    if points.world_to_slam is None or bool(estimate.inliers.all()) \
+            or int(estimate.inliers.sum()) < 2:
+        return points
+    kept = [kp for kp, use in zip(pairing.keypoints, estimate.inliers, strict=True) if use]
+    return replace(points, world_to_slam=_world_to_slam(kept))
 
 
 def _unmodelled_aspect(sensor: OccupancyMap, layout_px: np.ndarray, sensor_px: np.ndarray,
