@@ -698,7 +698,8 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
         points.sensor_px[use], fit_noise.sigma_slam_m / sensor.resolution)
     found.refinement = ref
     found.notes.append(f"wall refinement: {ref.reason}")
-    if ref.applied:
+    if ref.applied:      # the labels' uncertainty is then the refined transform's (6.6)
+        fit_noise = replace(fit_noise, wall=ref.wall_information)
         estimate = replace(estimate, fit=ref.transform,
                            layout_to_slam=compose(p_sensor, ref.transform.params))
     return fit_noise, estimate

@@ -49,6 +49,9 @@ import cv2
 import numpy as np
 from scipy.ndimage import map_coordinates
 from scipy.optimize import least_squares
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from mapcal.transform import (
     AffineTransform,
@@ -83,6 +86,38 @@ SMOOTH_PRIOR = 2.0
 
 
 @dataclass(frozen=True)
+class WallInformation:
+    """What the walls tell about a refined layout px -> sensor px transform (6.6).
+
+    The parameters are those the refinement solves for (:func:`params_of`):
+    rotation (rad), log scale (one, or u and v), and the translation of
+    ``centre`` (sensor px).
+
+    Attributes
+    ----------
+    information : ndarray of shape (P, P)
+        Fisher information of the wall residuals about the parameters (P = 4 for a
+        similarity, 5 for an axis-scale model), counting one independent measurement
+        per wall segment (:meth:`_WallProblem.information`).
+    centre : ndarray of shape (2,)
+        Layout px the parameters turn about.
+    isotropic : bool
+        True for a similarity (P = 4).
+    segments : int
+        Independent wall measurements counted (:func:`wall_segments`, mean of the two
+        directions).
+    sigma_px : float
+        RMS of the inlying wall distances (the residual noise, model error included), sensor px.
+    """
+
+    information: np.ndarray
+    centre: np.ndarray
+    isotropic: bool
+    segments: int
+    sigma_px: float
+
+
+@dataclass(frozen=True)
 class Refinement:
     """What the wall refinement did.
 
@@ -108,6 +143,9 @@ class Refinement:
         asked for and the held-out walls supported it, else None.
     smooth_reason : str
         What the smooth stage did or why not ('' when it was not asked for).
+    wall_information : WallInformation or None
+        The walls' information about the refined transform when the refinement was
+        applied (the label uncertainty then combines it with the landmarks', 6.6).
     """
 
     applied: bool
@@ -119,6 +157,7 @@ class Refinement:
     wall_points: int
     smooth: SmoothTransform | None = None
     smooth_reason: str = ""
+    wall_information: WallInformation | None = None
 
     def document(self) -> dict[str, object]:
         """The ``refinement`` mapping of calibration.yaml."""
@@ -157,7 +196,21 @@ def plan_wall_points(gray: np.ndarray, occupied_thresh: float, free_thresh: floa
     return np.column_stack([u[::step], v[::step]]).astype(float)
 
 
-def _params_of(fit: AffineTransform, isotropic: bool, centre: np.ndarray) -> np.ndarray:
+def params_of(fit: AffineTransform, isotropic: bool, centre: np.ndarray) -> np.ndarray:
+    """Parameters of a similarity / axis-scale layout px -> sensor px fit, as refined.
+
+    Parameters
+    ----------
+    fit : AffineTransform
+    isotropic : bool
+        True: (rotation rad, log scale, t_x, t_y); False: (rotation, log s_u, log s_v, t_x, t_y).
+    centre : ndarray of shape (2,)
+        Layout px whose image (sensor px) is the translation.
+
+    Returns
+    -------
+    ndarray of shape (4,) or (5,)
+    """
     a = fit.params[:2, :2]
     theta = math.atan2(a[1, 0], a[0, 0])
     su, sv = float(np.hypot(*a[:, 0])), float(np.hypot(*a[:, 1]))
@@ -167,7 +220,8 @@ def _params_of(fit: AffineTransform, isotropic: bool, centre: np.ndarray) -> np.
     return np.array([theta, math.log(su), math.log(sv), t[0], t[1]])
 
 
-def _matrix_of(x: np.ndarray, isotropic: bool, centre: np.ndarray) -> np.ndarray:
+def matrix_of(x: np.ndarray, isotropic: bool, centre: np.ndarray) -> np.ndarray:
+    """The 3x3 layout px -> sensor px matrix of :func:`params_of`'s parameters."""
     theta = x[0]
     su, sv = (math.exp(x[1]), math.exp(x[1])) if isotropic else (math.exp(x[1]), math.exp(x[2]))
     c, s = math.cos(theta), math.sin(theta)
@@ -407,7 +461,8 @@ def _refine_rigid(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_thr
                           len(pts)), problem
     return Refinement(True, f"walls refined the fit: misfit {before:.3f} m -> {after:.3f} m, key "
                             f"points moved at most {max(shifts):.3f} m (within their noise)",
-                      before, after, shifts, transform, len(pts)), problem
+                      before, after, shifts, transform, len(pts),
+                      wall_information=problem.information(refined)), problem
 
 
 @dataclass(frozen=True)
@@ -445,7 +500,7 @@ class _WallProblem:
         each coefficient of its displacement held to about ``SMOOTH_PRIOR`` key-point
         noises by a Gaussian prior. ``fine_only``: the last two truncations only (from a
         start the walls already refined)."""
-        x = _params_of(start, self.isotropic, self.centre)
+        x = params_of(start, self.isotropic, self.centre)
         n_rigid = len(x)
         prior = SMOOTH_PRIOR * float(np.sqrt(np.mean(sigma ** 2)))
         if smooth:
@@ -454,7 +509,7 @@ class _WallProblem:
         w_back = math.sqrt(0.5 * WALL_WEIGHT / max(len(self.obstacles), 1))
 
         def placed(p: np.ndarray) -> np.ndarray | SmoothTransform:
-            m = _matrix_of(p[:n_rigid], self.isotropic, self.centre)
+            m = matrix_of(p[:n_rigid], self.isotropic, self.centre)
             return (SmoothTransform(m, self.centre, self.half, p[n_rigid:].reshape(3, 2))
                     if smooth else m)
 
@@ -474,6 +529,63 @@ class _WallProblem:
             x = least_squares(residuals, x, loss="soft_l1", f_scale=1.0, x_scale="jac", tr_solver="lsmr",
                               max_nfev=60 if not smooth else 100).x
         return placed(x)
+
+    def information(self, matrix: np.ndarray) -> WallInformation:
+        """The walls' Fisher information about the parameters at ``matrix`` (6.6).
+
+        Gauss-Newton at the finest truncation: each inlying distance (below the
+        truncation; a truncated one has no gradient) has a Jacobian (central
+        differences of half a pixel's effect) and the soft-L1 weight the solver gave
+        it; the residual variance is the mean squared inlying distance (the plan's
+        own error included), floored at a pixel's quantisation (1/12 px²). Wall
+        points are not independent: a misdrawn wall offsets all its points alike,
+        and so does the sensor map's rasterisation of a straight wall (a fraction of
+        a pixel, the same along it). So each wall segment (:func:`wall_segments`)
+        counts as one measurement: the information of its points is averaged. The two
+        directions see the same walls, so their informations are averaged, not added.
+        """
+        x0 = params_of(AffineTransform(matrix), self.isotropic, self.centre)
+        cap = self.caps[-1]
+        scale = cap / 3.0
+        steps = np.full(len(x0), 0.5)
+        steps[:len(x0) - 2] = 0.5 / self.half              # rotation, log scales
+        parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (d, J, positions)
+
+        def there(m: np.ndarray) -> np.ndarray:
+            return _sample(self.dist, m, self.pts, cap)
+
+        def back(m: np.ndarray) -> np.ndarray:
+            return self.plan_dist.at(m, self.obstacles, cap)
+
+        for f, where in ((there, apply(matrix, self.pts)), (back, self.obstacles)):
+            d = f(matrix)
+            jac = np.empty((len(d), len(x0)))
+            for i, h in enumerate(steps):        # one column per parameter (4 or 5)
+                e = np.zeros(len(x0))
+                e[i] = h
+                jac[:, i] = (f(matrix_of(x0 + e, self.isotropic, self.centre))
+                             - f(matrix_of(x0 - e, self.isotropic, self.centre))) / (2 * h)
+            keep = d < cap
+            if keep.sum() >= MIN_SUPPORT:
+                parts.append((d[keep], jac[keep], where[keep]))
+        n = len(x0)
+        if not parts:
+            return WallInformation(np.zeros((n, n)), self.centre.copy(), self.isotropic,
+                                   0, math.nan)
+        d_all = np.concatenate([p[0] for p in parts])
+        sigma2 = max(float(np.mean(d_all ** 2)), 1.0 / 12.0)
+        info = np.zeros((n, n))
+        for d, jac, where in parts:
+            w = 1.0 / np.sqrt(1.0 + (d / scale) ** 2)        # soft-L1 IRLS weight
+            outer = np.einsum("k,ki,kj->kij", w, jac, jac)
+            block = wall_segments(where)
+            count = np.bincount(block)
+            sums = np.zeros((len(count), n, n))
+            np.add.at(sums, block, outer)
+            info += np.sum(sums / count[:, None, None], axis=0) / sigma2
+        segments = int(np.mean([wall_segments(p[2]).max() + 1 for p in parts]))
+        return WallInformation(info / len(parts), self.centre.copy(), self.isotropic,
+                               segments, math.sqrt(sigma2))
 
     def thinned(self, n: int) -> _WallProblem:
         """The same problem on at most ``n`` points per direction (a regular subsample)."""
@@ -501,6 +613,57 @@ class _WallProblem:
         if not len(self.obstacles):
             return there
         return 0.5 * (there + float(np.mean(self.plan_dist.at(placed, self.obstacles, cap))))
+
+
+def wall_segments(where: np.ndarray) -> np.ndarray:
+    """Label each wall point (px) with its wall segment: a connected run of one orientation.
+
+    The local orientation of each point is that of its 9 nearest neighbours' scatter
+    (principal axis), in four 45° bins; within a bin, points closer than three times
+    the typical spacing (the median nearest-neighbour distance) are connected.
+    Fragments of fewer than 9 points (corners, wall ends, where the orientation is
+    ill-defined) join the segment of their nearest point in a larger one. A corner
+    thus splits two walls, a straight wall stays one segment however long.
+
+    Parameters
+    ----------
+    where : ndarray of shape (N, 2)
+
+    Returns
+    -------
+    ndarray of shape (N,), int
+        Segment index of each point, 0 .. S-1.
+    """
+    n = len(where)
+    if n < 10:
+        return np.zeros(n, dtype=np.int64)
+    tree = cKDTree(where)
+    dist, idx = tree.query(where, k=9)
+    nb = where[idx] - where[idx].mean(axis=1, keepdims=True)          # (N, 9, 2)
+    sxx, syy = np.mean(nb[..., 0] ** 2, axis=1), np.mean(nb[..., 1] ** 2, axis=1)
+    sxy = np.mean(nb[..., 0] * nb[..., 1], axis=1)
+    angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)                      # -pi/2 .. pi/2
+    orient = np.rint(angle / (np.pi / 4)).astype(np.int64) % 4
+    reach = 3.0 * max(float(np.median(dist[:, 1])), 1.0)
+    out = np.empty(n, dtype=np.int64)
+    first = 0
+    for b in range(4):                  # four orientation bins
+        sel = np.flatnonzero(orient == b)
+        if not len(sel):
+            continue
+        pairs = cKDTree(where[sel]).query_pairs(reach, output_type="ndarray")
+        graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                           shape=(len(sel), len(sel)))
+        count, lab = connected_components(graph, directed=False)
+        out[sel] = lab + first
+        first += count
+    # fragments smaller than a neighbourhood (corners, wall ends) join the nearest segment
+    size = np.bincount(out)
+    big = size[out] >= 9
+    if big.any() and not big.all():
+        _, near = cKDTree(where[big]).query(where[~big])
+        out[~big] = out[big][near]
+    return np.unique(out, return_inverse=True)[1].ravel()
 
 
 def _sensor_wall_points(cls: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:

@@ -46,7 +46,8 @@ from typing import Any
 import numpy as np
 
 from mapcal.errors import DegenerateGeometryError
-from mapcal.transform import SimilarityTransform, apply
+from mapcal.refine import WallInformation, matrix_of, params_of
+from mapcal.transform import AffineTransform, SimilarityTransform, apply
 
 #: Bootstrap draws (the 95th percentile of 400 draws is within a few per cent).
 DRAWS = 400
@@ -149,6 +150,10 @@ class FitNoise:
         Relative uncertainty of an aspect ratio in ``pre`` (0 when none was fitted).
     mark_sigma_px : ndarray of shape (K,) or None
         Noise of each landmark's mark on the plan, layout pixels per axis (None: 0).
+    wall : WallInformation or None
+        The walls' information about the layout px -> sensor px transform when the wall
+        refinement was kept (:mod:`mapcal.refine`); each draw's landmark fit is then
+        updated with it (:func:`label_covariances`).
     """
 
     model_class: Any   # an estimator class (from_estimate); see mapcal.robust.EstimatorClass
@@ -164,13 +169,17 @@ class FitNoise:
     pre: np.ndarray
     aspect_sigma: float = 0.0
     mark_sigma_px: np.ndarray | None = None
+    wall: WallInformation | None = None
 
     def layout_to_map(self, src: np.ndarray, slam: np.ndarray,
                       vlp: np.ndarray | None) -> np.ndarray:
         """Layout px -> map metres (3×3) fitted to these key points, as :func:`calibrate` does."""
+        return self.slam_to_map_of(slam, vlp) @ self.sensor_px_to_slam @ self.sensor_fit(src, slam)
+
+    def sensor_fit(self, src: np.ndarray, slam: np.ndarray) -> np.ndarray:
+        """Layout px (as ``src``) -> sensor px (3×3) fitted to these key points."""
         sensor = apply(self.slam_to_sensor_px, slam)
-        fit = self.model_class.from_estimate(src, sensor, **self.kwargs)
-        return self.slam_to_map_of(slam, vlp) @ self.sensor_px_to_slam @ fit.params
+        return np.asarray(self.model_class.from_estimate(src, sensor, **self.kwargs).params)
 
     def slam_to_map_of(self, slam: np.ndarray, vlp: np.ndarray | None) -> np.ndarray:
         """SLAM -> map (3×3) as :meth:`layout_to_map` takes it for these centres."""
@@ -225,6 +234,8 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
     slam_c = apply(np.linalg.inv(noise.slam_to_map_of(noise.slam_xy, noise.vlp_xy)), map_c)
     vlp_c = None if noise.vlp_xy is None else map_c
     positions, noise_only = [], []
+    raw_fits: list[np.ndarray] = []
+    frames: list[np.ndarray] = []
     for _ in range(draws):   # two small fits per draw
         d_mark = rng.normal(0.0, 1.0, src.shape) * mark[:, None]
         stretch = np.ones(2)
@@ -234,18 +245,27 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
         e_vlp = rng.normal(0.0, 1.0, (k, 2)) * noise.sigma_vlp_m[:, None]
         d_src, d_uv = (src + d_mark) * stretch, uv * stretch
         try:
-            m = noise.layout_to_map(d_src, noise.slam_xy + e_slam,
-                                    None if noise.vlp_xy is None else noise.vlp_xy + e_vlp)
+            slam_d = noise.slam_xy + e_slam
+            fit_d = noise.sensor_fit(d_src, slam_d)
+            to_map = noise.slam_to_map_of(slam_d, None if noise.vlp_xy is None
+                                          else noise.vlp_xy + e_vlp) @ noise.sensor_px_to_slam
             vlp = None if vlp_c is None else vlp_c + e_vlp
             m_c = noise.layout_to_map(d_src, slam_c + e_slam, vlp)
         except DegenerateGeometryError:
             continue
-        positions.append(apply(m, d_uv))
+        # the draw's fit as a raw layout px -> sensor px matrix (labels then at layout_uv)
+        raw_fits.append(fit_d @ np.diag([1.0, stretch[1], 1.0]) @ noise.pre)
+        frames.append(to_map)
+        positions.append(apply(to_map @ fit_d, d_uv))
         target = apply(noise.slam_to_map, slam_c + e_slam) if vlp is None else vlp
         noise_only.append(float(np.sum((apply(m_c, d_src) - target) ** 2)))
     if len(positions) < draws // 2:
         raise DegenerateGeometryError("the key points cannot be refitted under their noise "
                                       "(degenerate geometry): no label uncertainty")
+    if noise.wall is not None:       # the refinement was kept: its walls' information too
+        raw_uv = np.asarray(layout_uv, dtype=float).reshape(-1, 2)
+        updated = _with_walls(noise.wall, np.stack(raw_fits), rng)
+        positions = [apply(f @ m, raw_uv) for f, m in zip(frames, updated, strict=True)]
     p = np.stack(positions)                      # (B, N, 2)
     dev = p - p.mean(axis=0)
     cov = np.einsum("bni,bnj->nij", dev, dev) / (len(p) - 1)
@@ -256,6 +276,35 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
     factor = max(1.0, observed / expected) if shown else 1.0
     r95 = np.sqrt(factor) * np.percentile(np.hypot(dev[..., 0], dev[..., 1]), 95, axis=0)
     return LabelUncertainty(cov=cov * factor, r95_m=r95, inflation=factor)
+
+
+def _with_walls(wall: WallInformation, fits: np.ndarray,
+                rng: np.random.Generator) -> list[np.ndarray]:
+    """The bootstrap's landmark fits updated by the walls' information (a Kalman update).
+
+    The draws' fits (layout px -> sensor px, shape (B, 3, 3)) are written in the
+    axis-scale parameters of :func:`mapcal.refine.params_of` (a similarity's aspect
+    draw stays in them); their covariance ``C`` is the landmarks' information. The
+    walls measure ``H x`` (``H`` the identity for an axis-scale refinement, else the
+    rotation, mean log scale and translation) with information ``I``: each draw becomes
+    ``x + C H^T (I H C H^T + 1)^-1 (I H (x0 - x) + I^(1/2) e)``, ``e`` standard normal,
+    ``x0`` the draws' mean, so that the draws spread as the regularised problem's
+    Gauss-Newton posterior ``(C^-1 + H^T I H)^-1`` (no inverse of a possibly singular
+    ``I`` or ``C`` is taken: walls along one direction only say nothing across it).
+    """
+    x = np.stack([params_of(AffineTransform(f), False, wall.centre) for f in fits])   # (B, 5)
+    h = np.eye(5)
+    if wall.isotropic:
+        h = np.array([[1, 0, 0, 0, 0], [0, 0.5, 0.5, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, 1.0]])
+    c = np.cov(x, rowvar=False)
+    info = 0.5 * (wall.information + wall.information.T)
+    lam, vec = np.linalg.eigh(info)
+    root = vec * np.sqrt(np.clip(lam, 0.0, None))          # I^(1/2), columns
+    gain = c @ h.T @ np.linalg.inv(info @ h @ c @ h.T + np.eye(len(h)))
+    x0 = x.mean(axis=0)
+    innov = (info @ h @ (x0 - x).T).T + rng.normal(0.0, 1.0, (len(x), len(h))) @ root.T
+    post = x + innov @ gain.T
+    return [matrix_of(p, False, wall.centre) for p in post]
 
 
 def fit_noise_from_streams(landmark_id: np.ndarray, vlp_xy: np.ndarray, slam_xy: np.ndarray,
