@@ -98,7 +98,11 @@ class WallInformation:
     information : ndarray of shape (P, P)
         Fisher information of the wall residuals about the parameters (P = 4 for a
         similarity, 5 for an axis-scale model), counting one independent measurement
-        per wall segment (:meth:`_WallProblem.information`).
+        per wall segment (:meth:`_WallProblem.information`): what the walls truly tell.
+    solver_information : ndarray of shape (P, P)
+        The information the refinement's least-squares problem gives the walls (their
+        weight :data:`WALL_WEIGHT` against the key points' noise): what the solver did
+        with them, which sets how far the refined fit follows the walls.
     centre : ndarray of shape (2,)
         Layout px the parameters turn about.
     isotropic : bool
@@ -111,6 +115,7 @@ class WallInformation:
     """
 
     information: np.ndarray
+    solver_information: np.ndarray
     centre: np.ndarray
     isotropic: bool
     segments: int
@@ -549,7 +554,8 @@ class _WallProblem:
         scale = cap / 3.0
         steps = np.full(len(x0), 0.5)
         steps[:len(x0) - 2] = 0.5 / self.half              # rotation, log scales
-        parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # (d, J, positions)
+        # (d, J, positions, the solver's weight of each squared residual)
+        parts: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
         def there(m: np.ndarray) -> np.ndarray:
             return _sample(self.dist, m, self.pts, cap)
@@ -557,35 +563,40 @@ class _WallProblem:
         def back(m: np.ndarray) -> np.ndarray:
             return self.plan_dist.at(m, self.obstacles, cap)
 
-        for f, where in ((there, apply(matrix, self.pts)), (back, self.obstacles)):
+        n = len(x0)
+        solver = np.zeros((n, n))
+        for f, where, count in ((there, apply(matrix, self.pts), len(self.pts)),
+                                (back, self.obstacles, len(self.obstacles))):
             d = f(matrix)
-            jac = np.empty((len(d), len(x0)))
+            jac = np.empty((len(d), n))
             for i, h in enumerate(steps):        # one column per parameter (4 or 5)
-                e = np.zeros(len(x0))
+                e = np.zeros(n)
                 e[i] = h
                 jac[:, i] = (f(matrix_of(x0 + e, self.isotropic, self.centre))
                              - f(matrix_of(x0 - e, self.isotropic, self.centre))) / (2 * h)
+            w2 = 0.5 * WALL_WEIGHT / max(count, 1) / scale ** 2   # as solve() weighs them
+            rho = 1.0 / np.sqrt(1.0 + w2 * d ** 2)                # soft-L1 IRLS weight
+            solver += np.einsum("k,ki,kj->ij", w2 * rho, jac, jac)
             keep = d < cap
             if keep.sum() >= MIN_SUPPORT:
-                parts.append((d[keep], jac[keep], where[keep]))
-        n = len(x0)
+                parts.append((d[keep], jac[keep], where[keep], rho[keep]))
         if not parts:
-            return WallInformation(np.zeros((n, n)), self.centre.copy(), self.isotropic,
-                                   0, math.nan)
+            return WallInformation(np.zeros((n, n)), solver, self.centre.copy(),
+                                   self.isotropic, 0, math.nan)
         d_all = np.concatenate([p[0] for p in parts])
         sigma2 = max(float(np.mean(d_all ** 2)), 1.0 / 12.0)
         info = np.zeros((n, n))
-        for d, jac, where in parts:
-            w = 1.0 / np.sqrt(1.0 + (d / scale) ** 2)        # soft-L1 IRLS weight
-            outer = np.einsum("k,ki,kj->kij", w, jac, jac)
+        segments = []
+        for _, jac, where, rho in parts:
+            outer = np.einsum("k,ki,kj->kij", rho, jac, jac)
             block = wall_segments(where)
-            count = np.bincount(block)
-            sums = np.zeros((len(count), n, n))
+            size = np.bincount(block)
+            sums = np.zeros((len(size), n, n))
             np.add.at(sums, block, outer)
-            info += np.sum(sums / count[:, None, None], axis=0) / sigma2
-        segments = int(np.mean([wall_segments(p[2]).max() + 1 for p in parts]))
-        return WallInformation(info / len(parts), self.centre.copy(), self.isotropic,
-                               segments, math.sqrt(sigma2))
+            info += np.sum(sums / size[:, None, None], axis=0) / sigma2
+            segments.append(len(size))
+        return WallInformation(info / len(parts), solver, self.centre.copy(), self.isotropic,
+                               int(np.mean(segments)), math.sqrt(sigma2))
 
     def thinned(self, n: int) -> _WallProblem:
         """The same problem on at most ``n`` points per direction (a regular subsample)."""

@@ -280,30 +280,37 @@ def label_covariances(noise: FitNoise, layout_uv: np.ndarray, *, draws: int = DR
 
 def _with_walls(wall: WallInformation, fits: np.ndarray,
                 rng: np.random.Generator) -> list[np.ndarray]:
-    """The bootstrap's landmark fits updated by the walls' information (a Kalman update).
+    """The bootstrap's landmark fits as the wall refinement turns them (a sandwich estimate).
 
     The draws' fits (layout px -> sensor px, shape (B, 3, 3)) are written in the
     axis-scale parameters of :func:`mapcal.refine.params_of` (a similarity's aspect
     draw stays in them); their covariance ``C`` is the landmarks' information. The
-    walls measure ``H x`` (``H`` the identity for an axis-scale refinement, else the
-    rotation, mean log scale and translation) with information ``I``: each draw becomes
-    ``x + C H^T (I H C H^T + 1)^-1 (I H (x0 - x) + I^(1/2) e)``, ``e`` standard normal,
-    ``x0`` the draws' mean, so that the draws spread as the regularised problem's
-    Gauss-Newton posterior ``(C^-1 + H^T I H)^-1`` (no inverse of a possibly singular
-    ``I`` or ``C`` is taken: walls along one direction only say nothing across it).
+    refinement solves a regularised least-squares problem: key points as a prior,
+    walls measuring ``H x`` (``H`` the identity for an axis-scale refinement, else the
+    rotation, mean log scale and translation) with the weight ``S`` its problem gives
+    them (``solver_information``). Linearised, it moves each draw to
+    ``x + C H^T (S H C H^T + 1)^-1 (S H (x0 - x) + S v)`` (``x0`` the draws' mean):
+    the Gauss-Newton posterior mean of that problem, without inverting ``C`` or ``S``
+    (walls along one direction say nothing across it). ``v`` is the walls' own error,
+    drawn with the covariance their honest information ``I`` gives (``information``:
+    one measurement per wall segment, model error included): ``S v`` has covariance
+    ``S I^+ S``. When ``S`` = ``I`` the draws spread as ``(C^-1 + H^T I H)^-1``; when the
+    solver weighs the walls less than they deserve, the landmark error it leaves stays
+    in the draws, and when more, the walls' error it takes on.
     """
     x = np.stack([params_of(AffineTransform(f), False, wall.centre) for f in fits])   # (B, 5)
     h = np.eye(5)
     if wall.isotropic:
         h = np.array([[1, 0, 0, 0, 0], [0, 0.5, 0.5, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, 1.0]])
     c = np.cov(x, rowvar=False)
-    info = 0.5 * (wall.information + wall.information.T)
-    lam, vec = np.linalg.eigh(info)
-    root = vec * np.sqrt(np.clip(lam, 0.0, None))          # I^(1/2), columns
-    gain = c @ h.T @ np.linalg.inv(info @ h @ c @ h.T + np.eye(len(h)))
+    s = 0.5 * (wall.solver_information + wall.solver_information.T)
+    lam, vec = np.linalg.eigh(0.5 * (wall.information + wall.information.T))
+    ok = lam > 1e-12 * max(float(lam.max()), 1e-300)
+    inv_root = vec[:, ok] / np.sqrt(lam[ok])                 # I^+ = inv_root @ inv_root.T
+    gain = c @ h.T @ np.linalg.inv(s @ h @ c @ h.T + np.eye(len(h)))
     x0 = x.mean(axis=0)
-    innov = (info @ h @ (x0 - x).T).T + rng.normal(0.0, 1.0, (len(x), len(h))) @ root.T
-    post = x + innov @ gain.T
+    v = rng.normal(0.0, 1.0, (len(x), int(ok.sum()))) @ inv_root.T
+    post = x + ((s @ h @ (x0 - x).T).T + v @ s.T) @ gain.T
     return [matrix_of(p, False, wall.centre) for p in post]
 
 
