@@ -31,6 +31,14 @@ dropped: with 3 landmarks on the Halmstad maps it vetoed 13 of 136 accepted
 refinements, every one of which had lowered the held-out error, by 15 px in
 the median.)
 
+A kept refinement carries :class:`WallInformation` (:meth:`_WallProblem.information`):
+the Gauss-Newton information of the wall residuals about the refined parameters,
+both as the solver weighted them and as the walls honestly hold it (one
+independent measurement per wall segment, :func:`wall_segments`; the residual
+variance the mean squared inlying distance, floored at a pixel's quantisation),
+from which :mod:`mapcal.uncertainty` gives the labels the refined transform's
+uncertainty (docs/method.md 6.6).
+
 With ``smooth=True`` a smooth non-rigid stage follows
 (:class:`SmoothTransform`: the affine fit plus a quadratic displacement, 6
 parameters under a Gaussian prior of 2 key-point noises each), kept only when,
@@ -548,6 +556,17 @@ class _WallProblem:
         a pixel, the same along it). So each wall segment (:func:`wall_segments`)
         counts as one measurement: the information of its points is averaged. The two
         directions see the same walls, so their informations are averaged, not added.
+        ``solver_information`` is the information as :meth:`solve` weighs the walls
+        (:data:`WALL_WEIGHT` over the points, at the finest truncation), all points.
+
+        Parameters
+        ----------
+        matrix : ndarray of shape (3, 3)
+            The refined layout px -> sensor px transform.
+
+        Returns
+        -------
+        WallInformation
         """
         x0 = params_of(AffineTransform(matrix), self.isotropic, self.centre)
         cap = self.caps[-1]

@@ -32,6 +32,16 @@ residuals); the same code runs for every plan.
    by observed / expected: a rough plan, shear, drift, a misplaced mark the
    consensus kept.
 
+5. **Through the wall refinement, when it was kept** (``FitNoise.wall``, from
+   :meth:`mapcal.refine.Refinement.wall_information`): the refinement solves a
+   regularised least-squares problem (the key points as prior, robust wall
+   residuals), so each draw's landmark fit is moved as that problem's
+   Gauss-Newton step moves it, and the walls' own error is drawn from the
+   information they honestly hold (one measurement per wall segment, the
+   residual variance including the plan's drawing error): :func:`_with_walls`.
+   The labels' uncertainty is then the refined transform's; unrefined, this step
+   is skipped.
+
 ``r95_m`` is the radius about the label holding 95 % of the bootstrap's
 positions, times the inflation's square root. Measured coverage (true label
 within ``r95_m``) is in the README's accuracy table (``benchmarks/accuracy.py``).
