@@ -51,13 +51,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mapcal.errors import DegenerateGeometryError
-from mapcal.refine import WallInformation, matrix_of, params_of
 from mapcal.transform import AffineTransform, SimilarityTransform, apply
+
+if TYPE_CHECKING:         # mapcal.refine imports OpenCV and SciPy: only where it is used
+    from mapcal.refine import WallInformation
 
 #: Bootstrap draws (the 95th percentile of 400 draws is within a few per cent).
 DRAWS = 400
@@ -308,6 +310,8 @@ def _with_walls(wall: WallInformation, fits: np.ndarray,
     solver weighs the walls less than they deserve, the landmark error it leaves stays
     in the draws, and when more, the walls' error it takes on.
     """
+    from mapcal.refine import matrix_of, params_of
+
     x = np.stack([params_of(AffineTransform(f), False, wall.centre) for f in fits])   # (B, 5)
     h = np.eye(5)
     if wall.isotropic:
