@@ -241,6 +241,48 @@ def path_fields(shape: tuple[int, int], path_xy: np.ndarray, resolution: float,
     return label_to_index[labels], s
 
 
+def plan_turns_back(path_xy: np.ndarray, path_s: np.ndarray, index: int, distance: float,
+                    resolution: float) -> bool:
+    """Whether the plan turns by more than 90 degrees within ``distance`` metres ahead of ``index``.
+
+    The forward-point critics (alignment, goal front) pull the robot's nose,
+    a point ``forward_point_distance`` ahead of it, onto the plan. Where the
+    plan turns back within about twice that distance (a U-turn round a wall
+    tip, tighter than the nose's reach) no heading puts the nose on it: the
+    heading that comes closest faces across the inside of the turn, at the tip,
+    and an in-place rotation towards it outscores every arc that follows the
+    turn, so the robot stands turning at the tip. The critics are dropped there,
+    as ROS drops alignment within ``forward_point_distance`` of the goal
+    ("trying to keep the nose close to anything destabilizes behavior").
+
+    Parameters
+    ----------
+    path_xy : ndarray of shape (K, 2)
+        Dense plan (m).
+    path_s : ndarray of shape (K,)
+        Its arc length (m).
+    index : int
+        Plan index of the robot's progress point.
+    distance : float
+        Arc length ahead to look at, m.
+    resolution : float
+        Cell size, m: plan directions are taken over one cell of arc (the
+        plan is a chain of cell centres, its direction below that is noise).
+
+    Returns
+    -------
+    bool
+    """
+    s0 = path_s[index]
+    ks = np.searchsorted(path_s, [s0, s0 + resolution, s0 + distance, s0 + distance + resolution])
+    k = np.minimum(ks, len(path_s) - 1)
+    if k[3] <= k[1] or k[1] == k[0] or k[3] == k[2]:
+        return False  # the plan ends within the distance
+    d0 = path_xy[k[1]] - path_xy[k[0]]
+    d1 = path_xy[k[3]] - path_xy[k[2]]
+    return bool(float(np.dot(d0, d1)) < 0.0)
+
+
 def dynamic_window(velocity: tuple[float, float], params: DWAParams,
                    goal_distance: float = math.inf) -> tuple[float, float, float, float]:
     """Velocities reachable within one control period: (v_lo, v_hi, w_lo, w_hi).
@@ -331,7 +373,8 @@ def _point_segment_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
 
 
 def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal: np.ndarray,
-          params: DWAParams, use_alignment: bool = True, goal_index: int | None = None) -> np.ndarray:
+          params: DWAParams, use_alignment: bool = True, goal_index: int | None = None,
+          use_goal_front: bool = True) -> np.ndarray:
     """Total cost of every trajectory (inf = rejected), dwa_local_planner's critics.
 
     Parameters
@@ -352,6 +395,10 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     goal_index : int, optional
         Index of the local goal in the plan; with the grid's path fields the
         goal critics measure along the plan.
+    use_goal_front : bool
+        Score the forward point's distance to the goal front. Off, with the
+        alignment critic, where the plan turns back within reach of the forward
+        point (:func:`plan_turns_back`): no heading puts the nose on such a plan.
 
     Returns
     -------
@@ -365,11 +412,12 @@ def score(trajs: np.ndarray, grid: LocalGrid, local_path: np.ndarray, local_goal
     near_f = _nearest_plan_index(fwd, grid)
     path_e = _path_distance(end, near_e, grid, local_path)
     path_f = _path_distance(fwd, near_f, grid, local_path)
-    front_xy, front_index = _goal_front(grid, local_path, goal_index, params.forward_point_distance)
     total = params.path_distance_bias * path_e + params.occdist_scale * occ \
-        + params.goal_distance_bias * (
-            _goal_distance(end, near_e, path_e, grid, local_goal, goal_index)
-            + _goal_distance(fwd, near_f, path_f, grid, front_xy, front_index))
+        + params.goal_distance_bias * _goal_distance(end, near_e, path_e, grid, local_goal, goal_index)
+    if use_goal_front:
+        front_xy, front_index = _goal_front(grid, local_path, goal_index, params.forward_point_distance)
+        total = total + params.goal_distance_bias * _goal_distance(fwd, near_f, path_f, grid, front_xy,
+                                                                   front_index)
     if use_alignment:
         total = total + params.path_distance_bias * path_f
     return np.where(np.isinf(occ), np.inf, total)  # also when occdist_scale is 0
@@ -460,7 +508,8 @@ def _path_distance(points: np.ndarray, near: np.ndarray | None, grid: LocalGrid,
 
 def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
              local_path: np.ndarray, params: DWAParams, *, use_alignment: bool = True,
-             rotation_lock: int = 0, goal_index: int | None = None) -> DWAResult:
+             rotation_lock: int = 0, goal_index: int | None = None,
+             use_goal_front: bool = True) -> DWAResult:
     """One DWA control step: the best (v, w) for the next control period.
 
     Parameters
@@ -481,6 +530,8 @@ def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
         sign are rejected.
     goal_index : int, optional
         Plan index of the local goal (for the along-plan goal critics).
+    use_goal_front : bool
+        Include the goal-front critic (forward point to the goal front).
 
     Returns
     -------
@@ -491,7 +542,8 @@ def dwa_step(pose: np.ndarray, velocity: tuple[float, float], grid: LocalGrid,
     to_goal = float(np.hypot(*(local_path[-1] - pose[:2])))
     samples = sample_velocities(dynamic_window(velocity, params, to_goal), params)
     trajs = rollout(pose, samples, params.sim_time, rollout_steps(samples, params))
-    total = score(trajs, grid, local_path, local_path[-1], params, use_alignment, goal_index)
+    total = score(trajs, grid, local_path, local_path[-1], params, use_alignment, goal_index,
+                  use_goal_front)
     if rotation_lock:
         in_place = np.abs(samples[:, 0]) < params.trans_stopped_vel
         total = np.where(in_place & (np.sign(samples[:, 1]) == -rotation_lock), np.inf, total)

@@ -14,6 +14,14 @@ of the goal it stops and rotates in place to the goal heading (as ROS's
 LatchedStopRotateController). Collisions are checked against the map's
 occupied cells after every step.
 
+Where the plan turns back within twice ``forward_point_distance`` ahead of the
+progress point (a U-turn round a wall tip tighter than the robot's "nose"),
+the DWA is run without its forward-point critics (alignment and goal front,
+:func:`mapcal.nav.dwa.plan_turns_back`): there the heading that brings the
+nose closest to the plan faces across the inside of the turn, and turning in
+place towards it outscored every arc that follows the turn, so the robot stood
+turning at the tip until a recovery fired, and the recoveries could not free it.
+
 Above the controller sits move_base's / Nav2's supervision
 (:mod:`mapcal.nav.recovery`): when progress stops (``oscillation_timeout``),
 the local planner has no valid command (``controller_patience``) or no plan
@@ -37,7 +45,7 @@ import numpy as np
 
 from mapcal.gridmap import map_to_cell
 from mapcal.nav.costmap import LETHAL_OBSTACLE, Costmap, describe_cost
-from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields
+from mapcal.nav.dwa import DWAParams, LocalGrid, dwa_step, legal_cells, path_fields, plan_turns_back
 from mapcal.nav.path import densify
 from mapcal.nav.recovery import Behavior, RecoveryEvent, RecoveryParams, blocked_passage, start_behavior
 from mapcal.progress import ProgressFn, report
@@ -248,9 +256,11 @@ def _follow(c: _Controller, pose: np.ndarray, vel: tuple[float, float], t: float
             if abs(vel[0]) >= 1e-3:  # brake before turning in place
                 return max(0.0, vel[0] - p.acc_lim_x * dt), 0.0
             return 0.0, _turn(err, vel[1], p.rotate_to_heading_angular_vel, p)
+    nose = grid.path_s is None or not plan_turns_back(
+        path, grid.path_s, c.progress, 2.0 * p.forward_point_distance, grid.resolution)
     res = dwa_step(pose, vel, grid, local, p, rotation_lock=c.lock,
-                   use_alignment=dist_goal > p.forward_point_distance,
-                   goal_index=c.progress + len(local) - 1)
+                   use_alignment=nose and dist_goal > p.forward_point_distance,
+                   goal_index=c.progress + len(local) - 1, use_goal_front=nose)
     v, w = res.v, res.w
     if res.n_valid == 0:  # no legal trajectory: turn in place towards the local goal
         c.no_valid += dt

@@ -14,6 +14,7 @@ from mapcal.nav.dwa import (
     LocalGrid,
     dwa_step,
     dynamic_window,
+    plan_turns_back,
     rollout,
     rollout_steps,
     sample_velocities,
@@ -68,3 +69,19 @@ def test_bad_dwa_params():
         DWAParams(vx_samples=0)
     with pytest.raises(ParamsError, match="max_vel_x"):
         DWAParams(max_vel_x=-1.0)
+
+
+def test_plan_turns_back_only_where_the_plan_reverses_within_the_distance():
+    t = np.linspace(0.0, math.pi, 200)
+    u_turn = np.concatenate([np.column_stack([np.zeros(40), np.linspace(-1.0, 0.0, 40, endpoint=False)]),
+                             np.column_stack([0.25 - 0.25 * np.cos(t), 0.25 * np.sin(t)]),
+                             np.column_stack([np.full(40, 0.5), np.linspace(0.0, -1.0, 40)])])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(u_turn, axis=0).T))])
+    entry = 39  # the U's start, (0, 0): the plan reverses within its half circle (0.79 m)
+    assert plan_turns_back(u_turn, s, entry, 0.65, 0.05)  # 0.65 m on: past the 90-degree point
+    assert not plan_turns_back(u_turn, s, entry, 0.3, 0.05)  # less than a quarter circle on
+    assert not plan_turns_back(u_turn, s, 0, 0.65, 0.05)  # 1 m before the turn: straight ahead
+    line = np.column_stack([np.linspace(0.0, 2.0, 100), np.zeros(100)])
+    ls = np.linspace(0.0, 2.0, 100)
+    assert not plan_turns_back(line, ls, 10, 0.65, 0.05)
+    assert not plan_turns_back(line, ls, 95, 0.65, 0.05)  # the plan ends within the distance

@@ -103,3 +103,48 @@ def test_u_turn_round_a_wall_tip_arrives(start_y):
     from mapcal.nav.ros_params import NavParams
 
     check_run(r, NavParams().dwa)
+
+
+def _tight_tip_map(corridor: int = 8, wall: int = 2, gap: int = 8, length: int = 30):
+    """Two 0.4 m corridors up a 0.1 m wall, joined over its tip by a 0.4 m gap (0.05 m cells).
+
+    The U-turn round the tip has a radius (~0.25 m) below the DWA's
+    ``forward_point_distance`` (0.325 m), as the intel_lab turn at (16.2, 18.7).
+    """
+    from mapcal.gridmap import OccupancyMap
+
+    g = np.zeros((3 + length + gap + 3, 3 + corridor + wall + corridor + 3), np.int8)
+    g[:3], g[-3:], g[:, :3], g[:, -3:] = 100, 100, 100, 100
+    g[:3 + length, 3 + corridor:3 + corridor + wall] = 100
+    occ = OccupancyMap.from_occupancy_grid(g, 0.05, (0.0, 0.0, 0.0))
+    start = ((3 + corridor / 2) * 0.05, 0.5, math.pi / 2)
+    goal = ((3 + corridor + wall + corridor / 2) * 0.05, 0.5, -math.pi / 2)
+    return occ, start, goal
+
+
+@pytest.mark.parametrize("corridor,wall,gap", [(8, 2, 8), (10, 4, 9)])
+def test_tight_u_turn_round_a_wall_tip_arrives_without_recovery(corridor, wall, gap):
+    """A U-turn tighter than the forward point: the nose critics are dropped and the robot goes round.
+
+    With alignment and goal front scored through the turn, the best heading
+    for the nose faces across the inside of the turn, at the tip: the robot
+    stood turning there and no recovery freed it (the intel_lab failure).
+    """
+    from mapcal.nav.ros_params import NavParams
+
+    occ, start, goal = _tight_tip_map(corridor, wall, gap)
+    r = plan_route(occ, start, goal, simulate=True)
+    check_run(r, NavParams().dwa)
+    assert r.simulation.recoveries == ()
+
+
+def test_tight_u_turn_stalls_when_the_nose_critics_stay_on(monkeypatch):
+    """The cause, shown: scoring the forward point through the tight turn stalls the robot at the tip."""
+    import mapcal.nav.sim as sim_module
+
+    monkeypatch.setattr(sim_module, "plan_turns_back", lambda *args: False)
+    occ, start, goal = _tight_tip_map()
+    s = plan_route(occ, start, goal, simulate=True).simulation
+    assert not s.arrived and s.recoveries
+    tip_y = (3 + 30) * 0.05
+    assert all(abs(e.y - tip_y) < 0.4 for e in s.recoveries)  # stuck at the tip, not elsewhere
