@@ -1,0 +1,237 @@
+"""The keep wall rule at the speed of cv2.warpAffine, exactly (no cell gained or lost).
+
+:func:`held_mask` is :func:`mapcal.warp.walls.wall_cells` in one compiled
+pass over the source (:func:`mapcal.warp.kernels.scan_source`); both warps
+write its cells as occupied.
+
+:func:`warp_thesis_keep` is ``warp_thesis`` followed by the keep rule, for
+warps that shrink (``warp_map`` uses it when :func:`shrinks`; when enlarging,
+most cells are holes and ``warp_thesis`` then :func:`held_mask` is faster).
+Its shortcut: a cell whose claimers (and bilinear neighbours) all lie in a
+window holding one class X of free / unknown plus occupied pixels is X by
+the thesis rule when it has a claimer and none of them is occupied, and
+occupied by the keep rule when one is - so only the held mask decides it,
+and the thesis solver (3x3 conflict means, holes) runs only where free meets
+unknown, near the image edge, or in a cell without a claimer. The windows
+are judged on 8 x 8 pixel blocks (the class bits of each block, from the same
+pass), which flags a few more cells than pixel windows would - cost, never a
+different result. Whether a cell has a claimer: below a scale of about 0.7
+always (:func:`covers_every_cell`: the parallelogram
+``A^-1 (t + [-1/2, 1/2)^2)`` holding a cell's claimers holds a disc of
+diameter its smaller height, and a disc of diameter over sqrt(2) always holds
+a pixel centre); above, a per-pixel pass marks the cells surely claimed
+(:func:`mapcal.warp.kernels.cover_cells`) and the others get the exact claim
+test.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+import cv2
+import numpy as np
+
+from mapcal.gridmap import FREE_GRAY, UNKNOWN_GRAY
+from mapcal.warp.classes import CODE_FREE, CODE_OCCUPIED, CODE_TO_GRAY, CODE_UNKNOWN
+from mapcal.warp.thesis import check_downscale, claimer_axes
+
+#: Margin on the no-hole condition (pixels), far above float64 noise.
+_HOLE_MARGIN = 1e-6
+#: Block side of the class summary (pixels): one uint64 word of 8 pixels.
+_BLOCK = 8
+
+
+def shrinks(matrix: np.ndarray) -> bool:
+    """Whether the warp shrinks along every direction (largest singular value below 1).
+
+    ``warp_map`` uses :func:`warp_thesis_keep` for such warps; when enlarging,
+    most cells are holes (no claimer) and ``warp_thesis`` then the held cells is faster.
+    """
+    return bool(np.linalg.svd(np.asarray(matrix, dtype=float)[:2, :2], compute_uv=False)[0]
+                < 1.0)
+
+
+def covers_every_cell(matrix: np.ndarray) -> bool:
+    """Whether every output cell's preimage holds a source pixel centre (no holes).
+
+    True when both heights of the parallelogram ``A^-1 [-1/2, 1/2)^2`` exceed
+    sqrt(2) (module docstring), e.g. a similarity with scale below 0.707.
+    """
+    inv = np.linalg.inv(np.asarray(matrix, dtype=float)[:2, :2])
+    area = abs(float(np.linalg.det(inv)))
+    heights = area / np.hypot(inv[0], inv[1])   # the columns of A^-1 are the sides
+    return bool(min(heights) > math.sqrt(2.0) + _HOLE_MARGIN)
+
+
+def _bands(rows: int, step: int) -> list[tuple[int, int]]:
+    return [(r, min(r + step, rows)) for r in range(0, rows, step)]
+
+
+def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, int]]) -> None:
+    """Run ``work`` on each band, on the threads cv2 would use (the kernels release the GIL)."""
+    workers = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1, len(bands)))
+    if workers == 1:
+        for band in bands:
+            work(band)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(work, bands))
+
+
+def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int]
+         ) -> tuple[np.ndarray, np.ndarray]:
+    """Held cells and 8 x 8 block class bits of a source image, in one pass.
+
+    Parameters
+    ----------
+    src : ndarray of shape (h, w), uint8
+        Source gray image.
+    lut : ndarray of shape (256,), uint8
+        Class code of each gray (:func:`mapcal.warp.classes.code_lut`).
+    matrix : ndarray of shape (3, 3)
+        Forward affine map, source pixel -> output pixel (centres).
+    out_shape : (int, int)
+        Output shape (H, W).
+
+    Returns
+    -------
+    held : ndarray of shape out_shape, uint8
+        255 where an occupied pixel's centre rounds into the cell (the cells of
+        :func:`mapcal.warp.walls.wall_cells`), else 0.
+    blocks : ndarray of shape (ceil(h / 8), ceil(w / 8)), uint8
+        OR of the class bits (:mod:`mapcal.warp.kernels`) of each 8 x 8 block;
+        blocks cut by the image edge also carry the outside bit.
+    """
+    from mapcal.warp import kernels
+
+    src = np.ascontiguousarray(src)
+    height, width = src.shape
+    padded_width = -(-width // _BLOCK) * _BLOCK
+    padded = src if padded_width == width else cv2.copyMakeBorder(
+        src, 0, 0, 0, padded_width - width, cv2.BORDER_REPLICATE)
+    words = padded.view(np.uint64)
+    bits = np.zeros(256, np.uint8)
+    for code_value, bit in ((CODE_FREE, kernels.BIT_FREE), (CODE_OCCUPIED, kernels.BIT_OCCUPIED),
+                            (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
+        bits[lut == code_value] = bit
+    blocks = np.zeros((-(-height // _BLOCK), padded_width // _BLOCK), np.uint8)
+    held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
+    fwd = np.ascontiguousarray(matrix, dtype=np.float64)
+
+    def work(band: tuple[int, int]) -> None:
+        kernels.scan_source(words, width, bits, fwd, band[0], band[1], blocks, held_flat,
+                            out_shape[1])
+
+    _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
+    if padded_width != width:
+        blocks[:, -1] |= kernels.BIT_OUTSIDE
+    if height % _BLOCK:
+        blocks[-1] |= kernels.BIT_OUTSIDE
+    return held_flat[:-1].reshape(out_shape), blocks
+
+
+def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
+              out_shape: tuple[int, int]) -> np.ndarray:
+    """Held cells as 0 / 255 (uint8): ``cv2.subtract(image, held)`` writes them as occupied."""
+    held, _ = scan(src, lut, matrix, out_shape)
+    return held
+
+
+@functools.cache
+def _nearest_slack() -> float:
+    """How far (in source pixels) cv2's INTER_NEAREST warpAffine strays from the exact
+    coordinate, measured once on a probe: 1/2 when it rounds (OpenCV 4.x-5.x), up to 1
+    when it truncates; plus 1/32 for its fixed-point steps."""
+    probe = np.arange(256, dtype=np.uint8).reshape(1, 256)
+    worst = 0.0
+    for scale in (0.0123, 0.1, 0.37, 0.77):
+        for offset in np.linspace(0.0, 1.0, 41):
+            mat = np.array([[scale, 0.0, 8.0 + offset], [0.0, 1.0, 0.0]])
+            got = cv2.warpAffine(probe, mat, (256, 1),
+                                 flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                                 borderMode=cv2.BORDER_REPLICATE)[0].astype(float)
+            exact = scale * np.arange(256) + 8.0 + offset
+            worst = max(worst, float(np.abs(got - exact).max()))
+    return max(worst, 0.5) + 1.0 / 32.0
+
+
+def _flag_table() -> np.ndarray:
+    """Gather value of each OR of block class bits within a cell's reach (module docstring)."""
+    from mapcal.warp import kernels as k
+
+    table = np.full(256, k.MARK_SOLVE, np.uint8)
+    for nb in range(16):
+        if nb & k.BIT_OUTSIDE:
+            table[nb] = UNKNOWN_GRAY if nb == k.BIT_OUTSIDE else k.MARK_SOLVE
+            continue
+        wall = bool(nb & k.BIT_OCCUPIED)
+        other = nb & (k.BIT_FREE | k.BIT_UNKNOWN)
+        if other == k.BIT_FREE:
+            table[nb] = k.MARK_FREE_OR_WALL if wall else FREE_GRAY
+        elif other == k.BIT_UNKNOWN:
+            table[nb] = k.MARK_UNKNOWN_OR_WALL if wall else UNKNOWN_GRAY
+    return table
+
+
+def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
+                     lut: np.ndarray) -> np.ndarray:
+    """``warp_thesis`` then the keep rule (meant for a ``mat`` that :func:`shrinks`).
+
+    Same arguments and result as ``warp_thesis(src, mat, out_shape, lut)`` with
+    the :func:`held_mask` cells written as occupied (a test checks equality).
+    """
+    from mapcal.warp import kernels
+
+    inverse = np.linalg.inv(mat)
+    axis_u, axis_v = claimer_axes(inverse)
+    check_downscale(mat, axis_u, axis_v)
+    holes = not covers_every_cell(mat)
+    held, blocks = scan(src, lut, mat, out_shape)
+    # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
+    # in blocks around the block cv2's nearest gather reads: j within ``slack`` blocks of
+    # q = (p - 3.5) / 8, so p - 8 j lies within 3.5 -+ 8 slack
+    reach = max(-axis_u.low, axis_u.high, -axis_v.low, axis_v.high) + 1
+    slack = _BLOCK * _nearest_slack()
+    pad = max(-math.floor((3.5 - slack - reach) / _BLOCK),
+              math.floor((3.5 + slack + reach) / _BLOCK))
+    padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
+                                value=kernels.BIT_OUTSIDE)
+    kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
+    near = np.zeros(padded.shape, np.uint8)   # OR of the bits within reach of each block
+    for bit in (kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN, kernels.BIT_OUTSIDE):
+        plane = np.bitwise_and(padded, np.uint8(bit))
+        np.bitwise_or(near, cv2.dilate(plane, kernel, borderType=cv2.BORDER_CONSTANT,
+                                       borderValue=0), out=near)
+    flags = cv2.LUT(near, _flag_table())
+    # output pixel t -> block coordinates (A^-1 t - 3.5) / 8 + pad (block centres on integers)
+    to_block = np.array([[1.0 / _BLOCK, 0.0, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
+                         [0.0, 1.0 / _BLOCK, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
+                         [0.0, 0.0, 1.0]]) @ inverse
+    height, width = out_shape
+    out = cv2.warpAffine(flags, to_block[:2], (width, height),
+                         flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
+                     [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
+    gray = np.ascontiguousarray(src)
+    gray_of_gray = np.ascontiguousarray(CODE_TO_GRAY[lut])
+    fwd = np.ascontiguousarray(mat, dtype=np.float64)
+    inv = np.ascontiguousarray(inverse, dtype=np.float64)
+
+    covered = np.zeros(height * width + 1 if holes else 0, np.uint8)
+    if holes:   # the cells surely claimed (cells left out are tested exactly)
+        def cover(band: tuple[int, int]) -> None:
+            kernels.cover_cells(src.shape[1], fwd, band[0], band[1], covered, width)
+
+        _run_bands(cover, _bands(src.shape[0], max(1, -(-src.shape[0] // 8))))
+
+    def work(band: tuple[int, int]) -> None:
+        kernels.finish_cells(out, held, gray, lut, gray_of_gray, fwd, inv, axes, covered,
+                             band[0], band[1])
+
+    _run_bands(work, _bands(height, max(1, -(-height // 16))))
+    return out
