@@ -96,12 +96,16 @@ def _preload() -> None:
 
 
 def preload_in_background() -> threading.Thread | None:
-    """Start loading numba and the route kernels in a daemon thread; None when already loaded.
+    """Start loading numba and the route kernels in a thread; None when already loaded.
 
     The kernels' first call then finds them ready (or waits for the thread's
     lock instead of loading them a second time). numba's import and cache
     load run mostly in C (llvmlite) and overlap with the main thread's map
-    reading and hashing.
+    reading and hashing. The thread is not a daemon: a process that ends
+    early (a bad request, exit 2) waits for it rather than tearing down the
+    interpreter under LLVM's initialisation, which aborted the process
+    ("terminate called without an active exception", exit 134) in about one
+    run in five.
 
     Returns
     -------
@@ -110,6 +114,6 @@ def preload_in_background() -> threading.Thread | None:
     """
     if numba_loaded():
         return None
-    thread = threading.Thread(target=_preload, name="mapcal-numba-preload", daemon=True)
+    thread = threading.Thread(target=_preload, name="mapcal-numba-preload", daemon=False)
     thread.start()
     return thread

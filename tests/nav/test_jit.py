@@ -37,3 +37,21 @@ def test_preload_thread_loads_numba_in_a_fresh_process(tmp_path):
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          cwd=tmp_path, check=True).stdout.split()
     assert out == ["True", "True"]
+
+
+def test_a_bad_request_exits_2_while_the_preload_runs(tmp_path):
+    """An early error waits for the preload thread instead of aborting under it (it was exit 134)."""
+    script = textwrap.dedent("""
+        from mapcal.nav.jit import preload_in_background
+        thread = preload_in_background()
+        print(thread is None or not thread.daemon)
+        raise SystemExit(2)
+    """)
+    for _ in range(3):
+        run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                             cwd=tmp_path)
+        assert (run.returncode, run.stdout.split()) == (2, ["True"]), run.stderr
+    cli = subprocess.run([sys.executable, "-m", "mapcal", "route", "--map",
+                          str(tmp_path / "missing.yaml"), "--from", "0,0", "--to", "1,1"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert cli.returncode == 2 and cli.stderr.count("\n") == 1, cli.stderr
