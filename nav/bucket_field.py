@@ -24,7 +24,9 @@ The per-cell work is one bucket pop and eight neighbour look-ups through a
 MCP_Geometric on 1000^2-4000^2 office grids, needing none of a CSR graph's
 memory (~0.8 GB at 4000^2).
 
-The kernels are compiled on first use and cached on disk (:func:`mapcal.nav.jit.compiled`).
+The search runs in the ahead-of-time C twin of :func:`_dial` when it is built
+(``mapcal.nav._native``; the same steps, identical fields), else in the numba
+kernel, compiled on first use and cached on disk (:mod:`mapcal.nav.jit`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import numpy as np
 
 from mapcal.nav.costmap import LETHAL_OBSTACLE
 from mapcal.nav.dijkstra import NavfnParams, traversal_costs
-from mapcal.nav.jit import compiled, numba_loaded
+from mapcal.nav.jit import compiled, kernel_engine, native_kernels, numba_loaded
 
 __all__ = ["bucket_potential", "descend_padded", "pad_costs", "traversal_lut"]
 
@@ -137,7 +139,7 @@ def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.nd
 
 
 def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int, int],
-                     stop_rc: tuple[int, int] | None = None) -> np.ndarray:
+                     stop_rc: tuple[int, int] | None = None, engine: str = "auto") -> np.ndarray:
     """Exact potential field (least cost to the goal) on a padded costmap.
 
     Parameters
@@ -152,6 +154,8 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
         Stop once this cell's bucket is settled: the field is then exact for
         every cell no costlier than it (enough for :func:`descend_padded` from
         it) and an upper bound or inf elsewhere. Default: the whole field.
+    engine : {"auto", "native", "numba"}
+        Kernel (:func:`mapcal.nav.jit.kernel_engine`); all give the same field.
 
     Returns
     -------
@@ -180,6 +184,11 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
     c = cp.reshape(-1)
     dist = np.full(c.size, np.inf)
     done = np.zeros(c.size, dtype=np.uint8)
+    if kernel_engine(engine) == "native":
+        kernels = native_kernels()
+        assert kernels is not None  # kernel_engine said it is built
+        kernels.dial(c, table, wp, dist, done, goal, stop, delta, nbuckets, _FIRST_CAPACITY)
+        return dist.reshape(cp.shape)
     cap = _FIRST_CAPACITY
     buf = np.empty(nbuckets * cap, dtype=np.int32)
     count = np.zeros(nbuckets, dtype=np.int64)

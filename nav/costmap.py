@@ -20,7 +20,7 @@ import numpy as np
 from mapcal.errors import ParamsError
 from mapcal.gridmap import map_to_cell
 from mapcal.memory import check_memory
-from mapcal.nav.jit import compiled
+from mapcal.nav.jit import compiled, kernel_engine, native_kernels
 
 #: costmap_2d cost values (cost_values.h).
 FREE_SPACE = 0
@@ -380,7 +380,7 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
     Costs come from a lookup table over the integer squared distance
     (:func:`lethal_distance_sq`'s rounding), filled by :func:`compute_cost`;
     after OpenCV's distance transform, one compiled pass computes costs, merge
-    and distances.
+    and distances (the C extension's when built, else numba's; identical).
     """
     check_memory(static.size * COSTMAP_BYTES_PER_CELL,
                  f"building the costmap of {static.shape[1]} x {static.shape[0]} cells")
@@ -408,8 +408,10 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
         lut = np.zeros(top + 2, dtype=np.uint8)
         lut[: top + 1] = compute_cost(np.sqrt(np.arange(top + 1)), resolution, params)
         distance = np.empty(static.shape, dtype=np.float32)
-        _merge_inflation(static.reshape(-1), dt.reshape(-1), lut, bool(params.inflate_unknown),
-                         merged.reshape(-1), distance.reshape(-1))
+        kernels = native_kernels() if kernel_engine() == "native" else None
+        merge = _merge_inflation if kernels is None else kernels.merge_inflation
+        merge(static.reshape(-1), np.ascontiguousarray(dt, dtype=np.float32).reshape(-1), lut,
+              bool(params.inflate_unknown), merged.reshape(-1), distance.reshape(-1))
         if sources is not lethal:  # Costmap.distance is to lethal cells only
             distance = _lethal_distance(lethal)
     return Costmap(costs=merged, distance=distance,

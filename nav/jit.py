@@ -18,17 +18,30 @@ and :func:`preload_in_background` pays the cost in a thread while the main
 thread reads the map (``mapcal navigate`` starts it at start-up, ``mapcal
 route`` without ``--cache`` at its start). ``benchmarks/planning.py``
 measures the compile and cache-load times.
+
+The route's two hot loops (the bucket-queue Dijkstra and the inflation pass)
+also exist ahead of time, as the C extension ``mapcal.nav._native`` built at
+install time when a C compiler is present (``setup.py``; optional, so an
+install without a compiler still works). :func:`kernel_engine` picks it
+first: a fresh ``mapcal route`` then loads no JIT at all. Both engines run
+the same steps in the same floating-point order and give identical fields
+(``tests/nav/test_native.py``). ``MAPCAL_KERNELS=numba`` in the environment
+forces the numba kernels (for comparisons).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
+import os
 import sys
 import threading
 from collections.abc import Callable
+from types import ModuleType
 from typing import Any, TypeVar, cast
 
-__all__ = ["compiled", "numba_loaded", "preload_in_background"]
+__all__ = ["ENGINES", "compiled", "kernel_engine", "native_kernels", "numba_loaded",
+           "preload_in_background"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -68,6 +81,48 @@ def compiled(fn: F) -> F:
         return kernel[0](*args)
 
     return cast(F, call)
+
+
+#: Kernel engines: "auto" (native when built, else numba), "native" (the C extension), "numba".
+ENGINES = ("auto", "native", "numba")
+
+
+@functools.cache
+def native_kernels() -> ModuleType | None:
+    """The C extension ``mapcal.nav._native``, or None when it was not built (or is switched off).
+
+    ``MAPCAL_KERNELS=numba`` in the environment switches it off.
+    """
+    if os.environ.get("MAPCAL_KERNELS", "").strip().lower() == "numba":
+        return None
+    try:
+        return importlib.import_module("mapcal.nav._native")
+    except ImportError:
+        return None
+
+
+def kernel_engine(engine: str = "auto") -> str:
+    """The engine a kernel call uses: ``"native"`` or ``"numba"``.
+
+    Parameters
+    ----------
+    engine : {"auto", "native", "numba"}
+        ``"auto"``: the C extension when it is built, else numba.
+
+    Raises
+    ------
+    ValueError
+        For an unknown engine, or ``"native"`` when the extension is not built.
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"unknown kernel engine {engine!r}; use one of {', '.join(ENGINES)}")
+    if engine == "numba":
+        return "numba"
+    if native_kernels() is not None:
+        return "native"
+    if engine == "native":
+        raise ValueError("the C extension mapcal.nav._native is not built (no C compiler at install?)")
+    return "numba"
 
 
 def numba_loaded() -> bool:
@@ -110,9 +165,10 @@ def preload_in_background() -> threading.Thread | None:
     Returns
     -------
     threading.Thread or None
-        The started thread (join it to wait), or None when numba is already loaded.
+        The started thread (join it to wait), or None when numba is already
+        loaded or the route's kernels are the C extension's (nothing to load).
     """
-    if numba_loaded():
+    if numba_loaded() or kernel_engine() == "native":  # the C kernels need no start-up
         return None
     thread = threading.Thread(target=_preload, name="mapcal-numba-preload", daemon=False)
     thread.start()

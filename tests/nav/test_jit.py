@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -27,6 +28,7 @@ def test_cache_hit_in_a_fresh_process_does_not_import_numba(tmp_path, office_map
 
 
 def test_preload_thread_loads_numba_in_a_fresh_process(tmp_path):
+    """With the numba kernels (no C extension, or MAPCAL_KERNELS=numba) the thread loads numba."""
     script = textwrap.dedent("""
         import sys
         from mapcal.nav.jit import preload_in_background
@@ -35,7 +37,8 @@ def test_preload_thread_loads_numba_in_a_fresh_process(tmp_path):
         print("numba" in sys.modules, preload_in_background() is None)
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         cwd=tmp_path, check=True).stdout.split()
+                         cwd=tmp_path, check=True,
+                         env={**os.environ, "MAPCAL_KERNELS": "numba"}).stdout.split()
     assert out == ["True", "True"]
 
 
