@@ -212,7 +212,101 @@ out:
     return result;
 }
 
+/* Steepest descent on the flat padded potential (bucket_field._descend's steps). Returns a
+ * malloc'd array of visited flat indices (a final -1 on a stall) and its length in *len. */
+static int64_t *
+descend(const double *p, const uint8_t *c, const double *lut, int64_t wp, int64_t start,
+        Py_ssize_t *len)
+{
+    const double sq2 = sqrt(2.0);
+    const int64_t offs[8] = {1, wp, -1, -wp, wp + 1, wp - 1, -wp + 1, -wp - 1};
+    const int64_t side_a[8] = {0, 0, 0, 0, wp, wp, -wp, -wp};
+    const int64_t side_b[8] = {0, 0, 0, 0, 1, -1, 1, -1};
+    Py_ssize_t cap = 1024, m = 1;
+    int64_t *out = (int64_t *)malloc((size_t)cap * sizeof(int64_t));
+    if (out == NULL)
+        return NULL;
+    int64_t cur = start;
+    out[0] = start;
+    while (p[cur] != 0.0) {
+        int64_t best = -1;
+        double best_val = INFINITY;
+        double tc = lut[c[cur]];
+        for (int j = 0; j < 8; j++) {
+            int64_t v = cur + offs[j];
+            double tv = lut[c[v]], val;
+            if (isinf(tv))
+                continue;
+            if (j >= 4) {
+                if (isinf(lut[c[cur + side_a[j]]]) || isinf(lut[c[cur + side_b[j]]]))
+                    continue;
+                val = p[v] + sq2 * 0.5 * (tc + tv);
+            } else {
+                val = p[v] + 0.5 * (tc + tv);
+            }
+            if (val < best_val) {
+                best = v;
+                best_val = val;
+            }
+        }
+        if (m == cap) {
+            int64_t *bigger = (int64_t *)realloc(out, (size_t)(2 * cap) * sizeof(int64_t));
+            if (bigger == NULL) {
+                free(out);
+                return NULL;
+            }
+            out = bigger;
+            cap *= 2;
+        }
+        if (best < 0 || p[best] >= p[cur]) {
+            out[m++] = -1;
+            break;
+        }
+        cur = best;
+        out[m++] = cur;
+    }
+    *len = m;
+    return out;
+}
+
+static PyObject *
+py_descend(PyObject *self, PyObject *args)
+{
+    Py_buffer pot, c, lut;
+    Py_ssize_t wp, start;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*y*nn", &pot, &c, &lut, &wp, &start))
+        return NULL;
+    PyObject *result = NULL;
+    Py_ssize_t n = c.len, len = 0;
+    if (!need(&c, 1, n, "costs") || !need(&pot, 8, n, "pot") || !need(&lut, 8, 256, "lut"))
+        goto out;
+    if (wp < 3 || n % wp != 0 || start < wp || start >= n - wp) {
+        PyErr_SetString(PyExc_ValueError, "descend: bad sizes or start cell");
+        goto out;
+    }
+    int64_t *cells;
+    Py_BEGIN_ALLOW_THREADS
+    cells = descend((const double *)pot.buf, (const uint8_t *)c.buf, (const double *)lut.buf, wp,
+                    start, &len);
+    Py_END_ALLOW_THREADS
+    if (cells == NULL) {
+        PyErr_NoMemory();
+        goto out;
+    }
+    result = PyBytes_FromStringAndSize((const char *)cells, len * (Py_ssize_t)sizeof(int64_t));
+    free(cells);
+out:
+    PyBuffer_Release(&pot);
+    PyBuffer_Release(&c);
+    PyBuffer_Release(&lut);
+    return result;
+}
+
 static PyMethodDef methods[] = {
+    {"descend", py_descend, METH_VARARGS,
+     "descend(pot, costs, lut, wp, start) -> bytes of int64 flat indices from start down the padded "
+     "potential to the goal (a final -1 when the descent stalls)."},
     {"dial", py_dial, METH_VARARGS,
      "dial(costs, lut, wp, dist, done, goal, stop, delta, nbuckets, capacity): exact bucket-queue "
      "Dijkstra from flat cell goal on the padded costmap, filling dist and done in place."},

@@ -299,7 +299,8 @@ def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.nda
         Start cell, unpadded indices.
     use_kernel : bool, optional
         Trace with the numba kernel (True) or in plain Python (False, the same
-        steps; a few ms per 1000 path cells). Default: the kernel when numba is
+        steps; a few ms per 1000 path cells). Default: the C extension's
+        descent when it is built (same steps again), else the kernel when numba is
         already loaded in this process and the field is a writeable array, so
         that a route from a cached (memory-mapped, read-only) field neither
         imports numba (~1.3 s in a fresh process) nor compiles a read-only
@@ -320,9 +321,15 @@ def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.nda
     start = (start_rc[0] + 1) * wp + start_rc[1] + 1
     if not math.isfinite(float(pot_padded.flat[start])):
         raise ValueError(f"start cell {start_rc} has no path to the goal")
+    kernels = native_kernels() if use_kernel is None and kernel_engine() == "native" else None
     if use_kernel is None:
         use_kernel = numba_loaded() and bool(pot_padded.flags.writeable)
-    if use_kernel:
+    if kernels is not None:  # the C twin: any buffer (also a memory-mapped field), no start-up
+        flat = np.frombuffer(kernels.descend(
+            np.ascontiguousarray(pot_padded, dtype=np.float64).reshape(-1),
+            np.ascontiguousarray(costs_padded, dtype=np.uint8).reshape(-1),
+            np.ascontiguousarray(lut, dtype=np.float64), wp, start), dtype=np.int64)
+    elif use_kernel:
         flat = _descend(np.ascontiguousarray(pot_padded, dtype=np.float64),
                         np.ascontiguousarray(costs_padded, dtype=np.uint8),
                         np.ascontiguousarray(lut, dtype=np.float64), start)

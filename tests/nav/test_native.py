@@ -113,3 +113,38 @@ def test_a_fresh_route_loads_no_numba(tmp_path, office_map) -> None:
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          cwd=tmp_path)
     assert run.stderr.split()[-2:] == ["False", "0"], run.stderr
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(3, 50), st.integers(3, 50))
+@settings(max_examples=40, deadline=None, derandomize=True)
+def test_native_descent_equals_python_and_numba(seed: int, h: int, w: int) -> None:
+    from mapcal.nav.bucket_field import descend_padded
+
+    costs = inflate(_random_static(seed, h, w), 0.05, InflationParams(inflation_radius=0.2)).costs
+    padded, lut = pad_costs(costs), traversal_lut(NavfnParams())
+    free = np.argwhere(np.isfinite(lut[costs]))
+    if len(free) < 2:
+        return
+    rng = np.random.default_rng(seed)
+    goal, start = (tuple(int(x) for x in free[i]) for i in rng.integers(len(free), size=2))
+    pot = bucket_potential(padded, lut, goal)
+    if not np.isfinite(pot[start[0] + 1, start[1] + 1]):
+        return
+    native = descend_padded(pot, padded, lut, start)  # default: the C extension
+    python = descend_padded(pot, padded, lut, start, use_kernel=False)
+    numba = descend_padded(pot, padded, lut, start, use_kernel=True)
+    np.testing.assert_array_equal(native, python)
+    np.testing.assert_array_equal(native, numba)
+    assert tuple(native[-1]) == goal
+
+
+def test_native_descent_reports_a_stall() -> None:
+    """A potential that is not a distance field (a local minimum) stalls, as the kernel says."""
+    from mapcal.nav.bucket_field import descend_padded
+
+    costs = np.zeros((5, 5), dtype=np.uint8)
+    pot = np.full((7, 7), 10.0)
+    pot[3, 3] = 5.0  # a pit that is not the goal (0)
+    pot[1, 1] = 0.0
+    with pytest.raises(ValueError, match="stalled"):
+        descend_padded(pot, pad_costs(costs), traversal_lut(NavfnParams()), (2, 2))
