@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -27,6 +28,7 @@ def test_cache_hit_in_a_fresh_process_does_not_import_numba(tmp_path, office_map
 
 
 def test_preload_thread_loads_numba_in_a_fresh_process(tmp_path):
+    """With the numba kernels (no C extension, or MAPCAL_KERNELS=numba) the thread loads numba."""
     script = textwrap.dedent("""
         import sys
         from mapcal.nav.jit import preload_in_background
@@ -35,5 +37,24 @@ def test_preload_thread_loads_numba_in_a_fresh_process(tmp_path):
         print("numba" in sys.modules, preload_in_background() is None)
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         cwd=tmp_path, check=True).stdout.split()
+                         cwd=tmp_path, check=True,
+                         env={**os.environ, "MAPCAL_KERNELS": "numba"}).stdout.split()
     assert out == ["True", "True"]
+
+
+def test_a_bad_request_exits_2_while_the_preload_runs(tmp_path):
+    """An early error waits for the preload thread instead of aborting under it (it was exit 134)."""
+    script = textwrap.dedent("""
+        from mapcal.nav.jit import preload_in_background
+        thread = preload_in_background()
+        print(thread is None or not thread.daemon)
+        raise SystemExit(2)
+    """)
+    for _ in range(3):
+        run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                             cwd=tmp_path)
+        assert (run.returncode, run.stdout.split()) == (2, ["True"]), run.stderr
+    cli = subprocess.run([sys.executable, "-m", "mapcal", "route", "--map",
+                          str(tmp_path / "missing.yaml"), "--from", "0,0", "--to", "1,1"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert cli.returncode == 2 and cli.stderr.count("\n") == 1, cli.stderr
