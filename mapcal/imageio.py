@@ -12,6 +12,7 @@ import contextlib
 import os
 import struct
 import sys
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -332,21 +333,45 @@ def _jpeg_is_complete(path: Path) -> bool:
 def _native_stderr_silenced() -> Iterator[None]:
     """Discard what native decoders (libpng's "libpng error: ...") print on file descriptor 2.
 
-    mapcal reports a bad image itself, in one line.
+    mapcal reports a bad image itself, in one line. File descriptor 2 is
+    shared by every thread, so threads decoding at once (``mapcal vlp``'s
+    workers) share one silencing: the first to enter saves and redirects it,
+    the last to leave puts it back. (Each thread saving and restoring on its
+    own left stderr on /dev/null when their spans overlapped, which hid the
+    command's error line.)
     """
+    global _silenced_fd, _silence_depth
+    with _SILENCE_LOCK:
+        if _silence_depth == 0:
+            try:
+                sys.stderr.flush()
+                saved = os.dup(2)
+            except (OSError, ValueError):  # no usable fd 2 (embedded interpreter)
+                saved = -1
+            else:
+                try:
+                    with open(os.devnull, "wb") as null:
+                        os.dup2(null.fileno(), 2)
+                except OSError:
+                    os.close(saved)
+                    saved = -1
+            _silenced_fd = saved
+        _silence_depth += 1
     try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no usable fd 2 (embedded interpreter)
-        yield
-        return
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 2)
         yield
     finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+        with _SILENCE_LOCK:
+            _silence_depth -= 1
+            if _silence_depth == 0 and _silenced_fd >= 0:
+                os.dup2(_silenced_fd, 2)
+                os.close(_silenced_fd)
+                _silenced_fd = -1
+
+
+#: Shared state of :func:`_native_stderr_silenced` (the saved fd 2 and how many threads hold it).
+_SILENCE_LOCK = threading.Lock()
+_silenced_fd = -1
+_silence_depth = 0
 
 
 def read_image(path: str | os.PathLike[str], *, what: str = "image",
