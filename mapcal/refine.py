@@ -464,8 +464,10 @@ def _refine_rigid(plan_points: np.ndarray, sensor_gray: np.ndarray, occupied_thr
                                   else AxisScaleTransform(refined))
     moved = shift > KEYPOINT_SLACK * sigma
     if after > (1.0 - MIN_GAIN) * before:
-        return Refinement(False, f"walls did not fit better (misfit {before:.3f} m -> "
-                                 f"{after:.3f} m): kept the landmark fit", before, after, shifts,
+        gain = "no gain" if after >= before else f"only {100 * (1 - after / before):.1f} % better"
+        return Refinement(False, f"the wall fit gains less than {100 * MIN_GAIN:g} % (misfit "
+                                 f"{before:.3f} m -> {after:.3f} m, {gain}): kept the landmark fit",
+                          before, after, shifts,
                           fit, len(pts)), problem
     if moved.any():
         return Refinement(False, f"the wall fit would move key point(s) beyond "
