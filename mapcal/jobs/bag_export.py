@@ -28,7 +28,7 @@ def export_bag(bag: Path, out: Path, options: BagStreamOptions, *, layout_path: 
     (BagStreams, list of Path)
         The streams and the files written.
     """
-    inputs = {"the bag": bag, **({"--layout": layout_path} if layout_path else {})}
+    inputs = {"BAG": bag, **({"--layout": layout_path} if layout_path else {})}
     target = check_inputs_and_out(out, force, inputs)  # also: not inside a ROS 2 bag folder
     landmarks = landmark_positions(load_layout(layout_path).landmarks) if layout_path else None
     streams = read_bag_streams(bag, options, landmarks=landmarks, vlp="optional")
