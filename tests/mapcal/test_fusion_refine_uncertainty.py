@@ -16,6 +16,8 @@ from mapcal.refine import plan_wall_points, refine_on_walls
 from mapcal.semantic.labels import Label, load_labels, save_labels
 from mapcal.transform import AxisScaleTransform, SimilarityTransform, apply
 
+from .room_plans import rooms
+
 sys.path.insert(0, str(Path(__file__).parent))
 from test_calibrate import scenario, world_to_layout
 
@@ -74,18 +76,10 @@ def test_a_door_arc_across_a_doorway_the_robot_drove_through_is_cleared():
 
 
 # --------------------------------------------------------------------------- wall refinement
-def _rooms(size: int = 400) -> np.ndarray:
-    img = np.full((size, size), FREE, np.uint8)
-    cv2.rectangle(img, (20, 20), (size - 20, size - 20), OCC, 3)
-    for x in (110, 230, 300):
-        cv2.line(img, (x, 20), (x, size - 120), OCC, 3)
-    cv2.line(img, (20, 250), (size - 20, 250), OCC, 3)
-    cv2.rectangle(img, (150, 60), (190, 90), OCC, -1)
-    return img
 
 
 def test_wall_refinement_recovers_a_biased_landmark_fit_within_the_key_point_noise():
-    plan = _rooms()
+    plan = rooms(corridor_wall=False)
     truth = AxisScaleTransform(scales=(0.5, 0.55), rotation=0.3, translation=(60.0, 20.0))
     sensor_img = cv2.warpAffine(plan, truth.params[:2], (300, 300), flags=cv2.INTER_NEAREST,
                                 borderValue=UNK)
@@ -104,7 +98,7 @@ def test_wall_refinement_recovers_a_biased_landmark_fit_within_the_key_point_noi
 
 
 def test_wall_refinement_is_refused_when_it_would_move_precise_key_points():
-    plan = _rooms()
+    plan = rooms(corridor_wall=False)
     truth = SimilarityTransform(scale=0.5, rotation=0.0, translation=(40.0, 40.0))
     sensor_img = cv2.warpAffine(plan, truth.params[:2], (300, 300), flags=cv2.INTER_NEAREST,
                                 borderValue=UNK)

@@ -13,19 +13,10 @@ from mapcal.refine import (
 )
 from mapcal.transform import SimilarityTransform, apply
 
+from .room_plans import rooms
+
 FREE, OCC, UNK = 254, 0, 205
 KP = np.array([[60.0, 60.0], [340.0, 80.0], [200.0, 330.0]])      # key points, layout px
-
-
-def _rooms(size: int = 400) -> np.ndarray:
-    img = np.full((size, size), FREE, np.uint8)
-    cv2.rectangle(img, (20, 20), (size - 20, size - 20), OCC, 3)
-    for x in (110, 230, 300):
-        cv2.line(img, (x, 20), (x, size - 120), OCC, 3)
-    cv2.line(img, (20, 250), (size - 20, 250), OCC, 3)
-    cv2.line(img, (20, 150), (200, 150), OCC, 3)
-    cv2.rectangle(img, (150, 60), (190, 90), OCC, -1)
-    return img
 
 
 def _probe_error(placed, truth: SimilarityTransform | SmoothTransform) -> float:
@@ -52,7 +43,7 @@ def test_anti_aliased_walls_keep_their_faces():
 def test_a_refinement_that_would_hurt_is_refused():
     # shelves stand 12 plan px inside the west and north walls and hide them from the lidar:
     # laying the plan's walls on what the robot saw pulls the fit off the precise key points
-    plan = _rooms()
+    plan = rooms()
     world = plan.copy()
     cv2.rectangle(world, (18, 18), (382, 23), UNK, -1)
     cv2.rectangle(world, (18, 18), (23, 382), UNK, -1)
@@ -76,7 +67,7 @@ def test_a_refinement_that_would_hurt_is_refused():
 
 
 def _bent_scenario(coeffs: np.ndarray) -> tuple[np.ndarray, np.ndarray, SmoothTransform]:
-    plan = _rooms()
+    plan = rooms()
     affine = SimilarityTransform(scale=0.6, rotation=0.2, translation=(60.0, 20.0))
     truth = SmoothTransform(affine.params, np.array([200.0, 200.0]), 180.0, coeffs)
     vv, uu = np.mgrid[0:360, 0:360].astype(float)

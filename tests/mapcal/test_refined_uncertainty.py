@@ -16,19 +16,11 @@ from mapcal.refine import plan_wall_points, refine_on_walls, wall_segments
 from mapcal.transform import SimilarityTransform, apply
 from mapcal.uncertainty import FitNoise, label_covariances
 
+from .room_plans import rooms
+
 FREE, OCC, UNK = 254, 0, 205
 KP = np.array([[60.0, 60.0], [340.0, 80.0], [200.0, 330.0]])      # key points, layout px
 RES = 0.05                                                           # sensor m / px
-
-
-def _rooms(size: int = 400) -> np.ndarray:
-    img = np.full((size, size), FREE, np.uint8)
-    cv2.rectangle(img, (20, 20), (size - 20, size - 20), OCC, 3)
-    for x in (110, 230, 300):
-        cv2.line(img, (x, 20), (x, size - 120), OCC, 3)
-    cv2.line(img, (20, 250), (size - 20, 250), OCC, 3)
-    cv2.line(img, (20, 150), (200, 150), OCC, 3)
-    return img
 
 
 def test_wall_segments_split_at_corners_and_keep_straight_walls_whole():
@@ -42,7 +34,7 @@ def test_wall_segments_split_at_corners_and_keep_straight_walls_whole():
 def _one_case(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Errors (m) of the landmark and the refined fit at 50 labels, and their r95 (m)."""
     rng = np.random.default_rng(seed)
-    plan = _rooms()
+    plan = rooms(furniture=False)
     truth = SimilarityTransform(scale=0.6, rotation=0.2, translation=(60.0, 20.0))
     sensor = cv2.warpAffine(plan, truth.params[:2], (320, 320), flags=cv2.INTER_NEAREST,
                             borderValue=UNK)
