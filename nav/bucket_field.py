@@ -321,7 +321,7 @@ def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.nda
     start = (start_rc[0] + 1) * wp + start_rc[1] + 1
     if not math.isfinite(float(pot_padded.flat[start])):
         raise ValueError(f"start cell {start_rc} has no path to the goal")
-    kernels = native_kernels() if use_kernel is None and kernel_engine() == "native" else None
+    kernels = native_kernels() if use_kernel is None else None
     if use_kernel is None:
         use_kernel = numba_loaded() and bool(pot_padded.flags.writeable)
     if kernels is not None:  # the C twin: any buffer (also a memory-mapped field), no start-up

@@ -20,7 +20,7 @@ import numpy as np
 from mapcal.errors import ParamsError
 from mapcal.gridmap import map_to_cell
 from mapcal.memory import check_memory
-from mapcal.nav.jit import compiled, kernel_engine, native_kernels
+from mapcal.nav.jit import compiled, native_kernels
 
 #: costmap_2d cost values (cost_values.h).
 FREE_SPACE = 0
@@ -408,7 +408,7 @@ def inflate(static: np.ndarray, resolution: float, params: InflationParams) -> C
         lut = np.zeros(top + 2, dtype=np.uint8)
         lut[: top + 1] = compute_cost(np.sqrt(np.arange(top + 1)), resolution, params)
         distance = np.empty(static.shape, dtype=np.float32)
-        kernels = native_kernels() if kernel_engine() == "native" else None
+        kernels = native_kernels()  # the C extension when built, else numba
         merge = _merge_inflation if kernels is None else kernels.merge_inflation
         merge(static.reshape(-1), np.ascontiguousarray(dt, dtype=np.float32).reshape(-1), lut,
               bool(params.inflate_unknown), merged.reshape(-1), distance.reshape(-1))

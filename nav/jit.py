@@ -168,7 +168,7 @@ def preload_in_background() -> threading.Thread | None:
         The started thread (join it to wait), or None when numba is already
         loaded or the route's kernels are the C extension's (nothing to load).
     """
-    if numba_loaded() or kernel_engine() == "native":  # the C kernels need no start-up
+    if numba_loaded() or native_kernels() is not None:  # the C kernels need no start-up
         return None
     thread = threading.Thread(target=_preload, name="mapcal-numba-preload", daemon=False)
     thread.start()
