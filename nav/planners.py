@@ -162,7 +162,9 @@ def _plan_ompl(req: PlanRequest, name: str) -> PlanOutput:
     from mapcal.nav.route import attach_ends
 
     cm = req.costmap
-    _, labels = cv2.connectedComponents(req.passable.astype(np.uint8), connectivity=8)
+    # 4-connected: the grid planners never cut a corner, so cells touching only diagonally
+    # (a leak through a staircase wall) are not joined
+    _, labels = cv2.connectedComponents(req.passable.astype(np.uint8), connectivity=4)
     if labels[req.start_rc] != labels[req.goal_rc]:
         return PlanOutput(cost=math.inf)
     ends = attach_ends(cells_to_xy(np.array([req.start_rc, req.goal_rc]), cm.resolution, cm.origin),

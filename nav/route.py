@@ -6,8 +6,10 @@ navigate``, ``mapcal demo``) calls. Start and goal are map-frame positions
 impassable cell moves to the nearest passable cell within the planner's
 ``tolerance`` (reported in ``notes``); farther, or outside the map, is a
 :class:`~mapcal.errors.PlanningError`. An unreachable goal gives
-``reachable=False`` with the reason in ``notes`` (enclosed, or blocked only
-by the inscribed inflation - then a smaller robot radius would help).
+``reachable=False`` with the reason in ``notes``: enclosed (start or goal
+lies in an area closed off by walls, where no robot radius helps), or
+blocked only by the inscribed inflation (then a smaller robot radius would
+help), decided on the cells open with zero inflation.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied, StartOuts
 from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell_scalar
 from mapcal.memory import check_memory
 from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
-from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap
+from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap, static_layer
 from mapcal.nav.dijkstra import passable_cells
 from mapcal.nav.field_cache import FieldCache, map_digest, params_digest
 from mapcal.nav.path import cells_to_xy, path_length, smooth_path, with_headings
@@ -212,47 +214,77 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
 
 
 def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int],
-                        start_xy: tuple[float, float] | None = None) -> str:
+                        start_xy: tuple[float, float] | None = None,
+                        static: np.ndarray | None = None) -> str:
     """Explain why no path connects s and g: enclosed, or blocked only by inflation.
 
-    When the two ends lie in different obstacle-free regions, the message names
-    the end whose region is enclosed: the smaller one (a start outside the
-    building, in a closed room or in a pocket of an obstacle is the start's fault,
-    not the goal's).
-    """
-    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+    The cause is decided on the cells passable with zero inflation (the static
+    layer ``static``: only lethal cells, and unknown ones without
+    ``allow_unknown``, are closed), joined as the planners join them: a
+    diagonal step needs both side cells open (no corner cutting), so two
+    cells are connected exactly when a 4-connected chain joins them. When
+    that chain exists, the inflation alone blocks the way and a smaller robot
+    would pass; when it does not, the end whose region is the smaller one is
+    enclosed (a start outside the building, in a closed room, in a pocket of
+    an obstacle or in an unmapped area walled in is the start's fault, not
+    the goal's) and no robot radius helps.
 
-    free = cm.costs != LETHAL_OBSTACLE
-    if not params.planner.allow_unknown:
-        free &= cm.costs != NO_INFORMATION
-    _, labels = cv2.connectedComponents(free.astype(np.uint8), connectivity=8)
+    Parameters
+    ----------
+    cm : Costmap
+        The inflated costmap planned on.
+    params : NavParams
+    s, g : (row, col)
+        The placed start and goal cells.
+    start_xy : (x, y), optional
+        The requested start position, map frame (m), for the message.
+    static : ndarray of shape (H, W), uint8, optional
+        Static layer costs (:func:`mapcal.nav.costmap.static_layer`); default: the
+        costmap's lethal and unknown cells (inflated unknown cells then count as
+        known).
+    """
+    base = static if static is not None else \
+        np.where(cm.costs >= LETHAL_OBSTACLE, cm.costs, 0).astype(np.uint8)
+    labels = _regions(passable_cells(base, params.planner), s, g)
     if labels[s] == labels[g]:
         return (f"goal unreachable: blocked by inflation - every connection is narrower than the "
                 f"robot (inscribed radius {params.costmap.inscribed_radius:.3f} m); try a smaller "
                 "robot_radius or footprint_padding in --params")
     if not params.planner.allow_unknown:
-        everything = (cm.costs != LETHAL_OBSTACLE).astype(np.uint8)
-        _, lab2 = cv2.connectedComponents(everything, connectivity=8)
+        lab2 = _regions(base != LETHAL_OBSTACLE, s, g)
         if lab2[s] == lab2[g]:
             return ("goal unreachable: the only connections cross unknown space; "
                     "set allow_unknown: true in --params to plan through it")
-    return _enclosed_end(labels, cm, s, g, start_xy)
+    walls = "walls" if params.planner.allow_unknown else "walls and unknown cells"
+    return _enclosed_end(labels, cm, s, g, start_xy, walls)
+
+
+def _regions(open_cells: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> np.ndarray:
+    """4-connected region labels of ``open_cells`` with the two end cells open, int32 (H, W)."""
+    import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
+
+    cells = open_cells.astype(np.uint8)
+    cells[s] = cells[g] = 1  # placed ends are passable on the costmap planned on
+    _, labels = cv2.connectedComponents(cells, connectivity=4)
+    return np.asarray(labels)
 
 
 def _enclosed_end(labels: np.ndarray, cm: Costmap, s: tuple[int, int], g: tuple[int, int],
-                  start_xy: tuple[float, float] | None) -> str:
-    """The 'enclosed' message naming the end (start or goal) whose free region is the smaller."""
+                  start_xy: tuple[float, float] | None, walls: str = "walls") -> str:
+    """The 'enclosed' message naming the end (start or goal) whose region is the smaller."""
     area_s, area_g = (int(np.count_nonzero(labels == labels[c])) for c in (s, g))
     cell_m2 = cm.resolution ** 2
     if area_s < area_g:
         x, y = start_xy if start_xy is not None else \
             (float(v) for v in cell_to_map(np.array(s), cm.resolution, cm.origin))
-        return (f"goal unreachable: the start ({x:.2f}, {y:.2f}) is enclosed - its obstacle-free "
-                f"region ({area_s * cell_m2:.2f} m^2) does not reach the goal's "
-                f"({area_g * cell_m2:.2f} m^2); is the start outside the building or inside an "
-                "obstacle? give a start in the goal's region")
-    return (f"goal unreachable: it is enclosed - no obstacle-free connection joins start and goal "
-            f"(the goal's region is {area_g * cell_m2:.2f} m^2, the start's {area_s * cell_m2:.2f} m^2)")
+        return (f"goal unreachable: the start ({x:.2f}, {y:.2f}) is enclosed - it lies in an area "
+                f"of {area_s * cell_m2:.2f} m^2 closed off by {walls}, which no route leaves for "
+                f"any robot radius (the goal's region is {area_g * cell_m2:.2f} m^2); is the start "
+                "outside the building, inside an obstacle or in an unmapped pocket? give a start "
+                "in the goal's region")
+    return (f"goal unreachable: it is enclosed - the goal's region ({area_g * cell_m2:.2f} m^2) is "
+            f"closed off by {walls}, which no route enters for any robot radius (the start's "
+            f"region is {area_s * cell_m2:.2f} m^2)")
 
 
 def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Sequence[float | None], *,
@@ -326,7 +358,8 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     if cache is not None:
         notes.extend(cache.notes)
     if not math.isfinite(cost):
-        notes.append(_unreachable_reason(cm, p, s, g, s_pose[:2]))
+        static = static_layer(occ_map.to_occupancy_grid(), p.costmap)
+        notes.append(_unreachable_reason(cm, p, s, g, s_pose[:2], static))
         ms = (time.perf_counter() - t0) * 1e3
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
                            length_m=0.0, cost=math.inf, plan_ms=ms,

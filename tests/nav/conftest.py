@@ -29,6 +29,34 @@ def office_grid() -> np.ndarray:
     return g
 
 
+def staircase_room(unknown_inside: bool) -> OccupancyMap:
+    """4 m x 4 m at 0.05 m: a diamond room whose walls are one-cell diagonal staircases.
+
+    The wall cells touch only at their corners, so an 8-connected labelling leaks through
+    them, but no planner move does (a diagonal step needs both side cells open): the inside
+    is closed off for any robot. ``unknown_inside`` leaves the inside unmapped (-1), as the
+    shelf interiors of the Nav2 warehouse map.
+    """
+    g = np.zeros((80, 80), np.int8)
+    g[[0, -1], :] = g[:, [0, -1]] = 100
+    rr, cc = np.mgrid[0:80, 0:80]
+    ring = np.abs(rr - 40) + np.abs(cc - 40)
+    if unknown_inside:
+        g[ring < 14] = -1
+    g[ring == 14] = 100
+    return OccupancyMap.from_occupancy_grid(g, 0.05, (0.0, 0.0, 0.0))
+
+
+@pytest.fixture()
+def point_robot():
+    """NavParams of a robot of zero radius without inflation: plans on the static layer alone."""
+    from mapcal.nav.costmap import InflationParams
+    from mapcal.nav.ros_params import NavParams
+
+    return NavParams(costmap=InflationParams(robot_radius=0.0, footprint_padding=0.0,
+                                             inflation_enabled=False))
+
+
 @pytest.fixture()
 def office_grid_array() -> np.ndarray:
     """A fresh copy of :func:`office_grid`."""

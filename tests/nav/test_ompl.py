@@ -13,6 +13,8 @@ from mapcal.nav.dijkstra import NavfnParams, traversal_costs
 from mapcal.nav.path import densify
 from mapcal.nav.route import plan_route
 
+from .conftest import staircase_room
+
 pytest.importorskip("ompl")
 
 
@@ -59,3 +61,14 @@ def test_no_nanobind_leak_report_at_exit(tmp_path):
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert "leak" not in out.stderr.lower()
+
+
+def test_ompl_start_behind_a_staircase_wall_is_enclosed_at_once(point_robot):
+    """Cells touching only at corners are not joined: OMPL is not run, the reason is 'enclosed'.
+
+    (Joined 8-connected, the start passed the pre-check and OMPL spent its budget, then
+    advised a larger one.)
+    """
+    r = plan_route(staircase_room(False), (2.025, 2.025), (0.5, 0.5), params=point_robot,
+                   planner="rrtconnect", time_budget=0.5)
+    assert not r.reachable and "the start (2.02, 2.02) is enclosed" in r.notes[-1]

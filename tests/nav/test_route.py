@@ -14,6 +14,8 @@ from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.ros_params import NavParams
 from mapcal.nav.route import plan_route
 
+from .conftest import staircase_room
+
 JSON_KEYS = {"start", "goal", "planner", "reachable", "length_m", "cost", "plan_ms", "waypoints"}
 
 
@@ -140,3 +142,39 @@ def test_enclosed_start_is_named_not_the_goal(office_map):
     assert "the start (-0.1" in r.notes[-1] and "outside the building" in r.notes[-1]
     goal_side = plan_route(office_map, (0.0, -1.0), (-0.1, 1.1))
     assert "the start (" not in goal_side.notes[-1] and "the goal's region" in goal_side.notes[-1]
+
+
+# ------------------------------------------------------------- why unreachable (fresh-eyes review)
+
+@pytest.mark.parametrize("unknown_inside", [False, True])
+def test_start_walled_in_by_a_staircase_wall_is_enclosed_not_inflation(unknown_inside, point_robot):
+    occ = staircase_room(unknown_inside)
+    inside, outside = (2.025, 2.025), (0.5, 0.5)
+    # the truth: a robot of zero radius cannot leave either, so no radius would help
+    assert not plan_route(occ, inside, outside, params=point_robot).reachable
+    for params in (None, point_robot):
+        r = plan_route(occ, inside, outside, params=params)
+        assert not r.reachable and "inflation" not in r.notes[-1]
+        assert "the start (2.02" in r.notes[-1] and "enclosed" in r.notes[-1]
+        assert "for any robot radius" in r.notes[-1]
+    back = plan_route(occ, outside, inside)
+    assert "inflation" not in back.notes[-1] and "the goal's region" in back.notes[-1]
+
+
+def test_blocked_by_inflation_only_when_a_point_robot_passes(office_map, point_robot):
+    """The pocket behind the 0.2 m gap: blocked by inflation, and a zero-radius robot gets in."""
+    r = plan_route(office_map, (4.3, 1.3), (0.0, -1.0))
+    assert not r.reachable and "blocked by inflation" in r.notes[-1]
+    assert plan_route(office_map, (4.3, 1.3), (0.0, -1.0), params=point_robot).reachable
+
+
+def test_warehouse_shelf_start_is_enclosed(shared_dir, point_robot):
+    """Nav2's warehouse map: a start in the unmapped inside of a shelf row (the review's case)."""
+    from mapcal.gridmap import load_map
+
+    occ = load_map(shared_dir / "data" / "ros_maps" / "nav2_bringup_warehouse" / "warehouse.yaml")
+    shelf, aisle = (9.87, 9.06), (0.0, 0.0)
+    assert not plan_route(occ, shelf, aisle, params=point_robot).reachable
+    r = plan_route(occ, shelf, aisle)
+    assert not r.reachable and "inflation" not in r.notes[-1]
+    assert "the start (9.87, 9.06) is enclosed" in r.notes[-1]
