@@ -58,7 +58,8 @@ class RouteResult:
     planner : str
     reachable : bool
     length_m : float
-        Length of the waypoint polyline, m (0 when unreachable).
+        Length of the waypoint polyline, m; NaN when unreachable (there is no
+        route; ``null`` in the JSON, as ``cost``).
     cost : float
         Path cost in Dijkstra units (cells x traversal cost); inf when unreachable.
     plan_ms : float
@@ -122,8 +123,10 @@ class RouteResult:
             "goal": with_snap(pose(self.goal, goal_info, self.goal_id), "goal"),
             "planner": self.planner,
             "reachable": bool(self.reachable),
-            "length_m": num(self.length_m),
-            "cost": num(self.cost),
+            # no route, no length or cost: null, as in the object of a request that failed
+            # before planning (cli._run), whatever a caller put into the fields
+            "length_m": num(self.length_m) if self.reachable else None,
+            "cost": num(self.cost) if self.reachable else None,
             "plan_ms": num(self.plan_ms),
             "waypoints": [[float(a) for a in row] for row in np.asarray(self.waypoints)],
         }
@@ -362,7 +365,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
         notes.append(_unreachable_reason(cm, p, s, g, s_pose[:2], static))
         ms = (time.perf_counter() - t0) * 1e3
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
-                           length_m=0.0, cost=math.inf, plan_ms=ms,
+                           length_m=math.nan, cost=math.inf, plan_ms=ms,
                            waypoints=np.empty((0, 3)), simulation=None, notes=tuple(notes),
                            goal_id=goal_id, costmap=cm, snapped=snapped)
     if xy is None:

@@ -36,9 +36,9 @@ The planner is --planner, else the file's (NavFn use_astar: true -> astar).
 
 Exit status: 0 routed (with --simulate: and arrived); 2 bad request or
 unreachable goal (one 'error:' line; with --json the object is still printed,
-"reachable": false and "reason"); 3 with --simulate when the plan was found
-but the simulated robot did NOT arrive (the JSON says "arrived": false and the
-simulation's "reason").
+"reachable": false and "reason", "length_m" and "cost" null);
+3 with --simulate when the plan was found but the simulated robot did NOT
+arrive (the JSON says "arrived": false and the simulation's "reason").
 """
 
 

@@ -111,6 +111,16 @@ def test_json_on_unreachable_goal_prints_the_object_and_exits_2(capsys, office_f
     assert doc["goal"]["x"] == pytest.approx(-0.1) and doc["waypoints"] == []
 
 
+@pytest.mark.parametrize("to", ["-0.1,1.1", "30,1"])  # planned and unreachable; refused before planning
+def test_json_failures_report_no_length_alike(capsys, office_files, to):
+    """Every failure has the same empty route: length_m and cost null (not 0.0 in one of them)."""
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", to, "--json")
+    doc = json.loads(out)
+    assert code == 2 and doc["reachable"] is False
+    assert doc["length_m"] is None and doc["cost"] is None and doc["waypoints"] == []
+
+
 def test_json_on_bad_request_still_prints_an_object(capsys, office_files):
     code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
                          "--to", "30,1", "--json")

@@ -44,7 +44,8 @@ def test_astar_same_cost_as_dijkstra(office_map):
 def test_enclosed_goal_is_unreachable_with_reason(office_map):
     r = plan_route(office_map, (0.0, -1.0), (-0.1, 1.1))
     assert not r.reachable and "enclosed" in r.notes[-1]
-    assert r.to_json_dict()["cost"] is None
+    assert r.to_json_dict()["cost"] is None and r.to_json_dict()["length_m"] is None
+    assert math.isnan(r.length_m)  # no route, no length (not a route of 0 m)
 
 
 def test_goal_behind_narrow_gap_is_blocked_by_inflation(office_map):
