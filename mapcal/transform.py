@@ -100,6 +100,22 @@ def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
     return (float(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def wrap_heading(angle: float) -> float:
+    """A heading (radians) wrapped to (-π, π]; headings already there are returned unchanged.
+
+    The convention of poses (labels, route starts and goals): +π stays +π, -π becomes +π.
+
+    >>> wrap_heading(9.0)
+    2.7168146928204133
+    >>> wrap_heading(-math.pi)
+    3.141592653589793
+    """
+    if -math.pi < angle <= math.pi:
+        return angle
+    out = math.atan2(math.sin(angle), math.cos(angle))
+    return math.pi if out == -math.pi else out
+
+
 def circular_mean(angles: np.ndarray, weights: np.ndarray | None = None) -> float:
     """Mean direction of ``angles`` (radians): ``atan2(Σ w sin, Σ w cos)``.
 

@@ -38,6 +38,7 @@ from mapcal.nav.ros_params import NavParams
 from mapcal.nav.sim import SimulationResult
 from mapcal.nav.sim import simulate as run_simulation
 from mapcal.progress import ProgressFn, report
+from mapcal.transform import wrap_heading
 
 __all__ = ["PLANNERS", "GoalOutsideMap", "PoseOccupied", "RouteResult", "SimulationResult", "StartOutsideMap",
            "attach_ends", "plan_route"]
@@ -54,7 +55,8 @@ class RouteResult:
     Attributes
     ----------
     start, goal : (x, y, yaw)
-        Requested poses in the map frame (m, rad); yaw is NaN when not given.
+        Requested poses in the map frame (m, rad); yaw wrapped to (-pi, pi], NaN
+        when not given.
     planner : str
     reachable : bool
     length_m : float
@@ -152,7 +154,7 @@ class RouteResult:
 PLAN_BYTES_PER_CELL = {"dijkstra": 40, "astar": 380, "ompl": 80}
 
 def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
-    """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw."""
+    """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw, the yaw wrapped to (-pi, pi]."""
     vals = list(value)
     if len(vals) == 3 and vals[2] is None:
         vals = vals[:2]
@@ -163,7 +165,7 @@ def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float
         nums = []
     if len(nums) not in (2, 3) or not all(math.isfinite(v) for v in nums):
         raise PlanningError(f"{what} must be (x, y) or (x, y, yaw) with finite numbers, got {value!r}")
-    return (nums[0], nums[1], nums[2] if len(nums) == 3 else math.nan)
+    return (nums[0], nums[1], wrap_heading(nums[2]) if len(nums) == 3 else math.nan)
 
 
 def _costmap(occ_map: OccupancyMap, params: NavParams,
@@ -302,8 +304,9 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     occ_map : OccupancyMap
         The map (its OccupancyGrid is used, row 0 = bottom).
     start, goal : (x, y) or (x, y, yaw)
-        Map-frame positions (m) and optional headings (rad; a yaw of None is
-        no heading); without a goal yaw there is no heading constraint at the goal.
+        Map-frame positions (m) and optional headings (rad, any finite value:
+        wrapped to (-pi, pi] in the result; a yaw of None is no heading); without a
+        goal yaw there is no heading constraint at the goal.
     params : NavParams, optional
         Costmap, planner and DWA parameters (TurtleBot3 Burger / ROS defaults).
     planner : str

@@ -33,6 +33,7 @@ from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.gridmap import OccupancyMap, load_yaml_mapping
 from mapcal.ids import duplicate_ids, id_text
+from mapcal.transform import wrap_heading
 from mapcal.yamlio import dump_yaml
 
 __all__ = [
@@ -152,14 +153,6 @@ def _aliases(value: Any, where: str) -> tuple[str, ...]:
     return tuple(_text(a, f"{where}[{i}]") for i, a in enumerate(value))
 
 
-def _wrap(angle: float) -> float:
-    """Wrap an angle in radians to (-pi, pi]; angles already there are returned unchanged."""
-    if -math.pi < angle <= math.pi:
-        return angle
-    out = math.atan2(math.sin(angle), math.cos(angle))
-    return math.pi if out == -math.pi else out
-
-
 def _label_from_entry(entry: Any, where: str) -> Label:
     if not isinstance(entry, Mapping):
         raise InputError(f"{where} must be a mapping with id, pose (and name, aliases), got {entry!r}")
@@ -183,7 +176,7 @@ def _label_from_entry(entry: Any, where: str) -> Label:
     if not isinstance(any_heading, bool):
         raise InputError(f"{where}.any_heading must be true or false, got {any_heading!r}")
     if len(pose) == 3 and pose[2] is not None:
-        yaw = _wrap(_finite(pose[2], f"{where}.pose[2] (yaw, radians)"))
+        yaw = wrap_heading(_finite(pose[2], f"{where}.pose[2] (yaw, radians)"))
     if any_heading:
         yaw = None
     aliases = _aliases(entry.get("aliases"), f"{where}.aliases")
@@ -378,7 +371,7 @@ def labels_to_map(layout_labels: Iterable[LayoutLabelLike], layout_to_map: Any) 
         if src.yaw_deg is not None:
             t = math.radians(_finite(src.yaw_deg, f"{where}.yaw_deg"))
             dx, dy = linear @ np.array([math.cos(t), -math.sin(t)])
-            yaw = _wrap(math.atan2(dy, dx))
+            yaw = wrap_heading(math.atan2(dy, dx))
         name = _text(src.name, f"{where}.name") if src.name not in (None, "") else label_id
         aliases = _aliases(list(src.aliases) if src.aliases else None, f"{where}.aliases")
         out.append(Label(label_id, name, float(x), float(y), yaw, aliases))

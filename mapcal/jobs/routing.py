@@ -21,6 +21,7 @@ from mapcal.errors import InputError, PlanningError, short_repr
 from mapcal.nav.route import RouteResult
 from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
+from mapcal.transform import wrap_heading
 
 #: Largest |coordinate| accepted in a pose, metres (far beyond any map; keeps arithmetic finite).
 MAX_COORDINATE = 1e7
@@ -41,7 +42,7 @@ class UnreachableGoal(PlanningError):
 
 
 def parse_pose(text: str, option: str = "--from") -> Pose | None:
-    """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose.
+    """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose, the yaw wrapped to (-pi, pi].
 
     Returns None when ``text`` is not a list of numbers, or is a single number:
     then it names a label (ids such as room numbers ``101`` are labels too).
@@ -51,6 +52,8 @@ def parse_pose(text: str, option: str = "--from") -> Pose | None:
     (-1.5, 2.0, None)
     >>> parse_pose("D49") is None
     True
+    >>> parse_pose("1,2,-3.2")[2]  # the same heading as 3.083 rad
+    3.0831853071795865
     """
     parts = [t.strip() for t in text[:1000].replace(";", ",").split(",")]
     try:
@@ -63,7 +66,7 @@ def parse_pose(text: str, option: str = "--from") -> Pose | None:
                                           for v in vals):
         raise InputError(f"{option} {short_repr(text)}: give X,Y or X,Y,YAW (metres and radians, "
                          f"|value| <= {MAX_COORDINATE:g}) or a label")
-    return (vals[0], vals[1], vals[2] if len(vals) == 3 else None)
+    return (vals[0], vals[1], wrap_heading(vals[2]) if len(vals) == 3 else None)
 
 
 @dataclass(frozen=True)

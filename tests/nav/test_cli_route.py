@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -228,3 +229,17 @@ def test_params_warning_is_shown_when_the_goal_is_unreachable(capsys, office_fil
     assert code == 2 and out == ""
     assert "warning: " in err and "robot_radiuss" in err and err.rstrip().splitlines()[-1].startswith(
         "error: ") and "enclosed" in err
+
+
+@pytest.mark.parametrize(("given", "heading"), [(9.0, 9.0 - 2 * math.pi), (-20.0, -20.0 + 6 * math.pi),
+                                                 (-math.pi, math.pi), (math.pi, math.pi), (0.5, 0.5)])
+def test_yaws_are_shown_wrapped_to_minus_pi_pi(capsys, office_files, given, heading):
+    """A yaw of 9 rad is the heading 9 - 2 pi: the JSON and the last waypoint say so."""
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", f"0,-1,{given!r}",
+                         "--to", f"3.5,-1,{given!r}", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert -math.pi < heading <= math.pi
+    for yaw in (doc["start"]["yaw"], doc["goal"]["yaw"], doc["waypoints"][-1][2]):
+        assert yaw == pytest.approx(heading, abs=1e-12)
+        assert -math.pi < yaw <= math.pi

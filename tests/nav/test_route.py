@@ -179,3 +179,12 @@ def test_warehouse_shelf_start_is_enclosed(shared_dir, point_robot):
     r = plan_route(occ, shelf, aisle)
     assert not r.reachable and "inflation" not in r.notes[-1]
     assert "the start (9.87, 9.06) is enclosed" in r.notes[-1]
+
+
+def test_plan_route_wraps_the_headings(office_map):
+    """Library level: any finite yaw is wrapped to (-pi, pi] (the same heading), None stays no heading."""
+    r = plan_route(office_map, (0.0, -1.0, -7.0), (3.5, -1.0, 9.0), simulate=True)
+    assert r.start[2] == pytest.approx(-7.0 + 2 * math.pi) and r.goal[2] == pytest.approx(9.0 - 2 * math.pi)
+    assert r.waypoints[-1, 2] == pytest.approx(9.0 - 2 * math.pi)
+    assert r.simulation is not None and r.simulation.arrived
+    assert math.isnan(plan_route(office_map, (0.0, -1.0), (3.5, -1.0, None)).goal[2])
