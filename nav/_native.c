@@ -1,8 +1,8 @@
 /*
  * Ahead-of-time compiled kernels of the route planner (mapcal.nav._native).
  *
- * The same two loops as the numba kernels in bucket_field.py (_dial) and
- * costmap.py (_merge_inflation), step for step and in the same floating-point
+ * The same loops as the numba kernels in bucket_field.py (_dial), astar_field.py
+ * (_astar) and costmap.py (_merge_inflation), step for step and in the same floating-point
  * order, so both give identical results (tests/nav/test_native.py). Built at
  * install time when a C compiler is present; without it the package falls
  * back to numba, whose import and first dispatch cost ~0.4 s per process.
@@ -165,6 +165,180 @@ out:
     return result;
 }
 
+/* Binary heap of A*'s open set: (f, h, cell), ordered by f, ties towards the smaller h. */
+typedef struct {
+    double *f, *h;
+    int64_t *node;
+    int64_t n, cap;
+} heap;
+
+static int
+heap_grow(heap *q)
+{
+    int64_t cap2 = 2 * q->cap;
+    double *f = (double *)realloc(q->f, (size_t)cap2 * sizeof(double));
+    if (f == NULL)
+        return 0;
+    q->f = f;
+    double *h = (double *)realloc(q->h, (size_t)cap2 * sizeof(double));
+    if (h == NULL)
+        return 0;
+    q->h = h;
+    int64_t *node = (int64_t *)realloc(q->node, (size_t)cap2 * sizeof(int64_t));
+    if (node == NULL)
+        return 0;
+    q->node = node;
+    q->cap = cap2;
+    return 1;
+}
+
+/* A* from source until target is closed; see astar_field._astar (the same steps). Returns
+ * the number of cells closed, or -1 on memory exhaustion. */
+static int64_t
+astar(const uint8_t *c, const double *lut, int64_t wp, double *dist, uint8_t *done, heap *q,
+      int64_t source, int64_t target, double hmin)
+{
+    const double sq2h = 0.5 * sqrt(2.0);
+    const int64_t offs[8] = {1, -1, wp, -wp, wp + 1, wp - 1, -wp + 1, -wp - 1};
+    const int64_t side_a[8] = {0, 0, 0, 0, wp, wp, -wp, -wp};
+    const int64_t side_b[8] = {0, 0, 0, 0, 1, -1, 1, -1};
+    const double wgt[8] = {0.5, 0.5, 0.5, 0.5, sq2h, sq2h, sq2h, sq2h};
+    const int64_t tr = target / wp, tc = target % wp;
+    double *hf = q->f, *hh = q->h;
+    int64_t *hn = q->node;
+    double dr = (double)(source / wp - tr), dc = (double)(source % wp - tc);
+    double h0 = hmin * sqrt(dr * dr + dc * dc);
+    int64_t n = 1, closed = 0;
+    dist[source] = 0.0;
+    hf[0] = h0;
+    hh[0] = h0;
+    hn[0] = source;
+    while (n > 0) {
+        int64_t u = hn[0];
+        n -= 1;
+        if (n > 0) { /* the last entry to the root, sifted down */
+            double f = hf[n], h = hh[n];
+            int64_t x = hn[n], i = 0;
+            for (;;) {
+                int64_t k = 2 * i + 1;
+                if (k >= n)
+                    break;
+                if (k + 1 < n && (hf[k + 1] < hf[k] || (hf[k + 1] == hf[k] && hh[k + 1] < hh[k])))
+                    k += 1;
+                if (hf[k] < f || (hf[k] == f && hh[k] < h)) {
+                    hf[i] = hf[k];
+                    hh[i] = hh[k];
+                    hn[i] = hn[k];
+                    i = k;
+                } else {
+                    break;
+                }
+            }
+            hf[i] = f;
+            hh[i] = h;
+            hn[i] = x;
+        }
+        if (done[u])
+            continue; /* a stale entry */
+        done[u] = 1;
+        closed += 1;
+        if (u == target)
+            break;
+        double du = dist[u];
+        double tu = lut[c[u]];
+        for (int j = 0; j < 8; j++) {
+            int64_t v = u + offs[j];
+            if (done[v])
+                continue; /* closed: exact (consistent h) */
+            double tv = lut[c[v]];
+            if (isinf(tv))
+                continue;
+            if (j >= 4 && (isinf(lut[c[u + side_a[j]]]) || isinf(lut[c[u + side_b[j]]])))
+                continue; /* no corner cutting */
+            double nd = du + wgt[j] * (tu + tv);
+            if (nd < dist[v]) {
+                dist[v] = nd;
+                double ddr = (double)(v / wp - tr), ddc = (double)(v % wp - tc);
+                double h = hmin * sqrt(ddr * ddr + ddc * ddc);
+                double f = nd + h;
+                if (n == q->cap) {
+                    if (!heap_grow(q))
+                        return -1;
+                    hf = q->f;
+                    hh = q->h;
+                    hn = q->node;
+                }
+                int64_t i = n; /* sift up */
+                n += 1;
+                while (i > 0) {
+                    int64_t p = (i - 1) / 2;
+                    if (f < hf[p] || (f == hf[p] && h < hh[p])) {
+                        hf[i] = hf[p];
+                        hh[i] = hh[p];
+                        hn[i] = hn[p];
+                        i = p;
+                    } else {
+                        break;
+                    }
+                }
+                hf[i] = f;
+                hh[i] = h;
+                hn[i] = v;
+            }
+        }
+    }
+    return closed;
+}
+
+static PyObject *
+py_astar(PyObject *self, PyObject *args)
+{
+    Py_buffer c, lut, dist, done;
+    Py_ssize_t wp, source, target, cap;
+    double hmin;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*y*nw*w*nndn", &c, &lut, &wp, &dist, &done, &source, &target,
+                          &hmin, &cap))
+        return NULL;
+    PyObject *result = NULL;
+    Py_ssize_t n = c.len;
+    if (!need(&c, 1, n, "costs") || !need(&lut, 8, 256, "lut") || !need(&dist, 8, n, "dist")
+        || !need(&done, 1, n, "done"))
+        goto out;
+    if (wp < 3 || n % wp != 0 || source < wp || source >= n - wp || target < wp
+        || target >= n - wp || cap < 1 || !(hmin > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "astar: bad sizes or arguments");
+        goto out;
+    }
+    heap q;
+    q.n = 0;
+    q.cap = cap;
+    q.f = (double *)malloc((size_t)cap * sizeof(double));
+    q.h = (double *)malloc((size_t)cap * sizeof(double));
+    q.node = (int64_t *)malloc((size_t)cap * sizeof(int64_t));
+    int64_t closed = -1;
+    if (q.f != NULL && q.h != NULL && q.node != NULL) {
+        Py_BEGIN_ALLOW_THREADS
+        closed = astar((const uint8_t *)c.buf, (const double *)lut.buf, wp, (double *)dist.buf,
+                       (uint8_t *)done.buf, &q, source, target, hmin);
+        Py_END_ALLOW_THREADS
+    }
+    free(q.f);
+    free(q.h);
+    free(q.node);
+    if (closed < 0) {
+        PyErr_NoMemory();
+        goto out;
+    }
+    result = PyLong_FromLongLong((long long)closed);
+out:
+    PyBuffer_Release(&c);
+    PyBuffer_Release(&lut);
+    PyBuffer_Release(&dist);
+    PyBuffer_Release(&done);
+    return result;
+}
+
 static PyObject *
 py_merge_inflation(PyObject *self, PyObject *args)
 {
@@ -304,6 +478,9 @@ out:
 }
 
 static PyMethodDef methods[] = {
+    {"astar", py_astar, METH_VARARGS,
+     "astar(costs, lut, wp, dist, done, source, target, hmin, capacity) -> cells closed: exact A* "
+     "from flat cell source until target is closed, filling dist and done in place."},
     {"descend", py_descend, METH_VARARGS,
      "descend(pot, costs, lut, wp, start) -> bytes of int64 flat indices from start down the padded "
      "potential to the goal (a final -1 when the descent stalls)."},

@@ -17,7 +17,9 @@ potential field here is exact Dijkstra by SciPy's compiled
 passes (fixed stride, one node per padded cell, each edge stored once and
 searched undirected). It is the test oracle of the route planner's compiled
 bucket-queue Dijkstra (:mod:`mapcal.nav.bucket_field`, the same costs without
-a graph; ~10x faster and without the CSR's ~0.8 GB at 4000^2). A* is Dijkstra on reduced costs
+a graph; ~10x faster and without the CSR's ~0.8 GB at 4000^2). The A* here, the test oracle
+of the route planner's compiled A* (:mod:`mapcal.nav.astar_field`, ~20x faster on the Intel
+lab map: no graph, no re-runs), is Dijkstra on reduced costs
 ``w(u, v) - h(u) + h(v)`` with the consistent heuristic ``h = neutral_cost *
 euclidean distance`` (cells), which expands exactly A*'s nodes, bounded by
 ``limit`` (doubled until the goal is reached) inside a window around start
@@ -358,7 +360,11 @@ def _astar_full(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int,
 
 def astar(trav: np.ndarray, start_rc: tuple[int, int], goal_rc: tuple[int, int],
           neutral_cost: float, margin: int | None = None) -> tuple[float, np.ndarray]:
-    """Exact single-query A* with the heuristic ``neutral_cost * euclidean distance``.
+    """Exact single-query A* with the heuristic ``neutral_cost * euclidean distance`` (SciPy; reference).
+
+    The reference of :func:`mapcal.nav.astar_field.astar_potential`, which ``--planner astar``
+    runs: this one builds a CSR graph of the window and re-runs SciPy's Dijkstra as its
+    bound doubles, ~20x slower.
 
     The search runs in a window around start and goal (margin cells on every
     side). Its result is accepted only when no path leaving the window can be

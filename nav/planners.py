@@ -145,11 +145,16 @@ def _plan_dijkstra(req: PlanRequest) -> PlanOutput:
 
 
 def _plan_astar(req: PlanRequest) -> PlanOutput:
-    """Exact A* (SciPy on reduced costs, windowed)."""
-    from mapcal.nav.dijkstra import astar
+    """Exact A* (compiled binary heap, from the goal until the start is closed), traced as Dijkstra's."""
+    from mapcal.nav.astar_field import astar_potential
+    from mapcal.nav.bucket_field import descend_padded
 
-    cost, cells = astar(req.traversal(), req.start_rc, req.goal_rc, req.params.planner.neutral_cost)
-    return PlanOutput(cost=cost, cells=cells if math.isfinite(cost) else None)
+    s = req.start_rc
+    pot = astar_potential(req.costs_padded, req.lut, req.goal_rc, s)
+    cost = float(pot[s[0] + 1, s[1] + 1])
+    if not math.isfinite(cost):
+        return PlanOutput(cost=math.inf)
+    return PlanOutput(cost=cost, cells=descend_padded(pot, req.costs_padded, req.lut, s))
 
 
 def _plan_ompl(req: PlanRequest, name: str) -> PlanOutput:
@@ -189,7 +194,9 @@ def _ompl_row(name: str, ompl_class: str, description: str) -> PlannerSpec:
 PLANNERS: tuple[PlannerSpec, ...] = (
     PlannerSpec("dijkstra", "exact 8-connected Dijkstra on navfn's costs (compiled bucket queue; "
                 "goal fields cached with --cache)", _plan_dijkstra),
-    PlannerSpec("astar", "exact A* with a Euclidean heuristic (SciPy, windowed)", _plan_astar),
+    PlannerSpec("astar", "exact A* with a Euclidean heuristic (compiled binary heap): dijkstra's "
+                "cost, searching fewer cells when the goal is near or in sight, but up to ~3x slower "
+                "when it must search most of the map", _plan_astar),
     _ompl_row("rrtstar", "RRTstar", "OMPL RRT* (anytime, uses the whole --time-budget)"),
     _ompl_row("prm", "PRMstar", "OMPL PRM* (anytime)"),
     _ompl_row("rrtconnect", "RRTConnect", "OMPL RRT-Connect (first solution)"),

@@ -149,9 +149,11 @@ class RouteResult:
 
 
 #: Peak bytes per map cell of a route (costmap, traversal costs, the planner's arrays),
-#: measured on 4000^2 maps (benchmarks/resources.py --big: bucket Dijkstra 28 B, A* 340 B per
-#: cell, process included): A*'s open set is the largest.
-PLAN_BYTES_PER_CELL = {"dijkstra": 40, "astar": 380, "ompl": 80}
+#: measured on 4000^2 maps (benchmarks/resources.py --big: bucket Dijkstra 28 B per cell,
+#: process included; the compiled A* the same peak, 337 MB max RSS for both on the 4000^2
+#: room, corner to corner). A*'s heap holds 24 B per open entry on top of Dijkstra's
+#: arrays; 60 B leaves room for an open set of one entry per cell.
+PLAN_BYTES_PER_CELL = {"dijkstra": 40, "astar": 60, "ompl": 80}
 
 def _pose(value: Sequence[float | None], what: str) -> tuple[float, float, float]:
     """(x, y[, yaw]) -> (x, y, yaw) with NaN for a missing (or None) yaw, the yaw wrapped to (-pi, pi]."""

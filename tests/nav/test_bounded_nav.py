@@ -104,7 +104,7 @@ def test_inflation_table_is_bounded_by_the_map_not_the_resolution():
 
 def test_route_memory_estimate_refuses_with_the_figure(office_map, monkeypatch):
     monkeypatch.setenv("MAPCAL_MAX_MEMORY", "100K")
-    with pytest.raises(SizeLimitError, match=r"astar on 120 x 80 cells needs about .* MiB"):
+    with pytest.raises(SizeLimitError, match=r"astar on 120 x 80 cells needs about [\d.]+ [KM]iB"):
         plan_route(office_map, (-0.5, -1.5), (4.0, -1.0), planner="astar")
 
 

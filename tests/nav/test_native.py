@@ -56,6 +56,35 @@ def test_native_field_equals_numba_and_exact_dijkstra(seed: int, h: int, w: int,
         np.testing.assert_allclose(native[1:-1, 1:-1], exact, rtol=1e-12)
 
 
+@given(st.integers(0, 2**32 - 1), st.integers(3, 60), st.integers(3, 60), st.integers(1, 200),
+       st.floats(0.0, 10.0))
+@settings(max_examples=40, deadline=None, derandomize=True)
+def test_native_astar_field_equals_numba(seed: int, h: int, w: int, neutral: int,
+                                         factor: float) -> None:
+    from mapcal.nav.astar_field import astar_potential
+
+    params = NavfnParams(neutral_cost=float(neutral), cost_factor=factor)
+    costs = inflate(_random_static(seed, h, w), 0.05, InflationParams(inflation_radius=0.2)).costs
+    padded, lut = pad_costs(costs), traversal_lut(params)
+    free = np.argwhere(np.isfinite(lut[costs]))
+    if len(free) < 2:
+        return
+    rng = np.random.default_rng(seed)
+    goal, start = (tuple(int(x) for x in free[i]) for i in rng.integers(len(free), size=2))
+    native = astar_potential(padded, lut, goal, start, engine="native")
+    numba = astar_potential(padded, lut, goal, start, engine="numba")
+    np.testing.assert_array_equal(native, numba)
+
+
+def test_native_astar_refuses_wrong_buffers() -> None:
+    kernels = native_kernels()
+    c = np.zeros(25, dtype=np.uint8)
+    with pytest.raises(ValueError, match="lut"):
+        kernels.astar(c, np.zeros(10), 5, np.zeros(25), np.zeros(25, np.uint8), 12, 6, 1.0, 8)
+    with pytest.raises(ValueError, match="bad sizes"):  # a source on the padding
+        kernels.astar(c, np.zeros(256), 5, np.zeros(25), np.zeros(25, np.uint8), 2, 6, 1.0, 8)
+
+
 def test_native_buckets_grow_on_a_wide_open_map() -> None:
     """A 600^2 empty map: wavefronts of thousands of cells outgrow the first bucket capacity."""
     costs = np.zeros((600, 600), dtype=np.uint8)
