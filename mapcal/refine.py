@@ -393,18 +393,26 @@ def _smooth_stage(problem: _WallProblem, matrix: np.ndarray, kp_layout: np.ndarr
     start = AffineTransform(matrix)
     problem = problem.thinned(SMOOTH_POINTS)
     gains = []
+    starts: list[AffineTransform | SmoothTransform] = [start]
     for fold in (0, 1):
         train, test = problem.split(fold), problem.split(1 - fold)
         if len(train.pts) < MIN_SUPPORT or len(test.pts) < MIN_SUPPORT:
             return None, "too few wall points for a held-out check of a smooth correction"
         affine = train.solve(start, kp_layout, kp_sensor, sigma, fine_only=True)
         bent = train.solve(start, kp_layout, kp_sensor, sigma, smooth=True, fine_only=True)
+        assert isinstance(bent, SmoothTransform)
         gains.append(1.0 - test.misfit(bent) / max(test.misfit(affine), 1e-9))
+        starts.append(bent)
     change = f"{-100 * gains[0]:+.1f} % / {-100 * gains[1]:+.1f} %"
     if min(gains) < SMOOTH_MIN_GAIN:
         return None, (f"a smooth correction did not fit held-out walls better than an affine "
                       f"fit (misfit {change} on the two halves): kept the affine fit")
-    placed = problem.solve(start, kp_layout, kp_sensor, sigma, smooth=True, fine_only=True)
+    # the truncated chamfer has flat stretches where the solver can stop short of the
+    # minimum (which one depends on the last bits of the BLAS arithmetic): solve on all
+    # walls from the affine start and from both halves' solutions, keep the lowest cost
+    solved = [problem.solve_with_cost(s, kp_layout, kp_sensor, sigma, smooth=True, fine_only=True)
+              for s in starts]
+    placed, _ = min(solved, key=lambda pc: pc[1])
     assert isinstance(placed, SmoothTransform)
     shift = np.hypot(*(placed(kp_layout) - apply(matrix, kp_layout)).T)
     if np.any(shift > KEYPOINT_SLACK * sigma):
@@ -507,19 +515,29 @@ class _WallProblem:
                    apply(np.linalg.inv(start), obs), tuple(caps), isotropic, (lo + hi) / 2.0,
                    max(float(np.max(hi - lo)) / 2.0, 1.0))
 
-    def solve(self, start: AffineTransform, kp_layout: np.ndarray, kp_sensor: np.ndarray,
-              sigma: np.ndarray, smooth: bool = False,
+    def solve(self, start: AffineTransform | SmoothTransform, kp_layout: np.ndarray,
+              kp_sensor: np.ndarray, sigma: np.ndarray, smooth: bool = False,
               fine_only: bool = False) -> np.ndarray | SmoothTransform:
         """The refined placement from ``start``, key points as regulariser: a layout px ->
         sensor px matrix, or with ``smooth`` a :class:`SmoothTransform` fitted jointly,
         each coefficient of its displacement held to about ``SMOOTH_PRIOR`` key-point
-        noises by a Gaussian prior. ``fine_only``: the last two truncations only (from a
-        start the walls already refined)."""
-        x = params_of(start, self.isotropic, self.centre)
+        noises by a Gaussian prior (starting from ``start``'s displacement when it has
+        one). ``fine_only``: the last two truncations only (from a start the walls
+        already refined)."""
+        return self.solve_with_cost(start, kp_layout, kp_sensor, sigma, smooth, fine_only)[0]
+
+    def solve_with_cost(self, start: AffineTransform | SmoothTransform, kp_layout: np.ndarray,
+                        kp_sensor: np.ndarray, sigma: np.ndarray, smooth: bool = False,
+                        fine_only: bool = False) -> tuple[np.ndarray | SmoothTransform, float]:
+        """:meth:`solve` and the solver's final cost (its objective at the last truncation,
+        comparable between starts of one problem)."""
+        bend = start.coeffs.reshape(-1) if isinstance(start, SmoothTransform) else np.zeros(6)
+        affine = AffineTransform(start.params) if isinstance(start, SmoothTransform) else start
+        x = params_of(affine, self.isotropic, self.centre)
         n_rigid = len(x)
         prior = SMOOTH_PRIOR * float(np.sqrt(np.mean(sigma ** 2)))
         if smooth:
-            x = np.concatenate([x, np.zeros(6)])
+            x = np.concatenate([x, bend])
         w_there = math.sqrt(0.5 * WALL_WEIGHT / len(self.pts))
         w_back = math.sqrt(0.5 * WALL_WEIGHT / max(len(self.obstacles), 1))
 
@@ -528,6 +546,7 @@ class _WallProblem:
             return (SmoothTransform(m, self.centre, self.half, p[n_rigid:].reshape(3, 2))
                     if smooth else m)
 
+        cost = math.inf
         for cap in self.caps[-2:] if fine_only else self.caps:
             trunc = np.minimum(self.dist, cap).astype(np.float32)
             scale = cap / 3.0
@@ -541,9 +560,10 @@ class _WallProblem:
                 return np.concatenate([w_there * there / scale, w_back * back / scale,
                                        k.reshape(-1), p[n_rigid:] / prior])
 
-            x = least_squares(residuals, x, loss="soft_l1", f_scale=1.0, x_scale="jac", tr_solver="lsmr",
-                              max_nfev=60 if not smooth else 100).x
-        return placed(x)
+            result = least_squares(residuals, x, loss="soft_l1", f_scale=1.0, x_scale="jac",
+                                   tr_solver="lsmr", max_nfev=60 if not smooth else 100)
+            x, cost = result.x, float(result.cost)
+        return placed(x), cost
 
     def information(self, matrix: np.ndarray) -> WallInformation:
         """The walls' Fisher information about the parameters at ``matrix`` (6.6).
