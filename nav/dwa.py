@@ -230,8 +230,9 @@ def path_fields(shape: tuple[int, int], path_xy: np.ndarray, resolution: float,
     mask[row[ok], col[ok]] = 0
     import cv2  # here, not at the top: `mapcal --help` must not load OpenCV
 
-    _, labels = cv2.distanceTransformWithLabels(mask, cv2.DIST_L2, 5,
-                                                   labelType=cv2.DIST_LABEL_PIXEL)
+    _, found = cv2.distanceTransformWithLabels(mask, cv2.DIST_L2, 5,
+                                                  labelType=cv2.DIST_LABEL_PIXEL)
+    labels = np.asarray(found, dtype=np.int32)   # OpenCV 5 types it Mat | int or float array
     cell_index = np.zeros(shape, dtype=np.int32)
     cell_index[row[ok], col[ok]] = np.flatnonzero(ok).astype(np.int32)  # last visit wins
     zero = mask == 0
