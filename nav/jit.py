@@ -19,10 +19,11 @@ thread reads the map (``mapcal navigate`` starts it at start-up, ``mapcal
 route`` without ``--cache`` at its start). ``benchmarks/planning.py``
 measures the compile and cache-load times.
 
-The route's two hot loops (the bucket-queue Dijkstra and the inflation pass)
-also exist ahead of time, as the C extension ``mapcal.nav._native`` built at
-install time when a C compiler is present (``setup.py``; optional, so an
-install without a compiler still works). :func:`kernel_engine` picks it
+The route's hot loops (the bucket-queue Dijkstra, the A* search, the
+inflation pass and the path descent) also exist ahead of time, as the C
+extension ``mapcal.nav._native`` built at install time when a C compiler is
+present (``setup.py``; optional, so an install without a compiler still
+works). :func:`kernel_engine` picks it
 first: a fresh ``mapcal route`` then loads no JIT at all. Both engines run
 the same steps in the same floating-point order and give identical fields
 (``tests/nav/test_native.py``). ``MAPCAL_KERNELS=numba`` in the environment
