@@ -306,7 +306,8 @@ py_astar(PyObject *self, PyObject *args)
         || !need(&done, 1, n, "done"))
         goto out;
     if (wp < 3 || n % wp != 0 || source < wp || source >= n - wp || target < wp
-        || target >= n - wp || cap < 1 || !(hmin > 0.0)) {
+        || target >= n - wp || source % wp == 0 || source % wp == wp - 1 || target % wp == 0
+        || target % wp == wp - 1 || cap < 1 || !(hmin > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "astar: bad sizes or arguments");
         goto out;
     }
