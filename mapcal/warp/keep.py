@@ -118,13 +118,14 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     for code_value, bit in ((CODE_FREE, kernels.BIT_FREE), (CODE_OCCUPIED, kernels.BIT_OCCUPIED),
                             (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
         bits[lut == code_value] = bit
+    ranges = class_ranges(lut)
     blocks = np.zeros((-(-height // _BLOCK), padded_width // _BLOCK), np.uint8)
     held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
     fwd = np.ascontiguousarray(matrix, dtype=np.float64)
 
     def work(band: tuple[int, int]) -> None:
-        kernels.scan_source(words, width, bits, fwd, band[0], band[1], blocks, held_flat,
-                            out_shape[1])
+        kernels.scan_source(words, width, bits, ranges, fwd, band[0], band[1], blocks,
+                            held_flat, out_shape[1])
 
     _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
     if padded_width != width:
@@ -132,6 +133,23 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     if height % _BLOCK:
         blocks[-1] |= kernels.BIT_OUTSIDE
     return held_flat[:-1].reshape(out_shape), blocks
+
+
+def class_ranges(lut: np.ndarray) -> np.ndarray:
+    """The occupied and free grays of a class table as ``[occ_lo, occ_hi, free_lo, free_hi]``.
+
+    map_server's thresholds make each class an interval of grays (occupied the dark
+    end, free the light end, or the reverse when negated; the unknown grays lie
+    between); an empty class has lo > hi. Raises ValueError for a table that is not
+    of that form (:func:`mapcal.warp.classes.code_lut` always is).
+    """
+    out = []
+    for code_value in (CODE_OCCUPIED, CODE_FREE):
+        grays = np.flatnonzero(lut == code_value)
+        if grays.size and grays[-1] - grays[0] + 1 != grays.size:
+            raise ValueError(f"class {code_value} is not one interval of grays")
+        out += [int(grays[0]), int(grays[-1])] if grays.size else [1, 0]
+    return np.array(out, np.int64)
 
 
 def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,

@@ -10,8 +10,9 @@ only when the compiled engine runs, see :mod:`mapcal.warp`, Engines, so
 released so that row bands run on the threads cv2 uses) make one pass instead:
 
 - :func:`scan_source` reads the source image eight pixels at a time (a
-  ``uint64`` word; a word of eight equal grays, the common case on paper and
-  in free space, costs one table look-up), ORs the class bits of every 8 x 8
+  ``uint64`` word; a block or word of one gray, the common case on paper and
+  in free space, costs one table look-up, a mixed word is classified by
+  byte-wise comparisons within the word), ORs the class bits of every 8 x 8
   block and scatters every occupied pixel to the cell its centre rounds into
   (the keep rule's "held" cells, same arithmetic as
   :func:`mapcal.warp.walls.held_cell_indices`).
@@ -56,55 +57,107 @@ _ONES = np.uint64(0x0101010101010101)
 _LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)], np.int64)
 _HIGHEST_BIT = np.array([-1] + [b.bit_length() - 1 for b in range(1, 256)], np.int64)
 _BYTE = np.uint64(0xFF)
+_HIGH = np.uint64(0x8080808080808080)
+_LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
+#: ``((x >> 7) * _GATHER) >> 56`` gathers the high bit of byte j of x into bit j.
+_GATHER = np.uint64(0x0102040810204080)
+_U7, _U56 = np.uint64(7), np.uint64(56)
+
+
+@inlined
+def _bytes_at_least(x: np.uint64, y: np.uint64) -> np.uint64:
+    """The high bit of each byte of ``x`` that is >= the same byte of ``y`` (unsigned).
+
+    Eight comparisons in one word: ``(x | 0x80..) - (y & 0x7f..)`` compares the low seven
+    bits of every byte without a borrow crossing bytes (its high bit is set when
+    ``x_low >= y_low``), and the bytes' own high bits decide where they differ.
+    """
+    low = (x | _HIGH) - (y & _LOW7)
+    return ((x & ~y) | (~(x ^ y) & low)) & _HIGH
+
+
+@inlined
+def _bytes_within(x: np.uint64, lo: np.uint64, hi: np.uint64) -> np.uint64:
+    """The high bit of each byte of ``x`` within ``[lo, hi]`` (both bytes repeated eight times)."""
+    return _bytes_at_least(x, lo) & _bytes_at_least(hi, x)
 
 
 @compiled
-def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, fwd: np.ndarray,
-                row0: int, row1: int, blocks: np.ndarray, held: np.ndarray, out_w: int) -> None:
+def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges: np.ndarray,
+                fwd: np.ndarray, row0: int, row1: int, blocks: np.ndarray, held: np.ndarray,
+                out_w: int) -> None:
     """Block class bits and held cells of source rows ``[row0, row1)`` (in place).
 
     ``words`` is the source (its width padded to a multiple of 8 by repeating the
     last column) viewed as ``uint64``; ``bits_of_gray`` the class bit of each gray;
-    ``fwd`` the 3x3 forward matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the
-    bits of each 8 x 8 block; ``held``, the (H, W) output cells flattened plus one
-    spare element, gets 255 where an occupied pixel's centre rounds into a cell.
-    Bands must start on multiples of 8 so that no two threads share a block row
-    (held cells are only ever set to 255).
+    ``ranges`` the grays ``[occupied_lo, occupied_hi, free_lo, free_hi]`` of the
+    occupied and free classes (each an interval, empty when lo > hi; the other grays
+    are unknown: :func:`mapcal.warp.keep.class_ranges`); ``fwd`` the 3x3 forward
+    matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the bits of each 8 x 8 block;
+    ``held``, the (H, W) output cells flattened plus one spare element, gets 255
+    where an occupied pixel's centre rounds into a cell. Bands must start on
+    multiples of 8 so that no two threads share a block row (held cells are only
+    ever set to 255).
+
+    Per 8-row band, one pass along the rows finds the words whose 8 x 8 block is one
+    gray (paper, free space: one table look-up for the block); in the other blocks a
+    row word of one gray costs one look-up too, and a mixed word is classified eight
+    bytes at a time by comparing against the class intervals within the word.
     """
     n_words = words.shape[1]
     a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
+    has_occupied = ranges[0] <= ranges[1]
+    has_free = ranges[2] <= ranges[3]
+    occupied_lo = np.uint64(min(max(ranges[0], 0), 255)) * _ONES
+    occupied_hi = np.uint64(min(max(ranges[1], 0), 255)) * _ONES
+    free_lo = np.uint64(min(max(ranges[2], 0), 255)) * _ONES
+    free_hi = np.uint64(min(max(ranges[3], 0), 255)) * _ONES
+    zero = np.uint64(0)
     ru = np.empty(8)
     rv = np.empty(8)
-    for v0 in range(row0, row1, 8):
+    mixed = np.empty(n_words, np.uint64)   # per word: bits where the block differs from its
+    for v0 in range(row0, row1, 8):        # first pixel's gray (0: a block of one gray)
         rows = min(8, row1 - v0)
         for r in range(rows):
             ru[r] = fwd[0, 1] * float(v0 + r) + cu
             rv[r] = fwd[1, 1] * float(v0 + r) + cv
+        first = words[v0]
+        for k in range(n_words):
+            mixed[k] = first[k] ^ ((first[k] & _BYTE) * _ONES)
+        for r in range(1, rows):
+            row = words[v0 + r]
+            for k in range(n_words):
+                mixed[k] |= row[k] ^ ((first[k] & _BYTE) * _ONES)
         block_row = blocks[v0 >> 3]
         for k in range(n_words):
-            x = words[v0, k]
-            pattern = (x & _BYTE) * _ONES
-            same = x == pattern
-            for r in range(1, rows):   # one test for a block of one gray (paper, free space)
-                same &= words[v0 + r, k] == pattern
-            if same:
-                acc = bits_of_gray[x & _BYTE]
+            if mixed[k] == zero:
+                acc = bits_of_gray[first[k] & _BYTE]
                 if acc & BIT_OCCUPIED:
                     for r in range(rows):
                         _hold_word(held, out_w, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
-            else:
-                acc = 0
-                for r in range(rows):
-                    y = words[v0 + r, k]
-                    occupied = 0
-                    for j in range(8):   # branch-free: wall edges are unpredictable
-                        bit = bits_of_gray[(y >> np.uint64(8 * j)) & _BYTE]
-                        acc |= bit
-                        occupied |= ((bit >> 1) & 1) << j   # BIT_OCCUPIED is bit 1
-                    if occupied:
-                        _hold_word(held, out_w, 8 * k, occupied, width, ru[r], rv[r], a, c)
+                block_row[k] = acc
+                continue
+            acc = 0
+            for r in range(rows):
+                y = words[v0 + r, k]
+                if y == (y & _BYTE) * _ONES:
+                    bit = bits_of_gray[y & _BYTE]
+                    acc |= bit
+                    if bit & BIT_OCCUPIED:
+                        _hold_word(held, out_w, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
+                    continue
+                occupied = _bytes_within(y, occupied_lo, occupied_hi) if has_occupied else zero
+                free = _bytes_within(y, free_lo, free_hi) if has_free else zero
+                if (~(occupied | free) & _HIGH) != zero:
+                    acc |= BIT_UNKNOWN
+                if free != zero:
+                    acc |= BIT_FREE
+                if occupied != zero:
+                    acc |= BIT_OCCUPIED
+                    _hold_word(held, out_w, 8 * k, int(((occupied >> _U7) * _GATHER) >> _U56),
+                               width, ru[r], rv[r], a, c)
             block_row[k] = acc
 
 

@@ -18,8 +18,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mapcal.warp import code_lut, enlarged_canvas, rotation_about_centre, wall_cells, warp_map
-from mapcal.warp.keep import covers_every_cell, held_mask
+from mapcal.warp import code_lut, enlarged_canvas, kernels, rotation_about_centre, wall_cells, warp_map
+from mapcal.warp.keep import class_ranges, covers_every_cell, held_mask, scan
 
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
 
@@ -117,6 +117,35 @@ def test_held_mask_equals_wall_cells_on_strided_input():
                           wall_cells(lut[gray], mat, out_shape))
     assert np.array_equal(wall_cells(lut[gray], mat, out_shape),
                           held_literal(np.ascontiguousarray(gray), mat, out_shape))
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(h=st.integers(1, 40), w=st.integers(1, 70), occupied=st.floats(0.0, 1.0),
+       free=st.floats(0.0, 1.0), negate=st.booleans(), seed=st.integers(0, 2**31),
+       uniform=st.floats(0.0, 0.9))
+def test_scan_matches_a_literal_pass_on_any_grays_and_thresholds(h, w, occupied, free, negate,
+                                                                 seed, uniform):
+    # every gray 0..255 and any thresholds: the word-wise class comparisons of the scan
+    # against the class table applied pixel by pixel (blocks: OR of 1 << code per 8 x 8)
+    rng = np.random.default_rng(seed)
+    gray = rng.integers(0, 256, (h, w), dtype=np.uint8)
+    gray[rng.random((h, w)) < uniform] = rng.integers(0, 256, dtype=np.uint8)
+    lut = code_lut(occupied, free, negate)
+    mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.3, 0.45, 1.0]) @ rotation_about_centre(
+        gray.shape, float(rng.uniform(-3.0, 3.0))))
+    held, blocks = scan(gray, lut, mat, out_shape)
+    assert np.array_equal(held == 255, wall_cells(lut[gray], mat, out_shape))
+    bit = np.array([kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN], np.uint8)
+    code = np.full((-(-h // 8) * 8, -(-w // 8) * 8), 255, np.int64)
+    code[:h, :w] = lut[gray]
+    for bv in range(blocks.shape[0]):
+        for bu in range(blocks.shape[1]):
+            cell = code[8 * bv:8 * bv + 8, 8 * bu:8 * bu + 8]
+            expected = np.bitwise_or.reduce(bit[cell[cell != 255]])
+            assert blocks[bv, bu] & ~np.uint8(kernels.BIT_OUTSIDE) == expected, (bv, bu)
+    ranges = class_ranges(lut)
+    for code_value, (lo, hi) in ((1, ranges[:2]), (0, ranges[2:])):
+        assert np.array_equal(np.flatnonzero(lut == code_value), np.arange(lo, hi + 1))
 
 
 @pytest.mark.parametrize("scale,angle,expected", [(0.7, 45.0, True), (0.71, 45.0, False),
