@@ -249,7 +249,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
 
     def work(band: tuple[int, int]) -> None:
         kernels.finish_cells(out, held, gray, lut, gray_of_gray, fwd, inv, axes, covered,
-                             band[0], band[1])
+                             blocks, band[0], band[1])
 
     _run_bands(work, _bands(height, max(1, -(-height // 16))))
     return out

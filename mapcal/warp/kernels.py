@@ -225,13 +225,15 @@ def cover_cells(width: int, fwd: np.ndarray, row0: int, row1: int, covered: np.n
 @compiled
 def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gray: np.ndarray,
                  gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray,
-                 covered: np.ndarray, row0: int, row1: int) -> None:
+                 covered: np.ndarray, blocks: np.ndarray, row0: int, row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
     Held cells become occupied;
     :data:`MARK_SOLVE` cells get the thesis rule
-    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class when the
-    cell has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
+    (:mod:`mapcal.warp.thesis`) unless the blocks (``blocks``, from
+    :func:`scan_source`) that hold their candidate claimers have one class besides
+    occupied; those, and the "or wall" markers, get their class when the cell
+    has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
     :func:`cover_cells`) marks cells surely claimed; shape (0,): every cell is
     (:func:`mapcal.warp.keep.covers_every_cell`). ``axes`` is ``[[offset, low,
     high] for u, for v]`` of the candidate claimers.
@@ -244,6 +246,13 @@ def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gr
                 out[tv, tu] = _OCCUPIED
                 continue
             mark = out[tv, tu]
+            if mark == MARK_SOLVE:   # the gather's window was wide: look at the claimers' blocks
+                near = _claimer_blocks(float(tu), float(tv), blocks, inv, axes)
+                other = near & (BIT_FREE | BIT_UNKNOWN)
+                if not near & BIT_OUTSIDE and other == BIT_FREE:
+                    mark = MARK_FREE_OR_WALL
+                elif not near & BIT_OUTSIDE and other == BIT_UNKNOWN:
+                    mark = MARK_UNKNOWN_OR_WALL
             if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
                                       and not covered[tv * width + tu]
                                       and not _has_claimer(float(tu), float(tv), gray, fwd,
@@ -254,6 +263,26 @@ def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gr
                 out[tv, tu] = _FREE
             elif mark == MARK_UNKNOWN_OR_WALL:
                 out[tv, tu] = _UNKNOWN
+
+
+@compiled
+def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, inv: np.ndarray,
+                    axes: np.ndarray) -> int:
+    """OR of the class bits of the 8 x 8 blocks holding the candidate claimers of cell
+    (tu, tv) (:func:`_claims`' window); :data:`BIT_OUTSIDE` when it leaves the image."""
+    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+    u0 = int(math.floor(pu + axes[0, 0]) + axes[0, 1])
+    u1 = int(math.floor(pu + axes[0, 0]) + axes[0, 2])
+    v0 = int(math.floor(pv + axes[1, 0]) + axes[1, 1])
+    v1 = int(math.floor(pv + axes[1, 0]) + axes[1, 2])
+    if u0 < 0 or v0 < 0 or (u1 >> 3) >= blocks.shape[1] or (v1 >> 3) >= blocks.shape[0]:
+        return BIT_OUTSIDE
+    bits = 0
+    for bv in range(v0 >> 3, (v1 >> 3) + 1):
+        for bu in range(u0 >> 3, (u1 >> 3) + 1):
+            bits |= blocks[bv, bu]
+    return bits
 
 
 @compiled
