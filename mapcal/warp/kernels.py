@@ -285,24 +285,36 @@ def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, inv: np.ndarray,
     return bits
 
 
-@compiled
-def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
-            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, float, float]:
-    """Class bits (1 << code), count and gray sum of the claimers of cell (tu, tv); A^-1 t."""
-    height, width = gray.shape
+@inlined
+def _candidates(tu: float, tv: float, height: int, width: int, fwd: np.ndarray,
+                inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, int, int, int, float,
+                                                            float, float, float]:
+    """The candidate claimers of cell (tu, tv) inside the image: ``base_u, base_v`` and the
+    offset ranges ``kx0..kx1``, ``ky0..ky1``; the offsets ``du0, dv0`` of candidate (0, 0)
+    from the cell's low edges (plus the rounding half); and ``p = A^-1 t``."""
     pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
     base_u = math.floor(pu + axes[0, 0])
     base_v = math.floor(pv + axes[1, 0])
     du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + 1e-9) - tu
     dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + 1e-9) - tv
+    bu, bv = int(base_u), int(base_v)
+    return (bu, bv, max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu),
+            max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv), du0, dv0, pu, pv)
+
+
+@compiled
+def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
+            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, float, float]:
+    """Class bits (1 << code), count and gray sum of the claimers of cell (tu, tv); A^-1 t."""
+    height, width = gray.shape
+    bu, bv, kx0, kx1, ky0, ky1, du0, dv0, pu, pv = _candidates(tu, tv, height, width, fwd, inv,
+                                                               axes)
     classes = 0
     count = 0
     total = 0
-    bu, bv = int(base_u), int(base_v)
-    # candidates inside the image only (outside pixels claim nothing)
-    for ky in range(max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv) + 1):
-        for kx in range(max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu) + 1):
+    for ky in range(ky0, ky1 + 1):
+        for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
             if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
@@ -318,15 +330,9 @@ def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: n
                  axes: np.ndarray) -> bool:
     """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`, stopping early)."""
     height, width = gray.shape
-    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
-    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
-    base_u = math.floor(pu + axes[0, 0])
-    base_v = math.floor(pv + axes[1, 0])
-    du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + 1e-9) - tu
-    dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + 1e-9) - tv
-    bu, bv = int(base_u), int(base_v)
-    for ky in range(max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv) + 1):
-        for kx in range(max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu) + 1):
+    _, _, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv, axes)
+    for ky in range(ky0, ky1 + 1):
+        for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
             if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
