@@ -37,6 +37,7 @@ import math
 
 import numpy as np
 
+from mapcal.nav.bucket_field import search_inputs
 from mapcal.nav.jit import compiled, kernel_engine, native_kernels
 
 __all__ = ["astar_potential"]
@@ -159,18 +160,10 @@ def astar_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[in
     ValueError
         When the goal is impassable or a finite traversal cost is not positive.
     """
-    cp = np.ascontiguousarray(costs_padded, dtype=np.uint8)
-    table = np.ascontiguousarray(lut, dtype=np.float64)
+    cp, table, goal, (tmin, _) = search_inputs(costs_padded, lut, goal_rc, "A*'s heuristic")
     wp = cp.shape[1]
-    goal = (goal_rc[0] + 1) * wp + goal_rc[1] + 1
     start = (start_rc[0] + 1) * wp + start_rc[1] + 1
-    if not math.isfinite(float(table[cp.flat[goal]])):
-        raise ValueError(f"goal cell {goal_rc} is impassable")
-    finite = table[np.isfinite(table)]  # the bound over the table: consistent on any map
-    tmin = float(finite.min())
-    if tmin <= 0.0:
-        raise ValueError("traversal costs must be > 0 for A*'s heuristic")
-    hmin = tmin * _H_MARGIN
+    hmin = tmin * _H_MARGIN   # the bound over the table: consistent on any map
     c = cp.reshape(-1)
     dist = np.full(c.size, np.inf)
     done = np.zeros(c.size, dtype=np.uint8)

@@ -138,6 +138,28 @@ def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.nd
     return True
 
 
+def search_inputs(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int, int],
+                  search: str) -> tuple[np.ndarray, np.ndarray, int, tuple[float, float]]:
+    """The padded costmap and cost table as the kernels take them, checked.
+
+    Returns the costmap (uint8, C order), the table (float64), the goal's flat
+    index in the padded grid (``goal_rc`` is an unpadded (row, col)) and the
+    smallest and largest finite traversal cost over the table (bounds that hold
+    on any map). Raises ValueError when the goal is impassable or a finite cost
+    is not positive (``search`` names what needs it).
+    """
+    cp = np.ascontiguousarray(costs_padded, dtype=np.uint8)
+    table = np.ascontiguousarray(lut, dtype=np.float64)
+    goal = (goal_rc[0] + 1) * cp.shape[1] + goal_rc[1] + 1
+    if not math.isfinite(float(table[cp.flat[goal]])):
+        raise ValueError(f"goal cell {goal_rc} is impassable")
+    finite = table[np.isfinite(table)]
+    tmin, tmax = float(finite.min()), float(finite.max())
+    if tmin <= 0.0:
+        raise ValueError(f"traversal costs must be > 0 for {search}")
+    return cp, table, goal, (tmin, tmax)
+
+
 def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int, int],
                      stop_rc: tuple[int, int] | None = None, engine: str = "auto") -> np.ndarray:
     """Exact potential field (least cost to the goal) on a padded costmap.
@@ -168,16 +190,8 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
     ValueError
         When the goal is impassable or a finite traversal cost is not positive.
     """
-    cp = np.ascontiguousarray(costs_padded, dtype=np.uint8)
-    table = np.ascontiguousarray(lut, dtype=np.float64)
+    cp, table, goal, (tmin, tmax) = search_inputs(costs_padded, lut, goal_rc, "the bucket queue")
     wp = cp.shape[1]
-    goal = (goal_rc[0] + 1) * wp + goal_rc[1] + 1
-    if not math.isfinite(float(table[cp.flat[goal]])):
-        raise ValueError(f"goal cell {goal_rc} is impassable")
-    finite = table[np.isfinite(table)]  # bounds over the table: conservative for any map
-    tmin, tmax = float(finite.min()), float(finite.max())
-    if tmin <= 0.0:
-        raise ValueError("traversal costs must be > 0 for the bucket queue")
     delta = tmin * _WIDTH_MARGIN
     nbuckets = math.ceil(math.sqrt(2.0) * tmax / delta) + 2
     stop = -1 if stop_rc is None else (stop_rc[0] + 1) * wp + stop_rc[1] + 1
