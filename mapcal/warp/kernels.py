@@ -105,6 +105,7 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     bytes at a time by comparing against the class intervals within the word.
     """
     n_words = words.shape[1]
+    out_h = (held.shape[0] - 1) // out_w
     a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
@@ -136,7 +137,7 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                 acc = bits_of_gray[first[k] & _BYTE]
                 if acc & BIT_OCCUPIED:
                     for r in range(rows):
-                        _hold_word(held, out_w, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
+                        _hold_word(held, out_w, out_h, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
                 block_row[k] = acc
                 continue
             acc = 0
@@ -146,7 +147,7 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                     bit = bits_of_gray[y & _BYTE]
                     acc |= bit
                     if bit & BIT_OCCUPIED:
-                        _hold_word(held, out_w, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
+                        _hold_word(held, out_w, out_h, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
                     continue
                 occupied = _bytes_within(y, occupied_lo, occupied_hi) if has_occupied else zero
                 free = _bytes_within(y, free_lo, free_hi) if has_free else zero
@@ -156,22 +157,21 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                     acc |= BIT_FREE
                 if occupied != zero:
                     acc |= BIT_OCCUPIED
-                    _hold_word(held, out_w, 8 * k, int(((occupied >> _U7) * _GATHER) >> _U56),
+                    _hold_word(held, out_w, out_h, 8 * k, int(((occupied >> _U7) * _GATHER) >> _U56),
                                width, ru[r], rv[r], a, c)
             block_row[k] = acc
 
 
 @inlined
-def _hold_word(held: np.ndarray, out_w: int, u0: int, occupied: int, width: int, ru: float,
-               rv: float, a: float, c: float) -> None:
+def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int, width: int,
+               ru: float, rv: float, a: float, c: float) -> None:
     """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``) of a row.
 
-    ``held`` is the output cells flattened plus a spare element. The cell of
+    ``held`` is the (out_h, out_w) output cells flattened plus a spare element. The cell of
     pixel u, ``floor(a u + ru), floor(c u + rv)``, is monotone in u along each
     axis (float rounding is monotone), so when the first and the last occupied
     pixel fall in one cell all the pixels between do too (one store).
     """
-    out_h = (held.shape[0] - 1) // out_w
     lo = _LOWEST_BIT[occupied]
     hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
     if hi < lo:
