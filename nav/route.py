@@ -9,7 +9,9 @@ impassable cell moves to the nearest passable cell within the planner's
 ``reachable=False`` with the reason in ``notes``: enclosed (start or goal
 lies in an area closed off by walls, where no robot radius helps), or
 blocked only by the inscribed inflation (then a smaller robot radius would
-help), decided on the cells open with zero inflation.
+help), decided on the cells open with zero inflation; either way an end in
+unknown space outside the mapped area (its region mostly unknown and
+reaching the map border) is named as such.
 """
 
 from __future__ import annotations
@@ -222,8 +224,9 @@ def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray
 
 def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: tuple[int, int],
                         start_xy: tuple[float, float] | None = None,
-                        static: np.ndarray | None = None) -> str:
-    """Explain why no path connects s and g: enclosed, or blocked only by inflation.
+                        static: np.ndarray | None = None,
+                        goal_xy: tuple[float, float] | None = None) -> str:
+    """Explain why no path connects s and g: outside the mapped area, enclosed, or blocked by inflation.
 
     The cause is decided on the cells passable with zero inflation (the static
     layer ``static``: only lethal cells, and unknown ones without
@@ -231,10 +234,14 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
     diagonal step needs both side cells open (no corner cutting), so two
     cells are connected exactly when a 4-connected chain joins them. When
     that chain exists, the inflation alone blocks the way and a smaller robot
-    would pass; when it does not, the end whose region is the smaller one is
-    enclosed (a start outside the building, in a closed room, in a pocket of
-    an obstacle or in an unmapped area walled in is the start's fault, not
-    the goal's) and no robot radius helps.
+    would pass; when it does not, no robot radius helps. Either way, an end
+    whose region (on the cells the robot could use) is mostly unknown space
+    reaching the map border, while the other end's region is mostly mapped,
+    lies in unknown space outside the mapped area, and the message says so
+    (:func:`_outside_end`). Otherwise, when no chain exists, the end whose
+    region is the smaller one is enclosed (a start in a closed room, in a
+    pocket of an obstacle or in an unmapped area walled in, such as a shelf's
+    inside, is the start's fault, not the goal's).
 
     Parameters
     ----------
@@ -243,8 +250,9 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
     params : NavParams
     s, g : (row, col)
         The placed start and goal cells.
-    start_xy : (x, y), optional
-        The requested start position, map frame (m), for the message.
+    start_xy, goal_xy : (x, y), optional
+        The requested start and goal positions, map frame (m), for the message
+        (default: the centres of ``s`` and ``g``).
     static : ndarray of shape (H, W), uint8, optional
         Static layer costs (:func:`mapcal.nav.costmap.static_layer`); default: the
         costmap's lethal and unknown cells (inflated unknown cells then count as
@@ -252,18 +260,94 @@ def _unreachable_reason(cm: Costmap, params: NavParams, s: tuple[int, int], g: t
     """
     base = static if static is not None else \
         np.where(cm.costs >= LETHAL_OBSTACLE, cm.costs, 0).astype(np.uint8)
+    ends = {"start": (s, _end_xy(start_xy, s, cm)), "goal": (g, _end_xy(goal_xy, g, cm))}
     labels = _regions(passable_cells(base, params.planner), s, g)
     if labels[s] == labels[g]:
-        return (f"goal unreachable: blocked by inflation - every connection is narrower than the "
-                f"robot (inscribed radius {params.costmap.inscribed_radius:.3f} m); try a smaller "
-                "robot_radius or footprint_padding in --params")
+        inflated = _regions(passable_cells(cm.costs, params.planner), s, g)
+        narrow = (f"narrower than the robot (inscribed radius {params.costmap.inscribed_radius:.3f} "
+                  "m)")
+        outside = _outside_end(inflated, base, cm, ends)
+        if outside is not None:
+            end, where = outside
+            return (f"goal unreachable: {where}; the only connections between the two are "
+                    f"{narrow}; give a {end} inside the mapped area (a smaller robot_radius or "
+                    "footprint_padding in --params would pass them)")
+        return (f"goal unreachable: blocked by inflation - every connection is {narrow}; try a "
+                "smaller robot_radius or footprint_padding in --params")
     if not params.planner.allow_unknown:
         lab2 = _regions(base != LETHAL_OBSTACLE, s, g)
         if lab2[s] == lab2[g]:
             return ("goal unreachable: the only connections cross unknown space; "
                     "set allow_unknown: true in --params to plan through it")
     walls = "walls" if params.planner.allow_unknown else "walls and unknown cells"
-    return _enclosed_end(labels, cm, s, g, start_xy, walls)
+    outside = _outside_end(labels, base, cm, ends)
+    if outside is not None:
+        end, where = outside
+        return (f"goal unreachable: {where}; {walls} close it off from the mapped area, which "
+                f"no route crosses for any robot radius; give a {end} inside the mapped area")
+    return _enclosed_end(labels, cm, s, g, ends["start"][1], walls)
+
+
+def _end_xy(xy: tuple[float, float] | None, cell: tuple[int, int], cm: Costmap) -> tuple[float, float]:
+    """The requested position of an end, or its cell centre (map frame, m)."""
+    if xy is not None:
+        return float(xy[0]), float(xy[1])
+    x, y = (float(v) for v in cell_to_map(np.array(cell), cm.resolution, cm.origin))
+    return x, y
+
+
+#: A region is "mostly unknown" when more than this fraction of its cells is unknown space.
+MOSTLY_UNKNOWN = 0.5
+
+
+def _outside_end(labels: np.ndarray, static: np.ndarray, cm: Costmap,
+                 ends: dict[str, tuple[tuple[int, int], tuple[float, float]]]
+                 ) -> tuple[str, str] | None:
+    """The end lying in unknown space outside the mapped area, and its description, or None.
+
+    An end is outside the mapped area when its region (``labels``, the
+    4-connected open cells it lies in) consists mostly of unknown cells
+    (:data:`MOSTLY_UNKNOWN`, on the static layer ``static``) and reaches the
+    map border, while the other end's region is mostly known. An unmapped
+    pocket walled in inside the map (a shelf's inside) does not reach the
+    border: it is enclosed, not outside.
+
+    Parameters
+    ----------
+    labels : ndarray of shape (H, W), int32
+        Region labels (:func:`_regions`).
+    static : ndarray of shape (H, W), uint8
+        Static layer costs (255 = unknown).
+    cm : Costmap
+        For the cell area.
+    ends : dict
+        ``{"start": ((row, col), (x, y)), "goal": ...}``, positions in the map frame (m).
+
+    Returns
+    -------
+    (str, str) or None
+        ``"start"`` or ``"goal"`` and its description, e.g. ``"the goal (8.00,
+        8.00) lies in unknown space outside the mapped area - its region is
+        346.47 m^2, 100 % unknown cells, reaching the map border (the start's
+        region: 19.74 m^2, 0 % unknown)"``.
+    """
+    border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    stats: dict[str, tuple[float, float, bool]] = {}
+    for what, (cell, _) in ends.items():
+        region = labels == labels[cell]
+        cells = int(np.count_nonzero(region))
+        unknown = int(np.count_nonzero(region & (static == NO_INFORMATION)))
+        stats[what] = (cells * cm.resolution ** 2, unknown / max(cells, 1),
+                       bool(np.isin(labels[cell], border)))
+    for what, other in (("start", "goal"), ("goal", "start")):
+        area, frac, at_border = stats[what]
+        if at_border and frac > MOSTLY_UNKNOWN and stats[other][1] <= MOSTLY_UNKNOWN:
+            x, y = ends[what][1]
+            return what, (f"the {what} ({x:.2f}, {y:.2f}) lies in unknown space outside the mapped "
+                          f"area - its region is {area:.2f} m^2, {100 * frac:.0f} % unknown cells, "
+                          f"reaching the map border (the {other}'s region: {stats[other][0]:.2f} "
+                          f"m^2, {100 * stats[other][1]:.0f} % unknown)")
+    return None
 
 
 def _regions(open_cells: np.ndarray, s: tuple[int, int], g: tuple[int, int]) -> np.ndarray:
@@ -282,8 +366,7 @@ def _enclosed_end(labels: np.ndarray, cm: Costmap, s: tuple[int, int], g: tuple[
     area_s, area_g = (int(np.count_nonzero(labels == labels[c])) for c in (s, g))
     cell_m2 = cm.resolution ** 2
     if area_s < area_g:
-        x, y = start_xy if start_xy is not None else \
-            (float(v) for v in cell_to_map(np.array(s), cm.resolution, cm.origin))
+        x, y = _end_xy(start_xy, s, cm)
         return (f"goal unreachable: the start ({x:.2f}, {y:.2f}) is enclosed - it lies in an area "
                 f"of {area_s * cell_m2:.2f} m^2 closed off by {walls}, which no route leaves for "
                 f"any robot radius (the goal's region is {area_g * cell_m2:.2f} m^2); is the start "
@@ -367,7 +450,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
         notes.extend(cache.notes)
     if not math.isfinite(cost):
         static = static_layer(occ_map.to_occupancy_grid(), p.costmap)
-        notes.append(_unreachable_reason(cm, p, s, g, s_pose[:2], static))
+        notes.append(_unreachable_reason(cm, p, s, g, s_pose[:2], static, g_pose[:2]))
         ms = (time.perf_counter() - t0) * 1e3
         return RouteResult(start=s_pose, goal=g_pose, planner=planner, reachable=False,
                            length_m=math.nan, cost=math.inf, plan_ms=ms,

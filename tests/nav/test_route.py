@@ -181,6 +181,65 @@ def test_warehouse_shelf_start_is_enclosed(shared_dir, point_robot):
     assert "the start (9.87, 9.06) is enclosed" in r.notes[-1]
 
 
+def walled_room_in_unknown() -> OccupancyMap:
+    """6 m x 6 m at 0.05 m, all unknown but a mapped 2 m room (walls closed) in the middle.
+
+    As the Nav2 tb3_sandbox map: the arena is known, everything around it unmapped.
+    """
+    g = np.full((120, 120), -1, np.int8)
+    g[40:81, 40:81] = 100
+    g[41:80, 41:80] = 0
+    return OccupancyMap.from_occupancy_grid(g, 0.05, (0.0, 0.0, 0.0))
+
+
+def test_end_in_unknown_space_outside_the_mapped_area_is_named():
+    """Goal out in the unmapped surroundings of a closed room: the goal is outside, not the start enclosed.
+
+    The truth: the room (4 m^2, known) is the smaller region, but the goal's region is
+    unknown space reaching the map border; the message must name the goal (and vice versa).
+    """
+    occ = walled_room_in_unknown()
+    room, out = (3.0, 3.0), (0.5, 5.5)
+    r = plan_route(occ, room, out)
+    assert not r.reachable
+    assert "the goal (0.50, 5.50) lies in unknown space outside the mapped area" in r.notes[-1]
+    assert "enclosed" not in r.notes[-1] and "the start's region: 3.80 m^2, 0 % unknown" in r.notes[-1]
+    back = plan_route(occ, out, room)
+    assert "the start (0.50, 5.50) lies in unknown space outside the mapped area" in back.notes[-1]
+    assert "give a start inside the mapped area" in back.notes[-1]
+
+
+@pytest.mark.parametrize("forward", [True, False])
+def test_tb3_sandbox_goal_out_in_unknown_space(shared_dir, forward):
+    """Nav2's tb3_sandbox (94 % unknown): robot inside the arena, the other end out in unknown space."""
+    from mapcal.gridmap import load_map
+
+    occ = load_map(shared_dir / "data" / "ros_maps" / "nav2_bringup_tb3_sandbox" / "tb3_sandbox.yaml")
+    arena, out = (-2.0, -0.5), (8.0, 8.0)
+    r = plan_route(occ, arena, out) if forward else plan_route(occ, out, arena)
+    end = "goal" if forward else "start"
+    assert not r.reachable
+    assert f"the {end} (8.00, 8.00) lies in unknown space outside the mapped area" in r.notes[-1]
+    assert "enclosed" not in r.notes[-1] and "inflation" not in r.notes[-1]
+
+
+def test_warehouse_start_outside_the_walls_is_named(shared_dir, point_robot):
+    """Nav2's warehouse: a start in the unknown corner outside the walls (the review's case).
+
+    A zero-radius robot gets in (so only the inflation blocks), but the message must say the
+    start lies outside the mapped area, not only "blocked by inflation".
+    """
+    from mapcal.gridmap import load_map
+
+    occ = load_map(shared_dir / "data" / "ros_maps" / "nav2_bringup_warehouse" / "warehouse.yaml")
+    corner, aisle = (-15.1, -25.0), (0.0, 0.0)
+    assert plan_route(occ, corner, aisle, params=point_robot).reachable
+    r = plan_route(occ, corner, aisle)
+    assert not r.reachable
+    assert "the start (-15.10, -25.00) lies in unknown space outside the mapped area" in r.notes[-1]
+    assert "narrower than the robot" in r.notes[-1] and "blocked by inflation" not in r.notes[-1]
+
+
 def test_plan_route_wraps_the_headings(office_map):
     """Library level: any finite yaw is wrapped to (-pi, pi] (the same heading), None stays no heading."""
     r = plan_route(office_map, (0.0, -1.0, -7.0), (3.5, -1.0, 9.0), simulate=True)
