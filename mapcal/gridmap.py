@@ -162,6 +162,71 @@ def map_to_cell_scalar(x: float, y: float, resolution: float,
             math.floor((x - float(origin[0])) / resolution))
 
 
+#: A position at most this many cells beyond a map edge lies on the edge: the float rounding of
+#: ``x0 + width * res`` and of ``(x - x0) / res`` (far below a micrometre on any map) must not
+#: decide whether the edge a message prints is on the map.
+EDGE_TOLERANCE_CELLS = 1e-6
+
+
+def cell_on_map(x: float, y: float, resolution: float,
+                origin: tuple[float, float, float] | np.ndarray,
+                shape: tuple[int, int]) -> tuple[int, int] | None:
+    """The cell holding a map-frame position on the closed map rectangle, or None outside it.
+
+    The map covers ``x0 <= x <= x0 + W * res`` and ``y0 <= y <= y0 + H * res``
+    (metres), edges included: a position on the upper (or right) edge belongs
+    to the last row (column), as one on the lower edge belongs to the first.
+    Positions within :data:`EDGE_TOLERANCE_CELLS` of an edge are on it; farther
+    out, or NaN, is outside. Inside, the cell is :func:`map_to_cell_scalar`'s.
+
+    Parameters
+    ----------
+    x, y : float
+        Map-frame position, m.
+    resolution : float
+        Metres per cell.
+    origin : (x0, y0, yaw)
+        Map-frame pose of the lower-left corner of cell (0, 0).
+    shape : (H, W)
+        Rows and columns of the grid.
+
+    Returns
+    -------
+    (row, col) or None
+    """
+    h, w = shape
+    fr = (y - float(origin[1])) / resolution
+    fc = (x - float(origin[0])) / resolution
+    tol = EDGE_TOLERANCE_CELLS
+    if not (-tol <= fr <= h + tol and -tol <= fc <= w + tol):
+        return None
+    return min(max(math.floor(fr), 0), h - 1), min(max(math.floor(fc), 0), w - 1)
+
+
+def describe_outside(x: float, y: float, resolution: float,
+                     origin: tuple[float, float, float] | np.ndarray,
+                     shape: tuple[int, int]) -> str:
+    """``"(x, y) is outside the map (x lo..hi, y lo..hi m, edges included)"`` for a refused position.
+
+    Printed with as many decimals (3 or more) as it takes for the refused
+    coordinate to read outside the printed range (a value a micrometre past
+    the edge is not printed as the edge itself).
+    """
+    h, w = shape
+    x0, y0 = float(origin[0]), float(origin[1])
+    ranges = ((x, x0, x0 + w * resolution), (y, y0, y0 + h * resolution))
+    slack = EDGE_TOLERANCE_CELLS * resolution  # on the map, as cell_on_map decides
+    digits = 3
+    for digits in range(3, 13):
+        if all(lo - slack <= v <= hi + slack
+               or not round(lo, digits) <= round(v, digits) <= round(hi, digits)
+               for v, lo, hi in ranges):
+            break
+    (xl, xh), (yl, yh) = ((f"{lo:.{digits}f}", f"{hi:.{digits}f}") for _, lo, hi in ranges)
+    return (f"({x:.{digits}f}, {y:.{digits}f}) is outside the map (x {xl}..{xh}, y {yl}..{yh} m, "
+            "edges included)")
+
+
 # --------------------------------------------------------------------------- the value type
 @dataclass(frozen=True, eq=False)
 class OccupancyMap:

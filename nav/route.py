@@ -28,7 +28,7 @@ import numpy as np
 
 # The planner errors live in mapcal.errors (the one exception family); importable from here too.
 from mapcal.errors import GoalOutsideMap, PlanningError, PoseOccupied, StartOutsideMap
-from mapcal.gridmap import OccupancyMap, cell_to_map, map_to_cell_scalar
+from mapcal.gridmap import OccupancyMap, cell_on_map, cell_to_map, describe_outside
 from mapcal.memory import check_memory
 from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
 from mapcal.nav.costmap import LETHAL_OBSTACLE, NO_INFORMATION, Costmap, build_costmap, static_layer
@@ -195,14 +195,13 @@ def _costmap(occ_map: OccupancyMap, params: NavParams,
 def _place(xy: tuple[float, float], what: str, cm: Costmap, passable: np.ndarray,
            tolerance: float, notes: list[str]) -> tuple[int, int]:
     """Cell of a start/goal position, snapped to the nearest passable cell within tolerance."""
-    h, w = cm.shape
     x0, y0 = cm.origin[0], cm.origin[1]
-    row, col = map_to_cell_scalar(xy[0], xy[1], cm.resolution, cm.origin)
-    if not (0 <= row < h and 0 <= col < w):
+    cell = cell_on_map(xy[0], xy[1], cm.resolution, cm.origin, cm.shape)
+    if cell is None:
         err = StartOutsideMap if what == "start" else GoalOutsideMap
-        raise err(f"{what} ({xy[0]:.3f}, {xy[1]:.3f}) is outside the map "
-                  f"(x {x0:.3f}..{x0 + w * cm.resolution:.3f}, "
-                  f"y {y0:.3f}..{y0 + h * cm.resolution:.3f} m); give a position on the map")
+        raise err(f"{what} {describe_outside(xy[0], xy[1], cm.resolution, cm.origin, cm.shape)}; "
+                  "give a position on the map")
+    row, col = cell
     if passable[row, col]:
         return row, col
     k = int(math.ceil(tolerance / cm.resolution))
@@ -482,7 +481,7 @@ def _snapped(cm: Costmap, ends: dict[str, tuple[tuple[float, float, float], tupl
     """Cell centres (x, y) and distances (m) of the ends that moved out of their own cell."""
     out: dict[str, tuple[float, float, float]] = {}
     for what, (pose, (row, col)) in ends.items():
-        if map_to_cell_scalar(pose[0], pose[1], cm.resolution, cm.origin) != (row, col):
+        if cell_on_map(pose[0], pose[1], cm.resolution, cm.origin, cm.shape) != (row, col):
             x, y = (float(v) for v in cell_to_map(np.array([row, col]), cm.resolution, cm.origin))
             out[what] = (x, y, math.hypot(x - pose[0], y - pose[1]))
     return out
@@ -534,7 +533,7 @@ def _replanner(spec: PlannerSpec, req: PlanRequest, goal_xy: tuple[float, float]
             xy = smooth_path(cells_to_xy(cells, cm.resolution, cm.origin), passable,
                              cm.resolution, cm.origin)
         path = np.vstack([np.asarray(pose[:2], dtype=float)[None, :], xy[1:]]) if len(xy) > 1 else xy
-        if map_to_cell_scalar(goal_xy[0], goal_xy[1], cm.resolution, cm.origin) == g:
+        if cell_on_map(goal_xy[0], goal_xy[1], cm.resolution, cm.origin, cm.shape) == g:
             path = np.vstack([path[:-1], np.asarray(goal_xy)[None, :]]) if len(path) > 1 else path
         return path
 
@@ -564,6 +563,6 @@ def attach_ends(xy: np.ndarray, s_pose: tuple[float, float, float], g_pose: tupl
     if len(out) == 1:  # start and goal share a cell: keep both positions
         out = np.vstack([out, out])
     for idx, pose, cell in ((0, s_pose, s), (-1, g_pose, g)):
-        if map_to_cell_scalar(pose[0], pose[1], cm.resolution, cm.origin) == tuple(cell):
+        if cell_on_map(pose[0], pose[1], cm.resolution, cm.origin, cm.shape) == tuple(cell):
             out[idx] = pose[:2]
     return out

@@ -17,7 +17,7 @@ from typing import Any, BinaryIO, TextIO
 import numpy as np
 
 from mapcal.errors import InputError, MapcalError
-from mapcal.gridmap import OccupancyMap
+from mapcal.gridmap import OccupancyMap, cell_on_map, describe_outside
 from mapcal.jobs.routing import as_plan_pose, parse_pose
 from mapcal.nav.ros_params import NavParams
 from mapcal.semantic.labels import Label, snap_to_free
@@ -240,9 +240,8 @@ def start_session(occ_map: OccupancyMap, labels: list[Label], start: str, plan: 
     if pose is None:
         at_label = resolve_label(start, labels)
         pose = (at_label.x, at_label.y, at_label.yaw)
-    x_min, x_max, y_min, y_max = occ_map.extent()
-    if not (x_min <= pose[0] < x_max and y_min <= pose[1] < y_max):
-        raise InputError(f"--from {start}: {_fmt_pose(pose)} is outside the map "
-                         f"(x {x_min:.3f}..{x_max:.3f}, y {y_min:.3f}..{y_max:.3f} m); "
-                         "give a start on the map")
+    shape = (occ_map.height, occ_map.width)
+    if cell_on_map(pose[0], pose[1], occ_map.resolution, occ_map.origin, shape) is None:
+        where = describe_outside(pose[0], pose[1], occ_map.resolution, occ_map.origin, shape)
+        raise InputError(f"--from {start}: {where}; give a start on the map")
     return Session(labels, pose, plan, out, err, as_json, at_label), notes

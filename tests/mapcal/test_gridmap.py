@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import re
 from pathlib import Path
 
@@ -337,3 +338,53 @@ def test_nav2_table_lookup_matches_the_rule_per_pixel(mode_i: int, negate: bool,
         if with_alpha:
             want[alpha < 255] = -1
     np.testing.assert_array_equal(got, want)
+
+
+# ------------------------------------------------------------------ closed map edges (review)
+
+def test_cell_on_map_closed_upper_edge_in_the_last_cell():
+    """Nav2's warehouse geometry: x0 -15.1, 0.03 m, 1006 columns; the upper edge is 15.08 m.
+
+    (15.08 + 15.1) / 0.03 rounds to just above 1006, so a plain floor puts the printed
+    edge outside; the closed-edge rule puts it in the last column, and the lower edge
+    in the first.
+    """
+    from mapcal.gridmap import cell_on_map
+
+    res, origin, shape = 0.03, (-15.1, -25.0, 0.0), (1674, 1006)
+    assert math.floor((15.08 - origin[0]) / res) == 1006  # the float rounding at stake
+    assert cell_on_map(15.08, 25.22, res, origin, shape) == (1673, 1005)
+    assert cell_on_map(-15.1, -25.0, res, origin, shape) == (0, 0)
+    assert cell_on_map(0.0, 0.0, res, origin, shape) == tuple(
+        int(v) for v in map_to_cell(np.array([0.0, 0.0]), res, origin))
+    for x, y in ((15.0801, 0.0), (-15.1001, 0.0), (0.0, 25.2201), (0.0, -25.0001),
+                 (math.nan, 0.0)):
+        assert cell_on_map(x, y, res, origin, shape) is None
+
+
+@settings(max_examples=300, deadline=None)
+@given(x0=st.floats(-100, 100), res=st.sampled_from([0.01, 0.025, 0.03, 0.05, 0.1]),
+       w=st.integers(1, 3000), beyond=st.sampled_from([0.0, 1e-9, 1e-6, 1e-5, 1e-3, 0.5]),
+       upper=st.booleans())
+def test_a_refused_position_reads_outside_the_printed_range(x0, res, w, beyond, upper):
+    """Invariant: a position is refused only beyond the closed edge, and the message then prints
+    it outside the range it prints; the edge itself (as printed to 3 decimals or exactly) is on
+    the map."""
+    from mapcal.gridmap import cell_on_map, describe_outside
+
+    origin, shape = (x0, 0.0, 0.0), (1, w)
+    edge = x0 + w * res if upper else x0
+    x = edge + beyond if upper else edge - beyond
+    cell = cell_on_map(x, 0.0, res, origin, shape)
+    if beyond == 0.0:
+        assert cell == (0, w - 1 if upper else 0)
+    # the tolerance is 1e-6 cells (1e-8..1e-7 m here): 1e-9 m beyond is on the edge, 1e-6 m not
+    assert (cell is not None) == (beyond < 1e-6 * res)
+    if cell is not None:
+        assert 0 <= cell[1] < w
+        return
+    text = describe_outside(x, 0.0, res, origin, shape)
+    m = re.match(r"\((\S+), \S+\) is outside the map \(x (\S+)\.\.(\S+), y", text)
+    assert m, text
+    v, lo, hi = (float(g) for g in m.groups())
+    assert v > hi if upper else v < lo

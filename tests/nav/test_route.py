@@ -240,6 +240,22 @@ def test_warehouse_start_outside_the_walls_is_named(shared_dir, point_robot):
     assert "narrower than the robot" in r.notes[-1] and "blocked by inflation" not in r.notes[-1]
 
 
+def test_the_closed_upper_map_edge_is_on_the_map():
+    """The warehouse's x geometry (x0 -15.1, 0.03 m, 1006 columns: upper edge 15.08 m, which
+    float rounding puts just past the last column): the printed edge is a goal in the last
+    cell, reached exactly; a value past it is refused and printed visibly outside the range."""
+    occ = OccupancyMap.from_occupancy_grid(np.zeros((10, 1006), np.int8), 0.03, (-15.1, -0.15, 0.0))
+    r = plan_route(occ, (14.5, 0.0), (15.08, 0.0))
+    assert r.reachable and "goal" not in r.snapped
+    np.testing.assert_allclose(r.waypoints[-1, :2], [15.08, 0.0])
+    back = plan_route(occ, (15.08, 0.15), (14.5, 0.0))  # the top-right corner as a start
+    assert back.reachable and "start" not in back.snapped
+    with pytest.raises(GoalOutsideMap, match=r"goal \(15\.0801, 0\.0000\) is outside the map "
+                                             r"\(x -15\.1000\.\.15\.0800, y -0\.1500\.\.0\.1500 m, "
+                                             r"edges included\)"):
+        plan_route(occ, (14.5, 0.0), (15.0801, 0.0))
+
+
 def test_plan_route_wraps_the_headings(office_map):
     """Library level: any finite yaw is wrapped to (-pi, pi] (the same heading), None stays no heading."""
     r = plan_route(office_map, (0.0, -1.0, -7.0), (3.5, -1.0, 9.0), simulate=True)
