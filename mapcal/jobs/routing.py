@@ -41,12 +41,14 @@ class UnreachableGoal(PlanningError):
         self.json_object = json_object
 
 
-def parse_pose(text: str, option: str = "--from") -> Pose | None:
+def parse_pose(text: str, option: str = "--from", labels: bool = True) -> Pose | None:
     """``X,Y`` or ``X,Y,YAW`` (map-frame metres, radians) -> pose, the yaw wrapped to (-pi, pi].
 
     Returns None when ``text`` is not a list of numbers, or is a single number:
     then it names a label (ids such as room numbers ``101`` are labels too).
-    Raises :class:`InputError` for 4+ numbers or non-finite values.
+    Raises :class:`InputError` for 4+ numbers or non-finite values, naming
+    ``option``; its hint offers a label only when ``labels`` is true (``--from``
+    takes labels, ``--to`` does not: a labelled goal is a QUERY).
 
     >>> parse_pose("-1.5,2")
     (-1.5, 2.0, None)
@@ -64,8 +66,9 @@ def parse_pose(text: str, option: str = "--from") -> Pose | None:
         return None
     if len(vals) not in (2, 3) or not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE
                                           for v in vals):
+        other = " or a label" if labels else f"; {option} takes no labels: use a QUERY for labels"
         raise InputError(f"{option} {short_repr(text)}: give X,Y or X,Y,YAW (metres and radians, "
-                         f"|value| <= {MAX_COORDINATE:g}) or a label")
+                         f"|value| <= {MAX_COORDINATE:g}){other}")
     return (vals[0], vals[1], wrap_heading(vals[2]) if len(vals) == 3 else None)
 
 
@@ -130,7 +133,7 @@ def resolve_endpoints(query: str | None, to: str | None, start: str | None,
             start_info = {"id": rq.start.id, "name": rq.start.name}
     else:
         assert to is not None
-        parsed = parse_pose(to, "--to")
+        parsed = parse_pose(to, "--to", labels=False)
         if parsed is None:
             raise InputError(f"--to {to!r}: give X,Y or X,Y,YAW; use a QUERY for labels")
         goal = parsed

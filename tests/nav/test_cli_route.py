@@ -92,6 +92,21 @@ def test_bad_requests_exit_2_one_line_nothing_written(capsys, office_files, tmp_
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["in", "params"])
 
 
+@pytest.mark.parametrize(("option", "value"), [("--to", "1,2,3,4"), ("--to", "1,inf"),
+                                               ("--from", "1,2,3,4"), ("--from", "nan,1")])
+def test_bad_pose_hint_fits_the_option(capsys, office_files, option, value):
+    """--from takes a label, --to does not (a labelled goal is a QUERY): each error says its own."""
+    ends = {"--from": "0,-1", "--to": "1,1", option: value}
+    code, _, err = run(capsys, "route", "--map", office_files / "map.yaml",
+                       "--from", ends["--from"], "--to", ends["--to"])
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith(f"error: {option} '{value}': give X,Y or X,Y,YAW")
+    if option == "--to":
+        assert "or a label" not in err and "use a QUERY for labels" in err
+    else:
+        assert err.rstrip().endswith("or a label")
+
+
 def test_unknown_label_and_unknown_planner(capsys, office_files):
     code, _, err = run(capsys, "route", "go to the kitchen", "--map", office_files / "map.yaml",
                        "--labels", office_files / "labels.yaml", "--from", "0,-1")
