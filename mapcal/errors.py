@@ -11,10 +11,18 @@ got -0.05``.
 """
 
 import reprlib
+from typing import Any
 
 
 class MapcalError(Exception):
-    """Base class of every error mapcal reports to the user."""
+    """Base class of every error mapcal reports to the user.
+
+    ``json_object`` is the object a ``--json`` command prints for this failure
+    when the job that raised it built one (``mapcal route``: the route object
+    with what the request had resolved before it failed); None otherwise.
+    """
+
+    json_object: dict[str, Any] | None = None
 
 
 class InputError(MapcalError):

@@ -43,7 +43,7 @@ from mapcal.progress import ProgressFn, report
 from mapcal.transform import wrap_heading
 
 __all__ = ["PLANNERS", "GoalOutsideMap", "PoseOccupied", "RouteResult", "SimulationResult", "StartOutsideMap",
-           "attach_ends", "plan_route"]
+           "attach_ends", "end_json", "plan_route"]
 
 #: Planner names accepted by :func:`plan_route` and ``mapcal route --planner``
 #: (from the table in :mod:`mapcal.nav.planners`).
@@ -106,13 +106,6 @@ class RouteResult:
         start_info, goal_info : dict, optional
             Extra entries (e.g. ``{"id": "D49"}``) merged into ``start`` / ``goal``.
         """
-        def pose(p: tuple[float, float, float], extra: dict[str, Any] | None,
-                 ident: str | None) -> dict[str, Any]:
-            out: dict[str, Any] = {"id": ident, "x": float(p[0]), "y": float(p[1]),
-                                   "yaw": None if math.isnan(p[2]) else float(p[2])}
-            out.update(extra or {})
-            return out
-
         def with_snap(out: dict[str, Any], what: str) -> dict[str, Any]:
             if what in self.snapped:
                 x, y, d = self.snapped[what]
@@ -123,8 +116,9 @@ class RouteResult:
             return float(v) if math.isfinite(v) else None
 
         data: dict[str, Any] = {
-            "start": with_snap(pose(self.start, start_info, None), "start"),
-            "goal": with_snap(pose(self.goal, goal_info, self.goal_id), "goal"),
+            "start": with_snap(end_json(self.start, start_info), "start"),
+            "goal": with_snap(end_json(self.goal, {"id": self.goal_id, **(goal_info or {})}),
+                              "goal"),
             "planner": self.planner,
             "reachable": bool(self.reachable),
             # no route, no length or cost: null, as in the object of a request that failed
@@ -148,6 +142,25 @@ class RouteResult:
                                                        for x, y in s.blocked_passages]}
         return data
 
+
+
+def end_json(pose: tuple[float, float, float | None],
+             info: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A start or goal as the ``--json`` object gives it: ``{"id", "x", "y", "yaw"}`` plus ``info``.
+
+    Parameters
+    ----------
+    pose : (x, y, yaw)
+        Map frame, metres and radians; a yaw of None or NaN is ``null`` (no heading).
+    info : dict, optional
+        Entries merged in, e.g. ``{"id": "D49", "name": "Room D49"}`` of the label
+        that named the pose; ``id`` is null without one.
+    """
+    yaw = pose[2]
+    out: dict[str, Any] = {"id": None, "x": float(pose[0]), "y": float(pose[1]),
+                           "yaw": None if yaw is None or math.isnan(yaw) else float(yaw)}
+    out.update(info or {})
+    return out
 
 
 #: Peak bytes per map cell of a route (costmap, traversal costs, the planner's arrays),

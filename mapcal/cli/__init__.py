@@ -219,9 +219,11 @@ def _run(args: argparse.Namespace) -> int:
             # DESIGN 5: --json prints its object on failure too
             # failures before planning (an unknown label, a bad pose) carry no route: the same
             # keys, empty, so a script can read d["planner"] or d["waypoints"] either way
-            obj = dict(getattr(exc, "json_object", None)
+            # (the route job fills in what it had resolved: mapcal.jobs.routing.ResolvedRequest)
+            obj = dict(exc.json_object
                        or {"start": None, "goal": None, "planner": getattr(args, "planner", None),
-                           "length_m": None, "cost": None, "plan_ms": None, "waypoints": []})
+                           "length_m": None, "cost": None, "plan_ms": None, "waypoints": [],
+                           **({"simulation": None} if getattr(args, "simulate", False) else {})})
             obj.setdefault("reason", _one_line(exc))
             obj["reachable"] = False
             print(json.dumps(obj))

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from mapcal.atomic import OutputTarget, atomic_output_dir, prepare_output, with_images
-from mapcal.errors import InputError, PlanningError, short_repr
+from mapcal.errors import InputError, MapcalError, PlanningError, short_repr
 from mapcal.nav.route import RouteResult
 from mapcal.progress import ProgressFn
 from mapcal.semantic.labels import Label
@@ -90,12 +90,53 @@ class Endpoints:
     goal_info: dict[str, str] = field(default_factory=dict)
 
 
+@dataclass
+class ResolvedRequest:
+    """What a route request has resolved so far, for the ``--json`` object of a failure.
+
+    Filled as the job goes: the goal and start (pose, label info) once named,
+    the planner once known (``--planner``, the parameter file's choice, else
+    ``dijkstra``).
+
+    Attributes
+    ----------
+    start, goal : (Pose, dict) or None
+        Map-frame pose (metres, radians) and the ``{"id", "name"}`` of the label
+        that named it (empty for coordinates).
+    planner : str or None
+    """
+
+    start: tuple[Pose, dict[str, str]] | None = None
+    goal: tuple[Pose, dict[str, str]] | None = None
+    planner: str | None = None
+
+    def failure_json(self, simulate: bool) -> dict[str, Any]:
+        """The ``--json`` object of a request that failed before planning (README, DESIGN 5).
+
+        Every key of a route is there: ``start`` / ``goal`` as far as resolved
+        (else null), ``planner``, ``reachable`` false, ``length_m``, ``cost`` and
+        ``plan_ms`` null, ``waypoints`` empty and, with ``simulate``,
+        ``simulation`` null. The caller adds the ``reason``.
+        """
+        from mapcal.nav.route import end_json
+
+        data: dict[str, Any] = {
+            "start": end_json(*self.start) if self.start is not None else None,
+            "goal": end_json(*self.goal) if self.goal is not None else None,
+            "planner": self.planner, "reachable": False, "length_m": None, "cost": None,
+            "plan_ms": None, "waypoints": []}
+        if simulate:
+            data["simulation"] = None
+        return data
+
+
 def _label_pose(lab: Label) -> Pose:
     return (lab.x, lab.y, lab.yaw)
 
 
 def resolve_endpoints(query: str | None, to: str | None, start: str | None,
-                      labels: Sequence[Label] | None) -> Endpoints:
+                      labels: Sequence[Label] | None,
+                      resolved: ResolvedRequest | None = None) -> Endpoints:
     """Start and goal of a request: a QUERY or ``--to X,Y[,YAW]``, and ``--from``.
 
     Parameters
@@ -108,8 +149,13 @@ def resolve_endpoints(query: str | None, to: str | None, start: str | None,
         ``X,Y[,YAW]`` or a label; may be omitted when the query names the start.
     labels : sequence of Label or None
         The labels queries are resolved against (map frame).
+    resolved : ResolvedRequest, optional
+        Receives the goal and the start as each is resolved (so that a failure
+        to resolve the other can still report it).
     """
     from mapcal.semantic.query import parse_route_query, resolve_label
+
+    known = resolved if resolved is not None else ResolvedRequest()
 
     if query and to:
         raise InputError("give either a QUERY or --to X,Y[,YAW], not both")
@@ -137,6 +183,9 @@ def resolve_endpoints(query: str | None, to: str | None, start: str | None,
         if parsed is None:
             raise InputError(f"--to {to!r}: give X,Y or X,Y,YAW; use a QUERY for labels")
         goal = parsed
+    known.goal = (goal, goal_info)
+    if start_pose is not None:
+        known.start = (start_pose, start_info)
     if start_pose is None:
         if not start:
             raise InputError("no start: give --from X,Y[,YAW] or --from LABEL "
@@ -148,6 +197,7 @@ def resolve_endpoints(query: str | None, to: str | None, start: str | None,
             lab = resolve_label(start, list(labels))
             start_pose = _label_pose(lab)
             start_info = {"id": lab.id, "name": lab.name}
+        known.start = (start_pose, start_info)
     return Endpoints(start_pose, goal, start_info, goal_info)
 
 
@@ -243,16 +293,23 @@ class RouteRun:
         The parameter file's warning (keys not used), for stderr.
     notes : tuple of str
         What the parameter file chose (active planner, radii), then the planner's notes.
+    simulate : bool
+        A simulation was asked for: the JSON then has ``simulation`` (null when
+        the goal was unreachable, so nothing was driven).
     """
 
     endpoints: Endpoints
     result: RouteResult
     warnings: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
+    simulate: bool = False
 
     def to_json_dict(self) -> dict[str, Any]:
         """The ``mapcal route --json`` object (DESIGN 5)."""
-        return self.result.to_json_dict(self.endpoints.start_info, self.endpoints.goal_info)
+        data = self.result.to_json_dict(self.endpoints.start_info, self.endpoints.goal_info)
+        if self.simulate:
+            data.setdefault("simulation", None)
+        return data
 
     def unreachable_error(self, map_path: Path) -> UnreachableGoal:
         """The error of an unreachable goal, carrying the ``--json`` object."""
@@ -291,6 +348,22 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         When the goal is unreachable (the message gives the planner's reason;
         ``json_object`` the ``--json`` object).
     """
+    # the planner as far as known before the parameter file is read (it may choose one)
+    known = ResolvedRequest(planner=options.planner or (None if options.params else "dijkstra"))
+    try:
+        return _checked_route(map_path, query, to, start, labels_path, options, out, force,
+                              raise_unreachable, progress, known)
+    except MapcalError as exc:
+        if exc.json_object is None:  # --json prints what the request had resolved
+            exc.json_object = known.failure_json(options.simulate)
+        raise
+
+
+def _checked_route(map_path: Path, query: str | None, to: str | None, start: str | None,
+                   labels_path: Path | None, options: RouteOptions, out: Path | None,
+                   force: bool, raise_unreachable: bool, progress: ProgressFn | None,
+                   known: ResolvedRequest) -> RouteRun:
+    """:func:`route_request` after its first step: check the options and ``--out``, then route."""
     from mapcal.nav.route import PLANNERS
 
     if options.planner is not None and options.planner not in PLANNERS:
@@ -308,14 +381,14 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         raise InputError(f"--seed {short_repr(options.seed)}: OMPL seeds are 0..2**64-1")
     if options.cache is None:
         return _route(map_path, query, to, start, labels_path, options, target, progress,
-                      raise_unreachable)
+                      raise_unreachable, known)
     from mapcal.nav.field_cache import FieldCache
 
     new_cache = [p for p in (options.cache, *options.cache.parents) if not os.path.lexists(p)]
     FieldCache(options.cache).check_writable()
     try:
         return _route(map_path, query, to, start, labels_path, options, target, progress,
-                      raise_unreachable)
+                      raise_unreachable, known)
     except BaseException:
         for folder in new_cache:  # a failed run leaves no empty cache folder behind
             try:
@@ -348,10 +421,15 @@ def check_route_memory(map_path: Path, planner: str) -> None:
 def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
            labels_path: Path | None, options: RouteOptions,
            target: OutputTarget | None, progress: ProgressFn | None,
-           raise_unreachable: bool = True) -> RouteRun:
-    """The part of :func:`route_request` after the checks of the options and of ``--out``."""
+           raise_unreachable: bool = True, known: ResolvedRequest | None = None) -> RouteRun:
+    """The part of :func:`route_request` after the checks of the options and of ``--out``.
+
+    ``known`` receives the endpoints and the planner as they are resolved.
+    """
     from mapcal.gridmap import load_map
     from mapcal.nav.route import plan_route
+
+    known = known if known is not None else ResolvedRequest()
 
     if options.cache is None:  # every route then builds a costmap: load numba while the map is read
         from mapcal.nav.jit import preload_in_background
@@ -362,25 +440,27 @@ def _route(map_path: Path, query: str | None, to: str | None, start: str | None,
         from mapcal.semantic.labels import load_labels
 
         labels = load_labels(labels_path)
-    ends = resolve_endpoints(query, to, start, labels)
-    check_route_memory(map_path, options.planner or "dijkstra")
-    occ_map = load_map(map_path)
+    ends = resolve_endpoints(query, to, start, labels, known)
     params = None
     warnings: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
-    if options.params is not None:
+    if options.params is not None:  # before the map: it may choose the planner
         from mapcal.nav.ros_params import read_nav_params
 
         loaded = read_nav_params(options.params, strict=options.strict_params)
         params, warnings, notes = loaded.params, loaded.warnings, loaded.notes
     planner = options.planner or (params.global_planner if params is not None else None) \
         or "dijkstra"
+    known.planner = planner
+    check_route_memory(map_path, planner)
+    occ_map = load_map(map_path)
     result = plan_route(occ_map, as_plan_pose(ends.start), as_plan_pose(ends.goal), params=params,
                         planner=planner, simulate=options.simulate,
                         cache_dir=options.cache, goal_id=ends.goal_info.get("id"),
                         rng_seed=options.seed, time_budget=options.time_budget,
                         progress=progress)
-    run = RouteRun(ends, result, occ_map.warnings + warnings, notes + tuple(result.notes))
+    run = RouteRun(ends, result, occ_map.warnings + warnings, notes + tuple(result.notes),
+                   simulate=options.simulate)
     if not result.reachable:
         if raise_unreachable:
             raise run.unreachable_error(map_path)

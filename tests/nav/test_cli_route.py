@@ -148,6 +148,49 @@ def test_json_on_bad_request_still_prints_an_object(capsys, office_files):
     assert doc["waypoints"] == [] and doc["length_m"] is None
 
 
+def test_json_of_a_failure_before_planning_reports_what_was_resolved(capsys, office_files, tmp_path):
+    """A label whose pose is off the map: the start and goal were resolved (the goal from the
+    label, with its id and name), the planner is the default one; --simulate gives
+    "simulation": null (the key is there, nothing was driven)."""
+    labels = tmp_path / "labels.yaml"
+    labels.write_text("frame: map\nlabels:\n  - {id: FAR, name: Far away, pose: [30.0, 1.0, 0.5]}\n")
+    code, out, err = run(capsys, "route", "go to FAR", "--map", office_files / "map.yaml",
+                         "--labels", labels, "--from", "0,-1,1", "--json", "--simulate")
+    assert code == 2 and "outside the map" in err
+    doc = json.loads(out)
+    assert set(doc) == KEYS | {"simulation", "reason"} and doc["simulation"] is None
+    assert doc["planner"] == "dijkstra" and doc["reachable"] is False and doc["plan_ms"] is None
+    assert doc["goal"] == {"id": "FAR", "name": "Far away", "x": 30.0, "y": 1.0, "yaw": 0.5}
+    assert doc["start"] == {"id": None, "x": 0.0, "y": -1.0, "yaw": 1.0}
+
+
+def test_json_of_a_failure_names_the_planner_the_params_file_chose(capsys, office_files, tmp_path):
+    params = tmp_path / "p.yaml"
+    params.write_text("planner_server:\n  ros__parameters:\n    GridBased:\n"
+                      "      plugin: nav2_navfn_planner::NavfnPlanner\n      use_astar: true\n")
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", "30,1", "--params", params, "--json")
+    doc = json.loads(out)
+    assert code == 2 and doc["planner"] == "astar" and "simulation" not in doc
+    assert doc["goal"]["x"] == 30.0 and doc["start"]["y"] == -1.0
+
+
+def test_json_of_a_start_that_does_not_resolve_keeps_the_goal(capsys, office_files):
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--labels",
+                       office_files / "labels.yaml", "--from", "NOWHERE", "--to", "1,1", "--json")
+    doc = json.loads(out)
+    assert code == 2 and doc["start"] is None and doc["goal"] == {"id": None, "x": 1.0, "y": 1.0,
+                                                                    "yaw": None}
+
+
+def test_json_of_an_unreachable_goal_with_simulate_has_simulation_null(capsys, office_files):
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", "-0.1,1.1", "--json", "--simulate")
+    doc = json.loads(out)
+    assert code == 2 and doc["reachable"] is False and "simulation" in doc
+    assert doc["simulation"] is None and doc["planner"] == "dijkstra"
+
+
 def test_json_on_an_unknown_label_has_every_key(capsys, office_files, tmp_path):
     labels = tmp_path / "labels.yaml"
     labels.write_text("frame: map\nlabels:\n  - {id: D49, name: desk, pose: [0.0, -1.0, 0.0]}\n")
