@@ -57,26 +57,41 @@ def smooth_path(xy: np.ndarray, passable: np.ndarray, resolution: float,
     return out
 
 
-def with_headings(xy: np.ndarray, final_yaw: float | None = None) -> np.ndarray:
+def with_headings(xy: np.ndarray, final_yaw: float | None = None,
+                  start_yaw: float | None = None) -> np.ndarray:
     """Add the direction of travel as yaw (rad, map frame) to each point.
 
     Parameters
     ----------
     xy : ndarray of shape (K, 2)
     final_yaw : float, optional
-        Heading of the last point (the goal heading); default: the last segment's.
+        Heading of the last point (the goal heading); default: the heading of
+        the last travel (the last segment of non-zero length).
+    start_yaw : float, optional
+        The robot's heading at the first point: the heading of every point when
+        the path has no travel at all (start and goal at one position), so that
+        a goal without a heading keeps the start's. Without it such a path
+        points along the map's +x axis (yaw 0).
 
     Returns
     -------
     ndarray of shape (K, 3)
-        (x, y, yaw); yaw of point i is the direction to point i + 1.
+        (x, y, yaw); yaw of point i is the direction to point i + 1. A point
+        followed by no travel (a repeated position) keeps the heading of the
+        travel before it; repeated points at the start take the first travel's.
     """
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    yaw = np.zeros(len(xy))
+    yaw = np.full(len(xy), 0.0 if start_yaw is None else float(start_yaw))
     if len(xy) >= 2:
         d = np.diff(xy, axis=0)
-        yaw[:-1] = np.arctan2(d[:, 1], d[:, 0])
-        yaw[-1] = yaw[-2]
+        moves = np.flatnonzero(np.any(d != 0.0, axis=1))
+        if len(moves):
+            heading = np.arctan2(d[moves, 1], d[moves, 0])
+            # segment i takes the heading of the last move at or before it (the first move's
+            # for the repeated points before any move); the last point, the last segment's
+            last = np.searchsorted(moves, np.arange(len(d)), side="right") - 1
+            yaw[:-1] = heading[np.maximum(last, 0)]
+            yaw[-1] = yaw[-2]
     if final_yaw is not None:
         yaw[-1] = final_yaw
     return np.column_stack([xy, yaw])

@@ -70,7 +70,9 @@ class RouteResult:
         Wall time of costmap + planning + extraction, ms.
     waypoints : ndarray of shape (N, 3)
         (x, y, yaw) in the map frame; yaw is the direction of travel, the last
-        one the goal heading when given.
+        one the goal heading when given, else the heading of the last travel
+        (the start's heading when start and goal coincide:
+        :func:`mapcal.nav.path.with_headings`).
     simulation : SimulationResult or None
     notes : tuple of str
         What was adjusted or why the goal is unreachable.
@@ -403,7 +405,10 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
     start, goal : (x, y) or (x, y, yaw)
         Map-frame positions (m) and optional headings (rad, any finite value:
         wrapped to (-pi, pi] in the result; a yaw of None is no heading); without a
-        goal yaw there is no heading constraint at the goal.
+        goal yaw there is no heading constraint at the goal (the simulation stops
+        at any heading), and the last waypoint carries the direction of the last
+        travel, or the start's yaw when start and goal coincide (0 when neither
+        gives a heading).
     params : NavParams, optional
         Costmap, planner and DWA parameters (TurtleBot3 Burger / ROS defaults).
     planner : str
@@ -474,7 +479,7 @@ def plan_route(occ_map: OccupancyMap, start: Sequence[float | None], goal: Seque
                          cm.resolution, cm.origin)
     xy = attach_ends(xy, s_pose, g_pose, s, g, cm)
     goal_yaw = None if math.isnan(g_pose[2]) else g_pose[2]
-    waypoints = with_headings(xy, goal_yaw)
+    waypoints = with_headings(xy, goal_yaw, None if math.isnan(s_pose[2]) else s_pose[2])
     ms = (time.perf_counter() - t0) * 1e3
     sim = None
     if simulate:

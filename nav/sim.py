@@ -70,8 +70,9 @@ class SimulationResult:
     time_s : float
         Simulated time, s.
     min_clearance_m : float
-        Smallest distance from the robot's edge to an occupied cell centre, m
-        (negative = overlap; capped at the local window size).
+        Smallest distance from the robot's edge to an occupied cell centre over
+        the run, start pose included, m (negative = overlap; capped at the local
+        window size, 0.5 m: no occupied cell within 0.5 m of the robot's edge).
     collisions : int
         Number of times the robot entered a collision.
     trajectory : ndarray of shape (N, 3)
@@ -471,7 +472,8 @@ def simulate(plan: np.ndarray, start: tuple[float, float, float], goal_xy: tuple
     goal = np.asarray(goal_xy, dtype=float)
     vel, t, latched, reason = (0.0, 0.0), 0.0, False, "timeout"
     traj = [pose.copy()]
-    min_clear, collisions, in_collision = reach - radius, 0, False
+    # the start pose counts: a run that ends where it began (time 0) has the start's clearance
+    min_clear, collisions, in_collision = clearance(pose[:2], costmap, reach) - radius, 0, False
     steps_per_report = max(1, int(round(1.0 / dt)))
     step = 0
     while t < run.limit + run.extra_time:

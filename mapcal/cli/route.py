@@ -19,7 +19,9 @@ Goal: a QUERY resolved against --labels ("go to D49", "D49", "johnny",
 "from B01 to D50") or --to X,Y[,YAW]. Start: --from X,Y[,YAW] or --from LABEL
 (or the query's "from ..."). Coordinates are map-frame metres, yaw in radians
 (wrapped to (-pi, pi], as the output shows it: --to 1,2,9 has yaw 2.717);
-negative values work (--from -1.5,2). A start or goal inside an obstacle is
+negative values work (--from -1.5,2). A goal without a yaw has no heading
+constraint: its waypoint keeps the direction of travel (the start's yaw when
+start and goal coincide). A start or goal inside an obstacle is
 moved to the nearest free cell within the planner tolerance (0.5 m) and
 reported. --out DIR writes route.csv (x,y,yaw), route.png and route.json;
 --json prints the route as one JSON object. --cache DIR keeps the potential

@@ -256,6 +256,42 @@ def test_the_closed_upper_map_edge_is_on_the_map():
         plan_route(occ, (14.5, 0.0), (15.0801, 0.0))
 
 
+def test_start_equal_to_goal_keeps_the_start_heading_and_reports_the_start_clearance(office_map):
+    """Start = goal, no goal yaw: the waypoints keep the start's heading (nothing to travel, no
+    heading to make up), and the simulation (time 0) reports the clearance at the start pose,
+    computed here by brute force over every lethal cell centre."""
+    from mapcal.nav.costmap import LETHAL_OBSTACLE
+
+    start = (0.3, -1.6, 2.0)
+    r = plan_route(office_map, start, start[:2], simulate=True)
+    assert r.reachable and r.length_m == 0.0
+    np.testing.assert_allclose(r.waypoints[:, 2], 2.0)
+    sim = r.simulation
+    assert sim is not None and sim.arrived and sim.time_s == 0.0
+    cm = r.costmap
+    assert cm is not None
+    rows, cols = np.nonzero(cm.costs == LETHAL_OBSTACLE)
+    centres = np.column_stack([cm.origin[0] + (cols + 0.5) * cm.resolution,
+                               cm.origin[1] + (rows + 0.5) * cm.resolution])
+    truth = np.hypot(*(centres - np.array(start[:2])).T).min() - cm.params.collision_radius
+    assert truth < 0.5  # inside the reported window, so no cap applies
+    assert sim.min_clearance_m == pytest.approx(truth)
+    # without any heading there is none to keep: the map's +x axis, as documented
+    np.testing.assert_allclose(plan_route(office_map, start[:2], start[:2]).waypoints[:, 2], 0.0)
+
+
+def test_headings_of_repeated_points_follow_the_travel():
+    from mapcal.nav.path import with_headings
+
+    xy = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 1.0]])
+    yaw = with_headings(xy)[:, 2]
+    np.testing.assert_allclose(yaw, [0.0, 0.0, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])
+    down = with_headings(xy[::-1], start_yaw=1.0)[:, 2]  # travel exists: start_yaw unused
+    np.testing.assert_allclose(down, [-math.pi / 2] * 3 + [math.pi] * 3)
+    np.testing.assert_allclose(with_headings(xy[:2], None, -2.5)[:, 2], -2.5)
+    assert with_headings(xy[:2], 0.7, -2.5)[-1, 2] == pytest.approx(0.7)
+
+
 def test_plan_route_wraps_the_headings(office_map):
     """Library level: any finite yaw is wrapped to (-pi, pi] (the same heading), None stays no heading."""
     r = plan_route(office_map, (0.0, -1.0, -7.0), (3.5, -1.0, 9.0), simulate=True)
