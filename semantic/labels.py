@@ -392,15 +392,18 @@ def _free_and_obstacle(occ_map: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:
 
 
 def snap_to_free(
-    labels: Sequence[Label], occ_map: OccupancyMap, clearance_m: float
+    labels: Sequence[Label], occ_map: OccupancyMap, clearance_m: float,
+    map_name: str | None = None,
 ) -> tuple[list[Label], list[str]]:
     """Move labels that sit in or too near an obstacle to the nearest free cell.
 
     A cell is *acceptable* when it is known free and the Euclidean distance
     from its centre to the nearest obstacle cell centre exceeds
     ``clearance_m`` (e.g. the robot radius: the costmap's inscribed zone is
-    then avoided). Acceptable cells are grouped into 8-connected regions; the
-    largest region is where the robot can drive. A label on an acceptable cell
+    then avoided). Acceptable cells are grouped into 4-connected regions, as
+    the planners join cells (a diagonal step needs both side cells open, so
+    cells touching only at a corner are not joined: :mod:`mapcal.nav.route`,
+    the OMPL validity); the largest region is where the robot can drive. A label on an acceptable cell
     stays where it is (a note warns when that cell is outside the largest
     region); any other label moves to the nearest acceptable cell of the
     largest region (straight-line distance in metres), keeping its heading.
@@ -414,6 +417,9 @@ def snap_to_free(
         The calibrated map.
     clearance_m : float
         Minimum distance to an obstacle, metres (>= 0).
+    map_name : str, optional
+        How the notes name the map the labels were checked on (default: its
+        file, else "the map").
 
     Returns
     -------
@@ -447,7 +453,8 @@ def snap_to_free(
             f"{occ_map.path or 'map'}: no free cell is farther than {clearance_m:.3f} m from an "
             "obstacle; check the map or lower the clearance (robot radius)"
         )
-    regions, count = ndimage.label(ok, structure=np.ones((3, 3), dtype=bool))
+    # 4-connected, as the planners step (no corner cutting): the default structure is the cross
+    regions, count = ndimage.label(ok)
     sizes = np.bincount(regions.ravel(), minlength=count + 1)
     sizes[0] = 0
     main = int(np.argmax(sizes))
@@ -455,6 +462,7 @@ def snap_to_free(
     # nearest main-region cell for every cell (indices of the zero = target cells)
     _, (near_r, near_c) = ndimage.distance_transform_edt(~target, return_indices=True)
 
+    where = map_name or (str(occ_map.path) if occ_map.path is not None else "the map")
     xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float)
     rc = occ_map.map_to_cell(xy)
     h, w = ok.shape
@@ -473,7 +481,7 @@ def snap_to_free(
             if regions[r[i], c[i]] != main:
                 notes.append(
                     f"{lab.describe()} at ({lab.x:.3f}, {lab.y:.3f}) is in a free area not connected "
-                    "to the main free region; it may be unreachable"
+                    f"to the main free region of {where}; it may be unreachable there"
                 )
             continue
         nx, ny = (float(v) for v in new_xy[i])

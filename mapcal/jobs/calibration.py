@@ -115,8 +115,8 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
         # the same clearance navigate/export/route use: the default robot's inscribed radius,
         # so a label the calibration places is a cell the planner can stand on (in the fused
         # map, the one to navigate on: plan walls and the obstacles the robot saw)
-        labels, notes = snap_to_free(labels, cal.fused_map,
-                                     InflationParams().inscribed_radius)
+        labels, notes = snap_to_free(labels, cal.fused_map, InflationParams().inscribed_radius,
+                                     map_name="the fused map (fused_map.yaml)")
     labels = with_uncertainty(labels, layout, cal)
     step(None)
     inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), **sources,

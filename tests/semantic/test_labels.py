@@ -211,6 +211,44 @@ def test_label_in_closed_pocket_is_reported_not_moved(office_map: OccupancyMap) 
     assert len(notes) == 1 and "not connected" in notes[0]
 
 
+def _staircase_room(tmp_path: Path) -> OccupancyMap:
+    """4 m x 4 m at 0.05 m, saved: a diamond room whose walls are one-cell diagonal staircases.
+
+    The wall cells touch only at their corners: an 8-connected grouping joins the inside to
+    the outside through them, but no planner step does (a diagonal step needs both side
+    cells open), so the inside is closed off for any robot.
+    """
+    from mapcal.gridmap import load_map, save_map
+
+    g = np.zeros((80, 80), np.int8)
+    g[[0, -1], :] = g[:, [0, -1]] = 100
+    rr, cc = np.mgrid[0:80, 0:80]
+    g[np.abs(rr - 40) + np.abs(cc - 40) == 14] = 100
+    save_map(OccupancyMap.from_occupancy_grid(g, 0.05, (0.0, 0.0, 0.0)), tmp_path / "room.yaml")
+    return load_map(tmp_path / "room.yaml")
+
+
+def test_label_behind_a_corner_touching_wall_is_reported_as_the_planners_see_it(tmp_path: Path) -> None:
+    """Grouped as the planners step (4-connected): the label inside the staircase room is in a
+    region of its own, the warning says so and names the map it was checked on; the route
+    planner (zero-radius robot) agrees that it cannot be reached from the outside."""
+    from mapcal.nav.costmap import InflationParams
+    from mapcal.nav.ros_params import NavParams
+    from mapcal.nav.route import plan_route
+
+    occ = _staircase_room(tmp_path)
+    inside, outside = Label("IN", "Inside", 2.025, 2.025), Label("OUT", "Outside", 0.5, 0.5)
+    point = NavParams(costmap=InflationParams(robot_radius=0.0, footprint_padding=0.0,
+                                              inflation_enabled=False))
+    assert not plan_route(occ, (0.5, 0.5), (2.025, 2.025), params=point).reachable
+    moved, notes = snap_to_free([inside, outside], occ, 0.0)
+    assert moved == [inside, outside]
+    assert len(notes) == 1 and notes[0].startswith("IN (Inside) at (2.025, 2.025)")
+    assert "not connected" in notes[0] and f"of {tmp_path / 'room.yaml'}" in notes[0]
+    _, named = snap_to_free([inside], occ, 0.0, map_name="the fused map (fused_map.yaml)")
+    assert "main free region of the fused map (fused_map.yaml)" in named[0]
+
+
 def test_label_outside_map_and_near_wall(office_map: OccupancyMap) -> None:
     far = Label("X", "Outside", -5.0, 1.0)
     close = Label("W", "Near wall", 0.0, -0.5 + 2 * 0.05 + 0.5 * 0.05)  # first free row above the wall
