@@ -27,7 +27,9 @@ the list, a label id, name or alias, or a query ("go to D49", "take me to
 Johnny's cubicle", "from B01 to D50"). Each goal is planned from the robot's
 current pose (and driven with --simulate); one result line is printed per
 goal and the robot's pose becomes the goal's (with --simulate: where the
-simulated robot stopped). 'list' shows the labels again, 'q' or EOF ends the
+simulated robot stopped). Positions are not goals here (a line '3,9' is
+refused as such: plan to a position with 'mapcal route --to X,Y').
+'list' shows the labels again, 'q' or EOF ends the
 session (exit 0). Bad lines print 'error: ...' on stderr and the session
 continues. Labels in or too near an obstacle are first moved to the nearest
 reachable free cell outside the costmap's inscribed radius, reported on stderr.

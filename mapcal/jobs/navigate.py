@@ -9,6 +9,7 @@ builds one from a map, labels and a start, as ``mapcal navigate`` does.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ from typing import Any, BinaryIO, TextIO
 
 import numpy as np
 
-from mapcal.errors import InputError, MapcalError
+from mapcal.errors import InputError, MapcalError, QueryError
 from mapcal.gridmap import OccupancyMap, cell_on_map, describe_outside
 from mapcal.jobs.routing import as_plan_pose, parse_pose
 from mapcal.nav.ros_params import NavParams
@@ -64,6 +65,22 @@ def bounded_lines(stream: BinaryIO, max_chars: int = MAX_LINE_CHARS) -> Iterator
         yield text
 
 
+#: Two or more numbers separated by commas (or semicolons): a position as --from / --to take it.
+_COORDINATES = re.compile(r"(?<![\w.+-])[-+]?[0-9.][0-9.eE+-]*(?:\s*[,;]\s*[-+]?[0-9.][0-9.eE+-]*)+"
+                          r"(?![\w.])")
+
+
+def _coordinates_in(line: str) -> str | None:
+    """The position (``X,Y[,YAW]``-like text) in a goal line that named no label, or None."""
+    for m in _COORDINATES.finditer(line):
+        try:
+            [float(t) for t in re.split(r"\s*[,;]\s*", m.group())]
+        except ValueError:
+            continue
+        return m.group()
+    return None
+
+
 def _fmt_pose(pose: Pose) -> str:
     x, y, yaw = pose
     return f"({x:.3f}, {y:.3f}" + (f", yaw {yaw:.3f})" if yaw is not None else ")")
@@ -104,7 +121,9 @@ class Session:
 
         A plain number picks from the menu, unless it is a label's id (room
         numbers): then the label is meant, and a clash with a different menu
-        entry is reported rather than guessed.
+        entry is reported rather than guessed. A line that names no label but
+        holds a position (``3,9``, ``go to -1.5, 2``) is refused as a position:
+        goals here are labels (``mapcal route --to`` plans to positions).
         """
         if line.isascii() and line.isdigit():
             k = int(line)
@@ -119,7 +138,16 @@ class Session:
             if in_menu is None:
                 raise InputError(f"no label number {k}; choose 1..{len(self.labels)} or type a label")
             return None, in_menu
-        q = parse_route_query(line, self.labels)
+        try:
+            q = parse_route_query(line, self.labels)
+        except QueryError as exc:
+            coords = _coordinates_in(line)
+            if coords is None:
+                raise
+            raise InputError(f"{coords!r} is a position: navigate takes goals by label only (a "
+                             "menu number, a label id, name or alias, or a query such as 'go to "
+                             f"{self.labels[0].id}'); for a position use mapcal route --to "
+                             f"{coords.replace(' ', '')}") from exc
         return q.start, q.goal
 
     def serve(self, line: str) -> None:

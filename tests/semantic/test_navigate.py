@@ -208,6 +208,32 @@ def test_non_ascii_digits_are_queries_not_numbers() -> None:
         s.goal_of("\u00b2")
 
 
+@pytest.mark.parametrize(("line", "coords"), [("3,9", "3,9"), ("go to -1.5, 2", "-1.5, 2"),
+                                             ("from A to 2;0.5", "2;0.5")])
+def test_a_position_line_is_refused_as_a_position_not_as_an_unknown_label(line, coords) -> None:
+    s = _session_of(["A", "B"])
+    with pytest.raises(InputError) as info:
+        s.goal_of(line)
+    assert str(info.value).startswith(f"'{coords}' is a position: navigate takes goals by label only")
+    assert "no label matches" not in str(info.value)
+    assert f"mapcal route --to {coords.replace(' ', '')}" in str(info.value)
+
+
+def test_a_label_named_like_a_position_is_still_a_label() -> None:
+    s = _session_of(["A", "3,9"])
+    assert s.goal_of("3,9")[1].id == "3,9"
+    with pytest.raises(QueryError, match="(?i)no label matches 'B-1,2'"):  # no position in it
+        s.goal_of("go to B-1,2")
+
+
+def test_a_position_goal_in_a_session_says_so(office_files: dict[str, Path]) -> None:
+    proc = _navigate(office_files, "3,9\nD50\n", "--from", "0,1,0")
+    assert proc.returncode == 0, proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 1 and "'3,9' is a position" in errors[0]
+    assert len(_results(proc.stdout)) == 1  # the session went on to D50
+
+
 def test_unwritable_cache_fails_before_the_session(office_files: dict[str, Path], tmp_path) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("x")
