@@ -113,6 +113,31 @@ dial(const uint8_t *c, const double *lut, int64_t wp, double *dist, uint8_t *don
     return 1;
 }
 
+/* Whether every cell of the grid's outer ring is impassable (an infinite cost): the kernels
+ * step to the 8 neighbours of every passable cell they reach without a bounds check, so the
+ * ring (pad_costs) is what keeps them inside the buffers. O(perimeter). */
+static int
+ring_impassable(const uint8_t *c, const double *lut, Py_ssize_t n, Py_ssize_t wp)
+{
+    Py_ssize_t rows = n / wp;
+    if (wp < 3 || rows < 3)
+        return 0;
+    for (Py_ssize_t j = 0; j < wp; j++)
+        if (!isinf(lut[c[j]]) || !isinf(lut[c[n - wp + j]]))
+            return 0;
+    for (Py_ssize_t r = 1; r < rows - 1; r++)
+        if (!isinf(lut[c[r * wp]]) || !isinf(lut[c[r * wp + wp - 1]]))
+            return 0;
+    return 1;
+}
+
+/* The cell is inside the ring (not on the outer rows or columns). */
+static int
+interior(Py_ssize_t cell, Py_ssize_t n, Py_ssize_t wp)
+{
+    return cell >= wp && cell < n - wp && cell % wp != 0 && cell % wp != wp - 1;
+}
+
 static PyObject *
 py_dial(PyObject *self, PyObject *args)
 {
@@ -128,9 +153,13 @@ py_dial(PyObject *self, PyObject *args)
     if (!need(&c, 1, n, "costs") || !need(&lut, 8, 256, "lut") || !need(&dist, 8, n, "dist")
         || !need(&done, 1, n, "done"))
         goto out;
-    if (n >= INT32_MAX || wp < 3 || n % wp != 0 || goal < 0 || goal >= n || stop >= n || nb < 1
-        || cap < 1 || !(delta > 0.0)) {
+    if (n >= INT32_MAX || wp < 3 || n % wp != 0 || !interior(goal, n, wp) || stop >= n
+        || (stop >= 0 && !interior(stop, n, wp)) || nb < 1 || cap < 1 || !(delta > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "dial: bad sizes or arguments");
+        goto out;
+    }
+    if (!ring_impassable((const uint8_t *)c.buf, (const double *)lut.buf, n, wp)) {
+        PyErr_SetString(PyExc_ValueError, "dial: the grid's outer ring must be impassable");
         goto out;
     }
     buckets q;
@@ -305,10 +334,13 @@ py_astar(PyObject *self, PyObject *args)
     if (!need(&c, 1, n, "costs") || !need(&lut, 8, 256, "lut") || !need(&dist, 8, n, "dist")
         || !need(&done, 1, n, "done"))
         goto out;
-    if (wp < 3 || n % wp != 0 || source < wp || source >= n - wp || target < wp
-        || target >= n - wp || source % wp == 0 || source % wp == wp - 1 || target % wp == 0
-        || target % wp == wp - 1 || cap < 1 || !(hmin > 0.0)) {
+    if (wp < 3 || n % wp != 0 || !interior(source, n, wp) || !interior(target, n, wp) || cap < 1
+        || !(hmin > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "astar: bad sizes or arguments");
+        goto out;
+    }
+    if (!ring_impassable((const uint8_t *)c.buf, (const double *)lut.buf, n, wp)) {
+        PyErr_SetString(PyExc_ValueError, "astar: the grid's outer ring must be impassable");
         goto out;
     }
     heap q;
@@ -456,8 +488,12 @@ py_descend(PyObject *self, PyObject *args)
     Py_ssize_t n = c.len, len = 0;
     if (!need(&c, 1, n, "costs") || !need(&pot, 8, n, "pot") || !need(&lut, 8, 256, "lut"))
         goto out;
-    if (wp < 3 || n % wp != 0 || start < wp || start >= n - wp) {
+    if (wp < 3 || n % wp != 0 || !interior(start, n, wp)) {
         PyErr_SetString(PyExc_ValueError, "descend: bad sizes or start cell");
+        goto out;
+    }
+    if (!ring_impassable((const uint8_t *)c.buf, (const double *)lut.buf, n, wp)) {
+        PyErr_SetString(PyExc_ValueError, "descend: the grid's outer ring must be impassable");
         goto out;
     }
     int64_t *cells;

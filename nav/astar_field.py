@@ -158,10 +158,14 @@ def astar_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[in
     Raises
     ------
     ValueError
-        When the goal is impassable or a finite traversal cost is not positive.
+        When the goal is impassable, a cell is outside the grid, the grid's outer
+        ring is not impassable (:func:`mapcal.nav.bucket_field.check_ring`), or a
+        finite traversal cost is not positive.
     """
     cp, table, goal, (tmin, _) = search_inputs(costs_padded, lut, goal_rc, "A*'s heuristic")
     wp = cp.shape[1]
+    if not (0 <= start_rc[0] < cp.shape[0] - 2 and 0 <= start_rc[1] < wp - 2):
+        raise ValueError(f"start cell {start_rc} is outside the grid")
     start = (start_rc[0] + 1) * wp + start_rc[1] + 1
     hmin = tmin * _H_MARGIN   # the bound over the table: consistent on any map
     c = cp.reshape(-1)

@@ -138,6 +138,22 @@ def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.nd
     return True
 
 
+def check_ring(costs_padded: np.ndarray, lut: np.ndarray) -> None:
+    """ValueError unless the padded grid is at least 3 x 3 and its outer ring is impassable.
+
+    The kernels step to the neighbours of every passable cell they reach without
+    bounds checks: the impassable ring :func:`pad_costs` adds is what keeps them
+    inside the arrays. O(perimeter).
+    """
+    if costs_padded.ndim != 2 or min(costs_padded.shape) < 3:
+        raise ValueError(f"padded costmap must be 2-D and at least 3 x 3, got shape "
+                         f"{costs_padded.shape}")
+    ring = np.concatenate([costs_padded[0], costs_padded[-1], costs_padded[1:-1, 0],
+                           costs_padded[1:-1, -1]])
+    if not np.isinf(lut[ring]).all():
+        raise ValueError("the padded costmap's outer ring must be impassable (use pad_costs)")
+
+
 def search_inputs(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int, int],
                   search: str) -> tuple[np.ndarray, np.ndarray, int, tuple[float, float]]:
     """The padded costmap and cost table as the kernels take them, checked.
@@ -145,12 +161,17 @@ def search_inputs(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[int,
     Returns the costmap (uint8, C order), the table (float64), the goal's flat
     index in the padded grid (``goal_rc`` is an unpadded (row, col)) and the
     smallest and largest finite traversal cost over the table (bounds that hold
-    on any map). Raises ValueError when the goal is impassable or a finite cost
-    is not positive (``search`` names what needs it).
+    on any map). Raises ValueError when the grid's outer ring is not impassable
+    (:func:`check_ring`), the goal is outside the grid or impassable, or a finite
+    cost is not positive (``search`` names what needs it).
     """
     cp = np.ascontiguousarray(costs_padded, dtype=np.uint8)
     table = np.ascontiguousarray(lut, dtype=np.float64)
+    check_ring(cp, table)
     goal = (goal_rc[0] + 1) * cp.shape[1] + goal_rc[1] + 1
+    if not (0 <= goal_rc[0] < cp.shape[0] - 2 and 0 <= goal_rc[1] < cp.shape[1] - 2):
+        raise ValueError(f"goal cell {goal_rc} is outside the {cp.shape[0] - 2} x "
+                         f"{cp.shape[1] - 2} grid")
     if not math.isfinite(float(table[cp.flat[goal]])):
         raise ValueError(f"goal cell {goal_rc} is impassable")
     finite = table[np.isfinite(table)]
@@ -188,12 +209,17 @@ def bucket_potential(costs_padded: np.ndarray, lut: np.ndarray, goal_rc: tuple[i
     Raises
     ------
     ValueError
-        When the goal is impassable or a finite traversal cost is not positive.
+        When the goal is impassable, a cell is outside the grid, the grid's outer
+        ring is not impassable (:func:`check_ring`), or a finite traversal cost is
+        not positive.
     """
     cp, table, goal, (tmin, tmax) = search_inputs(costs_padded, lut, goal_rc, "the bucket queue")
     wp = cp.shape[1]
     delta = tmin * _WIDTH_MARGIN
     nbuckets = math.ceil(math.sqrt(2.0) * tmax / delta) + 2
+    if stop_rc is not None and not (0 <= stop_rc[0] < cp.shape[0] - 2
+                                    and 0 <= stop_rc[1] < wp - 2):
+        raise ValueError(f"stop cell {stop_rc} is outside the grid")
     stop = -1 if stop_rc is None else (stop_rc[0] + 1) * wp + stop_rc[1] + 1
     c = cp.reshape(-1)
     dist = np.full(c.size, np.inf)
@@ -331,7 +357,13 @@ def descend_padded(pot_padded: np.ndarray, costs_padded: np.ndarray, lut: np.nda
         When the start has no finite potential, or the descent stalls
         (the potential is not exact there).
     """
+    check_ring(np.asarray(costs_padded), np.asarray(lut, dtype=np.float64))
+    if pot_padded.shape != costs_padded.shape:
+        raise ValueError(f"potential shape {pot_padded.shape} differs from the costmap's "
+                         f"{costs_padded.shape}")
     wp = pot_padded.shape[1]
+    if not (0 <= start_rc[0] < pot_padded.shape[0] - 2 and 0 <= start_rc[1] < wp - 2):
+        raise ValueError(f"start cell {start_rc} is outside the grid")
     start = (start_rc[0] + 1) * wp + start_rc[1] + 1
     if not math.isfinite(float(pot_padded.flat[start])):
         raise ValueError(f"start cell {start_rc} has no path to the goal")

@@ -13,6 +13,7 @@ from mapcal.nav import bucket_field
 from mapcal.nav.bucket_field import bucket_potential, descend_padded, pad_costs, traversal_lut
 from mapcal.nav.costmap import build_costmap
 from mapcal.nav.dijkstra import NavfnParams, descend, navfn_potential, path_cost, traversal_costs
+from mapcal.nav.jit import native_kernels
 
 
 def random_costs(seed: int, shape: tuple[int, int] = (40, 50), density: float = 0.25) -> np.ndarray:
@@ -160,3 +161,29 @@ def test_python_descent_takes_the_kernels_cells(seed, density):
             return str(exc)
 
     assert outcome(False) == outcome(True)
+
+
+@pytest.mark.parametrize("engine", ["numba"] + (["native"] if native_kernels() is not None else []))
+def test_searches_refuse_grids_and_cells_they_could_overrun(engine):
+    # an unpadded grid (passable outer ring) or a cell off the grid would send the kernels
+    # outside their arrays: every entry point refuses them with ValueError
+    from mapcal.nav.astar_field import astar_potential
+
+    lut = traversal_lut(NavfnParams())
+    bare = np.zeros((30, 30), np.uint8)
+    padded = pad_costs(bare)
+    with pytest.raises(ValueError, match="outer ring"):
+        bucket_potential(bare, lut, (5, 5), engine=engine)
+    with pytest.raises(ValueError, match="outer ring"):
+        astar_potential(bare, lut, (5, 5), (9, 9), engine=engine)
+    with pytest.raises(ValueError, match="outside"):
+        bucket_potential(padded, lut, (30, 5), engine=engine)
+    with pytest.raises(ValueError, match="outside"):
+        astar_potential(padded, lut, (5, 5), (-1, 9), engine=engine)
+    with pytest.raises(ValueError, match="outside"):
+        bucket_potential(padded, lut, (5, 5), stop_rc=(5, 31), engine=engine)
+    pot = bucket_potential(padded, lut, (5, 5), engine=engine)
+    with pytest.raises(ValueError, match="outer ring"):
+        descend_padded(pot, np.zeros_like(padded), lut, (9, 9))
+    with pytest.raises(ValueError, match="outside"):
+        descend_padded(pot, padded, lut, (9, 30))

@@ -85,6 +85,23 @@ def test_native_astar_refuses_wrong_buffers() -> None:
         kernels.astar(c, np.zeros(256), 5, np.zeros(25), np.zeros(25, np.uint8), 2, 6, 1.0, 8)
 
 
+def test_native_kernels_refuse_a_grid_without_an_impassable_ring() -> None:
+    # the kernels step to every neighbour without bounds checks: a passable cell on the
+    # outer ring would let them read and write outside the buffers (a crash, not an error)
+    kernels = native_kernels()
+    lut = traversal_lut(NavfnParams())
+    c = np.zeros(64, dtype=np.uint8)   # 8 x 8, all free: the ring too
+    with pytest.raises(ValueError, match="outer ring"):
+        kernels.dial(c, lut, 8, np.full(64, np.inf), np.zeros(64, np.uint8), 27, -1, 1.0, 4, 8)
+    with pytest.raises(ValueError, match="outer ring"):
+        kernels.astar(c, lut, 8, np.full(64, np.inf), np.zeros(64, np.uint8), 27, 45, 0.5, 8)
+    with pytest.raises(ValueError, match="outer ring"):
+        kernels.descend(np.zeros(64), c, lut, 8, 27)
+    with pytest.raises(ValueError, match="bad sizes"):   # a start on the left column
+        kernels.descend(np.zeros(64), pad_costs(np.zeros((6, 6), np.uint8)).reshape(-1), lut, 8,
+                        16)
+
+
 def test_native_buckets_grow_on_a_wide_open_map() -> None:
     """A 600^2 empty map: wavefronts of thousands of cells outgrow the first bucket capacity."""
     costs = np.zeros((600, 600), dtype=np.uint8)
