@@ -225,7 +225,7 @@ def cover_cells(width: int, fwd: np.ndarray, row0: int, row1: int, covered: np.n
 @compiled
 def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gray: np.ndarray,
                  gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray,
-                 covered: np.ndarray, blocks: np.ndarray, row0: int, row1: int) -> int:
+                 covered: np.ndarray, blocks: np.ndarray, row0: int, row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
     Held cells become occupied;
@@ -240,8 +240,6 @@ def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gr
     """
     width = out.shape[1]
     holes = covered.shape[0] > 0
-    pending = np.empty((row1 - row0) * width, np.int64)   # cells left to the rule (or a hole test)
-    n = 0
     for tv in range(row0, row1):
         for tu in range(width):
             if held[tv, tu]:
@@ -252,41 +250,19 @@ def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gr
                 near = _claimer_blocks(float(tu), float(tv), blocks, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
                 if not near & BIT_OUTSIDE and other == BIT_FREE:
-                    out[tv, tu] = mark = MARK_FREE_OR_WALL
+                    mark = MARK_FREE_OR_WALL
                 elif not near & BIT_OUTSIDE and other == BIT_UNKNOWN:
-                    out[tv, tu] = mark = MARK_UNKNOWN_OR_WALL
+                    mark = MARK_UNKNOWN_OR_WALL
             if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
-                                      and not covered[tv * width + tu]):
-                pending[n] = tv * width + tu
-                n += 1
+                                      and not covered[tv * width + tu]
+                                      and not _has_claimer(float(tu), float(tv), gray, fwd,
+                                                           inv, axes)):
+                out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
+                                           gray_of_gray, fwd, inv, axes)
             elif mark == MARK_FREE_OR_WALL:
                 out[tv, tu] = _FREE
             elif mark == MARK_UNKNOWN_OR_WALL:
                 out[tv, tu] = _UNKNOWN
-    # The pending cells read their claimers' rows of the source, which the scan has long
-    # evicted from the caches: touch one byte at each end of every row first, loads that do
-    # not wait on each other (many cache misses in flight), so the rule below finds them
-    # cached instead of waiting for memory row by row.
-    height, src_w = gray.shape
-    touched = 0
-    for i in range(n):
-        tv, tu = divmod(pending[i], width)
-        bu, bv, kx0, kx1, ky0, ky1, _, _, _, _ = _candidates(float(tu), float(tv), height, src_w,
-                                                             fwd, inv, axes)
-        if kx0 <= kx1:
-            for ky in range(ky0, ky1 + 1):
-                touched += gray[bv + ky, bu + kx0] + gray[bv + ky, bu + kx1]
-    for i in range(n):
-        tv, tu = divmod(pending[i], width)
-        mark = out[tv, tu]
-        if mark == MARK_SOLVE or not _has_claimer(float(tu), float(tv), gray, fwd, inv, axes):
-            out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
-                                       gray_of_gray, fwd, inv, axes)
-        elif mark == MARK_FREE_OR_WALL:
-            out[tv, tu] = _FREE
-        elif mark == MARK_UNKNOWN_OR_WALL:
-            out[tv, tu] = _UNKNOWN
-    return touched
 
 
 @compiled
