@@ -13,14 +13,26 @@ sample period) by Gauss-Newton on the offset jointly with the rigid
 transform: a timing error δ shows as a displacement ``v · δ`` along the
 robot's velocity ``v``, so the offset's derivative is the SLAM velocity and
 observations count by their speed squared. SLAM drift that is nearly
-constant during one pass under a light would look like a time shift there
-(it biases a plain rigid fit by a few hundredths of a second on the
-synthetic drives), so the refinement treats it as a random translation per
-pass, with its variance measured from the per-pass mean residuals
-(generalised least squares, :func:`_gn_step`). The uncertainty is the larger
-of the Gauss-Newton covariance (observation count reduced by the residuals'
-correlation in time) and a delete-a-block jackknife over ten stretches of the
-drive. It refuses
+constant during one pass under a light looks like a time shift there (it
+biases a plain rigid fit by a few hundredths of a second on the synthetic
+drives), so the refinement models it as a smooth random function of time:
+per axis a Gaussian process (squared-exponential covariance, amplitude and
+length scale) plus white noise, the rotation, translation and offset as
+fixed effects, solved by generalised least squares (:func:`_gls`). The
+amplitude and the noise come from the restricted maximum likelihood of the
+rigid-fit residuals (:func:`_fit_drift`) for each length scale of
+:data:`DRIFT_LENGTHS_S` (20-160 s: slower than a pass, as SLAM drift is; a
+drift as fast as a pass would be indistinguishable from a time shift), and
+the length scales are averaged with the weights of their likelihoods (the
+residuals hardly fix the length). The covariance is dense per stretch of
+:data:`GP_BLOCK` observations (exact below that; a longer drive is cut into
+consecutive stretches, correlation between them ignored), so memory and time
+stay bounded. The uncertainty is the larger of the averaged generalised least
+squares sigma (within plus between the length scales) and a delete-a-block
+jackknife over ten stretches of the drive. Even with the drift modelled,
+the drift and the VLP noise leave about 0.01-0.02 s (1 sigma) on the
+synthetic drives (benchmarks/time_offset.py), so single errors beyond
+0.02 s remain. It refuses
 (with the reason) when too few observations pair at any offset, when the
 robot hardly moved while the VLP observed, when the best offset is at the
 edge of the scan, and when the score is too flat to fix it.
@@ -38,6 +50,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import cho_factor, solve_triangular
+from scipy.optimize import minimize_scalar
 
 from mapcal.errors import AssociationError, CalibrationError, InputError
 
@@ -53,10 +67,16 @@ REFINE_PERIODS = 6
 REFINE_MIN_S = 0.3
 #: Stretches of the drive left out one at a time for the jackknife uncertainty.
 JACKKNIFE_BLOCKS = 10
-#: VLP observations further apart than this (s) belong to different passes under the lights.
-PASS_GAP_S = 1.0
-#: A pass is cut after this long (s): SLAM drift changes over about a minute.
-PASS_MAX_S = 60.0
+#: Length scales (s) of the SLAM drift model averaged over: drift slower than a pass under a
+#: light (a few seconds), as SLAM drift is; a faster one would be a time shift there.
+DRIFT_LENGTHS_S = (20.0, 28.3, 40.0, 56.6, 80.0, 113.1, 160.0)
+#: Bounds of drift variance / noise variance the likelihood may choose.
+DRIFT_RATIO = (1e-6, 1e4)
+#: Observations per dense covariance block (memory ~ GP_BLOCK² · 8 bytes, time ~ GP_BLOCK³ per
+#: block): longer drives are cut into consecutive stretches, correlated within only.
+GP_BLOCK = 1000
+#: Stretches (at most, evenly spread) whose residuals fit the drift model.
+REML_BLOCKS = 8
 #: SLAM velocity (for the Gauss-Newton offset derivative) by central difference over ±this (s).
 VELOCITY_HALF_S = 0.2
 #: Gauss-Newton iterations per stage.
@@ -313,49 +333,40 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
 
 @dataclass(frozen=True)
 class _Refined:
-    """Result of :func:`_refine`: the offset, its curvature sigma and the drift model used."""
+    """Result of :func:`_refine`: the offset, its sigma and the drift model used."""
 
     offset_s: float
     sigma_s: float
     theta: float          # world -> SLAM rotation, rad
-    lam: float            # noise variance / per-pass drift variance (random-effects weight)
+    drift: _Drift | None  # the drift model of the largest weight (None: none fitted)
+
+
+@dataclass(frozen=True)
+class _Drift:
+    """SLAM drift as a Gaussian process in time, per axis, plus white noise.
+
+    Covariance of the residuals of one axis: ``amp² exp(-(t - t')² / (2 length²)) +
+    noise² δ(t, t')``; the two axes independent with the same covariance.
+    """
+
+    amp_m: float
+    length_s: float
+    noise_m: float
 
 
 def _interp(st: np.ndarray, sxy: np.ndarray, tq: np.ndarray) -> np.ndarray:
     return np.column_stack([np.interp(tq, st, sxy[:, 0]), np.interp(tq, st, sxy[:, 1])])
 
 
-def _passes(t: np.ndarray) -> np.ndarray:
-    """Pass index (0, 1, ...) of each VLP time (sorted): a new pass after a gap > PASS_GAP_S,
-    and every PASS_MAX_S seconds within a longer stretch."""
-    if t.size == 0:
-        return np.zeros(0, dtype=np.int64)
-    stretch = np.concatenate([[0], np.cumsum(np.diff(t) > PASS_GAP_S)])
-    first = t[np.concatenate([[0], np.flatnonzero(np.diff(stretch)) + 1])][stretch]
-    chunk = np.floor((t - first) / PASS_MAX_S).astype(np.int64)
-    key = stretch * (int(chunk.max()) + 1) + chunk
-    return np.unique(key, return_inverse=True)[1].astype(np.int64)
+def _design(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
+            theta: float, max_dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Linearised model at (offset, theta): times (n,), residuals (n, 2), Jacobian (4, n, 2).
 
-
-def _group_mean(x: np.ndarray, g: np.ndarray, ng: int) -> np.ndarray:
-    """Per-pass mean of rows of ``x`` (N, D) -> (ng, D)."""
-    cnt = np.maximum(np.bincount(g, minlength=ng), 1)
-    return np.stack([np.bincount(g, x[:, j], minlength=ng) for j in range(x.shape[1])], 1) / cnt[:, None]
-
-
-def _gn_step(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
-             theta: float, max_dt: float, lam: float
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """One Gauss-Newton step for (rotation, translation, offset) with per-pass random translations.
-
-    The model: SLAM(t_vlp - offset) = R(theta) VLP + t + c_pass + noise, with
-    c_pass ~ N(0, noise variance / lam) per axis (SLAM drift, nearly constant
-    during one pass under a light). Eliminating c_pass turns the generalised
-    least squares into ordinary least squares on partially centred rows:
-    x_i - alpha_pass * mean_pass(x), alpha = 1 - sqrt(lam / (n_pass + lam)).
-    lam = inf is the plain rigid fit. Returns the step (dtheta, dtx, dty,
-    doffset), the transformed residuals, the transformed Jacobian, the pass
-    index of each paired observation and the raw residuals.
+    The model: SLAM(t_vlp - offset) = R(theta) VLP + t + drift(t_vlp) + noise.
+    The residual is SLAM - R VLP (metres, SLAM frame); the Jacobian columns
+    are the derivatives by (theta, t_x, t_y, offset) of R VLP + t + the SLAM
+    displacement a clock error makes (the SLAM velocity times it, by central
+    difference over ±VELOCITY_HALF_S). Only the paired observations enter.
     """
     m = _pair_mask(vt, st, offset, max_dt)
     tq = vt[m] - offset
@@ -365,71 +376,174 @@ def _gn_step(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, o
     c, s = math.cos(theta), math.sin(theta)
     ra = vxy[m] @ np.array([[c, s], [-s, c]])
     n = ra.shape[0]
-    raw = b - ra
     cols = np.stack([np.column_stack([-ra[:, 1], ra[:, 0]]), np.tile([1.0, 0.0], (n, 1)),
-                     np.tile([0.0, 1.0], (n, 1)), vel], axis=0)           # (4, n, 2)
-    g = _passes(vt[m])
-    ng = int(g.max()) + 1 if n else 0
-    if math.isfinite(lam) and n:
-        cnt = np.bincount(g, minlength=ng).astype(float)
-        alpha = (1.0 - np.sqrt(lam / (cnt + lam)))[g][:, None]
-        r = raw - alpha * _group_mean(raw, g, ng)[g]
-        cols = np.stack([x - alpha * _group_mean(x, g, ng)[g] for x in cols], axis=0)
-    else:
-        r = raw
-    jac = cols.reshape(4, -1).T                                         # (2n, 4)
-    step = np.linalg.lstsq(jac, r.reshape(-1), rcond=None)[0]
-    return step, r.reshape(-1) - jac @ step, jac, g, raw
+                     np.tile([0.0, 1.0], (n, 1)), vel], axis=0)
+    return vt[m], b - ra, cols
+
+
+def _blocks(n: int) -> list[slice]:
+    """Consecutive stretches of at most GP_BLOCK observations (dense covariance per stretch)."""
+    nb = max(1, math.ceil(n / GP_BLOCK))
+    edges = [round(i * n / nb) for i in range(nb + 1)]
+    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
+def _correlation(t: np.ndarray, length: float) -> np.ndarray:
+    d = (t[:, None] - t[None, :]) / length
+    return np.exp(-0.5 * d * d)
+
+
+def _factors(t: np.ndarray, drift: _Drift) -> list[np.ndarray]:
+    """Lower Cholesky factor of the covariance of each stretch of :func:`_blocks`."""
+    out = []
+    for b in _blocks(t.size):
+        cov = drift.amp_m ** 2 * _correlation(t[b], drift.length_s)
+        cov[np.diag_indices_from(cov)] += drift.noise_m ** 2
+        out.append(cho_factor(cov, lower=True)[0])
+    return out
+
+
+def _whiten(t: np.ndarray, raw: np.ndarray, cols: np.ndarray,
+            factors: list[np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
+    """Residuals (2n,) and Jacobian (2n, 4) premultiplied by L⁻¹, ``L Lᵀ`` the covariance.
+
+    The covariance is dense within a stretch of :func:`_blocks` and zero
+    between stretches (exact below GP_BLOCK observations); ``factors`` (of
+    :func:`_factors`) None is the identity (ordinary least squares).
+    """
+    if factors is None:
+        return raw.reshape(-1), cols.reshape(cols.shape[0], -1).T
+    k = cols.shape[0]
+    rw, cw = np.empty_like(raw), np.empty_like(cols)
+    for b, low in zip(_blocks(t.size), factors, strict=True):
+        nb = b.stop - b.start
+        rw[b] = solve_triangular(low, raw[b], lower=True)
+        flat = cols[:, b].transpose(1, 0, 2).reshape(nb, 2 * k)
+        cw[:, b] = solve_triangular(low, flat, lower=True).reshape(nb, k, 2).transpose(1, 0, 2)
+    return rw.reshape(-1), cw.reshape(k, -1).T
+
+
+def _fit_drift(t: np.ndarray, raw: np.ndarray, cols: np.ndarray,
+               length: float) -> tuple[float, _Drift]:
+    """Drift amplitude and noise for one length scale by restricted maximum likelihood.
+
+    REML of the residuals with (theta, t_x, t_y, offset) as fixed effects: the
+    drift variance is not inflated by a timing error. Per stretch the
+    correlation matrix is diagonalised once, so each likelihood evaluation is
+    O(n). At most REML_BLOCKS stretches (evenly spread) take part. Returns the
+    negative log-likelihood at the optimum (comparable across length scales
+    on the same data) and the model.
+    """
+    blocks = _blocks(t.size)
+    if len(blocks) > REML_BLOCKS:
+        blocks = [blocks[i] for i in np.linspace(0, len(blocks) - 1, REML_BLOCKS).round().astype(int)]
+    lam, qr, qx = [], [], []
+    for b in blocks:
+        ev, q = np.linalg.eigh(_correlation(t[b], length))
+        lam.append(np.maximum(ev, 0.0))
+        qr.append(q.T @ raw[b])
+        qx.append(np.einsum("nm,knd->kmd", q, cols[:, b]))
+    ev, qr_, qx_ = np.concatenate(lam), np.concatenate(qr), np.concatenate(qx, axis=1)
+
+    n_dof = 2 * ev.size - qx_.shape[0]
+
+    def nll(log_ratio: float) -> tuple[float, float]:
+        """Noise-profiled REML criterion and noise variance at amp² / noise² = exp(log_ratio)."""
+        u = 1.0 / (math.exp(log_ratio) * ev + 1.0)
+        normal = np.einsum("m,kmd,lmd->kl", u, qx_, qx_)
+        rhs = np.einsum("m,kmd,md->k", u, qx_, qr_)
+        sign, logdet = np.linalg.slogdet(normal)
+        quad = float(np.einsum("m,md,md->", u, qr_, qr_) - rhs @ np.linalg.solve(normal, rhs))
+        if sign <= 0 or not quad > 0:
+            return math.inf, math.nan
+        s2 = quad / n_dof
+        return 0.5 * (-2.0 * float(np.log(u).sum()) + n_dof * math.log(s2) + logdet + n_dof), s2
+
+    lo, hi = (math.log(r) for r in DRIFT_RATIO)
+    grid = np.linspace(lo, hi, 25)
+    k = int(np.argmin([nll(float(g))[0] for g in grid]))
+    best = minimize_scalar(lambda g: nll(g)[0], bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
+                           method="bounded", options={"xatol": 1e-6})
+    f, s2 = nll(float(best.x))
+    amp, noise = math.sqrt(math.exp(float(best.x)) * s2), math.sqrt(s2)
+    return f, _Drift(amp, float(length), noise)
+
+
+def _gls(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
+         theta: float, max_dt: float, drift: _Drift | None,
+         limit: float) -> tuple[float, float, float]:
+    """Gauss-Newton of (theta, translation, offset) in the metric of ``drift`` (None: plain
+    least squares) until the offset moves < 0.1 µs or leaves ±``limit`` s of where it started.
+
+    Returns (offset, theta, sigma of the offset); the sigma is inf when the
+    offset left ±``limit`` or the normal equations are singular, and is
+    scaled by the residuals' chi-square per degree of freedom when above 1.
+    """
+    start = offset
+    t_fac, fac = np.zeros(0), None                  # factors kept while the pairs stay the same
+
+    def whitened() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        nonlocal t_fac, fac
+        t, raw, cols = _design(vt, vxy, st, sxy, offset, theta, max_dt)
+        if drift is not None and not np.array_equal(t, t_fac):
+            t_fac, fac = t, _factors(t, drift)
+        return (t, *_whiten(t, raw, cols, fac))
+
+    for _ in range(GN_ITERATIONS):
+        _, rw, xw = whitened()
+        step = np.linalg.lstsq(xw, rw, rcond=None)[0]
+        theta, offset = theta + float(step[0]), offset + float(step[3])
+        if not abs(offset - start) <= limit:
+            return offset, theta, math.inf
+        if abs(step[3]) < 1e-7:
+            break
+    t, rw, xw = whitened()
+    normal = xw.T @ xw
+    if t.size < 8 or np.linalg.cond(normal) > 1e12:
+        return offset, theta, math.inf
+    res = rw - xw @ np.linalg.lstsq(xw, rw, rcond=None)[0]
+    chi2 = float(res @ res) / max(res.size - 4, 1)
+    scale = max(chi2, 1.0) if drift is not None else chi2
+    return offset, theta, math.sqrt(max(float(np.linalg.inv(normal)[3, 3]), 0.0) * scale)
 
 
 def _refine(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset0: float,
-            max_dt: float, limit: float, lam: float | None = None) -> _Refined:
+            max_dt: float, limit: float, drift: _Drift | None = None) -> _Refined:
     """Continuous refinement of the offset from a coarse one (Gauss-Newton, below the sample period).
 
-    First the rigid fit of the whole drive with the offset free; then the SLAM
-    drift is modelled as a random translation per pass under a light (its
-    variance estimated from the per-pass mean residuals: the part of the drift
-    that a time shift could mimic during a pass) and the offset refined by
-    generalised least squares (:func:`_gn_step`). A given ``lam`` (the
-    jackknife's) skips the first stage and fixes the drift weight. The
-    1-sigma is the Gauss-Newton covariance with the observation count reduced
-    by the residuals' correlation in time; inf when the offset moves more than
-    ``limit`` seconds from ``offset0`` (no clear minimum) or the normal
+    First the rigid fit of the whole drive with the offset free (plain least
+    squares); then, for each length scale of DRIFT_LENGTHS_S, the drift
+    amplitude and the noise by REML on its residuals (:func:`_fit_drift`) and
+    the offset by generalised least squares (:func:`_gls`). The length scales
+    are averaged with the weights of their likelihoods (the residuals hardly
+    fix the length, and picking one would add its noise): the offset is the
+    weighted mean, its variance the weighted mean of the per-length variances
+    plus their spread. A given ``drift`` (the jackknife's) skips the first
+    stage and the model fitting. The sigma is inf when the offset moves more
+    than ``limit`` seconds from ``offset0`` (no clear minimum) or the normal
     equations are singular.
     """
-    offset, theta = offset0, _procrustes_theta(vt, vxy, st, sxy, offset0, max_dt)
-    if lam is None:
-        offset, theta = _iterate(vt, vxy, st, sxy, offset, theta, max_dt, math.inf, limit)
-        if not abs(offset - offset0) <= limit:
-            return _Refined(offset, math.inf, theta, math.inf)
-        lam = _drift_weight(vt, vxy, st, sxy, offset, theta, max_dt)
-    if math.isfinite(lam):
-        offset, theta = _iterate(vt, vxy, st, sxy, offset, theta, max_dt, lam, limit)
-    if not abs(offset - offset0) <= limit:
-        return _Refined(offset, math.inf, theta, lam)
-    _, r, jac, g, _ = _gn_step(vt, vxy, st, sxy, offset, theta, max_dt, lam)
-    n_passes = int(g.max()) + 1 if g.size and math.isfinite(lam) else 0
-    s2 = float(r @ r) / max(r.size - 4 - 2 * n_passes, 1)
-    normal = jac.T @ jac
-    if r.size < 8 or np.linalg.cond(normal) > 1e12:
-        return _Refined(offset, math.inf, theta, lam)
-    var = float(np.linalg.inv(normal)[3, 3]) * s2
-    n_obs = r.size // 2
-    n_eff = _effective_count(r.reshape(-1, 2), np.ones(n_obs, bool))
-    return _Refined(offset, math.sqrt(max(var, 0.0) * n_obs / n_eff), theta, lam)
-
-
-def _iterate(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
-             theta: float, max_dt: float, lam: float, limit: float) -> tuple[float, float]:
-    """Gauss-Newton iterations of :func:`_gn_step` until the offset moves < 0.1 µs (or leaves
-    ±``limit`` s of where it started)."""
-    start = offset
-    for _ in range(GN_ITERATIONS):
-        step = _gn_step(vt, vxy, st, sxy, offset, theta, max_dt, lam)[0]
-        theta, offset = theta + float(step[0]), offset + float(step[3])
-        if not abs(offset - start) <= limit or abs(step[3]) < 1e-7:
-            break
-    return offset, theta
+    theta0 = _procrustes_theta(vt, vxy, st, sxy, offset0, max_dt)
+    if drift is not None:
+        offset, theta, sigma = _gls(vt, vxy, st, sxy, offset0, theta0, max_dt, drift, limit)
+        return _Refined(offset, sigma, theta, drift)
+    offset, theta, sigma = _gls(vt, vxy, st, sxy, offset0, theta0, max_dt, None, limit)
+    if not math.isfinite(sigma):
+        return _Refined(offset, math.inf, theta, None)
+    t, raw, cols = _design(vt, vxy, st, sxy, offset, theta, max_dt)
+    models = [_fit_drift(t, raw, cols, length) for length in DRIFT_LENGTHS_S]
+    nll = np.array([f for f, _ in models])
+    weight = np.exp(-(nll - nll.min()))
+    weight /= weight.sum()
+    fits = [_gls(vt, vxy, st, sxy, offset, theta, max_dt, d, limit) for _, d in models]
+    off = np.array([f[0] for f in fits])
+    sig = np.array([f[2] for f in fits])
+    best = int(np.argmax(weight))
+    if not np.isfinite(sig).all() or not (np.abs(off - offset0) <= limit).all():
+        return _Refined(float(off[best]), math.inf, fits[best][1], models[best][1])
+    mean = float(weight @ off)
+    var = float(weight @ (sig ** 2 + (off - mean) ** 2))
+    return _Refined(mean, math.sqrt(var), fits[best][1], models[best][1])
 
 
 def _procrustes_theta(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
@@ -442,30 +556,17 @@ def _procrustes_theta(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.n
     return math.atan2(float((a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum()), float((a * b).sum()))
 
 
-def _drift_weight(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
-                  offset: float, theta: float, max_dt: float) -> float:
-    """Noise variance over per-pass drift variance (moment estimates from the rigid-fit residuals)."""
-    step, r, jac, g, raw = _gn_step(vt, vxy, st, sxy, offset, theta, max_dt, math.inf)
-    res = r.reshape(-1, 2)
-    ng = int(g.max()) + 1 if g.size else 0
-    if ng < 2:
-        return math.inf
-    cnt = np.bincount(g, minlength=ng).astype(float)
-    mean = _group_mean(res, g, ng)
-    s2 = float(((res - mean[g]) ** 2).sum()) / max(2 * (res.shape[0] - ng), 1)
-    sc2 = float(((mean ** 2).sum(axis=1) / 2 - s2 / cnt).mean())
-    return s2 / sc2 if sc2 > 0 else math.inf
-
-
 def _jackknife_sigma(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarray,
                      fit: _Refined, max_dt: float, limit: float) -> float:
     """Delete-a-block jackknife of the refined offset over JACKKNIFE_BLOCKS stretches of the drive.
 
-    Errors that persist over a stretch (SLAM drift while the robot passes a
-    light) that the drift model underrates are missed by the curvature
-    formula; dropping one stretch at a time shows them. The drift weight of
-    the whole drive is kept.
+    Errors that the drift model underrates (drift faster or larger than
+    fitted) are missed by the generalised least squares covariance; dropping
+    one stretch at a time shows them. The drift model of the largest weight
+    is kept fixed.
     """
+    if fit.drift is None:
+        return math.inf
     order = np.argsort(vt, kind="stable")
     est = []
     for b in np.array_split(order, JACKKNIFE_BLOCKS):
@@ -473,7 +574,7 @@ def _jackknife_sigma(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.nd
         keep[b] = False
         if keep.sum() < MIN_PAIRS:
             return math.inf
-        part = _refine(vt[keep], vxy[keep], st, sxy, fit.offset_s, max_dt, limit, lam=fit.lam)
+        part = _refine(vt[keep], vxy[keep], st, sxy, fit.offset_s, max_dt, limit, drift=fit.drift)
         if not math.isfinite(part.sigma_s):
             return math.inf
         est.append(part.offset_s)
@@ -489,19 +590,6 @@ def _pair_mask(vt: np.ndarray, st: np.ndarray, offset: float, max_dt: float) -> 
     exact = (hi < st.size) & (np.abs(st[hic] - tq) <= 1e-6)
     return exact | ((lo >= 0) & (hi < st.size) & (tq - st[loc] <= max_dt + 1e-6)
                     & (st[hic] - tq <= max_dt + 1e-6))
-
-
-def _effective_count(resid: np.ndarray, mask: np.ndarray) -> float:
-    """Paired observations reduced by the lag-1 autocorrelation of the residuals (AR(1))."""
-    r = resid[mask]
-    n = r.shape[0]
-    if n < 3:
-        return float(max(n, 1))
-    c = r - r.mean(axis=0)
-    den = float((c * c).sum())
-    rho = float((c[1:] * c[:-1]).sum() / den) if den > 0 else 0.0
-    rho = min(max(rho, 0.0), 0.99)
-    return max(1.0, n * (1 - rho) / (1 + rho))
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mapcal import time_offset
 from mapcal.errors import AssociationError, CalibrationError
 from mapcal.time_offset import diagnose_disagreement, estimate_time_offset, scan_offsets
 
@@ -127,3 +128,111 @@ def test_straight_constant_speed_drive_is_refused_as_flat() -> None:
     vxy = np.column_stack([0.2 * vt, np.full(vt.size, 1.0)]) + rng.normal(0, 0.02, (vt.size, 2))
     with pytest.raises(CalibrationError, match="hardly changes|edge of the search"):
         estimate_time_offset(1.7e9 + vt + 0.5, vxy, 1.7e9 + t, world + [3.0, -1.0])
+
+
+def _passes_with_smooth_drift(seed: int, passes: int = 12, noise: float = 0.02
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """Passes under lights as :func:`_passes_with_drift`, the SLAM drift a smooth function of time
+    (per axis three sinusoids, periods 60-200 s, 3 cm in all) as SLAM drift is over minutes.
+
+    Also returns the noise-only bound on the offset's sigma: VLP noise over the root sum of the
+    squared speeds at the observations (the drift can only add to it)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, passes * 20.0, 0.05)
+    pos = np.zeros((t.size, 2))
+    for k in range(passes):
+        light = rng.uniform(-5, 5, 2)
+        a_in, a_out = rng.uniform(0, 2 * np.pi, 2)
+        u = t - 20.0 * k
+        sel = (u >= 0) & (u < 20.0)
+        s_in = np.clip(0.2 * (u - 5.0), -1.0, 0.0)
+        s_out = np.clip(0.2 * (u - 8.0), 0.0, 1.0)
+        path = (light + s_in[:, None] * [np.cos(a_in), np.sin(a_in)]
+                + s_out[:, None] * [np.cos(a_out), np.sin(a_out)])
+        pos[sel] = path[sel]
+    drift = np.zeros_like(pos)
+    for j in range(2):
+        for period, amp in zip(rng.uniform(60, 200, 3), rng.dirichlet(np.ones(3)) * 0.03, strict=True):
+            drift[:, j] += amp * np.sin(2 * np.pi * t / period + rng.uniform(0, 2 * np.pi))
+    vt = t[::2]
+    near = ((vt % 20.0) > 0.5) & ((vt % 20.0) < 12.5)
+    vxy = pos[::2][near] + rng.normal(0, noise, (int(near.sum()), 2))
+    speed2 = float((np.gradient(pos, t, axis=0)[::2][near] ** 2).sum())
+    return vt[near], vxy, 1.7e9 + t, pos + drift + rng.normal(0, 0.005, pos.shape), noise / speed2 ** 0.5
+
+
+def test_smooth_drift_is_modelled_near_the_noise_bound() -> None:
+    """With drift a smooth function of time the estimate is within 3 sigma on every drive, the
+    sigma within 2.5 times the noise-only bound, and the RMS error over the drives within 2.5
+    times that bound, while the plain rigid fit (the scan's minimum) is off by more."""
+    errors, bounds, scan_errors = [], [], []
+    for seed in range(4):
+        vt, vxy, st, sxy, bound = _passes_with_smooth_drift(seed)
+        est = estimate_time_offset(1.7e9 + vt + 0.8, vxy, st, sxy)
+        err = est.offset_s - 0.8
+        assert abs(err) < 3 * est.sigma_s
+        assert bound <= est.sigma_s < 2.5 * bound
+        scan = scan_offsets(1.7e9 + vt + 0.8, vxy, st, sxy, 0.8 + np.linspace(-0.3, 0.3, 601))
+        errors.append(err)
+        bounds.append(bound)
+        scan_errors.append(scan.offsets[scan.best()] - 0.8)
+    rms = float(np.sqrt(np.mean(np.square(errors))))
+    assert rms < 2.5 * float(np.mean(bounds))
+    assert rms < 0.5 * float(np.sqrt(np.mean(np.square(scan_errors))))
+
+
+def test_stationary_robot_with_drift_is_refused() -> None:
+    vt, vxy, st, sxy, _ = _passes_with_smooth_drift(1, passes=4)
+    still_s = np.repeat(sxy[:1], st.size, 0) + np.linspace(0, 0.02, st.size)[:, None]  # drifting
+    with pytest.raises(CalibrationError, match="hardly moved"):
+        estimate_time_offset(1.7e9 + vt, np.repeat(vxy[:1], vt.size, 0), st, still_s)
+
+
+def test_whitening_matches_the_dense_covariance_and_blocks_it() -> None:
+    """L⁻¹ of the drift covariance: against a dense reference, and block-diagonal beyond GP_BLOCK."""
+    rng = np.random.default_rng(3)
+    t = np.sort(rng.uniform(0, 300, 60))
+    raw, cols = rng.normal(size=(60, 2)), rng.normal(size=(4, 60, 2))
+    drift = time_offset._Drift(amp_m=0.01, length_s=30.0, noise_m=0.02)
+    cov = 0.01 ** 2 * np.exp(-0.5 * ((t[:, None] - t[None, :]) / 30.0) ** 2) + 0.02 ** 2 * np.eye(60)
+    rw, xw = time_offset._whiten(t, raw, cols, time_offset._factors(t, drift))
+    # whitened inner products are those of the inverse covariance, per axis
+    inv = np.linalg.inv(cov)
+    assert np.allclose(rw @ rw, np.einsum("nd,nm,md->", raw, inv, raw))
+    assert np.allclose(xw.T @ rw, np.einsum("knd,nm,md->k", cols, inv, raw))
+    old = time_offset.GP_BLOCK
+    try:
+        time_offset.GP_BLOCK = 25                                     # 3 stretches of 20
+        rw3, _ = time_offset._whiten(t, raw, cols, time_offset._factors(t, drift))
+    finally:
+        time_offset.GP_BLOCK = old
+    blocked = sum(np.einsum("nd,nm,md->", raw[b], np.linalg.inv(cov[b, b]), raw[b])
+                  for b in (slice(0, 20), slice(20, 40), slice(40, 60)))
+    assert np.isclose(rw3 @ rw3, blocked)
+
+
+def test_drift_model_fit_recovers_amplitude_and_noise() -> None:
+    """REML of residuals drawn from the drift model (known amplitude and noise) recovers them."""
+    rng = np.random.default_rng(7)
+    t = np.sort(rng.uniform(0, 600, 800))
+    cov = 0.015 ** 2 * np.exp(-0.5 * ((t[:, None] - t[None, :]) / 40.0) ** 2)
+    drift = np.linalg.cholesky(cov + 1e-12 * np.eye(t.size)) @ rng.normal(size=(t.size, 2))
+    cols = np.stack([rng.normal(size=(t.size, 2)), np.tile([1.0, 0.0], (t.size, 1)),
+                     np.tile([0.0, 1.0], (t.size, 1)), rng.normal(size=(t.size, 2))])
+    raw = drift + rng.normal(0, 0.03, (t.size, 2)) + cols[1] * 0.3 - cols[2] * 0.1
+    _, fit = time_offset._fit_drift(t, raw, cols, 40.0)
+    assert abs(fit.noise_m - 0.03) < 0.003
+    assert 0.5 * 0.015 < fit.amp_m < 2.0 * 0.015
+
+
+def test_long_drive_is_cut_into_stretches() -> None:
+    """Beyond GP_BLOCK observations the covariance is blocked; the estimate still holds."""
+    vt, vxy, st, sxy, bound = _passes_with_smooth_drift(2, passes=6)
+    old = time_offset.GP_BLOCK
+    try:
+        time_offset.GP_BLOCK = 150                                    # ~700 fixes: 5 stretches
+        est = estimate_time_offset(1.7e9 + vt + 0.8, vxy, st, sxy)
+    finally:
+        time_offset.GP_BLOCK = old
+    assert abs(est.offset_s - 0.8) < 3 * est.sigma_s
+    assert est.sigma_s < 3 * bound
