@@ -10,8 +10,9 @@ only when the compiled engine runs, see :mod:`mapcal.warp`, Engines, so
 released so that row bands run on the threads cv2 uses) make one pass instead:
 
 - :func:`scan_source` reads the source image eight pixels at a time (a
-  ``uint64`` word; a word of eight equal grays, the common case on paper and
-  in free space, costs one table look-up), ORs the class bits of every 8 x 8
+  ``uint64`` word; a block or word of one gray, the common case on paper and
+  in free space, costs one table look-up, a mixed word is classified by
+  byte-wise comparisons within the word), ORs the class bits of every 8 x 8
   block and scatters every occupied pixel to the cell its centre rounds into
   (the keep rule's "held" cells, same arithmetic as
   :func:`mapcal.warp.walls.held_cell_indices`).
@@ -56,69 +57,121 @@ _ONES = np.uint64(0x0101010101010101)
 _LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)], np.int64)
 _HIGHEST_BIT = np.array([-1] + [b.bit_length() - 1 for b in range(1, 256)], np.int64)
 _BYTE = np.uint64(0xFF)
+_HIGH = np.uint64(0x8080808080808080)
+_LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
+#: ``((x >> 7) * _GATHER) >> 56`` gathers the high bit of byte j of x into bit j.
+_GATHER = np.uint64(0x0102040810204080)
+_U7, _U56 = np.uint64(7), np.uint64(56)
+
+
+@inlined
+def _bytes_at_least(x: np.uint64, y: np.uint64) -> np.uint64:
+    """The high bit of each byte of ``x`` that is >= the same byte of ``y`` (unsigned).
+
+    Eight comparisons in one word: ``(x | 0x80..) - (y & 0x7f..)`` compares the low seven
+    bits of every byte without a borrow crossing bytes (its high bit is set when
+    ``x_low >= y_low``), and the bytes' own high bits decide where they differ.
+    """
+    low = (x | _HIGH) - (y & _LOW7)
+    return ((x & ~y) | (~(x ^ y) & low)) & _HIGH
+
+
+@inlined
+def _bytes_within(x: np.uint64, lo: np.uint64, hi: np.uint64) -> np.uint64:
+    """The high bit of each byte of ``x`` within ``[lo, hi]`` (both bytes repeated eight times)."""
+    return _bytes_at_least(x, lo) & _bytes_at_least(hi, x)
 
 
 @compiled
-def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, fwd: np.ndarray,
-                row0: int, row1: int, blocks: np.ndarray, held: np.ndarray, out_w: int) -> None:
+def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges: np.ndarray,
+                fwd: np.ndarray, row0: int, row1: int, blocks: np.ndarray, held: np.ndarray,
+                out_w: int) -> None:
     """Block class bits and held cells of source rows ``[row0, row1)`` (in place).
 
     ``words`` is the source (its width padded to a multiple of 8 by repeating the
     last column) viewed as ``uint64``; ``bits_of_gray`` the class bit of each gray;
-    ``fwd`` the 3x3 forward matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the
-    bits of each 8 x 8 block; ``held``, the (H, W) output cells flattened plus one
-    spare element, gets 255 where an occupied pixel's centre rounds into a cell.
-    Bands must start on multiples of 8 so that no two threads share a block row
-    (held cells are only ever set to 255).
+    ``ranges`` the grays ``[occupied_lo, occupied_hi, free_lo, free_hi]`` of the
+    occupied and free classes (each an interval, empty when lo > hi; the other grays
+    are unknown: :func:`mapcal.warp.keep.class_ranges`); ``fwd`` the 3x3 forward
+    matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the bits of each 8 x 8 block;
+    ``held``, the (H, W) output cells flattened plus one spare element, gets 255
+    where an occupied pixel's centre rounds into a cell. Bands must start on
+    multiples of 8 so that no two threads share a block row (held cells are only
+    ever set to 255).
+
+    Per 8-row band, one pass along the rows finds the words whose 8 x 8 block is one
+    gray (paper, free space: one table look-up for the block); in the other blocks a
+    row word of one gray costs one look-up too, and a mixed word is classified eight
+    bytes at a time by comparing against the class intervals within the word.
     """
     n_words = words.shape[1]
+    out_h = (held.shape[0] - 1) // out_w
     a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
+    has_occupied = ranges[0] <= ranges[1]
+    has_free = ranges[2] <= ranges[3]
+    occupied_lo = np.uint64(min(max(ranges[0], 0), 255)) * _ONES
+    occupied_hi = np.uint64(min(max(ranges[1], 0), 255)) * _ONES
+    free_lo = np.uint64(min(max(ranges[2], 0), 255)) * _ONES
+    free_hi = np.uint64(min(max(ranges[3], 0), 255)) * _ONES
+    zero = np.uint64(0)
     ru = np.empty(8)
     rv = np.empty(8)
-    for v0 in range(row0, row1, 8):
+    mixed = np.empty(n_words, np.uint64)   # per word: bits where the block differs from its
+    for v0 in range(row0, row1, 8):        # first pixel's gray (0: a block of one gray)
         rows = min(8, row1 - v0)
         for r in range(rows):
             ru[r] = fwd[0, 1] * float(v0 + r) + cu
             rv[r] = fwd[1, 1] * float(v0 + r) + cv
+        first = words[v0]
+        for k in range(n_words):
+            mixed[k] = first[k] ^ ((first[k] & _BYTE) * _ONES)
+        for r in range(1, rows):
+            row = words[v0 + r]
+            for k in range(n_words):
+                mixed[k] |= row[k] ^ ((first[k] & _BYTE) * _ONES)
         block_row = blocks[v0 >> 3]
         for k in range(n_words):
-            x = words[v0, k]
-            pattern = (x & _BYTE) * _ONES
-            same = x == pattern
-            for r in range(1, rows):   # one test for a block of one gray (paper, free space)
-                same &= words[v0 + r, k] == pattern
-            if same:
-                acc = bits_of_gray[x & _BYTE]
+            if mixed[k] == zero:
+                acc = bits_of_gray[first[k] & _BYTE]
                 if acc & BIT_OCCUPIED:
                     for r in range(rows):
-                        _hold_word(held, out_w, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
-            else:
-                acc = 0
-                for r in range(rows):
-                    y = words[v0 + r, k]
-                    occupied = 0
-                    for j in range(8):   # branch-free: wall edges are unpredictable
-                        bit = bits_of_gray[(y >> np.uint64(8 * j)) & _BYTE]
-                        acc |= bit
-                        occupied |= ((bit >> 1) & 1) << j   # BIT_OCCUPIED is bit 1
-                    if occupied:
-                        _hold_word(held, out_w, 8 * k, occupied, width, ru[r], rv[r], a, c)
+                        _hold_word(held, out_w, out_h, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
+                block_row[k] = acc
+                continue
+            acc = 0
+            for r in range(rows):
+                y = words[v0 + r, k]
+                if y == (y & _BYTE) * _ONES:
+                    bit = bits_of_gray[y & _BYTE]
+                    acc |= bit
+                    if bit & BIT_OCCUPIED:
+                        _hold_word(held, out_w, out_h, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
+                    continue
+                occupied = _bytes_within(y, occupied_lo, occupied_hi) if has_occupied else zero
+                free = _bytes_within(y, free_lo, free_hi) if has_free else zero
+                if (~(occupied | free) & _HIGH) != zero:
+                    acc |= BIT_UNKNOWN
+                if free != zero:
+                    acc |= BIT_FREE
+                if occupied != zero:
+                    acc |= BIT_OCCUPIED
+                    _hold_word(held, out_w, out_h, 8 * k, int(((occupied >> _U7) * _GATHER) >> _U56),
+                               width, ru[r], rv[r], a, c)
             block_row[k] = acc
 
 
 @inlined
-def _hold_word(held: np.ndarray, out_w: int, u0: int, occupied: int, width: int, ru: float,
-               rv: float, a: float, c: float) -> None:
+def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int, width: int,
+               ru: float, rv: float, a: float, c: float) -> None:
     """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``) of a row.
 
-    ``held`` is the output cells flattened plus a spare element. The cell of
+    ``held`` is the (out_h, out_w) output cells flattened plus a spare element. The cell of
     pixel u, ``floor(a u + ru), floor(c u + rv)``, is monotone in u along each
     axis (float rounding is monotone), so when the first and the last occupied
     pixel fall in one cell all the pixels between do too (one store).
     """
-    out_h = (held.shape[0] - 1) // out_w
     lo = _LOWEST_BIT[occupied]
     hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
     if hi < lo:
@@ -172,13 +225,15 @@ def cover_cells(width: int, fwd: np.ndarray, row0: int, row1: int, covered: np.n
 @compiled
 def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gray: np.ndarray,
                  gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray,
-                 covered: np.ndarray, row0: int, row1: int) -> None:
+                 covered: np.ndarray, blocks: np.ndarray, row0: int, row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
     Held cells become occupied;
     :data:`MARK_SOLVE` cells get the thesis rule
-    (:mod:`mapcal.warp.thesis`); the "or wall" markers their class when the
-    cell has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
+    (:mod:`mapcal.warp.thesis`) unless the blocks (``blocks``, from
+    :func:`scan_source`) that hold their candidate claimers have one class besides
+    occupied; those, and the "or wall" markers, get their class when the cell
+    has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
     :func:`cover_cells`) marks cells surely claimed; shape (0,): every cell is
     (:func:`mapcal.warp.keep.covers_every_cell`). ``axes`` is ``[[offset, low,
     high] for u, for v]`` of the candidate claimers.
@@ -191,6 +246,13 @@ def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gr
                 out[tv, tu] = _OCCUPIED
                 continue
             mark = out[tv, tu]
+            if mark == MARK_SOLVE:   # the gather's window was wide: look at the claimers' blocks
+                near = _claimer_blocks(float(tu), float(tv), blocks, inv, axes)
+                other = near & (BIT_FREE | BIT_UNKNOWN)
+                if not near & BIT_OUTSIDE and other == BIT_FREE:
+                    mark = MARK_FREE_OR_WALL
+                elif not near & BIT_OUTSIDE and other == BIT_UNKNOWN:
+                    mark = MARK_UNKNOWN_OR_WALL
             if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
                                       and not covered[tv * width + tu]
                                       and not _has_claimer(float(tu), float(tv), gray, fwd,
@@ -204,23 +266,55 @@ def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gr
 
 
 @compiled
-def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
-            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, float, float]:
-    """Class bits (1 << code), count and gray sum of the claimers of cell (tu, tv); A^-1 t."""
-    height, width = gray.shape
+def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, inv: np.ndarray,
+                    axes: np.ndarray) -> int:
+    """OR of the class bits of the 8 x 8 blocks holding the candidate claimers of cell
+    (tu, tv) (:func:`_claims`' window); :data:`BIT_OUTSIDE` when it leaves the image."""
+    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+    u0 = int(math.floor(pu + axes[0, 0]) + axes[0, 1])
+    u1 = int(math.floor(pu + axes[0, 0]) + axes[0, 2])
+    v0 = int(math.floor(pv + axes[1, 0]) + axes[1, 1])
+    v1 = int(math.floor(pv + axes[1, 0]) + axes[1, 2])
+    if u0 < 0 or v0 < 0 or (u1 >> 3) >= blocks.shape[1] or (v1 >> 3) >= blocks.shape[0]:
+        return BIT_OUTSIDE
+    bits = 0
+    for bv in range(v0 >> 3, (v1 >> 3) + 1):
+        for bu in range(u0 >> 3, (u1 >> 3) + 1):
+            bits |= blocks[bv, bu]
+    return bits
+
+
+@inlined
+def _candidates(tu: float, tv: float, height: int, width: int, fwd: np.ndarray,
+                inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, int, int, int, float,
+                                                            float, float, float]:
+    """The candidate claimers of cell (tu, tv) inside the image: ``base_u, base_v`` and the
+    offset ranges ``kx0..kx1``, ``ky0..ky1``; the offsets ``du0, dv0`` of candidate (0, 0)
+    from the cell's low edges (plus the rounding half); and ``p = A^-1 t``."""
     pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
     base_u = math.floor(pu + axes[0, 0])
     base_v = math.floor(pv + axes[1, 0])
     du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + 1e-9) - tu
     dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + 1e-9) - tv
+    bu, bv = int(base_u), int(base_v)
+    return (bu, bv, max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu),
+            max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv), du0, dv0, pu, pv)
+
+
+@compiled
+def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
+            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, float, float]:
+    """Class bits (1 << code), count and gray sum of the claimers of cell (tu, tv); A^-1 t."""
+    height, width = gray.shape
+    bu, bv, kx0, kx1, ky0, ky1, du0, dv0, pu, pv = _candidates(tu, tv, height, width, fwd, inv,
+                                                               axes)
     classes = 0
     count = 0
     total = 0
-    bu, bv = int(base_u), int(base_v)
-    # candidates inside the image only (outside pixels claim nothing)
-    for ky in range(max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv) + 1):
-        for kx in range(max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu) + 1):
+    for ky in range(ky0, ky1 + 1):
+        for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
             if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
@@ -236,15 +330,9 @@ def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: n
                  axes: np.ndarray) -> bool:
     """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`, stopping early)."""
     height, width = gray.shape
-    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
-    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
-    base_u = math.floor(pu + axes[0, 0])
-    base_v = math.floor(pv + axes[1, 0])
-    du0 = fwd[0, 0] * base_u + fwd[0, 1] * base_v + (fwd[0, 2] + 0.5 + 1e-9) - tu
-    dv0 = fwd[1, 0] * base_u + fwd[1, 1] * base_v + (fwd[1, 2] + 0.5 + 1e-9) - tv
-    bu, bv = int(base_u), int(base_v)
-    for ky in range(max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv) + 1):
-        for kx in range(max(int(axes[0, 1]), -bu), min(int(axes[0, 2]), width - 1 - bu) + 1):
+    _, _, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv, axes)
+    for ky in range(ky0, ky1 + 1):
+        for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
             if math.floor(du) == 0.0 and math.floor(dv) == 0.0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -109,6 +110,16 @@ def test_json_on_unreachable_goal_prints_the_object_and_exits_2(capsys, office_f
     doc = json.loads(out)
     assert doc["reachable"] is False and "enclosed" in doc["reason"]
     assert doc["goal"]["x"] == pytest.approx(-0.1) and doc["waypoints"] == []
+
+
+@pytest.mark.parametrize("to", ["-0.1,1.1", "30,1"])  # planned and unreachable; refused before planning
+def test_json_failures_report_no_length_alike(capsys, office_files, to):
+    """Every failure has the same empty route: length_m and cost null (not 0.0 in one of them)."""
+    code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                       "--to", to, "--json")
+    doc = json.loads(out)
+    assert code == 2 and doc["reachable"] is False
+    assert doc["length_m"] is None and doc["cost"] is None and doc["waypoints"] == []
 
 
 def test_json_on_bad_request_still_prints_an_object(capsys, office_files):
@@ -218,3 +229,17 @@ def test_params_warning_is_shown_when_the_goal_is_unreachable(capsys, office_fil
     assert code == 2 and out == ""
     assert "warning: " in err and "robot_radiuss" in err and err.rstrip().splitlines()[-1].startswith(
         "error: ") and "enclosed" in err
+
+
+@pytest.mark.parametrize(("given", "heading"), [(9.0, 9.0 - 2 * math.pi), (-20.0, -20.0 + 6 * math.pi),
+                                                 (-math.pi, math.pi), (math.pi, math.pi), (0.5, 0.5)])
+def test_yaws_are_shown_wrapped_to_minus_pi_pi(capsys, office_files, given, heading):
+    """A yaw of 9 rad is the heading 9 - 2 pi: the JSON and the last waypoint say so."""
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", f"0,-1,{given!r}",
+                         "--to", f"3.5,-1,{given!r}", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert -math.pi < heading <= math.pi
+    for yaw in (doc["start"]["yaw"], doc["goal"]["yaw"], doc["waypoints"][-1][2]):
+        assert yaw == pytest.approx(heading, abs=1e-12)
+        assert -math.pi < yaw <= math.pi
