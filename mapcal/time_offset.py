@@ -76,7 +76,11 @@ DRIFT_RATIO = (1e-6, 1e4)
 #: block): longer drives are cut into consecutive stretches, correlated within only.
 GP_BLOCK = 1000
 #: Stretches (at most, evenly spread) whose residuals fit the drift model.
-REML_BLOCKS = 8
+REML_BLOCKS = 4
+#: Most VLP fixes the refinement uses: a longer drive is refined on every k-th fix (a
+#: 20 000-fix drive then takes seconds instead of half a minute, with an uncertainty of a
+#: few milliseconds).
+REFINE_MAX_FIXES = 4000
 #: SLAM velocity (for the Gauss-Newton offset derivative) by central difference over ±this (s).
 VELOCITY_HALF_S = 0.2
 #: Gauss-Newton iterations per stage.
@@ -316,10 +320,16 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
             f"of ±{max_offset:g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "
             "inside it; widen --max-offset or give --time-offset S")
     limit = max(REFINE_PERIODS * h, REFINE_MIN_S)
-    fit = _refine(vt, vxy, st, sxy, float(coarse.offsets[k]), max_dt, limit)
+    # a long drive is refined on an even subsample (the coarse scan above used every fix): the
+    # dense drift covariance makes the refinement cost grow with the drive, while its
+    # uncertainty, computed from the subsample and so honest, is already far below the SLAM
+    # sample period there
+    every = max(1, math.ceil(vt.size / REFINE_MAX_FIXES))
+    rt, rxy = vt[::every], vxy[::every]
+    fit = _refine(rt, rxy, st, sxy, float(coarse.offsets[k]), max_dt, limit)
     sigma = fit.sigma_s
     if math.isfinite(sigma):
-        sigma = max(sigma, _jackknife_sigma(vt, vxy, st, sxy, fit, max_dt, limit))
+        sigma = max(sigma, _jackknife_sigma(rt, rxy, st, sxy, fit, max_dt, limit))
     if not sigma <= MAX_SIGMA:
         shown = f"±{sigma:.2f} s" if math.isfinite(sigma) else "no minimum"
         raise CalibrationError(

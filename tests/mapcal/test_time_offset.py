@@ -236,3 +236,18 @@ def test_long_drive_is_cut_into_stretches() -> None:
         time_offset.GP_BLOCK = old
     assert abs(est.offset_s - 0.8) < 3 * est.sigma_s
     assert est.sigma_s < 3 * bound
+
+
+def test_long_drive_is_refined_on_a_subsample() -> None:
+    """Beyond REFINE_MAX_FIXES fixes the refinement takes every k-th one; the estimate and its
+    (larger, honest) uncertainty still hold."""
+    vt, vxy, st, sxy, bound = _passes_with_smooth_drift(2, passes=6)
+    old = time_offset.REFINE_MAX_FIXES
+    try:
+        time_offset.REFINE_MAX_FIXES = 250                            # ~700 fixes: every 3rd
+        est = estimate_time_offset(1.7e9 + vt + 0.8, vxy, st, sxy)
+    finally:
+        time_offset.REFINE_MAX_FIXES = old
+    assert abs(est.offset_s - 0.8) < 3 * est.sigma_s
+    assert bound < est.sigma_s < 5 * bound
+    assert est.n_paired > 600            # reported over the whole drive
