@@ -86,6 +86,8 @@ VELOCITY_HALF_S = 0.2
 #: Gauss-Newton iterations per stage.
 GN_ITERATIONS = 20
 _CHUNK = 2_000_000   # candidates x observations per vectorised block
+#: Most candidate offsets x VLP observations a scan evaluates (0.3-0.5 µs each: about 10 s).
+MAX_SCAN_PAIRS = 25_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,6 +154,9 @@ def _check(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarray, slam_xy: n
         raise InputError(f"--max-dt must be a finite number of seconds >= 0, got {max_dt}")
     if vlp_xy.shape != (vlp_t.size, 2) or slam_xy.shape != (slam_t.size, 2):
         raise InputError("VLP and SLAM streams must be N times with N x 2 positions")
+    if vlp_t.size == 0 or slam_t.size == 0:
+        raise AssociationError(f"no {'VLP observations' if vlp_t.size == 0 else 'SLAM poses'}: "
+                               "the clock offset needs both streams")
     if slam_t.size > 1 and not (np.diff(slam_t) > 0).all():
         raise InputError("SLAM times must be strictly increasing")
 
@@ -248,6 +253,44 @@ def coarse_step(slam_t: np.ndarray) -> float:
     return float(min(max(period, 0.005), 0.05))
 
 
+def candidate_offsets(vlp_t: np.ndarray, slam_t: np.ndarray, centre: float, max_offset: float,
+                      step: float, max_dt: float) -> np.ndarray:
+    """Candidate offsets ``centre + k step`` within ``±max_offset`` at which the streams overlap.
+
+    Only offsets that put some VLP time (minus the offset) within the SLAM time
+    span (widened by ``max_dt``) can pair anything, so the scan is limited to
+    them: a search of ±1e9 s (a VLP on wall-clock time against SLAM on sim time)
+    costs what the drive's own length does. The grid keeps at least one step
+    each side. Empty when the streams overlap at no candidate.
+
+    Raises
+    ------
+    CalibrationError
+        When the candidates times the VLP observations exceed
+        :data:`MAX_SCAN_PAIRS` (a long drive searched at a fine SLAM period).
+    """
+    n_steps = max(1, int(math.floor(max_offset / step + 1e-9)))
+    lo = float(vlp_t.min() - slam_t.max()) - max_dt
+    hi = float(vlp_t.max() - slam_t.min()) + max_dt
+    k_lo = max(-n_steps, int(math.ceil((lo - centre) / step)))
+    k_hi = min(n_steps, int(math.floor((hi - centre) / step)))
+    if k_hi < k_lo:
+        return np.zeros(0)
+    count = k_hi - k_lo + 1
+    if count * vlp_t.size > MAX_SCAN_PAIRS:
+        raise CalibrationError(
+            f"searching the clock offset over {count} candidates ({step:g} s apart, where the "
+            f"streams overlap within ±{max_offset:g} s) for {vlp_t.size} VLP observations is too "
+            f"much work: narrow --max-offset around a rough offset (the streams overlap from "
+            f"{lo:+.1f} to {hi:+.1f} s)")
+    return centre + step * np.arange(k_lo, k_hi + 1, dtype=float)
+
+
+def search_half_width(max_offset: float, step: float) -> float:
+    """Half-width (s) of the grid :func:`candidate_offsets` searches (whole steps, at least one)."""
+    return max(1, int(math.floor(max_offset / step + 1e-9))) * step
+
+
 def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarray,
                          slam_xy: np.ndarray, max_offset: float = 5.0,
                          max_dt: float = 0.1) -> OffsetEstimate:
@@ -293,13 +336,24 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
     _check(vt, vxy, st, sxy, max_dt)
     order = np.argsort(vt, kind="stable")          # passes are found along the VLP time
     vt, vxy = vt[order], vxy[order]
+    # positions about their means: the rotation's column of the Gauss-Newton Jacobian is
+    # R VLP, badly conditioned against the translation's far from the origin (world frames
+    # kilometres away); the rigid fit, and so the offset, do not change
+    vxy = vxy - vxy.mean(axis=0)
+    sxy = sxy - sxy.mean(axis=0)
     h = coarse_step(st)
-    n_steps = int(math.ceil(max_offset / h))
-    coarse = scan_offsets(vt, vxy, st, sxy, np.linspace(-n_steps * h, n_steps * h, 2 * n_steps + 1),
-                          max_dt)
+    width = search_half_width(max_offset, h)
+    offsets = candidate_offsets(vt, st, 0.0, max_offset, h, max_dt)
+    coarse = scan_offsets(vt, vxy, st, sxy, offsets, max_dt)
     if not np.isfinite(coarse.rms_m).any():
+        period = float(np.median(np.diff(st))) if st.size > 1 else math.inf
+        if offsets.size and period > 2.0 * max_dt:
+            raise AssociationError(
+                f"no clock offset within ±{width:g} s pairs {MIN_PAIRS} VLP observations with "
+                f"SLAM poses: SLAM samples are {period:.3g} s apart (median), farther than twice "
+                f"--max-dt {max_dt:g} s; raise --max-dt")
         raise AssociationError(
-            f"no clock offset within ±{max_offset:g} s pairs {MIN_PAIRS} VLP observations with "
+            f"no clock offset within ±{width:g} s pairs {MIN_PAIRS} VLP observations with "
             f"SLAM poses (--max-dt {max_dt:g} s): {_spans(vt, st)}; the streams do not overlap "
             "in time - check that both come from the same drive, or widen --max-offset")
     k = coarse.best()
@@ -317,7 +371,7 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
     if k <= finite.min() + 1 or k >= finite.max() - 1:
         raise CalibrationError(
             f"the streams agree best at the edge of the search (offset {coarse.offsets[k]:+.2f} s "
-            f"of ±{max_offset:g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "
+            f"of ±{width:g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "
             "inside it; widen --max-offset or give --time-offset S")
     limit = max(REFINE_PERIODS * h, REFINE_MIN_S)
     # a long drive is refined on an even subsample (the coarse scan above used every fix): the
@@ -463,8 +517,10 @@ def _fit_drift(t: np.ndarray, raw: np.ndarray, cols: np.ndarray,
         normal = np.einsum("m,kmd,lmd->kl", u, qx_, qx_)
         rhs = np.einsum("m,kmd,md->k", u, qx_, qr_)
         sign, logdet = np.linalg.slogdet(normal)
+        if sign <= 0:
+            return math.inf, math.nan
         quad = float(np.einsum("m,md,md->", u, qr_, qr_) - rhs @ np.linalg.solve(normal, rhs))
-        if sign <= 0 or not quad > 0:
+        if not quad > 0:
             return math.inf, math.nan
         s2 = quad / n_dof
         return 0.5 * (-2.0 * float(np.log(u).sum()) + n_dof * math.log(s2) + logdet + n_dof), s2
@@ -472,8 +528,10 @@ def _fit_drift(t: np.ndarray, raw: np.ndarray, cols: np.ndarray,
     lo, hi = (math.log(r) for r in DRIFT_RATIO)
     grid = np.linspace(lo, hi, 25)
     k = int(np.argmin([nll(float(g))[0] for g in grid]))
-    best = minimize_scalar(lambda g: nll(g)[0], bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
-                           method="bounded", options={"xatol": 1e-6})
+    with np.errstate(invalid="ignore", over="ignore"):   # a criterion of inf where degenerate
+        best = minimize_scalar(lambda g: nll(g)[0],
+                               bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
+                               method="bounded", options={"xatol": 1e-6})
     f, s2 = nll(float(best.x))
     amp, noise = math.sqrt(math.exp(float(best.x)) * s2), math.sqrt(s2)
     return f, _Drift(amp, float(length), noise)
@@ -629,21 +687,23 @@ def diagnose_disagreement(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndar
     """
     vt, vxy = np.asarray(vlp_t, float), np.asarray(vlp_xy, float)
     st, sxy = np.asarray(slam_t, float), np.asarray(slam_xy, float)
+    _check(vt, vxy, st, sxy, max_dt)
     h = coarse_step(st)
-    n_steps = math.ceil(max_offset / h)
-    cand = offset + np.linspace(-n_steps * h, n_steps * h, 2 * n_steps + 1)
-    scan = scan_offsets(vt, vxy, st, sxy, cand, max_dt)
+    scan = scan_offsets(vt, vxy, st, sxy, candidate_offsets(vt, st, offset, max_offset, h, max_dt),
+                        max_dt)
     if not np.isfinite(scan.rms_m).any():
         return TimingDiagnosis(None, "timing could not be checked: too few observations pair "
                                      "with SLAM poses")
     now, _, _ = _score_block(vt, vxy, st, sxy, np.array([offset]), max_dt)
     k = scan.best()
     best, rms_best, rms_now = float(scan.offsets[k]), float(scan.rms_m[k]), float(now[0])
-    if rms_best < 0.6 * rms_now and abs(best - offset) > 1.5 * h:
+    paired_now = math.isfinite(rms_now) and int(_pair_mask(vt, st, offset, max_dt).sum()) >= MIN_PAIRS
+    if (not paired_now or rms_best < 0.6 * rms_now) and abs(best - offset) > 1.5 * h:
+        now_text = (f"against {rms_now:.3f} m at {offset:g} s" if paired_now else
+                    f"while at {offset:g} s fewer than {MIN_PAIRS} observations pair")
         return TimingDiagnosis(best, (
             f"another clock offset fits clearly better: --time-offset {best:.2f} s gives "
-            f"{rms_best:.3f} m RMS against {rms_now:.3f} m at {offset:g} s; pass it or "
-            "--time-offset auto"))
+            f"{rms_best:.3f} m RMS {now_text}; pass it or --time-offset auto"))
     speed = _speed_rms(vt, st, sxy, offset, _pair_mask(vt, st, offset, max_dt))
     still = (f"; the robot hardly moved while the VLP observed (RMS speed {speed:.3f} m/s), so no "
              "clock offset could change the agreement") if speed < MIN_SPEED else ""

@@ -251,3 +251,39 @@ def test_long_drive_is_refined_on_a_subsample() -> None:
     assert abs(est.offset_s - 0.8) < 3 * est.sigma_s
     assert bound < est.sigma_s < 5 * bound
     assert est.n_paired > 600            # reported over the whole drive
+
+
+def test_a_search_of_a_billion_seconds_costs_only_the_overlap() -> None:
+    """A VLP on wall-clock time against SLAM on sim time: ±2e9 s is searched only where the
+    streams overlap (a grid of 2e9 / 0.05 candidates would not fit in memory)."""
+    vt, vxy, st, sxy = _drive()
+    sim = st - 1.7e9 + 100.0                                        # SLAM clock: sim time
+    est = estimate_time_offset(1.7e9 + vt + 0.4, vxy, sim, sxy, max_offset=2e9)
+    assert abs(est.offset_s - (1.7e9 - 100.0 + 0.4)) < 0.01
+    with pytest.raises(CalibrationError, match="narrow --max-offset"):
+        time_offset.candidate_offsets(np.arange(0.0, 1e5), np.arange(0.0, 1e5, 0.05), 0.0, 1e6,
+                                      0.05, 0.1)
+    diag = diagnose_disagreement(1.7e9 + vt + 0.4, vxy, sim, sxy, 0.0, max_offset=2e9)
+    assert diag.better_offset_s is not None and abs(diag.better_offset_s - (1.7e9 - 99.6)) < 0.1
+
+
+def test_world_coordinates_far_from_the_origin_change_nothing() -> None:
+    vt, vxy, st, sxy = _drive()
+    near = estimate_time_offset(1.7e9 + vt + 0.4, vxy, st, sxy)
+    far = estimate_time_offset(1.7e9 + vt + 0.4, vxy + [1e4, -3e4], st, sxy + [2e5, 5e4])
+    assert abs(far.offset_s - near.offset_s) < 1e-6
+    assert abs(far.sigma_s - near.sigma_s) < 1e-6
+
+
+def test_sparse_slam_asks_for_a_wider_pairing_window() -> None:
+    vt, vxy, st, sxy = _drive()
+    with pytest.raises(AssociationError, match="raise --max-dt"):
+        estimate_time_offset(1.7e9 + vt, vxy, st[::20], sxy[::20])        # SLAM at 1 Hz
+
+
+def test_empty_streams_are_refused_in_one_line() -> None:
+    vt, vxy, st, sxy = _drive()
+    with pytest.raises(AssociationError, match="no VLP observations"):
+        estimate_time_offset(vt[:0], vxy[:0], st, sxy)
+    with pytest.raises(AssociationError, match="no SLAM poses"):
+        diagnose_disagreement(vt, vxy, st[:0], sxy[:0], 0.0)
