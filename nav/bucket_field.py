@@ -139,7 +139,8 @@ def _dial(c: np.ndarray, lut: np.ndarray, wp: int, dist: np.ndarray, done: np.nd
 
 
 def check_ring(costs_padded: np.ndarray, lut: np.ndarray) -> None:
-    """ValueError unless the padded grid is at least 3 x 3 and its outer ring is impassable.
+    """ValueError unless the padded grid is at least 3 x 3, the cost table has 256 entries
+    and the grid's outer ring is impassable.
 
     The kernels step to the neighbours of every passable cell they reach without
     bounds checks: the impassable ring :func:`pad_costs` adds is what keeps them
@@ -148,6 +149,8 @@ def check_ring(costs_padded: np.ndarray, lut: np.ndarray) -> None:
     if costs_padded.ndim != 2 or min(costs_padded.shape) < 3:
         raise ValueError(f"padded costmap must be 2-D and at least 3 x 3, got shape "
                          f"{costs_padded.shape}")
+    if lut.shape != (256,):   # the kernels index it by every uint8 cost
+        raise ValueError(f"the cost table must have 256 entries, got shape {lut.shape}")
     ring = np.concatenate([costs_padded[0], costs_padded[-1], costs_padded[1:-1, 0],
                            costs_padded[1:-1, -1]])
     if not np.isinf(lut[ring]).all():

@@ -31,7 +31,7 @@ import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, PlanningError, short_repr
-from mapcal.gridmap import OccupancyMap, load_yaml_mapping
+from mapcal.gridmap import OccupancyMap, cell_on_map, load_yaml_mapping
 from mapcal.ids import duplicate_ids, id_text
 from mapcal.transform import wrap_heading
 from mapcal.yamlio import dump_yaml
@@ -464,11 +464,17 @@ def snap_to_free(
 
     where = map_name or (str(occ_map.path) if occ_map.path is not None else "the map")
     xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float)
-    rc = occ_map.map_to_cell(xy)
     h, w = ok.shape
-    inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
-    r = np.clip(rc[:, 0], 0, h - 1)
-    c = np.clip(rc[:, 1], 0, w - 1)
+    # the map is the closed rectangle, as mapcal route has it (gridmap.cell_on_map): a label
+    # on the upper edge lies in the last cell, not outside
+    cells = [cell_on_map(lab.x, lab.y, occ_map.resolution, occ_map.origin, (h, w))
+             for lab in labels]
+    inside = np.array([cell is not None for cell in cells], dtype=bool)
+    rc = occ_map.map_to_cell(xy)
+    r = np.array([cell[0] if cell is not None else min(max(int(v), 0), h - 1)
+                  for cell, v in zip(cells, rc[:, 0], strict=True)], dtype=np.int64)
+    c = np.array([cell[1] if cell is not None else min(max(int(v), 0), w - 1)
+                  for cell, v in zip(cells, rc[:, 1], strict=True)], dtype=np.int64)
     stays = inside & ok[r, c]
     goal_rc = np.stack([near_r[r, c], near_c[r, c]], axis=1)
     new_xy = occ_map.cell_to_map(goal_rc)

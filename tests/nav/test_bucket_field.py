@@ -182,8 +182,14 @@ def test_searches_refuse_grids_and_cells_they_could_overrun(engine):
         astar_potential(padded, lut, (5, 5), (-1, 9), engine=engine)
     with pytest.raises(ValueError, match="outside"):
         bucket_potential(padded, lut, (5, 5), stop_rc=(5, 31), engine=engine)
+    with pytest.raises(ValueError, match="256 entries"):
+        bucket_potential(padded, np.array([1.0, np.inf]), (5, 5), engine=engine)
+    with pytest.raises(ValueError, match="256 entries"):
+        astar_potential(padded, lut[:10], (5, 5), (9, 9), engine=engine)
     pot = bucket_potential(padded, lut, (5, 5), engine=engine)
     with pytest.raises(ValueError, match="outer ring"):
         descend_padded(pot, np.zeros_like(padded), lut, (9, 9))
     with pytest.raises(ValueError, match="outside"):
         descend_padded(pot, padded, lut, (9, 30))
+    with pytest.raises(ValueError, match="256 entries"):
+        descend_padded(pot, padded, lut[:2], (9, 9), use_kernel=True)

@@ -320,3 +320,17 @@ def test_save_refuses_what_load_would_refuse(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="ignoring case"):
         save_labels(labels, tmp_path / "labels.yaml")
     assert not (tmp_path / "labels.yaml").exists()
+
+
+def test_a_label_on_the_upper_map_edge_is_on_the_map(tmp_path: Path) -> None:
+    """The map is the closed rectangle, as mapcal route has it (gridmap.cell_on_map): a label
+    on the upper-right corner lies in the last cell; a millimetre beyond it is outside."""
+    from mapcal.gridmap import load_map, save_map
+
+    g = np.zeros((40, 60), np.int8)                        # all free, 3.0 x 2.0 m at 0.05
+    save_map(OccupancyMap.from_occupancy_grid(g, 0.05, (-1.0, -1.0, 0.0)), tmp_path / "free.yaml")
+    occ = load_map(tmp_path / "free.yaml")
+    corner, beyond = Label("C", "Corner", 2.0, 1.0), Label("B", "Beyond", 2.001, 1.0)
+    moved, notes = snap_to_free([corner, beyond], occ, 0.0)
+    assert moved[0] == corner and not any(n.startswith("C ") for n in notes)
+    assert moved[1] != beyond and any("outside the map" in n for n in notes)
