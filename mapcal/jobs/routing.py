@@ -348,8 +348,13 @@ def route_request(map_path: Path, *, query: str | None = None, to: str | None = 
         When the goal is unreachable (the message gives the planner's reason;
         ``json_object`` the ``--json`` object).
     """
-    # the planner as far as known before the parameter file is read (it may choose one)
-    known = ResolvedRequest(planner=options.planner or (None if options.params else "dijkstra"))
+    from mapcal.nav.route import PLANNERS
+
+    # the planner as far as known before the parameter file is read (it may choose one); an
+    # unknown --planner plans nothing, so it is not reported as the planner
+    given = options.planner if options.planner in PLANNERS else None
+    known = ResolvedRequest(planner=given or (None if options.params or options.planner
+                                              else "dijkstra"))
     try:
         return _checked_route(map_path, query, to, start, labels_path, options, out, force,
                               raise_unreachable, progress, known)

@@ -175,6 +175,13 @@ def test_json_of_a_failure_names_the_planner_the_params_file_chose(capsys, offic
     assert doc["goal"]["x"] == 30.0 and doc["start"]["y"] == -1.0
 
 
+def test_json_of_an_unknown_planner_names_no_planner(capsys, office_files):
+    code, out, err = run(capsys, "route", "--map", office_files / "map.yaml", "--from", "0,-1",
+                         "--to", "1,1", "--planner", "bogus", "--json")
+    doc = json.loads(out)
+    assert code == 2 and "unknown planner" in err and doc["planner"] is None
+
+
 def test_json_of_a_start_that_does_not_resolve_keeps_the_goal(capsys, office_files):
     code, out, _ = run(capsys, "route", "--map", office_files / "map.yaml", "--labels",
                        office_files / "labels.yaml", "--from", "NOWHERE", "--to", "1,1", "--json")
