@@ -72,7 +72,9 @@ class YamlLoader(yaml.SafeLoader):
                 stack.extend((c, False) for c in children if id(c) not in self._node_sizes)
         return self._node_sizes[id(node)]
 
-    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None,
+                     index: yaml.Node | int | None) -> yaml.Node:
+        # index: the key node in a mapping, the position in a sequence, None at the root
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             anchored = self.anchors.get(event.anchor)
