@@ -75,8 +75,6 @@ DRIFT_RATIO = (1e-6, 1e4)
 #: Observations per dense covariance block (memory ~ GP_BLOCK² · 8 bytes, time ~ GP_BLOCK³ per
 #: block): longer drives are cut into consecutive stretches, correlated within only.
 GP_BLOCK = 1000
-#: Stretches (at most, evenly spread) whose residuals fit the drift model.
-REML_BLOCKS = 4
 #: Most VLP fixes the refinement uses: a longer drive is refined on every k-th fix (a
 #: 20 000-fix drive then takes seconds instead of half a minute, with an uncertainty of a
 #: few milliseconds).
@@ -494,15 +492,12 @@ def _fit_drift(t: np.ndarray, raw: np.ndarray, cols: np.ndarray,
     REML of the residuals with (theta, t_x, t_y, offset) as fixed effects: the
     drift variance is not inflated by a timing error. Per stretch the
     correlation matrix is diagonalised once, so each likelihood evaluation is
-    O(n). At most REML_BLOCKS stretches (evenly spread) take part. Returns the
-    negative log-likelihood at the optimum (comparable across length scales
-    on the same data) and the model.
+    O(n); the refinement's subsample (REFINE_MAX_FIXES) bounds the stretches to
+    four. Returns the negative log-likelihood at the optimum (comparable across
+    length scales on the same data) and the model.
     """
-    blocks = _blocks(t.size)
-    if len(blocks) > REML_BLOCKS:
-        blocks = [blocks[i] for i in np.linspace(0, len(blocks) - 1, REML_BLOCKS).round().astype(int)]
     lam, qr, qx = [], [], []
-    for b in blocks:
+    for b in _blocks(t.size):
         ev, q = np.linalg.eigh(_correlation(t[b], length))
         lam.append(np.maximum(ev, 0.0))
         qr.append(q.T @ raw[b])
