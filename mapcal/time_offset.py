@@ -267,7 +267,7 @@ def candidate_offsets(vlp_t: np.ndarray, slam_t: np.ndarray, centre: float, max_
         When the candidates times the VLP observations exceed
         :data:`MAX_SCAN_PAIRS` (a long drive searched at a fine SLAM period).
     """
-    n_steps = max(1, int(math.floor(max_offset / step + 1e-9)))
+    n_steps = _half_steps(max_offset, step)
     lo = float(vlp_t.min() - slam_t.max()) - max_dt
     hi = float(vlp_t.max() - slam_t.min()) + max_dt
     k_lo = max(-n_steps, int(math.ceil((lo - centre) / step)))
@@ -286,7 +286,12 @@ def candidate_offsets(vlp_t: np.ndarray, slam_t: np.ndarray, centre: float, max_
 
 def search_half_width(max_offset: float, step: float) -> float:
     """Half-width (s) of the grid :func:`candidate_offsets` searches (whole steps, at least one)."""
-    return max(1, int(math.floor(max_offset / step + 1e-9))) * step
+    return _half_steps(max_offset, step) * step
+
+
+def _half_steps(max_offset: float, step: float) -> int:
+    """Whole scan steps within ``max_offset`` (at least one)."""
+    return max(1, int(math.floor(max_offset / step + 1e-9)))
 
 
 def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarray,
