@@ -467,14 +467,12 @@ def snap_to_free(
     h, w = ok.shape
     # the map is the closed rectangle, as mapcal route has it (gridmap.cell_on_map): a label
     # on the upper edge lies in the last cell, not outside
-    cells = [cell_on_map(lab.x, lab.y, occ_map.resolution, occ_map.origin, (h, w))
-             for lab in labels]
-    inside = np.array([cell is not None for cell in cells], dtype=bool)
+    inside = np.array([cell_on_map(lab.x, lab.y, occ_map.resolution, occ_map.origin, (h, w))
+                       is not None for lab in labels], dtype=bool)
+    # the cell, clamped to the grid (inside, cell_on_map's; the upper edge in the last cell)
     rc = occ_map.map_to_cell(xy)
-    r = np.array([cell[0] if cell is not None else min(max(int(v), 0), h - 1)
-                  for cell, v in zip(cells, rc[:, 0], strict=True)], dtype=np.int64)
-    c = np.array([cell[1] if cell is not None else min(max(int(v), 0), w - 1)
-                  for cell, v in zip(cells, rc[:, 1], strict=True)], dtype=np.int64)
+    r = np.clip(rc[:, 0], 0, h - 1)
+    c = np.clip(rc[:, 1], 0, w - 1)
     stays = inside & ok[r, c]
     goal_rc = np.stack([near_r[r, c], near_c[r, c]], axis=1)
     new_xy = occ_map.cell_to_map(goal_rc)
