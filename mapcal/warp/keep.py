@@ -19,9 +19,9 @@ different result. Whether a cell has a claimer: below a scale of about 0.7
 always (:func:`covers_every_cell`: the parallelogram
 ``A^-1 (t + [-1/2, 1/2)^2)`` holding a cell's claimers holds a disc of
 diameter its smaller height, and a disc of diameter over sqrt(2) always holds
-a pixel centre); above, a per-pixel pass marks the cells surely claimed
-(:func:`mapcal.warp.kernels.cover_cells`) and the others get the exact claim
-test.
+a pixel centre); above, a cell without a claimer (a hole) is X too when the
+four pixels its bilinear filling reads are all X, so the exact claim test runs
+only where one of them is not (next to a wall).
 """
 
 from __future__ import annotations
@@ -230,9 +230,13 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
                          [0.0, 1.0 / _BLOCK, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
                          [0.0, 0.0, 1.0]]) @ inverse
     height, width = out_shape
-    out = cv2.warpAffine(flags, to_block[:2], (width, height),
+    out_words = np.empty(-(-height * width // 8), np.uint64)   # out, 8 cells at a time
+    out = out_words.view(np.uint8)[:height * width].reshape(height, width)
+    got = cv2.warpAffine(flags, to_block[:2], (width, height), dst=out,
                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
+    if not np.shares_memory(got, out):   # cv2 allocated its own output
+        out[...] = got
     axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
                      [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
     gray = np.ascontiguousarray(src)
@@ -240,16 +244,12 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     fwd = np.ascontiguousarray(mat, dtype=np.float64)
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
 
-    covered = np.zeros(height * width + 1 if holes else 0, np.uint8)
-    if holes:   # the cells surely claimed (cells left out are tested exactly)
-        def cover(band: tuple[int, int]) -> None:
-            kernels.cover_cells(src.shape[1], fwd, band[0], band[1], covered, width)
-
-        _run_bands(cover, _bands(src.shape[0], max(1, -(-src.shape[0] // 8))))
-
     def work(band: tuple[int, int]) -> None:
-        kernels.finish_cells(out, held, gray, lut, gray_of_gray, fwd, inv, axes, covered,
+        kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes, holes,
                              blocks, band[0], band[1])
+        kernels.resolve_conflicts(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
+                                  band[0], band[1])
 
+    cv2.subtract(out, held, dst=out)   # held cells (255) become occupied (0)
     _run_bands(work, _bands(height, max(1, -(-height // 16))))
     return out

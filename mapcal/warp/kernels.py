@@ -16,10 +16,12 @@ released so that row bands run on the threads cv2 uses) make one pass instead:
   block and scatters every occupied pixel to the cell its centre rounds into
   (the keep rule's "held" cells, same arithmetic as
   :func:`mapcal.warp.walls.held_cell_indices`).
-- :func:`finish_cells` resolves the output cells the block gather left open
-  by the thesis rule itself (claimers, holes, 3x3 conflict mean: the same
-  float64 operations, in the same order, as the numpy solver in
-  :mod:`mapcal.warp.thesis`), and writes the held cells as occupied.
+- :func:`finish_cells` and :func:`resolve_conflicts` resolve the output cells
+  the block gather left open by the thesis rule itself (claimers, holes, 3x3
+  conflict mean: the same float64 operations, in the same order, as the numpy
+  solver in :mod:`mapcal.warp.thesis`); the held cells are already occupied
+  (``cv2.subtract`` of the held mask) and skipped eight at a time with the
+  final cells.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from typing import Any, TypeVar, cast
 
 import numpy as np
 from numba import njit
+
+from mapcal.warp.classes import CODE_FREE, CODE_UNKNOWN
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -49,8 +53,9 @@ def inlined(fn: F) -> F:
 #: Class bits of the block summary: free, occupied, unknown, outside the image.
 BIT_FREE, BIT_OCCUPIED, BIT_UNKNOWN, BIT_OUTSIDE = 1, 2, 4, 8
 #: Gather markers (output grays 0, 205, 254 are final): resolve by the rule, or
-#: "free/unknown unless held" (the window holds that class and occupied pixels only).
-MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL = 1, 2, 3
+#: "free/unknown unless held" (the window holds that class and occupied pixels only);
+#: and the mark :func:`finish_cells` leaves on a conflict for :func:`resolve_conflicts`.
+MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL, MARK_CONFLICT = 1, 2, 3, 4
 _OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
 _ONES = np.uint64(0x0101010101010101)
 #: Lowest and highest set bit of each byte (8 for 0), tables instead of branches.
@@ -100,26 +105,29 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     ever set to 255).
 
     Per 8-row band, one pass along the rows finds the words whose 8 x 8 block is one
-    gray (paper, free space: one table look-up for the block); in the other blocks a
-    row word of one gray costs one look-up too, and a mixed word is classified eight
-    bytes at a time by comparing against the class intervals within the word.
+    gray (paper, free space: one table look-up for the block); a row word of the
+    other blocks is classified eight bytes at a time by comparing against the class
+    intervals within the word. The row words holding occupied pixels are listed, and
+    then held eight pixels at a time (:func:`_hold_word`). Nothing in the loops over
+    mixed blocks branches on the data: on a drawn plan a branch per word would be
+    mispredicted about every other time, which cost more than the arithmetic.
     """
     n_words = words.shape[1]
     out_h = (held.shape[0] - 1) // out_w
     a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
-    has_occupied = ranges[0] <= ranges[1]
-    has_free = ranges[2] <= ranges[3]
-    occupied_lo = np.uint64(min(max(ranges[0], 0), 255)) * _ONES
-    occupied_hi = np.uint64(min(max(ranges[1], 0), 255)) * _ONES
+    occupied_lo = np.uint64(min(max(ranges[0], 0), 255)) * _ONES   # an empty interval
+    occupied_hi = np.uint64(min(max(ranges[1], 0), 255)) * _ONES   # (lo > hi) holds no byte
     free_lo = np.uint64(min(max(ranges[2], 0), 255)) * _ONES
     free_hi = np.uint64(min(max(ranges[3], 0), 255)) * _ONES
     zero = np.uint64(0)
     ru = np.empty(8)
     rv = np.empty(8)
     mixed = np.empty(n_words, np.uint64)   # per word: bits where the block differs from its
-    for v0 in range(row0, row1, 8):        # first pixel's gray (0: a block of one gray)
+    todo = np.empty(n_words, np.int64)     # first pixel's gray (0: a block of one gray)
+    occupied_words = np.empty(8 * n_words, np.int64)   # (k << 11) | (r << 8) | pixel bits
+    for v0 in range(row0, row1, 8):
         rows = min(8, row1 - v0)
         for r in range(rows):
             ru[r] = fwd[0, 1] * float(v0 + r) + cu
@@ -132,34 +140,35 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             for k in range(n_words):
                 mixed[k] |= row[k] ^ ((first[k] & _BYTE) * _ONES)
         block_row = blocks[v0 >> 3]
+        n_todo = 0
+        n_occupied = 0
         for k in range(n_words):
-            if mixed[k] == zero:
-                acc = bits_of_gray[first[k] & _BYTE]
-                if acc & BIT_OCCUPIED:
-                    for r in range(rows):
-                        _hold_word(held, out_w, out_h, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
-                block_row[k] = acc
-                continue
+            acc = bits_of_gray[first[k] & _BYTE]
+            block_row[k] = acc
+            todo[n_todo] = k
+            n_todo += mixed[k] != zero
+            if acc & BIT_OCCUPIED and mixed[k] == zero:   # rare: a block of one occupied gray
+                for r in range(rows):
+                    occupied_words[n_occupied] = (k << 11) | (r << 8) | 0xFF
+                    n_occupied += 1
+        for i in range(n_todo):
+            k = todo[i]
             acc = 0
             for r in range(rows):
                 y = words[v0 + r, k]
-                if y == (y & _BYTE) * _ONES:
-                    bit = bits_of_gray[y & _BYTE]
-                    acc |= bit
-                    if bit & BIT_OCCUPIED:
-                        _hold_word(held, out_w, out_h, 8 * k, 0xFF, width, ru[r], rv[r], a, c)
-                    continue
-                occupied = _bytes_within(y, occupied_lo, occupied_hi) if has_occupied else zero
-                free = _bytes_within(y, free_lo, free_hi) if has_free else zero
-                if (~(occupied | free) & _HIGH) != zero:
-                    acc |= BIT_UNKNOWN
-                if free != zero:
-                    acc |= BIT_FREE
-                if occupied != zero:
-                    acc |= BIT_OCCUPIED
-                    _hold_word(held, out_w, out_h, 8 * k, int(((occupied >> _U7) * _GATHER) >> _U56),
-                               width, ru[r], rv[r], a, c)
+                occupied = _bytes_within(y, occupied_lo, occupied_hi)
+                free = _bytes_within(y, free_lo, free_hi)
+                acc |= ((occupied != zero) * BIT_OCCUPIED) | ((free != zero) * BIT_FREE) \
+                    | (((~(occupied | free) & _HIGH) != zero) * BIT_UNKNOWN)
+                occupied_words[n_occupied] = (k << 11) | (r << 8) \
+                    | int(((occupied >> _U7) * _GATHER) >> _U56)
+                n_occupied += occupied != zero
             block_row[k] = acc
+        for i in range(n_occupied):
+            entry = occupied_words[i]
+            r = (entry >> 8) & 7
+            _hold_word(held, out_w, out_h, 8 * (entry >> 11), entry & 0xFF, width, ru[r],
+                       rv[r], a, c)
 
 
 @inlined
@@ -167,105 +176,93 @@ def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int,
                ru: float, rv: float, a: float, c: float) -> None:
     """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``) of a row.
 
-    ``held`` is the (out_h, out_w) output cells flattened plus a spare element. The cell of
-    pixel u, ``floor(a u + ru), floor(c u + rv)``, is monotone in u along each
-    axis (float rounding is monotone), so when the first and the last occupied
-    pixel fall in one cell all the pixels between do too (one store).
+    ``held`` is the (out_h, out_w) output cells flattened plus a spare element, the
+    sink of the stores of the pixels left out (not occupied, past the image's
+    ``width``, or mapped off the output): eight stores, no branch. The cell of pixel
+    u is ``floor(a u + ru), floor(c u + rv)``.
     """
-    lo = _LOWEST_BIT[occupied]
-    hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
-    if hi < lo:
-        return
-    tu0 = math.floor(a * float(u0 + lo) + ru)
-    tv0 = math.floor(c * float(u0 + lo) + rv)
-    tu1 = math.floor(a * float(u0 + hi) + ru)
-    tv1 = math.floor(c * float(u0 + hi) + rv)
-    if tu0 == tu1 and tv0 == tv1:
-        if 0 <= tu0 < out_w and 0 <= tv0 < out_h:
-            held[tv0 * out_w + tu0] = 255
-        return
-    for j in range(lo, hi + 1):
-        if occupied >> j & 1:
-            tu = math.floor(a * float(u0 + j) + ru)
-            tv = math.floor(c * float(u0 + j) + rv)
-            if 0 <= tu < out_w and 0 <= tv < out_h:
-                held[tv * out_w + tu] = 255
+    sink = held.shape[0] - 1
+    for j in range(8):
+        tu = math.floor(a * float(u0 + j) + ru)
+        tv = math.floor(c * float(u0 + j) + rv)
+        ok = ((occupied >> j) & 1 == 1) & (u0 + j < width) & (tu >= 0) & (tu < out_w) \
+            & (tv >= 0) & (tv < out_h)
+        held[sink + ok * (tv * out_w + tu - sink)] = 255
 
 
 @compiled
-def cover_cells(width: int, fwd: np.ndarray, row0: int, row1: int, covered: np.ndarray,
-                out_w: int) -> None:
-    """Mark the cells that source rows ``[row0, row1)`` surely claim (in place).
-
-    ``covered`` is the (H, W) output cells flattened plus a spare element; a cell
-    gets 255 when a pixel centre ``(u, v)`` maps into it more than 1e-8 px from
-    its edges. That margin is far above the float64 rounding of either way of
-    evaluating the map (here per pixel, in :func:`_claims` per cell: a few 1e-12
-    px at 32000 px), so both agree that the pixel claims the cell; a cell left
-    at 0 is tested exactly by :func:`finish_cells`.
-    """
-    sink = covered.shape[0] - 1
-    out_h = sink // out_w
-    a, c = fwd[0, 0], fwd[1, 0]
-    for v in range(row0, row1):
-        ru = fwd[0, 1] * float(v) + (fwd[0, 2] + 0.5 + 1e-9)
-        rv = fwd[1, 1] * float(v) + (fwd[1, 2] + 0.5 + 1e-9)
-        for u in range(width):
-            x = a * float(u) + ru
-            y = c * float(u) + rv
-            tu = math.floor(x)
-            tv = math.floor(y)
-            fu = x - tu
-            fv = y - tv
-            ok = (fu > 1e-8) & (fu < 1.0 - 1e-8) & (fv > 1e-8) & (fv < 1.0 - 1e-8) \
-                & (tu >= 0) & (tu < out_w) & (tv >= 0) & (tv < out_h)
-            covered[sink + ok * (tv * out_w + tu - sink)] = 255
-
-
-@compiled
-def finish_cells(out: np.ndarray, held: np.ndarray, gray: np.ndarray, code_of_gray: np.ndarray,
-                 gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray,
-                 covered: np.ndarray, blocks: np.ndarray, row0: int, row1: int) -> None:
+def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
+                 code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
+                 inv: np.ndarray, axes: np.ndarray, holes: bool, blocks: np.ndarray, row0: int,
+                 row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
-    Held cells become occupied;
-    :data:`MARK_SOLVE` cells get the thesis rule
-    (:mod:`mapcal.warp.thesis`) unless the blocks (``blocks``, from
-    :func:`scan_source`) that hold their candidate claimers have one class besides
-    occupied; those, and the "or wall" markers, get their class when the cell
-    has a claimer, else the rule (a hole: bilinear). ``covered`` (flat,
-    :func:`cover_cells`) marks cells surely claimed; shape (0,): every cell is
-    (:func:`mapcal.warp.keep.covers_every_cell`). ``axes`` is ``[[offset, low,
-    high] for u, for v]`` of the candidate claimers.
+    ``out`` (H, W) is the gather with the held cells already occupied (0);
+    ``out_words`` the same buffer, flattened and viewed as ``uint64`` (its length
+    rounded up), read to skip eight final cells at a time. The marked cells:
+    :data:`MARK_SOLVE` cells get the thesis rule (:mod:`mapcal.warp.thesis`) unless
+    the blocks (``blocks``, from :func:`scan_source`) that hold their candidate
+    claimers have one class besides occupied; those, and the
+    "or wall" markers, are that class X, unless ``holes`` (some cells may have no
+    claimer, :func:`mapcal.warp.keep.covers_every_cell` false) and the four source
+    pixels around ``A^-1 t`` are not all X: then the cell is X if it has a claimer,
+    else the rule decides (a hole: bilinear). A hole whose four neighbours are all X
+    is X by the rule too (a convex mix of X's grays is an X gray), so the claimer
+    test runs only next to walls. ``axes`` is ``[[offset, low, high] for u, for v]``
+    of the candidate claimers.
+
+    Every step is compiled into the loop (no call): with a call on even a rare path,
+    numba's handling of the array arguments made every cell of the loop about twice as
+    slow, so a conflict is only marked :data:`MARK_CONFLICT`, for
+    :func:`resolve_conflicts`.
     """
-    width = out.shape[1]
-    holes = covered.shape[0] > 0
+    height, width = out.shape
+    flat = out.reshape(-1)
+    gray_h, gray_w = gray.shape
+    low_mark = np.uint64(MARK_SOLVE) * _ONES
+    high_mark = np.uint64(MARK_UNKNOWN_OR_WALL) * _ONES
     for tv in range(row0, row1):
-        for tu in range(width):
-            if held[tv, tu]:
-                out[tv, tu] = _OCCUPIED
+        base = tv * width
+        i = base
+        stop = base + width
+        while i < stop:
+            if (i & 7) == 0 and i + 8 <= stop \
+                    and _bytes_within(out_words[i >> 3], low_mark, high_mark) == np.uint64(0):
+                i += 8   # eight final cells
                 continue
-            mark = out[tv, tu]
+            mark = flat[i]
+            if mark < MARK_SOLVE or mark > MARK_UNKNOWN_OR_WALL:
+                i += 1
+                continue
+            tu = i - base
             if mark == MARK_SOLVE:   # the gather's window was wide: look at the claimers' blocks
                 near = _claimer_blocks(float(tu), float(tv), blocks, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
-                if not near & BIT_OUTSIDE and other == BIT_FREE:
-                    mark = MARK_FREE_OR_WALL
-                elif not near & BIT_OUTSIDE and other == BIT_UNKNOWN:
-                    mark = MARK_UNKNOWN_OR_WALL
-            if mark == MARK_SOLVE or (mark <= MARK_UNKNOWN_OR_WALL and holes
-                                      and not covered[tv * width + tu]
-                                      and not _has_claimer(float(tu), float(tv), gray, fwd,
-                                                           inv, axes)):
-                out[tv, tu] = _thesis_cell(out.shape[0], width, tu, tv, gray, code_of_gray,
-                                           gray_of_gray, fwd, inv, axes)
-            elif mark == MARK_FREE_OR_WALL:
-                out[tv, tu] = _FREE
-            elif mark == MARK_UNKNOWN_OR_WALL:
-                out[tv, tu] = _UNKNOWN
+                if near & BIT_OUTSIDE or (other != BIT_FREE and other != BIT_UNKNOWN):
+                    flat[i] = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
+                                           axes)
+                    i += 1
+                    continue
+                mark = MARK_FREE_OR_WALL if other == BIT_FREE else MARK_UNKNOWN_OR_WALL
+            code = CODE_FREE if mark == MARK_FREE_OR_WALL else CODE_UNKNOWN
+            value = _FREE if mark == MARK_FREE_OR_WALL else _UNKNOWN
+            if holes:   # are the four pixels around A^-1 t (edges replicated) all of class X?
+                pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+                pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+                u0, v0 = int(math.floor(pu)), int(math.floor(pv))
+                ua, ub = min(max(u0, 0), gray_w - 1), min(max(u0 + 1, 0), gray_w - 1)
+                va, vb = min(max(v0, 0), gray_h - 1), min(max(v0 + 1, 0), gray_h - 1)
+                if ((code_of_gray[gray[va, ua]] != code) | (code_of_gray[gray[va, ub]] != code)
+                        | (code_of_gray[gray[vb, ua]] != code)
+                        | (code_of_gray[gray[vb, ub]] != code)) \
+                        and not _has_claimer(float(tu), float(tv), gray, fwd, inv, axes):
+                    value = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
+                                         axes)
+            flat[i] = value
+            i += 1
 
 
-@compiled
+@inlined
 def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, inv: np.ndarray,
                     axes: np.ndarray) -> int:
     """OR of the class bits of the 8 x 8 blocks holding the candidate claimers of cell
@@ -303,14 +300,31 @@ def _candidates(tu: float, tv: float, height: int, width: int, fwd: np.ndarray,
             max(int(axes[1, 1]), -bv), min(int(axes[1, 2]), height - 1 - bv), du0, dv0, pu, pv)
 
 
-@compiled
-def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
-            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int, int, float, float]:
-    """Class bits (1 << code), count and gray sum of the claimers of cell (tu, tv); A^-1 t."""
+@inlined
+def _claim_classes(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray,
+                   fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray
+                   ) -> tuple[int, float, float]:
+    """Class bits (1 << code) of the claimers of cell (tu, tv) (0: none), and ``A^-1 t``."""
     height, width = gray.shape
     bu, bv, kx0, kx1, ky0, ky1, du0, dv0, pu, pv = _candidates(tu, tv, height, width, fwd, inv,
                                                                axes)
     classes = 0
+    for ky in range(ky0, ky1 + 1):
+        for kx in range(kx0, kx1 + 1):
+            du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
+            dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
+            if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
+                classes |= 1 << code_of_gray[gray[bv + ky, bu + kx]]
+    return classes, pu, pv
+
+
+@inlined
+def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
+            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int]:
+    """Count and gray sum of the claimers of cell (tu, tv)."""
+    height, width = gray.shape
+    bu, bv, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv,
+                                                             axes)
     count = 0
     total = 0
     for ky in range(ky0, ky1 + 1):
@@ -318,60 +332,87 @@ def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fw
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
             if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
-                g = gray[bv + ky, bu + kx]
-                classes |= 1 << code_of_gray[g]
                 count += 1
-                total += g
-    return classes, count, total, pu, pv
+                total += gray[bv + ky, bu + kx]
+    return count, total
 
 
-@compiled
+@inlined
 def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
                  axes: np.ndarray) -> bool:
     """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`, stopping early)."""
     height, width = gray.shape
     _, _, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv, axes)
+    found = False
     for ky in range(ky0, ky1 + 1):
         for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
-            if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
-                return True
-    return False
+            found |= math.floor(du) == 0.0 and math.floor(dv) == 0.0
+    return found
+
+
+@inlined
+def _thesis_cell(tu: int, tv: int, gray: np.ndarray, code_of_gray: np.ndarray,
+                 gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
+                 axes: np.ndarray) -> int:
+    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`), or
+    :data:`MARK_CONFLICT` for a conflict (claimers of several classes)."""
+    classes, pu, pv = _claim_classes(float(tu), float(tv), gray, code_of_gray, fwd, inv, axes)
+    if classes == 0:
+        return _hole_gray(pu, pv, gray, gray_of_gray)
+    if classes & (classes - 1):   # claimers of several classes: left to resolve_conflicts
+        return MARK_CONFLICT
+    return _OCCUPIED if classes == 2 else (_FREE if classes == 1 else _UNKNOWN)
 
 
 @compiled
-def _thesis_cell(out_h: int, out_w: int, tu: int, tv: int, gray: np.ndarray,
-                 code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                 inv: np.ndarray, axes: np.ndarray) -> int:
-    """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`)."""
+def resolve_conflicts(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
+                      code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
+                      inv: np.ndarray, axes: np.ndarray, row0: int, row1: int) -> None:
+    """The :data:`MARK_CONFLICT` cells of output rows ``[row0, row1)`` (in place; after
+    :func:`finish_cells`): the mean gray of the claimers of the 3x3 block around each
+    (the thesis rule 3). Apart from the loop of :func:`finish_cells` because a call on
+    its rare path cost that loop's every cell (numba's argument handling)."""
+    height, width = out.shape
+    flat = out.reshape(-1)
+    conflict = np.uint64(MARK_CONFLICT) * _ONES
+    for tv in range(row0, row1):
+        base = tv * width
+        i = base
+        stop = base + width
+        while i < stop:
+            if (i & 7) == 0 and i + 8 <= stop \
+                    and _bytes_within(out_words[i >> 3], conflict, conflict) == np.uint64(0):
+                i += 8
+                continue
+            if flat[i] == MARK_CONFLICT:
+                total = 0
+                number = 0
+                for dv in range(-1, 2):
+                    for du in range(-1, 2):
+                        nu, nv = i - base + du, tv + dv
+                        if 0 <= nu < width and 0 <= nv < height:
+                            n, g = _claims(float(nu), float(nv), gray, code_of_gray, fwd, inv,
+                                           axes)
+                            total += g
+                            number += n
+                flat[i] = gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
+            i += 1
+
+
+@inlined
+def _hole_gray(pu: float, pv: float, gray: np.ndarray, gray_of_gray: np.ndarray) -> int:
+    """Gray of a cell no pixel claims, ``p = A^-1 t``: bilinear inside the image's extent
+    (edges replicated), unknown outside it (the thesis rule 1)."""
     height, width = gray.shape
-    classes, _, _, pu, pv = _claims(float(tu), float(tv), gray, code_of_gray, fwd, inv, axes)
-    if classes == 1:
-        return _FREE
-    if classes == 2:
-        return _OCCUPIED
-    if classes == 4:
+    if not (-0.5 <= pu <= width - 0.5 and -0.5 <= pv <= height - 0.5):
         return _UNKNOWN
-    if classes == 0:   # a hole inside the footprint: bilinear, edges replicated
-        if not (-0.5 <= pu <= width - 0.5 and -0.5 <= pv <= height - 0.5):
-            return _UNKNOWN
-        u0, v0 = math.floor(pu), math.floor(pv)
-        wu, wv = pu - u0, pv - v0
-        ua, ub = min(max(int(u0), 0), width - 1), min(max(int(u0) + 1, 0), width - 1)
-        va, vb = min(max(int(v0), 0), height - 1), min(max(int(v0) + 1, 0), height - 1)
-        top = (1.0 - wu) * float(gray[va, ua]) + wu * float(gray[va, ub])
-        bottom = (1.0 - wu) * float(gray[vb, ua]) + wu * float(gray[vb, ub])
-        value = (1.0 - wv) * top + wv * bottom
-        return gray_of_gray[min(max(int(math.floor(value + 0.5)), 0), 255)]
-    total = 0   # a conflict: mean gray of the claimers of the 3x3 block
-    number = 0
-    for dv in range(-1, 2):
-        for du in range(-1, 2):
-            nu, nv = tu + du, tv + dv
-            if 0 <= nu < out_w and 0 <= nv < out_h:
-                _, n, s, _, _ = _claims(float(nu), float(nv), gray, code_of_gray, fwd, inv,
-                                        axes)
-                total += s
-                number += n
-    return gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
+    u0, v0 = math.floor(pu), math.floor(pv)
+    wu, wv = pu - u0, pv - v0
+    ua, ub = min(max(int(u0), 0), width - 1), min(max(int(u0) + 1, 0), width - 1)
+    va, vb = min(max(int(v0), 0), height - 1), min(max(int(v0) + 1, 0), height - 1)
+    top = (1.0 - wu) * float(gray[va, ua]) + wu * float(gray[va, ub])
+    bottom = (1.0 - wu) * float(gray[vb, ua]) + wu * float(gray[vb, ub])
+    value = (1.0 - wv) * top + wv * bottom
+    return int(gray_of_gray[min(max(int(math.floor(value + 0.5)), 0), 255)])
