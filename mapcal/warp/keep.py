@@ -13,7 +13,7 @@ the thesis rule when it has a claimer and none of them is occupied, and
 occupied by the keep rule when one is - so only the held mask decides it,
 and the thesis solver (3x3 conflict means, holes) runs only where free meets
 unknown, near the image edge, or in a cell without a claimer. The windows
-are judged on 8 x 8 pixel blocks (the class bits of each block, from the same
+are judged on 4 x 4 pixel blocks (the class bits of each block, from the same
 pass), which flags a few more cells than pixel windows would - cost, never a
 different result. Whether a cell has a claimer: below a scale of about 0.7
 always (:func:`covers_every_cell`: the parallelogram
@@ -41,7 +41,7 @@ from mapcal.warp.thesis import check_downscale, claimer_axes
 
 #: Margin on the no-hole condition (pixels), far above float64 noise.
 _HOLE_MARGIN = 1e-6
-#: Block side of the class summary (pixels): one uint64 word of 8 pixels.
+#: Side of the scan's blocks (pixels): one uint64 word of 8 pixels, 8 rows.
 _BLOCK = 8
 
 
@@ -82,9 +82,9 @@ def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, i
             list(pool.map(work, bands))
 
 
-def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int]
-         ) -> tuple[np.ndarray, np.ndarray]:
-    """Held cells and 8 x 8 block class bits of a source image, in one pass.
+def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int],
+         side: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Held cells and block class bits of a source image, in one pass.
 
     Parameters
     ----------
@@ -96,15 +96,17 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
         Forward affine map, source pixel -> output pixel (centres).
     out_shape : (int, int)
         Output shape (H, W).
+    side : {8, 4}
+        Side of the blocks of the class summary (pixels).
 
     Returns
     -------
     held : ndarray of shape out_shape, uint8
         255 where an occupied pixel's centre rounds into the cell (the cells of
         :func:`mapcal.warp.walls.wall_cells`), else 0.
-    blocks : ndarray of shape (ceil(h / 8), ceil(w / 8)), uint8
-        OR of the class bits (:mod:`mapcal.warp.kernels`) of each 8 x 8 block;
-        blocks cut by the image edge also carry the outside bit.
+    blocks : ndarray of shape (8 / side) (ceil(h / 8), ceil(w / 8)), uint8
+        OR of the class bits (:mod:`mapcal.warp.kernels`) of each side x side block;
+        blocks cut by the image edge (or beyond it) also carry the outside bit.
     """
     from mapcal.warp import kernels
 
@@ -119,19 +121,21 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
                             (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
         bits[lut == code_value] = bit
     ranges = class_ranges(lut)
-    blocks = np.zeros((-(-height // _BLOCK), padded_width // _BLOCK), np.uint8)
+    if side not in (4, 8):
+        raise ValueError(f"block side must be 4 or 8, got {side!r}")
+    per_block = _BLOCK // side
+    blocks = np.zeros((per_block * -(-height // _BLOCK), per_block * padded_width // _BLOCK),
+                      np.uint8)
     held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
     fwd = np.ascontiguousarray(matrix, dtype=np.float64)
 
     def work(band: tuple[int, int]) -> None:
         kernels.scan_source(words, width, bits, ranges, fwd, band[0], band[1], blocks,
-                            held_flat, out_shape[1])
+                            side == 4, held_flat, out_shape[1])
 
     _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
-    if padded_width != width:
-        blocks[:, -1] |= kernels.BIT_OUTSIDE
-    if height % _BLOCK:
-        blocks[-1] |= kernels.BIT_OUTSIDE
+    blocks[:, width // side:] |= kernels.BIT_OUTSIDE   # cut by the edge, or beyond it
+    blocks[height // side:] |= kernels.BIT_OUTSIDE
     return held_flat[:-1].reshape(out_shape), blocks
 
 
@@ -208,26 +212,32 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     axis_u, axis_v = claimer_axes(inverse)
     check_downscale(mat, axis_u, axis_v)
     holes = not covers_every_cell(mat)
-    held, blocks = scan(src, lut, mat, out_shape)
+    # the summary's blocks: 4 x 4 px where cells can be holes (each cell the gather leaves
+    # open may then need the hole test, and finer blocks leave fewer: 4000^2 plans at 0.9,
+    # 15-20 % faster), else 8 x 8 (a quarter of the blocks to dilate: 10-30 % faster)
+    side = 4 if holes else _BLOCK
+    held, blocks = scan(src, lut, mat, out_shape, side)
     # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
     # in blocks around the block cv2's nearest gather reads: j within ``slack`` blocks of
-    # q = (p - 3.5) / 8, so p - 8 j lies within 3.5 -+ 8 slack
+    # q = (p - c) / side (c = (side - 1) / 2), so p - side j lies within c -+ side slack
     reach = max(-axis_u.low, axis_u.high, -axis_v.low, axis_v.high) + 1
-    slack = _BLOCK * _nearest_slack()
-    pad = max(-math.floor((3.5 - slack - reach) / _BLOCK),
-              math.floor((3.5 + slack + reach) / _BLOCK))
+    slack = side * _nearest_slack()
+    centre = (side - 1) / 2.0
+    pad = max(-math.floor((centre - slack - reach) / side),
+              math.floor((centre + slack + reach) / side))
     padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                                 value=kernels.BIT_OUTSIDE)
     kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
     near = np.zeros(padded.shape, np.uint8)   # OR of the bits within reach of each block
     for bit in (kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN, kernels.BIT_OUTSIDE):
-        plane = np.bitwise_and(padded, np.uint8(bit))
-        np.bitwise_or(near, cv2.dilate(plane, kernel, borderType=cv2.BORDER_CONSTANT,
-                                       borderValue=0), out=near)
+        only_bit = (np.arange(256) & bit).astype(np.uint8)   # cv2 ops: 4x numpy's speed here
+        plane = cv2.dilate(cv2.LUT(padded, only_bit), kernel, borderType=cv2.BORDER_CONSTANT,
+                           borderValue=0)
+        cv2.bitwise_or(near, plane, dst=near)
     flags = cv2.LUT(near, _flag_table())
-    # output pixel t -> block coordinates (A^-1 t - 3.5) / 8 + pad (block centres on integers)
-    to_block = np.array([[1.0 / _BLOCK, 0.0, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
-                         [0.0, 1.0 / _BLOCK, pad - (_BLOCK - 1) / (2.0 * _BLOCK)],
+    # output pixel t -> block coordinates (A^-1 t - c) / side + pad (block centres on integers)
+    to_block = np.array([[1.0 / side, 0.0, pad - centre / side],
+                         [0.0, 1.0 / side, pad - centre / side],
                          [0.0, 0.0, 1.0]]) @ inverse
     height, width = out_shape
     out_words = np.empty(-(-height * width // 8), np.uint64)   # out, 8 cells at a time
@@ -246,7 +256,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
 
     def work(band: tuple[int, int]) -> None:
         kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes, holes,
-                             blocks, band[0], band[1])
+                             blocks, side.bit_length() - 1, band[0], band[1])
         kernels.resolve_conflicts(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
                                   band[0], band[1])
 

@@ -63,6 +63,8 @@ _LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)],
 _HIGHEST_BIT = np.array([-1] + [b.bit_length() - 1 for b in range(1, 256)], np.int64)
 _BYTE = np.uint64(0xFF)
 _HIGH = np.uint64(0x8080808080808080)
+#: The high bits of the four low bytes (pixels 0-3 of a word) and of the four high bytes.
+_LEFT, _RIGHT = np.uint64(0x0000000080808080), np.uint64(0x8080808000000000)
 _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 #: ``((x >> 7) * _GATHER) >> 56`` gathers the high bit of byte j of x into bit j.
 _GATHER = np.uint64(0x0102040810204080)
@@ -87,10 +89,18 @@ def _bytes_within(x: np.uint64, lo: np.uint64, hi: np.uint64) -> np.uint64:
     return _bytes_at_least(x, lo) & _bytes_at_least(hi, x)
 
 
+@inlined
+def _class_bits(occupied: np.uint64, free: np.uint64, unknown: np.uint64) -> int:
+    """Class bits of the pixels whose bytes have their high bit set in these masks."""
+    zero = np.uint64(0)
+    return ((occupied != zero) * BIT_OCCUPIED) | ((free != zero) * BIT_FREE) \
+        | ((unknown != zero) * BIT_UNKNOWN)
+
+
 @compiled
 def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges: np.ndarray,
-                fwd: np.ndarray, row0: int, row1: int, blocks: np.ndarray, held: np.ndarray,
-                out_w: int) -> None:
+                fwd: np.ndarray, row0: int, row1: int, blocks: np.ndarray, quarters: bool,
+                held: np.ndarray, out_w: int) -> None:
     """Block class bits and held cells of source rows ``[row0, row1)`` (in place).
 
     ``words`` is the source (its width padded to a multiple of 8 by repeating the
@@ -98,7 +108,8 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     ``ranges`` the grays ``[occupied_lo, occupied_hi, free_lo, free_hi]`` of the
     occupied and free classes (each an interval, empty when lo > hi; the other grays
     are unknown: :func:`mapcal.warp.keep.class_ranges`); ``fwd`` the 3x3 forward
-    matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the bits of each 8 x 8 block;
+    matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the bits of each 8 x 8 block, or
+    with ``quarters`` (2 ceil(h/8), 2 W8) of each 4 x 4 block;
     ``held``, the (H, W) output cells flattened plus one spare element, gets 255
     where an occupied pixel's centre rounds into a cell. Bands must start on
     multiples of 8 so that no two threads share a block row (held cells are only
@@ -127,6 +138,8 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     mixed = np.empty(n_words, np.uint64)   # per word: bits where the block differs from its
     todo = np.empty(n_words, np.int64)     # first pixel's gray (0: a block of one gray)
     occupied_words = np.empty(8 * n_words, np.int64)   # (k << 11) | (r << 8) | pixel bits
+    left = np.zeros(2, np.int64)    # bits of a block's left / right 4 x 4 quarters, top, bottom
+    right = np.zeros(2, np.int64)
     for v0 in range(row0, row1, 8):
         rows = min(8, row1 - v0)
         for r in range(rows):
@@ -139,12 +152,16 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             row = words[v0 + r]
             for k in range(n_words):
                 mixed[k] |= row[k] ^ ((first[k] & _BYTE) * _ONES)
-        block_row = blocks[v0 >> 3]
+        top = blocks[v0 >> 2] if quarters else blocks[v0 >> 3]   # quarters: 4 x 4 blocks,
+        bottom = blocks[(v0 >> 2) + 1] if quarters else top        # the band's two rows
         n_todo = 0
         n_occupied = 0
         for k in range(n_words):
             acc = bits_of_gray[first[k] & _BYTE]
-            block_row[k] = acc
+            if quarters:
+                top[2 * k] = top[2 * k + 1] = bottom[2 * k] = bottom[2 * k + 1] = acc
+            else:
+                top[k] = acc
             todo[n_todo] = k
             n_todo += mixed[k] != zero
             if acc & BIT_OCCUPIED and mixed[k] == zero:   # rare: a block of one occupied gray
@@ -153,17 +170,26 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                     n_occupied += 1
         for i in range(n_todo):
             k = todo[i]
-            acc = 0
+            left[0] = left[1] = right[0] = right[1] = 0
             for r in range(rows):
                 y = words[v0 + r, k]
                 occupied = _bytes_within(y, occupied_lo, occupied_hi)
                 free = _bytes_within(y, free_lo, free_hi)
-                acc |= ((occupied != zero) * BIT_OCCUPIED) | ((free != zero) * BIT_FREE) \
-                    | (((~(occupied | free) & _HIGH) != zero) * BIT_UNKNOWN)
+                unknown = ~(occupied | free) & _HIGH
+                if quarters:
+                    left[r >> 2] |= _class_bits(occupied & _LEFT, free & _LEFT, unknown & _LEFT)
+                    right[r >> 2] |= _class_bits(occupied & _RIGHT, free & _RIGHT,
+                                                 unknown & _RIGHT)
+                else:
+                    left[0] |= _class_bits(occupied, free, unknown)
                 occupied_words[n_occupied] = (k << 11) | (r << 8) \
                     | int(((occupied >> _U7) * _GATHER) >> _U56)
                 n_occupied += occupied != zero
-            block_row[k] = acc
+            if quarters:
+                top[2 * k], top[2 * k + 1] = left[0], right[0]
+                bottom[2 * k], bottom[2 * k + 1] = left[1], right[1]
+            else:
+                top[k] = left[0]
         for i in range(n_occupied):
             entry = occupied_words[i]
             r = (entry >> 8) & 7
@@ -193,16 +219,16 @@ def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int,
 @compiled
 def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                  code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                 inv: np.ndarray, axes: np.ndarray, holes: bool, blocks: np.ndarray, row0: int,
-                 row1: int) -> None:
+                 inv: np.ndarray, axes: np.ndarray, holes: bool, blocks: np.ndarray,
+                 shift: int, row0: int, row1: int) -> None:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
     ``out`` (H, W) is the gather with the held cells already occupied (0);
     ``out_words`` the same buffer, flattened and viewed as ``uint64`` (its length
     rounded up), read to skip eight final cells at a time. The marked cells:
     :data:`MARK_SOLVE` cells get the thesis rule (:mod:`mapcal.warp.thesis`) unless
-    the blocks (``blocks``, from :func:`scan_source`) that hold their candidate
-    claimers have one class besides occupied; those, and the
+    the blocks (``blocks``, side ``1 << shift``, from :func:`scan_source`) that hold
+    their candidate claimers have one class besides occupied; those, and the
     "or wall" markers, are that class X, unless ``holes`` (some cells may have no
     claimer, :func:`mapcal.warp.keep.covers_every_cell` false) and the four source
     pixels around ``A^-1 t`` are not all X: then the cell is X if it has a claimer,
@@ -236,7 +262,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                 continue
             tu = i - base
             if mark == MARK_SOLVE:   # the gather's window was wide: look at the claimers' blocks
-                near = _claimer_blocks(float(tu), float(tv), blocks, inv, axes)
+                near = _claimer_blocks(float(tu), float(tv), blocks, shift, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
                 if near & BIT_OUTSIDE or (other != BIT_FREE and other != BIT_UNKNOWN):
                     flat[i] = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
@@ -263,21 +289,23 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
 
 
 @inlined
-def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, inv: np.ndarray,
+def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, shift: int, inv: np.ndarray,
                     axes: np.ndarray) -> int:
-    """OR of the class bits of the 8 x 8 blocks holding the candidate claimers of cell
-    (tu, tv) (:func:`_claims`' window); :data:`BIT_OUTSIDE` when it leaves the image."""
+    """OR of the class bits of the blocks (side ``1 << shift`` pixels) holding the candidate
+    claimers of cell (tu, tv) (:func:`_claims`' window); :data:`BIT_OUTSIDE` when it
+    leaves the image."""
     pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
     u0 = int(math.floor(pu + axes[0, 0]) + axes[0, 1])
     u1 = int(math.floor(pu + axes[0, 0]) + axes[0, 2])
     v0 = int(math.floor(pv + axes[1, 0]) + axes[1, 1])
     v1 = int(math.floor(pv + axes[1, 0]) + axes[1, 2])
-    if u0 < 0 or v0 < 0 or (u1 >> 3) >= blocks.shape[1] or (v1 >> 3) >= blocks.shape[0]:
+    if u0 < 0 or v0 < 0 or (u1 >> shift) >= blocks.shape[1] \
+            or (v1 >> shift) >= blocks.shape[0]:
         return BIT_OUTSIDE
     bits = 0
-    for bv in range(v0 >> 3, (v1 >> 3) + 1):
-        for bu in range(u0 >> 3, (u1 >> 3) + 1):
+    for bv in range(v0 >> shift, (v1 >> shift) + 1):
+        for bu in range(u0 >> shift, (u1 >> shift) + 1):
             bits |= blocks[bv, bu]
     return bits
 

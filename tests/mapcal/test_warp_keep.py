@@ -126,23 +126,30 @@ def test_held_mask_equals_wall_cells_on_strided_input():
 def test_scan_matches_a_literal_pass_on_any_grays_and_thresholds(h, w, occupied, free, negate,
                                                                  seed, uniform):
     # every gray 0..255 and any thresholds: the word-wise class comparisons of the scan
-    # against the class table applied pixel by pixel (blocks: OR of 1 << code per 8 x 8)
+    # against the class table applied pixel by pixel (blocks: OR of 1 << code per 8 x 8 or
+    # 4 x 4 block)
     rng = np.random.default_rng(seed)
     gray = rng.integers(0, 256, (h, w), dtype=np.uint8)
     gray[rng.random((h, w)) < uniform] = rng.integers(0, 256, dtype=np.uint8)
     lut = code_lut(occupied, free, negate)
     mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.3, 0.45, 1.0]) @ rotation_about_centre(
         gray.shape, float(rng.uniform(-3.0, 3.0))))
-    held, blocks = scan(gray, lut, mat, out_shape)
-    assert np.array_equal(held == 255, wall_cells(lut[gray], mat, out_shape))
     bit = np.array([kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN], np.uint8)
     code = np.full((-(-h // 8) * 8, -(-w // 8) * 8), 255, np.int64)
     code[:h, :w] = lut[gray]
-    for bv in range(blocks.shape[0]):
-        for bu in range(blocks.shape[1]):
-            cell = code[8 * bv:8 * bv + 8, 8 * bu:8 * bu + 8]
-            expected = np.bitwise_or.reduce(bit[cell[cell != 255]])
-            assert blocks[bv, bu] & ~np.uint8(kernels.BIT_OUTSIDE) == expected, (bv, bu)
+    for side in (8, 4):
+        held, blocks = scan(gray, lut, mat, out_shape, side)
+        assert np.array_equal(held == 255, wall_cells(lut[gray], mat, out_shape))
+        assert blocks.shape == (8 // side * -(-h // 8), 8 // side * -(-w // 8))
+        for bv in range(blocks.shape[0]):
+            for bu in range(blocks.shape[1]):
+                cell = code[side * bv:side * bv + side, side * bu:side * bu + side]
+                cut = bool(np.any(cell == 255))   # cut by the image edge, or beyond it
+                assert bool(blocks[bv, bu] & kernels.BIT_OUTSIDE) == cut, (side, bv, bu)
+                if not cell.size or np.all(cell == 255):
+                    continue
+                expected = np.bitwise_or.reduce(bit[cell[cell != 255]])
+                assert blocks[bv, bu] & ~np.uint8(kernels.BIT_OUTSIDE) == expected, (side, bv, bu)
     ranges = class_ranges(lut)
     for code_value, (lo, hi) in ((1, ranges[:2]), (0, ranges[2:])):
         assert np.array_equal(np.flatnonzero(lut == code_value), np.arange(lo, hi + 1))
