@@ -78,8 +78,14 @@ def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, i
         for band in bands:
             work(band)
     else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(work, bands))
+        list(_pool(workers).map(work, bands))
+
+
+@functools.cache
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """The threads of :func:`_run_bands`, kept for the process: starting them anew cost
+    1-2 ms per warp, a sixth of a strong shrink's whole warp at 4000^2."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="mapcal-warp")
 
 
 def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int],
@@ -163,6 +169,20 @@ def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
     return held
 
 
+def _or_within(bits: np.ndarray, reach: int) -> np.ndarray:
+    """OR of ``bits`` over the (2 reach + 1)^2 window around each element (0 beyond the
+    array): separable, 4 reach shifted ORs."""
+    rows = bits.copy()
+    for d in range(1, reach + 1):
+        rows[:, d:] |= bits[:, :-d]
+        rows[:, :-d] |= bits[:, d:]
+    out = rows.copy()
+    for d in range(1, reach + 1):
+        out[d:] |= rows[:-d]
+        out[:-d] |= rows[d:]
+    return out
+
+
 @functools.cache
 def _nearest_slack() -> float:
     """How far (in source pixels) cv2's INTER_NEAREST warpAffine strays from the exact
@@ -213,8 +233,8 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     check_downscale(mat, axis_u, axis_v)
     holes = not covers_every_cell(mat)
     # the summary's blocks: 4 x 4 px where cells can be holes (each cell the gather leaves
-    # open may then need the hole test, and finer blocks leave fewer: 4000^2 plans at 0.9,
-    # 15-20 % faster), else 8 x 8 (a quarter of the blocks to dilate: 10-30 % faster)
+    # open may then need the hole test, and finer blocks leave fewer: 4000^2 plans at 0.8
+    # and 0.9, 15-22 % faster), else 8 x 8 (a quarter of the blocks: 0-20 % faster)
     side = 4 if holes else _BLOCK
     held, blocks = scan(src, lut, mat, out_shape, side)
     # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
@@ -227,14 +247,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
               math.floor((centre + slack + reach) / side))
     padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                                 value=kernels.BIT_OUTSIDE)
-    kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
-    near = np.zeros(padded.shape, np.uint8)   # OR of the bits within reach of each block
-    for bit in (kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN, kernels.BIT_OUTSIDE):
-        only_bit = (np.arange(256) & bit).astype(np.uint8)   # cv2 ops: 4x numpy's speed here
-        plane = cv2.dilate(cv2.LUT(padded, only_bit), kernel, borderType=cv2.BORDER_CONSTANT,
-                           borderValue=0)
-        cv2.bitwise_or(near, plane, dst=near)
-    flags = cv2.LUT(near, _flag_table())
+    flags = cv2.LUT(_or_within(padded, pad), _flag_table())
     # output pixel t -> block coordinates (A^-1 t - c) / side + pad (block centres on integers)
     to_block = np.array([[1.0 / side, 0.0, pad - centre / side],
                          [0.0, 1.0 / side, pad - centre / side],

@@ -13,7 +13,8 @@ released so that row bands run on the threads cv2 uses) make one pass instead:
   ``uint64`` word; a block or word of one gray, the common case on paper and
   in free space, costs one table look-up, a mixed word is classified by
   byte-wise comparisons within the word), ORs the class bits of every 8 x 8
-  block and scatters every occupied pixel to the cell its centre rounds into
+  block (or of its 4 x 4 quarters) and scatters every occupied pixel to the cell
+  its centre rounds into
   (the keep rule's "held" cells, same arithmetic as
   :func:`mapcal.warp.walls.held_cell_indices`).
 - :func:`finish_cells` and :func:`resolve_conflicts` resolve the output cells
@@ -204,10 +205,23 @@ def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int,
 
     ``held`` is the (out_h, out_w) output cells flattened plus a spare element, the
     sink of the stores of the pixels left out (not occupied, past the image's
-    ``width``, or mapped off the output): eight stores, no branch. The cell of pixel
-    u is ``floor(a u + ru), floor(c u + rv)``.
+    ``width``, or mapped off the output). The cell of pixel u, ``floor(a u + ru),
+    floor(c u + rv)``, is monotone in u along each axis (float rounding is monotone),
+    so when the first and the last occupied pixel fall in one cell all the pixels
+    between do too: one store (most words when shrinking strongly); else eight, with
+    no branch.
     """
     sink = held.shape[0] - 1
+    lo = _LOWEST_BIT[occupied]
+    hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
+    tu0 = math.floor(a * float(u0 + lo) + ru)
+    tv0 = math.floor(c * float(u0 + lo) + rv)
+    tu1 = math.floor(a * float(u0 + hi) + ru)
+    tv1 = math.floor(c * float(u0 + hi) + rv)
+    if tu0 == tu1 and tv0 == tv1:
+        ok = (hi >= lo) & (tu0 >= 0) & (tu0 < out_w) & (tv0 >= 0) & (tv0 < out_h)
+        held[sink + ok * (tv0 * out_w + tu0 - sink)] = 255
+        return
     for j in range(8):
         tu = math.floor(a * float(u0 + j) + ru)
         tv = math.floor(c * float(u0 + j) + rv)

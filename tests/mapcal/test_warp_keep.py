@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mapcal.warp import code_lut, enlarged_canvas, kernels, rotation_about_centre, wall_cells, warp_map
-from mapcal.warp.keep import class_ranges, covers_every_cell, held_mask, scan
+from mapcal.warp.keep import _or_within, class_ranges, covers_every_cell, held_mask, scan
 
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
 
@@ -170,3 +170,16 @@ def test_covers_every_cell_holds_a_pixel_centre_in_every_cell(scale, angle, expe
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
     inner = (pu > 3) & (pu < 196) & (pv > 3) & (pv < 196)   # away from the footprint's edge
     assert claimed[inner].all() == expected   # and where it says no, some cell lacks one
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(h=st.integers(1, 30), w=st.integers(1, 30), reach=st.integers(0, 4),
+       seed=st.integers(0, 2**31))
+def test_or_within_is_the_or_of_each_bit_dilated(h, w, reach, seed):
+    # the summary's window OR against cv2's dilation of each bit plane (0 beyond the array)
+    bits = np.random.default_rng(seed).integers(0, 16, (h, w)).astype(np.uint8)
+    kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
+    expected = np.zeros_like(bits)
+    for bit in (1, 2, 4, 8):
+        expected |= cv2.dilate(bits & bit, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    assert np.array_equal(_or_within(bits, reach), expected)
