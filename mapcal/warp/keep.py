@@ -102,8 +102,8 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
         Forward affine map, source pixel -> output pixel (centres).
     out_shape : (int, int)
         Output shape (H, W).
-    side : {8, 4}
-        Side of the blocks of the class summary (pixels).
+    side : {8, 4, 0}
+        Side of the blocks of the class summary (pixels); 0: no summary.
 
     Returns
     -------
@@ -113,6 +113,7 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     blocks : ndarray of shape (8 / side) (ceil(h / 8), ceil(w / 8)), uint8
         OR of the class bits (:mod:`mapcal.warp.kernels`) of each side x side block;
         blocks cut by the image edge (or beyond it) also carry the outside bit.
+        Shape (0, 0) for ``side=0``.
     """
     from mapcal.warp import kernels
 
@@ -127,9 +128,9 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
                             (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
         bits[lut == code_value] = bit
     ranges = class_ranges(lut)
-    if side not in (4, 8):
-        raise ValueError(f"block side must be 4 or 8, got {side!r}")
-    per_block = _BLOCK // side
+    if side not in (0, 4, 8):
+        raise ValueError(f"block side must be 4, 8 or 0, got {side!r}")
+    per_block = _BLOCK // side if side else 0
     blocks = np.zeros((per_block * -(-height // _BLOCK), per_block * padded_width // _BLOCK),
                       np.uint8)
     held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
@@ -140,8 +141,9 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
                             side == 4, held_flat, out_shape[1])
 
     _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
-    blocks[:, width // side:] |= kernels.BIT_OUTSIDE   # cut by the edge, or beyond it
-    blocks[height // side:] |= kernels.BIT_OUTSIDE
+    if side:
+        blocks[:, width // side:] |= kernels.BIT_OUTSIDE   # cut by the edge, or beyond it
+        blocks[height // side:] |= kernels.BIT_OUTSIDE
     return held_flat[:-1].reshape(out_shape), blocks
 
 
@@ -165,7 +167,7 @@ def class_ranges(lut: np.ndarray) -> np.ndarray:
 def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
               out_shape: tuple[int, int]) -> np.ndarray:
     """Held cells as 0 / 255 (uint8): ``cv2.subtract(image, held)`` writes them as occupied."""
-    held, _ = scan(src, lut, matrix, out_shape)
+    held, _ = scan(src, lut, matrix, out_shape, side=0)
     return held
 
 

@@ -110,7 +110,8 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     occupied and free classes (each an interval, empty when lo > hi; the other grays
     are unknown: :func:`mapcal.warp.keep.class_ranges`); ``fwd`` the 3x3 forward
     matrix; ``blocks`` (ceil(h/8), W8) gets the OR of the bits of each 8 x 8 block, or
-    with ``quarters`` (2 ceil(h/8), 2 W8) of each 4 x 4 block;
+    with ``quarters`` (2 ceil(h/8), 2 W8) of each 4 x 4 block (shape (0, 0): no
+    summary, only the held cells);
     ``held``, the (H, W) output cells flattened plus one spare element, gets 255
     where an occupied pixel's centre rounds into a cell. Bands must start on
     multiples of 8 so that no two threads share a block row (held cells are only
@@ -125,6 +126,7 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     mispredicted about every other time, which cost more than the arithmetic.
     """
     n_words = words.shape[1]
+    summary = blocks.shape[0] > 0
     out_h = (held.shape[0] - 1) // out_w
     a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
@@ -153,15 +155,16 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             row = words[v0 + r]
             for k in range(n_words):
                 mixed[k] |= row[k] ^ ((first[k] & _BYTE) * _ONES)
-        top = blocks[v0 >> 2] if quarters else blocks[v0 >> 3]   # quarters: 4 x 4 blocks,
-        bottom = blocks[(v0 >> 2) + 1] if quarters else top        # the band's two rows
+        if summary:
+            top = blocks[v0 >> 2] if quarters else blocks[v0 >> 3]   # quarters: 4 x 4 blocks,
+            bottom = blocks[(v0 >> 2) + 1] if quarters else top        # the band's two rows
         n_todo = 0
         n_occupied = 0
         for k in range(n_words):
             acc = bits_of_gray[first[k] & _BYTE]
-            if quarters:
+            if summary and quarters:
                 top[2 * k] = top[2 * k + 1] = bottom[2 * k] = bottom[2 * k + 1] = acc
-            else:
+            elif summary:
                 top[k] = acc
             todo[n_todo] = k
             n_todo += mixed[k] != zero
@@ -175,21 +178,22 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             for r in range(rows):
                 y = words[v0 + r, k]
                 occupied = _bytes_within(y, occupied_lo, occupied_hi)
-                free = _bytes_within(y, free_lo, free_hi)
-                unknown = ~(occupied | free) & _HIGH
-                if quarters:
+                if summary and quarters:
+                    free = _bytes_within(y, free_lo, free_hi)
+                    unknown = ~(occupied | free) & _HIGH
                     left[r >> 2] |= _class_bits(occupied & _LEFT, free & _LEFT, unknown & _LEFT)
                     right[r >> 2] |= _class_bits(occupied & _RIGHT, free & _RIGHT,
                                                  unknown & _RIGHT)
-                else:
-                    left[0] |= _class_bits(occupied, free, unknown)
+                elif summary:
+                    free = _bytes_within(y, free_lo, free_hi)
+                    left[0] |= _class_bits(occupied, free, ~(occupied | free) & _HIGH)
                 occupied_words[n_occupied] = (k << 11) | (r << 8) \
                     | int(((occupied >> _U7) * _GATHER) >> _U56)
                 n_occupied += occupied != zero
-            if quarters:
+            if summary and quarters:
                 top[2 * k], top[2 * k + 1] = left[0], right[0]
                 bottom[2 * k], bottom[2 * k + 1] = left[1], right[1]
-            else:
+            elif summary:
                 top[k] = left[0]
         for i in range(n_occupied):
             entry = occupied_words[i]

@@ -137,9 +137,12 @@ def test_scan_matches_a_literal_pass_on_any_grays_and_thresholds(h, w, occupied,
     bit = np.array([kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN], np.uint8)
     code = np.full((-(-h // 8) * 8, -(-w // 8) * 8), 255, np.int64)
     code[:h, :w] = lut[gray]
-    for side in (8, 4):
+    for side in (8, 4, 0):
         held, blocks = scan(gray, lut, mat, out_shape, side)
         assert np.array_equal(held == 255, wall_cells(lut[gray], mat, out_shape))
+        if side == 0:   # held cells only
+            assert blocks.size == 0
+            continue
         assert blocks.shape == (8 // side * -(-h // 8), 8 // side * -(-w // 8))
         for bv in range(blocks.shape[0]):
             for bu in range(blocks.shape[1]):
