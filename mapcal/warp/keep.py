@@ -43,6 +43,8 @@ from mapcal.warp.thesis import check_downscale, claimer_axes
 _HOLE_MARGIN = 1e-6
 #: Side of the scan's blocks (pixels): one uint64 word of 8 pixels, 8 rows.
 _BLOCK = 8
+#: Conflict cells finish_cells lists per band (more are found by a pass over the band).
+_CONFLICTS_LISTED = 1 << 16
 
 
 def shrinks(matrix: np.ndarray) -> bool:
@@ -270,10 +272,14 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
 
     def work(band: tuple[int, int]) -> None:
-        kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes, holes,
-                             blocks, side.bit_length() - 1, band[0], band[1])
-        kernels.resolve_conflicts(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
-                                  band[0], band[1])
+        listed = np.empty(_CONFLICTS_LISTED, np.int64)
+        found = kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
+                                     holes, blocks, side.bit_length() - 1, listed, band[0],
+                                     band[1])
+        if found > listed.size:   # more than the list holds: find them in the band
+            band_cells = out[band[0]:band[1]].reshape(-1)
+            listed = np.flatnonzero(band_cells == kernels.MARK_CONFLICT) + band[0] * width
+        kernels.resolve_conflicts(out, listed[:found], gray, lut, gray_of_gray, fwd, inv, axes)
 
     cv2.subtract(out, held, dst=out)   # held cells (255) become occupied (0)
     _run_bands(work, _bands(height, max(1, -(-height // 16))))

@@ -238,8 +238,11 @@ def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int,
 def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                  code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
                  inv: np.ndarray, axes: np.ndarray, holes: bool, blocks: np.ndarray,
-                 shift: int, row0: int, row1: int) -> None:
+                 shift: int, conflicts: np.ndarray, row0: int, row1: int) -> int:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
+
+    Returns the number of :data:`MARK_CONFLICT` cells left; ``conflicts`` gets their
+    flat indices (all of them when the number is at most its length).
 
     ``out`` (H, W) is the gather with the held cells already occupied (0);
     ``out_words`` the same buffer, flattened and viewed as ``uint64`` (its length
@@ -263,6 +266,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     height, width = out.shape
     flat = out.reshape(-1)
     gray_h, gray_w = gray.shape
+    n_conflicts = 0
     low_mark = np.uint64(MARK_SOLVE) * _ONES
     high_mark = np.uint64(MARK_UNKNOWN_OR_WALL) * _ONES
     for tv in range(row0, row1):
@@ -283,8 +287,12 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                 near = _claimer_blocks(float(tu), float(tv), blocks, shift, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
                 if near & BIT_OUTSIDE or (other != BIT_FREE and other != BIT_UNKNOWN):
-                    flat[i] = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
-                                           axes)
+                    value = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
+                                         axes)
+                    flat[i] = value
+                    if value == MARK_CONFLICT:   # listed while the list has room
+                        conflicts[min(n_conflicts, conflicts.shape[0] - 1)] = i
+                        n_conflicts += 1
                     i += 1
                     continue
                 mark = MARK_FREE_OR_WALL if other == BIT_FREE else MARK_UNKNOWN_OR_WALL
@@ -304,6 +312,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                                          axes)
             flat[i] = value
             i += 1
+    return n_conflicts
 
 
 @inlined
@@ -413,38 +422,30 @@ def _thesis_cell(tu: int, tv: int, gray: np.ndarray, code_of_gray: np.ndarray,
 
 
 @compiled
-def resolve_conflicts(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
+def resolve_conflicts(out: np.ndarray, cells: np.ndarray, gray: np.ndarray,
                       code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                      inv: np.ndarray, axes: np.ndarray, row0: int, row1: int) -> None:
-    """The :data:`MARK_CONFLICT` cells of output rows ``[row0, row1)`` (in place; after
+                      inv: np.ndarray, axes: np.ndarray) -> None:
+    """The :data:`MARK_CONFLICT` cells (flat indices ``cells``) of ``out`` (in place; after
     :func:`finish_cells`): the mean gray of the claimers of the 3x3 block around each
     (the thesis rule 3). Apart from the loop of :func:`finish_cells` because a call on
     its rare path cost that loop's every cell (numba's argument handling)."""
     height, width = out.shape
     flat = out.reshape(-1)
-    conflict = np.uint64(MARK_CONFLICT) * _ONES
-    for tv in range(row0, row1):
-        base = tv * width
-        i = base
-        stop = base + width
-        while i < stop:
-            if (i & 7) == 0 and i + 8 <= stop \
-                    and _bytes_within(out_words[i >> 3], conflict, conflict) == np.uint64(0):
-                i += 8
-                continue
-            if flat[i] == MARK_CONFLICT:
-                total = 0
-                number = 0
-                for dv in range(-1, 2):
-                    for du in range(-1, 2):
-                        nu, nv = i - base + du, tv + dv
-                        if 0 <= nu < width and 0 <= nv < height:
-                            n, g = _claims(float(nu), float(nv), gray, code_of_gray, fwd, inv,
-                                           axes)
-                            total += g
-                            number += n
-                flat[i] = gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
-            i += 1
+    for n in range(cells.shape[0]):
+        i = cells[n]
+        tv = i // width
+        tu = i - tv * width
+        total = 0
+        number = 0
+        for dv in range(-1, 2):
+            for du in range(-1, 2):
+                nu, nv = tu + du, tv + dv
+                if 0 <= nu < width and 0 <= nv < height:
+                    count, gray_sum = _claims(float(nu), float(nv), gray, code_of_gray, fwd,
+                                              inv, axes)
+                    total += gray_sum
+                    number += count
+        flat[i] = gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
 
 
 @inlined

@@ -18,7 +18,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mapcal.warp import code_lut, enlarged_canvas, kernels, rotation_about_centre, wall_cells, warp_map
+from mapcal.warp import code_lut, enlarged_canvas, keep, kernels, rotation_about_centre, wall_cells, warp_map
 from mapcal.warp.keep import _or_within, class_ranges, covers_every_cell, held_mask, scan
 
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
@@ -186,3 +186,16 @@ def test_or_within_is_the_or_of_each_bit_dilated(h, w, reach, seed):
     for bit in (1, 2, 4, 8):
         expected |= cv2.dilate(bits & bit, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
     assert np.array_equal(_or_within(bits, reach), expected)
+
+
+@pytest.mark.parametrize("listed", [0, 1, 3])
+def test_conflicts_beyond_the_list_are_found_by_a_pass_over_the_band(monkeypatch, listed):
+    # finish_cells lists the conflict cells it leaves while its list has room; past that the
+    # band is searched for them: a list of 0-3 entries must give the same image
+    gray = random_plan(60, 80, 7)
+    gray[20:40, 10:70] = 205   # unknown next to free: conflicts
+    mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.45, 0.45, 1.0])
+                                     @ rotation_about_centre(gray.shape, 0.4))
+    expected = warp_map(gray, mat, out_shape, engine="numpy")
+    monkeypatch.setattr(keep, "_CONFLICTS_LISTED", listed)
+    assert np.array_equal(warp_map(gray, mat, out_shape, engine="compiled"), expected)
