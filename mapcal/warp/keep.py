@@ -270,16 +270,17 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     gray_of_gray = np.ascontiguousarray(CODE_TO_GRAY[lut])
     fwd = np.ascontiguousarray(mat, dtype=np.float64)
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
+    ranges = class_ranges(lut)
 
     def work(band: tuple[int, int]) -> None:
         listed = np.empty(_CONFLICTS_LISTED, np.int64)
         found = kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
-                                     holes, blocks, side.bit_length() - 1, listed, band[0],
-                                     band[1])
+                                     holes, blocks, side.bit_length() - 1, ranges, listed,
+                                     band[0], band[1])
         if found > listed.size:   # more than the list holds: find them in the band
             band_cells = out[band[0]:band[1]].reshape(-1)
             listed = np.flatnonzero(band_cells == kernels.MARK_CONFLICT) + band[0] * width
-        kernels.resolve_conflicts(out, listed[:found], gray, lut, gray_of_gray, fwd, inv, axes)
+        kernels.resolve_conflicts(out, listed[:found], gray, gray_of_gray, fwd, inv, axes)
 
     cv2.subtract(out, held, dst=out)   # held cells (255) become occupied (0)
     _run_bands(work, _bands(height, max(1, -(-height // 16))))

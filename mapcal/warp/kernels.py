@@ -58,6 +58,8 @@ BIT_FREE, BIT_OCCUPIED, BIT_UNKNOWN, BIT_OUTSIDE = 1, 2, 4, 8
 #: and the mark :func:`finish_cells` leaves on a conflict for :func:`resolve_conflicts`.
 MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL, MARK_CONFLICT = 1, 2, 3, 4
 _OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
+#: Candidates per row from which :func:`_claim_classes` tests them without a branch.
+_BRANCH_FREE_FROM = 4
 _ONES = np.uint64(0x0101010101010101)
 #: Lowest and highest set bit of each byte (8 for 0), tables instead of branches.
 _LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)], np.int64)
@@ -238,7 +240,8 @@ def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int,
 def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                  code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
                  inv: np.ndarray, axes: np.ndarray, holes: bool, blocks: np.ndarray,
-                 shift: int, conflicts: np.ndarray, row0: int, row1: int) -> int:
+                 shift: int, ranges: np.ndarray, conflicts: np.ndarray, row0: int,
+                 row1: int) -> int:
     """Final gray of output rows ``[row0, row1)`` of the block gather ``out`` (in place).
 
     Returns the number of :data:`MARK_CONFLICT` cells left; ``conflicts`` gets their
@@ -287,11 +290,12 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                 near = _claimer_blocks(float(tu), float(tv), blocks, shift, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
                 if near & BIT_OUTSIDE or (other != BIT_FREE and other != BIT_UNKNOWN):
-                    value = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
+                    value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
                                          axes)
                     flat[i] = value
                     if value == MARK_CONFLICT:   # listed while the list has room
-                        conflicts[min(n_conflicts, conflicts.shape[0] - 1)] = i
+                        if n_conflicts < conflicts.shape[0]:
+                            conflicts[n_conflicts] = i
                         n_conflicts += 1
                     i += 1
                     continue
@@ -308,7 +312,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                         | (code_of_gray[gray[vb, ua]] != code)
                         | (code_of_gray[gray[vb, ub]] != code)) \
                         and not _has_claimer(float(tu), float(tv), gray, fwd, inv, axes):
-                    value = _thesis_cell(tu, tv, gray, code_of_gray, gray_of_gray, fwd, inv,
+                    value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
                                          axes)
             flat[i] = value
             i += 1
@@ -356,26 +360,48 @@ def _candidates(tu: float, tv: float, height: int, width: int, fwd: np.ndarray,
 
 
 @inlined
-def _claim_classes(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray,
+def _claim_classes(tu: float, tv: float, gray: np.ndarray, ranges: np.ndarray,
                    fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray
                    ) -> tuple[int, float, float]:
-    """Class bits (1 << code) of the claimers of cell (tu, tv) (0: none), and ``A^-1 t``."""
+    """Class bits (1 << code) of the claimers of cell (tu, tv) (0: none), and ``A^-1 t``.
+
+    ``ranges`` are the grays ``[occupied_lo, occupied_hi, free_lo, free_hi]``
+    (:func:`mapcal.warp.keep.class_ranges`). The claim test of :func:`_claims`
+    (``floor(d) == 0`` is ``0 <= d < 1``) and the class by comparisons; along rows of
+    :data:`_BRANCH_FREE_FROM` candidates or more without a branch (a strong shrink's
+    50-200 candidates: 1.5-2x faster than testing each; on rows of 2-3, 5-10 % slower).
+    """
     height, width = gray.shape
     bu, bv, kx0, kx1, ky0, ky1, du0, dv0, pu, pv = _candidates(tu, tv, height, width, fwd, inv,
                                                                axes)
+    occupied_lo, occupied_hi, free_lo, free_hi = ranges[0], ranges[1], ranges[2], ranges[3]
     classes = 0
     for ky in range(ky0, ky1 + 1):
+        row = gray[bv + ky]
+        along_u = fwd[0, 1] * ky
+        along_v = fwd[1, 1] * ky
+        if kx1 - kx0 < _BRANCH_FREE_FROM:   # a few candidates: test each
+            for kx in range(kx0, kx1 + 1):
+                du = du0 + (fwd[0, 0] * kx + along_u)
+                dv = dv0 + (fwd[1, 0] * kx + along_v)
+                if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0):
+                    g = row[bu + kx]
+                    classes |= BIT_OCCUPIED if (g >= occupied_lo) & (g <= occupied_hi) else (
+                        BIT_FREE if (g >= free_lo) & (g <= free_hi) else BIT_UNKNOWN)
+            continue
         for kx in range(kx0, kx1 + 1):
-            du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
-            dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
-            if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
-                classes |= 1 << code_of_gray[gray[bv + ky, bu + kx]]
+            du = du0 + (fwd[0, 0] * kx + along_u)
+            dv = dv0 + (fwd[1, 0] * kx + along_v)
+            g = row[bu + kx]
+            bit = BIT_OCCUPIED if (g >= occupied_lo) & (g <= occupied_hi) else (
+                BIT_FREE if (g >= free_lo) & (g <= free_hi) else BIT_UNKNOWN)
+            classes |= bit if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) else 0
     return classes, pu, pv
 
 
 @inlined
-def _claims(tu: float, tv: float, gray: np.ndarray, code_of_gray: np.ndarray, fwd: np.ndarray,
-            inv: np.ndarray, axes: np.ndarray) -> tuple[int, int]:
+def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
+            axes: np.ndarray) -> tuple[int, int]:
     """Count and gray sum of the claimers of cell (tu, tv)."""
     height, width = gray.shape
     bu, bv, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv,
@@ -408,12 +434,12 @@ def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: n
 
 
 @inlined
-def _thesis_cell(tu: int, tv: int, gray: np.ndarray, code_of_gray: np.ndarray,
+def _thesis_cell(tu: int, tv: int, gray: np.ndarray, ranges: np.ndarray,
                  gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
                  axes: np.ndarray) -> int:
     """The thesis rule for one output cell (see :mod:`mapcal.warp.thesis`), or
     :data:`MARK_CONFLICT` for a conflict (claimers of several classes)."""
-    classes, pu, pv = _claim_classes(float(tu), float(tv), gray, code_of_gray, fwd, inv, axes)
+    classes, pu, pv = _claim_classes(float(tu), float(tv), gray, ranges, fwd, inv, axes)
     if classes == 0:
         return _hole_gray(pu, pv, gray, gray_of_gray)
     if classes & (classes - 1):   # claimers of several classes: left to resolve_conflicts
@@ -423,8 +449,8 @@ def _thesis_cell(tu: int, tv: int, gray: np.ndarray, code_of_gray: np.ndarray,
 
 @compiled
 def resolve_conflicts(out: np.ndarray, cells: np.ndarray, gray: np.ndarray,
-                      code_of_gray: np.ndarray, gray_of_gray: np.ndarray, fwd: np.ndarray,
-                      inv: np.ndarray, axes: np.ndarray) -> None:
+                      gray_of_gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
+                      axes: np.ndarray) -> None:
     """The :data:`MARK_CONFLICT` cells (flat indices ``cells``) of ``out`` (in place; after
     :func:`finish_cells`): the mean gray of the claimers of the 3x3 block around each
     (the thesis rule 3). Apart from the loop of :func:`finish_cells` because a call on
@@ -441,8 +467,7 @@ def resolve_conflicts(out: np.ndarray, cells: np.ndarray, gray: np.ndarray,
             for du in range(-1, 2):
                 nu, nv = tu + du, tv + dv
                 if 0 <= nu < width and 0 <= nv < height:
-                    count, gray_sum = _claims(float(nu), float(nv), gray, code_of_gray, fwd,
-                                              inv, axes)
+                    count, gray_sum = _claims(float(nu), float(nv), gray, fwd, inv, axes)
                     total += gray_sum
                     number += count
         flat[i] = gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
