@@ -205,8 +205,14 @@ def _nearest_slack() -> float:
     return max(worst, 0.5) + 1.0 / 32.0
 
 
-def _flag_table() -> np.ndarray:
-    """Gather value of each OR of block class bits within a cell's reach (module docstring)."""
+def _flag_table(holes: bool) -> np.ndarray:
+    """Gather value of each OR of block class bits within a cell's reach (module docstring).
+
+    Without ``holes`` (every cell has a claimer) a cell whose reach holds one class X of
+    free / unknown besides occupied pixels is X unless held, so it gets X's gray straight
+    away (the held cells are written over it); with holes it is marked "X or wall" for
+    the hole test of :func:`mapcal.warp.kernels.finish_cells`.
+    """
     from mapcal.warp import kernels as k
 
     table = np.full(256, k.MARK_SOLVE, np.uint8)
@@ -217,9 +223,9 @@ def _flag_table() -> np.ndarray:
         wall = bool(nb & k.BIT_OCCUPIED)
         other = nb & (k.BIT_FREE | k.BIT_UNKNOWN)
         if other == k.BIT_FREE:
-            table[nb] = k.MARK_FREE_OR_WALL if wall else FREE_GRAY
+            table[nb] = k.MARK_FREE_OR_WALL if wall and holes else FREE_GRAY
         elif other == k.BIT_UNKNOWN:
-            table[nb] = k.MARK_UNKNOWN_OR_WALL if wall else UNKNOWN_GRAY
+            table[nb] = k.MARK_UNKNOWN_OR_WALL if wall and holes else UNKNOWN_GRAY
     return table
 
 
@@ -251,7 +257,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
               math.floor((centre + slack + reach) / side))
     padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
                                 value=kernels.BIT_OUTSIDE)
-    flags = cv2.LUT(_or_within(padded, pad), _flag_table())
+    flags = cv2.LUT(_or_within(padded, pad), _flag_table(holes))
     # output pixel t -> block coordinates (A^-1 t - c) / side + pad (block centres on integers)
     to_block = np.array([[1.0 / side, 0.0, pad - centre / side],
                          [0.0, 1.0 / side, pad - centre / side],
