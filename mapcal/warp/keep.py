@@ -86,8 +86,13 @@ def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, i
 @functools.cache
 def _pool(workers: int) -> ThreadPoolExecutor:
     """The threads of :func:`_run_bands`, kept for the process: starting them anew cost
-    1-2 ms per warp, a sixth of a strong shrink's whole warp at 4000^2."""
+    1-2 ms per warp, a sixth of a strong shrink's whole warp at 4000^2. A forked child
+    starts its own (the parent's threads do not exist there)."""
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="mapcal-warp")
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_pool.cache_clear)
 
 
 def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int],

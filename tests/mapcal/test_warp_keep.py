@@ -12,6 +12,10 @@ and enlarge. Hypothesis runs derandomised (the same examples every run).
 
 from __future__ import annotations
 
+import os
+import signal
+import time
+
 import cv2
 import numpy as np
 import pytest
@@ -199,3 +203,30 @@ def test_conflicts_beyond_the_list_are_found_by_a_pass_over_the_band(monkeypatch
     expected = warp_map(gray, mat, out_shape, engine="numpy")
     monkeypatch.setattr(keep, "_CONFLICTS_LISTED", listed)
     assert np.array_equal(warp_map(gray, mat, out_shape, engine="compiled"), expected)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+def test_a_forked_child_warps_on_threads_of_its_own():
+    # the band threads are kept for the process; a forked child has none of them, and a
+    # warp there must start its own instead of waiting on the parent's forever
+    gray = random_plan(64, 64, 3)
+    mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.3, 0.3, 1.0]))
+    expected = warp_map(gray, mat, out_shape, engine="compiled")   # the pool now exists
+    pid = os.fork()
+    if pid == 0:   # the child: exit 0 when the warp matches
+        code = 3
+        try:
+            if np.array_equal(warp_map(gray, mat, out_shape, engine="compiled"), expected):
+                code = 0
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            assert os.waitstatus_to_exitcode(status) == 0
+            return
+        time.sleep(0.05)
+    os.kill(pid, signal.SIGKILL)
+    os.waitpid(pid, 0)
+    pytest.fail("the warp in the forked child did not finish within 60 s")
