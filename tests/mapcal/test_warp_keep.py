@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import signal
 import time
+import warnings
 
 import cv2
 import numpy as np
@@ -212,7 +213,9 @@ def test_a_forked_child_warps_on_threads_of_its_own():
     gray = random_plan(64, 64, 3)
     mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.3, 0.3, 1.0]))
     expected = warp_map(gray, mat, out_shape, engine="compiled")   # the pool now exists
-    pid = os.fork()
+    with warnings.catch_warnings():   # Python >= 3.12 warns about forking with threads
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
     if pid == 0:   # the child: exit 0 when the warp matches
         code = 3
         try:
