@@ -85,9 +85,10 @@ def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, i
 
 @functools.cache
 def _pool(workers: int) -> ThreadPoolExecutor:
-    """The threads of :func:`_run_bands`, kept for the process: starting them anew cost
-    1-2 ms per warp, a sixth of a strong shrink's whole warp at 4000^2. A forked child
-    starts its own (the parent's threads do not exist there)."""
+    """The threads of :func:`_run_bands`, kept for the process (one pool per thread count
+    in use): starting them anew cost 1-2 ms per warp, a sixth of a strong shrink's whole
+    warp at 4000^2. A forked child starts its own (the parent's threads do not exist
+    there)."""
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="mapcal-warp")
 
 
@@ -117,7 +118,7 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     held : ndarray of shape out_shape, uint8
         255 where an occupied pixel's centre rounds into the cell (the cells of
         :func:`mapcal.warp.walls.wall_cells`), else 0.
-    blocks : ndarray of shape (8 / side) (ceil(h / 8), ceil(w / 8)), uint8
+    blocks : ndarray of shape (8 // side * ceil(h / 8), 8 // side * ceil(w / 8)), uint8
         OR of the class bits (:mod:`mapcal.warp.kernels`) of each side x side block;
         blocks cut by the image edge (or beyond it) also carry the outside bit.
         Shape (0, 0) for ``side=0``.
@@ -176,6 +177,16 @@ def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
     """Held cells as 0 / 255 (uint8): ``cv2.subtract(image, held)`` writes them as occupied."""
     held, _ = scan(src, lut, matrix, out_shape, side=0)
     return held
+
+
+def _words_of(image: np.ndarray) -> np.ndarray:
+    """The whole 8-byte words of a C-contiguous uint8 image, as a ``uint64`` view (its last
+    ``size % 8`` bytes are left out); empty if its buffer is not 8-byte aligned (numpy's
+    allocations are), and the kernels then read it cell by cell."""
+    flat = image.reshape(-1)
+    if flat.ctypes.data % 8:
+        return np.zeros(0, np.uint64)
+    return flat[:flat.size // 8 * 8].view(np.uint64)
 
 
 def _or_within(bits: np.ndarray, reach: int) -> np.ndarray:
@@ -250,7 +261,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     # the summary's blocks: 4 x 4 px where cells can be holes (each cell the gather leaves
     # open may then need the hole test, and finer blocks leave fewer: 4000^2 plans at 0.8
     # and 0.9, 15-22 % faster), else 8 x 8 (a quarter of the blocks: 0-20 % faster)
-    side = 4 if holes else _BLOCK
+    side, shift = (4, 2) if holes else (_BLOCK, 3)   # shift: log2(side)
     held, blocks = scan(src, lut, mat, out_shape, side)
     # reach (pixels) of a cell's claimers and bilinear neighbours around p = A^-1 t, and
     # in blocks around the block cv2's nearest gather reads: j within ``slack`` blocks of
@@ -268,8 +279,8 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
                          [0.0, 1.0 / side, pad - centre / side],
                          [0.0, 0.0, 1.0]]) @ inverse
     height, width = out_shape
-    out_words = np.empty(-(-height * width // 8), np.uint64)   # out, 8 cells at a time
-    out = out_words.view(np.uint8)[:height * width].reshape(height, width)
+    out = np.empty((height, width), np.uint8)
+    out_words = _words_of(out)   # the cells 8 at a time
     got = cv2.warpAffine(flags, to_block[:2], (width, height), dst=out,
                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
@@ -286,7 +297,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     def work(band: tuple[int, int]) -> None:
         listed = np.empty(_CONFLICTS_LISTED, np.int64)
         found = kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
-                                     holes, blocks, side.bit_length() - 1, ranges, listed,
+                                     holes, blocks, shift, ranges, listed,
                                      band[0], band[1])
         if found > listed.size:   # more than the list holds: find them in the band
             band_cells = out[band[0]:band[1]].reshape(-1)

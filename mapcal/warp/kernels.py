@@ -59,7 +59,7 @@ BIT_FREE, BIT_OCCUPIED, BIT_UNKNOWN, BIT_OUTSIDE = 1, 2, 4, 8
 MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL, MARK_CONFLICT = 1, 2, 3, 4
 _OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
 #: Candidates per row from which :func:`_claim_classes` tests them without a branch.
-_BRANCH_FREE_FROM = 4
+_BRANCH_FREE_FROM = 5
 _ONES = np.uint64(0x0101010101010101)
 #: Lowest and highest set bit of each byte (8 for 0), tables instead of branches.
 _LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)], np.int64)
@@ -248,8 +248,8 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     flat indices (all of them when the number is at most its length).
 
     ``out`` (H, W) is the gather with the held cells already occupied (0);
-    ``out_words`` the same buffer, flattened and viewed as ``uint64`` (its length
-    rounded up), read to skip eight final cells at a time. The marked cells:
+    ``out_words`` its whole 8-byte words viewed as ``uint64`` (empty: read cell by
+    cell), read to skip eight final cells at a time. The marked cells:
     :data:`MARK_SOLVE` cells get the thesis rule (:mod:`mapcal.warp.thesis`) unless
     the blocks (``blocks``, side ``1 << shift``, from :func:`scan_source`) that hold
     their candidate claimers have one class besides occupied; those, and the
@@ -270,6 +270,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     flat = out.reshape(-1)
     gray_h, gray_w = gray.shape
     n_conflicts = 0
+    words = out_words.shape[0] > 0
     low_mark = np.uint64(MARK_SOLVE) * _ONES
     high_mark = np.uint64(MARK_UNKNOWN_OR_WALL) * _ONES
     for tv in range(row0, row1):
@@ -277,7 +278,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
         i = base
         stop = base + width
         while i < stop:
-            if (i & 7) == 0 and i + 8 <= stop \
+            if (i & 7) == 0 and i + 8 <= stop and words \
                     and _bytes_within(out_words[i >> 3], low_mark, high_mark) == np.uint64(0):
                 i += 8   # eight final cells
                 continue
@@ -369,7 +370,7 @@ def _claim_classes(tu: float, tv: float, gray: np.ndarray, ranges: np.ndarray,
     (:func:`mapcal.warp.keep.class_ranges`). The claim test of :func:`_claims`
     (``floor(d) == 0`` is ``0 <= d < 1``) and the class by comparisons; along rows of
     :data:`_BRANCH_FREE_FROM` candidates or more without a branch (a strong shrink's
-    50-200 candidates: 1.5-2x faster than testing each; on rows of 2-3, 5-10 % slower).
+    50-200 candidates: 1.5-2x faster than testing each; on rows of 2-4, 5-10 % slower).
     """
     height, width = gray.shape
     bu, bv, kx0, kx1, ky0, ky1, du0, dv0, pu, pv = _candidates(tu, tv, height, width, fwd, inv,
@@ -380,7 +381,7 @@ def _claim_classes(tu: float, tv: float, gray: np.ndarray, ranges: np.ndarray,
         row = gray[bv + ky]
         along_u = fwd[0, 1] * ky
         along_v = fwd[1, 1] * ky
-        if kx1 - kx0 < _BRANCH_FREE_FROM:   # a few candidates: test each
+        if kx1 - kx0 + 1 < _BRANCH_FREE_FROM:   # a few candidates: test each
             for kx in range(kx0, kx1 + 1):
                 du = du0 + (fwd[0, 0] * kx + along_u)
                 dv = dv0 + (fwd[1, 0] * kx + along_v)
@@ -421,7 +422,7 @@ def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.nda
 @inlined
 def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
                  axes: np.ndarray) -> bool:
-    """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`, stopping early)."""
+    """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`)."""
     height, width = gray.shape
     _, _, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv, axes)
     found = False
@@ -444,7 +445,7 @@ def _thesis_cell(tu: int, tv: int, gray: np.ndarray, ranges: np.ndarray,
         return _hole_gray(pu, pv, gray, gray_of_gray)
     if classes & (classes - 1):   # claimers of several classes: left to resolve_conflicts
         return MARK_CONFLICT
-    return _OCCUPIED if classes == 2 else (_FREE if classes == 1 else _UNKNOWN)
+    return _OCCUPIED if classes == BIT_OCCUPIED else (_FREE if classes == BIT_FREE else _UNKNOWN)
 
 
 @compiled
