@@ -15,8 +15,8 @@ and the thesis solver (3x3 conflict means, holes) runs only where free meets
 unknown, near the image edge, or in a cell without a claimer. The windows
 are judged on 8 x 8 pixel blocks, 4 x 4 where cells can be holes (the class
 bits of each block, from the same pass), which flags more cells than pixel
-windows would - cost, never a different result. Whether a cell has a claimer: below a scale of about 0.7
-always (:func:`covers_every_cell`: the parallelogram
+windows would - cost, never a different result. Whether a cell has a claimer:
+below a scale of about 0.7 always (:func:`covers_every_cell`: the parallelogram
 ``A^-1 (t + [-1/2, 1/2)^2)`` holding a cell's claimers holds a disc of
 diameter its smaller height, and a disc of diameter over sqrt(2) always holds
 a pixel centre); above, a cell without a claimer (a hole) is X too when the

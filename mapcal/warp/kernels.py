@@ -122,10 +122,8 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     Per 8-row band, one pass along the rows finds the words whose 8 x 8 block is one
     gray (paper, free space: one table look-up for the block); a row word of the
     other blocks is classified eight bytes at a time by comparing against the class
-    intervals within the word. The row words holding occupied pixels are listed, and
-    then held eight pixels at a time (:func:`_hold_word`). Nothing in the loops over
-    mixed blocks branches on the data: on a drawn plan a branch per word would be
-    mispredicted about every other time, which cost more than the arithmetic.
+    intervals within the word, without branching on the data. The row words holding
+    occupied pixels are listed, then held (:func:`_hold_word`).
     """
     n_words = words.shape[1]
     summary = blocks.shape[0] > 0
