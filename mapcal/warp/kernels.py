@@ -304,13 +304,11 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
             if holes:   # are the four pixels around A^-1 t (edges replicated) all of class X?
                 pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
                 pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
-                u0, v0 = int(math.floor(pu)), int(math.floor(pv))
-                ua, ub = min(max(u0, 0), gray_w - 1), min(max(u0 + 1, 0), gray_w - 1)
-                va, vb = min(max(v0, 0), gray_h - 1), min(max(v0 + 1, 0), gray_h - 1)
+                ua, ub, va, vb, _, _ = _bilinear_corners(pu, pv, gray_h, gray_w)
                 if ((code_of_gray[gray[va, ua]] != code) | (code_of_gray[gray[va, ub]] != code)
                         | (code_of_gray[gray[vb, ua]] != code)
                         | (code_of_gray[gray[vb, ub]] != code)) \
-                        and not _has_claimer(float(tu), float(tv), gray, fwd, inv, axes):
+                        and _claims(float(tu), float(tv), gray, fwd, inv, axes)[0] == 0:
                     value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
                                          axes)
             flat[i] = value
@@ -359,6 +357,14 @@ def _candidates(tu: float, tv: float, height: int, width: int, fwd: np.ndarray,
 
 
 @inlined
+def _class_bit(g: int, occupied_lo: int, occupied_hi: int, free_lo: int, free_hi: int) -> int:
+    """Class bit of gray ``g`` by the class intervals (:func:`mapcal.warp.keep.class_ranges`)."""
+    if (g >= occupied_lo) & (g <= occupied_hi):
+        return BIT_OCCUPIED
+    return BIT_FREE if (g >= free_lo) & (g <= free_hi) else BIT_UNKNOWN
+
+
+@inlined
 def _claim_classes(tu: float, tv: float, gray: np.ndarray, ranges: np.ndarray,
                    fwd: np.ndarray, inv: np.ndarray, axes: np.ndarray
                    ) -> tuple[int, float, float]:
@@ -385,15 +391,13 @@ def _claim_classes(tu: float, tv: float, gray: np.ndarray, ranges: np.ndarray,
                 dv = dv0 + (fwd[1, 0] * kx + along_v)
                 if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0):
                     g = row[bu + kx]
-                    classes |= BIT_OCCUPIED if (g >= occupied_lo) & (g <= occupied_hi) else (
-                        BIT_FREE if (g >= free_lo) & (g <= free_hi) else BIT_UNKNOWN)
+                    classes |= _class_bit(g, occupied_lo, occupied_hi, free_lo, free_hi)
             continue
         for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + along_u)
             dv = dv0 + (fwd[1, 0] * kx + along_v)
             g = row[bu + kx]
-            bit = BIT_OCCUPIED if (g >= occupied_lo) & (g <= occupied_hi) else (
-                BIT_FREE if (g >= free_lo) & (g <= free_hi) else BIT_UNKNOWN)
+            bit = _class_bit(g, occupied_lo, occupied_hi, free_lo, free_hi)
             classes |= bit if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) else 0
     return classes, pu, pv
 
@@ -415,21 +419,6 @@ def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.nda
                 count += 1
                 total += gray[bv + ky, bu + kx]
     return count, total
-
-
-@inlined
-def _has_claimer(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
-                 axes: np.ndarray) -> bool:
-    """Whether a source pixel claims cell (tu, tv) (the test of :func:`_claims`)."""
-    height, width = gray.shape
-    _, _, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv, axes)
-    found = False
-    for ky in range(ky0, ky1 + 1):
-        for kx in range(kx0, kx1 + 1):
-            du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
-            dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
-            found |= math.floor(du) == 0.0 and math.floor(dv) == 0.0
-    return found
 
 
 @inlined
@@ -479,11 +468,19 @@ def _hole_gray(pu: float, pv: float, gray: np.ndarray, gray_of_gray: np.ndarray)
     height, width = gray.shape
     if not (-0.5 <= pu <= width - 0.5 and -0.5 <= pv <= height - 0.5):
         return _UNKNOWN
-    u0, v0 = math.floor(pu), math.floor(pv)
-    wu, wv = pu - u0, pv - v0
-    ua, ub = min(max(int(u0), 0), width - 1), min(max(int(u0) + 1, 0), width - 1)
-    va, vb = min(max(int(v0), 0), height - 1), min(max(int(v0) + 1, 0), height - 1)
+    ua, ub, va, vb, wu, wv = _bilinear_corners(pu, pv, height, width)
     top = (1.0 - wu) * float(gray[va, ua]) + wu * float(gray[va, ub])
     bottom = (1.0 - wu) * float(gray[vb, ua]) + wu * float(gray[vb, ub])
     value = (1.0 - wv) * top + wv * bottom
     return int(gray_of_gray[min(max(int(math.floor(value + 0.5)), 0), 255)])
+
+
+@inlined
+def _bilinear_corners(pu: float, pv: float, height: int, width: int
+                      ) -> tuple[int, int, int, int, float, float]:
+    """The columns ``ua, ub``, rows ``va, vb`` (edges replicated) and weights ``wu, wv`` of
+    the bilinear interpolation at source point ``(pu, pv)`` (the thesis' hole filling)."""
+    u0, v0 = math.floor(pu), math.floor(pv)
+    ua, ub = min(max(int(u0), 0), width - 1), min(max(int(u0) + 1, 0), width - 1)
+    va, vb = min(max(int(v0), 0), height - 1), min(max(int(v0) + 1, 0), height - 1)
+    return ua, ub, va, vb, pu - u0, pv - v0
