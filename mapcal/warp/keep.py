@@ -97,7 +97,7 @@ if hasattr(os, "register_at_fork"):
 
 
 def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[int, int],
-         side: int = 8) -> tuple[np.ndarray, np.ndarray]:
+         side: int = 8, by_block: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Held cells and block class bits of a source image, in one pass.
 
     Parameters
@@ -112,6 +112,10 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
         Output shape (H, W).
     side : {8, 4, 0}
         Side of the blocks of the class summary (pixels); 0: no summary.
+    by_block : bool, optional
+        Hold the cells of an 8 x 8 block's occupied pixels a block at a time (only
+        valid when :func:`holds_by_block`, the default then) instead of a row word at
+        a time; the same cells either way.
 
     Returns
     -------
@@ -144,15 +148,26 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
     fwd = np.ascontiguousarray(matrix, dtype=np.float64)
 
+    by_block = holds_by_block(fwd) if by_block is None else by_block
+
     def work(band: tuple[int, int]) -> None:
         kernels.scan_source(words, width, bits, ranges, fwd, band[0], band[1], blocks,
-                            side == 4, held_flat, out_shape[1])
+                            side == 4, held_flat, out_shape[1], by_block)
 
     _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
     if side:
         blocks[:, width // side:] |= kernels.BIT_OUTSIDE   # cut by the edge, or beyond it
         blocks[height // side:] |= kernels.BIT_OUTSIDE
     return held_flat[:-1].reshape(out_shape), blocks
+
+
+def holds_by_block(matrix: np.ndarray) -> bool:
+    """Whether the 64 pixel centres of any 8 x 8 source block round into at most 4 x 4
+    output cells (spread ``7 (|a| + |b|)`` under 3 cells along both output axes), so that
+    :func:`scan` can hold a block's cells as one 16-bit set: shrinking to below about
+    0.32 (0.43 without rotation)."""
+    linear = np.abs(np.asarray(matrix, dtype=float)[:2, :2])
+    return bool(7.0 * float(linear.sum(axis=1).max()) < 3.0 - _HOLE_MARGIN)
 
 
 def class_ranges(lut: np.ndarray) -> np.ndarray:

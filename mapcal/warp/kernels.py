@@ -72,6 +72,7 @@ _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 #: ``((x >> 7) * _GATHER) >> 56`` gathers the high bit of byte j of x into bit j.
 _GATHER = np.uint64(0x0102040810204080)
 _U7, _U56 = np.uint64(7), np.uint64(56)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 @inlined
@@ -103,7 +104,7 @@ def _class_bits(occupied: np.uint64, free: np.uint64, unknown: np.uint64) -> int
 @compiled
 def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges: np.ndarray,
                 fwd: np.ndarray, row0: int, row1: int, blocks: np.ndarray, quarters: bool,
-                held: np.ndarray, out_w: int) -> None:
+                held: np.ndarray, out_w: int, by_block: bool) -> None:
     """Block class bits and held cells of source rows ``[row0, row1)`` (in place).
 
     ``words`` is the source (its width padded to a multiple of 8 by repeating the
@@ -122,8 +123,10 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     Per 8-row band, one pass along the rows finds the words whose 8 x 8 block is one
     gray (paper, free space: one table look-up for the block); a row word of the
     other blocks is classified eight bytes at a time by comparing against the class
-    intervals within the word, without branching on the data. The row words holding
-    occupied pixels are listed, then held (:func:`_hold_word`).
+    intervals within the word, without branching on the data. The blocks holding
+    occupied pixels are listed with their 64 occupied bits, then held: with
+    ``by_block`` (a block's cells span at most 4 x 4 cells, :func:`mapcal.warp.keep.scan`)
+    a block at a time (:func:`_hold_block`), else a row word at a time (:func:`_hold_word`).
     """
     n_words = words.shape[1]
     summary = blocks.shape[0] > 0
@@ -140,12 +143,13 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     rv = np.empty(8)
     mixed = np.empty(n_words, np.uint64)   # per word: bits where the block differs from its
     todo = np.empty(n_words, np.int64)     # first pixel's gray (0: a block of one gray)
-    occupied_words = np.empty(8 * n_words, np.int64)   # (k << 11) | (r << 8) | pixel bits
+    occupied_blocks = np.empty(n_words, np.int64)      # k of each block with occupied pixels
+    occupied_bits = np.empty(n_words, np.uint64)       # and its pixels, byte r = row r
     left = np.zeros(2, np.int64)    # bits of a block's left / right 4 x 4 quarters, top, bottom
     right = np.zeros(2, np.int64)
     for v0 in range(row0, row1, 8):
         rows = min(8, row1 - v0)
-        for r in range(rows):
+        for r in range(8):   # the rows past row1 too (for _hold_block's corners)
             ru[r] = fwd[0, 1] * float(v0 + r) + cu
             rv[r] = fwd[1, 1] * float(v0 + r) + cv
         first = words[v0]
@@ -169,12 +173,13 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             todo[n_todo] = k
             n_todo += mixed[k] != zero
             if acc & BIT_OCCUPIED and mixed[k] == zero:   # rare: a block of one occupied gray
-                for r in range(rows):
-                    occupied_words[n_occupied] = (k << 11) | (r << 8) | 0xFF
-                    n_occupied += 1
+                occupied_blocks[n_occupied] = k
+                occupied_bits[n_occupied] = _ALL >> np.uint64(8 * (8 - rows))
+                n_occupied += 1
         for i in range(n_todo):
             k = todo[i]
             left[0] = left[1] = right[0] = right[1] = 0
+            pixels = zero
             for r in range(rows):
                 y = words[v0 + r, k]
                 occupied = _bytes_within(y, occupied_lo, occupied_hi)
@@ -187,19 +192,60 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                 elif summary:
                     free = _bytes_within(y, free_lo, free_hi)
                     left[0] |= _class_bits(occupied, free, ~(occupied | free) & _HIGH)
-                occupied_words[n_occupied] = (k << 11) | (r << 8) \
-                    | int(((occupied >> _U7) * _GATHER) >> _U56)
-                n_occupied += occupied != zero
+                pixels |= (((occupied >> _U7) * _GATHER) >> _U56) << np.uint64(8 * r)
+            occupied_blocks[n_occupied] = k
+            occupied_bits[n_occupied] = pixels
+            n_occupied += pixels != zero
             if summary and quarters:
                 top[2 * k], top[2 * k + 1] = left[0], right[0]
                 bottom[2 * k], bottom[2 * k + 1] = left[1], right[1]
             elif summary:
                 top[k] = left[0]
         for i in range(n_occupied):
-            entry = occupied_words[i]
-            r = (entry >> 8) & 7
-            _hold_word(held, out_w, out_h, 8 * (entry >> 11), entry & 0xFF, width, ru[r],
-                       rv[r], a, c)
+            u0 = 8 * occupied_blocks[i]
+            pixels = occupied_bits[i]
+            if u0 + 8 > width:   # the padding columns are not pixels
+                pixels &= _ONES * np.uint64((1 << (width - u0)) - 1)
+            if by_block:
+                _hold_block(held, out_w, out_h, u0, pixels, ru, rv, fwd)
+                continue
+            for r in range(rows):
+                row_bits = int((pixels >> np.uint64(8 * r)) & _BYTE)
+                if row_bits:
+                    _hold_word(held, out_w, out_h, u0, row_bits, width, ru[r], rv[r], a, c)
+
+
+@inlined
+def _hold_block(held: np.ndarray, out_w: int, out_h: int, u0: int, pixels: np.uint64,
+                ru: np.ndarray, rv: np.ndarray, fwd: np.ndarray) -> None:
+    """Hold the cells of the occupied pixels of the 8 x 8 block at column ``u0`` (bit
+    ``8 r + j`` of ``pixels``: pixel ``u0 + j`` of the band's row r; ``ru``, ``rv`` the
+    rows' offsets, as in :func:`_hold_word`) when its 64 pixels span at most 4 x 4 cells.
+
+    The cell of every pixel, by the same arithmetic as :func:`_hold_word`, is ORed as a
+    bit of a 4 x 4 set around the block's lowest cell (the cell index is monotone in u
+    and in v, so the lowest is at the corner the matrix's signs give), without a branch
+    on the pixels; then one store per cell of the set (1-4 when shrinking strongly,
+    instead of one per occupied row word).
+    """
+    a, b, c, d = fwd[0, 0], fwd[0, 1], fwd[1, 0], fwd[1, 1]
+    sink = held.shape[0] - 1
+    low_u = math.floor(a * float(u0 + (0 if a >= 0.0 else 7)) + ru[0 if b >= 0.0 else 7])
+    low_v = math.floor(c * float(u0 + (0 if c >= 0.0 else 7)) + rv[0 if d >= 0.0 else 7])
+    cells = 0
+    for r in range(8):
+        row_bits = int((pixels >> np.uint64(8 * r)) & _BYTE)
+        for j in range(8):
+            tu = math.floor(a * float(u0 + j) + ru[r]) - low_u
+            tv = math.floor(c * float(u0 + j) + rv[r]) - low_v
+            cells |= ((row_bits >> j) & 1) << (4 * tu + tv)
+    while cells:
+        bit = _LOWEST_BIT[cells & 0xFF] if cells & 0xFF else 8 + _LOWEST_BIT[cells >> 8]
+        cells &= cells - 1
+        tu = low_u + (bit >> 2)
+        tv = low_v + (bit & 3)
+        ok = (tu >= 0) & (tu < out_w) & (tv >= 0) & (tv < out_h)
+        held[sink + ok * (tv * out_w + tu - sink)] = 255
 
 
 @inlined
