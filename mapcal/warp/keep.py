@@ -29,8 +29,9 @@ from __future__ import annotations
 import functools
 import math
 import os
+import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 
 import cv2
 import numpy as np
@@ -74,19 +75,46 @@ def _bands(rows: int, step: int) -> list[tuple[int, int]]:
 
 
 def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, int]]) -> None:
-    """Run ``work`` on each band, on the threads cv2 would use (the kernels release the GIL)."""
+    """Run ``work`` on each band, on the threads cv2 would use (the kernels release the GIL).
+
+    One task per thread, each taking every ``workers``-th band (rows of walls spread
+    over all of them), and the calling thread runs the first: a task per band cost
+    10-20 us of hand-over each, a tenth of a strong shrink's finishing pass.
+    """
     workers = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1, len(bands)))
-    if workers == 1:
-        for band in bands:
+
+    def run(share: list[tuple[int, int]]) -> None:
+        for band in share:
             work(band)
-    else:
-        list(_pool(workers).map(work, bands))
+
+    if workers == 1:
+        run(bands)
+        return
+    others = [_pool(workers - 1).submit(run, bands[w::workers]) for w in range(1, workers)]
+    try:
+        run(bands[::workers])
+    finally:
+        wait(others)   # no kernel may still write when this returns or raises
+    for task in others:
+        task.result()
+
+
+def _conflict_list() -> np.ndarray:
+    """This thread's list for :func:`mapcal.warp.kernels.finish_cells`' conflict cells
+    (kept: allocating 512 KiB per band cost two system calls each)."""
+    listed: np.ndarray | None = getattr(_per_thread, "conflicts", None)
+    if listed is None:
+        listed = _per_thread.conflicts = np.empty(_CONFLICTS_LISTED, np.int64)
+    return listed
+
+
+_per_thread = threading.local()
 
 
 @functools.cache
 def _pool(workers: int) -> ThreadPoolExecutor:
-    """The threads of :func:`_run_bands`, kept for the process (one pool per thread count
-    in use): starting them anew cost 1-2 ms per warp, a sixth of a strong shrink's whole
+    """The helper threads of :func:`_run_bands`, kept for the process (one pool per thread
+    count in use): starting them anew cost 1-2 ms per warp, a sixth of a strong shrink's whole
     warp at 4000^2. A forked child starts its own (the parent's threads do not exist
     there)."""
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="mapcal-warp")
@@ -310,7 +338,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     ranges = class_ranges(lut)
 
     def work(band: tuple[int, int]) -> None:
-        listed = np.empty(_CONFLICTS_LISTED, np.int64)
+        listed = _conflict_list()
         found = kernels.finish_cells(out, out_words, gray, lut, gray_of_gray, fwd, inv, axes,
                                      holes, blocks, shift, ranges, listed,
                                      band[0], band[1])

@@ -58,6 +58,8 @@ BIT_FREE, BIT_OCCUPIED, BIT_UNKNOWN, BIT_OUTSIDE = 1, 2, 4, 8
 #: and the mark :func:`finish_cells` leaves on a conflict for :func:`resolve_conflicts`.
 MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL, MARK_CONFLICT = 1, 2, 3, 4
 _OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
+#: Margin (source pixels) of :func:`_footprint_side`'s tests, far above float64 noise.
+_EDGE_MARGIN = 1e-6
 #: Candidates per row from which :func:`_claim_classes` tests them without a branch.
 _BRANCH_FREE_FROM = 5
 _ONES = np.uint64(0x0101010101010101)
@@ -94,6 +96,23 @@ def _bytes_within(x: np.uint64, lo: np.uint64, hi: np.uint64) -> np.uint64:
 
 
 @inlined
+def _bytes_in(x: np.uint64, lo: np.uint64, hi: np.uint64, from_0: bool, to_255: bool
+              ) -> np.uint64:
+    """:func:`_bytes_within`, with one comparison for an interval from 0 or up to 255."""
+    if from_0:
+        return _bytes_at_least(hi, x)
+    if to_255:
+        return _bytes_at_least(x, lo)
+    return _bytes_within(x, lo, hi)
+
+
+@inlined
+def _row_byte(high_bits: np.uint64) -> np.uint64:
+    """The high bits of the eight bytes of a word gathered into one byte (bit j: byte j)."""
+    return ((high_bits >> _U7) * _GATHER) >> _U56
+
+
+@inlined
 def _class_bits(occupied: np.uint64, free: np.uint64, unknown: np.uint64) -> int:
     """Class bits of the pixels whose bytes have their high bit set in these masks."""
     zero = np.uint64(0)
@@ -123,7 +142,9 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     Per 8-row band, one pass along the rows finds the words whose 8 x 8 block is one
     gray (paper, free space: one table look-up for the block); a row word of the
     other blocks is classified eight bytes at a time by comparing against the class
-    intervals within the word, without branching on the data. The blocks holding
+    intervals within the word (one comparison for an interval from 0 or up to 255),
+    without branching on the data; a block's class bits come from its rows' class
+    masks ORed (over rows 0-3 and 4-7 for the quarters). The blocks holding
     occupied pixels are listed with their 64 occupied bits, then held: with
     ``by_block`` (a block's cells span at most 4 x 4 cells, :func:`mapcal.warp.keep.scan`)
     a block at a time (:func:`_hold_block`), else a row word at a time (:func:`_hold_word`).
@@ -145,8 +166,11 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     todo = np.empty(n_words, np.int64)     # first pixel's gray (0: a block of one gray)
     occupied_blocks = np.empty(n_words, np.int64)      # k of each block with occupied pixels
     occupied_bits = np.empty(n_words, np.uint64)       # and its pixels, byte r = row r
-    left = np.zeros(2, np.int64)    # bits of a block's left / right 4 x 4 quarters, top, bottom
-    right = np.zeros(2, np.int64)
+    # one-sided class intervals (map_server's usual: occupied from gray 0, free up to 255)
+    occupied_from_0 = (ranges[0] <= 0) & (ranges[0] <= ranges[1])
+    occupied_to_255 = (ranges[1] >= 255) & (ranges[0] <= ranges[1])
+    free_from_0 = (ranges[2] <= 0) & (ranges[2] <= ranges[3])
+    free_to_255 = (ranges[3] >= 255) & (ranges[2] <= ranges[3])
     for v0 in range(row0, row1, 8):
         rows = min(8, row1 - v0)
         for r in range(8):   # the rows past row1 too (for _hold_block's corners)
@@ -178,29 +202,45 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                 n_occupied += 1
         for i in range(n_todo):
             k = todo[i]
-            left[0] = left[1] = right[0] = right[1] = 0
             pixels = zero
-            for r in range(rows):
+            # the high bit of each byte (pixel) of each class, ORed over rows 0-3 and 4-7
+            occupied_top = free_top = unknown_top = zero
+            occupied_bottom = free_bottom = unknown_bottom = zero
+            # two loops, so that the held-only scan's stays as short (the fast warp's)
+            for r in range(0 if summary else rows):
+                occupied = _bytes_in(words[v0 + r, k], occupied_lo, occupied_hi,
+                                     occupied_from_0, occupied_to_255)
+                pixels |= _row_byte(occupied) << np.uint64(8 * r)
+            for r in range(rows if summary else 0):
                 y = words[v0 + r, k]
-                occupied = _bytes_within(y, occupied_lo, occupied_hi)
-                if summary and quarters:
-                    free = _bytes_within(y, free_lo, free_hi)
-                    unknown = ~(occupied | free) & _HIGH
-                    left[r >> 2] |= _class_bits(occupied & _LEFT, free & _LEFT, unknown & _LEFT)
-                    right[r >> 2] |= _class_bits(occupied & _RIGHT, free & _RIGHT,
-                                                 unknown & _RIGHT)
-                elif summary:
-                    free = _bytes_within(y, free_lo, free_hi)
-                    left[0] |= _class_bits(occupied, free, ~(occupied | free) & _HIGH)
-                pixels |= (((occupied >> _U7) * _GATHER) >> _U56) << np.uint64(8 * r)
+                occupied = _bytes_in(y, occupied_lo, occupied_hi, occupied_from_0,
+                                     occupied_to_255)
+                pixels |= _row_byte(occupied) << np.uint64(8 * r)
+                free = _bytes_in(y, free_lo, free_hi, free_from_0, free_to_255)
+                unknown = ~(occupied | free) & _HIGH
+                if r < 4:
+                    occupied_top |= occupied
+                    free_top |= free
+                    unknown_top |= unknown
+                else:
+                    occupied_bottom |= occupied
+                    free_bottom |= free
+                    unknown_bottom |= unknown
             occupied_blocks[n_occupied] = k
             occupied_bits[n_occupied] = pixels
             n_occupied += pixels != zero
             if summary and quarters:
-                top[2 * k], top[2 * k + 1] = left[0], right[0]
-                bottom[2 * k], bottom[2 * k + 1] = left[1], right[1]
+                top[2 * k] = _class_bits(occupied_top & _LEFT, free_top & _LEFT,
+                                         unknown_top & _LEFT)
+                top[2 * k + 1] = _class_bits(occupied_top & _RIGHT, free_top & _RIGHT,
+                                             unknown_top & _RIGHT)
+                bottom[2 * k] = _class_bits(occupied_bottom & _LEFT, free_bottom & _LEFT,
+                                            unknown_bottom & _LEFT)
+                bottom[2 * k + 1] = _class_bits(occupied_bottom & _RIGHT,
+                                                free_bottom & _RIGHT, unknown_bottom & _RIGHT)
             elif summary:
-                top[k] = left[0]
+                top[k] = _class_bits(occupied_top | occupied_bottom, free_top | free_bottom,
+                                     unknown_top | unknown_bottom)
         for i in range(n_occupied):
             u0 = 8 * occupied_blocks[i]
             pixels = occupied_bits[i]
@@ -332,9 +372,20 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                 continue
             tu = i - base
             if mark == MARK_SOLVE:   # the gather's window was wide: look at the claimers' blocks
-                near = _claimer_blocks(float(tu), float(tv), blocks, shift, inv, axes)
+                near, leaves = _claimer_blocks(float(tu), float(tv), blocks, shift, gray_h,
+                                               gray_w, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
-                if near & BIT_OUTSIDE or (other != BIT_FREE and other != BIT_UNKNOWN):
+                single = (other == BIT_FREE) | (other == BIT_UNKNOWN)
+                if leaves and not holes:   # the footprint's edge: where is the cell?
+                    where = _footprint_side(float(tu), float(tv), inv, gray_h, gray_w)
+                    if where < 0:   # no pixel can claim it: a hole (bilinear or unknown)
+                        pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+                        pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
+                        flat[i] = _hole_gray(pu, pv, gray, gray_of_gray)
+                        i += 1
+                        continue
+                    leaves = where == 0   # inside: it has a claimer, all in the image
+                if leaves or not single:
                     value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
                                          axes)
                     flat[i] = value
@@ -363,25 +414,48 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
 
 
 @inlined
-def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, shift: int, inv: np.ndarray,
-                    axes: np.ndarray) -> int:
-    """OR of the class bits of the blocks (side ``1 << shift`` pixels) holding the candidate
-    claimers of cell (tu, tv) (:func:`_claims`' window); :data:`BIT_OUTSIDE` when it
-    leaves the image."""
+def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, shift: int, height: int,
+                    width: int, inv: np.ndarray, axes: np.ndarray) -> tuple[int, int]:
+    """OR of the class bits (without :data:`BIT_OUTSIDE`) of the blocks (side ``1 << shift``
+    pixels) holding the candidate claimers inside the (height, width) image of cell
+    (tu, tv) (:func:`_claims`' window), and whether that window leaves the image."""
     pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
     u0 = int(math.floor(pu + axes[0, 0]) + axes[0, 1])
     u1 = int(math.floor(pu + axes[0, 0]) + axes[0, 2])
     v0 = int(math.floor(pv + axes[1, 0]) + axes[1, 1])
     v1 = int(math.floor(pv + axes[1, 0]) + axes[1, 2])
-    if u0 < 0 or v0 < 0 or (u1 >> shift) >= blocks.shape[1] \
-            or (v1 >> shift) >= blocks.shape[0]:
-        return BIT_OUTSIDE
+    leaves = (u0 < 0) | (v0 < 0) | (u1 >= width) | (v1 >= height)
     bits = 0
-    for bv in range(v0 >> shift, (v1 >> shift) + 1):
-        for bu in range(u0 >> shift, (u1 >> shift) + 1):
+    for bv in range(max(v0, 0) >> shift, (min(v1, height - 1) >> shift) + 1):
+        for bu in range(max(u0, 0) >> shift, (min(u1, width - 1) >> shift) + 1):
             bits |= blocks[bv, bu]
-    return bits
+    return bits & ~BIT_OUTSIDE, leaves
+
+
+@inlined
+def _footprint_side(tu: float, tv: float, inv: np.ndarray, height: int, width: int) -> int:
+    """Where the source region whose pixel centres claim cell (tu, tv), the parallelogram
+    ``A^-1 (t + [-1/2, 1/2)^2)``, lies: 1 inside the pixel centres' hull ``[0, w - 1] x
+    [0, h - 1]`` (with :data:`_EDGE_MARGIN`; without holes it then holds a claimer,
+    :func:`mapcal.warp.keep.covers_every_cell`), -1 beyond one of its sides (no claimer),
+    0 across it."""
+    inside = True
+    left = right = above = below = True
+    for corner in range(4):
+        du = -0.5 if corner & 1 else 0.5
+        dv = -0.5 if corner & 2 else 0.5
+        pu = inv[0, 0] * (tu + du) + inv[0, 1] * (tv + dv) + inv[0, 2]
+        pv = inv[1, 0] * (tu + du) + inv[1, 1] * (tv + dv) + inv[1, 2]
+        inside &= (pu >= _EDGE_MARGIN) & (pu <= width - 1 - _EDGE_MARGIN) \
+            & (pv >= _EDGE_MARGIN) & (pv <= height - 1 - _EDGE_MARGIN)
+        left &= pu < -_EDGE_MARGIN
+        right &= pu > width - 1 + _EDGE_MARGIN
+        above &= pv < -_EDGE_MARGIN
+        below &= pv > height - 1 + _EDGE_MARGIN
+    if inside:
+        return 1
+    return -1 if left | right | above | below else 0
 
 
 @inlined

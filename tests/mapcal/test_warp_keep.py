@@ -127,18 +127,23 @@ def test_held_mask_equals_wall_cells_on_strided_input():
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(h=st.integers(1, 40), w=st.integers(1, 70), occupied=st.floats(0.0, 1.0),
        free=st.floats(0.0, 1.0), negate=st.booleans(), seed=st.integers(0, 2**31),
-       uniform=st.floats(0.0, 0.9))
+       uniform=st.floats(0.0, 0.9), scales=st.sampled_from([(0.3, 0.45), (0.12, 0.2)]))
 def test_scan_matches_a_literal_pass_on_any_grays_and_thresholds(h, w, occupied, free, negate,
-                                                                 seed, uniform):
+                                                                 seed, uniform, scales):
     # every gray 0..255 and any thresholds: the word-wise class comparisons of the scan
     # against the class table applied pixel by pixel (blocks: OR of 1 << code per 8 x 8 or
-    # 4 x 4 block)
+    # 4 x 4 block); the held cells a row word at a time and, where a block's pixels span
+    # at most 4 x 4 cells, a block at a time
     rng = np.random.default_rng(seed)
     gray = rng.integers(0, 256, (h, w), dtype=np.uint8)
     gray[rng.random((h, w)) < uniform] = rng.integers(0, 256, dtype=np.uint8)
     lut = code_lut(occupied, free, negate)
-    mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.3, 0.45, 1.0]) @ rotation_about_centre(
+    mat, out_shape = enlarged_canvas(gray.shape, np.diag([*scales, 1.0]) @ rotation_about_centre(
         gray.shape, float(rng.uniform(-3.0, 3.0))))
+    assert keep.holds_by_block(mat) == (scales[1] < 0.3)
+    if keep.holds_by_block(mat):
+        held_by_word, _ = scan(gray, lut, mat, out_shape, 0, by_block=False)
+        assert np.array_equal(held_by_word == 255, wall_cells(lut[gray], mat, out_shape))
     bit = np.array([kernels.BIT_FREE, kernels.BIT_OCCUPIED, kernels.BIT_UNKNOWN], np.uint8)
     code = np.full((-(-h // 8) * 8, -(-w // 8) * 8), 255, np.int64)
     code[:h, :w] = lut[gray]
