@@ -60,6 +60,8 @@ MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL, MARK_CONFLICT = 1, 2, 3, 4
 _OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
 #: Margin (source pixels) of :func:`_footprint_side`'s tests, far above float64 noise.
 _EDGE_MARGIN = 1e-6
+#: Candidate claimers per cell from which :func:`finish_cells` tries :func:`_two_class_cell`.
+_TWO_CLASS_FROM = 120
 #: Candidates per row from which :func:`_claim_classes` tests them without a branch.
 _BRANCH_FREE_FROM = 5
 _ONES = np.uint64(0x0101010101010101)
@@ -356,6 +358,10 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     n_conflicts = 0
     words = out_words.shape[0] > 0
     low_mark = np.uint64(MARK_SOLVE) * _ONES
+    # the nearest-pixel test pays where the candidates are many (x0.1: 196; at x0.3, 25,
+    # it was 5 % slower than testing them all)
+    two_class = not holes and (axes[0, 2] - axes[0, 1] + 1) * (axes[1, 2] - axes[1, 1] + 1) \
+        >= _TWO_CLASS_FROM
     high_mark = np.uint64(MARK_UNKNOWN_OR_WALL) * _ONES
     for tv in range(row0, row1):
         base = tv * width
@@ -378,16 +384,32 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                 single = (other == BIT_FREE) | (other == BIT_UNKNOWN)
                 if leaves and not holes:   # the footprint's edge: where is the cell?
                     where = _footprint_side(float(tu), float(tv), inv, gray_h, gray_w)
+                    pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
+                    pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
                     if where < 0:   # no pixel can claim it: a hole (bilinear or unknown)
-                        pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
-                        pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
                         flat[i] = _hole_gray(pu, pv, gray, gray_of_gray)
                         i += 1
                         continue
+                    if where == 0 and single:
+                        # without holes the pixel nearest A^-1 t claims the cell (it lies in
+                        # the disc of diameter sqrt(2) the claimers' parallelogram holds)
+                        qu, qv = math.floor(pu + 0.5), math.floor(pv + 0.5)
+                        if (qu >= 0) & (qu < gray_w) & (qv >= 0) & (qv < gray_h):
+                            where = 1
+                        elif other == BIT_UNKNOWN and not (-0.5 <= pu <= gray_w - 0.5
+                                                           and -0.5 <= pv <= gray_h - 0.5):
+                            flat[i] = _UNKNOWN   # claimed by unknown, or a hole outside
+                            i += 1
+                            continue
                     leaves = where == 0   # inside: it has a claimer, all in the image
                 if leaves or not single:
-                    value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
-                                         axes)
+                    value = MARK_SOLVE
+                    if two_class and not leaves:   # free and unknown blocks: the nearest pixel
+                        value = _two_class_cell(tu, tv, gray, ranges, blocks, shift, fwd,
+                                                inv, axes)
+                    if value == MARK_SOLVE:
+                        value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
+                                             axes)
                     flat[i] = value
                     if value == MARK_CONFLICT:   # listed while the list has room
                         if n_conflicts < conflicts.shape[0]:
@@ -539,6 +561,46 @@ def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.nda
                 count += 1
                 total += gray[bv + ky, bu + kx]
     return count, total
+
+
+@inlined
+def _two_class_cell(tu: int, tv: int, gray: np.ndarray, ranges: np.ndarray,
+                    blocks: np.ndarray, shift: int, fwd: np.ndarray, inv: np.ndarray,
+                    axes: np.ndarray) -> int:
+    """The thesis rule for a cell that is not held, has no holes around it and whose
+    candidates lie in the image, in blocks of free and unknown (and occupied) pixels;
+    :data:`MARK_SOLVE` when this cannot tell (left to :func:`_thesis_cell`).
+
+    Without holes the pixel nearest ``A^-1 t`` claims the cell (:func:`finish_cells`), so
+    its class X is one of the claimers'; the cell is X unless a pixel of the other class
+    claims it too (a conflict), and only the candidates in blocks holding that class are
+    tested (next to walls, one or two of the nine blocks), stopping at the first.
+    """
+    height, width = gray.shape
+    bu, bv, kx0, kx1, ky0, ky1, du0, dv0, pu, pv = _candidates(float(tu), float(tv), height,
+                                                               width, fwd, inv, axes)
+    occupied_lo, occupied_hi, free_lo, free_hi = ranges[0], ranges[1], ranges[2], ranges[3]
+    nearest = _class_bit(gray[int(math.floor(pv + 0.5)), int(math.floor(pu + 0.5))],
+                         occupied_lo, occupied_hi, free_lo, free_hi)
+    if nearest == BIT_OCCUPIED:   # float noise between the held and the claim arithmetic
+        return MARK_SOLVE
+    wanted = (BIT_FREE | BIT_UNKNOWN) & ~nearest
+    size = 1 << shift
+    for block_v in range((bv + ky0) >> shift, ((bv + ky1) >> shift) + 1):
+        for block_u in range((bu + kx0) >> shift, ((bu + kx1) >> shift) + 1):
+            if not blocks[block_v, block_u] & wanted:
+                continue
+            for ky in range(max(ky0, block_v * size - bv), min(ky1, block_v * size + size - 1 - bv) + 1):
+                row = gray[bv + ky]
+                for kx in range(max(kx0, block_u * size - bu),
+                                min(kx1, block_u * size + size - 1 - bu) + 1):
+                    du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
+                    dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
+                    if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) \
+                            and _class_bit(row[bu + kx], occupied_lo, occupied_hi, free_lo,
+                                           free_hi) == wanted:
+                        return MARK_CONFLICT
+    return _FREE if nearest == BIT_FREE else _UNKNOWN
 
 
 @inlined
