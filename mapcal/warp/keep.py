@@ -38,7 +38,7 @@ import numpy as np
 
 from mapcal.gridmap import FREE_GRAY, UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_FREE, CODE_OCCUPIED, CODE_TO_GRAY, CODE_UNKNOWN
-from mapcal.warp.thesis import check_downscale, claimer_axes
+from mapcal.warp.thesis import check_downscale, claimer_axes, worker_count
 
 #: Margin on the no-hole condition (pixels), far above float64 noise.
 _HOLE_MARGIN = 1e-6
@@ -81,7 +81,7 @@ def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, i
     over all of them), and the calling thread runs the first: a task per band cost
     10-20 us of hand-over each, a tenth of a strong shrink's finishing pass.
     """
-    workers = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1, len(bands)))
+    workers = worker_count(len(bands))
 
     def run(share: list[tuple[int, int]]) -> None:
         for band in share:

@@ -40,6 +40,7 @@ the source; at 4000 x 4000 px scaled by 1.37 it is about 160 MiB.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
@@ -120,7 +121,7 @@ def warp_thesis(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
         if todo.size:
             flat[todo] = _solve_exact(ctx, todo + band[0] * width, out_shape)
 
-    workers = max(1, min(cv2.getNumThreads(), os.cpu_count() or 1, len(bands)))
+    workers = worker_count(len(bands))
     if workers == 1:
         for band in bands:
             solve_band(band)
@@ -128,6 +129,17 @@ def warp_thesis(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
         with ThreadPoolExecutor(max_workers=workers) as pool:
             list(pool.map(solve_band, bands))
     return out
+
+
+def worker_count(tasks: int) -> int:
+    """Threads for ``tasks`` row bands: the threads cv2 would use, at most one per core."""
+    return max(1, min(cv2.getNumThreads(), _cores(), tasks))
+
+
+@functools.cache
+def _cores() -> int:
+    """``os.cpu_count()``, asked once (it reads /sys: about 20 us a call)."""
+    return os.cpu_count() or 1
 
 
 def _candidate_range(inverse: np.ndarray, row: int) -> _Axis:
