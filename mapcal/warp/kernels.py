@@ -157,6 +157,10 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     a, c = fwd[0, 0], fwd[1, 0]
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
+    # the cells an 8 x 8 block can reach (by_block): its pixels' spread 7 (|a| + |b|) < n - 1
+    # gives at most n values of the cell's u (the same for v)
+    span_u = min(int(7.0 * (abs(fwd[0, 0]) + abs(fwd[0, 1]))) + 2, 4)
+    span_v = min(int(7.0 * (abs(fwd[1, 0]) + abs(fwd[1, 1]))) + 2, 4)
     occupied_lo = np.uint64(min(max(ranges[0], 0), 255)) * _ONES   # an empty interval
     occupied_hi = np.uint64(min(max(ranges[1], 0), 255)) * _ONES   # (lo > hi) holds no byte
     free_lo = np.uint64(min(max(ranges[2], 0), 255)) * _ONES
@@ -249,7 +253,7 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             if u0 + 8 > width:   # the padding columns are not pixels
                 pixels &= _ONES * np.uint64((1 << (width - u0)) - 1)
             if by_block:
-                _hold_block(held, out_w, out_h, u0, pixels, ru, rv, fwd)
+                _hold_block(held, out_w, out_h, u0, pixels, ru, rv, fwd, span_u, span_v)
                 continue
             for r in range(rows):
                 row_bits = int((pixels >> np.uint64(8 * r)) & _BYTE)
@@ -259,7 +263,8 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
 
 @inlined
 def _hold_block(held: np.ndarray, out_w: int, out_h: int, u0: int, pixels: np.uint64,
-                ru: np.ndarray, rv: np.ndarray, fwd: np.ndarray) -> None:
+                ru: np.ndarray, rv: np.ndarray, fwd: np.ndarray, span_u: int, span_v: int
+                ) -> None:
     """Hold the cells of the occupied pixels of the 8 x 8 block at column ``u0`` (bit
     ``8 r + j`` of ``pixels``: pixel ``u0 + j`` of the band's row r; ``ru``, ``rv`` the
     rows' offsets, as in :func:`_hold_word`) when its 64 pixels span at most 4 x 4 cells.
@@ -267,8 +272,9 @@ def _hold_block(held: np.ndarray, out_w: int, out_h: int, u0: int, pixels: np.ui
     The cell of every pixel, by the same arithmetic as :func:`_hold_word`, is ORed as a
     bit of a 4 x 4 set around the block's lowest cell (the cell index is monotone in u
     and in v, so the lowest is at the corner the matrix's signs give), without a branch
-    on the pixels; then one store per cell of the set (1-4 when shrinking strongly,
-    instead of one per occupied row word).
+    on the pixels; then one store per cell the block can reach (``span_u`` x ``span_v``,
+    2 x 2 when shrinking to 0.1; the spare element takes those not in the set), again
+    without a branch: 4 stores instead of one per occupied row word (up to 8 each).
     """
     a, b, c, d = fwd[0, 0], fwd[0, 1], fwd[1, 0], fwd[1, 1]
     sink = held.shape[0] - 1
@@ -281,13 +287,13 @@ def _hold_block(held: np.ndarray, out_w: int, out_h: int, u0: int, pixels: np.ui
             tu = math.floor(a * float(u0 + j) + ru[r]) - low_u
             tv = math.floor(c * float(u0 + j) + rv[r]) - low_v
             cells |= ((row_bits >> j) & 1) << (4 * tu + tv)
-    while cells:
-        bit = _LOWEST_BIT[cells & 0xFF] if cells & 0xFF else 8 + _LOWEST_BIT[cells >> 8]
-        cells &= cells - 1
-        tu = low_u + (bit >> 2)
-        tv = low_v + (bit & 3)
-        ok = (tu >= 0) & (tu < out_w) & (tv >= 0) & (tv < out_h)
-        held[sink + ok * (tv * out_w + tu - sink)] = 255
+    for du in range(span_u):
+        for dv in range(span_v):
+            tu = low_u + du
+            tv = low_v + dv
+            ok = ((cells >> (4 * du + dv)) & 1 == 1) & (tu >= 0) & (tu < out_w) & (tv >= 0) \
+                & (tv < out_h)
+            held[sink + ok * (tv * out_w + tu - sink)] = 255
 
 
 @inlined
