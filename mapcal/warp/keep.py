@@ -27,6 +27,7 @@ only where one of them is not (next to a wall).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import os
 import threading
@@ -77,22 +78,25 @@ def _bands(rows: int, step: int) -> list[tuple[int, int]]:
 def _run_bands(work: Callable[[tuple[int, int]], None], bands: list[tuple[int, int]]) -> None:
     """Run ``work`` on each band, on the threads cv2 would use (the kernels release the GIL).
 
-    One task per thread, each taking every ``workers``-th band (rows of walls spread
-    over all of them), and the calling thread runs the first: a task per band cost
-    10-20 us of hand-over each, a tenth of a strong shrink's finishing pass.
+    One task per thread, each taking the next band not yet taken (a shared counter) until
+    none is left, and the calling thread runs one: a task per band cost 10-20 us of
+    hand-over each, a tenth of a strong shrink's finishing pass.
     """
     workers = worker_count(len(bands))
+    taken = itertools.count()   # next() is atomic under the GIL
 
-    def run(share: list[tuple[int, int]]) -> None:
-        for band in share:
-            work(band)
+    def run() -> None:
+        for index in taken:
+            if index >= len(bands):
+                return
+            work(bands[index])
 
     if workers == 1:
-        run(bands)
+        run()
         return
-    others = [_pool(workers - 1).submit(run, bands[w::workers]) for w in range(1, workers)]
+    others = [_pool(workers - 1).submit(run) for _ in range(1, workers)]
     try:
-        run(bands[::workers])
+        run()
     finally:
         wait(others)   # no kernel may still write when this returns or raises
     for task in others:
