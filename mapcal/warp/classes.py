@@ -6,6 +6,7 @@ occupied 1, unknown 2, and 3 for "outside the image" (never a pixel's class).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -53,13 +54,21 @@ def classify(gray: np.ndarray, occupied_thresh: float, free_thresh: float,
 def code_lut(occupied_thresh: float, free_thresh: float, negate: bool) -> np.ndarray:
     """Internal class code (free 0, occupied 1, unknown 2) of each gray 0..255."""
     check_thresholds(occupied_thresh, free_thresh)
+    return _code_lut(float(occupied_thresh), float(free_thresh), bool(negate)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _code_lut(occupied_thresh: float, free_thresh: float, negate: bool) -> np.ndarray:
+    """:func:`code_lut`, kept per thresholds (about 0.1 ms each time, 3 % of a strong shrink
+    at 4000^2); callers get a copy."""
     levels = np.arange(256, dtype=np.uint8).reshape(1, 256)
-    occ = occupancy_from_image(levels, mode="trinary", negate=bool(negate),
-                               occupied_thresh=float(occupied_thresh),
-                               free_thresh=float(free_thresh), dialect="nav2")[0]
+    occ = occupancy_from_image(levels, mode="trinary", negate=negate,
+                               occupied_thresh=occupied_thresh, free_thresh=free_thresh,
+                               dialect="nav2")[0]
     lut = np.full(256, CODE_UNKNOWN, dtype=np.uint8)
     lut[occ == 0] = CODE_FREE
     lut[occ == 100] = CODE_OCCUPIED
+    lut.flags.writeable = False
     return lut
 
 
