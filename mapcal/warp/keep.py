@@ -55,20 +55,21 @@ def shrinks(matrix: np.ndarray) -> bool:
     ``warp_map`` uses :func:`warp_thesis_keep` for such warps; when enlarging,
     most cells are holes (no claimer) and ``warp_thesis`` then the held cells is faster.
     """
-    return bool(np.linalg.svd(np.asarray(matrix, dtype=float)[:2, :2], compute_uv=False)[0]
-                < 1.0)
+    (a, b), (c, d) = np.asarray(matrix, dtype=float)[:2, :2].tolist()
+    squares = a * a + b * b + c * c + d * d   # sigma_max^2 = (S + sqrt(S^2 - 4 det^2)) / 2
+    det = a * d - b * c
+    return 0.5 * (squares + math.sqrt(max(squares * squares - 4.0 * det * det, 0.0))) < 1.0
 
 
 def covers_every_cell(matrix: np.ndarray) -> bool:
     """Whether every output cell's preimage holds a source pixel centre (no holes).
 
     True when both heights of the parallelogram ``A^-1 [-1/2, 1/2)^2`` exceed
-    sqrt(2) (module docstring), e.g. a similarity with scale below 0.707.
+    sqrt(2) (module docstring), e.g. a similarity with scale below 0.707. Its sides are
+    the columns of ``A^-1``, so its heights are ``1 / |row i of A|``.
     """
-    inv = np.linalg.inv(np.asarray(matrix, dtype=float)[:2, :2])
-    area = abs(float(np.linalg.det(inv)))
-    heights = area / np.hypot(inv[0], inv[1])   # the columns of A^-1 are the sides
-    return bool(min(heights) > math.sqrt(2.0) + _HOLE_MARGIN)
+    (a, b), (c, d) = np.asarray(matrix, dtype=float)[:2, :2].tolist()
+    return 1.0 / max(math.hypot(a, b), math.hypot(c, d)) > math.sqrt(2.0) + _HOLE_MARGIN
 
 
 def _bands(rows: int, step: int) -> list[tuple[int, int]]:
