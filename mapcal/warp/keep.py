@@ -12,7 +12,9 @@ window holding one class X of free / unknown plus occupied pixels is X by
 the thesis rule when it has a claimer and none of them is occupied, and
 occupied by the keep rule when one is - so only the held mask decides it,
 and the thesis solver (3x3 conflict means, holes) runs only where free meets
-unknown, near the image edge, or in a cell without a claimer. The windows
+unknown, near the image edge, or in a cell without a claimer (and, without
+holes, mostly not even there: the pixel nearest ``A^-1 t`` claims the cell, see
+:func:`mapcal.warp.kernels.finish_cells`). The windows
 are judged on 8 x 8 pixel blocks, 4 x 4 where cells can be holes (the class
 bits of each block, from the same pass), which flags more cells than pixel
 windows would - cost, never a different result. Whether a cell has a claimer:

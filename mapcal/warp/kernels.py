@@ -362,6 +362,18 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     test runs only next to walls. ``axes`` is ``[[offset, low, high] for u, for v]``
     of the candidate claimers.
 
+    Without holes, two more cases skip the per-candidate rule. The pixel nearest
+    ``A^-1 t`` claims the cell (it lies in the disc of diameter sqrt(2) that the
+    claimers' parallelogram holds), so:
+
+    - at the footprint's edge (candidates beyond the image) a cell whose parallelogram
+      lies beyond the image is a hole, and one whose in-image blocks hold one class X
+      is X when its nearest pixel is in the image (:func:`_footprint_side`);
+    - a cell whose blocks hold free and unknown pixels is its nearest pixel's class
+      unless a candidate of the other class claims it, tested only in the blocks
+      holding that class (:func:`_two_class_cell`, for cells of >=
+      :data:`_TWO_CLASS_FROM` candidates).
+
     Every step is compiled into the loop (no call): with a call on even a rare path,
     numba's handling of the array arguments made every cell of the loop about twice as
     slow, so a conflict is only marked :data:`MARK_CONFLICT`, for
@@ -605,10 +617,10 @@ def _two_class_cell(tu: int, tv: int, gray: np.ndarray, ranges: np.ndarray,
         for block_u in range((bu + kx0) >> shift, ((bu + kx1) >> shift) + 1):
             if not blocks[block_v, block_u] & wanted:
                 continue
-            for ky in range(max(ky0, block_v * size - bv), min(ky1, block_v * size + size - 1 - bv) + 1):
+            first_v, first_u = block_v * size, block_u * size   # the block's first pixel
+            for ky in range(max(ky0, first_v - bv), min(ky1, first_v + size - 1 - bv) + 1):
                 row = gray[bv + ky]
-                for kx in range(max(kx0, block_u * size - bu),
-                                min(kx1, block_u * size + size - 1 - bu) + 1):
+                for kx in range(max(kx0, first_u - bu), min(kx1, first_u + size - 1 - bu) + 1):
                     du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
                     dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
                     if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0) \
