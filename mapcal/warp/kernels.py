@@ -209,12 +209,8 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
                 top[2 * k] = top[2 * k + 1] = bottom[2 * k] = bottom[2 * k + 1] = acc
             elif summary:
                 top[k] = acc
-            todo[n_todo] = k
-            n_todo += mixed[k] != zero
-            if acc & BIT_OCCUPIED and mixed[k] == zero:   # rare: a block of one occupied gray
-                occupied_blocks[n_occupied] = k
-                occupied_bits[n_occupied] = _ALL >> np.uint64(8 * (8 - rows))
-                n_occupied += 1
+            todo[n_todo] = k   # the mixed blocks, and the (rare) ones of one occupied gray
+            n_todo += (mixed[k] != zero) | (acc & BIT_OCCUPIED != 0)
         for i in range(n_todo):
             k = todo[i]
             pixels = zero
