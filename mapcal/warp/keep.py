@@ -241,15 +241,16 @@ def _words_of(image: np.ndarray) -> np.ndarray:
 
 def _or_within(bits: np.ndarray, reach: int) -> np.ndarray:
     """OR of ``bits`` over the (2 reach + 1)^2 window around each element (0 beyond the
-    array): separable, 4 reach shifted ORs."""
+    array): separable, 4 reach shifted ORs (cv2's, on the threads it uses: half numpy's
+    time)."""
     rows = bits.copy()
     for d in range(1, reach + 1):
-        rows[:, d:] |= bits[:, :-d]
-        rows[:, :-d] |= bits[:, d:]
+        cv2.bitwise_or(rows[:, d:], bits[:, :-d], dst=rows[:, d:])
+        cv2.bitwise_or(rows[:, :-d], bits[:, d:], dst=rows[:, :-d])
     out = rows.copy()
     for d in range(1, reach + 1):
-        out[d:] |= rows[:-d]
-        out[:-d] |= rows[d:]
+        cv2.bitwise_or(out[d:], rows[:-d], dst=out[d:])
+        cv2.bitwise_or(out[:-d], rows[d:], dst=out[:-d])
     return out
 
 
