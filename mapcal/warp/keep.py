@@ -110,7 +110,7 @@ def _conflict_list() -> np.ndarray:
     """This thread's list for :func:`mapcal.warp.kernels.finish_cells`' conflict cells
     (kept: allocating 512 KiB per band cost two system calls each)."""
     listed: np.ndarray | None = getattr(_per_thread, "conflicts", None)
-    if listed is None:
+    if listed is None or listed.size != _CONFLICTS_LISTED:   # (tests change the length)
         listed = _per_thread.conflicts = np.empty(_CONFLICTS_LISTED, np.int64)
     return listed
 
