@@ -58,9 +58,8 @@ def shrinks(matrix: np.ndarray) -> bool:
     most cells are holes (no claimer) and ``warp_thesis`` then the held cells is faster.
     """
     (a, b), (c, d) = np.asarray(matrix, dtype=float)[:2, :2].tolist()
-    squares = a * a + b * b + c * c + d * d   # sigma_max^2 = (S + sqrt(S^2 - 4 det^2)) / 2
-    det = a * d - b * c
-    return 0.5 * (squares + math.sqrt(max(squares * squares - 4.0 * det * det, 0.0))) < 1.0
+    # a 2 x 2 matrix's largest singular value, without cancellation
+    return 0.5 * (math.hypot(a + d, b - c) + math.hypot(a - d, b + c)) < 1.0
 
 
 def covers_every_cell(matrix: np.ndarray) -> bool:
@@ -183,7 +182,11 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     held_flat = np.zeros(out_shape[0] * out_shape[1] + 1, np.uint8)   # + a spare cell
     fwd = np.ascontiguousarray(matrix, dtype=np.float64)
 
-    by_block = holds_by_block(fwd) if by_block is None else by_block
+    if by_block is None:
+        by_block = holds_by_block(fwd)
+    elif by_block and not holds_by_block(fwd):
+        raise ValueError("by_block needs a matrix that holds_by_block (a block's cells as "
+                         "one 4 x 4 set)")
 
     def work(band: tuple[int, int]) -> None:
         kernels.scan_source(words, width, bits, ranges, fwd, band[0], band[1], blocks,

@@ -58,7 +58,7 @@ BIT_FREE, BIT_OCCUPIED, BIT_UNKNOWN, BIT_OUTSIDE = 1, 2, 4, 8
 #: and the mark :func:`finish_cells` leaves on a conflict for :func:`resolve_conflicts`.
 MARK_SOLVE, MARK_FREE_OR_WALL, MARK_UNKNOWN_OR_WALL, MARK_CONFLICT = 1, 2, 3, 4
 _OCCUPIED, _UNKNOWN, _FREE = 0, 205, 254
-#: Margin (source pixels) of :func:`_footprint_side`'s tests, far above float64 noise.
+#: Margin (source pixels) of :func:`_beyond_image`'s tests, far above float64 noise.
 _EDGE_MARGIN = 1e-6
 #: Candidate claimers per cell from which :func:`finish_cells` tries :func:`_two_class_cell`.
 _TWO_CLASS_FROM = 120
@@ -77,6 +77,9 @@ _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 _GATHER = np.uint64(0x0102040810204080)
 _U7, _U56 = np.uint64(7), np.uint64(56)
 _ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+#: Margin (cells) on an 8 x 8 block's spread of cells, far above float64 noise (the same
+#: as mapcal.warp.keep.holds_by_block's, so that a block spans at most 4 x 4 cells).
+_SPREAD_MARGIN = 1e-6
 
 
 @inlined
@@ -158,9 +161,10 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
     cu = fwd[0, 2] + 0.5 + 1e-9
     cv = fwd[1, 2] + 0.5 + 1e-9
     # the cells an 8 x 8 block can reach (by_block): its pixels' spread 7 (|a| + |b|) < n - 1
-    # gives at most n values of the cell's u (the same for v)
-    span_u = min(int(7.0 * (abs(fwd[0, 0]) + abs(fwd[0, 1]))) + 2, 4)
-    span_v = min(int(7.0 * (abs(fwd[1, 0]) + abs(fwd[1, 1]))) + 2, 4)
+    # gives at most n values of the cell's u (the same for v); the margin covers the float
+    # spread a few ulp over it (7 a = 1 - 1e-15 reached 3 cells, not 2)
+    span_u = min(int(7.0 * (abs(fwd[0, 0]) + abs(fwd[0, 1])) + _SPREAD_MARGIN) + 2, 4)
+    span_v = min(int(7.0 * (abs(fwd[1, 0]) + abs(fwd[1, 1])) + _SPREAD_MARGIN) + 2, 4)
     occupied_lo = np.uint64(min(max(ranges[0], 0), 255)) * _ONES   # an empty interval
     occupied_hi = np.uint64(min(max(ranges[1], 0), 255)) * _ONES   # (lo > hi) holds no byte
     free_lo = np.uint64(min(max(ranges[2], 0), 255)) * _ONES
@@ -363,8 +367,9 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     claimers' parallelogram holds), so:
 
     - at the footprint's edge (candidates beyond the image) a cell whose parallelogram
-      lies beyond the image is a hole, and one whose in-image blocks hold one class X
-      is X when its nearest pixel is in the image (:func:`_footprint_side`);
+      lies beyond the image is a hole (:func:`_beyond_image`), and one whose nearest pixel
+      is in the image has a claimer, so it is decided as if inside (one class X in its
+      in-image blocks: X);
     - a cell whose blocks hold free and unknown pixels is its nearest pixel's class
       unless a candidate of the other class claims it, tested only in the blocks
       holding that class (:func:`_two_class_cell`, for cells of >=
@@ -405,26 +410,23 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                                                gray_w, inv, axes)
                 other = near & (BIT_FREE | BIT_UNKNOWN)
                 single = (other == BIT_FREE) | (other == BIT_UNKNOWN)
-                if leaves and not holes:   # the footprint's edge: where is the cell?
-                    where = _footprint_side(float(tu), float(tv), inv, gray_h, gray_w)
+                if leaves and not holes:   # the footprint's edge
                     pu = inv[0, 0] * tu + inv[0, 1] * tv + inv[0, 2]
                     pv = inv[1, 0] * tu + inv[1, 1] * tv + inv[1, 2]
-                    if where < 0:   # no pixel can claim it: a hole (bilinear or unknown)
-                        flat[i] = _hole_gray(pu, pv, gray, gray_of_gray)
+                    if _beyond_image(float(tu), float(tv), inv, gray_h, gray_w):
+                        flat[i] = _hole_gray(pu, pv, gray, gray_of_gray)   # no claimer
                         i += 1
                         continue
-                    if where == 0 and single:
-                        # without holes the pixel nearest A^-1 t claims the cell (it lies in
-                        # the disc of diameter sqrt(2) the claimers' parallelogram holds)
-                        qu, qv = math.floor(pu + 0.5), math.floor(pv + 0.5)
-                        if (qu >= 0) & (qu < gray_w) & (qv >= 0) & (qv < gray_h):
-                            where = 1
-                        elif other == BIT_UNKNOWN and not (-0.5 <= pu <= gray_w - 0.5
-                                                           and -0.5 <= pv <= gray_h - 0.5):
-                            flat[i] = _UNKNOWN   # claimed by unknown, or a hole outside
-                            i += 1
-                            continue
-                    leaves = where == 0   # inside: it has a claimer, all in the image
+                    # without holes the pixel nearest A^-1 t claims the cell (it lies in the
+                    # disc of diameter sqrt(2) the claimers' parallelogram holds)
+                    qu, qv = math.floor(pu + 0.5), math.floor(pv + 0.5)
+                    if (qu >= 0) & (qu < gray_w) & (qv >= 0) & (qv < gray_h):
+                        leaves = False   # it has a claimer (and claimers are the image's)
+                    elif other == BIT_UNKNOWN and single and not (
+                            -0.5 <= pu <= gray_w - 0.5 and -0.5 <= pv <= gray_h - 0.5):
+                        flat[i] = _UNKNOWN   # claimed by unknown, or a hole outside
+                        i += 1
+                        continue
                 if leaves or not single:
                     value = MARK_SOLVE
                     if two_class and not leaves:   # free and unknown blocks: the nearest pixel
@@ -479,28 +481,21 @@ def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, shift: int, height
 
 
 @inlined
-def _footprint_side(tu: float, tv: float, inv: np.ndarray, height: int, width: int) -> int:
-    """Where the source region whose pixel centres claim cell (tu, tv), the parallelogram
-    ``A^-1 (t + [-1/2, 1/2)^2)``, lies: 1 inside the pixel centres' hull ``[0, w - 1] x
-    [0, h - 1]`` (with :data:`_EDGE_MARGIN`; without holes it then holds a claimer,
-    :func:`mapcal.warp.keep.covers_every_cell`), -1 beyond one of its sides (no claimer),
-    0 across it."""
-    inside = True
+def _beyond_image(tu: float, tv: float, inv: np.ndarray, height: int, width: int) -> bool:
+    """Whether the source region whose pixel centres claim cell (tu, tv), the parallelogram
+    ``A^-1 (t + [-1/2, 1/2)^2)``, lies beyond one side of the pixel centres' hull
+    ``[0, w - 1] x [0, h - 1]`` (by :data:`_EDGE_MARGIN`): then no pixel claims the cell."""
     left = right = above = below = True
     for corner in range(4):
         du = -0.5 if corner & 1 else 0.5
         dv = -0.5 if corner & 2 else 0.5
         pu = inv[0, 0] * (tu + du) + inv[0, 1] * (tv + dv) + inv[0, 2]
         pv = inv[1, 0] * (tu + du) + inv[1, 1] * (tv + dv) + inv[1, 2]
-        inside &= (pu >= _EDGE_MARGIN) & (pu <= width - 1 - _EDGE_MARGIN) \
-            & (pv >= _EDGE_MARGIN) & (pv <= height - 1 - _EDGE_MARGIN)
         left &= pu < -_EDGE_MARGIN
         right &= pu > width - 1 + _EDGE_MARGIN
         above &= pv < -_EDGE_MARGIN
         below &= pv > height - 1 + _EDGE_MARGIN
-    if inside:
-        return 1
-    return -1 if left | right | above | below else 0
+    return left | right | above | below
 
 
 @inlined

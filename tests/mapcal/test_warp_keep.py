@@ -168,6 +168,34 @@ def test_scan_matches_a_literal_pass_on_any_grays_and_thresholds(h, w, occupied,
         assert np.array_equal(np.flatnonzero(lut == code_value), np.arange(lo, hi + 1))
 
 
+@pytest.mark.parametrize("axis", [0, 1])
+def test_a_block_whose_spread_is_a_float_tie_keeps_every_held_cell(axis):
+    # 7 a = 1 - 1e-15: the block's 8 pixels spread a few ulp over one cell, so the occupied
+    # word at columns 56-63 reaches three cells, not two (found by a stress run: the block
+    # path lost the third); along u, and the same transposed along v
+    gray = np.full((1, 64), 254, np.uint8)
+    gray[0, 56:] = 0
+    mat = np.array([[0.14285714285714277, 0.0, -0.5000000009999955],
+                    [0.0, 0.1, 0.0], [0.0, 0.0, 1.0]])
+    out_shape = (1, 11)
+    if axis:
+        gray, out_shape = gray.T.copy(), (11, 1)
+        mat = mat[[1, 0, 2]][:, [1, 0, 2]]
+    held = held_literal(gray, mat, out_shape)
+    assert held.sum() == 3
+    lut = code_lut(0.65, 0.196, False)
+    for by_block in (True, False):
+        assert np.array_equal(scan(gray, lut, mat, out_shape, 0, by_block=by_block)[0] == 255, held)
+    check_keep(gray, mat, out_shape)
+
+
+def test_scan_by_block_refuses_a_matrix_whose_blocks_span_more_than_4_cells():
+    gray = np.zeros((16, 16), np.uint8)
+    with pytest.raises(ValueError, match="holds_by_block"):
+        scan(gray, code_lut(0.65, 0.196, False), np.diag([0.5, 0.5, 1.0]), (8, 8), 0,
+             by_block=True)
+
+
 @pytest.mark.parametrize("scale,angle,expected", [(0.7, 45.0, True), (0.71, 45.0, False),
                                                   (0.7, 0.0, True), (0.9, 10.0, False)])
 def test_covers_every_cell_holds_a_pixel_centre_in_every_cell(scale, angle, expected):
