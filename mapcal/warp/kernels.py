@@ -586,8 +586,9 @@ def _two_class_cell(tu: int, tv: int, gray: np.ndarray, ranges: np.ndarray,
                     blocks: np.ndarray, shift: int, fwd: np.ndarray, inv: np.ndarray,
                     axes: np.ndarray) -> int:
     """The thesis rule for a cell that is not held, has no holes around it and whose
-    candidates lie in the image, in blocks of free and unknown (and occupied) pixels;
-    :data:`MARK_SOLVE` when this cannot tell (left to :func:`_thesis_cell`).
+    nearest pixel (``A^-1 t`` rounded) is in the image, with its candidates (those in the
+    image) in blocks of free and unknown (and occupied) pixels; :data:`MARK_SOLVE` when
+    this cannot tell (left to :func:`_thesis_cell`).
 
     Without holes the pixel nearest ``A^-1 t`` claims the cell (:func:`finish_cells`), so
     its class X is one of the claimers'; the cell is X unless a pixel of the other class
