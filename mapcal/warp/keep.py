@@ -147,9 +147,9 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     side : {8, 4, 0}
         Side of the blocks of the class summary (pixels); 0: no summary.
     by_block : bool, optional
-        Hold the cells of an 8 x 8 block's occupied pixels a block at a time (only
-        valid when :func:`holds_by_block`, the default then) instead of a row word at
-        a time; the same cells either way.
+        Hold the cells of an 8 x 8 block's occupied pixels a block at a time instead of a
+        row word at a time; the same cells either way. Default: :func:`holds_by_block`;
+        ``True`` for a matrix that fails it raises ValueError.
 
     Returns
     -------
