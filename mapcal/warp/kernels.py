@@ -267,7 +267,7 @@ def scan_source(words: np.ndarray, width: int, bits_of_gray: np.ndarray, ranges:
             for r in range(rows):
                 row_bits = int((pixels >> np.uint64(8 * r)) & _BYTE)
                 if row_bits:
-                    _hold_word(held, out_w, out_h, u0, row_bits, width, ru[r], rv[r], a, c)
+                    _hold_word(held, out_w, out_h, u0, row_bits, ru[r], rv[r], a, c)
 
 
 @inlined
@@ -306,34 +306,33 @@ def _hold_block(held: np.ndarray, out_w: int, out_h: int, u0: int, pixels: np.ui
 
 
 @inlined
-def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int, width: int,
+def _hold_word(held: np.ndarray, out_w: int, out_h: int, u0: int, occupied: int,
                ru: float, rv: float, a: float, c: float) -> None:
-    """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``) of a row.
+    """Hold the cells of the occupied pixels ``u0 + j`` (bit j of ``occupied``, nonzero;
+    the caller clears the bits of padding columns) of a row.
 
     ``held`` is the (out_h, out_w) output cells flattened plus a spare element, the
-    sink of the stores of the pixels left out (not occupied, past the image's
-    ``width``, or mapped off the output). The cell of pixel u, ``floor(a u + ru),
-    floor(c u + rv)``, is monotone in u along each axis (float rounding is monotone),
-    so when the first and the last occupied pixel fall in one cell all the pixels
-    between do too: one store (most words when shrinking strongly); else eight, with
-    no branch.
+    sink of the stores of the pixels left out (not occupied, or mapped off the output).
+    The cell of pixel u, ``floor(a u + ru), floor(c u + rv)``, is monotone in u along
+    each axis (float rounding is monotone), so when the first and the last occupied pixel
+    fall in one cell all the pixels between do too: one store (most words when shrinking
+    strongly); else eight, with no branch.
     """
     sink = held.shape[0] - 1
     lo = _LOWEST_BIT[occupied]
-    hi = min(_HIGHEST_BIT[occupied], width - 1 - u0)
+    hi = _HIGHEST_BIT[occupied]
     tu0 = math.floor(a * float(u0 + lo) + ru)
     tv0 = math.floor(c * float(u0 + lo) + rv)
     tu1 = math.floor(a * float(u0 + hi) + ru)
     tv1 = math.floor(c * float(u0 + hi) + rv)
     if tu0 == tu1 and tv0 == tv1:
-        ok = (hi >= lo) & (tu0 >= 0) & (tu0 < out_w) & (tv0 >= 0) & (tv0 < out_h)
+        ok = (tu0 >= 0) & (tu0 < out_w) & (tv0 >= 0) & (tv0 < out_h)
         held[sink + ok * (tv0 * out_w + tu0 - sink)] = 255
         return
     for j in range(8):
         tu = math.floor(a * float(u0 + j) + ru)
         tv = math.floor(c * float(u0 + j) + rv)
-        ok = ((occupied >> j) & 1 == 1) & (u0 + j < width) & (tu >= 0) & (tu < out_w) \
-            & (tv >= 0) & (tv < out_h)
+        ok = ((occupied >> j) & 1 == 1) & (tu >= 0) & (tu < out_w) & (tv >= 0) & (tv < out_h)
         held[sink + ok * (tv * out_w + tu - sink)] = 255
 
 
