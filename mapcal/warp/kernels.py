@@ -64,6 +64,9 @@ _EDGE_MARGIN = 1e-6
 _TWO_CLASS_FROM = 120
 #: Candidates per row from which :func:`_claim_classes` tests them without a branch.
 _BRANCH_FREE_FROM = 5
+#: The same for :func:`_claims` (its sums: at x0.17, 9 per row, 30 % faster; at x0.3, 5 per
+#: row, 13 % slower).
+_SUMS_BRANCH_FREE_FROM = 8
 _ONES = np.uint64(0x0101010101010101)
 #: Lowest and highest set bit of each byte (8 for 0), tables instead of branches.
 _LOWEST_BIT = np.array([8] + [(b & -b).bit_length() - 1 for b in range(1, 256)], np.int64)
@@ -571,12 +574,21 @@ def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.nda
     count = 0
     total = 0
     for ky in range(ky0, ky1 + 1):
+        row = gray[bv + ky]
+        if kx1 - kx0 + 1 < _SUMS_BRANCH_FREE_FROM:   # a few candidates: test each
+            for kx in range(kx0, kx1 + 1):
+                du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
+                dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
+                if (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0):
+                    count += 1
+                    total += row[bu + kx]
+            continue
         for kx in range(kx0, kx1 + 1):
             du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
             dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
-            if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
-                count += 1
-                total += gray[bv + ky, bu + kx]
+            claims = (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0)
+            count += claims
+            total += row[bu + kx] * claims
     return count, total
 
 

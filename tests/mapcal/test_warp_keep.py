@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 from mapcal.warp import code_lut, enlarged_canvas, keep, kernels, rotation_about_centre, wall_cells, warp_map
 from mapcal.warp.keep import _or_within, class_ranges, covers_every_cell, held_mask, scan
+from mapcal.warp.thesis import claimer_axes
 
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
 
@@ -166,6 +167,31 @@ def test_scan_matches_a_literal_pass_on_any_grays_and_thresholds(h, w, occupied,
     ranges = class_ranges(lut)
     for code_value, (lo, hi) in ((1, ranges[:2]), (0, ranges[2:])):
         assert np.array_equal(np.flatnonzero(lut == code_value), np.arange(lo, hi + 1))
+
+
+@pytest.mark.parametrize("background,other", [(255, 205), (205, 254)])
+@pytest.mark.parametrize("scale,angle", [(0.06, 0.0), (0.1, 23.0), (0.12, -71.0)])
+def test_cells_where_free_meets_unknown_follow_the_rule_when_shrinking_strongly(
+        background, other, scale, angle):
+    # cells of many candidates whose blocks hold free and unknown pixels take the nearest
+    # pixel's class unless the other class claims them too (only its blocks are searched):
+    # on paper with unknown (anti-aliased) specks and on unknown ground with free rooms
+    rng = np.random.default_rng(int(scale * 100) + background)
+    gray = np.full((300, 420), background, np.uint8)
+    for _ in range(40):
+        x, y = (int(c) for c in rng.integers(0, 420, 2))
+        cv2.circle(gray, (x, y % 300), int(rng.integers(1, 25)), other, -1)
+        x0, y0, x1, y1 = (int(c) for c in rng.integers(0, 420, 4))
+        cv2.line(gray, (x0, y0 % 300), (x1, y1 % 300), 0, int(rng.integers(1, 3)),
+                 cv2.LINE_AA)
+    specks = rng.random(gray.shape) < 0.01
+    gray[specks] = rng.choice(GRAYS, int(specks.sum()))
+    mat = np.diag([scale, scale, 1.0]) @ rotation_about_centre(gray.shape, np.radians(angle))
+    mat, out_shape = enlarged_canvas(gray.shape, mat, margin=1)
+    axis_u, axis_v = claimer_axes(np.linalg.inv(mat))
+    candidates = (axis_u.high - axis_u.low + 1) * (axis_v.high - axis_v.low + 1)
+    assert covers_every_cell(mat) and candidates >= kernels._TWO_CLASS_FROM
+    check_keep(gray, mat, out_shape)
 
 
 @pytest.mark.parametrize("axis", [0, 1])
