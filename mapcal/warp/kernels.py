@@ -454,7 +454,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
                 if ((code_of_gray[gray[va, ua]] != code) | (code_of_gray[gray[va, ub]] != code)
                         | (code_of_gray[gray[vb, ua]] != code)
                         | (code_of_gray[gray[vb, ub]] != code)) \
-                        and _claims(float(tu), float(tv), gray, fwd, inv, axes)[0] == 0:
+                        and _claims(float(tu), float(tv), gray, fwd, inv, axes, False)[0] == 0:
                     value = _thesis_cell(tu, tv, gray, ranges, gray_of_gray, fwd, inv,
                                          axes)
             flat[i] = value
@@ -566,13 +566,33 @@ def _claim_classes(tu: float, tv: float, gray: np.ndarray, ranges: np.ndarray,
 
 @inlined
 def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.ndarray,
-            axes: np.ndarray) -> tuple[int, int]:
-    """Count and gray sum of the claimers of cell (tu, tv)."""
+            axes: np.ndarray, sixteen: bool) -> tuple[int, int]:
+    """Count and gray sum of the claimers of cell (tu, tv).
+
+    ``sixteen`` (the caller's, for all its cells; rows of 9-16 candidates, ``axes``): the
+    candidates of a row are tested as 16, those past the row's end left out, a loop of a
+    fixed length that the compiler turns into vector operations (x0.1: 2.5x faster; for
+    rows of 8 or fewer, slower).
+    """
     height, width = gray.shape
     bu, bv, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv,
                                                              axes)
     count = 0
     total = 0
+    if sixteen:
+        last = width - 1 - bu   # the row's last pixel (kx1 <= last)
+        for ky in range(ky0, ky1 + 1):
+            row = gray[bv + ky]
+            along_u = fwd[0, 1] * ky
+            along_v = fwd[1, 1] * ky
+            for k in range(16):
+                kx = kx0 + k
+                du = du0 + (fwd[0, 0] * kx + along_u)
+                dv = dv0 + (fwd[1, 0] * kx + along_v)
+                claims = (kx <= kx1) & (du >= 0.0) & (du < 1.0) & (dv >= 0.0) & (dv < 1.0)
+                count += claims
+                total += row[bu + min(kx, last)] * claims
+        return count, total
     for ky in range(ky0, ky1 + 1):
         row = gray[bv + ky]
         if kx1 - kx0 + 1 < _SUMS_BRANCH_FREE_FROM:   # a few candidates: test each
@@ -657,6 +677,7 @@ def resolve_conflicts(out: np.ndarray, cells: np.ndarray, gray: np.ndarray,
     its rare path cost that loop's every cell (numba's argument handling)."""
     height, width = out.shape
     flat = out.reshape(-1)
+    sixteen = 8 < axes[0, 2] - axes[0, 1] + 1 <= 16   # rows of 9-16 candidates (_claims)
     for n in range(cells.shape[0]):
         i = cells[n]
         tv = i // width
@@ -667,7 +688,8 @@ def resolve_conflicts(out: np.ndarray, cells: np.ndarray, gray: np.ndarray,
             for du in range(-1, 2):
                 nu, nv = tu + du, tv + dv
                 if 0 <= nu < width and 0 <= nv < height:
-                    count, gray_sum = _claims(float(nu), float(nv), gray, fwd, inv, axes)
+                    count, gray_sum = _claims(float(nu), float(nv), gray, fwd, inv, axes,
+                                              sixteen)
                     total += gray_sum
                     number += count
         flat[i] = gray_of_gray[min(max((2 * total + number) // (2 * number), 0), 255)]
