@@ -211,8 +211,9 @@ def _check_matrix(matrix: np.ndarray) -> np.ndarray:
     if mat[2, 0] != 0.0 or mat[2, 1] != 0.0 or mat[2, 2] != 1.0:
         raise InputError(f"warp: matrix must be affine (last row [0, 0, 1]), got last row "
                          f"{mat[2].tolist()}")
-    det = float(np.linalg.det(mat[:2, :2]))
-    scale = float(np.abs(mat[:2, :2]).max())
+    (a, b), (c, d) = mat[:2, :2].tolist()
+    det = a * d - b * c
+    scale = max(abs(a), abs(b), abs(c), abs(d))
     if not abs(det) > 1e-12 * max(1.0, scale * scale):
         raise InputError(f"warp: matrix is singular (determinant {det:.3g}); the key points "
                          f"are probably coincident or collinear")

@@ -169,11 +169,7 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     padded = src if padded_width == width else cv2.copyMakeBorder(
         src, 0, 0, 0, padded_width - width, cv2.BORDER_REPLICATE)
     words = padded.view(np.uint64)
-    bits = np.zeros(256, np.uint8)
-    for code_value, bit in ((CODE_FREE, kernels.BIT_FREE), (CODE_OCCUPIED, kernels.BIT_OCCUPIED),
-                            (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
-        bits[lut == code_value] = bit
-    ranges = class_ranges(lut)
+    bits, ranges = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
     if side not in (0, 4, 8):
         raise ValueError(f"block side must be 4, 8 or 0, got {side!r}")
     per_block = _BLOCK // side if side else 0
@@ -204,8 +200,24 @@ def holds_by_block(matrix: np.ndarray) -> bool:
     output cells (spread ``7 (|a| + |b|)`` under 3 cells along both output axes), so that
     :func:`scan` can hold a block's cells as one 16-bit set: shrinking to below about
     0.32 (0.43 without rotation)."""
-    linear = np.abs(np.asarray(matrix, dtype=float)[:2, :2])
-    return bool(7.0 * float(linear.sum(axis=1).max()) < 3.0 - _HOLE_MARGIN)
+    (a, b), (c, d) = np.asarray(matrix, dtype=float)[:2, :2].tolist()
+    return 7.0 * max(abs(a) + abs(b), abs(c) + abs(d)) < 3.0 - _HOLE_MARGIN
+
+
+@functools.lru_cache(maxsize=16)
+def _class_tables(lut_bytes: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """The class bit of each gray (:mod:`mapcal.warp.kernels`) and :func:`class_ranges` of a
+    class table given as its 256 bytes, kept per table (read-only; about 50 us a warp)."""
+    from mapcal.warp import kernels
+
+    lut = np.frombuffer(lut_bytes, np.uint8)
+    bits = np.zeros(256, np.uint8)
+    for code_value, bit in ((CODE_FREE, kernels.BIT_FREE), (CODE_OCCUPIED, kernels.BIT_OCCUPIED),
+                            (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
+        bits[lut == code_value] = bit
+    ranges = class_ranges(lut)
+    bits.flags.writeable = ranges.flags.writeable = False
+    return bits, ranges
 
 
 def class_ranges(lut: np.ndarray) -> np.ndarray:
@@ -237,7 +249,7 @@ def _words_of(image: np.ndarray) -> np.ndarray:
     ``size % 8`` bytes are left out); empty if its buffer is not 8-byte aligned (numpy's
     allocations are), and the kernels then read it cell by cell."""
     flat = image.reshape(-1)
-    if flat.ctypes.data % 8:
+    if flat.__array_interface__["data"][0] % 8:   # (.ctypes costs about 20 us)
         return np.zeros(0, np.uint64)
     return flat[:flat.size // 8 * 8].view(np.uint64)
 
@@ -275,6 +287,7 @@ def _nearest_slack() -> float:
     return max(worst, 0.5) + 1.0 / 32.0
 
 
+@functools.cache
 def _flag_table(holes: bool) -> np.ndarray:
     """Gather value of each OR of block class bits within a cell's reach (module docstring).
 
@@ -296,6 +309,7 @@ def _flag_table(holes: bool) -> np.ndarray:
             table[nb] = k.MARK_FREE_OR_WALL if wall and holes else FREE_GRAY
         elif other == k.BIT_UNKNOWN:
             table[nb] = k.MARK_UNKNOWN_OR_WALL if wall and holes else UNKNOWN_GRAY
+    table.flags.writeable = False   # kept (functools.cache)
     return table
 
 
@@ -346,7 +360,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     gray_of_gray = np.ascontiguousarray(CODE_TO_GRAY[lut])
     fwd = np.ascontiguousarray(mat, dtype=np.float64)
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
-    ranges = class_ranges(lut)
+    _, ranges = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
 
     def work(band: tuple[int, int]) -> None:
         listed = _conflict_list()
