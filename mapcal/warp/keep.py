@@ -169,7 +169,7 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     padded = src if padded_width == width else cv2.copyMakeBorder(
         src, 0, 0, 0, padded_width - width, cv2.BORDER_REPLICATE)
     words = padded.view(np.uint64)
-    bits, ranges = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
+    bits, ranges, _ = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
     if side not in (0, 4, 8):
         raise ValueError(f"block side must be 4, 8 or 0, got {side!r}")
     per_block = _BLOCK // side if side else 0
@@ -205,9 +205,10 @@ def holds_by_block(matrix: np.ndarray) -> bool:
 
 
 @functools.lru_cache(maxsize=16)
-def _class_tables(lut_bytes: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """The class bit of each gray (:mod:`mapcal.warp.kernels`) and :func:`class_ranges` of a
-    class table given as its 256 bytes, kept per table (read-only; about 50 us a warp)."""
+def _class_tables(lut_bytes: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The class bit of each gray (:mod:`mapcal.warp.kernels`), :func:`class_ranges` and the
+    output gray of each gray of a class table given as its 256 bytes, kept per table
+    (read-only; about 70 us a warp)."""
     from mapcal.warp import kernels
 
     lut = np.frombuffer(lut_bytes, np.uint8)
@@ -216,8 +217,10 @@ def _class_tables(lut_bytes: bytes) -> tuple[np.ndarray, np.ndarray]:
                             (CODE_UNKNOWN, kernels.BIT_UNKNOWN)):
         bits[lut == code_value] = bit
     ranges = class_ranges(lut)
-    bits.flags.writeable = ranges.flags.writeable = False
-    return bits, ranges
+    gray_of_gray = np.ascontiguousarray(CODE_TO_GRAY[lut])
+    for table in (bits, ranges, gray_of_gray):
+        table.flags.writeable = False
+    return bits, ranges, gray_of_gray
 
 
 def class_ranges(lut: np.ndarray) -> np.ndarray:
@@ -242,16 +245,6 @@ def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
     """Held cells as 0 / 255 (uint8): ``cv2.subtract(image, held)`` writes them as occupied."""
     held, _ = scan(src, lut, matrix, out_shape, side=0)
     return held
-
-
-def _words_of(image: np.ndarray) -> np.ndarray:
-    """The whole 8-byte words of a C-contiguous uint8 image, as a ``uint64`` view (its last
-    ``size % 8`` bytes are left out); empty if its buffer is not 8-byte aligned (numpy's
-    allocations are), and the kernels then read it cell by cell."""
-    flat = image.reshape(-1)
-    if flat.__array_interface__["data"][0] % 8:   # (.ctypes costs about 20 us)
-        return np.zeros(0, np.uint64)
-    return flat[:flat.size // 8 * 8].view(np.uint64)
 
 
 def _or_within(bits: np.ndarray, reach: int) -> np.ndarray:
@@ -343,13 +336,14 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
                                 value=kernels.BIT_OUTSIDE)
     flags = cv2.LUT(_or_within(padded, pad), _flag_table(holes))
     # output pixel t -> block coordinates (A^-1 t - c) / side + pad (block centres on integers)
-    to_block = np.array([[1.0 / side, 0.0, pad - centre / side],
-                         [0.0, 1.0 / side, pad - centre / side],
-                         [0.0, 0.0, 1.0]]) @ inverse
+    to_block = inverse[:2] / side
+    to_block[:, 2] += pad - centre / side
     height, width = out_shape
-    out = np.empty((height, width), np.uint8)
-    out_words = _words_of(out)   # the cells 8 at a time
-    got = cv2.warpAffine(flags, to_block[:2], (width, height), dst=out,
+    # the output over whole 8-byte words, read by the finish 8 cells at a time
+    buffer = np.empty(-(-height * width // 8), np.uint64)
+    out = buffer.view(np.uint8)[:height * width].reshape(height, width)
+    out_words = buffer[:height * width // 8]
+    got = cv2.warpAffine(flags, to_block, (width, height), dst=out,
                          flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=UNKNOWN_GRAY)
     if not np.shares_memory(got, out):   # cv2 allocated its own output
@@ -357,10 +351,9 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
                      [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
     gray = np.ascontiguousarray(src)
-    gray_of_gray = np.ascontiguousarray(CODE_TO_GRAY[lut])
     fwd = np.ascontiguousarray(mat, dtype=np.float64)
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
-    _, ranges = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
+    _, ranges, gray_of_gray = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
 
     def work(band: tuple[int, int]) -> None:
         listed = _conflict_list()

@@ -351,8 +351,8 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     flat indices (all of them when the number is at most its length).
 
     ``out`` (H, W) is the gather with the held cells already occupied (0);
-    ``out_words`` its whole 8-byte words viewed as ``uint64`` (empty: read cell by
-    cell), read to skip eight final cells at a time. The marked cells:
+    ``out_words`` its whole 8-byte words viewed as ``uint64`` (``out``'s buffer must
+    start on a word), read to skip eight final cells at a time. The marked cells:
     :data:`MARK_SOLVE` cells get the thesis rule (:mod:`mapcal.warp.thesis`) unless
     the blocks (``blocks``, side ``1 << shift``, from :func:`scan_source`) that hold
     their candidate claimers have one class besides occupied; those, and the
@@ -386,7 +386,6 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     flat = out.reshape(-1)
     gray_h, gray_w = gray.shape
     n_conflicts = 0
-    words = out_words.shape[0] > 0
     low_mark = np.uint64(MARK_SOLVE) * _ONES
     # the nearest-pixel test pays where the candidates are many (x0.1: 196; at x0.3, 25,
     # it was 5 % slower than testing them all)
@@ -398,7 +397,7 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
         i = base
         stop = base + width
         while i < stop:
-            if (i & 7) == 0 and i + 8 <= stop and words \
+            if (i & 7) == 0 and i + 8 <= stop \
                     and _bytes_within(out_words[i >> 3], low_mark, high_mark) == np.uint64(0):
                 i += 8   # eight final cells
                 continue

@@ -292,17 +292,3 @@ def test_a_forked_child_warps_on_threads_of_its_own():
     os.kill(pid, signal.SIGKILL)
     os.waitpid(pid, 0)
     pytest.fail("the warp in the forked child did not finish within 60 s")
-
-
-def test_the_word_view_of_an_unaligned_image_is_empty_and_the_warp_reads_cells(monkeypatch):
-    # finish_cells skips final cells eight at a time through a uint64 view of the output;
-    # on a buffer that is not 8-byte aligned there is none, and the cells are read one by one
-    buffer = np.zeros(8 * 5 + 1, np.uint8)
-    assert keep._words_of(buffer[1:].reshape(5, 8)).size == 0
-    assert keep._words_of(buffer[:40].reshape(5, 8)).size == 5
-    gray = random_plan(50, 70, 11)
-    mat, out_shape = enlarged_canvas(gray.shape, np.diag([0.8, 0.8, 1.0])
-                                     @ rotation_about_centre(gray.shape, 0.3))
-    expected = warp_map(gray, mat, out_shape, engine="numpy")
-    monkeypatch.setattr(keep, "_words_of", lambda image: np.zeros(0, np.uint64))
-    assert np.array_equal(warp_map(gray, mat, out_shape, engine="compiled"), expected)
