@@ -188,7 +188,10 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
         kernels.scan_source(words, width, bits, ranges, fwd, band[0], band[1], blocks,
                             side == 4, held_flat, out_shape[1], by_block)
 
-    _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (8 * _BLOCK)))))
+    # 8 bands, or 16 when shrinking strongly, where the last band's wait on the slower
+    # thread was a tenth of the scan (x0.1: 5 % faster; at x0.5 up to 5 % slower)
+    bands = 16 if by_block else 8
+    _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (bands * _BLOCK)))))
     if side:
         blocks[:, width // side:] |= kernels.BIT_OUTSIDE   # cut by the edge, or beyond it
         blocks[height // side:] |= kernels.BIT_OUTSIDE
