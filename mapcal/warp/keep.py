@@ -39,7 +39,7 @@ from concurrent.futures import ThreadPoolExecutor, wait
 import cv2
 import numpy as np
 
-from mapcal.gridmap import FREE_GRAY, UNKNOWN_GRAY
+from mapcal.gridmap import UNKNOWN_GRAY
 from mapcal.warp.classes import CODE_FREE, CODE_OCCUPIED, CODE_TO_GRAY, CODE_UNKNOWN
 from mapcal.warp.thesis import check_downscale, claimer_axes, worker_count
 
@@ -250,21 +250,6 @@ def held_mask(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray,
     return held
 
 
-def _or_within(bits: np.ndarray, reach: int) -> np.ndarray:
-    """OR of ``bits`` over the (2 reach + 1)^2 window around each element (0 beyond the
-    array): separable, 4 reach shifted ORs (cv2's, on the threads it uses: half numpy's
-    time)."""
-    rows = bits.copy()
-    for d in range(1, reach + 1):
-        cv2.bitwise_or(rows[:, d:], bits[:, :-d], dst=rows[:, d:])
-        cv2.bitwise_or(rows[:, :-d], bits[:, d:], dst=rows[:, :-d])
-    out = rows.copy()
-    for d in range(1, reach + 1):
-        cv2.bitwise_or(out[d:], rows[:-d], dst=out[d:])
-        cv2.bitwise_or(out[:-d], rows[d:], dst=out[:-d])
-    return out
-
-
 @functools.cache
 def _nearest_slack() -> float:
     """How far (in source pixels) cv2's INTER_NEAREST warpAffine strays from the exact
@@ -281,32 +266,6 @@ def _nearest_slack() -> float:
             exact = scale * np.arange(256) + 8.0 + offset
             worst = max(worst, float(np.abs(got - exact).max()))
     return max(worst, 0.5) + 1.0 / 32.0
-
-
-@functools.cache
-def _flag_table(holes: bool) -> np.ndarray:
-    """Gather value of each OR of block class bits within a cell's reach (module docstring).
-
-    Without ``holes`` (every cell has a claimer) a cell whose reach holds one class X of
-    free / unknown besides occupied pixels is X unless held, so it gets X's gray straight
-    away (the held cells are written over it); with holes it is marked "X or wall" for
-    the hole test of :func:`mapcal.warp.kernels.finish_cells`.
-    """
-    from mapcal.warp import kernels as k
-
-    table = np.full(256, k.MARK_SOLVE, np.uint8)
-    for nb in range(16):
-        if nb & k.BIT_OUTSIDE:
-            table[nb] = UNKNOWN_GRAY if nb == k.BIT_OUTSIDE else k.MARK_SOLVE
-            continue
-        wall = bool(nb & k.BIT_OCCUPIED)
-        other = nb & (k.BIT_FREE | k.BIT_UNKNOWN)
-        if other == k.BIT_FREE:
-            table[nb] = k.MARK_FREE_OR_WALL if wall and holes else FREE_GRAY
-        elif other == k.BIT_UNKNOWN:
-            table[nb] = k.MARK_UNKNOWN_OR_WALL if wall and holes else UNKNOWN_GRAY
-    table.flags.writeable = False   # kept (functools.cache)
-    return table
 
 
 def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int],
@@ -335,9 +294,8 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     centre = (side - 1) / 2.0
     pad = max(-math.floor((centre - slack - reach) / side),
               math.floor((centre + slack + reach) / side))
-    padded = cv2.copyMakeBorder(blocks, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
-                                value=kernels.BIT_OUTSIDE)
-    flags = cv2.LUT(_or_within(padded, pad), _flag_table(holes))
+    flags = np.empty((blocks.shape[0] + 2 * pad, blocks.shape[1] + 2 * pad), np.uint8)
+    kernels.window_flags(blocks, pad, holes, flags)
     # output pixel t -> block coordinates (A^-1 t - c) / side + pad (block centres on integers)
     to_block = inverse[:2] / side
     to_block[:, 2] += pad - centre / side

@@ -461,6 +461,73 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     return n_conflicts
 
 
+@compiled
+def window_flags(blocks: np.ndarray, pad: int, holes: bool, out: np.ndarray) -> None:
+    """The gather's value for each block: of the OR of the class bits over the
+    (2 pad + 1)^2 blocks around it, ``blocks`` (h, w) padded by ``pad`` blocks of
+    :data:`BIT_OUTSIDE` on every side; ``out`` has shape (h + 2 pad, w + 2 pad).
+
+    The values (:mod:`mapcal.warp.keep`): a window of one class X of free / unknown besides
+    occupied pixels is X's gray without ``holes`` (every cell has a claimer: the cell is X
+    unless held, and the held cells are written over it) and "X or wall"
+    (:data:`MARK_FREE_OR_WALL`, :data:`MARK_UNKNOWN_OR_WALL`) with them, for the hole test
+    of :func:`finish_cells`; a window wholly outside the image is unknown; any other is
+    :data:`MARK_SOLVE`.
+
+    Every loop runs over whole rows with its own index as the only subscript, and the
+    values are selects, not a table: numba checks an index such as ``i - 2`` for being
+    negative and a table look-up is a gather, and either kept the loop scalar (50x and 20x
+    slower; cv2's shifted ORs and table took 0.25 ms at x0.1, waking its threads ten times).
+    """
+    h, w = blocks.shape
+    rows, width = out.shape
+    outside = np.uint8(BIT_OUTSIDE)
+    line = np.full(w + 4 * pad, outside, np.uint8)   # a block row between 2 pad outside
+    inner = line[2 * pad:]
+    span = 2 * pad + 1
+    across = np.empty((span, width), np.uint8)   # the OR along rows of the last span rows
+    window = np.empty(width, np.uint8)
+    free_or_wall = np.uint8(MARK_FREE_OR_WALL if holes else _FREE)
+    unknown_or_wall = np.uint8(MARK_UNKNOWN_OR_WALL if holes else _UNKNOWN)
+    for q in range(rows + 2 * pad):   # out's row q - pad (beyond out for q < pad or past rows)
+        dst = across[q % span]
+        if q < 2 * pad or q >= h + 2 * pad:   # a row of outside blocks
+            for i in range(width):
+                dst[i] = outside
+        else:
+            row = blocks[q - 2 * pad]
+            for i in range(w):
+                inner[i] = row[i]
+            for i in range(width):
+                dst[i] = line[i]
+            for d in range(1, span):
+                shifted = line[d:]
+                for i in range(width):
+                    dst[i] = dst[i] | shifted[i]
+        if q < 2 * pad:
+            continue
+        v = q - 2 * pad   # out's row v: the OR of rows v - pad .. v + pad along columns
+        first = across[0]
+        for i in range(width):
+            window[i] = first[i]
+        for r in range(1, span):
+            below = across[r]
+            for i in range(width):
+                window[i] = window[i] | below[i]
+        dst = out[v]
+        for i in range(width):
+            bits = window[i]
+            one_class = (bits & (BIT_FREE | BIT_UNKNOWN | BIT_OUTSIDE))
+            wall = (bits & BIT_OCCUPIED) != 0
+            value = np.uint8(MARK_SOLVE)
+            value = np.uint8(_UNKNOWN) if bits == BIT_OUTSIDE else value
+            value = (free_or_wall if wall else np.uint8(_FREE)) if one_class == BIT_FREE \
+                else value
+            value = (unknown_or_wall if wall else np.uint8(_UNKNOWN)) \
+                if one_class == BIT_UNKNOWN else value
+            dst[i] = value
+
+
 @inlined
 def _claimer_blocks(tu: float, tv: float, blocks: np.ndarray, shift: int, height: int,
                     width: int, inv: np.ndarray, axes: np.ndarray) -> tuple[int, int]:

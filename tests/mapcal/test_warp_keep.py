@@ -23,8 +23,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mapcal.gridmap import FREE_GRAY, UNKNOWN_GRAY
 from mapcal.warp import code_lut, enlarged_canvas, keep, kernels, rotation_about_centre, wall_cells, warp_map
-from mapcal.warp.keep import _or_within, class_ranges, covers_every_cell, held_mask, scan
+from mapcal.warp.keep import class_ranges, covers_every_cell, held_mask, scan
 from mapcal.warp.thesis import claimer_axes
 
 GRAYS = np.array([0, 30, 89, 90, 150, 205, 206, 230, 254, 255], np.uint8)
@@ -239,17 +240,32 @@ def test_covers_every_cell_holds_a_pixel_centre_in_every_cell(scale, angle, expe
     assert claimed[inner].all() == expected   # and where it says no, some cell lacks one
 
 
-@settings(max_examples=30, deadline=None, derandomize=True)
-@given(h=st.integers(1, 30), w=st.integers(1, 30), reach=st.integers(0, 4),
-       seed=st.integers(0, 2**31))
-def test_or_within_is_the_or_of_each_bit_dilated(h, w, reach, seed):
-    # the summary's window OR against cv2's dilation of each bit plane (0 beyond the array)
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(h=st.integers(1, 30), w=st.integers(1, 30), pad=st.integers(0, 4), holes=st.booleans(),
+       classes_only=st.booleans(), seed=st.integers(0, 2**31))
+def test_window_flags_are_the_gather_value_of_each_bit_dilated(h, w, pad, holes, classes_only,
+                                                                seed):
+    # the summary's window OR against cv2's dilation of each bit plane of the padded blocks,
+    # then the value of each OR as the module docstring of mapcal.warp.keep states it
     bits = np.random.default_rng(seed).integers(0, 16, (h, w)).astype(np.uint8)
-    kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
-    expected = np.zeros_like(bits)
+    if classes_only:   # as the scan writes them inside the image
+        bits &= kernels.BIT_FREE | kernels.BIT_OCCUPIED | kernels.BIT_UNKNOWN
+    padded = cv2.copyMakeBorder(bits, pad, pad, pad, pad, cv2.BORDER_CONSTANT,
+                                value=kernels.BIT_OUTSIDE)
+    kernel = np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)
+    window = np.zeros_like(padded)
     for bit in (1, 2, 4, 8):
-        expected |= cv2.dilate(bits & bit, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    assert np.array_equal(_or_within(bits, reach), expected)
+        window |= cv2.dilate(padded & bit, kernel, borderType=cv2.BORDER_CONSTANT,
+                             borderValue=0)
+    value = np.full(16, kernels.MARK_SOLVE, np.uint8)
+    value[kernels.BIT_OUTSIDE] = UNKNOWN_GRAY
+    for one, gray, mark in ((kernels.BIT_FREE, FREE_GRAY, kernels.MARK_FREE_OR_WALL),
+                            (kernels.BIT_UNKNOWN, UNKNOWN_GRAY, kernels.MARK_UNKNOWN_OR_WALL)):
+        value[one] = gray
+        value[one | kernels.BIT_OCCUPIED] = mark if holes else gray
+    got = np.empty_like(padded)
+    kernels.window_flags(bits, pad, holes, got)
+    assert np.array_equal(got, value[window])
 
 
 @pytest.mark.parametrize("listed", [0, 1, 3])
