@@ -189,7 +189,7 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
                             side == 4, held_flat, out_shape[1], by_block)
 
     # 8 bands, or 16 when shrinking strongly, where the last band's wait on the slower
-    # thread was a tenth of the scan (x0.1: 5 % faster; at x0.5 up to 5 % slower)
+    # thread was a tenth of the scan (x0.1: 5 % faster; 16 at x0.5 were up to 5 % slower)
     bands = 16 if by_block else 8
     _run_bands(work, _bands(height, _BLOCK * max(1, -(-height // (bands * _BLOCK)))))
     if side:

@@ -17,6 +17,9 @@ released so that row bands run on the threads cv2 uses) make one pass instead:
   its centre rounds into
   (the keep rule's "held" cells, same arithmetic as
   :func:`mapcal.warp.walls.held_cell_indices`).
+- :func:`window_flags` turns those block bits into the value each output cell
+  gets from the block nearest ``A^-1 t`` (``cv2.warpAffine``, nearest): final
+  where every claimer's block holds one class, else a mark for the finish.
 - :func:`finish_cells` and :func:`resolve_conflicts` resolve the output cells
   the block gather left open by the thesis rule itself (claimers, holes, 3x3
   conflict mean: the same float64 operations, in the same order, as the numpy
@@ -64,7 +67,7 @@ _EDGE_MARGIN = 1e-6
 _TWO_CLASS_FROM = 120
 #: Candidates per row from which :func:`_claim_classes` tests them without a branch.
 _BRANCH_FREE_FROM = 5
-#: The same for :func:`_claims` (its sums: at x0.17, 9 per row, 30 % faster; at x0.3, 5 per
+#: The same for :func:`_claims` (its sums: at x0.17, 8 per row, 30 % faster; at x0.3, 5 per
 #: row, 13 % slower).
 _SUMS_BRANCH_FREE_FROM = 8
 _ONES = np.uint64(0x0101010101010101)
