@@ -64,6 +64,7 @@ def with_headings(xy: np.ndarray, final_yaw: float | None = None,
     Parameters
     ----------
     xy : ndarray of shape (K, 2)
+        Path points (m, map frame); K = 0 gives an empty result.
     final_yaw : float, optional
         Heading of the last point (the goal heading); default: the heading of
         the last travel (the last segment of non-zero length).
@@ -92,7 +93,7 @@ def with_headings(xy: np.ndarray, final_yaw: float | None = None,
             last = np.searchsorted(moves, np.arange(len(d)), side="right") - 1
             yaw[:-1] = heading[np.maximum(last, 0)]
             yaw[-1] = yaw[-2]
-    if final_yaw is not None:
+    if final_yaw is not None and len(xy):
         yaw[-1] = final_yaw
     return np.column_stack([xy, yaw])
 

@@ -6,8 +6,12 @@ import os
 import subprocess
 import sys
 import textwrap
+import warnings
+
+import pytest
 
 from mapcal.gridmap import save_map
+from mapcal.nav.jit import native_kernels
 from mapcal.nav.route import plan_route
 
 
@@ -58,3 +62,23 @@ def test_a_bad_request_exits_2_while_the_preload_runs(tmp_path):
                           str(tmp_path / "missing.yaml"), "--from", "0,0", "--to", "1,1"],
                          capture_output=True, text=True, cwd=tmp_path)
     assert cli.returncode == 2 and cli.stderr.count("\n") == 1, cli.stderr
+
+
+def test_an_unknown_kernel_choice_in_the_environment_warns(monkeypatch):
+    try:
+        for value, warns in (("bogus", True), ("NATIVE", False), ("auto", False), ("", False)):
+            monkeypatch.setenv("MAPCAL_KERNELS", value)
+            native_kernels.cache_clear()
+            if warns:
+                with pytest.warns(RuntimeWarning, match="MAPCAL_KERNELS='bogus'.*auto"):
+                    native_kernels()
+            else:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error")
+                    native_kernels()
+        monkeypatch.setenv("MAPCAL_KERNELS", "numba")
+        native_kernels.cache_clear()
+        assert native_kernels() is None   # switched off
+    finally:
+        monkeypatch.delenv("MAPCAL_KERNELS")
+        native_kernels.cache_clear()

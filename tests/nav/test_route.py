@@ -290,6 +290,7 @@ def test_headings_of_repeated_points_follow_the_travel():
     np.testing.assert_allclose(down, [-math.pi / 2] * 3 + [math.pi] * 3)
     np.testing.assert_allclose(with_headings(xy[:2], None, -2.5)[:, 2], -2.5)
     assert with_headings(xy[:2], 0.7, -2.5)[-1, 2] == pytest.approx(0.7)
+    assert with_headings(np.zeros((0, 2)), 0.7).shape == (0, 3)   # no point to give it to
 
 
 def test_plan_route_wraps_the_headings(office_map):
