@@ -12,12 +12,14 @@ and enlarge. Hypothesis runs derandomised (the same examples every run).
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import time
 import warnings
 
 import cv2
+import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -266,6 +268,59 @@ def test_window_flags_are_the_gather_value_of_each_bit_dilated(h, w, pad, holes,
     got = np.empty_like(padded)
     kernels.window_flags(bits, pad, holes, got)
     assert np.array_equal(got, value[window])
+
+
+@numba.njit
+def _claims_three_ways(gray, fwd, inv, axes, out_h, out_w, sixteen):
+    # per cell of the output and a 3-cell ring beyond it: _claims' count and gray sum with
+    # and (when sixteen) without the 16-lane loop, and the literal floor(d) == 0 test of
+    # every candidate; the first cell where they differ, else (0, 0, -1)
+    height, width = gray.shape
+    for tv in range(-3, out_h + 3):
+        for tu in range(-3, out_w + 3):
+            lanes = kernels._claims(float(tu), float(tv), gray, fwd, inv, axes, sixteen)
+            plain = kernels._claims(float(tu), float(tv), gray, fwd, inv, axes, False)
+            bu, bv, kx0, kx1, ky0, ky1, du0, dv0, _, _ = kernels._candidates(
+                float(tu), float(tv), height, width, fwd, inv, axes)
+            count = 0
+            total = 0
+            for ky in range(ky0, ky1 + 1):
+                for kx in range(kx0, kx1 + 1):
+                    du = du0 + (fwd[0, 0] * kx + fwd[0, 1] * ky)
+                    dv = dv0 + (fwd[1, 0] * kx + fwd[1, 1] * ky)
+                    if math.floor(du) == 0.0 and math.floor(dv) == 0.0:
+                        count += 1
+                        total += gray[bv + ky, bu + kx]
+            if lanes[0] != count or lanes[1] != total or plain[0] != count \
+                    or plain[1] != total:
+                return tu, tv, count
+    return 0, 0, -1
+
+
+@pytest.mark.parametrize("scale", [0.3, 0.2, 0.14, 0.11, 0.09, 0.07, 0.062])
+def test_claims_sum_the_literal_claimers_on_every_path(scale):
+    # rows of fewer than 8 candidates (each tested), 8 or more (without a branch) and 9-16
+    # (the fixed 16-lane loop resolve_conflicts takes): the same claimers as the literal
+    # test, also for cells whose candidate rows the image's edges cut (the output spills
+    # over the image on every side)
+    rng = np.random.default_rng(int(scale * 1000))
+    for _ in range(12):
+        h, w = (int(x) for x in rng.integers(1, 90, 2))
+        gray = rng.integers(0, 256, (h, w)).astype(np.uint8)
+        lin = np.diag([scale, scale * rng.uniform(0.8, 1.25)]) @ rotation_about_centre(
+            (2, 2), float(rng.uniform(-np.pi, np.pi)))[:2, :2]
+        if rng.random() < 0.5:
+            lin = lin @ np.diag([-1.0, 1.0])
+        mat = np.eye(3)
+        mat[:2, :2] = lin
+        mat, (out_h, out_w) = enlarged_canvas((h, w), mat)
+        mat[:2, 2] += rng.uniform(-0.5, 0.5, 2) * [out_w, out_h]
+        inv = np.linalg.inv(mat)
+        axis_u, axis_v = claimer_axes(inv)
+        axes = np.array([[axis_u.offset, axis_u.low, axis_u.high],
+                         [axis_v.offset, axis_v.low, axis_v.high]], np.float64)
+        sixteen = 8 < axis_u.high - axis_u.low + 1 <= 16   # as resolve_conflicts chooses
+        assert _claims_three_ways(gray, mat, inv, axes, out_h, out_w, sixteen)[2] == -1
 
 
 @pytest.mark.parametrize("listed", [0, 1, 3])
