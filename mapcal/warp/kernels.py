@@ -386,6 +386,8 @@ def finish_cells(out: np.ndarray, out_words: np.ndarray, gray: np.ndarray,
     :func:`resolve_conflicts`.
     """
     height, width = out.shape
+    if out_words.shape[0] != height * width // 8:
+        raise ValueError("finish_cells: out_words must be out's whole 8-byte words")
     flat = out.reshape(-1)
     gray_h, gray_w = gray.shape
     n_conflicts = 0
@@ -484,6 +486,8 @@ def window_flags(blocks: np.ndarray, pad: int, holes: bool, out: np.ndarray) -> 
     """
     h, w = blocks.shape
     rows, width = out.shape
+    if rows != h + 2 * pad or width != w + 2 * pad:   # (numba checks no bounds)
+        raise ValueError("window_flags: out must have shape (h + 2 pad, w + 2 pad)")
     outside = np.uint8(BIT_OUTSIDE)
     line = np.full(w + 4 * pad, outside, np.uint8)   # a block row between 2 pad outside
     inner = line[2 * pad:]
@@ -638,10 +642,11 @@ def _claims(tu: float, tv: float, gray: np.ndarray, fwd: np.ndarray, inv: np.nda
             axes: np.ndarray, sixteen: bool) -> tuple[int, int]:
     """Count and gray sum of the claimers of cell (tu, tv).
 
-    ``sixteen`` (the caller's, for all its cells; rows of 9-16 candidates, ``axes``): the
-    candidates of a row are tested as 16, those past the row's end left out, a loop of a
-    fixed length that the compiler turns into vector operations (x0.1: 2.5x faster; for
-    rows of 8 or fewer, slower).
+    ``sixteen`` (the caller's, for all its cells, and only when ``axes`` give rows of at
+    most 16 candidates: a longer row would lose those past 16): the candidates of a row
+    are tested as 16, those past the row's end left out, a loop of a fixed length that
+    the compiler turns into vector operations (x0.1, 14 per row: 2.5x faster; for rows
+    of 8 or fewer, slower).
     """
     height, width = gray.shape
     bu, bv, kx0, kx1, ky0, ky1, du0, dv0, _, _ = _candidates(tu, tv, height, width, fwd, inv,

@@ -268,6 +268,8 @@ def test_window_flags_are_the_gather_value_of_each_bit_dilated(h, w, pad, holes,
     got = np.empty_like(padded)
     kernels.window_flags(bits, pad, holes, got)
     assert np.array_equal(got, value[window])
+    with pytest.raises(ValueError, match="out must have shape"):   # (numba checks no bounds)
+        kernels.window_flags(bits, pad, holes, np.empty((h + 2 * pad, w + 2 * pad + 1), np.uint8))
 
 
 @numba.njit
