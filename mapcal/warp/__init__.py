@@ -26,8 +26,8 @@ identical images (tests/mapcal/test_warp_engines.py): ``"numpy"``, the method's
 rule then the numpy scatter of the occupied pixels (:mod:`mapcal.warp.walls`),
 and ``"compiled"``, numba kernels (:mod:`mapcal.warp.keep`): one pass over the
 source and, for a shrinking thesis warp, the thesis solver only where free
-meets unknown. The compiled engine is 2-80x faster (the most when shrinking
-strongly: 4000^2 thin-wall plan, thesis at 0.1 75-82x, at 0.9 3.1-3.5x) in a process that has
+meets unknown. The compiled engine is 2-110x faster (the most when shrinking
+strongly: 4000^2 thin-wall plan, thesis at 0.1 82-107x, at 0.9 3.4x) in a process that has
 numba loaded, but loading it costs a fresh process 0.5-1.2 s (numba's import
 0.15-0.5 s plus its first dispatch and cache load; 0.55-0.86 s on this
 project's 2-core machine at load 3, 1.1-1.2 s at load 4-7, 0.43-0.55 s inside
