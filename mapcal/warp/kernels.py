@@ -302,6 +302,15 @@ def _hold_block(held: np.ndarray, out_w: int, out_h: int, u0: int, pixels: np.ui
             tu = math.floor(a * float(u0 + j) + ru[r]) - low_u
             tv = math.floor(c * float(u0 + j) + rv[r]) - low_v
             cells |= ((row_bits >> j) & 1) << (4 * tu + tv)
+    if span_u == 2 and span_v == 2:   # (shrinking to below 0.11-0.14: the stores unrolled)
+        u0_in, u1_in = (low_u >= 0) & (low_u < out_w), (low_u >= -1) & (low_u < out_w - 1)
+        v0_in, v1_in = (low_v >= 0) & (low_v < out_h), (low_v >= -1) & (low_v < out_h - 1)
+        first = low_v * out_w + low_u
+        held[sink + (cells & 1 == 1) * u0_in * v0_in * (first - sink)] = 255
+        held[sink + ((cells >> 1) & 1 == 1) * u0_in * v1_in * (first + out_w - sink)] = 255
+        held[sink + ((cells >> 4) & 1 == 1) * u1_in * v0_in * (first + 1 - sink)] = 255
+        held[sink + ((cells >> 5) & 1 == 1) * u1_in * v1_in * (first + out_w + 1 - sink)] = 255
+        return
     for du in range(span_u):
         for dv in range(span_v):
             tu = low_u + du
