@@ -169,7 +169,7 @@ def scan(src: np.ndarray, lut: np.ndarray, matrix: np.ndarray, out_shape: tuple[
     padded = src if padded_width == width else cv2.copyMakeBorder(
         src, 0, 0, 0, padded_width - width, cv2.BORDER_REPLICATE)
     words = padded.view(np.uint64)
-    bits, ranges, _ = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
+    bits, ranges, _ = _class_tables_of(lut)
     if side not in (0, 4, 8):
         raise ValueError(f"block side must be 4, 8 or 0, got {side!r}")
     per_block = _BLOCK // side if side else 0
@@ -205,6 +205,11 @@ def holds_by_block(matrix: np.ndarray) -> bool:
     0.32 (0.43 without rotation)."""
     (a, b), (c, d) = np.asarray(matrix, dtype=float)[:2, :2].tolist()
     return 7.0 * max(abs(a) + abs(b), abs(c) + abs(d)) < 3.0 - _HOLE_MARGIN
+
+
+def _class_tables_of(lut: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_class_tables` of a class table (keyed on its 256 bytes)."""
+    return _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
 
 
 @functools.lru_cache(maxsize=16)
@@ -314,7 +319,7 @@ def warp_thesis_keep(src: np.ndarray, mat: np.ndarray, out_shape: tuple[int, int
     gray = np.ascontiguousarray(src)
     fwd = np.ascontiguousarray(mat, dtype=np.float64)
     inv = np.ascontiguousarray(inverse, dtype=np.float64)
-    _, ranges, gray_of_gray = _class_tables(np.ascontiguousarray(lut, np.uint8).tobytes())
+    _, ranges, gray_of_gray = _class_tables_of(lut)
 
     def work(band: tuple[int, int]) -> None:
         listed = _conflict_list()

@@ -490,8 +490,10 @@ def window_flags(blocks: np.ndarray, pad: int, holes: bool, out: np.ndarray) -> 
 
     Every loop runs over whole rows with its own index as the only subscript, and the
     values are selects, not a table: numba checks an index such as ``i - 2`` for being
-    negative and a table look-up is a gather, and either kept the loop scalar (50x and 20x
-    slower; cv2's shifted ORs and table took 0.25 ms at x0.1, waking its threads ten times).
+    negative and a table look-up is a gather, and either kept the loop scalar (on 254 k
+    bytes, a 5-term OR over ``i - 2 .. i + 2`` took 512 us, 15x five vectorised ORs; a
+    16-entry table 97 us against 4.5 us of selects). cv2's shifted ORs and table took
+    0.25-0.30 ms at x0.1 in the warp, waking its threads ten times; this takes 0.11 ms.
     """
     h, w = blocks.shape
     rows, width = out.shape
