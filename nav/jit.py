@@ -94,14 +94,15 @@ def native_kernels() -> ModuleType | None:
     """The C extension ``mapcal.nav._native``, or None when it was not built (or is switched off).
 
     ``MAPCAL_KERNELS=numba`` in the environment switches it off; ``auto``, ``native`` or
-    unset leave it on, and any other value warns (once) that it is ignored.
+    unset leave it on, and any other value warns (once; a UserWarning, as the CLI silences
+    RuntimeWarnings) that it is ignored.
     """
     choice = os.environ.get("MAPCAL_KERNELS", "").strip().lower()
     if choice == "numba":
         return None
     if choice not in ("", "auto", "native"):
         warnings.warn(f"MAPCAL_KERNELS={os.environ['MAPCAL_KERNELS']!r} is not one of "
-                      f"{', '.join(ENGINES)}; using auto", RuntimeWarning, stacklevel=2)
+                      f"{', '.join(ENGINES)}; using auto", UserWarning, stacklevel=2)
     try:
         return importlib.import_module("mapcal.nav._native")
     except ImportError:

@@ -70,7 +70,7 @@ def test_an_unknown_kernel_choice_in_the_environment_warns(monkeypatch):
             monkeypatch.setenv("MAPCAL_KERNELS", value)
             native_kernels.cache_clear()
             if warns:
-                with pytest.warns(RuntimeWarning, match="MAPCAL_KERNELS='bogus'.*auto"):
+                with pytest.warns(UserWarning, match="MAPCAL_KERNELS='bogus'.*auto"):
                     native_kernels()
             else:
                 with warnings.catch_warnings():
