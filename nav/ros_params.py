@@ -101,7 +101,8 @@ class ParamsFile:
     ----------
     params : NavParams
     warnings : tuple of str
-        At most one line: every key not used (unknown ones with suggestions).
+        At most one line: every key not used (unknown ones with suggestions;
+        its count is of keys, a grouped entry counting each key it stands for).
     notes : tuple of str
         What was read: active planner / controller, footprint radii, skipped sections.
     unknown : tuple of str
@@ -277,9 +278,15 @@ class _Reader:
         self.trans_limits: list[tuple[str, float]] = []
         self.global_planner: str | None = None
         self.unknown: list[str] = []
-        self.unused: list[str] = []
+        self.unused: list[str] = []   # entries of the warning; one may stand for several keys
+        self.unused_keys = 0          # the keys they stand for
         self.notes: list[str] = []
         self.goal_checker_read = False
+
+    def not_used(self, entry: str, keys: int = 1) -> None:
+        """List ``entry`` in the warning as ``keys`` ROS keys mapcal does not use."""
+        self.unused.append(entry)
+        self.unused_keys += keys
 
     # -- values ------------------------------------------------------------------------------
     def bad(self, msg: str) -> ParamsError:
@@ -347,7 +354,7 @@ class _Reader:
         if key in _ZERO_IS_SILENT and value == 0:
             return
         if key in _NOT_MODELLED or "." in key:  # "PathDist.scale": DWB critic parameters
-            self.unused.append(path)
+            self.not_used(path)
             return
         self.flag_unknown(path)
 
@@ -419,7 +426,7 @@ class _Reader:
                 self.costmap_value(path, key, value, into)
             elif key == "custom_inscribed_radius":
                 if self.number(path, value, name="_") > 0:
-                    self.unused.append(path)
+                    self.not_used(path)
             elif isinstance(value, dict):
                 self.flag_unknown(path + " (section)")
             else:
@@ -430,7 +437,7 @@ class _Reader:
             key, path = str(raw_key), f"{prefix}.{raw_key}"
             if key == "enabled":
                 if not self.boolean(path, value):
-                    self.unused.append(path + " (mapcal always plans on the map)")
+                    self.not_used(path + " (mapcal always plans on the map)")
             elif key in _STATIC_MAPPED:
                 self.costmap_value(path, key, value, into)
             elif isinstance(value, dict):
@@ -466,8 +473,8 @@ class _Reader:
         rest = [str(k) for k in node if str(k) != "width"]
         if rest:
             shown = ", ".join(rest[:8]) + (f", ... ({len(rest)} in all)" if len(rest) > 8 else "")
-            self.unused.append(f"{prefix}: {shown} (the local costmap's own values; mapcal plans "
-                               "and simulates with the global costmap's)")
+            self.not_used(f"{prefix}: {shown} (the local costmap's own values; mapcal plans "
+                          "and simulates with the global costmap's)", len(rest))
 
     # -- planners ----------------------------------------------------------------------------
     def read_global_planner(self, node: Mapping[str, Any], prefix: str, kind: str) -> None:
@@ -490,7 +497,7 @@ class _Reader:
             elif key == "lethal_cost" and kind == "global_planner":
                 self.planner[key] = self.number(path, value, int)
             elif kind == "other":
-                self.unused.append(path)
+                self.not_used(path)
             elif isinstance(value, dict):
                 self.flag_unknown(path + " (section)")
             else:
@@ -598,10 +605,14 @@ class _Reader:
                     self.dwa[dwa_name] = self.number(f"{prefix}.{key}", body.pop(key), name=dwa_name)
                     used.append(key)
             rest = [k for k in body if k != "plugin"]
-            self.unused.append(f"{prefix}: {len(rest)} parameters of {ptype} (mapcal simulates DWA"
-                               f" with its limits {', '.join(used) or 'none'})")
-        else:
-            self.unused.append(f"{prefix}: controller {ptype or '(no plugin type)'} (not modelled)")
+            limits = f"mapcal simulates DWA with its limits {', '.join(used) or 'none'}"
+            if rest:
+                self.not_used(f"{prefix}: {len(rest)} parameters of {ptype} ({limits})", len(rest))
+            else:
+                self.notes.append(f"{prefix}: {ptype}: {limits}")
+        else:  # the plugin choice itself is not used either: every key of the section counts
+            self.not_used(f"{prefix}: controller {ptype or '(no plugin type)'} (not modelled; "
+                          f"{len(body)} keys)", len(body))
 
     def read_dwa_like(self, node: Mapping[str, Any], prefix: str, names: Mapping[str, str],
                       dialect: str) -> None:
@@ -610,7 +621,7 @@ class _Reader:
             key, path = str(raw_key), f"{prefix}.{raw_key}"
             if isinstance(value, dict):
                 if dialect == "DWB" and key[:1].isupper():  # a critic's namespace
-                    self.unused.append(path)
+                    self.not_used(path + f" ({len(value)} parameters)", len(value))
                 else:
                     self.flag_unknown(path + " (section)")
                 continue
@@ -621,24 +632,24 @@ class _Reader:
                 self.trans_limits.append((path, self.number(path, value, name="max_vel_x")))
                 continue
             if dialect == "DWB" and key in ("xy_goal_tolerance",) and self.goal_checker_read:
-                self.unused.append(path + " (the goal checker's tolerance applies)")
+                self.not_used(path + " (the goal checker's tolerance applies)")
                 continue
             if dialect == "DWB" and key == "xy_goal_tolerance":
                 target = key
             if dialect == "TrajectoryPlannerROS" and key == "min_vel_theta":
-                self.unused.append(path + " (TrajectoryPlannerROS's signed lower bound, "
-                                   "not DWA's minimum speed)")
+                self.not_used(path + " (TrajectoryPlannerROS's signed lower bound, "
+                              "not DWA's minimum speed)")
                 continue
             if dialect == "TrajectoryPlannerROS" and key in ("path_distance_bias",
                                                              "goal_distance_bias", "occdist_scale"):
                 if bool(node.get("meter_scoring", False)):
                     target = key
                 else:
-                    self.unused.append(path + " (per cell without meter_scoring)")
+                    self.not_used(path + " (per cell without meter_scoring)")
                     continue
             if target is None or target == "acc_lim_trans":
                 if target == "acc_lim_trans":
-                    self.unused.append(path)
+                    self.not_used(path)
                 else:
                     self.classify(path, key, value)
                 continue
@@ -863,8 +874,8 @@ def read_params_mapping(data: Mapping[str, Any], where: str = "params", *,
     if reader.unused:
         parts.append(f"ROS parameters mapcal does not model: {_short(reader.unused)}")
     if parts:
-        n = len(unknown) + len(reader.unused)
-        warnings.append(f"{where}: {n} key{'s' if n > 1 else ''} not used; " + "; ".join(parts))
+        n = len(unknown) + reader.unused_keys
+        warnings.append(f"{where}: {n} key{'s' if n != 1 else ''} not used; " + "; ".join(parts))
     return ParamsFile(params=params, warnings=tuple(warnings), notes=tuple(reader.notes),
                       unknown=tuple(reader.unknown))
 
