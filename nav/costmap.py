@@ -146,6 +146,42 @@ class InflationParams:
         return float(self.robot_radius + self.footprint_padding)
 
 
+def inflation_warning(params: InflationParams) -> str | None:
+    """Nav2's warning when ``inflation_radius`` is smaller than the inscribed radius, else None.
+
+    Nav2's inflation layer (``onFootprintChanged``) logs an error in exactly
+    this case: "The configured inflation radius (...) is smaller than the
+    computed inscribed radius (...) of your footprint, it is highly
+    recommended to set inflation radius to be at least as big as the inscribed
+    radius to avoid collisions". As there, cells are costed only out to the
+    inflation radius (:func:`inflate`): those between the two radii stay free,
+    so a plan may pass closer to an obstacle than the robot's inscribed radius.
+    No warning when the inflation layer is disabled (the robot then plans as a
+    point, which the parameter notes say).
+
+    Parameters
+    ----------
+    params : InflationParams
+        ``inflation_radius`` and the footprint's :attr:`~InflationParams.inscribed_radius`, metres.
+
+    >>> print(inflation_warning(InflationParams(robot_radius=0.6)))  # doctest: +NORMALIZE_WHITESPACE
+    the configured inflation radius (0.550 m) is smaller than the computed inscribed radius
+    (0.610 m) of the footprint (as Nav2's inflation layer reports): cells 0.550-0.610 m from
+    an obstacle get no cost, so routes may pass nearer an obstacle than the inscribed radius
+    and the robot collides; set inflation_radius to at least the inscribed radius
+    >>> inflation_warning(InflationParams()) is None
+    True
+    """
+    inflation, inscribed = float(params.inflation_radius), params.inscribed_radius
+    if not params.inflation_enabled or inflation >= inscribed:
+        return None
+    return (f"the configured inflation radius ({inflation:.3f} m) is smaller than the computed "
+            f"inscribed radius ({inscribed:.3f} m) of the footprint (as Nav2's inflation layer "
+            f"reports): cells {inflation:.3f}-{inscribed:.3f} m from an obstacle get no cost, so "
+            "routes may pass nearer an obstacle than the inscribed radius and the robot collides; "
+            "set inflation_radius to at least the inscribed radius")
+
+
 def pad_footprint(points: np.ndarray, padding: float) -> np.ndarray:
     """costmap_2d's ``padFootprint``: each vertex moves ``padding`` outward along each axis.
 

@@ -58,7 +58,7 @@ import yaml
 
 from mapcal.errors import InputError, ParamsError
 from mapcal.imageio import load_yaml_mapping
-from mapcal.nav.costmap import InflationParams
+from mapcal.nav.costmap import InflationParams, inflation_warning
 from mapcal.nav.dijkstra import NavfnParams
 from mapcal.nav.dwa import DWAParams
 from mapcal.nav.recovery import RecoveryParams, behavior_name
@@ -101,8 +101,10 @@ class ParamsFile:
     ----------
     params : NavParams
     warnings : tuple of str
-        At most one line: every key not used (unknown ones with suggestions;
-        its count is of keys, a grouped entry counting each key it stands for).
+        One line listing every key not used (unknown ones with suggestions;
+        its count is of keys, a grouped entry counting each key it stands
+        for), and one when ``inflation_radius`` is smaller than the inscribed
+        radius (:func:`mapcal.nav.costmap.inflation_warning`, as Nav2 warns).
     notes : tuple of str
         What was read: active planner / controller, footprint radii, skipped sections.
     unknown : tuple of str
@@ -876,6 +878,9 @@ def read_params_mapping(data: Mapping[str, Any], where: str = "params", *,
     if parts:
         n = len(unknown) + reader.unused_keys
         warnings.append(f"{where}: {n} key{'s' if n != 1 else ''} not used; " + "; ".join(parts))
+    radii = inflation_warning(params.costmap)
+    if radii is not None:
+        warnings.append(f"{where}: {radii}")
     return ParamsFile(params=params, warnings=tuple(warnings), notes=tuple(reader.notes),
                       unknown=tuple(reader.unknown))
 
