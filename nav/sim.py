@@ -100,6 +100,21 @@ class SimulationResult:
     replans: int = 0
     blocked_passages: tuple[tuple[float, float], ...] = ()
 
+    def outcome(self) -> str:
+        """The run in words, collisions said plainly: ``"arrived, no collisions"``,
+        ``"arrived but COLLIDED 15 times (min clearance -0.040 m: the robot overlapped an
+        obstacle)"`` or ``"did NOT arrive (timeout ...), no collisions"``.
+
+        A run that collided is not a clean arrival even when it ended within the goal
+        tolerances (``arrived`` only says that).
+        """
+        state = "arrived" if self.arrived else f"did NOT arrive ({self.reason or 'stopped'})"
+        if self.collisions <= 0:
+            return f"{state}, no collisions"
+        times = "once" if self.collisions == 1 else f"{self.collisions} times"
+        return (f"{state} but COLLIDED {times} (min clearance {self.min_clearance_m:.3f} m: "
+                "the robot overlapped an obstacle)")
+
 
 def wrap_angle(a: float) -> float:
     """Angle wrapped to [-pi, pi)."""

@@ -215,10 +215,9 @@ def route_summary_lines(result: RouteResult, goal_info: dict[str, str]) -> list[
              f"planning {result.plan_ms:.1f} ms, {len(result.waypoints)} waypoints"]
     s = result.simulation
     if s is not None:
-        state = "arrived" if s.arrived else f"did NOT arrive ({s.reason})"
-        lines.append(f"simulation: {state} in {s.time_s:.1f} s, final error {s.final_error_m:.3f} m, "
-                     f"yaw error {s.final_yaw_error:.3f} rad, min clearance {s.min_clearance_m:.3f} m, "
-                     f"{s.collisions} collisions")
+        lines.append(f"simulation: {s.outcome()}; {s.time_s:.1f} s, final error "
+                     f"{s.final_error_m:.3f} m, yaw error {s.final_yaw_error:.3f} rad, "
+                     f"min clearance {s.min_clearance_m:.3f} m")
         if s.recoveries:
             fired = ", ".join(f"{e.behavior} at {e.time_s:.0f} s ({e.trigger})" for e in s.recoveries)
             lines.append(f"recoveries: {fired}; {s.replans} replans")
