@@ -162,7 +162,7 @@ class Session:
             self.at_label = goal if sim is None or sim.arrived else None
         if self.as_json:
             info = None if from_label is None else {"id": from_label.id, "name": from_label.name}
-            doc = result.to_json_dict(info)
+            doc = result.to_json_dict(info, {"id": goal.id, "name": goal.name})
             doc["goal_label"] = {"id": goal.id, "name": goal.name}
             if start_label is not None:
                 doc["start_label"] = {"id": start_label.id, "name": start_label.name}
@@ -193,10 +193,9 @@ class Session:
                        f"planned in {result.plan_ms:.0f} ms")
         sim = getattr(result, "simulation", None)
         if sim is not None:
-            state = "arrived" if sim.arrived else f"did not arrive ({sim.reason or 'stopped'})"
-            text += (f"; drove {sim.time_s:.1f} s, {state}, final error {sim.final_error_m:.3f} m / "
-                     f"{sim.final_yaw_error:.3f} rad, min clearance {sim.min_clearance_m:.3f} m, "
-                     f"{sim.collisions} collisions")
+            text += (f"; drove {sim.time_s:.1f} s, {sim.outcome()}, final error "
+                     f"{sim.final_error_m:.3f} m / {sim.final_yaw_error:.3f} rad, min clearance "
+                     f"{sim.min_clearance_m:.3f} m")
         return text + f"; robot at {_fmt_pose(self.pose)}"
 
     def run(self, lines: Iterable[str]) -> int:
