@@ -134,7 +134,22 @@ def _suggest(text: str, labels: Sequence[Label], n: int = 3) -> list[Label]:
     return out[:n]
 
 
-def resolve_label(text: str, labels: Sequence[Label]) -> Label:
+def _as_typed(part: str, text: str) -> str:
+    """The span of ``text`` (as the user typed it) that normalised ``part`` came from.
+
+    ``part`` is a piece of ``normalise(text)`` (e.g. the goal of "go to D4": "d4"); its
+    words are looked up case-insensitively as whole words of ``text``, the last such
+    span wins (the goal comes last in "from d4 to D4"). ``part`` itself when not found.
+    """
+    words = part.split()
+    if not words:
+        return part
+    pattern = r"(?<!\w)" + r"\s+".join(re.escape(w) for w in words) + r"(?!\w)"
+    found = list(re.finditer(pattern, unicodedata.normalize("NFKC", text), re.IGNORECASE))
+    return found[-1].group(0) if found else part
+
+
+def resolve_label(text: str, labels: Sequence[Label], *, shown: str | None = None) -> Label:
     """Find the one label ``text`` names (by id, name or alias).
 
     Parameters
@@ -143,6 +158,9 @@ def resolve_label(text: str, labels: Sequence[Label]) -> Label:
         What a person typed: ``"D49"``, ``" d49 "``, ``"Johnny’s cubicle"``, ``"johnny"``.
     labels : sequence of Label
         The known places.
+    shown : str, optional
+        How messages quote the text (default ``text`` stripped), e.g. the
+        part of a query as the user typed it.
 
     Returns
     -------
@@ -174,7 +192,7 @@ def resolve_label(text: str, labels: Sequence[Label]) -> Label:
     hits = _candidates(norm, labels)
     if len(hits) == 1:
         return hits[0]
-    shown = text.strip()
+    shown = text.strip() if shown is None else shown
     if hits:
         listed = ", ".join(lab.describe() for lab in hits[:8])
         more = f" and {len(hits) - 8} more" if len(hits) > 8 else ""
@@ -265,8 +283,9 @@ def parse_route_query(text: str, labels: Sequence[Label]) -> RouteQuery:
             errors.append(no_goal)
             continue
         try:
-            goal = resolve_label(goal_text, labels)
-            start = resolve_label(start_text, labels) if start_text is not None else None
+            goal = resolve_label(goal_text, labels, shown=_as_typed(goal_text, text))
+            start = None if start_text is None else \
+                resolve_label(start_text, labels, shown=_as_typed(start_text, text))
         except QueryError as exc:
             errors.append(exc)
             continue
