@@ -31,7 +31,7 @@ import numpy as np
 
 from mapcal.atomic import atomic_write_bytes
 from mapcal.errors import InputError, PlanningError, short_repr
-from mapcal.gridmap import OccupancyMap, cell_on_map, load_yaml_mapping
+from mapcal.gridmap import OccupancyMap, cell_on_map, describe_outside, load_yaml_mapping
 from mapcal.ids import duplicate_ids, id_text
 from mapcal.transform import wrap_heading
 from mapcal.yamlio import dump_yaml
@@ -39,6 +39,7 @@ from mapcal.yamlio import dump_yaml
 __all__ = [
     "Label",
     "LayoutLabelLike",
+    "check_labels_on_map",
     "labels_from_mapping",
     "labels_to_map",
     "load_labels",
@@ -379,6 +380,42 @@ def labels_to_map(layout_labels: Iterable[LayoutLabelLike], layout_to_map: Any) 
 
 
 # --------------------------------------------------------------------------- snapping
+
+
+def check_labels_on_map(labels: Sequence[Label], occ_map: OccupancyMap, source: str) -> None:
+    """Refuse labels outside the map, as ``mapcal route`` refuses a start or goal there.
+
+    The map is the closed rectangle of its cells (:func:`mapcal.gridmap.cell_on_map`).
+
+    Parameters
+    ----------
+    labels : sequence of Label
+        Map-frame positions (m).
+    occ_map : OccupancyMap
+    source : str
+        How the message names the labels, e.g. ``"--labels labels.yaml"``.
+
+    Raises
+    ------
+    InputError
+        One line naming the labels outside (the first few, with positions),
+        the map's extent and what would fix it.
+    """
+    shape = (occ_map.height, occ_map.width)
+    outside = [lab for lab in labels
+               if cell_on_map(lab.x, lab.y, occ_map.resolution, occ_map.origin, shape) is None]
+    if not outside:
+        return
+    first = outside[0]
+    where = describe_outside(first.x, first.y, occ_map.resolution, occ_map.origin, shape)
+    rest = ", ".join(f"{lab.id} ({lab.x:.3f}, {lab.y:.3f})" for lab in outside[1:7])
+    more = f", ... ({len(outside) - 7} more)" if len(outside) > 7 else ""
+    also = f"; also outside: {rest}{more}" if rest else ""
+    what = occ_map.path or "the map"
+    raise InputError(
+        f"{source}: {len(outside)} of {len(labels)} labels lie outside {what}: "
+        f"{first.describe()} {where}{also}; are the labels for another map? give labels "
+        "in this map's frame (mapcal calibrate writes them for its fused map) or remove those")
 
 
 def _free_and_obstacle(occ_map: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:

@@ -93,6 +93,11 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
     params_path : Path or None
         The ROS parameter file ``inflation`` came from (an input: ``--out``
         may not overlap its folder).
+
+    Raises
+    ------
+    InputError
+        A label lies outside the map (``mapcal route`` refuses a start or goal there).
     """
     from mapcal.gridmap import load_map
     from mapcal.semantic.export import (
@@ -101,7 +106,7 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
         write_route_graph,
         write_waypoints,
     )
-    from mapcal.semantic.labels import load_labels, snap_to_free
+    from mapcal.semantic.labels import check_labels_on_map, load_labels, snap_to_free
     from mapcal.semantic.route_graph import build_route_graph
 
     target = prepare_output(out, force=force, inputs=[
@@ -114,6 +119,8 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
         check_route_graph_size(len(labels))
     occ_map = load_map(map_path, dialect=dialect)
     notes: list[str] = []
+    if labels:  # as mapcal route refuses a start or goal outside the map
+        check_labels_on_map(labels, occ_map, f"--labels {labels_path}")
     if labels and snap:
         labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
     written: list[Path] = []
