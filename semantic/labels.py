@@ -430,7 +430,8 @@ def _free_and_obstacle(occ_map: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:
 
 def snap_to_free(
     labels: Sequence[Label], occ_map: OccupancyMap, clearance_m: float,
-    map_name: str | None = None,
+    map_name: str | None = None, *, driven_xy: np.ndarray | None = None,
+    by_labels: bool = False,
 ) -> tuple[list[Label], list[str]]:
     """Move labels that sit in or too near an obstacle to the nearest free cell.
 
@@ -440,11 +441,15 @@ def snap_to_free(
     then avoided). Acceptable cells are grouped into 4-connected regions, as
     the planners join cells (a diagonal step needs both side cells open, so
     cells touching only at a corner are not joined: :mod:`mapcal.nav.route`,
-    the OMPL validity); the largest region is where the robot can drive. A label on an acceptable cell
-    stays where it is (a note warns when that cell is outside the largest
-    region); any other label moves to the nearest acceptable cell of the
-    largest region (straight-line distance in metres), keeping its heading.
-    Labels outside the map are moved the same way.
+    the OMPL validity). The *main* region is where the robot can drive: the
+    region holding most of the positions ``driven_xy`` the robot is known to
+    have driven through (its SLAM trajectory), else, with ``by_labels``, the
+    region holding most labels, else the largest region (on a map whose
+    outside is free, that can be the space around the building). A label
+    on an acceptable cell stays where it is (a note warns when that cell is
+    outside the main region); any other label moves to the nearest acceptable
+    cell of the main region (straight-line distance in metres), keeping its
+    heading. Labels outside the map are moved the same way.
 
     Parameters
     ----------
@@ -457,6 +462,15 @@ def snap_to_free(
     map_name : str, optional
         How the notes name the map the labels were checked on (default: its
         file, else "the map").
+    driven_xy : ndarray of shape (M, 2), optional
+        Map-frame positions (m) the robot drove through, e.g. the SLAM
+        trajectory in the map frame; the region holding most of the cells
+        they visit is the main region. Positions on no acceptable cell (outside
+        the map, within the clearance of a wall) are not counted.
+    by_labels : bool
+        Without a counted ``driven_xy`` position, the region holding most
+        labels (on acceptable cells) is the main one, not the largest (for
+        labels that belong to the map, as a calibration's do).
 
     Returns
     -------
@@ -492,15 +506,13 @@ def snap_to_free(
         )
     # 4-connected, as the planners step (no corner cutting): the default structure is the cross
     regions, count = ndimage.label(ok)
-    sizes = np.bincount(regions.ravel(), minlength=count + 1)
-    sizes[0] = 0
-    main = int(np.argmax(sizes))
-    target = regions == main
+    xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float)
+    target, main_words = _main_region(regions, count, occ_map, driven_xy,
+                                      xy if by_labels else None)
     # nearest main-region cell for every cell (indices of the zero = target cells)
     _, (near_r, near_c) = ndimage.distance_transform_edt(~target, return_indices=True)
 
     where = map_name or (str(occ_map.path) if occ_map.path is not None else "the map")
-    xy = np.array([[lab.x, lab.y] for lab in labels], dtype=float)
     h, w = ok.shape
     # the map is the closed rectangle, as mapcal route has it (gridmap.cell_on_map): a label
     # on the upper edge lies in the last cell, not outside
@@ -519,10 +531,10 @@ def snap_to_free(
     for i, lab in enumerate(labels):
         if stays[i]:
             out.append(lab)
-            if regions[r[i], c[i]] != main:
+            if not target[r[i], c[i]]:
                 notes.append(
                     f"{lab.describe()} at ({lab.x:.3f}, {lab.y:.3f}) is in a free area not connected "
-                    f"to the main free region of {where}; it may be unreachable there"
+                    f"to the main free region of {where} ({main_words}); it may be unreachable there"
                 )
             continue
         nx, ny = (float(v) for v in new_xy[i])
@@ -543,3 +555,33 @@ def snap_to_free(
         )
         out.append(Label(lab.id, lab.name, nx, ny, lab.yaw, lab.aliases))
     return out, notes
+
+
+def _main_region(regions: np.ndarray, count: int, occ_map: OccupancyMap,
+                 driven_xy: np.ndarray | None, label_xy: np.ndarray | None
+                 ) -> tuple[np.ndarray, str]:
+    """The main region's cells (bool, OccupancyGrid order) and how the notes describe it.
+
+    The region (1..count; 0 = not acceptable) holding the most cells with a
+    ``driven_xy`` position (map frame, m; a cell counts once, however long the
+    robot stood there), else the one holding the most cells with a ``label_xy``
+    position, else the largest; ties go to the larger region. Positions on no
+    region are not counted.
+    """
+    sizes = np.bincount(regions.ravel(), minlength=count + 1)
+    sizes[0] = 0
+    h, w = regions.shape
+    for xy, words in ((driven_xy, "the free space the robot drove through"),
+                      (label_xy, "the free area holding most labels")):
+        if xy is None or not len(xy):
+            continue
+        pts = np.asarray(xy, dtype=float).reshape(-1, 2)
+        rc = occ_map.map_to_cell(pts[np.isfinite(pts).all(axis=1)])
+        on = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+        cells = np.unique(rc[on], axis=0)  # each cell once: standing still is not driving more
+        votes = np.bincount(regions[cells[:, 0], cells[:, 1]], minlength=count + 1)
+        votes[0] = 0
+        if votes.any():
+            best = np.flatnonzero(votes == votes.max())
+            return regions == int(best[np.argmax(sizes[best])]), words
+    return regions == int(np.argmax(sizes)), "the largest free area"

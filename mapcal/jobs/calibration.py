@@ -114,9 +114,14 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
     if labels and cal.fused_map is not None:
         # the same clearance navigate/export/route use: the default robot's inscribed radius,
         # so a label the calibration places is a cell the planner can stand on (in the fused
-        # map, the one to navigate on: plan walls and the obstacles the robot saw)
+        # map, the one to navigate on: plan walls and the obstacles the robot saw); the main
+        # free region is where the robot drove (its SLAM trajectory in the map frame), else
+        # the one holding most labels - not the largest, which can be the space outside
+        to_map = cal.slam_to_map_matrix()
         labels, notes = snap_to_free(labels, cal.fused_map, InflationParams().inscribed_radius,
-                                     map_name="the fused map (fused_map.yaml)")
+                                     map_name="the fused map (fused_map.yaml)",
+                                     driven_xy=slam.pose[:, :2] @ to_map[:2, :2].T + to_map[:2, 2],
+                                     by_labels=True)
     labels = with_uncertainty(labels, layout, cal)
     step(None)
     inputs = {"layout": str(layout_path), "sensor map": str(sensor_path), **sources,
