@@ -11,7 +11,7 @@ from pathlib import Path
 
 from mapcal.atomic import atomic_output_dir, prepare_output, with_images
 from mapcal.errors import InputError
-from mapcal.nav.costmap import InflationParams
+from mapcal.nav.costmap import InflationParams, inflation_warning
 
 #: Largest --robot-radius / --inflation-radius accepted, metres (a robot, not a building).
 MAX_RADIUS_M = 20.0
@@ -32,17 +32,20 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
     """Costmap parameters: a ROS parameter file, then explicit radii (metres) over it.
 
     ``robot_radius`` replaces the file's footprint too (the robot becomes that
-    disc). The file's warning (keys not used) is appended to ``warnings``;
+    disc). The file's warning (keys not used) is appended to ``warnings``, then
+    Nav2's warning when the final ``inflation_radius`` is smaller than the
+    inscribed radius (:func:`mapcal.nav.costmap.inflation_warning`);
     ``strict`` makes unknown keys errors (``--strict-params``).
     """
     base = InflationParams()
+    found: list[str] = []
     if params_path is not None:
         from mapcal.nav.ros_params import read_nav_params
 
         loaded = read_nav_params(params_path, strict=strict)
         base = loaded.params.costmap
-        if warnings is not None:
-            warnings.extend(loaded.warnings)
+        radii = inflation_warning(base)  # said below, for the radii after the options
+        found += [w for w in loaded.warnings if radii is None or not w.endswith(radii)]
     for name, value in (("robot_radius", robot_radius), ("inflation_radius", inflation_radius)):
         if value is not None and not 0 <= value <= MAX_RADIUS_M:  # also refuses NaN
             raise InputError(f"--{name.replace('_', '-')} {value:g}: must be 0..{MAX_RADIUS_M:g} "
@@ -51,6 +54,14 @@ def inflation_params(params_path: Path | None = None, *, robot_radius: float | N
         base = dataclasses.replace(base, robot_radius=robot_radius, footprint=())
     if inflation_radius is not None:
         base = dataclasses.replace(base, inflation_radius=inflation_radius)
+    radii = inflation_warning(base)
+    if radii is not None:
+        given = [f"--{n}" for n, v in (("robot-radius", robot_radius),
+                                        ("inflation-radius", inflation_radius)) if v is not None]
+        source = " and ".join(given) or f"--params {params_path}"
+        found.append(f"{source}: {radii}")
+    if warnings is not None:
+        warnings.extend(found)
     return base
 
 

@@ -138,3 +138,20 @@ def test_standing_still_does_not_outvote_driving() -> None:
     tour = np.column_stack([np.linspace(2.5, 5.5, 40), np.full(40, 5.0)])
     _, notes = snap_to_free([*INSIDE, IN_STORE], occ, 0.115, driven_xy=np.vstack([standing, tour]))
     assert len(notes) == 1 and notes[0].startswith("S (Store)")
+
+
+def test_export_warns_for_the_radii_it_uses(tmp_path: Path) -> None:
+    """Nav2's inflation-radius warning, for the radii after --robot-radius / --inflation-radius."""
+    from mapcal.jobs.export import inflation_params
+
+    params = tmp_path / "i.yaml"
+    params.write_text("robot_radius: 0.6\n")
+    warned: list[str] = []
+    inflation_params(params, warnings=warned)
+    assert len(warned) == 1 and warned[0].startswith(f"--params {params}: the configured "
+                                                     "inflation radius (0.550 m) is smaller")
+    warned = []
+    assert inflation_params(params, inflation_radius=0.7, warnings=warned).inflation_radius == 0.7
+    assert warned == []                                  # the option fixed it: nothing to say
+    inflation_params(None, robot_radius=0.7, warnings=warned)
+    assert len(warned) == 1 and warned[0].startswith("--robot-radius: ") and "(0.710 m)" in warned[0]
