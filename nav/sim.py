@@ -100,20 +100,22 @@ class SimulationResult:
     replans: int = 0
     blocked_passages: tuple[tuple[float, float], ...] = ()
 
-    def outcome(self) -> str:
+    def outcome(self, with_time: bool = False) -> str:
         """The run in words, collisions said plainly: ``"arrived, no collisions"``,
-        ``"arrived but COLLIDED 15 times (min clearance -0.040 m: the robot overlapped an
-        obstacle)"`` or ``"did NOT arrive (timeout ...), no collisions"``.
+        ``"arrived but COLLIDED 15 times (the robot overlapped an obstacle)"``, ``"did NOT
+        arrive (timeout ...), no collisions"``; ``with_time`` adds ``" in 53.9 s"`` after
+        the state.
 
         A run that collided is not a clean arrival even when it ended within the goal
         tolerances (``arrived`` only says that).
         """
         state = "arrived" if self.arrived else f"did NOT arrive ({self.reason or 'stopped'})"
+        if with_time:
+            state += f" in {self.time_s:.1f} s"
         if self.collisions <= 0:
             return f"{state}, no collisions"
         times = "once" if self.collisions == 1 else f"{self.collisions} times"
-        return (f"{state} but COLLIDED {times} (min clearance {self.min_clearance_m:.3f} m: "
-                "the robot overlapped an obstacle)")
+        return f"{state} but COLLIDED {times} (the robot overlapped an obstacle)"
 
 
 def wrap_angle(a: float) -> float:

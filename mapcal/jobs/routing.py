@@ -215,7 +215,7 @@ def route_summary_lines(result: RouteResult, goal_info: dict[str, str]) -> list[
              f"planning {result.plan_ms:.1f} ms, {len(result.waypoints)} waypoints"]
     s = result.simulation
     if s is not None:
-        lines.append(f"simulation: {s.outcome()}; {s.time_s:.1f} s, final error "
+        lines.append(f"simulation: {s.outcome(with_time=True)}, final error "
                      f"{s.final_error_m:.3f} m, yaw error {s.final_yaw_error:.3f} rad, "
                      f"min clearance {s.min_clearance_m:.3f} m")
         if s.recoveries:

@@ -80,9 +80,9 @@ def _sim(arrived: bool, collisions: int, reason: str = "arrived") -> SimulationR
 
 def test_a_run_that_collided_does_not_read_as_a_clean_arrival() -> None:
     assert _sim(True, 0).outcome() == "arrived, no collisions"
-    assert _sim(True, 15).outcome() == ("arrived but COLLIDED 15 times (min clearance -0.040 m: "
-                                        "the robot overlapped an obstacle)")
-    assert _sim(True, 1).outcome().startswith("arrived but COLLIDED once")
+    assert _sim(True, 15).outcome() == "arrived but COLLIDED 15 times (the robot overlapped an " \
+        "obstacle)"
+    assert _sim(True, 1).outcome(with_time=True).startswith("arrived in 165.2 s but COLLIDED once")
     assert _sim(False, 2, "timeout after 300 s").outcome().startswith(
         "did NOT arrive (timeout after 300 s) but COLLIDED 2 times")
     route = RouteResult(start=(0.0, 0.0, math.nan), goal=(1.0, 0.0, math.nan), planner="dijkstra",
@@ -90,7 +90,8 @@ def test_a_run_that_collided_does_not_read_as_a_clean_arrival() -> None:
                         waypoints=np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
                         simulation=_sim(True, 15))
     line = route_summary_lines(route, {"id": "D49"})[1]
-    assert line.startswith("simulation: arrived but COLLIDED 15 times")
+    assert line.startswith("simulation: arrived in 165.2 s but COLLIDED 15 times")
+    assert "min clearance -0.040 m" in line
     # the JSON keys stay as DESIGN.md has them
     sim = route.to_json_dict()["simulation"]
     assert sim["arrived"] is True and sim["collisions"] == 15
