@@ -40,8 +40,11 @@ unknown gray 205 back as free. Labels in or too near an obstacle are moved to
 the nearest reachable free cell outside the costmap's inscribed radius
 (robot_radius + footprint_padding, or a --params footprint polygon's inscribed
 radius as costmap_2d computes it) unless --no-snap; each move is reported on
-stderr. --params keys not used are listed in one warning on stderr
-(--strict-params: unknown keys are errors).
+stderr. Labels outside the map are refused (exit 2, one error line naming
+them), as mapcal route refuses a start or goal outside the map. --params keys
+not used are listed in one warning on stderr (--strict-params: unknown keys
+are errors); an inflation_radius smaller than the inscribed radius gets Nav2's
+warning.
 """
 
 

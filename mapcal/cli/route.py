@@ -35,13 +35,18 @@ global planner (planner_plugins / base_global_planner) and local planner
 (controller_plugins + goal checker / base_local_planner). Keys not used are
 listed in one warning on stderr (as ROS ignores undeclared parameters);
 --strict-params makes unknown keys errors, with "did you mean" suggestions.
+An inflation_radius smaller than the inscribed radius is warned about as Nav2
+does: cells beyond it are not costed (as in costmap_2d), so routes may pass
+nearer walls than the robot's radius.
 The planner is --planner, else the file's (NavFn use_astar: true -> astar).
 
 Exit status: 0 routed (with --simulate: and arrived); 2 bad request or
 unreachable goal (one 'error:' line; with --json the object is still printed,
 "reachable": false and "reason", "length_m" and "cost" null);
 3 with --simulate when the plan was found but the simulated robot did NOT
-arrive (the JSON says "arrived": false and the simulation's "reason").
+arrive (the JSON says "arrived": false and the simulation's "reason"). A run
+that arrived after touching an obstacle exits 0 but says "COLLIDED n times"
+(the JSON's "collisions").
 """
 
 
