@@ -125,3 +125,22 @@ def test_the_tb3_local_costmap_file_counts_its_nine_keys(shared_dir) -> None:
         pytest.skip(f"{path} not present")
     (w,) = read_nav_params(path).warnings
     assert _warned_count(w) == 9 and "(9 in all)" in w
+
+
+def test_docs_table_of_keys_not_used_matches_the_warnings(shared_dir) -> None:
+    """docs/ros_params.md's last column ("keys not used (of them unknown)") is what the warning
+    says for each real file."""
+    from pathlib import Path
+
+    from mapcal.nav.ros_params import read_nav_params
+
+    repo = Path(__file__).resolve().parents[2]
+    rows = re.findall(r"^\| ((?:tests/nav/data/)?[\w.]+\.yaml) \|.*\| (\d+) \((\d+)",
+                      (repo / "docs" / "ros_params.md").read_text(), re.MULTILINE)
+    assert len(rows) >= 18
+    for name, count, unknown in rows:
+        path = repo / name if name.startswith("tests/") else \
+            shared_dir / "data" / "ros_params" / name
+        r = read_nav_params(path)
+        said = [_warned_count(w) for w in r.warnings if "not used" in w]
+        assert (said[0] if said else 0, len(r.unknown)) == (int(count), int(unknown)), name
