@@ -59,6 +59,12 @@ from mapcal.errors import AssociationError, CalibrationError, InputError
 MIN_PAIRS = 10
 #: RMS robot speed at the observations (m/s) below which the drive is "stationary".
 MIN_SPEED = 0.01
+#: Half-width (s) of the window whose SLAM displacement gives the robot's speed at an
+#: observation (:func:`_speed_rms`; longer than a few SLAM periods, so that position noise
+#: counts little, and shorter than a pass under a light).
+MOTION_HALF_S = 0.5
+#: A step between SLAM stamps longer than this many median periods is a gap in the stream.
+GAP_PERIODS = 4.0
 #: Largest uncertainty (s, 1 sigma) of an estimate that is still reported.
 MAX_SIGMA = 0.25
 #: The refinement may move at most ±max(REFINE_PERIODS SLAM periods, REFINE_MIN_S) seconds
@@ -230,13 +236,39 @@ def _score_block(vt: np.ndarray, vxy: np.ndarray, st: np.ndarray, sxy: np.ndarra
 
 def _speed_rms(vt: np.ndarray, st: np.ndarray, sxy: np.ndarray, offset: float,
                mask: np.ndarray) -> float:
-    """RMS SLAM speed (m/s) at the paired observations."""
-    if st.size < 2:
+    """RMS robot speed (m/s) at the paired observations, net of SLAM's position noise.
+
+    The speed at an observation is the SLAM displacement over ±:data:`MOTION_HALF_S`
+    around it, counted only where both ends lie in one stretch of SLAM poses (no gap of
+    more than :data:`GAP_PERIODS` sample periods between them: interpolating across a gap
+    would read the drive between two stops as motion at both). Position noise of σ per
+    axis alone gives such displacements an RMS of 2 σ / (2 MOTION_HALF_S); σ is measured
+    from the poses' second differences (robust, per stretch), and that share is taken
+    out, so a robot standing still under noisy SLAM reads about 0 m/s.
+    """
+    if st.size < 3 or not mask.any():
         return 0.0
-    v = np.hypot(*(np.diff(sxy, axis=0) / np.diff(st)[:, None]).T)
-    k = np.clip(np.searchsorted(st, vt - offset) - 1, 0, v.size - 1)
-    sel = v[k][mask]
-    return float(np.sqrt(np.mean(sel ** 2))) if sel.size else 0.0
+    dt = np.diff(st)
+    gap = GAP_PERIODS * float(np.median(dt))
+    stretch = np.concatenate([[0], np.cumsum(dt > gap)])       # stretch of each pose
+    tq = vt[mask] - offset
+    lo, hi = tq - MOTION_HALF_S, tq + MOTION_HALF_S
+    inside = (lo >= st[0]) & (hi <= st[-1])
+    # the poses around each end, and whether all four are one stretch
+    a = np.clip(np.searchsorted(st, lo, side="right") - 1, 0, st.size - 2)
+    b = np.clip(np.searchsorted(st, hi, side="left"), 1, st.size - 1)
+    same = inside & (stretch[a] == stretch[a + 1]) & (stretch[b - 1] == stretch[b]) \
+        & (stretch[a] == stretch[b])
+    if not same.any():
+        return 0.0
+    disp = _interp(st, sxy, hi[same]) - _interp(st, sxy, lo[same])
+    speed2 = float(np.mean(np.sum(disp ** 2, axis=1))) / (2.0 * MOTION_HALF_S) ** 2
+    # second differences within a stretch: 6 σ² per axis for white noise (motion adds ~a dt²)
+    inner = (stretch[:-2] == stretch[1:-1]) & (stretch[1:-1] == stretch[2:])
+    d2 = (sxy[2:] - 2.0 * sxy[1:-1] + sxy[:-2])[inner]
+    sigma = float(np.median(np.abs(d2)) / 0.6745 / math.sqrt(6.0)) if d2.size else 0.0
+    noise2 = (2.0 * sigma / (2.0 * MOTION_HALF_S)) ** 2
+    return math.sqrt(max(speed2 - noise2, 0.0))
 
 
 def _spans(vt: np.ndarray, st: np.ndarray) -> str:
@@ -372,6 +404,15 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
             "the lights")
     finite = np.flatnonzero(np.isfinite(coarse.rms_m))
     if k <= finite.min() + 1 or k >= finite.max() - 1:
+        first, last = float(coarse.offsets[finite.min()]), float(coarse.offsets[finite.max()])
+        if (k <= finite.min() + 1 and finite.min() > 0) \
+                or (k >= finite.max() - 1 and finite.max() < coarse.offsets.size - 1):
+            # the edge of where the streams pair, not of the search: more width cannot help
+            raise CalibrationError(
+                f"the streams agree best at offset {coarse.offsets[k]:+.2f} s (RMS "
+                f"{coarse.rms_m[k]:.3f} m), at the edge of the offsets at which most observations "
+                f"pair with SLAM poses ({first:+.2f} to {last:+.2f} s): the offset is not "
+                "determined; give --time-offset S")
         raise CalibrationError(
             f"the streams agree best at the edge of the search (offset {coarse.offsets[k]:+.2f} s "
             f"of ±{width:g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "

@@ -47,6 +47,38 @@ def test_stationary_robot_is_refused_with_the_reason() -> None:
         estimate_time_offset(1.7e9 + vt, still_v, st, still_s)
 
 
+def _stops(moving: bool, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Six 5 s stops under lights with SLAM logged only there (4 s gaps between), 8 mm SLAM
+    noise; ``moving``: the robot creeps along at 0.3 m/s instead of standing still."""
+    rng = np.random.default_rng(seed)
+    lights = rng.uniform(-10, 10, (6, 2))
+    vt, vxy, st, sxy = [], [], [], []
+    for k, light in enumerate(lights):
+        ts = 10.0 * k + np.arange(-0.5, 5.5, 0.05)
+        tv = 10.0 * k + np.arange(0.025, 5.0, 0.1)
+        along = (lambda t: 0.3 * (t - 10.0 * k)) if moving else (lambda t: 0.0 * t)
+        st.append(ts)
+        sxy.append(light + np.column_stack([along(ts), 0.2 * np.sin(along(ts))])
+                   + rng.normal(0, 0.008, (ts.size, 2)))
+        vt.append(tv)
+        vxy.append(light + np.column_stack([along(tv), 0.2 * np.sin(along(tv))])
+                   + rng.normal(0, 0.01, (tv.size, 2)))
+    return np.concatenate(vt), np.concatenate(vxy), np.concatenate(st), np.concatenate(sxy)
+
+
+def test_noisy_slam_of_a_robot_standing_still_is_not_motion() -> None:
+    # SLAM noise alone differentiated at 20 Hz reads ~0.2 m/s; standing still under each light
+    # the offset is not determined, whatever the search width (it was "+2.85 s +- 0.17 s")
+    vt, vxy, st, sxy = _stops(moving=False)
+    for width in (5.0, 20.0):
+        with pytest.raises(CalibrationError, match="hardly moved"):
+            estimate_time_offset(vt, vxy, st, sxy, max_offset=width)
+    vt, vxy, st, sxy = _stops(moving=True)
+    est = estimate_time_offset(vt + 0.4, vxy, st, sxy)
+    assert abs(est.offset_s - 0.4) < 3 * est.sigma_s + 0.01
+    assert 0.25 < est.speed_rms < 0.35    # the 0.3 m/s creep, net of the noise
+
+
 def test_offset_beyond_the_search_is_refused() -> None:
     vt, vxy, st, sxy = _drive()
     with pytest.raises((CalibrationError, AssociationError), match="max-offset"):
