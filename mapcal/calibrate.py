@@ -774,10 +774,17 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
     seen = in_layout_spelling(vlp.landmark_id, list(marks))
     known = np.isin(seen, list(marks))
     ignored = int(np.count_nonzero(~known))
+    unseen = sorted(set(marks) - set(seen[known].tolist()))
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
-        found.warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
-                              f"that {layout.path.name} does not mark: ignored")
+        found.warnings.append(
+            f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} that "
+            f"{layout.path.name} does not mark: ignored"
+            + (f"; it marks {', '.join(unseen)}, which no observation names: a mistyped id in "
+               "one of the two?" if unseen else ""))
+    elif unseen:
+        found.notes.append(f"landmark(s) {', '.join(unseen)} marked in {layout.path.name} are "
+                           "never observed by VLP: not used")
     if not known.any():
         raise CalibrationError(
             f"no VLP landmark id ({', '.join(sorted(set(vlp.landmark_id.tolist())))}) is marked in "

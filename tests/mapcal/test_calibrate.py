@@ -190,6 +190,21 @@ def test_unknown_landmark_ids_are_ignored_and_counted():
                                                   xy=vlp.xy), slam)
 
 
+def test_a_mark_nobody_observes_next_to_an_id_nobody_marks_is_called_a_likely_typo():
+    layout, sensor, vlp, slam = scenario(n=4)
+    typo = replace(layout, landmarks=tuple(replace(lm, id="33") if lm.id == "3" else lm
+                                           for lm in layout.landmarks))
+    cal = calibrate(typo, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    (warning,) = [w for w in cal.warnings if "does not mark" in w]
+    assert "id(s) 3 that" in warning and "it marks 33, which no observation names" in warning
+    assert "mistyped" in warning
+    # a mark never observed, with every observed id marked: only a note, no typo suspected
+    extra = replace(layout, landmarks=layout.landmarks + (replace(layout.landmarks[0], id="77"),))
+    cal = calibrate(extra, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert not any("mistyped" in w for w in cal.warnings)
+    assert any("77 marked" in n and "never observed" in n for n in cal.notes)
+
+
 def test_vlp_ids_match_layout_ids_by_the_id_rule():
     layout, sensor, vlp, slam = scenario(n=3)
     named = replace(layout, landmarks=tuple(replace(lm, id=f"Led-{lm.id}") for lm in layout.landmarks))
