@@ -35,13 +35,20 @@ DECODE_BYTES_PER_PIXEL = 12
 
 
 def default_max_pixels() -> int:
-    """The pixel limit in force: ``$MAPCAL_MAX_PIXELS`` if set to a positive integer, else 400 M."""
+    """The pixel limit in force: ``$MAPCAL_MAX_PIXELS`` (a positive integer), else 400 M.
+
+    Raises InputError when the variable is set to anything else.
+    """
     raw = os.environ.get("MAPCAL_MAX_PIXELS", "")
+    if not raw.strip():
+        return DEFAULT_MAX_PIXELS
     try:
         value = int(raw)
     except ValueError:
-        return DEFAULT_MAX_PIXELS
-    return value if value > 0 else DEFAULT_MAX_PIXELS
+        value = 0
+    if value <= 0:
+        raise InputError(f"MAPCAL_MAX_PIXELS must be a whole number of pixels > 0, got {raw!r}")
+    return value
 
 
 def load_yaml_mapping(path: str | os.PathLike[str], *, what: str = "YAML file",

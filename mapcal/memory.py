@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import re
 
-from mapcal.errors import SizeLimitError
+from mapcal.errors import InputError, SizeLimitError
 
 #: Default memory limit, bytes (8 GiB).
 DEFAULT_MAX_MEMORY = 8 << 30
@@ -33,14 +33,21 @@ def max_memory() -> int:
 
     >>> os.environ["MAPCAL_MAX_MEMORY"] = "2G"; max_memory() == 2 << 30
     True
+    >>> os.environ["MAPCAL_MAX_MEMORY"] = "lots"; max_memory()
+    Traceback (most recent call last):
+    ...
+    mapcal.errors.InputError: MAPCAL_MAX_MEMORY must be a size > 0 ... got 'lots'
     >>> del os.environ["MAPCAL_MAX_MEMORY"]
     """
-    raw = os.environ.get("MAPCAL_MAX_MEMORY", "").strip().upper().removesuffix("B")
-    m = re.fullmatch(r"(\d{1,15})(?:\.(\d{1,6}))?\s*([KMGT]?)I?", raw)
-    if m:
-        value = float(f"{m.group(1)}.{m.group(2) or 0}") * _UNITS[m.group(3)]
-        if value > 0:
-            return int(value)
+    given = os.environ.get("MAPCAL_MAX_MEMORY", "")
+    raw = given.strip().upper().removesuffix("B")
+    if raw:
+        m = re.fullmatch(r"(\d{1,15})(?:\.(\d{1,6}))?\s*([KMGT]?)I?", raw)
+        value = float(f"{m.group(1)}.{m.group(2) or 0}") * _UNITS[m.group(3)] if m else 0.0
+        if value < 1:
+            raise InputError(f"MAPCAL_MAX_MEMORY must be a size > 0 in bytes or with a K/M/G/T "
+                             f"suffix (e.g. 16G), got {given!r}")
+        return int(value)
     phys = _physical_memory()
     return min(DEFAULT_MAX_MEMORY, int(phys * 0.8)) if phys else DEFAULT_MAX_MEMORY
 

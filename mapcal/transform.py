@@ -156,12 +156,19 @@ def _as_points(src: Any, dst: Any, weights: Any) -> tuple[np.ndarray, np.ndarray
     return a, b, w / w.sum()
 
 
+#: How errors name each model: as ``--model`` / ``--method`` spell it.
+_MODEL_NAMES = {"SimilarityTransform": "the similarity model (rotation, one scale)",
+                "AxisScaleTransform": "the axis-scale model (a scale per plan axis)",
+                "ThesisTransform": "the thesis method"}
+
+
 def _require_count(cls_name: str, n: int, need: int, names: list[str]) -> None:
     if n < need:
         listed = ", ".join(names) or "none"
         raise DegenerateGeometryError(
-            f"{cls_name} needs at least {need} key points (landmarks), got {n} ({listed}); "
-            "observe more landmarks or choose a model with fewer parameters")
+            f"{_MODEL_NAMES.get(cls_name, cls_name)} needs at least {need} key points "
+            f"(landmarks), got {n} ({listed}); observe more landmarks or choose a model with "
+            "fewer parameters")
 
 
 def _coincidence_scale(a: np.ndarray) -> float:
@@ -173,8 +180,8 @@ def _check_spread(cls_name: str, a: np.ndarray, w: np.ndarray, names: list[str],
     rms = math.sqrt(float(w @ np.sum(centred**2, axis=1)))
     if rms <= _coincidence_scale(a):
         raise DegenerateGeometryError(
-            f"{cls_name}: the {which} key points of landmarks {', '.join(names)} coincide; "
-            "at least two must be apart")
+            f"{_MODEL_NAMES.get(cls_name, cls_name)}: the {which} key points of landmarks "
+            f"{', '.join(names)} coincide; at least two must be apart")
 
 
 def _spread_axes(a: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -276,8 +283,8 @@ class SimilarityTransform(AffineTransform):
     >>> SimilarityTransform.from_estimate(src[:1], src[:1], names=["7"])
     Traceback (most recent call last):
     ...
-    mapcal.errors.DegenerateGeometryError: SimilarityTransform needs at least 2 key points (landmarks),
-    got 1 (7); observe more landmarks or choose a model with fewer parameters
+    mapcal.errors.DegenerateGeometryError: the similarity model (rotation, one scale) needs at least 2
+    key points (landmarks), got 1 (7); observe more landmarks or choose a model with fewer parameters
     """
 
     min_samples = 2
@@ -384,7 +391,8 @@ class AxisScaleTransform(AffineTransform):
     >>> AxisScaleTransform.from_estimate(src[:3] * [1, 0], src[:3], names="abc")
     Traceback (most recent call last):
     ...
-    mapcal.errors.DegenerateGeometryError: AxisScaleTransform: landmarks a, b, c do not span the source y axis
+    mapcal.errors.DegenerateGeometryError: the axis-scale model (a scale per plan axis): landmarks a, b, c do
+    not span the source y axis
     (spread 0 against 4.7 along x); add a landmark off that line or use the similarity model
     """
 
@@ -448,7 +456,8 @@ class AxisScaleTransform(AffineTransform):
         for axis, var, other in (("x", x_var, y_var), ("y", y_var, x_var)):
             if var <= (0.05**2) * other:
                 raise DegenerateGeometryError(
-                    f"{cls.__name__}: landmarks {', '.join(nm)} do not span the source {axis} axis "
+                    f"{_MODEL_NAMES[cls.__name__]}: landmarks {', '.join(nm)} do not span the "
+                    f"source {axis} axis "
                     f"(spread {math.sqrt(var):.2g} against {math.sqrt(other):.2g} along "
                     f"{'y' if axis == 'x' else 'x'}); add a landmark off that line or use the "
                     "similarity model")
@@ -581,13 +590,13 @@ def _axis_ratio(d_l: np.ndarray, d_s: np.ndarray, len_l: np.ndarray, axis: str,
     if extent.max() <= 0.1 * len_l.max():
         pairs = ", ".join(f"{names[a]}-{names[b]}" for a, b in zip(i, j, strict=True))
         raise DegenerateGeometryError(
-            f"ThesisTransform: no landmark pair spans the layout {axis} axis (pairs {pairs}: "
+            f"the thesis method: no landmark pair spans the layout {axis} axis (pairs {pairs}: "
             f"largest |d{axis}| {extent.max():.3g} px of {len_l.max():.3g} px); per-axis scale is "
             "ill-conditioned - add a landmark off that line or use --model similarity")
     ratio = float(np.sum(np.sign(d_l) * d_s) / np.sum(extent))
     if ratio <= 0:
         raise DegenerateGeometryError(
-            f"ThesisTransform: key points give a negative scale along the layout {axis} axis "
+            f"the thesis method: key points give a negative scale along the layout {axis} axis "
             f"({ratio:.3g}); check the landmark ids and pixels")
     return ratio
 

@@ -149,7 +149,7 @@ def read_leds(path: str | os.PathLike[str]) -> list[Led]:
     entries = data.get("leds")
     if not isinstance(entries, list) or not entries:
         raise InputError(f"{p}: expected a list 'leds: [{{id, world, diameter_m, code, "
-                         "bit_rate_hz}}, ...]' with at least one LED")
+                         "bit_rate_hz}, ...]' with at least one LED")
     leds = [_led(e, i, str(p)) for i, e in enumerate(entries)]
     seen: dict[str, int] = {}
     for i, led in enumerate(leds):

@@ -20,7 +20,7 @@ import pytest
 
 from mapcal.cli import main
 from mapcal.errors import InputError, SizeLimitError, short_repr
-from mapcal.imageio import image_size_from_header, load_yaml_mapping, read_image
+from mapcal.imageio import default_max_pixels, image_size_from_header, load_yaml_mapping, read_image
 from mapcal.keypoints import read_slam_poses, read_vlp_csv
 from mapcal.memory import check_memory, max_memory
 
@@ -173,8 +173,18 @@ def test_libpng_error_line_is_not_printed_before_ours(tmp_path):
 def test_memory_limit_from_the_environment(monkeypatch):
     monkeypatch.setenv("MAPCAL_MAX_MEMORY", "512M")
     assert max_memory() == 512 << 20
-    monkeypatch.setenv("MAPCAL_MAX_MEMORY", "nonsense")
+    for bad in ("nonsense", "0", "-5", "0.1"):   # a limit set wrong is said, not ignored
+        monkeypatch.setenv("MAPCAL_MAX_MEMORY", bad)
+        with pytest.raises(InputError, match=f"MAPCAL_MAX_MEMORY must be .* got '{bad}'"):
+            max_memory()
+    monkeypatch.setenv("MAPCAL_MAX_MEMORY", " ")
     assert 0 < max_memory() <= 8 << 30
+    for bad in ("abc", "0", "-3", "1.5"):
+        monkeypatch.setenv("MAPCAL_MAX_PIXELS", bad)
+        with pytest.raises(InputError, match=f"MAPCAL_MAX_PIXELS must be .* got '{bad}'"):
+            default_max_pixels()
+    monkeypatch.delenv("MAPCAL_MAX_PIXELS")
+    assert default_max_pixels() == 400_000_000
     monkeypatch.setenv("MAPCAL_MAX_MEMORY", "1K")
     with pytest.raises(SizeLimitError, match=r"2\.0 KiB.*1\.0 KiB.*MAPCAL_MAX_MEMORY"):
         check_memory(2048, "a step")

@@ -56,12 +56,13 @@ def _stops(moving: bool, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndar
     for k, light in enumerate(lights):
         ts = 10.0 * k + np.arange(-0.5, 5.5, 0.05)
         tv = 10.0 * k + np.arange(0.025, 5.0, 0.1)
-        along = (lambda t: 0.3 * (t - 10.0 * k)) if moving else (lambda t: 0.0 * t)
+        creep = 0.3 if moving else 0.0
+        path_s, path_v = creep * (ts - 10.0 * k), creep * (tv - 10.0 * k)
         st.append(ts)
-        sxy.append(light + np.column_stack([along(ts), 0.2 * np.sin(along(ts))])
+        sxy.append(light + np.column_stack([path_s, 0.2 * np.sin(path_s)])
                    + rng.normal(0, 0.008, (ts.size, 2)))
         vt.append(tv)
-        vxy.append(light + np.column_stack([along(tv), 0.2 * np.sin(along(tv))])
+        vxy.append(light + np.column_stack([path_v, 0.2 * np.sin(path_v)])
                    + rng.normal(0, 0.01, (tv.size, 2)))
     return np.concatenate(vt), np.concatenate(vxy), np.concatenate(st), np.concatenate(sxy)
 
