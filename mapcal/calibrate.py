@@ -480,6 +480,10 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
     map_to_out = affine_of(lambda xy: gridmap.map_to_pixel(xy, resolution, origin, height))
     m_layout = compose(map_to_out, layout_to_map)
     m_sensor = compose(map_to_out, sensor_to_map)
+    if warp == "thesis":
+        _check_thesis_reach(((f"the plan ({layout.path.name})", m_layout),
+                             (f"the sensor map ({sensor.resolution:g} m/px)", m_sensor)),
+                            resolution)
     plan = warp_map(layout.image, m_layout, (height, width), method=warp,
                     occupied_thresh=layout.occupied_thresh, free_thresh=layout.free_thresh,
                     walls=wall_rule)
@@ -491,6 +495,20 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
     fused, summary = fuse_maps(plan, aligned, resolution)
     return CalibratedMaps(OccupancyMap(image=plan, resolution=resolution, origin=origin), aligned,
                           fused, summary, kept)
+
+
+def _check_thesis_reach(maps: tuple[tuple[str, np.ndarray], ...], resolution: float) -> None:
+    """InputError, in the command line's words, when the thesis warp cannot shrink a map onto
+    the output grid (below about 1/16: a --resolution far coarser than the maps')."""
+    from mapcal.warp.thesis import thesis_shrinks_within_reach
+
+    for name, mat in maps:
+        if not thesis_shrinks_within_reach(mat):
+            shrink = 1.0 / math.sqrt(abs(float(np.linalg.det(mat[:2, :2]))))
+            raise InputError(
+                f"--resolution {resolution:g} m per cell shrinks {name} {shrink:.0f}-fold; the "
+                "thesis warp shrinks to about 1/16: choose a finer --resolution (the default is "
+                "the sensor map's) or --warp fast")
 
 
 def _wall_warning(layout: Layout, kept: tuple[int, int], plan_m_per_px: float,

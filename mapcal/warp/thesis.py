@@ -164,6 +164,13 @@ def claimer_axes(inverse: np.ndarray) -> tuple[_Axis, _Axis]:
     return _candidate_range(inverse, 0), _candidate_range(inverse, 1)
 
 
+def thesis_shrinks_within_reach(mat: np.ndarray) -> bool:
+    """Whether the thesis warp can shrink by the forward matrix ``mat`` (source pixel -> output
+    pixel): its candidate window stays within :data:`_MAX_CANDIDATE_SIDE` (about 1/16)."""
+    axis_u, axis_v = claimer_axes(np.linalg.inv(np.asarray(mat, dtype=float)))
+    return max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1) <= _MAX_CANDIDATE_SIDE
+
+
 def check_downscale(mat: np.ndarray, axis_u: _Axis, axis_v: _Axis) -> None:
     """InputError when the candidate window is over :data:`_MAX_CANDIDATE_SIDE` (about 1/16)."""
     side = max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1)

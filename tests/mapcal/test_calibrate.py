@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from mapcal.calibrate import CalibrationOptions, affine_of, calibrate, in_layout_spelling
-from mapcal.errors import CalibrationError, DegenerateGeometryError
+from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import SlamTrajectory, VlpObservations
 from mapcal.layout import Landmark, Layout
@@ -289,3 +289,12 @@ def test_a_landmark_lost_to_association_is_named():
     assert len(cal.keypoints) == 2
     lost = [w for w in cal.warnings if "seen by VLP but with no observation paired" in w]
     assert len(lost) == 1 and lost[0].startswith("landmark(s) 1 ") and "2 points" in lost[0]
+
+
+def test_a_resolution_too_coarse_for_the_thesis_warp_is_refused_in_the_options_words():
+    layout, sensor, vlp, slam = scenario(n=3)
+    with pytest.raises(InputError, match=r"--resolution 20 m per cell shrinks the plan .*-fold.*"
+                                         r"finer --resolution .* or --warp fast"):
+        calibrate(layout, sensor, vlp, slam, CalibrationOptions(resolution=20.0))
+    coarse = calibrate(layout, sensor, vlp, slam, CalibrationOptions(resolution=20.0, warp="fast"))
+    assert coarse.calibrated_map is not None and coarse.calibrated_map.resolution == 20.0
