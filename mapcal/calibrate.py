@@ -870,7 +870,7 @@ def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservation
                               "under the light")
     world_to_slam = _world_to_slam(kps) if has_world else None
     if world_to_slam is not None:
-        _check_timing(vlp, slam, pairing, world_to_slam, opt, found)
+        _check_timing(vlp, slam, pairing, _world_to_slam(kps, robust=True), opt, found)
     light_xy = [world[:2] for n in names if (world := marks[n].world) is not None]
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array(light_xy)
                if has_world else np.zeros_like(mark_px))
@@ -1045,12 +1045,32 @@ def _check_marks_apart(pixels: Sequence[tuple[float, float]], names: Sequence[st
             f"({p[i[k]].tolist()} and {p[j[k]].tolist()}); fix their 'pixel' in the layout")
 
 
-def _world_to_slam(kps: Sequence[KeyPoint]) -> np.ndarray:
-    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3."""
+class _RigidTransform:
+    """A rotation and a translation (metres to metres), for :func:`consensus_fit`."""
+
+    min_samples = 2
+
+    @staticmethod
+    def from_estimate(src: np.ndarray, dst: np.ndarray,
+                      names: Sequence[str] | None = None) -> SimilarityTransform:
+        return SimilarityTransform.from_estimate(src, dst, names=names, estimate_scale=False)
+
+
+def _world_to_slam(kps: Sequence[KeyPoint], robust: bool = False) -> np.ndarray:
+    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3.
+
+    ``robust``, with four key points or more: a pair its leave-one-out residual shows to be
+    wrong (more than 0.5 m off the fit of the others) is left out (:func:`consensus_fit`), so
+    that one misplaced landmark does not make the streams' agreement (:func:`_check_timing`)
+    read as metres off everywhere (the landmark fit names such a landmark).
+    """
     world = np.array([kp.vlp_xy for kp in kps])
     slam = np.array([kp.slam_xy for kp in kps])
+    names = [kp.landmark for kp in kps]
     try:
-        return SimilarityTransform.from_estimate(world, slam, names=[kp.landmark for kp in kps],
+        if robust and len(kps) >= 4:
+            return consensus_fit(_RigidTransform, world, slam, 0.5, names=names)[0].params
+        return SimilarityTransform.from_estimate(world, slam, names=names,
                                                  estimate_scale=False).params
     except DegenerateGeometryError as exc:
         raise DegenerateGeometryError(

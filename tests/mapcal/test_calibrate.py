@@ -298,3 +298,19 @@ def test_a_resolution_too_coarse_for_the_thesis_warp_is_refused_in_the_options_w
         calibrate(layout, sensor, vlp, slam, CalibrationOptions(resolution=20.0))
     coarse = calibrate(layout, sensor, vlp, slam, CalibrationOptions(resolution=20.0, warp="fast"))
     assert coarse.calibrated_map is not None and coarse.calibrated_map.resolution == 20.0
+
+
+def test_one_landmark_with_wrong_world_coordinates_does_not_make_the_streams_disagree_everywhere():
+    # VLP reports landmark 1 30 m away from where the other four put the robot: the streams'
+    # agreement is judged on a rigid fit that leaves it out (it was the fit of all five, bent
+    # by it: metres of disagreement at every landmark)
+    layout, sensor, vlp, slam = scenario(n=5)
+    xy = vlp.xy.copy()
+    xy[vlp.landmark_id == "1"] += [30.0, 0.0]
+    wrong = VlpObservations(t=vlp.t, landmark_id=vlp.landmark_id, xy=xy)
+    cal = calibrate(layout, sensor, wrong, slam, CalibrationOptions(**OPTS))
+    gaps = [float(w.split("disagree by ")[1].split(" m")[0]) for w in cal.warnings
+            if "disagree by" in w]
+    assert all(g < 0.2 for g in gaps), cal.warnings
+    plain = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert not any("disagree by" in w for w in plain.warnings)
