@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from mapcal.calibrate import CalibrationOptions, affine_of, calibrate, in_layout_spelling
-from mapcal.errors import CalibrationError, DegenerateGeometryError
+from mapcal.errors import CalibrationError, DegenerateGeometryError, InputError
 from mapcal.gridmap import OccupancyMap
 from mapcal.keypoints import SlamTrajectory, VlpObservations
 from mapcal.layout import Landmark, Layout
@@ -190,6 +190,21 @@ def test_unknown_landmark_ids_are_ignored_and_counted():
                                                   xy=vlp.xy), slam)
 
 
+def test_a_mark_nobody_observes_next_to_an_id_nobody_marks_is_called_a_likely_typo():
+    layout, sensor, vlp, slam = scenario(n=4)
+    typo = replace(layout, landmarks=tuple(replace(lm, id="33") if lm.id == "3" else lm
+                                           for lm in layout.landmarks))
+    cal = calibrate(typo, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    (warning,) = [w for w in cal.warnings if "does not mark" in w]
+    assert "id(s) 3 that" in warning and "it marks 33, which no observation names" in warning
+    assert "mistyped" in warning
+    # a mark never observed, with every observed id marked: only a note, no typo suspected
+    extra = replace(layout, landmarks=layout.landmarks + (replace(layout.landmarks[0], id="77"),))
+    cal = calibrate(extra, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert not any("mistyped" in w for w in cal.warnings)
+    assert any("77 marked" in n and "never observed" in n for n in cal.notes)
+
+
 def test_vlp_ids_match_layout_ids_by_the_id_rule():
     layout, sensor, vlp, slam = scenario(n=3)
     named = replace(layout, landmarks=tuple(replace(lm, id=f"Led-{lm.id}") for lm in layout.landmarks))
@@ -274,3 +289,28 @@ def test_a_landmark_lost_to_association_is_named():
     assert len(cal.keypoints) == 2
     lost = [w for w in cal.warnings if "seen by VLP but with no observation paired" in w]
     assert len(lost) == 1 and lost[0].startswith("landmark(s) 1 ") and "2 points" in lost[0]
+
+
+def test_a_resolution_too_coarse_for_the_thesis_warp_is_refused_in_the_options_words():
+    layout, sensor, vlp, slam = scenario(n=3)
+    with pytest.raises(InputError, match=r"--resolution 20 m per cell shrinks the plan .*-fold.*"
+                                         r"finer --resolution .* or --warp fast"):
+        calibrate(layout, sensor, vlp, slam, CalibrationOptions(resolution=20.0))
+    coarse = calibrate(layout, sensor, vlp, slam, CalibrationOptions(resolution=20.0, warp="fast"))
+    assert coarse.calibrated_map is not None and coarse.calibrated_map.resolution == 20.0
+
+
+def test_one_landmark_with_wrong_world_coordinates_does_not_make_the_streams_disagree_everywhere():
+    # VLP reports landmark 1 30 m away from where the other four put the robot: the streams'
+    # agreement is judged on a rigid fit that leaves it out (it was the fit of all five, bent
+    # by it: metres of disagreement at every landmark)
+    layout, sensor, vlp, slam = scenario(n=5)
+    xy = vlp.xy.copy()
+    xy[vlp.landmark_id == "1"] += [30.0, 0.0]
+    wrong = VlpObservations(t=vlp.t, landmark_id=vlp.landmark_id, xy=xy)
+    cal = calibrate(layout, sensor, wrong, slam, CalibrationOptions(**OPTS))
+    gaps = [float(w.split("disagree by ")[1].split(" m")[0]) for w in cal.warnings
+            if "disagree by" in w]
+    assert all(g < 0.2 for g in gaps), cal.warnings
+    plain = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    assert not any("disagree by" in w for w in plain.warnings)
