@@ -17,6 +17,7 @@ import os
 import re
 import sqlite3
 import struct
+import tempfile
 from collections import Counter
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -29,6 +30,8 @@ from mapcal.errors import BagError
 STORAGES = ("rosbag1", "sqlite3", "mcap")
 
 _MAGIC = {b"#ROSBAG V2.0": "rosbag1", b"\x89MCAP": "mcap", b"SQLite format 3\x00": "sqlite3"}
+#: The file name ending ``rosbags`` chooses its reader by, per storage.
+SUFFIXES = {"rosbag1": ".bag", "mcap": ".mcap", "sqlite3": ".db3"}
 _MSG_PATH = re.compile(r"(?P<pkg>[A-Za-z][\w]*)/msg/(?P<name>[A-Z]\w*)\.msg$")
 
 
@@ -179,6 +182,7 @@ class Bag:
     storage: str
     reader: Any                  # rosbags.highlevel.AnyReader (typed loosely: optional import)
     errors: tuple[type[BaseException], ...] = field(repr=False, default=())
+    notes: tuple[str, ...] = ()  # facts about the file worth reporting (a misleading extension)
 
     @property
     def is_ros2(self) -> bool:
@@ -299,20 +303,51 @@ def open_bag(path: str | os.PathLike[str],
     if extra:
         default.register(extra)
     errors = _library_errors()
+    with contextlib.ExitStack() as stack:
+        target, notes = _named_for_storage(p, storage, stack)
+        try:
+            reader = AnyReader([target], default_typestore=default)
+            reader.open()
+        except errors as exc:
+            raise BagError(f"{p}: cannot read the {storage} bag ({exc}); the file is damaged, "
+                           "truncated or still being recorded") from None
+        try:
+            if extra:
+                missing = {k: v for k, v in extra.items() if k not in reader.typestore.fielddefs}
+                if missing:
+                    reader.typestore.register(missing)
+            yield Bag(p, storage, reader, errors, notes)
+        finally:
+            reader.close()
+
+
+def _named_for_storage(p: Path, storage: str, stack: contextlib.ExitStack) -> tuple[Path, tuple[str, ...]]:
+    """A path ``rosbags`` reads as ``storage``: ``p``, or a link to it with the storage's extension.
+
+    ``rosbags`` picks its reader by the extension (``.bag`` -> ROS 1, anything
+    else -> ROS 2, ``.mcap`` / ``.db3`` -> that storage); a file whose contents
+    say otherwise (a ROS 1 bag copied to ``x.mcap``) is read through a symbolic
+    link named for its contents, in a temporary folder that ``stack`` removes.
+
+    Raises
+    ------
+    BagError
+        The extension disagrees and no link can be made (the file must then be renamed).
+    """
+    want = SUFFIXES[storage]
+    if not p.is_file() or p.suffix == want:
+        return p, ()
+    named = f"'{p.suffix}'" if p.suffix else "no extension"
+    tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="mapcal-bag-")))
+    link = tmp / f"{p.stem or 'bag'}{want}"
     try:
-        reader = AnyReader([p], default_typestore=default)
-        reader.open()
-    except errors as exc:
-        raise BagError(f"{p}: cannot read the {storage} bag ({exc}); the file is damaged, "
-                       "truncated or still being recorded") from None
-    try:
-        if extra:
-            missing = {k: v for k, v in extra.items() if k not in reader.typestore.fielddefs}
-            if missing:
-                reader.typestore.register(missing)
-        yield Bag(p, storage, reader, errors)
-    finally:
-        reader.close()
+        link.symlink_to(p.resolve())
+    except OSError as exc:
+        raise BagError(f"{p}: the file's contents are a {storage} bag but its name has {named}; "
+                       f"rename it to end in '{want}' (a link to read it could not be made: "
+                       f"{exc.strerror or exc})") from None
+    return link, (f"{p.name} is a {storage} bag by its contents although its name has {named}: "
+                  "read as " + storage,)
 
 
 def stamp_ns(header: Any) -> int:
