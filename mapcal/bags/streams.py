@@ -46,6 +46,19 @@ VLP_POSITION_TYPES: dict[str, str] = {
 }
 VLP_FIELD_KEYS = ("landmark_id", "x", "y")
 NS = 1_000_000_000
+#: ROS base types of a number field (``--vlp-fields x=``, ``y=``, ``t=`` in seconds).
+NUMBER_TYPES = frozenset({"int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64",
+                          "float32", "float64"})
+#: ROS base types of an id field (``--vlp-fields landmark_id=``): integers and text.
+ID_TYPES = NUMBER_TYPES | {"byte", "char", "string", "wstring"}
+#: Message types a ``t=`` field may have besides a number of seconds.
+TIME_TYPES = frozenset({"builtin_interfaces/msg/Time", "std_msgs/msg/Header"})
+_FIELD_NEEDS = {
+    "landmark_id": "one integer or text value per message",
+    "x": "one number per message (an integer or float field)",
+    "y": "one number per message (an integer or float field)",
+    "t": "one time per message (builtin_interfaces/Time, a std_msgs/Header or seconds as a number)",
+}
 
 
 @dataclass(frozen=True)
@@ -94,6 +107,14 @@ class BagStreamOptions:
             if missing or unknown:
                 raise InputError(f"--vlp-fields needs landmark_id=PATH,x=PATH,y=PATH (optional "
                                  f"t=PATH); missing {missing or 'none'}, unknown {unknown or 'none'}")
+
+
+class VlpNeedsOptionError(BagError):
+    """The VLP topic cannot give landmark ids without an option that was not given.
+
+    A position-only topic without layout landmarks, or a custom type without
+    ``--vlp-fields``; ``read_bag_streams(vlp="optional")`` skips the stream instead.
+    """
 
 
 @dataclass(frozen=True)
@@ -157,6 +178,89 @@ def _getter(path: str, topic: str, msgtype: str) -> Callable[[Any], Any]:
                                f"fields {', '.join(fields) or 'none'}; check --vlp-fields") from None
         return value
     return get
+
+
+def _type_text(nodetype: int, desc: Any) -> str:
+    """A rosbags field type as ROS writes it: ``float64``, ``float32[]``, ``float64[9]``, ``pkg/msg/T``."""
+    from rosbags.interfaces import Nodetype
+
+    if nodetype == Nodetype.NAME:
+        return str(desc)
+    if nodetype == Nodetype.BASE:
+        name, bound = desc
+        return f"{name}<={bound}" if bound else str(name)
+    (inner_type, inner_desc), length = desc
+    inner = _type_text(inner_type, inner_desc)
+    if nodetype == Nodetype.ARRAY:
+        return f"{inner}[{length}]"
+    return f"{inner}[<={length}]" if length else f"{inner}[]"
+
+
+def check_field(typestore: Any, msgtype: str, key: str, path: str, topic: str) -> str:
+    """Check that the dotted field ``path`` of ``msgtype`` can be the VLP value ``key``.
+
+    Parameters
+    ----------
+    typestore : rosbags Typestore
+        The bag's types (embedded definitions, standard types, ``--msg-def``).
+    msgtype : str
+        Message type of the VLP topic (``pkg/msg/Name``), defined in ``typestore``.
+    key : {"landmark_id", "x", "y", "t"}
+        ``landmark_id``: one integer or text value; ``x`` / ``y`` (metres): one
+        number; ``t``: a Time, a Header or a number of seconds.
+    path : str
+        Dotted field path (``pose.position.x``).
+    topic : str
+        For the message.
+
+    Returns
+    -------
+    str
+        The field's ROS type (``float64``, ``string``, ``builtin_interfaces/msg/Time``).
+
+    Raises
+    ------
+    BagError
+        No such field, a path through a value that has no fields, or a field of
+        the wrong kind: an array or sequence, a nested message, a bool, text for
+        a number (the message names the field and its type).
+    """
+    from rosbags.interfaces import Nodetype
+
+    names = path.split(".")
+    current = msgtype
+    for k, name in enumerate(names):
+        fields = dict(typestore.fielddefs[current][1])
+        if name not in fields:
+            where = f"'{'.'.join(names[:k])}'" if k else "the message"
+            raise BagError(f"topic {topic} ({msgtype}) has no field '{path}': {where} has fields "
+                           f"{', '.join(fields) or 'none'}; check --vlp-fields {key}=")
+        nodetype, desc = fields[name]
+        text = _type_text(nodetype, desc)
+        if k < len(names) - 1:
+            if nodetype != Nodetype.NAME:
+                raise BagError(f"--vlp-fields {key}={path}: field '{'.'.join(names[:k + 1])}' of "
+                               f"{topic} ({msgtype}) is {text}, which has no fields")
+            current = desc
+            continue
+        if nodetype == Nodetype.BASE and desc[0] in (ID_TYPES if key == "landmark_id"
+                                                     else NUMBER_TYPES):
+            return text
+        if key == "t" and nodetype == Nodetype.NAME and desc in TIME_TYPES:
+            return text
+        if nodetype in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+            what = f"{text} (a list of values, not one)"
+        elif nodetype == Nodetype.NAME:
+            sub = typestore.fielddefs[desc][1]
+            fits = [f for f, (nt, d) in sub if nt == Nodetype.BASE
+                    and d[0] in (ID_TYPES if key == "landmark_id" else NUMBER_TYPES)]
+            what = (f"a {text} message, not one value (its fields: {', '.join(f for f, _ in sub)}"
+                    + (f"; e.g. {key}={path}.{fits[0]})" if fits else ")"))
+        else:
+            what = text
+        raise BagError(f"--vlp-fields {key}={path}: field '{path}' of {topic} ({msgtype}) is "
+                       f"{what}; {key} needs {_FIELD_NEEDS[key]}")
+    raise AssertionError("unreachable: a field path has at least one name")
 
 
 def _as_ns(value: Any, what: str) -> int:
@@ -333,9 +437,17 @@ class _VlpTopicReader:
         self.msgtype = self.connections[0].msgtype
         self.fields = dict(opt.vlp_fields)
         if not self.fields and self.msgtype not in VLP_POSITION_TYPES:
-            raise BagError(f"{bag.path}: VLP topic {topic} has type {self.msgtype}; name its fields "
-                           "with --vlp-fields landmark_id=PATH,x=PATH,y=PATH (supported without: "
-                           f"{', '.join(t.replace('/msg/', '/') for t in VLP_POSITION_TYPES)})")
+            raise VlpNeedsOptionError(
+                f"{bag.path}: VLP topic {topic} has type {self.msgtype}; name its fields with "
+                "--vlp-fields landmark_id=PATH,x=PATH,y=PATH (supported without: "
+                f"{', '.join(t.replace('/msg/', '/') for t in VLP_POSITION_TYPES)})")
+        for kind in sorted({c.msgtype for c in self.connections}):
+            if self.fields and bag.decodable(kind):   # else reading names the missing definition
+                for key, path in self.fields.items():
+                    try:
+                        check_field(bag.reader.typestore, kind, key, path, topic)
+                    except BagError as exc:
+                        raise BagError(f"{bag.path}: {exc}") from None
         self.t: list[int] = []
         self.xy: list[tuple[float, float]] = []
         self.raw_ids: list[Any] = []
@@ -368,9 +480,13 @@ class _VlpTopicReader:
             raise BagError(f"{bag.path}: VLP topic {topic}: a position is not finite")
         notes: list[str] = []
         if self.fields:
-            uniq, inverse = np.unique(np.array([str(v) for v in self.raw_ids]), return_inverse=True)
-            names = np.array([normalise_id(v, f"{bag.path}: VLP topic {topic} field "
-                                              f"{self.fields['landmark_id']}") for v in uniq.tolist()])
+            # one id check per distinct value, on the value itself (not its text: a bool or a
+            # container must be refused, not written as 'True' or '[5. 6.]')
+            _, first, inverse = np.unique(np.array([repr(v) for v in self.raw_ids]),
+                                          return_index=True, return_inverse=True)
+            names = np.array([normalise_id(self.raw_ids[i], f"{bag.path}: VLP topic {topic} field "
+                                                             f"{self.fields['landmark_id']}")
+                              for i in first.tolist()])
             ids = names[inverse.reshape(-1)]
         else:
             ids, keep, note = _nearest_landmark(pos, landmarks, self.opt.vlp_radius, topic)
