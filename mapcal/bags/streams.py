@@ -130,6 +130,9 @@ class BagStreams:
         Where each came from, for reports (``topic /vlp (PointStamped)``, ``tf map -> base_link``).
     notes : tuple of str
         Facts worth reporting (dropped observations, tf-tree repairs, extrapolation).
+    vlp_skipped : str
+        Why a VLP topic that was named or found was not read (``vlp="optional"``
+        only: it needs ``--layout`` or ``--vlp-fields``); empty otherwise.
     """
 
     vlp: VlpObservations | None
@@ -137,6 +140,7 @@ class BagStreams:
     vlp_source: str = ""
     slam_source: str = ""
     notes: tuple[str, ...] = ()
+    vlp_skipped: str = ""
 
 
 def parse_vlp_fields(text: str) -> tuple[tuple[str, str], ...]:
@@ -499,6 +503,11 @@ class _VlpTopicReader:
 
 def _nearest_landmark(pos: np.ndarray, landmarks: Mapping[str, tuple[float, float]] | None,
                       radius: float, topic: str) -> tuple[np.ndarray, np.ndarray, str]:
+    if landmarks is None:
+        raise VlpNeedsOptionError(
+            f"VLP topic {topic} carries positions only: the landmark of each is the nearest "
+            "layout landmark, so a layout with landmark 'world' coordinates is needed (--layout), "
+            "or name an id field with --vlp-fields")
     if not landmarks:
         raise BagError(f"VLP topic {topic} carries positions only: the landmark of each is the "
                        "nearest layout landmark, so a layout with landmark 'world' coordinates "
@@ -535,7 +544,10 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
         carry positions only.
     vlp : {"required", "optional", "no"}
         Whether to read the VLP stream: ``optional`` skips it when no topic is
-        named and none contains ``vlp``.
+        named and none contains ``vlp``, and when the topic cannot give landmark
+        ids with the options given (positions only and ``landmarks`` is None, or
+        a custom type without ``vlp_fields``): the reason is then
+        ``BagStreams.vlp_skipped``.
     slam : bool
         Whether to read the SLAM stream.
 
@@ -549,26 +561,40 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
         Unreadable bag, missing / ambiguous topics, unsupported types, a tf
         chain that does not connect, types without definitions.
     """
+    if vlp not in ("required", "optional", "no"):
+        raise ValueError(f"vlp must be 'required', 'optional' or 'no', got {vlp!r}")
     opt = options or BagStreamOptions()
-    notes: list[str] = []
     with open_bag(path, opt.msg_defs) as bag:
-        vlp_reader = None
+        notes: list[str] = list(bag.notes)
+        vlp_reader, skipped = None, ""
         if vlp != "no":
             topic = opt.vlp_topic or find_vlp_topic(bag, required=vlp == "required")
-            if topic is not None:
-                vlp_reader = _VlpTopicReader(bag, topic, opt)
+            try:
+                if topic is not None:
+                    vlp_reader = _VlpTopicReader(bag, topic, opt)
+                    if not vlp_reader.fields and not landmarks:                # before reading
+                        _nearest_landmark(np.zeros((0, 2)), landmarks, opt.vlp_radius, topic)
+            except VlpNeedsOptionError as exc:
+                if vlp == "required":
+                    raise
+                vlp_reader, skipped = None, str(exc)
         slam_reader = _SlamTopicReader(bag, opt.slam_topic) if slam and opt.slam_topic else None
         tf = TfCollector(bag) if slam and not opt.slam_topic else None
-        if vlp_reader is not None and not landmarks and not vlp_reader.fields:   # before reading
-            _nearest_landmark(np.zeros((0, 2)), landmarks, opt.vlp_radius, vlp_reader.topic)
-        # one pass over the bag for every stream: each storage reads its chunks once
-        handlers: dict[int, Any] = {}
+        # one pass over the bag for every stream: each storage reads its chunks once; a topic
+        # may feed several streams (the same pose topic named for SLAM and for VLP)
+        handlers: dict[int, list[Callable[[Any, Any], None]]] = {}
         for reader in (vlp_reader, slam_reader, tf):
             if reader is not None:
-                handlers.update({id(c): reader.add for c in reader.connections})
+                for c in reader.connections:
+                    handlers.setdefault(id(c), []).append(reader.add)
+        if vlp_reader is not None and slam_reader is not None \
+                and vlp_reader.topic == slam_reader.topic:
+            notes.append(f"topic {vlp_reader.topic} feeds both streams: its positions are "
+                         "taken as SLAM map poses and as VLP world positions")
         conns = [c for c in bag.reader.connections if id(c) in handlers]
         for conn, msg in bag.messages(conns):
-            handlers[id(conn)](conn, msg)
+            for add in handlers[id(conn)]:
+                add(conn, msg)
         vlp_obs, vlp_src = None, ""
         if vlp_reader is not None:
             vlp_obs, vlp_src, more = vlp_reader.finish(landmarks)
@@ -581,7 +607,7 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
             buf = tf.buffer()
             traj, slam_src, more = _slam_from_tf(bag, buf, opt)
             notes += more
-    return BagStreams(vlp_obs, traj, vlp_src, slam_src, tuple(notes))
+    return BagStreams(vlp_obs, traj, vlp_src, slam_src, tuple(notes), skipped)
 
 
 def landmark_positions(layout_landmarks: Sequence[Any]) -> dict[str, tuple[float, float]]:

@@ -15,7 +15,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description="Read the SLAM trajectory (a pose topic or the /tf chain) and, when a VLP "
                     "topic is found or named, the VLP observations of a bag exactly as "
                     "'calibrate --bag' would, and write them as slam.tum (TUM) and vlp.csv into "
-                    "--out (for evo, plots, or calibrate --vlp/--slam).")
+                    "--out (for evo, plots, or calibrate --vlp/--slam). A VLP topic that carries "
+                    "positions only needs --layout for its landmark ids, a custom type "
+                    "--vlp-fields: without them only slam.tum is written, and the output says "
+                    "which option is missing.")
     p.add_argument("bag", metavar="BAG", help="bag file or ROS 2 bag folder")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
     p.add_argument("--layout", metavar="L.yaml", default=None,
@@ -39,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
     if streams.vlp is not None:
         print(f"VLP:  {len(streams.vlp)} observations from {streams.vlp_source}, "
               f"{streams.vlp.t[0]:.3f} ... {streams.vlp.t[-1]:.3f} s")
+    elif streams.vlp_skipped:
+        print(f"VLP:  vlp.csv not written: {streams.vlp_skipped}")
     else:
         print("VLP:  no topic name contains 'vlp' (name one with --vlp-topic): not written")
     for note in streams.notes:

@@ -20,8 +20,11 @@ def export_bag(bag: Path, out: Path, options: BagStreamOptions, *, layout_path: 
                force: bool = False) -> tuple[BagStreams, list[Path]]:
     """Read a bag's streams exactly as ``calibrate --bag`` would and write them into ``out``.
 
-    ``slam.tum`` always; ``vlp.csv`` when a VLP topic is named or found (a
-    position-only VLP type needs ``layout_path`` for its landmark ids).
+    ``slam.tum`` always; ``vlp.csv`` when a VLP topic is named or found and
+    its landmark ids can be read: a position-only VLP type needs
+    ``layout_path`` (landmarks with world coordinates), a custom type
+    ``options.vlp_fields``. Without them only ``slam.tum`` is written and
+    ``BagStreams.vlp_skipped`` says why.
 
     Returns
     -------
