@@ -480,6 +480,10 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
     map_to_out = affine_of(lambda xy: gridmap.map_to_pixel(xy, resolution, origin, height))
     m_layout = compose(map_to_out, layout_to_map)
     m_sensor = compose(map_to_out, sensor_to_map)
+    if warp == "thesis":
+        _check_thesis_reach(((f"the plan ({layout.path.name})", m_layout),
+                             (f"the sensor map ({sensor.resolution:g} m/px)", m_sensor)),
+                            resolution)
     plan = warp_map(layout.image, m_layout, (height, width), method=warp,
                     occupied_thresh=layout.occupied_thresh, free_thresh=layout.free_thresh,
                     walls=wall_rule)
@@ -491,6 +495,20 @@ def _make_maps(layout: Layout, sensor: OccupancyMap, layout_to_map: np.ndarray,
     fused, summary = fuse_maps(plan, aligned, resolution)
     return CalibratedMaps(OccupancyMap(image=plan, resolution=resolution, origin=origin), aligned,
                           fused, summary, kept)
+
+
+def _check_thesis_reach(maps: tuple[tuple[str, np.ndarray], ...], resolution: float) -> None:
+    """InputError, in the command line's words, when the thesis warp cannot shrink a map onto
+    the output grid (below about 1/16: a --resolution far coarser than the maps')."""
+    from mapcal.warp.thesis import thesis_shrinks_within_reach
+
+    for name, mat in maps:
+        if not thesis_shrinks_within_reach(mat):
+            shrink = 1.0 / math.sqrt(abs(float(np.linalg.det(mat[:2, :2]))))
+            raise InputError(
+                f"--resolution {resolution:g} m per cell shrinks {name} {shrink:.0f}-fold; the "
+                "thesis warp shrinks to about 1/16: choose a finer --resolution (the default is "
+                "the sensor map's) or --warp fast")
 
 
 def _wall_warning(layout: Layout, kept: tuple[int, int], plan_m_per_px: float,
@@ -774,10 +792,17 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
     seen = in_layout_spelling(vlp.landmark_id, list(marks))
     known = np.isin(seen, list(marks))
     ignored = int(np.count_nonzero(~known))
+    unseen = sorted(set(marks) - set(seen[known].tolist()))
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
-        found.warnings.append(f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
-                              f"that {layout.path.name} does not mark: ignored")
+        found.warnings.append(
+            f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} that "
+            f"{layout.path.name} does not mark: ignored"
+            + (f"; it marks {', '.join(unseen)}, which no observation names: a mistyped id in "
+               "one of the two?" if unseen else ""))
+    elif unseen:
+        found.notes.append(f"landmark(s) {', '.join(unseen)} marked in {layout.path.name} are "
+                           "never observed by VLP: not used")
     if not known.any():
         raise CalibrationError(
             f"no VLP landmark id ({', '.join(sorted(set(vlp.landmark_id.tolist())))}) is marked in "
@@ -845,7 +870,7 @@ def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservation
                               "under the light")
     world_to_slam = _world_to_slam(kps) if has_world else None
     if world_to_slam is not None:
-        _check_timing(vlp, slam, pairing, world_to_slam, opt, found)
+        _check_timing(vlp, slam, pairing, _world_to_slam(kps, robust=True), opt, found)
     light_xy = [world[:2] for n in names if (world := marks[n].world) is not None]
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array(light_xy)
                if has_world else np.zeros_like(mark_px))
@@ -1020,12 +1045,32 @@ def _check_marks_apart(pixels: Sequence[tuple[float, float]], names: Sequence[st
             f"({p[i[k]].tolist()} and {p[j[k]].tolist()}); fix their 'pixel' in the layout")
 
 
-def _world_to_slam(kps: Sequence[KeyPoint]) -> np.ndarray:
-    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3."""
+class _RigidTransform:
+    """A rotation and a translation (metres to metres), for :func:`consensus_fit`."""
+
+    min_samples = 2
+
+    @staticmethod
+    def from_estimate(src: np.ndarray, dst: np.ndarray,
+                      names: Sequence[str] | None = None) -> SimilarityTransform:
+        return SimilarityTransform.from_estimate(src, dst, names=names, estimate_scale=False)
+
+
+def _world_to_slam(kps: Sequence[KeyPoint], robust: bool = False) -> np.ndarray:
+    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3.
+
+    ``robust``, with four key points or more: a pair its leave-one-out residual shows to be
+    wrong (more than 0.5 m off the fit of the others) is left out (:func:`consensus_fit`), so
+    that one misplaced landmark does not make the streams' agreement (:func:`_check_timing`)
+    read as metres off everywhere (the landmark fit names such a landmark).
+    """
     world = np.array([kp.vlp_xy for kp in kps])
     slam = np.array([kp.slam_xy for kp in kps])
+    names = [kp.landmark for kp in kps]
     try:
-        return SimilarityTransform.from_estimate(world, slam, names=[kp.landmark for kp in kps],
+        if robust and len(kps) >= 4:
+            return consensus_fit(_RigidTransform, world, slam, 0.5, names=names)[0].params
+        return SimilarityTransform.from_estimate(world, slam, names=names,
                                                  estimate_scale=False).params
     except DegenerateGeometryError as exc:
         raise DegenerateGeometryError(
