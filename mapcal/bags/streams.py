@@ -510,8 +510,9 @@ def _nearest_landmark(pos: np.ndarray, landmarks: Mapping[str, tuple[float, floa
             "or name an id field with --vlp-fields")
     if not landmarks:
         raise BagError(f"VLP topic {topic} carries positions only: the landmark of each is the "
-                       "nearest layout landmark, so a layout with landmark 'world' coordinates "
-                       "is needed (--layout), or name an id field with --vlp-fields")
+                       "nearest layout landmark, but no landmark of the layout has 'world' "
+                       "coordinates; give the landmarks 'world: [x, y, z]' (metres), or name an "
+                       "id field with --vlp-fields")
     names = np.array(list(landmarks), dtype=object)
     world = np.asarray(list(landmarks.values()), dtype=float)
     d = np.linalg.norm(pos[:, None, :] - world[None, :, :], axis=2)

@@ -22,7 +22,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("bag", metavar="BAG", help="bag file or ROS 2 bag folder")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
     p.add_argument("--layout", metavar="L.yaml", default=None,
-                   help="floor plan whose landmarks name position-only VLP messages")
+                   help="floor plan whose landmarks (with world coordinates) name position-only "
+                        "VLP messages; without it such a topic is reported and only slam.tum "
+                        "is written")
     p.add_argument("--force", action="store_true", help="replace a folder mapcal wrote")
     add_bag_stream_arguments(p)
     p.set_defaults(func=run)

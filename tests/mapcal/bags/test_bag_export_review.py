@@ -175,9 +175,17 @@ def test_positions_only_vlp_without_layout_still_exports_slam(synth_bag: Path, t
     assert (tmp_path / "full" / "vlp.csv").is_file()
     assert (tmp_path / "slam_only" / "slam.tum").read_bytes() \
         == (tmp_path / "full" / "slam.tum").read_bytes()
-    # calibrate (VLP required) still refuses a layout without world coordinates
+    # VLP required (calibrate) still refuses; so does a --layout whose landmarks lack 'world'
     with pytest.raises(VlpNeedsOptionError, match="--layout"):
         read_bag_streams(bag, vlp="required")
+    (tmp_path / "in").mkdir()
+    shutil.copy(synth_bag / "floor.png", tmp_path / "in")
+    text = (synth_bag / "layout.yaml").read_text().splitlines()
+    (tmp_path / "in" / "layout.yaml").write_text(
+        "\n".join(ln for ln in text if not ln.strip().startswith("world:")) + "\n")
+    err = _one_error(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "no_world"),
+                              "--layout", str(tmp_path / "in" / "layout.yaml")])
+    assert "'world' coordinates" in err and not (tmp_path / "no_world").exists()
 
 
 def test_custom_vlp_type_without_fields_exports_slam(led_bag: Path, tmp_path: Path, capsys) -> None:
@@ -199,8 +207,7 @@ def _data_file(folder: Path) -> Path:
 @pytest.mark.parametrize("name", ["renamed.mcap", "renamed.db3", "renamed.bag", "renamed"])
 def test_bag_is_read_by_its_contents(synth_bag: Path, tmp_path: Path, capsys, name: str) -> None:
     src = _data_file(synth_bag)
-    if name.endswith(src.suffix):
-        pytest.skip("the name agrees with the contents")
+    agrees = Path(name).suffix == src.suffix          # the control: no note then
     (tmp_path / "in").mkdir()
     copy = tmp_path / "in" / name
     shutil.copyfile(src, copy)
@@ -210,7 +217,8 @@ def test_bag_is_read_by_its_contents(synth_bag: Path, tmp_path: Path, capsys, na
     assert got["topics"] == want["topics"] and got["tf"] == want["tf"]
     assert main(["bag-export", str(copy), "--out", str(tmp_path / "a"), "--layout",
                  str(synth_bag / "layout.yaml")]) == 0
-    assert f"{name} is a {want['storage']} bag by its contents" in capsys.readouterr().out
+    noted = f"{name} is a {want['storage']} bag by its contents" in capsys.readouterr().out
+    assert noted != agrees
     assert main(["bag-export", str(src), "--out", str(tmp_path / "b"), "--layout",
                  str(synth_bag / "layout.yaml")]) == 0
     for f in ("slam.tum", "vlp.csv"):
