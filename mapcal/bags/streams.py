@@ -506,8 +506,8 @@ def _nearest_landmark(pos: np.ndarray, landmarks: Mapping[str, tuple[float, floa
     if landmarks is None:
         raise VlpNeedsOptionError(
             f"VLP topic {topic} carries positions only: the landmark of each is the nearest "
-            "layout landmark, so a layout with landmark 'world' coordinates is needed (--layout), "
-            "or name an id field with --vlp-fields")
+            "layout landmark, so it needs --layout L.yaml (landmarks with 'world' coordinates), "
+            "or an id field named with --vlp-fields")
     if not landmarks:
         raise BagError(f"VLP topic {topic} carries positions only: the landmark of each is the "
                        "nearest layout landmark, but no landmark of the layout has 'world' "
