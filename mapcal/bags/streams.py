@@ -46,6 +46,19 @@ VLP_POSITION_TYPES: dict[str, str] = {
 }
 VLP_FIELD_KEYS = ("landmark_id", "x", "y")
 NS = 1_000_000_000
+#: ROS base types of a number field (``--vlp-fields x=``, ``y=``, ``t=`` in seconds).
+NUMBER_TYPES = frozenset({"int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64",
+                          "float32", "float64"})
+#: ROS base types of an id field (``--vlp-fields landmark_id=``): integers and text.
+ID_TYPES = NUMBER_TYPES | {"byte", "char", "string", "wstring"}
+#: Message types a ``t=`` field may have besides a number of seconds.
+TIME_TYPES = frozenset({"builtin_interfaces/msg/Time", "std_msgs/msg/Header"})
+_FIELD_NEEDS = {
+    "landmark_id": "one integer or text value per message",
+    "x": "one number per message (an integer or float field)",
+    "y": "one number per message (an integer or float field)",
+    "t": "one time per message (builtin_interfaces/Time, a std_msgs/Header or seconds as a number)",
+}
 
 
 @dataclass(frozen=True)
@@ -96,6 +109,14 @@ class BagStreamOptions:
                                  f"t=PATH); missing {missing or 'none'}, unknown {unknown or 'none'}")
 
 
+class VlpNeedsOptionError(BagError):
+    """The VLP topic cannot give landmark ids without an option that was not given.
+
+    A position-only topic without layout landmarks, or a custom type without
+    ``--vlp-fields``; ``read_bag_streams(vlp="optional")`` skips the stream instead.
+    """
+
+
 @dataclass(frozen=True)
 class BagStreams:
     """Streams read from a bag.
@@ -109,6 +130,9 @@ class BagStreams:
         Where each came from, for reports (``topic /vlp (PointStamped)``, ``tf map -> base_link``).
     notes : tuple of str
         Facts worth reporting (dropped observations, tf-tree repairs, extrapolation).
+    vlp_skipped : str
+        Why a VLP topic that was named or found was not read (``vlp="optional"``
+        only: it needs ``--layout`` or ``--vlp-fields``); empty otherwise.
     """
 
     vlp: VlpObservations | None
@@ -116,6 +140,7 @@ class BagStreams:
     vlp_source: str = ""
     slam_source: str = ""
     notes: tuple[str, ...] = ()
+    vlp_skipped: str = ""
 
 
 def parse_vlp_fields(text: str) -> tuple[tuple[str, str], ...]:
@@ -157,6 +182,89 @@ def _getter(path: str, topic: str, msgtype: str) -> Callable[[Any], Any]:
                                f"fields {', '.join(fields) or 'none'}; check --vlp-fields") from None
         return value
     return get
+
+
+def _type_text(nodetype: int, desc: Any) -> str:
+    """A rosbags field type as ROS writes it: ``float64``, ``float32[]``, ``float64[9]``, ``pkg/msg/T``."""
+    from rosbags.interfaces import Nodetype
+
+    if nodetype == Nodetype.NAME:
+        return str(desc)
+    if nodetype == Nodetype.BASE:
+        name, bound = desc
+        return f"{name}<={bound}" if bound else str(name)
+    (inner_type, inner_desc), length = desc
+    inner = _type_text(inner_type, inner_desc)
+    if nodetype == Nodetype.ARRAY:
+        return f"{inner}[{length}]"
+    return f"{inner}[<={length}]" if length else f"{inner}[]"
+
+
+def check_field(typestore: Any, msgtype: str, key: str, path: str, topic: str) -> str:
+    """Check that the dotted field ``path`` of ``msgtype`` can be the VLP value ``key``.
+
+    Parameters
+    ----------
+    typestore : rosbags Typestore
+        The bag's types (embedded definitions, standard types, ``--msg-def``).
+    msgtype : str
+        Message type of the VLP topic (``pkg/msg/Name``), defined in ``typestore``.
+    key : {"landmark_id", "x", "y", "t"}
+        ``landmark_id``: one integer or text value; ``x`` / ``y`` (metres): one
+        number; ``t``: a Time, a Header or a number of seconds.
+    path : str
+        Dotted field path (``pose.position.x``).
+    topic : str
+        For the message.
+
+    Returns
+    -------
+    str
+        The field's ROS type (``float64``, ``string``, ``builtin_interfaces/msg/Time``).
+
+    Raises
+    ------
+    BagError
+        No such field, a path through a value that has no fields, or a field of
+        the wrong kind: an array or sequence, a nested message, a bool, text for
+        a number (the message names the field and its type).
+    """
+    from rosbags.interfaces import Nodetype
+
+    names = path.split(".")
+    current = msgtype
+    for k, name in enumerate(names):
+        fields = dict(typestore.fielddefs[current][1])
+        if name not in fields:
+            where = f"'{'.'.join(names[:k])}'" if k else "the message"
+            raise BagError(f"topic {topic} ({msgtype}) has no field '{path}': {where} has fields "
+                           f"{', '.join(fields) or 'none'}; check --vlp-fields {key}=")
+        nodetype, desc = fields[name]
+        text = _type_text(nodetype, desc)
+        if k < len(names) - 1:
+            if nodetype != Nodetype.NAME:
+                raise BagError(f"--vlp-fields {key}={path}: field '{'.'.join(names[:k + 1])}' of "
+                               f"{topic} ({msgtype}) is {text}, which has no fields")
+            current = desc
+            continue
+        if nodetype == Nodetype.BASE and desc[0] in (ID_TYPES if key == "landmark_id"
+                                                     else NUMBER_TYPES):
+            return text
+        if key == "t" and nodetype == Nodetype.NAME and desc in TIME_TYPES:
+            return text
+        if nodetype in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+            what = f"{text} (a list of values, not one)"
+        elif nodetype == Nodetype.NAME:
+            sub = typestore.fielddefs[desc][1]
+            fits = [f for f, (nt, d) in sub if nt == Nodetype.BASE
+                    and d[0] in (ID_TYPES if key == "landmark_id" else NUMBER_TYPES)]
+            what = (f"a {text} message, not one value (its fields: {', '.join(f for f, _ in sub)}"
+                    + (f"; e.g. {key}={path}.{fits[0]})" if fits else ")"))
+        else:
+            what = text
+        raise BagError(f"--vlp-fields {key}={path}: field '{path}' of {topic} ({msgtype}) is "
+                       f"{what}; {key} needs {_FIELD_NEEDS[key]}")
+    raise AssertionError("unreachable: a field path has at least one name")
 
 
 def _as_ns(value: Any, what: str) -> int:
@@ -333,9 +441,17 @@ class _VlpTopicReader:
         self.msgtype = self.connections[0].msgtype
         self.fields = dict(opt.vlp_fields)
         if not self.fields and self.msgtype not in VLP_POSITION_TYPES:
-            raise BagError(f"{bag.path}: VLP topic {topic} has type {self.msgtype}; name its fields "
-                           "with --vlp-fields landmark_id=PATH,x=PATH,y=PATH (supported without: "
-                           f"{', '.join(t.replace('/msg/', '/') for t in VLP_POSITION_TYPES)})")
+            raise VlpNeedsOptionError(
+                f"{bag.path}: VLP topic {topic} has type {self.msgtype}; name its fields with "
+                "--vlp-fields landmark_id=PATH,x=PATH,y=PATH (supported without: "
+                f"{', '.join(t.replace('/msg/', '/') for t in VLP_POSITION_TYPES)})")
+        for kind in sorted({c.msgtype for c in self.connections}):
+            if self.fields and bag.decodable(kind):   # else reading names the missing definition
+                for key, path in self.fields.items():
+                    try:
+                        check_field(bag.reader.typestore, kind, key, path, topic)
+                    except BagError as exc:
+                        raise BagError(f"{bag.path}: {exc}") from None
         self.t: list[int] = []
         self.xy: list[tuple[float, float]] = []
         self.raw_ids: list[Any] = []
@@ -368,9 +484,13 @@ class _VlpTopicReader:
             raise BagError(f"{bag.path}: VLP topic {topic}: a position is not finite")
         notes: list[str] = []
         if self.fields:
-            uniq, inverse = np.unique(np.array([str(v) for v in self.raw_ids]), return_inverse=True)
-            names = np.array([normalise_id(v, f"{bag.path}: VLP topic {topic} field "
-                                              f"{self.fields['landmark_id']}") for v in uniq.tolist()])
+            # one id check per distinct value, on the value itself (not its text: a bool or a
+            # container must be refused, not written as 'True' or '[5. 6.]')
+            _, first, inverse = np.unique(np.array([repr(v) for v in self.raw_ids]),
+                                          return_index=True, return_inverse=True)
+            names = np.array([normalise_id(self.raw_ids[i], f"{bag.path}: VLP topic {topic} field "
+                                                             f"{self.fields['landmark_id']}")
+                              for i in first.tolist()])
             ids = names[inverse.reshape(-1)]
         else:
             ids, keep, note = _nearest_landmark(pos, landmarks, self.opt.vlp_radius, topic)
@@ -383,10 +503,16 @@ class _VlpTopicReader:
 
 def _nearest_landmark(pos: np.ndarray, landmarks: Mapping[str, tuple[float, float]] | None,
                       radius: float, topic: str) -> tuple[np.ndarray, np.ndarray, str]:
+    if landmarks is None:
+        raise VlpNeedsOptionError(
+            f"VLP topic {topic} carries positions only: the landmark of each is the nearest "
+            "layout landmark, so it needs --layout L.yaml (landmarks with 'world' coordinates), "
+            "or an id field named with --vlp-fields")
     if not landmarks:
         raise BagError(f"VLP topic {topic} carries positions only: the landmark of each is the "
-                       "nearest layout landmark, so a layout with landmark 'world' coordinates "
-                       "is needed (--layout), or name an id field with --vlp-fields")
+                       "nearest layout landmark, but no landmark of the layout has 'world' "
+                       "coordinates; give the landmarks 'world: [x, y, z]' (metres), or name an "
+                       "id field with --vlp-fields")
     names = np.array(list(landmarks), dtype=object)
     world = np.asarray(list(landmarks.values()), dtype=float)
     d = np.linalg.norm(pos[:, None, :] - world[None, :, :], axis=2)
@@ -419,7 +545,10 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
         carry positions only.
     vlp : {"required", "optional", "no"}
         Whether to read the VLP stream: ``optional`` skips it when no topic is
-        named and none contains ``vlp``.
+        named and none contains ``vlp``, and when the topic cannot give landmark
+        ids with the options given (positions only and ``landmarks`` is None, or
+        a custom type without ``vlp_fields``): the reason is then
+        ``BagStreams.vlp_skipped``.
     slam : bool
         Whether to read the SLAM stream.
 
@@ -433,26 +562,40 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
         Unreadable bag, missing / ambiguous topics, unsupported types, a tf
         chain that does not connect, types without definitions.
     """
+    if vlp not in ("required", "optional", "no"):
+        raise ValueError(f"vlp must be 'required', 'optional' or 'no', got {vlp!r}")
     opt = options or BagStreamOptions()
-    notes: list[str] = []
     with open_bag(path, opt.msg_defs) as bag:
-        vlp_reader = None
+        notes: list[str] = list(bag.notes)
+        vlp_reader, skipped = None, ""
         if vlp != "no":
             topic = opt.vlp_topic or find_vlp_topic(bag, required=vlp == "required")
-            if topic is not None:
-                vlp_reader = _VlpTopicReader(bag, topic, opt)
+            try:
+                if topic is not None:
+                    vlp_reader = _VlpTopicReader(bag, topic, opt)
+                    if not vlp_reader.fields and not landmarks:                # before reading
+                        _nearest_landmark(np.zeros((0, 2)), landmarks, opt.vlp_radius, topic)
+            except VlpNeedsOptionError as exc:
+                if vlp == "required":
+                    raise
+                vlp_reader, skipped = None, str(exc)
         slam_reader = _SlamTopicReader(bag, opt.slam_topic) if slam and opt.slam_topic else None
         tf = TfCollector(bag) if slam and not opt.slam_topic else None
-        if vlp_reader is not None and not landmarks and not vlp_reader.fields:   # before reading
-            _nearest_landmark(np.zeros((0, 2)), landmarks, opt.vlp_radius, vlp_reader.topic)
-        # one pass over the bag for every stream: each storage reads its chunks once
-        handlers: dict[int, Any] = {}
+        # one pass over the bag for every stream: each storage reads its chunks once; a topic
+        # may feed several streams (the same pose topic named for SLAM and for VLP)
+        handlers: dict[int, list[Callable[[Any, Any], None]]] = {}
         for reader in (vlp_reader, slam_reader, tf):
             if reader is not None:
-                handlers.update({id(c): reader.add for c in reader.connections})
+                for c in reader.connections:
+                    handlers.setdefault(id(c), []).append(reader.add)
+        if vlp_reader is not None and slam_reader is not None \
+                and vlp_reader.topic == slam_reader.topic:
+            notes.append(f"topic {vlp_reader.topic} feeds both streams: its positions are "
+                         "taken as SLAM map poses and as VLP world positions")
         conns = [c for c in bag.reader.connections if id(c) in handlers]
         for conn, msg in bag.messages(conns):
-            handlers[id(conn)](conn, msg)
+            for add in handlers[id(conn)]:
+                add(conn, msg)
         vlp_obs, vlp_src = None, ""
         if vlp_reader is not None:
             vlp_obs, vlp_src, more = vlp_reader.finish(landmarks)
@@ -465,7 +608,7 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
             buf = tf.buffer()
             traj, slam_src, more = _slam_from_tf(bag, buf, opt)
             notes += more
-    return BagStreams(vlp_obs, traj, vlp_src, slam_src, tuple(notes))
+    return BagStreams(vlp_obs, traj, vlp_src, slam_src, tuple(notes), skipped)
 
 
 def landmark_positions(layout_landmarks: Sequence[Any]) -> dict[str, tuple[float, float]]:
