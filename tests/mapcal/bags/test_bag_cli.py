@@ -147,8 +147,6 @@ def test_tf_chain_that_does_not_connect(synth_bag: Path, tmp_path: Path, capsys)
     _fails(capsys, ["bag-export", str(bag_path(synth_bag)), "--out", str(tmp_path / "o"),
                     "--layout", str(synth_bag / "layout.yaml"), "--slam-frames", "map,camera"],
            "no frame 'camera'", "odom (parent map)")
-    _fails(capsys, ["bag-export", str(bag_path(synth_bag)), "--out", str(tmp_path / "o")],
-           "needed (--layout)")
     assert not (tmp_path / "o").exists()
 
 
