@@ -500,9 +500,12 @@ def snap_to_free(
         dist = np.full(free.shape, np.inf)
     ok = free & (dist > clearance_m + 1e-9)   # a cell exactly at the clearance is inscribed
     if not ok.any():
+        coarse = (f" (its cells are {res:g} m: a grid that coarse leaves no cell clear of "
+                  "the walls; use a finer resolution)") if res > clearance_m else ""
         raise PlanningError(
-            f"{occ_map.path or 'map'}: no free cell is farther than {clearance_m:.3f} m from an "
-            "obstacle; check the map or lower the clearance (robot radius)"
+            f"{map_name or occ_map.path or 'map'}: no free cell is farther than "
+            f"{clearance_m:.3f} m (the robot's inscribed radius) from an obstacle{coarse}; "
+            "check the map or lower the clearance (robot radius)"
         )
     # 4-connected, as the planners step (no corner cutting): the default structure is the cross
     regions, count = ndimage.label(ok)

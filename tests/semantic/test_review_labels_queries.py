@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from mapcal.cli import main
-from mapcal.errors import InputError, QueryError
+from mapcal.errors import InputError, PlanningError, QueryError
 from mapcal.gridmap import OccupancyMap
 from mapcal.semantic.labels import Label, check_labels_on_map, save_labels, snap_to_free
 from mapcal.semantic.query import parse_route_query
@@ -155,3 +155,17 @@ def test_export_warns_for_the_radii_it_uses(tmp_path: Path) -> None:
     assert warned == []                                  # the option fixed it: nothing to say
     inflation_params(None, robot_radius=0.7, warnings=warned)
     assert len(warned) == 1 and warned[0].startswith("--robot-radius: ") and "(0.710 m)" in warned[0]
+
+
+def test_a_grid_too_coarse_for_the_robot_says_so() -> None:
+    # the building above on 5 m cells (calibrate --resolution 5 --warp fast): every cell holds
+    # a wall, so none is free
+    coarse = OccupancyMap.from_occupancy_grid(np.full((3, 3), 100, np.int8), 5.0, (0.0, 0.0, 0.0))
+    with pytest.raises(PlanningError, match=r"^the fused map: no free cell .* 0\.115 m .*"
+                                            r"its cells are 5 m.*finer resolution"):
+        snap_to_free([Label("A", "Room A", 7.5, 7.5)], coarse, 0.115, map_name="the fused map")
+    with pytest.raises(PlanningError) as fine:   # a fine map that is all wall: no such hint
+        snap_to_free([Label("A", "Room A", 0.5, 0.5)],
+                     OccupancyMap.from_occupancy_grid(np.full((20, 20), 100, np.int8), 0.05,
+                                                      (0.0, 0.0, 0.0)), 0.115)
+    assert "finer resolution" not in str(fine.value)
