@@ -9,7 +9,10 @@ rules (DESIGN 5):
   is refused, as is a dangling symbolic link.
 - ``--out`` may not be, contain or lie inside the folder of any input (every
   file the command reads: map images named in YAML files, parameters,
-  labels, bags ...), nor be the current folder or one of its parents.
+  labels, bags ...), nor be the current folder or one of its parents. An
+  input folder (a bag, a cache) is its own folder. An input that does not
+  exist is left to its reader (which says "not found"); ``--out`` may only not
+  be, contain or lie inside its path (a cache folder created later).
 - An existing, non-empty ``--out`` needs ``--force``, and ``--force``
   replaces only a folder mapcal wrote: every output folder carries the
   marker file :data:`MARKER`. Any other folder is refused.
@@ -157,6 +160,23 @@ def _iter_inputs(inputs: Inputs | None) -> list[tuple[str, str | os.PathLike[str
     return [(str(name), p) for name, p in items if p is not None and os.fspath(p) != ""]
 
 
+def _check_missing_input(out: Path, shown: str, option: str, name: str,
+                         src: str | os.PathLike[str], resolved: Path) -> None:
+    """The guard for an input that does not exist (yet): only its own path is protected.
+
+    A missing input file has no data to lose, and its reader reports it as not
+    found; a missing folder (a ``--cache`` the command creates) is a folder, not
+    a file whose parent would be protected. Either way ``out`` may not be the
+    path, contain it or lie inside it: the command would create one inside the other.
+    """
+    if not (_is_within(resolved, out) or _is_within(out, resolved)):
+        return
+    what = ("is" if resolved == out else "contains" if _is_within(resolved, out)
+            else "lies inside")
+    raise OutputError(f"{option} {shown}: {what} the input {name} {short_repr(str(src), 300)} "
+                      "(which does not exist yet); outputs go to a new folder outside the inputs")
+
+
 def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
                    force: bool = False, option: str = "--out") -> OutputTarget:
     """Check that ``out`` may receive a command's outputs; the one ``--out`` guard.
@@ -168,7 +188,11 @@ def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
     inputs : mapping or iterable of (name, path), optional
         Every file (or folder, e.g. a ROS 2 bag or a scenario) the command
         reads, named as the user knows them (``"--map"``, ``"--map's image"``).
-        ``None`` entries are skipped.
+        ``None`` entries are skipped. An existing folder is protected as
+        itself, an existing file through its folder; an input that does not
+        exist protects only its own path (``out`` may not be, contain or lie
+        inside it), so that its reader reports a missing file as not found and
+        a cache folder the command will create is judged as a folder.
     force : bool
         Allow replacing an existing folder that mapcal wrote (holds :data:`MARKER`).
     option : str
@@ -207,11 +231,14 @@ def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
                           f"({path}); choose a new folder for the outputs")
     for name, src in _iter_inputs(inputs):
         raw_src = Path(os.fspath(src)).expanduser()
-        _exists(raw_src, f"{name}", InputError)
+        present = _exists(raw_src, f"{name}", InputError)
         try:
             resolved = raw_src.resolve()
         except (OSError, RuntimeError) as exc:
             raise InputError(f"{name} {short_repr(str(src), 300)}: cannot resolve the path") from exc
+        if not present:
+            _check_missing_input(path, shown, option, name, src, resolved)
+            continue
         folder = resolved if resolved.is_dir() else resolved.parent
         if _is_within(folder, path):
             what = "is" if folder == path else "contains"
