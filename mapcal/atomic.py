@@ -22,6 +22,10 @@ rules (DESIGN 5):
 - A failure (an exception, Ctrl-C, SIGTERM via the CLI's handler) removes the
   temporary folder and any parent folder the guard created; the old output is
   left as it was.
+
+A user's own file edited in place (``mapcal edit``'s layout) is saved with
+:func:`atomic_replace_file`: through a symbolic link to its target, keeping the
+file's permissions (and owner and group where allowed).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import contextlib
 import errno
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -476,5 +481,94 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp_name)
+        raise
+    return target
+
+
+def _keep_owner(tmp_name: str, old: os.stat_result) -> None:
+    """Give the temporary file the owner and group of the file it replaces, where allowed.
+
+    Only root may give a file to another user; an ordinary user may still set a
+    group they belong to. What is not allowed is left as created (the saving user).
+    """
+    chown = getattr(os, "chown", None)
+    if chown is None:  # pragma: no cover - Windows has no owners to keep
+        return
+    st = os.stat(tmp_name)
+    if (st.st_uid, st.st_gid) == (old.st_uid, old.st_gid):
+        return
+    try:
+        chown(tmp_name, old.st_uid, old.st_gid)
+    except OSError:
+        with contextlib.suppress(OSError):
+            chown(tmp_name, -1, old.st_gid)
+
+
+def atomic_replace_file(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Replace a user's file with ``data`` atomically, as an editor saves it in place.
+
+    Unlike :func:`atomic_write_bytes` (made for new files in an output folder):
+
+    - a symbolic link is written through: the file replaced is the link's final
+      target, and the temporary file is made in the target's folder (so the
+      rename stays on one file system); the link itself is left as it is;
+    - the replaced file's permission bits are kept, and its owner and group
+      where the saving user may set them (see :func:`_keep_owner`); a file
+      that did not exist gets the ordinary ``0o666 & ~umask``;
+    - the data is flushed to disk (``fsync``) before the rename.
+
+    A failure at any step removes the temporary file and leaves the old file
+    as it was. Hard links to the old file keep the old contents (the rename
+    gives the name a new inode), and ACLs or extended attributes are not copied.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to replace (or create), or a symbolic link to it.
+    data : bytes
+        The new contents.
+
+    Returns
+    -------
+    Path
+        The file written (the link's target for a link).
+
+    Raises
+    ------
+    OutputError
+        The target is not a regular file, its folder cannot be written, or the
+        write fails (disk full ...); the old file is then unchanged.
+    """
+    given = Path(os.fspath(path))
+    target = Path(os.path.realpath(given))
+    try:
+        old: os.stat_result | None = os.stat(target)
+    except FileNotFoundError:
+        old = None
+    except OSError as exc:
+        raise OutputError(f"{given}: cannot be checked ({_strerror(exc)})") from exc
+    if old is not None and not stat.S_ISREG(old.st_mode):
+        raise OutputError(f"{given}: {target} is not a regular file; nothing was written")
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=".mapcal-tmp-", dir=target.parent)
+    except OSError as exc:
+        raise OutputError(f"{given}: cannot write in {target.parent} ({_strerror(exc)})") from exc
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        if old is None:
+            _publish(Path(tmp_name), 0o666)
+        else:
+            _keep_owner(tmp_name, old)
+            os.chmod(tmp_name, stat.S_IMODE(old.st_mode))  # after chown, which may clear set-id bits
+        os.replace(tmp_name, target)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp_name)
+        if isinstance(exc, OSError):
+            raise OutputError(f"{given}: cannot save ({_strerror(exc)}); the file was left as it "
+                              "was") from exc
         raise
     return target
