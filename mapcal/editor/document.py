@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mapcal.atomic import atomic_write_bytes
+from mapcal.atomic import atomic_replace_file
 from mapcal.errors import InputError, LayoutFieldError, OutputError, SizeLimitError
 from mapcal.gridmap import SAVER_FREE_THRESH, SAVER_OCCUPIED_THRESH
 from mapcal.imageio import default_max_pixels, image_size_from_header, load_yaml_mapping, read_gray_image
@@ -169,7 +169,7 @@ class LayoutDocument:
         The layout is invalid (as ``calibrate`` would say), its image is missing,
         or ``image_path`` contradicts it.
     OutputError
-        A new layout's folder cannot be written.
+        The layout's folder (for a symbolic link: its target's folder) cannot be written.
     """
 
     def __init__(self, layout_path: str | os.PathLike[str],
@@ -190,8 +190,8 @@ class LayoutDocument:
         else:
             if image_path is None:
                 raise InputError(f"{self.path}: layout not found; give --image PLAN.png to start a new one")
-            if not self.path.parent.is_dir():
-                raise InputError(f"{self.path}: folder {self.path.parent} does not exist")
+            if not self.file.parent.is_dir():
+                raise InputError(f"{self.path}: folder {self.file.parent} does not exist")
             self.image = plan_image(Path(image_path).absolute(), max_pixels)
             try:
                 rel = os.path.relpath(self.image.path, self.path.parent)
@@ -200,10 +200,15 @@ class LayoutDocument:
             new = {"image": Path(rel).as_posix(), "occupied_thresh": SAVER_OCCUPIED_THRESH,
                    "free_thresh": SAVER_FREE_THRESH, "landmarks": [], "labels": []}
             header = "# Floor plan for mapcal (docs/formats.md); written by mapcal edit\n"
-            atomic_write_bytes(self.path, layout_yaml(new, header))
-        if not os.access(self.path.parent, os.W_OK):
-            raise OutputError(f"{self.path}: folder {self.path.parent} is not writable; "
+            atomic_replace_file(self.path, layout_yaml(new, header))
+        if not os.access(self.file.parent, os.W_OK):
+            raise OutputError(f"{self.path}: folder {self.file.parent} is not writable; "
                               "the editor could not save")
+
+    @property
+    def file(self) -> Path:
+        """The file a save replaces: the layout, or the final target when it is a symbolic link."""
+        return Path(os.path.realpath(self.path))
 
     @property
     def where(self) -> str:
@@ -266,14 +271,16 @@ class LayoutDocument:
     def save(self, data: Any) -> dict[str, Any]:
         """Validate ``data`` and, when valid, replace the layout file atomically.
 
-        The file's leading comment lines are kept. Returns the saved layout in API
-        form; on any error the file is left unchanged.
+        The file's leading comment lines are kept, and so are its permissions
+        (owner and group where allowed); a layout that is a symbolic link is
+        saved through it, to its target (:func:`mapcal.atomic.atomic_replace_file`).
+        Returns the saved layout in API form; on any error the file is left unchanged.
         """
         mapping, fields = self.validate(data)
         with self._lock:
             if self._closed:
                 raise OutputError(f"{self.path}: the editor is stopping; the layout was not saved")
-            atomic_write_bytes(self.path, layout_yaml(mapping, _leading_comments(self.path)))
+            atomic_replace_file(self.path, layout_yaml(mapping, _leading_comments(self.path)))
         return {**layout_json(mapping, fields), IMAGE_SIZE_KEY: [self.image.width, self.image.height]}
 
 
