@@ -27,7 +27,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--no-browser", action="store_true", help="print the URL but do not open a browser")
     p.add_argument("--calibration", metavar="DIR", default=None,
                    help="a 'mapcal calibrate --out' folder: show its per-landmark residuals and "
-                        "inlier state and per-label uncertainty on the plan")
+                        "inlier state and per-label uncertainty on the plan; a calibration of "
+                        "another floor plan is refused, landmarks removed or moved since it was "
+                        "made are warned about")
     p.add_argument("--max-pixels", type=int, default=None, metavar="N",
                    help="refuse larger plan images (default 400000000 or $MAPCAL_MAX_PIXELS)")
     p.set_defaults(func=run)
@@ -71,6 +73,9 @@ def run(args: argparse.Namespace) -> int:
                 print("mapcal edit: no browser found; open the URL above", file=sys.stderr)
         print("mapcal edit: serving; Ctrl-C stops", file=sys.stderr, flush=True)
 
+    def warn(line: str) -> None:
+        print(f"mapcal edit: warning: {line}", file=sys.stderr, flush=True)
+
     run_editor(args.layout, image_path=args.image, port=args.port, calibration_dir=args.calibration,
-               max_pixels=args.max_pixels, on_ready=ready)
+               max_pixels=args.max_pixels, on_ready=ready, on_warning=warn)
     return 0

@@ -124,7 +124,9 @@ def open_editor(layout_path: str | os.PathLike[str], *, image_path: str | os.Pat
     port : int
         TCP port on 127.0.0.1; 0 picks a free one.
     calibration_dir : path-like, optional
-        A ``calibrate --out`` folder whose results the page shows.
+        A ``calibrate --out`` folder whose results the page shows; refused when
+        it is the calibration of another floor plan, and its ``warnings`` name
+        landmarks removed or moved since (:func:`~mapcal.editor.calibration_view.check_calibration_belongs`).
     max_pixels : int, optional
         Refuse larger plan images.
     token : str, optional
@@ -141,7 +143,9 @@ def open_editor(layout_path: str | os.PathLike[str], *, image_path: str | os.Pat
         from mapcal.imageio import load_yaml_mapping
         fields = parse_layout_mapping(load_yaml_mapping(document.path, what="layout"),
                                       document.path.parent, document.where, source=document.path)
-        calibration = load_calibration_view(calibration_dir, fields)
+        calibration = load_calibration_view(calibration_dir, fields,
+                                            image_size=(document.image.width, document.image.height),
+                                            layout_name=str(layout_path))
     return EditorServer(EditorApp(document, calibration, token=token), port)
 
 
@@ -175,19 +179,27 @@ def serve_until_stopped(server: EditorServer, on_ready: Callable[[str], None] | 
 def run_editor(layout_path: str | os.PathLike[str], *, image_path: str | os.PathLike[str] | None = None,
                port: int = 0, calibration_dir: str | os.PathLike[str] | None = None,
                max_pixels: int | None = None,
-               on_ready: Callable[[str], None] | None = None) -> None:
+               on_ready: Callable[[str], None] | None = None,
+               on_warning: Callable[[str], None] | None = None) -> None:
     """``mapcal edit``: open the layout, serve the editor until Ctrl-C / SIGTERM.
 
-    Parameters are those of :func:`open_editor`; ``on_ready(url)`` is called once
-    the page can be loaded (the command line prints the URL and opens a browser).
+    Parameters are those of :func:`open_editor`; ``on_warning(line)`` is called for
+    each warning about the calibration (landmarks removed or moved since it was
+    made) before serving, and ``on_ready(url)`` once the page can be loaded (the
+    command line prints the URL and opens a browser).
 
     Raises
     ------
     InputError
-        Invalid layout, missing image, unusable port or calibration folder.
+        Invalid layout, missing image, unusable port or calibration folder, or a
+        calibration of another floor plan.
     OutputError
         The layout's folder is not writable.
     """
     server = open_editor(layout_path, image_path=image_path, port=port,
                          calibration_dir=calibration_dir, max_pixels=max_pixels)
+    calibration = server.app.calibration
+    if on_warning is not None and calibration is not None:
+        for line in calibration["warnings"]:
+            on_warning(line)
     serve_until_stopped(server, on_ready)

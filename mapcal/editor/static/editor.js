@@ -779,6 +779,13 @@
       $("calibration-summary").title = c.folder;
       $("calibration-summary").textContent = `${c.folder.split(/[\\/]/).pop()}: ${c.method || "?"} / ${c.model || "?"}, rms residual ` +
         `${fmtMetres(c.rms_residual_m)}, ${c.landmarks.length} landmarks (${out} left out).`;
+      const warnings = $("calibration-warnings");
+      warnings.replaceChildren(...(c.warnings || []).map((w) => {
+        const li = document.createElement("li");
+        li.textContent = w;
+        return li;
+      }));
+      warnings.hidden = !(c.warnings || []).length;
     }
     const img = new Image();
     img.decoding = "async";
