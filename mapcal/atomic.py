@@ -9,7 +9,10 @@ rules (DESIGN 5):
   is refused, as is a dangling symbolic link.
 - ``--out`` may not be, contain or lie inside the folder of any input (every
   file the command reads: map images named in YAML files, parameters,
-  labels, bags ...), nor be the current folder or one of its parents.
+  labels, bags ...), nor be the current folder or one of its parents. An
+  input folder (a bag, a cache) is its own folder. An input that does not
+  exist is left to its reader (which says "not found"); ``--out`` may only not
+  be, contain or lie inside its path (a cache folder created later).
 - An existing, non-empty ``--out`` needs ``--force``, and ``--force``
   replaces only a folder mapcal wrote: every output folder carries the
   marker file :data:`MARKER`. Any other folder is refused.
@@ -19,6 +22,10 @@ rules (DESIGN 5):
 - A failure (an exception, Ctrl-C, SIGTERM via the CLI's handler) removes the
   temporary folder and any parent folder the guard created; the old output is
   left as it was.
+
+A user's own file edited in place (``mapcal edit``'s layout) is saved with
+:func:`atomic_replace_file`: through a symbolic link to its target, keeping the
+file's permissions (and owner and group where allowed).
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import contextlib
 import errno
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -157,6 +165,23 @@ def _iter_inputs(inputs: Inputs | None) -> list[tuple[str, str | os.PathLike[str
     return [(str(name), p) for name, p in items if p is not None and os.fspath(p) != ""]
 
 
+def _check_missing_input(out: Path, shown: str, option: str, name: str,
+                         src: str | os.PathLike[str], resolved: Path) -> None:
+    """The guard for an input that does not exist (yet): only its own path is protected.
+
+    A missing input file has no data to lose, and its reader reports it as not
+    found; a missing folder (a ``--cache`` the command creates) is a folder, not
+    a file whose parent would be protected. Either way ``out`` may not be the
+    path, contain it or lie inside it: the command would create one inside the other.
+    """
+    if not (_is_within(resolved, out) or _is_within(out, resolved)):
+        return
+    what = ("is" if resolved == out else "contains" if _is_within(resolved, out)
+            else "lies inside")
+    raise OutputError(f"{option} {shown}: {what} the input {name} {short_repr(str(src), 300)} "
+                      "(which does not exist yet); outputs go to a new folder outside the inputs")
+
+
 def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
                    force: bool = False, option: str = "--out") -> OutputTarget:
     """Check that ``out`` may receive a command's outputs; the one ``--out`` guard.
@@ -168,7 +193,11 @@ def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
     inputs : mapping or iterable of (name, path), optional
         Every file (or folder, e.g. a ROS 2 bag or a scenario) the command
         reads, named as the user knows them (``"--map"``, ``"--map's image"``).
-        ``None`` entries are skipped.
+        ``None`` entries are skipped. An existing folder is protected as
+        itself, an existing file through its folder; an input that does not
+        exist protects only its own path (``out`` may not be, contain or lie
+        inside it), so that its reader reports a missing file as not found and
+        a cache folder the command will create is judged as a folder.
     force : bool
         Allow replacing an existing folder that mapcal wrote (holds :data:`MARKER`).
     option : str
@@ -207,11 +236,14 @@ def prepare_output(out: str | os.PathLike[str], *, inputs: Inputs | None = None,
                           f"({path}); choose a new folder for the outputs")
     for name, src in _iter_inputs(inputs):
         raw_src = Path(os.fspath(src)).expanduser()
-        _exists(raw_src, f"{name}", InputError)
+        present = _exists(raw_src, f"{name}", InputError)
         try:
             resolved = raw_src.resolve()
         except (OSError, RuntimeError) as exc:
             raise InputError(f"{name} {short_repr(str(src), 300)}: cannot resolve the path") from exc
+        if not present:
+            _check_missing_input(path, shown, option, name, src, resolved)
+            continue
         folder = resolved if resolved.is_dir() else resolved.parent
         if _is_within(folder, path):
             what = "is" if folder == path else "contains"
@@ -449,5 +481,94 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp_name)
+        raise
+    return target
+
+
+def _keep_owner(tmp_name: str, old: os.stat_result) -> None:
+    """Give the temporary file the owner and group of the file it replaces, where allowed.
+
+    Only root may give a file to another user; an ordinary user may still set a
+    group they belong to. What is not allowed is left as created (the saving user).
+    """
+    chown = getattr(os, "chown", None)
+    if chown is None:  # pragma: no cover - Windows has no owners to keep
+        return
+    st = os.stat(tmp_name)
+    if (st.st_uid, st.st_gid) == (old.st_uid, old.st_gid):
+        return
+    try:
+        chown(tmp_name, old.st_uid, old.st_gid)
+    except OSError:
+        with contextlib.suppress(OSError):
+            chown(tmp_name, -1, old.st_gid)
+
+
+def atomic_replace_file(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Replace a user's file with ``data`` atomically, as an editor saves it in place.
+
+    Unlike :func:`atomic_write_bytes` (made for new files in an output folder):
+
+    - a symbolic link is written through: the file replaced is the link's final
+      target, and the temporary file is made in the target's folder (so the
+      rename stays on one file system); the link itself is left as it is;
+    - the replaced file's permission bits are kept, and its owner and group
+      where the saving user may set them (see :func:`_keep_owner`); a file
+      that did not exist gets the ordinary ``0o666 & ~umask``;
+    - the data is flushed to disk (``fsync``) before the rename.
+
+    A failure at any step removes the temporary file and leaves the old file
+    as it was. Hard links to the old file keep the old contents (the rename
+    gives the name a new inode), and ACLs or extended attributes are not copied.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to replace (or create), or a symbolic link to it.
+    data : bytes
+        The new contents.
+
+    Returns
+    -------
+    Path
+        The file written (the link's target for a link).
+
+    Raises
+    ------
+    OutputError
+        The target is not a regular file, its folder cannot be written, or the
+        write fails (disk full ...); the old file is then unchanged.
+    """
+    given = Path(os.fspath(path))
+    target = Path(os.path.realpath(given))
+    try:
+        old: os.stat_result | None = os.stat(target)
+    except FileNotFoundError:
+        old = None
+    except OSError as exc:
+        raise OutputError(f"{given}: cannot be checked ({_strerror(exc)})") from exc
+    if old is not None and not stat.S_ISREG(old.st_mode):
+        raise OutputError(f"{given}: {target} is not a regular file; nothing was written")
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=".mapcal-tmp-", dir=target.parent)
+    except OSError as exc:
+        raise OutputError(f"{given}: cannot write in {target.parent} ({_strerror(exc)})") from exc
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        if old is None:
+            _publish(Path(tmp_name), 0o666)
+        else:
+            _keep_owner(tmp_name, old)
+            os.chmod(tmp_name, stat.S_IMODE(old.st_mode))  # after chown, which may clear set-id bits
+        os.replace(tmp_name, target)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp_name)
+        if isinstance(exc, OSError):
+            raise OutputError(f"{given}: cannot save ({_strerror(exc)}); the file was left as it "
+                              "was") from exc
         raise
     return target
