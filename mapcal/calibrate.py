@@ -53,7 +53,7 @@ from mapcal.model_choice import (
     choose_model,
     map_aspect_fit,
 )
-from mapcal.robust import consensus_fit, consensus_fit_checked, leave_one_out, ransac
+from mapcal.robust import Rejection, consensus_fit, consensus_fit_checked, leave_one_out, ransac
 from mapcal.transform import (
     MODELS,
     AffineTransform,
@@ -642,7 +642,7 @@ def calibrate(layout: Layout, sensor: OccupancyMap, vlp: VlpObservations, slam: 
     points = _keypoints_on_maps(layout, sensor, vlp, slam, pairing, opt, found)
     model, reason = _choose_model(opt, sensor, points, pairing.names)
     estimate = _estimate_transform(opt, layout, sensor, points, pairing.names, model, reason, found)
-    points = _frame_from_inliers(points, pairing, estimate)
+    points = _frame_from_inliers(points, pairing, estimate, opt)
     fit_noise, estimate = _noise_and_refinement(opt, layout, sensor, vlp, pairing, points,
                                                 estimate, found, step)
     frames = _map_frames(points.world_to_slam, estimate.layout_to_slam)
@@ -723,8 +723,8 @@ def _noise_and_refinement(opt: CalibrationOptions, layout: Layout, sensor: Occup
     return fit_noise, estimate
 
 
-def _frame_from_inliers(points: _MapKeyPoints, pairing: _Pairing,
-                        estimate: _Estimate) -> _MapKeyPoints:
+def _frame_from_inliers(points: _MapKeyPoints, pairing: _Pairing, estimate: _Estimate,
+                        opt: CalibrationOptions) -> _MapKeyPoints:
     """The VLP-to-SLAM frame refitted on the landmarks the plan fit kept, when it left some out.
 
     A label reaches the map frame through both fits (plan -> SLAM, SLAM -> world); on the same
@@ -734,7 +734,7 @@ def _frame_from_inliers(points: _MapKeyPoints, pairing: _Pairing,
             or int(estimate.inliers.sum()) < 2:
         return points
     kept = [kp for kp, use in zip(pairing.keypoints, estimate.inliers, strict=True) if use]
-    return replace(points, world_to_slam=_world_to_slam(kept))
+    return replace(points, world_to_slam=_world_to_slam(kept, robust=opt.reject)[0])
 
 
 def _unmodelled_aspect(sensor: OccupancyMap, layout_px: np.ndarray, sensor_px: np.ndarray,
@@ -793,13 +793,14 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
     known = np.isin(seen, list(marks))
     ignored = int(np.count_nonzero(~known))
     unseen = sorted(set(marks) - set(seen[known].tolist()))
+    typo = ""
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
-        found.warnings.append(
-            f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} that "
-            f"{layout.path.name} does not mark: ignored"
-            + (f"; it marks {', '.join(unseen)}, which no observation names: a mistyped id in "
-               "one of the two?" if unseen else ""))
+        typo = (f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} that "
+                f"{layout.path.name} does not mark"
+                + (f"; it marks {', '.join(unseen)}, which no observation names: a mistyped id "
+                   "in one of the two?" if unseen else ""))
+        found.warnings.append(typo.replace(" does not mark", " does not mark: ignored", 1))
     elif unseen:
         found.notes.append(f"landmark(s) {', '.join(unseen)} marked in {layout.path.name} are "
                            "never observed by VLP: not used")
@@ -830,7 +831,8 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
     if len(kps) < 2:
         raise DegenerateGeometryError(
             f"calibration needs at least 2 landmarks with paired observations, got {len(kps)} "
-            f"({', '.join(names) or 'none'}); record the robot under more landmarks")
+            f"({', '.join(names) or 'none'}); "
+            + (f"{typo}" if typo else "record the robot under more landmarks"))
     _check_marks_apart([marks[n].pixel for n in names], names)
     return _Pairing(known=known, ignored=ignored, assoc=assoc, keypoints=kps, names=names)
 
@@ -868,9 +870,19 @@ def _keypoints_on_maps(layout: Layout, sensor: OccupancyMap, vlp: VlpObservation
         found.warnings.append("not every landmark has world coordinates: the map frame is the SLAM "
                               "frame turned to the plan, and layout key points assume the robot was "
                               "under the light")
-    world_to_slam = _world_to_slam(kps) if has_world else None
-    if world_to_slam is not None:
-        _check_timing(vlp, slam, pairing, _world_to_slam(kps, robust=True), opt, found)
+    world_to_slam = None
+    if has_world:
+        robust, dropped = _world_to_slam(kps, robust=True)
+        world_to_slam = robust if opt.reject else _world_to_slam(kps)[0]
+        for r in dropped:
+            found.warnings.append(
+                f"landmark {r.name}: its VLP positions lie {r.loo_residual:.2f} m from where the "
+                f"rigid VLP-to-SLAM fit of the other landmarks puts them (RMS {r.rms_without:.2f} m "
+                "without it): its world coordinates look wrong (in the VLP stream, or in the LED "
+                "database both it and the layout come from); "
+                + ("the map frame is fitted without it (--no-reject keeps it)" if opt.reject
+                   else "kept in the map frame's fit (--no-reject)"))
+        _check_timing(vlp, slam, pairing, robust, opt, found)
     light_xy = [world[:2] for n in names if (world := marks[n].world) is not None]
     offsets = (np.array([kp.vlp_xy for kp in kps]) - np.array(light_xy)
                if has_world else np.zeros_like(mark_px))
@@ -1056,22 +1068,27 @@ class _RigidTransform:
         return SimilarityTransform.from_estimate(src, dst, names=names, estimate_scale=False)
 
 
-def _world_to_slam(kps: Sequence[KeyPoint], robust: bool = False) -> np.ndarray:
-    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3.
+def _world_to_slam(kps: Sequence[KeyPoint], robust: bool = False
+                   ) -> tuple[np.ndarray, tuple[Rejection, ...]]:
+    """Rigid fit of VLP (world) key points onto SLAM key points, 3×3, and the key points it
+    left out.
 
     ``robust``, with four key points or more: a pair its leave-one-out residual shows to be
-    wrong (more than 0.5 m off the fit of the others) is left out (:func:`consensus_fit`), so
-    that one misplaced landmark does not make the streams' agreement (:func:`_check_timing`)
-    read as metres off everywhere (the landmark fit names such a landmark).
+    wrong (more than 0.5 m off the fit of the others) is left out (:func:`consensus_fit`): a
+    light whose world coordinates are wrong (in the VLP stream and so, when both come from
+    one LED database, in the layout too) would otherwise bend the map frame and, through it,
+    every label (0.8 m with one light 3 m off among five), and make the streams' agreement
+    (:func:`_check_timing`) read as metres off everywhere.
     """
     world = np.array([kp.vlp_xy for kp in kps])
     slam = np.array([kp.slam_xy for kp in kps])
     names = [kp.landmark for kp in kps]
     try:
         if robust and len(kps) >= 4:
-            return consensus_fit(_RigidTransform, world, slam, 0.5, names=names)[0].params
+            fit, _, dropped = consensus_fit(_RigidTransform, world, slam, 0.5, names=names)
+            return fit.params, dropped
         return SimilarityTransform.from_estimate(world, slam, names=names,
-                                                 estimate_scale=False).params
+                                                 estimate_scale=False).params, ()
     except DegenerateGeometryError as exc:
         raise DegenerateGeometryError(
             f"cannot relate the VLP (world) positions to the SLAM positions: {exc}; the robot "

@@ -133,7 +133,9 @@ def export_to_folder(map_path: Path, fmt: str, out: Path, *, labels_path: Path |
     if labels:  # as mapcal route refuses a start or goal outside the map
         check_labels_on_map(labels, occ_map, f"--labels {labels_path}")
     if labels and snap:
-        labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius)
+        # the labels' main region is the one holding most of them (as calibrate's fallback):
+        # the largest free area can be the space outside the building
+        labels, notes = snap_to_free(labels, occ_map, params.inscribed_radius, by_labels=True)
     written: list[Path] = []
     with atomic_output_dir(target) as tmp:
         if fmt in ("ros1", "nav2"):

@@ -261,7 +261,7 @@ def start_session(occ_map: OccupancyMap, labels: list[Label], start: str, plan: 
         raise InputError("the labels file has no labels to navigate to")
     notes: list[str] = []
     if snap:
-        labels, notes = snap_to_free(labels, occ_map, radius)
+        labels, notes = snap_to_free(labels, occ_map, radius, by_labels=True)   # as export
     pose = parse_pose(start)
     at_label = None
     if pose is None:

@@ -183,7 +183,10 @@ def test_unknown_landmark_ids_are_ignored_and_counted():
                     CalibrationOptions(**OPTS))
     assert cal.ignored_observations == 5 and any("99" in w for w in cal.warnings)
     ids[ids != "1"] = "99"
-    with pytest.raises(DegenerateGeometryError, match="at least 2 landmarks"):
+    # the fit fails for want of landmarks, and the error says why: ids the layout lacks
+    with pytest.raises(DegenerateGeometryError, match=r"at least 2 landmarks .* name landmark "
+                                                      r"id\(s\) 99 .* it marks 2, 3, which no "
+                                                      r"observation names: a mistyped id"):
         calibrate(layout, sensor, VlpObservations(t=vlp.t, landmark_id=ids, xy=vlp.xy), slam)
     with pytest.raises(CalibrationError, match="no VLP landmark id"):
         calibrate(layout, sensor, VlpObservations(t=vlp.t, landmark_id=np.full(ids.size, "42"),
@@ -312,5 +315,27 @@ def test_one_landmark_with_wrong_world_coordinates_does_not_make_the_streams_dis
     gaps = [float(w.split("disagree by ")[1].split(" m")[0]) for w in cal.warnings
             if "disagree by" in w]
     assert all(g < 0.2 for g in gaps), cal.warnings
+    assert any(w.startswith("landmark 1: its VLP positions lie 29.9") for w in cal.warnings)
     plain = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
-    assert not any("disagree by" in w for w in plain.warnings)
+    assert not any("disagree by" in w or "VLP positions lie" in w for w in plain.warnings)
+
+
+def test_a_light_wrong_in_the_led_database_is_named_and_left_out_of_the_map_frame():
+    # VLP and the layout's 'world' both put light 3 3 m east (one LED database): the plan fit
+    # cannot see it (marks and SLAM agree), but the VLP-to-SLAM fit of the others can; the map
+    # frame was bent by it (labels 0.8 m off, in the reviewer's seed-2 run) with no warning
+    layout, sensor, vlp, slam = scenario(n=5)
+    clean = calibrate(layout, sensor, vlp, slam, CalibrationOptions(**OPTS))
+    xy = vlp.xy.copy()
+    xy[vlp.landmark_id == "3"] += [3.0, 0.0]
+    moved = tuple(replace(lm, world=(lm.world[0] + 3.0, lm.world[1], lm.world[2]))
+                  if lm.id == "3" and lm.world is not None else lm for lm in layout.landmarks)
+    wrong_layout = replace(layout, landmarks=moved)
+    wrong_vlp = VlpObservations(t=vlp.t, landmark_id=vlp.landmark_id, xy=xy)
+    cal = calibrate(wrong_layout, sensor, wrong_vlp, slam, CalibrationOptions(**OPTS))
+    (named,) = [w for w in cal.warnings if w.startswith("landmark 3: its VLP positions lie")]
+    assert "the map frame is fitted without it" in named
+    assert np.allclose(cal.slam_to_map_matrix(), clean.slam_to_map_matrix(), atol=0.02)
+    kept = calibrate(wrong_layout, sensor, wrong_vlp, slam, CalibrationOptions(reject=False, **OPTS))
+    assert any("kept in the map frame's fit (--no-reject)" in w for w in kept.warnings)
+    assert not np.allclose(kept.slam_to_map_matrix(), clean.slam_to_map_matrix(), atol=0.1)

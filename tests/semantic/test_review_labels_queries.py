@@ -169,3 +169,25 @@ def test_a_grid_too_coarse_for_the_robot_says_so() -> None:
                      OccupancyMap.from_occupancy_grid(np.full((20, 20), 100, np.int8), 0.05,
                                                       (0.0, 0.0, 0.0)), 0.115)
     assert "finer resolution" not in str(fine.value)
+
+
+def test_export_snaps_a_label_in_a_wall_into_the_building_not_outside(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """export (and navigate) take the region holding most labels as the main one, as calibrate
+    does without a trajectory: with the largest free area (outside the building) a label on a
+    wall moved 2.2 m out of the RMF office, where route snaps it 0.14 m."""
+    from mapcal.gridmap import save_map
+
+    (tmp_path / "m").mkdir()
+    (tmp_path / "lab").mkdir()
+    save_map(_building(), tmp_path / "m" / "map.yaml")
+    on_wall = Label("W", "On the wall", 4.0, 2.05)        # the building's bottom wall, inside edge
+    save_labels([*INSIDE, on_wall], tmp_path / "lab" / "labels.yaml")
+    assert main(["export", str(tmp_path / "m" / "map.yaml"), "--format", "nav2", "--labels",
+                 str(tmp_path / "lab" / "labels.yaml"), "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err
+    assert "not connected" not in err
+    import yaml
+    poses = yaml.safe_load((tmp_path / "out" / "poses.yaml").read_text())["poses"]
+    x, y = poses["W"]["pose"][:2]
+    assert 2.1 < y < 2.4 and 2.1 < x < 6.0      # inside the building, just off the wall
