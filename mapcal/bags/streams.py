@@ -545,10 +545,10 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
         carry positions only.
     vlp : {"required", "optional", "no"}
         Whether to read the VLP stream: ``optional`` skips it when no topic is
-        named and none contains ``vlp``, and when the topic cannot give landmark
-        ids with the options given (positions only and ``landmarks`` is None, or
-        a custom type without ``vlp_fields``): the reason is then
-        ``BagStreams.vlp_skipped``.
+        named and none contains ``vlp``, and when the topic found (not one named
+        with ``vlp_topic``, which must be read) cannot give landmark ids with the
+        options given (positions only and ``landmarks`` is None, or a custom type
+        without ``vlp_fields``): the reason is then ``BagStreams.vlp_skipped``.
     slam : bool
         Whether to read the SLAM stream.
 
@@ -576,7 +576,7 @@ def read_bag_streams(path: str | os.PathLike[str], options: BagStreamOptions | N
                     if not vlp_reader.fields and not landmarks:                # before reading
                         _nearest_landmark(np.zeros((0, 2)), landmarks, opt.vlp_radius, topic)
             except VlpNeedsOptionError as exc:
-                if vlp == "required":
+                if vlp == "required" or opt.vlp_topic:   # asked for: refused, not skipped
                     raise
                 vlp_reader, skipped = None, str(exc)
         slam_reader = _SlamTopicReader(bag, opt.slam_topic) if slam and opt.slam_topic else None

@@ -18,13 +18,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                     "--out (for evo, plots, or calibrate --vlp/--slam). A VLP topic that carries "
                     "positions only needs --layout for its landmark ids, a custom type "
                     "--vlp-fields: without them only slam.tum is written, and the output says "
-                    "which option is missing.")
+                    "which option is missing (a topic named with --vlp-topic is refused "
+                    "instead: its vlp.csv was asked for).")
     p.add_argument("bag", metavar="BAG", help="bag file or ROS 2 bag folder")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty or new)")
     p.add_argument("--layout", metavar="L.yaml", default=None,
                    help="floor plan whose landmarks (with world coordinates) name position-only "
-                        "VLP messages; without it such a topic is reported and only slam.tum "
-                        "is written")
+                        "VLP messages; without it such a topic found by name is reported and "
+                        "only slam.tum is written (one named with --vlp-topic is refused)")
     p.add_argument("--force", action="store_true", help="replace a folder mapcal wrote")
     add_bag_stream_arguments(p)
     p.set_defaults(func=run)

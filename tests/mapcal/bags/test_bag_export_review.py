@@ -175,9 +175,13 @@ def test_positions_only_vlp_without_layout_still_exports_slam(synth_bag: Path, t
     assert (tmp_path / "full" / "vlp.csv").is_file()
     assert (tmp_path / "slam_only" / "slam.tum").read_bytes() \
         == (tmp_path / "full" / "slam.tum").read_bytes()
-    # VLP required (calibrate) still refuses; so does a --layout whose landmarks lack 'world'
+    # VLP required (calibrate) still refuses, and so does a VLP topic the user named (DESIGN
+    # 4.8: a named topic gives vlp.csv), and a --layout whose landmarks lack 'world'
     with pytest.raises(VlpNeedsOptionError, match="--layout"):
         read_bag_streams(bag, vlp="required")
+    err = _one_error(capsys, ["bag-export", str(bag), "--out", str(tmp_path / "named"),
+                              "--vlp-topic", "/vlp/pose"])
+    assert "--layout" in err and not (tmp_path / "named").exists()
     (tmp_path / "in").mkdir()
     shutil.copy(synth_bag / "floor.png", tmp_path / "in")
     text = (synth_bag / "layout.yaml").read_text().splitlines()
