@@ -384,11 +384,11 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
         period = float(np.median(np.diff(st))) if st.size > 1 else math.inf
         if offsets.size and period > 2.0 * max_dt:
             raise AssociationError(
-                f"no clock offset within ±{width:g} s pairs {MIN_PAIRS} VLP observations with "
+                f"no clock offset within ±{width:.4g} s pairs {MIN_PAIRS} VLP observations with "
                 f"SLAM poses: SLAM samples are {period:.3g} s apart (median), farther than twice "
                 f"--max-dt {max_dt:g} s; raise --max-dt")
         raise AssociationError(
-            f"no clock offset within ±{width:g} s pairs {MIN_PAIRS} VLP observations with "
+            f"no clock offset within ±{width:.4g} s pairs {MIN_PAIRS} VLP observations with "
             f"SLAM poses (--max-dt {max_dt:g} s): {_spans(vt, st)}; the streams do not overlap "
             "in time - check that both come from the same drive, or widen --max-offset")
     k = coarse.best()
@@ -415,7 +415,7 @@ def estimate_time_offset(vlp_t: np.ndarray, vlp_xy: np.ndarray, slam_t: np.ndarr
                 "determined; give --time-offset S")
         raise CalibrationError(
             f"the streams agree best at the edge of the search (offset {coarse.offsets[k]:+.2f} s "
-            f"of ±{width:g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "
+            f"of ±{width:.4g} s, RMS {coarse.rms_m[k]:.3f} m): the offset is not determined "
             "inside it; widen --max-offset or give --time-offset S")
     limit = max(REFINE_PERIODS * h, REFINE_MIN_S)
     # a long drive is refined on an even subsample (the coarse scan above used every fix): the

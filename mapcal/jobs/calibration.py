@@ -89,6 +89,9 @@ def run_calibration(layout_path: Path, sensor_path: Path, vlp_path: Path | None,
     slam = read_slam_poses(slam_path) if slam_path is not None else None
     sources = {"VLP": str(vlp_path), "SLAM": str(slam_path)}
     bag_notes: tuple[str, ...] = ()
+    if bag is not None and vlp is not None and slam is not None:
+        raise InputError(f"--bag {bag} would not be read: --vlp and --slam both give files; "
+                         "drop --bag, or the one of them the bag should supply")
     if vlp is None or slam is None:
         if bag is None:
             raise InputError("give --vlp and --slam files, or --bag for the streams they lack")

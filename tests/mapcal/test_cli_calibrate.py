@@ -107,6 +107,13 @@ def test_no_pairing_names_both_time_ranges(case, tmp_path, capsys):
     _fails(argv, out, capsys, "VLP times", "SLAM times", "--time-offset")
 
 
+def test_a_bag_that_would_not_be_read_is_refused(case, tmp_path, capsys):
+    # both streams as files: a --bag (here one that does not even exist) was silently dropped
+    out = tmp_path / "out"
+    _fails(_args(case, out, "--bag", str(tmp_path / "nobag.bag")), out, capsys,
+           "would not be read", "drop --bag")
+
+
 def test_unknown_landmark_ids(case, tmp_path, capsys):
     vlp = (case / "vlp.csv").read_text().splitlines()
     header = vlp[0].split(",")
