@@ -793,14 +793,14 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
     known = np.isin(seen, list(marks))
     ignored = int(np.count_nonzero(~known))
     unseen = sorted(set(marks) - set(seen[known].tolist()))
-    typo = ""
+    unmarked = hint = ""
     if ignored:
         missing = sorted(set(vlp.landmark_id[~known].tolist()))
-        typo = (f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} that "
-                f"{layout.path.name} does not mark"
-                + (f"; it marks {', '.join(unseen)}, which no observation names: a mistyped id "
-                   "in one of the two?" if unseen else ""))
-        found.warnings.append(typo.replace(" does not mark", " does not mark: ignored", 1))
+        unmarked = (f"{ignored} VLP observation(s) name landmark id(s) {', '.join(missing)} "
+                    f"that {layout.path.name} does not mark")
+        hint = (f"; it marks {', '.join(unseen)}, which no observation names: a mistyped id in "
+                "one of the two?") if unseen else ""
+        found.warnings.append(f"{unmarked}: ignored{hint}")
     elif unseen:
         found.notes.append(f"landmark(s) {', '.join(unseen)} marked in {layout.path.name} are "
                            "never observed by VLP: not used")
@@ -832,7 +832,7 @@ def _pair_landmarks(layout: Layout, vlp: VlpObservations, slam: SlamTrajectory,
         raise DegenerateGeometryError(
             f"calibration needs at least 2 landmarks with paired observations, got {len(kps)} "
             f"({', '.join(names) or 'none'}); "
-            + (f"{typo}" if typo else "record the robot under more landmarks"))
+            + (unmarked + hint if unmarked else "record the robot under more landmarks"))
     _check_marks_apart([marks[n].pixel for n in names], names)
     return _Pairing(known=known, ignored=ignored, assoc=assoc, keypoints=kps, names=names)
 
