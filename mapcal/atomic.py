@@ -36,7 +36,7 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -473,16 +473,28 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         fd, tmp_name = tempfile.mkstemp(prefix=".mapcal-tmp-", dir=target.parent)
     except OSError as exc:
         raise OutputError(f"{target}: cannot write there ({_strerror(exc)})") from exc
+    # mkstemp makes it private (0600)
+    _fill_and_rename(fd, tmp_name, target, data, lambda name: _publish(Path(name), 0o666))
+    return target
+
+
+def _fill_and_rename(fd: int, tmp_name: str, target: Path, data: bytes,
+                     set_mode: Callable[[str], None], durable: bool = False) -> None:
+    """Write ``data`` to the temporary file (``fd``, ``tmp_name``) beside ``target``, give it
+    its mode (``set_mode``), and rename it onto ``target``; ``durable``: fsync before the
+    rename. Any failure removes the temporary file and propagates."""
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-        _publish(Path(tmp_name), 0o666)  # mkstemp makes it private (0600)
+            if durable:
+                fh.flush()
+                os.fsync(fh.fileno())
+        set_mode(tmp_name)
         os.replace(tmp_name, target)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp_name)
         raise
-    return target
 
 
 def _keep_owner(tmp_name: str, old: os.stat_result) -> None:
@@ -553,22 +565,17 @@ def atomic_replace_file(path: str | os.PathLike[str], data: bytes) -> Path:
         fd, tmp_name = tempfile.mkstemp(prefix=".mapcal-tmp-", dir=target.parent)
     except OSError as exc:
         raise OutputError(f"{given}: cannot write in {target.parent} ({_strerror(exc)})") from exc
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+
+    def set_mode(name: str) -> None:
         if old is None:
-            _publish(Path(tmp_name), 0o666)
+            _publish(Path(name), 0o666)
         else:
-            _keep_owner(tmp_name, old)
-            os.chmod(tmp_name, stat.S_IMODE(old.st_mode))  # after chown, which may clear set-id bits
-        os.replace(tmp_name, target)
-    except BaseException as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp_name)
-        if isinstance(exc, OSError):
-            raise OutputError(f"{given}: cannot save ({_strerror(exc)}); the file was left as it "
-                              "was") from exc
-        raise
+            _keep_owner(name, old)
+            os.chmod(name, stat.S_IMODE(old.st_mode))  # after chown, which may clear set-id bits
+
+    try:
+        _fill_and_rename(fd, tmp_name, target, data, set_mode, durable=True)
+    except OSError as exc:
+        raise OutputError(f"{given}: cannot save ({_strerror(exc)}); the file was left as it "
+                          "was") from exc
     return target

@@ -164,17 +164,20 @@ def claimer_axes(inverse: np.ndarray) -> tuple[_Axis, _Axis]:
     return _candidate_range(inverse, 0), _candidate_range(inverse, 1)
 
 
+def _within_reach(axis_u: _Axis, axis_v: _Axis) -> bool:
+    """Whether the candidate window is at most :data:`_MAX_CANDIDATE_SIDE` (about 1/16)."""
+    return max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1) <= _MAX_CANDIDATE_SIDE
+
+
 def thesis_shrinks_within_reach(mat: np.ndarray) -> bool:
     """Whether the thesis warp can shrink by the forward matrix ``mat`` (source pixel -> output
     pixel): its candidate window stays within :data:`_MAX_CANDIDATE_SIDE` (about 1/16)."""
-    axis_u, axis_v = claimer_axes(np.linalg.inv(np.asarray(mat, dtype=float)))
-    return max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1) <= _MAX_CANDIDATE_SIDE
+    return _within_reach(*claimer_axes(np.linalg.inv(np.asarray(mat, dtype=float))))
 
 
 def check_downscale(mat: np.ndarray, axis_u: _Axis, axis_v: _Axis) -> None:
     """InputError when the candidate window is over :data:`_MAX_CANDIDATE_SIDE` (about 1/16)."""
-    side = max(axis_u.high - axis_u.low + 1, axis_v.high - axis_v.low + 1)
-    if side > _MAX_CANDIDATE_SIDE:
+    if not _within_reach(axis_u, axis_v):
         scale = float(np.sqrt(abs(np.linalg.det(mat[:2, :2]))))
         raise InputError(f"warp: the thesis warp supports downscaling to about 1/16, got a "
                          f"scale of {scale:.3g}; use --warp fast (method='fast') for this map")
