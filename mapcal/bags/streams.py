@@ -232,6 +232,7 @@ def check_field(typestore: Any, msgtype: str, key: str, path: str, topic: str) -
     from rosbags.interfaces import Nodetype
 
     names = path.split(".")
+    accepted = ID_TYPES if key == "landmark_id" else NUMBER_TYPES   # base types of the value
     current = msgtype
     for k, name in enumerate(names):
         fields = dict(typestore.fielddefs[current][1])
@@ -247,8 +248,7 @@ def check_field(typestore: Any, msgtype: str, key: str, path: str, topic: str) -
                                f"{topic} ({msgtype}) is {text}, which has no fields")
             current = desc
             continue
-        if nodetype == Nodetype.BASE and desc[0] in (ID_TYPES if key == "landmark_id"
-                                                     else NUMBER_TYPES):
+        if nodetype == Nodetype.BASE and desc[0] in accepted:
             return text
         if key == "t" and nodetype == Nodetype.NAME and desc in TIME_TYPES:
             return text
@@ -256,8 +256,7 @@ def check_field(typestore: Any, msgtype: str, key: str, path: str, topic: str) -
             what = f"{text} (a list of values, not one)"
         elif nodetype == Nodetype.NAME:
             sub = typestore.fielddefs[desc][1]
-            fits = [f for f, (nt, d) in sub if nt == Nodetype.BASE
-                    and d[0] in (ID_TYPES if key == "landmark_id" else NUMBER_TYPES)]
+            fits = [f for f, (nt, d) in sub if nt == Nodetype.BASE and d[0] in accepted]
             what = (f"a {text} message, not one value (its fields: {', '.join(f for f, _ in sub)}"
                     + (f"; e.g. {key}={path}.{fits[0]})" if fits else ")"))
         else:
